@@ -1,0 +1,67 @@
+//! Compiles every spec in `kinematics-spec/` into Rust in `OUT_DIR` (see knuckle-codegen).
+//! Symbolica runs here, on this thread only.
+
+use std::path::Path;
+use std::time::Instant;
+
+fn main() {
+    let out_dir = std::env::var("OUT_DIR").expect("cargo sets OUT_DIR");
+    let spec_dir = Path::new("kinematics-spec");
+    println!("cargo:rerun-if-changed={}", spec_dir.display());
+    println!("cargo:rerun-if-changed=build.rs");
+    let mut specs: Vec<_> = std::fs::read_dir(spec_dir)
+        .expect("kinematics-spec/ exists")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    specs.sort();
+    let mut modules = String::new();
+    let mut names = Vec::new();
+    let mut report = String::new();
+    for path in &specs {
+        println!("cargo:rerun-if-changed={}", path.display());
+        let display = path.display().to_string();
+        let start = Instant::now();
+        match knuckle_codegen::generate_file(path, &display, Path::new(&out_dir)) {
+            Ok((name, summaries)) => {
+                let ms = start.elapsed().as_secs_f64() * 1e3;
+                report.push_str(&format!("{display}: derived and emitted in {ms:.0} ms\n"));
+                for s in &summaries {
+                    report.push_str(&format!(
+                        "  {}: {} operations, {} of {} outputs exactly zero\n",
+                        s.module,
+                        s.ops.additions + s.ops.multiplications + s.ops.inversions + s.ops.function_calls,
+                        s.zero_outputs,
+                        s.outputs
+                    ));
+                }
+                names.push(name.clone());
+                modules.push_str(&format!(
+                    "#[doc = \"Generated from `{display}`.\"]\npub mod {name} {{\n    include!(concat!(env!(\"OUT_DIR\"), \"/{name}.rs\"));\n}}\n"
+                ));
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                std::process::exit(1);
+            }
+        }
+    }
+    let arms: String = names
+        .iter()
+        .map(|n| format!("            \"{n}\" => Some($callback!({n})),\n"))
+        .collect();
+    modules.push_str(&format!(
+        "/// Names of the generated specs.\npub const NAMES: &[&str] = &{names:?};\n\
+         /// Expands `$callback!(module)` for the spec named `$name`, or gives `None`.\n\
+         macro_rules! with_spec {{\n    ($name:expr, $callback:ident) => {{\n        match $name {{\n{arms}            _ => None,\n        }}\n    }};\n}}\npub(crate) use with_spec;\n"
+    ));
+    write_atomically(&Path::new(&out_dir).join("codegen-report.txt"), &report);
+    write_atomically(&Path::new(&out_dir).join("specs.rs"), &modules);
+}
+
+/// Writes `text` to a temporary file beside `path`, then renames it into place.
+fn write_atomically(path: &Path, text: &str) {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, text).unwrap_or_else(|e| panic!("write {}: {e}", tmp.display()));
+    std::fs::rename(&tmp, path).unwrap_or_else(|e| panic!("rename {}: {e}", path.display()));
+}

@@ -1,0 +1,626 @@
+//! Compiler phase 3: symbolic derivation with Symbolica.
+//!
+//! Every coordinate qₖ enters through two independent symbols sₖ = sin qₖ and
+//! cₖ = cos qₖ, and every link length through a symbol ℓⱼ. Expressions are
+//! polynomials in s, c and the parameters (with negative powers of ℓ), so
+//! - the derivative is the chain rule `Dₖf = cₖ ∂f/∂sₖ − sₖ ∂f/∂cₖ + Σⱼ ∂f/∂ℓⱼ ∂ℓⱼ/∂qₖ`, with
+//!   `∂ℓⱼ/∂qₖ = (dⱼ·Dₖdⱼ)/ℓⱼ` for the pin-to-pin vector dⱼ;
+//! - `sin² + cos² = 1` is applied exactly by reducing every power sₖᵉ with e ≥ 2
+//!   through sₖ² = 1 − cₖ², which gives each trigonometric polynomial one normal form:
+//!   exact zeros vanish and B comes out free of a slew angle it does not depend on.
+//!
+//! The model (thesis §4.1, eq. 2.16-2.19, with the actuator housing corrected as in
+//! the seed notes): B(q) = Σ bodies (m J_vᵀJ_v + Ωᵀ I Ω) + Σ point masses m J_vᵀJ_v
+//! + drive inertias, with Ω the angular Jacobian in body axes; τ_g = −∂V/∂q with
+//! V = g Σ m z.
+
+use symbolica::atom::{Atom, AtomCore, Symbol};
+use symbolica::symbol;
+
+use crate::error::{CodegenError, ErrorKind, SpecError};
+use crate::expr::Expr;
+use crate::model::{Axis, Configuration, DriveTarget, Model};
+
+/// Which variant is being derived.
+#[derive(Debug, Clone, Copy)]
+pub enum Mode<'a> {
+    /// Parameter values folded in as exact rationals.
+    Folded(&'a Configuration),
+    /// Parameters are run-time inputs.
+    Parametric,
+}
+
+/// A derived quantity of the parametric variant: a non-polynomial parameter
+/// expression computed in Rust before the symbolic part.
+#[derive(Debug, Clone)]
+pub struct DerivedQuantity {
+    /// The expression in parameters.
+    pub expr: Expr,
+}
+
+/// The inputs of the generated functions, in order.
+#[derive(Debug, Clone)]
+pub enum Input {
+    /// sin qₖ.
+    Sin(usize),
+    /// cos qₖ.
+    Cos(usize),
+    /// A parameter, by index.
+    Parameter(usize),
+    /// A derived quantity, by index.
+    Derived(usize),
+    /// A link length ℓⱼ.
+    Length(usize),
+}
+
+/// Output of the derivation, ready to be optimised and emitted.
+pub struct Derivation {
+    /// Squared link lengths ℓⱼ² (stage 1, no ℓ inputs).
+    pub length_squared: Vec<Atom>,
+    /// Inputs of stage 1.
+    pub stage1_inputs: Vec<Input>,
+    /// The fused outputs (stage 2), in [`Layout`] order.
+    pub outputs: Vec<Atom>,
+    /// Inputs of stage 2 (stage 1 inputs followed by the link lengths).
+    pub stage2_inputs: Vec<Input>,
+    /// Atoms of the stage 2 inputs.
+    pub stage2_atoms: Vec<Atom>,
+    /// Atoms of the stage 1 inputs.
+    pub stage1_atoms: Vec<Atom>,
+    /// Derived quantities (parametric variant only).
+    pub derived: Vec<DerivedQuantity>,
+    /// Number of outputs that are exactly zero.
+    pub zero_outputs: usize,
+}
+
+/// Offsets of each block in [`Derivation::outputs`].
+#[derive(Debug, Clone, Copy)]
+pub struct Layout {
+    /// Coordinates.
+    pub n: usize,
+    /// Links.
+    pub links: usize,
+    /// Points.
+    pub points: usize,
+}
+
+impl Layout {
+    /// Entries of one upper triangle.
+    pub fn tri(&self) -> usize {
+        self.n * (self.n + 1) / 2
+    }
+    /// Index of (i, j), i ≤ j, within an upper triangle.
+    pub fn tri_index(&self, i: usize, j: usize) -> usize {
+        let (i, j) = if i <= j { (i, j) } else { (j, i) };
+        i * self.n - i * (i + 1) / 2 + j
+    }
+    /// Start of B.
+    pub fn mass(&self) -> usize {
+        0
+    }
+    /// Start of ∂B/∂qₖ.
+    pub fn dmass(&self, k: usize) -> usize {
+        self.tri() * (1 + k)
+    }
+    /// Start of the gravity force.
+    pub fn gravity(&self) -> usize {
+        self.tri() * (1 + self.n)
+    }
+    /// Start of the link length gradients (row-major links × n).
+    pub fn length_gradients(&self) -> usize {
+        self.gravity() + self.n
+    }
+    /// Start of point `p`: position (3) then Jacobian (3 × n, row-major).
+    pub fn point(&self, p: usize) -> usize {
+        self.length_gradients() + self.links * self.n + p * 3 * (1 + self.n)
+    }
+    /// Total number of outputs.
+    pub fn len(&self) -> usize {
+        self.point(self.points)
+    }
+    /// Whether there are no outputs.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+type V3 = [Atom; 3];
+type M3 = [[Atom; 3]; 3];
+
+/// Exact rational of the shortest decimal that round-trips `v`.
+pub fn rational(v: f64) -> Atom {
+    if v == 0.0 {
+        return Atom::num(0);
+    }
+    let text = format!("{:e}", v.abs());
+    let (mant, exp) = text.split_once('e').expect("{:e} has an exponent");
+    let mut exp: i32 = exp.parse().expect("exponent");
+    let digits: String = match mant.split_once('.') {
+        Some((a, b)) => {
+            exp -= b.len() as i32;
+            format!("{a}{b}")
+        }
+        None => mant.to_string(),
+    };
+    let num: i128 = digits.parse().expect("digits");
+    let mut out = Atom::num(if v < 0.0 { -num } else { num });
+    while exp != 0 {
+        let step = exp.clamp(-30, 30);
+        out = if step > 0 {
+            out * Atom::num(10i128.pow(step as u32))
+        } else {
+            out * Atom::num((1, 10i128.pow((-step) as u32)))
+        };
+        exp -= step;
+    }
+    out
+}
+
+struct Deriver<'a> {
+    model: &'a Model,
+    mode: Mode<'a>,
+    sin: Vec<Atom>,
+    cos: Vec<Atom>,
+    sin_sym: Vec<Symbol>,
+    cos_sym: Vec<Symbol>,
+    len: Vec<Atom>,
+    len_sym: Vec<Symbol>,
+    params: Vec<Atom>,
+    derived: Vec<(String, DerivedQuantity, Atom)>,
+    /// ∂ℓⱼ/∂qₖ in terms of ℓ.
+    dlen: Vec<Vec<Atom>>,
+}
+
+fn zero() -> Atom {
+    Atom::num(0)
+}
+
+fn dot(a: &V3, b: &V3) -> Atom {
+    &a[0] * &b[0] + &a[1] * &b[1] + &a[2] * &b[2]
+}
+
+fn cross(a: &V3, b: &V3) -> V3 {
+    [
+        &a[1] * &b[2] - &a[2] * &b[1],
+        &a[2] * &b[0] - &a[0] * &b[2],
+        &a[0] * &b[1] - &a[1] * &b[0],
+    ]
+}
+
+fn mat_vec(m: &M3, v: &V3) -> V3 {
+    std::array::from_fn(|i| &m[i][0] * &v[0] + &m[i][1] * &v[1] + &m[i][2] * &v[2])
+}
+
+fn mat_t_vec(m: &M3, v: &V3) -> V3 {
+    std::array::from_fn(|i| &m[0][i] * &v[0] + &m[1][i] * &v[1] + &m[2][i] * &v[2])
+}
+
+fn mat_mul(a: &M3, b: &M3) -> M3 {
+    std::array::from_fn(|i| std::array::from_fn(|j| &a[i][0] * &b[0][j] + &a[i][1] * &b[1][j] + &a[i][2] * &b[2][j]))
+}
+
+fn add(a: &V3, b: &V3) -> V3 {
+    std::array::from_fn(|i| &a[i] + &b[i])
+}
+
+fn unit(axis: usize) -> V3 {
+    std::array::from_fn(|i| Atom::num(i64::from(i == axis)))
+}
+
+fn identity() -> M3 {
+    std::array::from_fn(unit)
+}
+
+/// Rotation about a principal axis with the given cosine and sine (eq. 4.7).
+fn axis_rotation(axis: Axis, c: &Atom, s: &Atom) -> M3 {
+    let (o, z) = (Atom::num(1), zero());
+    match axis {
+        Axis::X => [[o, z.clone(), z.clone()], [z.clone(), c.clone(), -s], [z, s.clone(), c.clone()]],
+        Axis::Y => [[c.clone(), z.clone(), s.clone()], [z.clone(), o, z.clone()], [-s, z, c.clone()]],
+        Axis::Z => [[c.clone(), -s, z.clone()], [s.clone(), c.clone(), z.clone()], [z.clone(), z, o]],
+    }
+}
+
+/// A frame's pose in world and its angular Jacobian in world axes.
+#[derive(Clone)]
+struct Pose {
+    origin: V3,
+    rotation: M3,
+    angular: Vec<V3>,
+}
+
+impl<'a> Deriver<'a> {
+    fn new(model: &'a Model, mode: Mode<'a>) -> Self {
+        let prefix = match mode {
+            Mode::Folded(c) => format!("{}_{}", model.name, c.name),
+            Mode::Parametric => format!("{}_parametric", model.name),
+        };
+        let sin_sym: Vec<Symbol> =
+            model.coordinates.iter().map(|c| symbol!(&format!("{prefix}_sin_{}", c.name))).collect();
+        let cos_sym: Vec<Symbol> =
+            model.coordinates.iter().map(|c| symbol!(&format!("{prefix}_cos_{}", c.name))).collect();
+        let len_sym: Vec<Symbol> =
+            model.links.iter().map(|l| symbol!(&format!("{prefix}_len_{}", l.name))).collect();
+        let params = model
+            .parameters
+            .iter()
+            .map(|p| Atom::var(symbol!(&format!("{prefix}_par_{}", p.name))))
+            .collect();
+        Deriver {
+            model,
+            mode,
+            sin: sin_sym.iter().map(|s| Atom::var(*s)).collect(),
+            cos: cos_sym.iter().map(|s| Atom::var(*s)).collect(),
+            len: len_sym.iter().map(|s| Atom::var(*s)).collect(),
+            sin_sym,
+            cos_sym,
+            len_sym,
+            params,
+            derived: Vec::new(),
+            dlen: Vec::new(),
+        }
+    }
+
+    /// A parameter expression as an atom: a number (folded) or a polynomial in
+    /// parameter symbols and derived quantities (parametric).
+    fn quantity(&mut self, e: &Expr) -> Atom {
+        match self.mode {
+            Mode::Folded(cfg) => rational(cfg.eval(self.model, e)),
+            Mode::Parametric => self.parametric(e),
+        }
+    }
+
+    fn parametric(&mut self, e: &Expr) -> Atom {
+        match e {
+            Expr::Num(v) => rational(*v),
+            Expr::Name(n) => self.params[self.model.parameter_index(n).expect("resolved")].clone(),
+            Expr::Neg(a) => -self.parametric(a),
+            Expr::Add(a, b) => self.parametric(a) + self.parametric(b),
+            Expr::Sub(a, b) => self.parametric(a) - self.parametric(b),
+            Expr::Mul(a, b) => self.parametric(a) * self.parametric(b),
+            Expr::Div(a, b) => match b.constant() {
+                Some(v) if v != 0.0 => self.parametric(a) * rational(v).pow(Atom::num(-1)),
+                _ => self.derived_quantity(e),
+            },
+            Expr::Pow(a, b) => match b.constant() {
+                Some(v) if v.fract() == 0.0 && v >= 0.0 && v < 16.0 => self.parametric(a).pow(Atom::num(v as i64)),
+                _ => self.derived_quantity(e),
+            },
+            Expr::Pi | Expr::Call(..) => self.derived_quantity(e),
+        }
+    }
+
+    fn derived_quantity(&mut self, e: &Expr) -> Atom {
+        let key = e.to_string();
+        if let Some((_, _, a)) = self.derived.iter().find(|(k, _, _)| *k == key) {
+            return a.clone();
+        }
+        let prefix = format!("{}_parametric", self.model.name);
+        let a = Atom::var(symbol!(&format!("{prefix}_derived_{}", self.derived.len())));
+        self.derived.push((key, DerivedQuantity { expr: e.clone() }, a.clone()));
+        a
+    }
+
+    /// cos and sin of a constant angle.
+    fn constant_trig(&mut self, e: &Expr) -> (Atom, Atom) {
+        match self.mode {
+            Mode::Folded(cfg) => {
+                let v = cfg.eval(self.model, e);
+                let quarter = v / std::f64::consts::FRAC_PI_2;
+                if (quarter - quarter.round()).abs() < 1e-12 {
+                    let k = (quarter.round() as i64).rem_euclid(4);
+                    let (c, s) = [(1, 0), (0, 1), (-1, 0), (0, -1)][k as usize];
+                    (Atom::num(c), Atom::num(s))
+                } else {
+                    (rational(v.cos()), rational(v.sin()))
+                }
+            }
+            Mode::Parametric => (
+                self.derived_quantity(&Expr::Call(crate::expr::Func::Cos, Box::new(e.clone()))),
+                self.derived_quantity(&Expr::Call(crate::expr::Func::Sin, Box::new(e.clone()))),
+            ),
+        }
+    }
+
+    fn vec(&mut self, v: &[Expr; 3]) -> V3 {
+        std::array::from_fn(|i| self.quantity(&v[i]))
+    }
+
+    fn mat(&mut self, m: &[[Expr; 3]; 3]) -> M3 {
+        std::array::from_fn(|i| std::array::from_fn(|j| self.quantity(&m[i][j])))
+    }
+
+    /// Reduces with sₖ² = 1 − cₖ² to the normal form (expanded, sₖ degree ≤ 1).
+    fn reduce(&self, f: &Atom) -> Atom {
+        let mut g = f.expand();
+        for (s, c) in self.sin.iter().zip(&self.cos) {
+            if !has_power_ge2(&g, s) {
+                continue;
+            }
+            let one_minus_c2 = Atom::num(1) - c.pow(Atom::num(2));
+            let mut acc = zero();
+            for (key, coeff) in g.coefficient_list::<u16>(std::slice::from_ref(s)) {
+                let e = (0..64u16)
+                    .find(|&e| key == s.pow(Atom::num(i64::from(e))))
+                    .expect("key is a power of s");
+                let term = coeff * s.pow(Atom::num(i64::from(e % 2))) * one_minus_c2.pow(Atom::num(i64::from(e / 2)));
+                acc = acc + term;
+            }
+            g = acc.expand();
+        }
+        g
+    }
+
+    /// Total derivative with respect to qₖ.
+    fn d(&self, f: &Atom, k: usize) -> Atom {
+        let mut out = &self.cos[k] * f.derivative(self.sin_sym[k]) - &self.sin[k] * f.derivative(self.cos_sym[k]);
+        for (j, l) in self.len_sym.iter().enumerate() {
+            if let Some(dl) = self.dlen.get(j) {
+                let df = f.derivative(*l);
+                if !df.is_zero() {
+                    out = out + df * &dl[k];
+                }
+            }
+        }
+        out
+    }
+
+    fn dv(&self, v: &V3, k: usize) -> V3 {
+        std::array::from_fn(|i| self.d(&v[i], k))
+    }
+
+    fn reduce_v(&self, v: &V3) -> V3 {
+        std::array::from_fn(|i| self.reduce(&v[i]))
+    }
+
+    fn reduce_m(&self, m: &M3) -> M3 {
+        std::array::from_fn(|i| std::array::from_fn(|j| self.reduce(&m[i][j])))
+    }
+
+    /// cos and sin of a rotation angle Σ kᵢ qᵢ + φ.
+    fn angle_trig(&mut self, angle: &crate::model::Angle) -> (Atom, Atom) {
+        let (mut c, mut s) = match &angle.constant {
+            Some(e) => self.constant_trig(e),
+            None => (Atom::num(1), zero()),
+        };
+        for &(i, k) in &angle.multiples {
+            let (mut ck, mut sk) = (Atom::num(1), zero());
+            for _ in 0..k.unsigned_abs() {
+                let nc = &ck * &self.cos[i] - &sk * &self.sin[i];
+                let ns = &sk * &self.cos[i] + &ck * &self.sin[i];
+                ck = nc;
+                sk = ns;
+            }
+            if k < 0 {
+                sk = -sk;
+            }
+            let nc = &c * &ck - &s * &sk;
+            let ns = &s * &ck + &c * &sk;
+            c = nc;
+            s = ns;
+        }
+        (c, s)
+    }
+}
+
+fn has_power_ge2(g: &Atom, s: &Atom) -> bool {
+    g.coefficient_list::<u16>(std::slice::from_ref(s))
+        .iter()
+        .any(|(k, _)| !(k.is_one() || k == s))
+}
+
+/// Derives every output of `model` in `mode`.
+pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
+    let n = model.coordinates.len();
+    let mut dv = Deriver::new(model, mode);
+
+    // Frame poses, parents first.
+    let mut poses: Vec<Pose> = Vec::new();
+    for f in &model.frames {
+        let parent = match f.parent {
+            Some(p) => poses[p].clone(),
+            None => Pose {
+                origin: std::array::from_fn(|_| zero()),
+                rotation: identity(),
+                angular: vec![std::array::from_fn(|_| zero()); n],
+            },
+        };
+        let offset = dv.vec(&f.offset);
+        let origin = add(&parent.origin, &mat_vec(&parent.rotation, &offset));
+        let (rotation, angular) = match &f.rotation {
+            None => (parent.rotation.clone(), parent.angular.clone()),
+            Some((axis, angle)) => {
+                let (c, s) = dv.angle_trig(angle);
+                let world_axis = mat_vec(&parent.rotation, &unit(axis.index()));
+                let mut angular = parent.angular.clone();
+                for &(i, k) in &angle.multiples {
+                    angular[i] = std::array::from_fn(|r| &angular[i][r] + &world_axis[r] * Atom::num(k));
+                }
+                (mat_mul(&parent.rotation, &axis_rotation(*axis, &c, &s)), angular)
+            }
+        };
+        poses.push(Pose {
+            origin: dv.reduce_v(&origin),
+            rotation: dv.reduce_m(&rotation),
+            angular: angular.iter().map(|w| dv.reduce_v(w)).collect(),
+        });
+    }
+
+    let point_world: Vec<V3> = model
+        .points
+        .iter()
+        .map(|p| {
+            let at = dv.vec(&p.at);
+            let pose = &poses[p.frame];
+            dv.reduce_v(&add(&pose.origin, &mat_vec(&pose.rotation, &at)))
+        })
+        .collect();
+
+    // Links: pin-to-pin vector in the hinge frame, lengths, and their gradients.
+    let mut link_d: Vec<V3> = Vec::new();
+    let mut length_squared = Vec::new();
+    for (j, l) in model.links.iter().enumerate() {
+        let a = &poses[model.points[l.from].frame];
+        let diff: V3 = std::array::from_fn(|i| &point_world[l.to][i] - &point_world[l.from][i]);
+        let d = dv.reduce_v(&mat_t_vec(&a.rotation, &diff));
+        if !d[l.hinge.index()].is_zero() {
+            let frame = &model.frames[model.points[l.from].frame];
+            return Err(SpecError {
+                file: model.file.clone(),
+                line: 0,
+                entity: format!("link \"{}\"", l.name),
+                kind: ErrorKind::LinkOffHingePlane {
+                    from: model.points[l.from].name.clone(),
+                    to: model.points[l.to].name.clone(),
+                    axis: l.hinge.name().into(),
+                    frame: frame.name.clone(),
+                },
+            }
+            .into());
+        }
+        length_squared.push(dv.reduce(&dot(&d, &d)));
+        let inv = dv.len[j].pow(Atom::num(-1));
+        let grads: Vec<Atom> = (0..n).map(|k| dv.reduce(&(dot(&d, &dv.dv(&d, k)) * &inv))).collect();
+        dv.dlen.push(grads);
+        link_d.push(d);
+    }
+
+    let mut mass = vec![vec![zero(); n]; n];
+    let mut potential = zero();
+    let g = dv.quantity(&model.gravity);
+
+    // Σ m J_vᵀ J_v + Ωᵀ I Ω, Ω in body axes.
+
+    for b in &model.bodies {
+        let pose = &poses[b.frame];
+        let (m, com_local, inertia) = (dv.quantity(&b.mass), dv.vec(&b.com), dv.mat(&b.inertia));
+        let com = dv.reduce_v(&add(&pose.origin, &mat_vec(&pose.rotation, &com_local)));
+        let omega: Vec<V3> = pose.angular.iter().map(|w| dv.reduce_v(&mat_t_vec(&pose.rotation, w))).collect();
+        add_body(&dv, &mut mass, &m, &com, &omega, &inertia);
+        potential = potential + &m * &com[2];
+    }
+    for (j, l) in model.links.iter().enumerate() {
+        let pose = &poses[model.points[l.from].frame];
+        let h = l.hinge.index();
+        let d = &link_d[j];
+        let inv = dv.len[j].pow(Atom::num(-1));
+        let u: V3 = std::array::from_fn(|i| &d[i] * &inv);
+        let eh = unit(h);
+        let third = cross(&eh, &u);
+        // Columns of the link axes in the hinge frame: hinge, line, hinge × line.
+        let mut rel: M3 = identity();
+        for r in 0..3 {
+            rel[r][h] = eh[r].clone();
+            rel[r][(h + 1) % 3] = u[r].clone();
+            rel[r][(h + 2) % 3] = third[r].clone();
+        }
+        let (m, dist, inertia) = (dv.quantity(&l.mass), dv.quantity(&l.com_distance), dv.mat(&l.inertia));
+        let pin = dv.vec(&model.points[l.from].at);
+        let local: V3 = std::array::from_fn(|i| &pin[i] + &u[i] * &dist);
+        let com = dv.reduce_v(&add(&pose.origin, &mat_vec(&pose.rotation, &local)));
+        let inv2 = dv.len[j].pow(Atom::num(-2));
+        let omega: Vec<V3> = (0..n)
+            .map(|k| {
+                let body = mat_t_vec(&pose.rotation, &pose.angular[k]);
+                let rate = cross(d, &dv.dv(d, k))[h].clone() * &inv2;
+                let in_hinge: V3 = std::array::from_fn(|i| &body[i] + &eh[i] * &rate);
+                dv.reduce_v(&mat_t_vec(&rel, &in_hinge))
+            })
+            .collect();
+        add_body(&dv, &mut mass, &m, &com, &omega, &inertia);
+        potential = potential + &m * &com[2];
+    }
+    for pm in &model.point_masses {
+        let m = dv.quantity(&pm.mass);
+        let com = point_world[pm.at].clone();
+        add_body(&dv, &mut mass, &m, &com, &[], &identity());
+        potential = potential + &m * &com[2];
+    }
+    for di in &model.drive_inertias {
+        let inertia = dv.quantity(&di.inertia);
+        match di.target {
+            DriveTarget::Coordinate(c) => mass[c][c] = &mass[c][c] + &inertia,
+            DriveTarget::Link(l) => {
+                for i in 0..n {
+                    for j in i..n {
+                        mass[i][j] = &mass[i][j] + &inertia * &dv.dlen[l][i] * &dv.dlen[l][j];
+                    }
+                }
+            }
+        }
+    }
+
+    let layout = Layout {
+        n,
+        links: model.links.len(),
+        points: model.points.len(),
+    };
+    let mut outputs = vec![zero(); layout.len()];
+    for i in 0..n {
+        for j in i..n {
+            let b = dv.reduce(&mass[i][j]);
+            for k in 0..n {
+                outputs[layout.dmass(k) + layout.tri_index(i, j)] = dv.reduce(&dv.d(&b, k));
+            }
+            outputs[layout.mass() + layout.tri_index(i, j)] = b;
+        }
+    }
+    let potential = dv.reduce(&(potential * &g));
+    for k in 0..n {
+        outputs[layout.gravity() + k] = dv.reduce(&-dv.d(&potential, k));
+    }
+    for j in 0..layout.links {
+        for k in 0..n {
+            outputs[layout.length_gradients() + j * n + k] = dv.dlen[j][k].clone();
+        }
+    }
+    for (p, pos) in point_world.iter().enumerate() {
+        let base = layout.point(p);
+        for r in 0..3 {
+            outputs[base + r] = pos[r].clone();
+            for k in 0..n {
+                outputs[base + 3 + r * n + k] = dv.reduce(&dv.d(&pos[r], k));
+            }
+        }
+    }
+    let zero_outputs = outputs.iter().filter(|o| o.is_zero()).count();
+
+    let mut stage1_inputs: Vec<Input> = (0..n).map(Input::Sin).chain((0..n).map(Input::Cos)).collect();
+    let mut stage1_atoms: Vec<Atom> = dv.sin.iter().chain(&dv.cos).cloned().collect();
+    if let Mode::Parametric = mode {
+        stage1_inputs.extend((0..model.parameters.len()).map(Input::Parameter));
+        stage1_atoms.extend(dv.params.iter().cloned());
+        stage1_inputs.extend((0..dv.derived.len()).map(Input::Derived));
+        stage1_atoms.extend(dv.derived.iter().map(|(_, _, a)| a.clone()));
+    }
+    let mut stage2_inputs = stage1_inputs.clone();
+    stage2_inputs.extend((0..layout.links).map(Input::Length));
+    let mut stage2_atoms = stage1_atoms.clone();
+    stage2_atoms.extend(dv.len.iter().cloned());
+
+    Ok(Derivation {
+        length_squared,
+        stage1_inputs,
+        outputs,
+        stage2_inputs,
+        stage2_atoms,
+        stage1_atoms,
+        derived: dv.derived.into_iter().map(|(_, d, _)| d).collect(),
+        zero_outputs,
+    })
+}
+
+/// Adds m J_vᵀ J_v + Ωᵀ I Ω of one body to the upper triangle of B.
+fn add_body(dv: &Deriver, mass: &mut [Vec<Atom>], m: &Atom, com: &V3, omega: &[V3], inertia: &M3) {
+    let n = mass.len();
+    let jv: Vec<V3> = (0..n).map(|k| dv.reduce_v(&dv.dv(com, k))).collect();
+    for i in 0..n {
+        for j in i..n {
+            let mut e = m * dot(&jv[i], &jv[j]);
+            if !omega.is_empty() {
+                e = e + dot(&omega[i], &mat_vec(inertia, &omega[j]));
+            }
+            mass[i][j] = &mass[i][j] + e;
+        }
+    }
+}

@@ -1,0 +1,534 @@
+//! Compiler phase 4: optimise with Symbolica's evaluator (Horner schemes and common
+//! subexpression elimination), export its instruction stream, and emit Rust with
+//! `quote`, parse it back with `syn` and format it with `prettyplease`.
+
+use proc_macro2::{Ident, Literal, Span, TokenStream};
+use quote::{format_ident, quote};
+use symbolica::atom::{Atom, AtomCore};
+use symbolica::evaluate::{ExportedInstructions, Instruction, Slot};
+
+use crate::derive::{derive, Derivation, Input, Layout, Mode};
+use crate::error::CodegenError;
+use crate::model::Model;
+
+/// Operation counts of one generated function.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct OpCount {
+    /// Additions and subtractions.
+    pub additions: usize,
+    /// Multiplications.
+    pub multiplications: usize,
+    /// Divisions (inversions).
+    pub inversions: usize,
+    /// Square roots and other function calls.
+    pub function_calls: usize,
+}
+
+impl OpCount {
+    fn total(&self) -> usize {
+        self.additions + self.multiplications + self.inversions + self.function_calls
+    }
+    fn tokens(&self) -> TokenStream {
+        let (a, m, i, f) = (self.additions, self.multiplications, self.inversions, self.function_calls);
+        quote! {
+            crate::kinematics::OperationCount { additions: #a, multiplications: #m, inversions: #i, function_calls: #f }
+        }
+    }
+}
+
+/// A generated variant's summary, for the file header and the build log.
+#[derive(Debug, Clone)]
+pub struct VariantSummary {
+    /// Module name.
+    pub module: String,
+    /// Operations of the fused evaluation (both stages plus square roots).
+    pub ops: OpCount,
+    /// Outputs that are exactly zero.
+    pub zero_outputs: usize,
+    /// Total outputs.
+    pub outputs: usize,
+}
+
+struct Stage {
+    statements: Vec<TokenStream>,
+    outputs: Vec<TokenStream>,
+    ops: OpCount,
+}
+
+fn lit(v: f64) -> TokenStream {
+    let l = Literal::f64_suffixed(v);
+    if v < 0.0 {
+        let l = Literal::f64_suffixed(-v);
+        quote!((-#l))
+    } else {
+        quote!(#l)
+    }
+}
+
+/// Optimises `exprs` over `params` and turns the instruction stream into statements.
+/// `inputs` gives the Rust expression of each parameter; `tag` prefixes the temporaries.
+fn stage(file: &str, exprs: &[Atom], params: &[Atom], inputs: &[TokenStream], tag: &str) -> Result<Stage, CodegenError> {
+    let fail = |m: String| CodegenError::Derivation {
+        file: file.to_string(),
+        message: m,
+    };
+    if exprs.is_empty() {
+        return Ok(Stage {
+            statements: vec![],
+            outputs: vec![],
+            ops: OpCount::default(),
+        });
+    }
+    let evaluator = Atom::evaluator_multiple(exprs, params)
+        .cores(1)
+        .horner_iterations(10)
+        .build()
+        .map_err(|e| fail(format!("{e:?}")))?;
+    let c = evaluator.count_operations();
+    let ops = OpCount {
+        additions: c.additions,
+        multiplications: c.multiplications,
+        inversions: c.inversions,
+        function_calls: c.function_calls,
+    };
+    let evaluator = evaluator.map_coeff(&|x| x.re.to_f64());
+    let ExportedInstructions {
+        output_count,
+        instructions,
+        constants,
+        sub_evaluators,
+        ..
+    } = evaluator.export_instructions();
+    if !sub_evaluators.is_empty() {
+        return Err(fail("unexpected sub-evaluators in the instruction stream".into()));
+    }
+    let temp = |i: usize| format_ident!("{}t{}", tag, i);
+    let out = |i: usize| format_ident!("{}o{}", tag, i);
+    let slot = |s: &Slot| -> TokenStream {
+        match s {
+            Slot::Param(i) => inputs[*i].clone(),
+            Slot::Const(i) => lit(constants[*i]),
+            Slot::Temp(i) => {
+                let t = temp(*i);
+                quote!(#t)
+            }
+            Slot::Out(i) => {
+                let o = out(*i);
+                quote!(#o)
+            }
+        }
+    };
+    let target = |s: &Slot| -> Result<Ident, CodegenError> {
+        match s {
+            Slot::Temp(i) => Ok(temp(*i)),
+            Slot::Out(i) => Ok(out(*i)),
+            other => Err(fail(format!("instruction writes to {other:?}"))),
+        }
+    };
+    let mut assigned = vec![false; output_count];
+    let mut statements = Vec::new();
+    for ins in &instructions {
+        let (dst, value) = match ins {
+            Instruction::Add(o, args, _) => (o, join(args.iter().map(slot), quote!(+))),
+            Instruction::Mul(o, args, _) => (o, join(args.iter().map(slot), quote!(*))),
+            Instruction::Pow(o, b, e, _) => {
+                let b = slot(b);
+                let v = match *e {
+                    -1 => quote!(1.0 / #b),
+                    2 => quote!(#b * #b),
+                    -2 => quote!(1.0 / (#b * #b)),
+                    e => {
+                        let e = e as i32;
+                        quote!(#b.powi(#e))
+                    }
+                };
+                (o, v)
+            }
+            Instruction::Assign(o, v) => (o, slot(v)),
+            other => return Err(fail(format!("unsupported instruction {other}"))),
+        };
+        if let Slot::Out(i) = dst {
+            assigned[*i] = true;
+        }
+        let dst = target(dst)?;
+        statements.push(quote!(let #dst: f64 = #value;));
+    }
+    let outputs = (0..output_count)
+        .map(|i| {
+            if assigned[i] {
+                let o = out(i);
+                quote!(#o)
+            } else {
+                quote!(0.0_f64)
+            }
+        })
+        .collect();
+    Ok(Stage {
+        statements,
+        outputs,
+        ops,
+    })
+}
+
+/// `a op b op c ...`.
+fn join(mut terms: impl Iterator<Item = TokenStream>, op: TokenStream) -> TokenStream {
+    let mut out = terms.next().unwrap_or_else(|| quote!(0.0_f64));
+    for t in terms {
+        out = quote!(#out #op #t);
+    }
+    out
+}
+
+fn input_tokens(model: &Model, inputs: &[Input]) -> Vec<TokenStream> {
+    inputs
+        .iter()
+        .map(|i| match i {
+            Input::Sin(k) => {
+                let id = format_ident!("sin_{}", model.coordinates[*k].name);
+                quote!(#id)
+            }
+            Input::Cos(k) => {
+                let id = format_ident!("cos_{}", model.coordinates[*k].name);
+                quote!(#id)
+            }
+            Input::Parameter(k) => {
+                let id = format_ident!("par_{}", model.parameters[*k].name);
+                quote!(#id)
+            }
+            Input::Derived(k) => {
+                let id = format_ident!("derived_{}", k);
+                quote!(#id)
+            }
+            Input::Length(k) => {
+                let id = format_ident!("len_{}", model.links[*k].name);
+                quote!(#id)
+            }
+        })
+        .collect()
+}
+
+/// The body of one variant's fused evaluation.
+fn variant_body(model: &Model, der: &Derivation) -> Result<(TokenStream, OpCount), CodegenError> {
+    let n = model.coordinates.len();
+    let layout = Layout {
+        n,
+        links: model.links.len(),
+        points: model.points.len(),
+    };
+    let s1 = stage(
+        &model.file,
+        &der.length_squared,
+        &der.stage1_atoms,
+        &input_tokens(model, &der.stage1_inputs),
+        "a",
+    )?;
+    let s2 = stage(&model.file, &der.outputs, &der.stage2_atoms, &input_tokens(model, &der.stage2_inputs), "")?;
+    let ops = OpCount {
+        additions: s1.ops.additions + s2.ops.additions,
+        multiplications: s1.ops.multiplications + s2.ops.multiplications,
+        inversions: s1.ops.inversions + s2.ops.inversions,
+        function_calls: s1.ops.function_calls + s2.ops.function_calls + model.links.len(),
+    };
+
+    let trig = model.coordinates.iter().enumerate().map(|(k, c)| {
+        let (s, co) = (format_ident!("sin_{}", c.name), format_ident!("cos_{}", c.name));
+        quote!(let (#s, #co) = q[#k].sin_cos();)
+    });
+    let lengths = model.links.iter().enumerate().map(|(j, l)| {
+        let id = format_ident!("len_{}", l.name);
+        let sq = &s1.outputs[j];
+        let name = &l.name;
+        quote! {
+            let #id = (#sq).sqrt();
+            if !(#id > crate::kinematics::MIN_LINK_LENGTH) {
+                return Err(crate::kinematics::KinematicsError::DegenerateLink { link: #name, length: #id });
+            }
+            out.link_lengths[#j] = #id;
+        }
+    });
+    let s1_statements = &s1.statements;
+    let s2_statements = &s2.statements;
+    let mut stores = Vec::new();
+    for i in 0..n {
+        for j in i..n {
+            let v = &s2.outputs[layout.mass() + layout.tri_index(i, j)];
+            stores.push(quote!(out.mass_matrix[(#i, #j)] = #v;));
+            if i != j {
+                stores.push(quote!(out.mass_matrix[(#j, #i)] = #v;));
+            }
+            for k in 0..n {
+                let v = &s2.outputs[layout.dmass(k) + layout.tri_index(i, j)];
+                stores.push(quote!(out.dmass_dq[#k][(#i, #j)] = #v;));
+                if i != j {
+                    stores.push(quote!(out.dmass_dq[#k][(#j, #i)] = #v;));
+                }
+            }
+        }
+        let v = &s2.outputs[layout.gravity() + i];
+        stores.push(quote!(out.gravity[#i] = #v;));
+    }
+    for j in 0..layout.links {
+        for k in 0..n {
+            let v = &s2.outputs[layout.length_gradients() + j * n + k];
+            stores.push(quote!(out.link_length_gradients[(#j, #k)] = #v;));
+        }
+    }
+    for p in 0..layout.points {
+        let base = layout.point(p);
+        for r in 0..3 {
+            let v = &s2.outputs[base + r];
+            stores.push(quote!(out.point_positions[#p][#r] = #v;));
+            for k in 0..n {
+                let v = &s2.outputs[base + 3 + r * n + k];
+                stores.push(quote!(out.point_jacobians[#p][(#r, #k)] = #v;));
+            }
+        }
+    }
+    let body = quote! {
+        if !q.iter().all(|v| v.is_finite()) {
+            return Err(crate::kinematics::KinematicsError::NonFiniteCoordinate);
+        }
+        #(#trig)*
+        #(#s1_statements)*
+        #(#lengths)*
+        #(#s2_statements)*
+        #(#stores)*
+        Ok(())
+    };
+    Ok((body, ops))
+}
+
+fn str_list<'a>(items: impl Iterator<Item = &'a str>) -> TokenStream {
+    let items: Vec<&str> = items.collect();
+    quote!(&[#(#items),*])
+}
+
+fn camel(name: &str) -> Ident {
+    let mut s = String::new();
+    for part in name.split('_') {
+        let mut cs = part.chars();
+        if let Some(c) = cs.next() {
+            s.extend(c.to_uppercase());
+            s.extend(cs);
+        }
+    }
+    Ident::new(&s, Span::call_site())
+}
+
+/// Generates the Rust module of one spec: one folded module per configuration and
+/// one parametric module. Returns the formatted source and a summary per variant.
+pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenError> {
+    let n = model.coordinates.len();
+    let (nl, np, npar) = (model.links.len(), model.points.len(), model.parameters.len());
+    let mut items = Vec::new();
+    let mut summaries = Vec::new();
+    let dims = quote!(#n, #nl, #np);
+
+    for cfg in &model.configurations {
+        let der = derive(model, Mode::Folded(cfg))?;
+        let (body, ops) = variant_body(model, &der)?;
+        let module = format_ident!("{}", cfg.name);
+        let ty = camel(&cfg.name);
+        let ops_tokens = ops.tokens();
+        let doc = format!(
+            "Configuration `{}` ({}): parameter values folded in. Fused evaluation: {} operations \
+             ({} additions, {} multiplications, {} inversions, {} square roots and calls).",
+            cfg.name,
+            cfg.description,
+            ops.total(),
+            ops.additions,
+            ops.multiplications,
+            ops.inversions,
+            ops.function_calls
+        );
+        items.push(quote! {
+            #[doc = #doc]
+            pub mod #module {
+                use super::*;
+                /// Operation count of [`evaluate`].
+                pub const OPERATIONS: crate::kinematics::OperationCount = #ops_tokens;
+                /// The folded evaluator as a [`KinematicModel`](crate::kinematics::KinematicModel).
+                #[derive(Debug, Clone, Copy, Default)]
+                pub struct #ty;
+                impl crate::kinematics::KinematicModel<#dims> for #ty {
+                    fn evaluate(&self, q: &nalgebra::SVector<f64, #n>, out: &mut Output) -> Result<(), crate::kinematics::KinematicsError> {
+                        evaluate(q, out)
+                    }
+                }
+                /// B, ∂B/∂q, gravity, link lengths and gradients, point positions and
+                /// Jacobians at `q` [rad], written into `out`. Does not allocate.
+                pub fn evaluate(q: &nalgebra::SVector<f64, #n>, out: &mut Output) -> Result<(), crate::kinematics::KinematicsError> {
+                    #body
+                }
+            }
+        });
+        summaries.push(VariantSummary {
+            module: cfg.name.clone(),
+            ops,
+            zero_outputs: der.zero_outputs,
+            outputs: der.outputs.len(),
+        });
+    }
+
+    // Parametric variant.
+    let der = derive(model, Mode::Parametric)?;
+    let (body, ops) = variant_body(model, &der)?;
+    let par_names: Vec<Ident> = model.parameters.iter().map(|p| format_ident!("par_{}", p.name)).collect();
+    let par_idx = 0..npar;
+    let derived = der.derived.iter().enumerate().map(|(k, d)| {
+        let id = format_ident!("derived_{}", k);
+        let src = d.expr.to_rust(&|n| format!("par_{n}"));
+        let e: syn::Expr = syn::parse_str(&src).expect("printed expression parses");
+        quote!(let #id: f64 = #e;)
+    });
+    let ops_tokens = ops.tokens();
+    let doc = format!(
+        "Every parameter an input at run time (the thesis DLL's 39-input form). Fused evaluation: {} operations \
+         ({} additions, {} multiplications, {} inversions, {} square roots and calls), plus {} derived quantities.",
+        ops.total(),
+        ops.additions,
+        ops.multiplications,
+        ops.inversions,
+        ops.function_calls,
+        der.derived.len()
+    );
+    items.push(quote! {
+        #[doc = #doc]
+        pub mod parametric {
+            use super::*;
+            /// Operation count of [`evaluate`] (derived quantities excluded).
+            pub const OPERATIONS: crate::kinematics::OperationCount = #ops_tokens;
+            /// The parametric evaluator with its parameter values, by [`PARAMETERS`] index.
+            #[derive(Debug, Clone, Copy)]
+            pub struct Parametric {
+                /// Parameter values [SI], in [`PARAMETERS`] order.
+                pub values: [f64; #npar],
+            }
+            impl crate::kinematics::KinematicModel<#dims> for Parametric {
+                fn evaluate(&self, q: &nalgebra::SVector<f64, #n>, out: &mut Output) -> Result<(), crate::kinematics::KinematicsError> {
+                    evaluate(q, &self.values, out)
+                }
+            }
+            /// As the folded `evaluate`, with parameter values from `params` [SI], in [`PARAMETERS`] order.
+            pub fn evaluate(q: &nalgebra::SVector<f64, #n>, params: &[f64; #npar], out: &mut Output) -> Result<(), crate::kinematics::KinematicsError> {
+                #(let #par_names: f64 = params[#par_idx];)*
+                #(#derived)*
+                #body
+            }
+        }
+    });
+    summaries.push(VariantSummary {
+        module: "parametric".into(),
+        ops,
+        zero_outputs: der.zero_outputs,
+        outputs: der.outputs.len(),
+    });
+
+    // Metadata.
+    let coords = str_list(model.coordinates.iter().map(|c| c.name.as_str()));
+    let links = str_list(model.links.iter().map(|l| l.name.as_str()));
+    let points = str_list(model.points.iter().map(|p| p.name.as_str()));
+    let params = model.parameters.iter().map(|p| {
+        let (name, unit, desc) = (&p.name, &p.unit, &p.description);
+        quote!(crate::kinematics::ParameterInfo { name: #name, unit: #unit, description: #desc })
+    });
+    let configs = model.configurations.iter().map(|c| {
+        let (name, desc) = (&c.name, &c.description);
+        let values = c.values.iter().map(|v| lit(*v));
+        let ranges = c.ranges.iter().map(|[a, b]| {
+            let (a, b) = (lit(*a), lit(*b));
+            quote!([#a, #b])
+        });
+        let strokes = model.links.iter().map(|l| match &l.stroke {
+            Some([lo, hi]) => {
+                let (a, b) = (lit(c.eval(model, lo)), lit(c.eval(model, hi)));
+                quote!(Some([#a, #b]))
+            }
+            None => quote!(None),
+        });
+        quote! {
+            crate::kinematics::ConfigurationInfo {
+                name: #name, description: #desc,
+                values: &[#(#values),*],
+                ranges: &[#(#ranges),*],
+                strokes: &[#(#strokes),*],
+            }
+        }
+    });
+    let (name, file, hash, description) = (&model.name, &model.file, &model.hash, &model.description);
+    let arms = model.configurations.iter().map(|c| {
+        let (name, module) = (&c.name, format_ident!("{}", c.name));
+        quote!(#name => Some(#module::evaluate),)
+    });
+    let tokens = quote! {
+        /// Signature of a folded evaluation.
+        pub type FoldedFn = fn(&nalgebra::SVector<f64, #n>, &mut Output) -> Result<(), crate::kinematics::KinematicsError>;
+        /// The folded evaluation of a configuration, by name.
+        pub fn folded(configuration: &str) -> Option<FoldedFn> {
+            match configuration {
+                #(#arms)*
+                _ => None,
+            }
+        }
+        /// Number of generalized coordinates.
+        pub const NQ: usize = #n;
+        /// Number of links.
+        pub const NL: usize = #nl;
+        /// Number of named points.
+        pub const NP: usize = #np;
+        /// Number of parameters.
+        pub const NPARAM: usize = #npar;
+        /// The fused kinematics output of this spec.
+        pub type Output = crate::kinematics::Kinematics<#dims>;
+        /// Parameters, in the order of the parametric variant's inputs.
+        pub const PARAMETERS: &[crate::kinematics::ParameterInfo] = &[#(#params),*];
+        /// What the spec declares.
+        pub const SPEC: crate::kinematics::SpecInfo = crate::kinematics::SpecInfo {
+            name: #name,
+            file: #file,
+            sha256: #hash,
+            description: #description,
+            coordinates: #coords,
+            links: #links,
+            points: #points,
+            parameters: PARAMETERS,
+            configurations: &[#(#configs),*],
+        };
+        #(#items)*
+    };
+    let text = tokens.to_string();
+    let file_ast: syn::File = syn::parse_str(&text).map_err(|e| {
+        let dump = std::env::temp_dir().join(format!("knuckle-codegen-{}.rs.txt", model.name));
+        let _ = std::fs::write(&dump, &text);
+        CodegenError::Emission {
+            file: model.file.clone(),
+            message: format!("{e} (unformatted output left in {})", dump.display()),
+        }
+    })?;
+    let body = prettyplease::unparse(&file_ast);
+
+    let mut header = String::new();
+    header.push_str(&format!(
+        "// @generated by knuckle-codegen {} from `{}` (sha256 {}).\n// Do not edit: change the spec and rebuild.\n//\n",
+        env!("CARGO_PKG_VERSION"),
+        model.file,
+        model.hash
+    ));
+    header.push_str("// Operation counts of the fused evaluation (additions, multiplications, inversions, calls; total):\n");
+    for s in &summaries {
+        header.push_str(&format!(
+            "//   {:<12} {:>5} {:>5} {:>4} {:>3}; {:>5} total; {} of {} outputs exactly zero\n",
+            s.module,
+            s.ops.additions,
+            s.ops.multiplications,
+            s.ops.inversions,
+            s.ops.function_calls,
+            s.ops.total(),
+            s.zero_outputs,
+            s.outputs
+        ));
+    }
+    header.push('\n');
+    header.push_str(&body);
+    Ok((header, summaries))
+}

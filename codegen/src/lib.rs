@@ -1,0 +1,94 @@
+//! knuckle-codegen: the build-time compiler of knuckle's kinematics specs.
+//!
+//! A spec (TOML, see the README) goes through named phases, like a compiler:
+//! 1. **parse** ([`spec`]): TOML to a human-shaped spec with source spans;
+//! 2. **resolve and validate** ([`resolve`]): names to indices, expressions parsed,
+//!    frames ordered, masses, inertias and configurations checked in every configuration;
+//! 3. **derive** ([`derive`]): positions, Jacobians, B(q), ∂B/∂q, gravity, link lengths,
+//!    symbolically with Symbolica;
+//! 4. **emit** ([`emit`]): Symbolica's optimised instruction stream to Rust via
+//!    `quote`, checked with `syn`, formatted with `prettyplease`.
+//!
+//! Symbolica without a licence allows one thread per user: call [`generate`] from one
+//! thread only.
+
+#![warn(missing_docs)]
+
+pub mod derive;
+pub mod emit;
+pub mod error;
+pub mod expr;
+pub mod model;
+pub mod resolve;
+pub mod spec;
+
+use std::path::Path;
+
+use sha2::{Digest, Sha256};
+
+pub use emit::{OpCount, VariantSummary};
+pub use error::{CodegenError, ErrorKind, SpecError};
+pub use model::Model;
+
+/// Phases 1 and 2: parses and validates spec text. `file` names it in errors and
+/// its stem names the generated module.
+pub fn compile(file: &str, src: &str) -> Result<Model, SpecError> {
+    let name = Path::new(file)
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("spec")
+        .to_string();
+    let valid_ident = name.chars().next().is_some_and(|c| c.is_ascii_lowercase())
+        && name.chars().all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_');
+    if !valid_ident {
+        return Err(SpecError {
+            file: file.into(),
+            line: 0,
+            entity: "spec".into(),
+            kind: ErrorKind::Invalid(format!(
+                "file stem `{name}` must be a lower-case Rust identifier (it names the generated module)"
+            )),
+        });
+    }
+    let hash = Sha256::digest(src.as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect::<String>();
+    let parsed = spec::parse(file, src)?;
+    let model = resolve::resolve(file, &name, src, hash, &parsed)?;
+    for cfg in &model.configurations {
+        if syn::parse_str::<syn::Ident>(&cfg.name).is_err() || cfg.name == "parametric" {
+            return Err(SpecError {
+                file: file.into(),
+                line: 0,
+                entity: format!("configuration \"{}\"", cfg.name),
+                kind: ErrorKind::Invalid("configuration names must be Rust identifiers other than `parametric`".into()),
+            });
+        }
+    }
+    Ok(model)
+}
+
+/// All phases: spec text to formatted Rust source, with a summary per variant.
+pub fn generate(file: &str, src: &str) -> Result<(String, Vec<VariantSummary>), CodegenError> {
+    let model = compile(file, src)?;
+    emit::generate(&model)
+}
+
+/// Compiles the spec at `path` (named `display` in errors and headers) into
+/// `out_dir/<stem>.rs`, written to a temporary file and renamed, so no partial
+/// output is ever left behind.
+pub fn generate_file(path: &Path, display: &str, out_dir: &Path) -> Result<(String, Vec<VariantSummary>), CodegenError> {
+    let io = |p: &Path, e: std::io::Error| CodegenError::Io {
+        path: p.display().to_string(),
+        message: e.to_string(),
+    };
+    let src = std::fs::read_to_string(path).map_err(|e| io(path, e))?;
+    let model = compile(display, &src)?;
+    let (code, summaries) = emit::generate(&model)?;
+    let target = out_dir.join(format!("{}.rs", model.name));
+    let tmp = out_dir.join(format!(".{}.rs.tmp", model.name));
+    std::fs::write(&tmp, &code).map_err(|e| io(&tmp, e))?;
+    std::fs::rename(&tmp, &target).map_err(|e| io(&target, e))?;
+    Ok((model.name, summaries))
+}

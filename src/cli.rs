@@ -1,0 +1,280 @@
+//! The command-line front end: argument types, parsing of poses and parameter
+//! overrides, and the text and JSON reports. Degrees appear only here, labelled.
+
+use nalgebra::{SMatrix, SVector};
+use serde_json::json;
+
+use crate::kinematics::{Kinematics, KinematicsError, SpecInfo};
+
+/// Arguments of `knuckle kinematics`.
+#[derive(clap::Args, Debug, Clone)]
+#[command(group(clap::ArgGroup::new("pose").required(true).args(["q_deg", "q"])))]
+pub struct KinematicsArgs {
+    /// Spec, by file stem in kinematics-spec/.
+    #[arg(long, default_value = "knuckle_boom")]
+    pub spec: String,
+    /// Configuration of the spec (knuckle_boom: long or short).
+    #[arg(long, default_value = "long")]
+    pub config: String,
+    /// Pose in degrees, comma-separated, for example 0,45,-57.
+    #[arg(long, value_name = "DEG,DEG,...", allow_hyphen_values = true)]
+    pub q_deg: Option<String>,
+    /// Pose in radians, comma-separated.
+    #[arg(long, value_name = "RAD,RAD,...", allow_hyphen_values = true)]
+    pub q: Option<String>,
+    /// Override a parameter (SI units), for example --set L1=3.0; repeatable.
+    /// Routes the evaluation through the parametric module.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// Print JSON (SI units, radians, matrices as arrays of rows) instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Errors of the command line.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// No such spec.
+    #[error("unknown spec `{name}`; known specs: {known}")]
+    UnknownSpec {
+        /// Given name.
+        name: String,
+        /// Known names.
+        known: String,
+    },
+    /// No such configuration.
+    #[error("spec `{spec}` has no configuration `{name}`; known: {known}")]
+    UnknownConfiguration {
+        /// Spec.
+        spec: String,
+        /// Given name.
+        name: String,
+        /// Known names.
+        known: String,
+    },
+    /// An override names an unknown parameter.
+    #[error("unknown parameter `{name}` in --set{}", did_you_mean(.suggestions))]
+    UnknownParameter {
+        /// Given name.
+        name: String,
+        /// Closest known names.
+        suggestions: Vec<String>,
+    },
+    /// A malformed argument.
+    #[error("{0}")]
+    BadArgument(String),
+    /// The pose cannot be evaluated.
+    #[error("cannot evaluate the pose: {0}")]
+    Kinematics(#[from] KinematicsError),
+    /// The overrides make B indefinite.
+    #[error("the mass matrix is not positive definite at this pose with these parameters (check masses and inertias in --set)")]
+    NotPositiveDefinite,
+}
+
+fn did_you_mean(s: &[String]) -> String {
+    if s.is_empty() {
+        String::new()
+    } else {
+        format!("; did you mean {}?", s.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", "))
+    }
+}
+
+/// Levenshtein distance, case-insensitive.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let (a, b): (Vec<char>, Vec<char>) = (a.to_lowercase().chars().collect(), b.to_lowercase().chars().collect());
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.iter().enumerate() {
+        let mut cur = vec![i + 1];
+        for (j, cb) in b.iter().enumerate() {
+            cur.push((prev[j] + usize::from(ca != cb)).min(prev[j + 1] + 1).min(cur[j] + 1));
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+/// Up to three known names closest to `name`, best first.
+pub fn closest<'a>(name: &str, known: impl IntoIterator<Item = &'a str>) -> Vec<String> {
+    let mut scored: Vec<(usize, &str)> = known.into_iter().map(|k| (edit_distance(name, k), k)).collect();
+    scored.sort();
+    let limit = (name.chars().count() / 2).max(2);
+    scored.into_iter().filter(|(d, _)| *d <= limit).take(3).map(|(_, k)| k.to_string()).collect()
+}
+
+fn parse_list(text: &str, what: &str, n: usize) -> Result<Vec<f64>, CliError> {
+    let values: Result<Vec<f64>, _> = text.split(',').map(|v| v.trim().parse::<f64>()).collect();
+    let values = values.map_err(|_| CliError::BadArgument(format!("{what}: `{text}` is not a comma-separated list of numbers")))?;
+    if values.len() != n {
+        return Err(CliError::BadArgument(format!("{what}: expected {n} values, got {}", values.len())));
+    }
+    if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+        return Err(CliError::BadArgument(format!("{what}: {v} is not finite")));
+    }
+    Ok(values)
+}
+
+/// Parameter values of `config` with the `--set` overrides applied.
+pub fn parameter_values(spec: &SpecInfo, config: &str, sets: &[String]) -> Result<Vec<f64>, CliError> {
+    let cfg = spec.configuration(config).ok_or_else(|| CliError::UnknownConfiguration {
+        spec: spec.name.into(),
+        name: config.into(),
+        known: spec.configurations.iter().map(|c| c.name).collect::<Vec<_>>().join(", "),
+    })?;
+    let mut values = cfg.values.to_vec();
+    for s in sets {
+        let (name, value) = s
+            .split_once('=')
+            .ok_or_else(|| CliError::BadArgument(format!("--set `{s}`: expected NAME=VALUE")))?;
+        let name = name.trim();
+        let i = spec.parameter_index(name).ok_or_else(|| CliError::UnknownParameter {
+            name: name.into(),
+            suggestions: closest(name, spec.parameters.iter().map(|p| p.name)),
+        })?;
+        let v: f64 = value
+            .trim()
+            .parse()
+            .ok()
+            .filter(|v: &f64| v.is_finite())
+            .ok_or_else(|| CliError::BadArgument(format!("--set {name}: `{value}` is not a finite number")))?;
+        values[i] = v;
+    }
+    Ok(values)
+}
+
+/// Signature of a folded evaluation.
+pub type Folded<const N: usize, const L: usize, const P: usize> =
+    fn(&SVector<f64, N>, &mut Kinematics<N, L, P>) -> Result<(), KinematicsError>;
+
+/// Signature of a parametric evaluation over a parameter slice.
+pub type ParametricFn<'a, const N: usize, const L: usize, const P: usize> =
+    &'a dyn Fn(&SVector<f64, N>, &[f64], &mut Kinematics<N, L, P>) -> Result<(), KinematicsError>;
+
+fn rows<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> Vec<Vec<f64>> {
+    (0..R).map(|i| (0..C).map(|j| m[(i, j)]).collect()).collect()
+}
+
+fn text_matrix<const R: usize, const C: usize>(out: &mut String, title: &str, m: &SMatrix<f64, R, C>) {
+    out.push_str(title);
+    out.push('\n');
+    for i in 0..R {
+        out.push_str("  ");
+        for j in 0..C {
+            out.push_str(&format!("{:>15.6e}", m[(i, j)]));
+        }
+        out.push('\n');
+    }
+}
+
+/// Evaluates and reports one pose of one spec.
+pub fn report<const N: usize, const L: usize, const P: usize>(
+    spec: &SpecInfo,
+    folded: fn(&str) -> Option<Folded<N, L, P>>,
+    parametric: ParametricFn<N, L, P>,
+    args: &KinematicsArgs,
+) -> Result<String, CliError> {
+    let values = parameter_values(spec, &args.config, &args.set)?;
+    let q: Vec<f64> = match (&args.q_deg, &args.q) {
+        (Some(d), _) => parse_list(d, "--q-deg", N)?.iter().map(|v| v.to_radians()).collect(),
+        (None, Some(r)) => parse_list(r, "--q", N)?,
+        (None, None) => return Err(CliError::BadArgument("give the pose with --q-deg or --q".into())),
+    };
+    let q = SVector::<f64, N>::from_column_slice(&q);
+    let mut k = Kinematics::<N, L, P>::default();
+    let variant = if args.set.is_empty() {
+        let f = folded(&args.config).expect("configuration checked above");
+        f(&q, &mut k)?;
+        "folded"
+    } else {
+        parametric(&q, &values, &mut k)?;
+        "parametric"
+    };
+    if k.mass_matrix.cholesky().is_none() {
+        return Err(CliError::NotPositiveDefinite);
+    }
+    let tip = spec.point_index("tip");
+    if args.json {
+        let mut v = json!({
+            "spec": spec.name,
+            "configuration": args.config,
+            "variant": variant,
+            "coordinates": spec.coordinates,
+            "q": q.as_slice(),
+            "mass_matrix": rows(&k.mass_matrix),
+            "dmass_dq": k.dmass_dq.iter().map(rows).collect::<Vec<_>>(),
+            "gravity": k.gravity.as_slice(),
+            "links": spec.links,
+            "link_lengths": k.link_lengths.as_slice(),
+            "link_length_gradients": rows(&k.link_length_gradients),
+        });
+        if let Some(t) = tip {
+            v["tip"] = json!(k.point_positions[t].as_slice());
+            v["tip_jacobian"] = json!(rows(&k.point_jacobians[t]));
+        }
+        return Ok(serde_json::to_string_pretty(&v).expect("JSON of numbers") + "\n");
+    }
+    let mut out = String::new();
+    out.push_str(&format!(
+        "knuckle kinematics: spec {}, configuration {}, {} variant{}\n",
+        spec.name,
+        args.config,
+        variant,
+        if args.set.is_empty() { String::new() } else { format!(" ({})", args.set.join(", ")) }
+    ));
+    out.push_str("pose:\n");
+    for (i, name) in spec.coordinates.iter().enumerate() {
+        out.push_str(&format!("  {name:<8} = {:>10.4} deg = {:>10.6} rad\n", q[i].to_degrees(), q[i]));
+    }
+    out.push('\n');
+    text_matrix(&mut out, "mass matrix B(q) [kg m^2 | kg m | kg, by entry]:", &k.mass_matrix);
+    for (i, name) in spec.coordinates.iter().enumerate() {
+        text_matrix(&mut out, &format!("dB/d{name} [per rad] (index [k={i}][i][j]):"), &k.dmass_dq[i]);
+    }
+    out.push_str("gravity force tau_g = -dV/dq [N m]:\n");
+    for (i, name) in spec.coordinates.iter().enumerate() {
+        out.push_str(&format!("  {name:<8} {:>15.6e}\n", k.gravity[i]));
+    }
+    out.push_str("link lengths [m] and gradients dl/dq [m/rad]:\n");
+    for (j, name) in spec.links.iter().enumerate() {
+        out.push_str(&format!("  {name:<16} {:>10.6}   [", k.link_lengths[j]));
+        for i in 0..N {
+            out.push_str(&format!("{:>13.6e}", k.link_length_gradients[(j, i)]));
+        }
+        out.push_str(" ]\n");
+    }
+    if let Some(t) = tip {
+        let p = &k.point_positions[t];
+        out.push_str(&format!("tip position [m]: x {:.6}  y {:.6}  z {:.6}\n", p.x, p.y, p.z));
+        text_matrix(&mut out, "tip Jacobian d(tip)/dq [m/rad]:", &k.point_jacobians[t]);
+    }
+    Ok(out)
+}
+
+macro_rules! report_spec {
+    ($m:ident, $args:expr) => {{
+        use crate::specs::$m as m;
+        report::<{ m::NQ }, { m::NL }, { m::NP }>(
+            &m::SPEC,
+            m::folded,
+            &|q, v, out| {
+                let v: &[f64; m::NPARAM] = v.try_into().expect("one value per parameter");
+                m::parametric::evaluate(q, v, out)
+            },
+            $args,
+        )
+    }};
+}
+
+/// Runs `knuckle kinematics` and returns its report.
+pub fn kinematics_command(args: &KinematicsArgs) -> Result<String, CliError> {
+    macro_rules! call {
+        ($m:ident) => {
+            report_spec!($m, args)
+        };
+    }
+    crate::specs::with_spec!(args.spec.as_str(), call).unwrap_or_else(|| {
+        Err(CliError::UnknownSpec {
+            name: args.spec.clone(),
+            known: crate::specs::NAMES.join(", "),
+        })
+    })
+}

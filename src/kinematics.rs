@@ -1,0 +1,201 @@
+//! Run-time side of the generated kinematics: the fused output type, the trait
+//! every generated variant implements, spec metadata and errors.
+//!
+//! The generated modules live in [`crate::specs`]; one per file in
+//! `kinematics-spec/`, each with a folded module per configuration and a
+//! `parametric` module.
+
+use nalgebra::{SMatrix, SVector, Vector3};
+
+/// Shortest pin-to-pin length [m] accepted before a link counts as degenerate.
+pub const MIN_LINK_LENGTH: f64 = 1e-9;
+
+/// Why a pose could not be evaluated.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum KinematicsError {
+    /// A coordinate is NaN or infinite.
+    #[error("a generalized coordinate is not finite")]
+    NonFiniteCoordinate,
+    /// The two pins of a link coincide, so its direction is undefined.
+    #[error("link `{link}` degenerates at this pose: pin-to-pin length {length} m")]
+    DegenerateLink {
+        /// The link.
+        link: &'static str,
+        /// Its length [m].
+        length: f64,
+    },
+}
+
+/// Number of operations of a generated function, as counted by Symbolica's
+/// optimised evaluator (plus one call per square root).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct OperationCount {
+    /// Additions and subtractions.
+    pub additions: usize,
+    /// Multiplications.
+    pub multiplications: usize,
+    /// Inversions (divisions).
+    pub inversions: usize,
+    /// Square roots and other calls.
+    pub function_calls: usize,
+}
+
+impl OperationCount {
+    /// All operations.
+    pub fn total(&self) -> usize {
+        self.additions + self.multiplications + self.inversions + self.function_calls
+    }
+}
+
+/// A declared parameter.
+#[derive(Debug, Clone, Copy)]
+pub struct ParameterInfo {
+    /// Name as in the thesis's appendix E.1.
+    pub name: &'static str,
+    /// SI unit.
+    pub unit: &'static str,
+    /// Description.
+    pub description: &'static str,
+}
+
+/// A named configuration of a spec.
+#[derive(Debug, Clone, Copy)]
+pub struct ConfigurationInfo {
+    /// Name.
+    pub name: &'static str,
+    /// Description.
+    pub description: &'static str,
+    /// Parameter values [SI], in the spec's parameter order.
+    pub values: &'static [f64],
+    /// Range `[min, max]` of each coordinate [rad].
+    pub ranges: &'static [[f64; 2]],
+    /// Stroke limits `[min, max]` of each link [m], if declared.
+    pub strokes: &'static [Option<[f64; 2]>],
+}
+
+impl ConfigurationInfo {
+    /// Value of a parameter by name.
+    pub fn value(&self, spec: &SpecInfo, name: &str) -> Option<f64> {
+        spec.parameter_index(name).map(|i| self.values[i])
+    }
+}
+
+/// What a spec declares, for lookups by name.
+#[derive(Debug, Clone, Copy)]
+pub struct SpecInfo {
+    /// Spec (module) name.
+    pub name: &'static str,
+    /// Spec file.
+    pub file: &'static str,
+    /// SHA-256 of the spec file the code was generated from.
+    pub sha256: &'static str,
+    /// Description.
+    pub description: &'static str,
+    /// Generalized coordinates, in order.
+    pub coordinates: &'static [&'static str],
+    /// Links, in order.
+    pub links: &'static [&'static str],
+    /// Named points, in order.
+    pub points: &'static [&'static str],
+    /// Parameters, in the parametric variant's input order.
+    pub parameters: &'static [ParameterInfo],
+    /// Configurations.
+    pub configurations: &'static [ConfigurationInfo],
+}
+
+impl SpecInfo {
+    /// Index of a parameter.
+    pub fn parameter_index(&self, name: &str) -> Option<usize> {
+        self.parameters.iter().position(|p| p.name == name)
+    }
+    /// Index of a named point.
+    pub fn point_index(&self, name: &str) -> Option<usize> {
+        self.points.iter().position(|p| *p == name)
+    }
+    /// Index of a link.
+    pub fn link_index(&self, name: &str) -> Option<usize> {
+        self.links.iter().position(|p| *p == name)
+    }
+    /// A configuration by name.
+    pub fn configuration(&self, name: &str) -> Option<&'static ConfigurationInfo> {
+        self.configurations.iter().find(|c| c.name == name)
+    }
+}
+
+/// Everything one fused evaluation yields at a pose q, for N coordinates, L links
+/// and P named points. SI units, radians.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Kinematics<const N: usize, const L: usize, const P: usize> {
+    /// Mass matrix B(q) [kg m², kg m, kg by entry], symmetric positive definite.
+    pub mass_matrix: SMatrix<f64, N, N>,
+    /// ∂B/∂qₖ, indexed `[k][(i, j)]`.
+    pub dmass_dq: [SMatrix<f64, N, N>; N],
+    /// Generalized gravity force τ_g = −∂V/∂q of the spec's own masses [N m].
+    pub gravity: SVector<f64, N>,
+    /// Pin-to-pin length of each link [m].
+    pub link_lengths: SVector<f64, L>,
+    /// ∂ℓⱼ/∂qₖ, row j per link [m/rad].
+    pub link_length_gradients: SMatrix<f64, L, N>,
+    /// World position of each named point [m].
+    pub point_positions: [Vector3<f64>; P],
+    /// ∂(point position)/∂q of each named point [m/rad].
+    pub point_jacobians: [SMatrix<f64, 3, N>; P],
+}
+
+impl<const N: usize, const L: usize, const P: usize> Default for Kinematics<N, L, P> {
+    fn default() -> Self {
+        Kinematics {
+            mass_matrix: SMatrix::zeros(),
+            dmass_dq: [SMatrix::zeros(); N],
+            gravity: SVector::zeros(),
+            link_lengths: SVector::zeros(),
+            link_length_gradients: SMatrix::zeros(),
+            point_positions: [Vector3::zeros(); P],
+            point_jacobians: [SMatrix::zeros(); P],
+        }
+    }
+}
+
+impl<const N: usize, const L: usize, const P: usize> Kinematics<N, L, P> {
+    /// B(q).
+    pub fn mass_matrix(&self) -> &SMatrix<f64, N, N> {
+        &self.mass_matrix
+    }
+    /// ∂B/∂qₖ.
+    pub fn dmass_dq(&self, k: usize) -> &SMatrix<f64, N, N> {
+        &self.dmass_dq[k]
+    }
+    /// τ_g.
+    pub fn gravity(&self) -> &SVector<f64, N> {
+        &self.gravity
+    }
+    /// Length of link `j` [m].
+    pub fn link_length(&self, j: usize) -> f64 {
+        self.link_lengths[j]
+    }
+    /// ∂ℓⱼ/∂q as a row.
+    pub fn link_length_gradient(&self, j: usize) -> SMatrix<f64, 1, N> {
+        self.link_length_gradients.row(j).into_owned()
+    }
+    /// Position of point `p` [m].
+    pub fn point_position(&self, p: usize) -> &Vector3<f64> {
+        &self.point_positions[p]
+    }
+    /// Jacobian of point `p` [m/rad].
+    pub fn point_jacobian(&self, p: usize) -> &SMatrix<f64, 3, N> {
+        &self.point_jacobians[p]
+    }
+}
+
+/// A generated kinematics variant (folded or parametric).
+pub trait KinematicModel<const N: usize, const L: usize, const P: usize> {
+    /// Evaluates everything at `q` [rad] into `out`, without allocating.
+    fn evaluate(&self, q: &SVector<f64, N>, out: &mut Kinematics<N, L, P>) -> Result<(), KinematicsError>;
+
+    /// Allocating convenience around [`KinematicModel::evaluate`].
+    fn kinematics(&self, q: &SVector<f64, N>) -> Result<Kinematics<N, L, P>, KinematicsError> {
+        let mut out = Kinematics::default();
+        self.evaluate(q, &mut out)?;
+        Ok(out)
+    }
+}
