@@ -28,12 +28,17 @@ fn main() {
                 report.push_str(&format!("{display}: derived and emitted in {ms:.0} ms\n"));
                 for s in &summaries {
                     report.push_str(&format!(
-                        "  {}: {} operations, {} of {} outputs exactly zero\n",
+                        "  {}: derive {:.2} s, optimise and emit {:.2} s; {} operations, {} of {} outputs exactly zero\n",
                         s.module,
+                        s.derive_seconds,
+                        s.optimize_seconds,
                         s.ops.additions + s.ops.multiplications + s.ops.inversions + s.ops.function_calls,
                         s.zero_outputs,
                         s.outputs
                     ));
+                }
+                for s in &summaries {
+                    report.push_str(&format!("  {} profile: {:?}\n", s.module, s.profile));
                 }
                 names.push(name.clone());
                 modules.push_str(&format!(

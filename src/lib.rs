@@ -15,6 +15,8 @@ pub mod kinematics;
     missing_docs,
     unused_variables,
     unused_parens,
+    unused_assignments,
+    unused_mut,
     non_snake_case,
     clippy::all,
     clippy::pedantic,

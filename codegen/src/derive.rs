@@ -71,6 +71,8 @@ pub struct Derivation {
     pub derived: Vec<DerivedQuantity>,
     /// Number of outputs that are exactly zero.
     pub zero_outputs: usize,
+    /// Cumulative wall time after each derivation step [s].
+    pub profile: Vec<(String, f64)>,
 }
 
 /// Offsets of each block in [`Derivation::outputs`].
@@ -485,6 +487,20 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
         link_d.push(d);
     }
 
+    let clock = std::time::Instant::now();
+    let mut profile: Vec<(String, f64)> = Vec::new();
+    let mut mark = |what: &str| profile.push((what.to_string(), clock.elapsed().as_secs_f64()));
+    mark("kinematics");
+    let reference = match poses.first() {
+        Some(root) => Reference {
+            rotation: root.rotation.clone(),
+            angular: root.angular.iter().map(|w| dv.reduce_v(&mat_t_vec(&root.rotation, w))).collect(),
+        },
+        None => Reference {
+            rotation: identity(),
+            angular: vec![std::array::from_fn(|_| zero()); n],
+        },
+    };
     let mut mass = vec![vec![zero(); n]; n];
     let mut potential = zero();
     let g = dv.quantity(&model.gravity);
@@ -496,7 +512,7 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
         let (m, com_local, inertia) = (dv.quantity(&b.mass), dv.vec(&b.com), dv.mat(&b.inertia));
         let com = dv.reduce_v(&add(&pose.origin, &mat_vec(&pose.rotation, &com_local)));
         let omega: Vec<V3> = pose.angular.iter().map(|w| dv.reduce_v(&mat_t_vec(&pose.rotation, w))).collect();
-        add_body(&dv, &mut mass, &m, &com, &omega, &inertia);
+        add_body(&dv, &reference, &mut mass, &m, &com, &omega, &inertia);
         potential = potential + &m * &com[2];
     }
     for (j, l) in model.links.iter().enumerate() {
@@ -527,13 +543,13 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
                 dv.reduce_v(&mat_t_vec(&rel, &in_hinge))
             })
             .collect();
-        add_body(&dv, &mut mass, &m, &com, &omega, &inertia);
+        add_body(&dv, &reference, &mut mass, &m, &com, &omega, &inertia);
         potential = potential + &m * &com[2];
     }
     for pm in &model.point_masses {
         let m = dv.quantity(&pm.mass);
         let com = point_world[pm.at].clone();
-        add_body(&dv, &mut mass, &m, &com, &[], &identity());
+        add_body(&dv, &reference, &mut mass, &m, &com, &[], &identity());
         potential = potential + &m * &com[2];
     }
     for di in &model.drive_inertias {
@@ -550,6 +566,7 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
         }
     }
 
+    mark("bodies");
     let layout = Layout {
         n,
         links: model.links.len(),
@@ -559,12 +576,24 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
     for i in 0..n {
         for j in i..n {
             let b = dv.reduce(&mass[i][j]);
+            mark(&format!("B[{i}][{j}]"));
             for k in 0..n {
-                outputs[layout.dmass(k) + layout.tri_index(i, j)] = dv.reduce(&dv.d(&b, k));
+                // Folded: the exact normal form. Parametric: expanding ∂B/∂q over every
+                // symbolic parameter costs tens of seconds for little gain, so the
+                // derivative of the reduced B is left to the evaluator's Horner and
+                // common-subexpression passes (exact zeros still vanish).
+                let db = dv.d(&b, k);
+                outputs[layout.dmass(k) + layout.tri_index(i, j)] = match mode {
+                    Mode::Folded(_) => dv.reduce(&db),
+                    Mode::Parametric => db,
+                };
             }
             outputs[layout.mass() + layout.tri_index(i, j)] = b;
         }
     }
+    mark("mass matrix");
+    let sizes: Vec<usize> = outputs.iter().take(layout.tri()).map(|o| o.nterms()).collect();
+    mark(&format!("B terms {sizes:?}"));
     let potential = dv.reduce(&(potential * &g));
     for k in 0..n {
         outputs[layout.gravity() + k] = dv.reduce(&-dv.d(&potential, k));
@@ -574,6 +603,7 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
             outputs[layout.length_gradients() + j * n + k] = dv.dlen[j][k].clone();
         }
     }
+    mark("gravity");
     for (p, pos) in point_world.iter().enumerate() {
         let base = layout.point(p);
         for r in 0..3 {
@@ -583,6 +613,7 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
             }
         }
     }
+    mark("points");
     let zero_outputs = outputs.iter().filter(|o| o.is_zero()).count();
 
     let mut stage1_inputs: Vec<Input> = (0..n).map(Input::Sin).chain((0..n).map(Input::Cos)).collect();
@@ -607,13 +638,29 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
         stage1_atoms,
         derived: dv.derived.into_iter().map(|(_, d, _)| d).collect(),
         zero_outputs,
+        profile,
     })
 }
 
+/// The frame whose axes the linear Jacobians of B are taken in.
+struct Reference {
+    rotation: M3,
+    /// Angular Jacobian columns in the frame's own axes.
+    angular: Vec<V3>,
+}
+
 /// Adds m J_vᵀ J_v + Ωᵀ I Ω of one body to the upper triangle of B.
-fn add_body(dv: &Deriver, mass: &mut [Vec<Atom>], m: &Atom, com: &V3, omega: &[V3], inertia: &M3) {
+///
+/// The linear Jacobian is taken in the axes of a reference frame Q (the first root
+/// frame): J' = Qᵀ J_v = ∂(Qᵀr)/∂q + Ω_Q × (Qᵀr), with Ω_Q the angular Jacobian of Q in
+/// its own axes. J'ᵀJ' = J_vᵀJ_v, and Qᵀr does not contain the angles Q turns by, so
+/// the products stay small (the slew angle never enters B's expansion).
+fn add_body(dv: &Deriver, reference: &Reference, mass: &mut [Vec<Atom>], m: &Atom, com: &V3, omega: &[V3], inertia: &M3) {
     let n = mass.len();
-    let jv: Vec<V3> = (0..n).map(|k| dv.reduce_v(&dv.dv(com, k))).collect();
+    let local = dv.reduce_v(&mat_t_vec(&reference.rotation, com));
+    let jv: Vec<V3> = (0..n)
+        .map(|k| dv.reduce_v(&add(&dv.dv(&local, k), &cross(&reference.angular[k], &local))))
+        .collect();
     for i in 0..n {
         for j in i..n {
             let mut e = m * dot(&jv[i], &jv[j]);

@@ -47,6 +47,12 @@ pub struct VariantSummary {
     pub zero_outputs: usize,
     /// Total outputs.
     pub outputs: usize,
+    /// Wall time of the symbolic derivation [s].
+    pub derive_seconds: f64,
+    /// Wall time of the evaluator optimisation and emission [s].
+    pub optimize_seconds: f64,
+    /// Cumulative time after each derivation step [s].
+    pub profile: Vec<(String, f64)>,
 }
 
 struct Stage {
@@ -97,6 +103,7 @@ fn stage(file: &str, exprs: &[Atom], params: &[Atom], inputs: &[TokenStream], ta
         instructions,
         constants,
         sub_evaluators,
+        temporary_count,
         ..
     } = evaluator.export_instructions();
     if !sub_evaluators.is_empty() {
@@ -151,7 +158,14 @@ fn stage(file: &str, exprs: &[Atom], params: &[Atom], inputs: &[TokenStream], ta
             assigned[*i] = true;
         }
         let dst = target(dst)?;
-        statements.push(quote!(let #dst: f64 = #value;));
+        statements.push(quote!(#dst = #value;));
+    }
+    // One `let` binds every temporary and output: a `let` per value would nest a
+    // debug-info scope per value, thousands deep, which LLVM's DWARF writer cannot take.
+    let names: Vec<Ident> = (0..temporary_count).map(temp).chain((0..output_count).map(out)).collect();
+    if !names.is_empty() {
+        let count = names.len();
+        statements.insert(0, quote!(let [#(mut #names),*]: [f64; #count] = [0.0; #count];));
     }
     let outputs = (0..output_count)
         .map(|i| {
@@ -325,8 +339,11 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
     let dims = quote!(#n, #nl, #np);
 
     for cfg in &model.configurations {
+        let t0 = std::time::Instant::now();
         let der = derive(model, Mode::Folded(cfg))?;
+        let t1 = std::time::Instant::now();
         let (body, ops) = variant_body(model, &der)?;
+        let (derive_seconds, optimize_seconds) = ((t1 - t0).as_secs_f64(), t1.elapsed().as_secs_f64());
         let module = format_ident!("{}", cfg.name);
         let ty = camel(&cfg.name);
         let ops_tokens = ops.tokens();
@@ -367,12 +384,18 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
             ops,
             zero_outputs: der.zero_outputs,
             outputs: der.outputs.len(),
+            derive_seconds,
+            optimize_seconds,
+            profile: der.profile.clone(),
         });
     }
 
     // Parametric variant.
+    let t0 = std::time::Instant::now();
     let der = derive(model, Mode::Parametric)?;
+    let t1 = std::time::Instant::now();
     let (body, ops) = variant_body(model, &der)?;
+    let (derive_seconds, optimize_seconds) = ((t1 - t0).as_secs_f64(), t1.elapsed().as_secs_f64());
     let par_names: Vec<Ident> = model.parameters.iter().map(|p| format_ident!("par_{}", p.name)).collect();
     let par_idx = 0..npar;
     let derived = der.derived.iter().enumerate().map(|(k, d)| {
@@ -422,6 +445,9 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
         ops,
         zero_outputs: der.zero_outputs,
         outputs: der.outputs.len(),
+        derive_seconds,
+        optimize_seconds,
+        profile: der.profile.clone(),
     });
 
     // Metadata.
