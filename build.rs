@@ -51,10 +51,7 @@ fn main() {
             }
         }
     }
-    let arms: String = names
-        .iter()
-        .map(|n| format!("            \"{n}\" => Some($callback!({n})),\n"))
-        .collect();
+    let arms: String = names.iter().map(|n| format!("            \"{n}\" => Some($callback!({n})),\n")).collect();
     modules.push_str(&format!(
         "/// Names of the generated specs.\npub const NAMES: &[&str] = &{names:?};\n\
          /// Expands `$callback!(module)` for the spec named `$name`, or gives `None`.\n\

@@ -1,1 +1,80 @@
-fn main(){}
+//! Per-pose cost of the generated kinematics against a numeric baseline.
+//!
+//! Every case evaluates the same set (B, ∂B/∂q, gravity, link lengths and gradients,
+//! named points and their Jacobians) at poses drawn from a fixed pool inside the
+//! configuration's joint ranges, so neither branch prediction nor constant folding
+//! sees one repeated pose.
+
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use nalgebra::SVector;
+
+use knuckle::kinematics::KinematicModel;
+use knuckle::specs::{knuckle_boom, stiff_boom};
+
+const POOL: usize = 256;
+
+fn poses<const N: usize>(ranges: &[[f64; 2]]) -> Vec<SVector<f64, N>> {
+    let mut rng = common::Rng(42);
+    (0..POOL).map(|_| SVector::from_fn(|i, _| rng.uniform(ranges[i][0], ranges[i][1]))).collect()
+}
+
+fn fused(c: &mut Criterion) {
+    let mut group = c.benchmark_group("fused_evaluation");
+    for (cfg, f) in
+        [("long", knuckle_boom::long::evaluate as knuckle_boom::FoldedFn), ("short", knuckle_boom::short::evaluate)]
+    {
+        let info = knuckle_boom::SPEC.configuration(cfg).unwrap();
+        let pool = poses::<3>(info.ranges);
+        let mut out = knuckle_boom::Output::default();
+        let mut i = 0;
+        group.bench_function(format!("folded_{cfg}"), |b| {
+            b.iter(|| {
+                i = (i + 1) % POOL;
+                f(black_box(&pool[i]), &mut out).unwrap();
+                black_box(&out);
+            })
+        });
+    }
+
+    let info = knuckle_boom::SPEC.configuration("long").unwrap();
+    let pool = poses::<3>(info.ranges);
+    let parametric = knuckle_boom::parametric::Parametric { values: info.values.try_into().unwrap() };
+    let mut out = knuckle_boom::Output::default();
+    let mut i = 0;
+    group.bench_function("parametric_long", |b| {
+        b.iter(|| {
+            i = (i + 1) % POOL;
+            black_box(&parametric).evaluate(black_box(&pool[i]), &mut out).unwrap();
+            black_box(&out);
+        })
+    });
+
+    let crane = common::Params::configuration("long").crane();
+    let arrays: Vec<[f64; 3]> = pool.iter().map(|q| (*q).into()).collect();
+    let mut i = 0;
+    group.bench_function("numeric_baseline_long", |b| {
+        b.iter(|| {
+            i = (i + 1) % POOL;
+            black_box(common::baseline(black_box(&crane), black_box(&arrays[i])))
+        })
+    });
+
+    let lab = stiff_boom::SPEC.configuration("lab").unwrap();
+    let pool = poses::<2>(lab.ranges);
+    let mut out = stiff_boom::Output::default();
+    let mut i = 0;
+    group.bench_function("folded_stiff_boom_lab", |b| {
+        b.iter(|| {
+            i = (i + 1) % POOL;
+            stiff_boom::lab::evaluate(black_box(&pool[i]), &mut out).unwrap();
+            black_box(&out);
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, fused);
+criterion_main!(benches);

@@ -103,7 +103,8 @@ pub fn closest<'a>(name: &str, known: impl IntoIterator<Item = &'a str>) -> Vec<
 
 fn parse_list(text: &str, what: &str, n: usize) -> Result<Vec<f64>, CliError> {
     let values: Result<Vec<f64>, _> = text.split(',').map(|v| v.trim().parse::<f64>()).collect();
-    let values = values.map_err(|_| CliError::BadArgument(format!("{what}: `{text}` is not a comma-separated list of numbers")))?;
+    let values = values
+        .map_err(|_| CliError::BadArgument(format!("{what}: `{text}` is not a comma-separated list of numbers")))?;
     if values.len() != n {
         return Err(CliError::BadArgument(format!("{what}: expected {n} values, got {}", values.len())));
     }
@@ -122,9 +123,8 @@ pub fn parameter_values(spec: &SpecInfo, config: &str, sets: &[String]) -> Resul
     })?;
     let mut values = cfg.values.to_vec();
     for s in sets {
-        let (name, value) = s
-            .split_once('=')
-            .ok_or_else(|| CliError::BadArgument(format!("--set `{s}`: expected NAME=VALUE")))?;
+        let (name, value) =
+            s.split_once('=').ok_or_else(|| CliError::BadArgument(format!("--set `{s}`: expected NAME=VALUE")))?;
         let name = name.trim();
         let i = spec.parameter_index(name).ok_or_else(|| CliError::UnknownParameter {
             name: name.into(),
@@ -225,9 +225,9 @@ pub fn report<const N: usize, const L: usize, const P: usize>(
         out.push_str(&format!("  {name:<8} = {:>10.4} deg = {:>10.6} rad\n", q[i].to_degrees(), q[i]));
     }
     out.push('\n');
-    text_matrix(&mut out, "mass matrix B(q) [kg m^2 | kg m | kg, by entry]:", &k.mass_matrix);
+    text_matrix(&mut out, "mass matrix B(q) [kg m^2]:", &k.mass_matrix);
     for (i, name) in spec.coordinates.iter().enumerate() {
-        text_matrix(&mut out, &format!("dB/d{name} [per rad] (index [k={i}][i][j]):"), &k.dmass_dq[i]);
+        text_matrix(&mut out, &format!("dB/d{name} [kg m^2/rad] (index [k={i}][i][j]):"), &k.dmass_dq[i]);
     }
     out.push_str("gravity force tau_g = -dV/dq [N m]:\n");
     for (i, name) in spec.coordinates.iter().enumerate() {
@@ -272,9 +272,6 @@ pub fn kinematics_command(args: &KinematicsArgs) -> Result<String, CliError> {
         };
     }
     crate::specs::with_spec!(args.spec.as_str(), call).unwrap_or_else(|| {
-        Err(CliError::UnknownSpec {
-            name: args.spec.clone(),
-            known: crate::specs::NAMES.join(", "),
-        })
+        Err(CliError::UnknownSpec { name: args.spec.clone(), known: crate::specs::NAMES.join(", ") })
     })
 }

@@ -35,7 +35,7 @@ fn check_spd<const N: usize, const L: usize, const P: usize>(
         model.evaluate(&q, &mut k).unwrap();
         let b = k.mass_matrix;
         assert!((b - b.transpose()).abs().max() <= 1e-12 * b.abs().max(), "B not symmetric at {q:?}");
-        let eig = b.symmetric_eigenvalues();
+        let eig = nalgebra::DMatrix::from_column_slice(N, N, b.as_slice()).symmetric_eigenvalues();
         assert!(eig.min() > 0.0, "B not positive definite at {q:?}: eigenvalues {eig:?}");
         assert!(b.cholesky().is_some());
     }
@@ -45,7 +45,8 @@ fn check_spd<const N: usize, const L: usize, const P: usize>(
 fn mass_matrix_is_symmetric_positive_definite_at_random_poses() {
     for cfg in ["long", "short"] {
         let info = knuckle_boom::SPEC.configuration(cfg).unwrap();
-        let model: &dyn KinematicModel<3, 2, 5> = if cfg == "long" { &knuckle_boom::long::Long } else { &knuckle_boom::short::Short };
+        let model: &dyn KinematicModel<3, 2, 5> =
+            if cfg == "long" { &knuckle_boom::long::Long } else { &knuckle_boom::short::Short };
         check_spd(model, info.ranges, 1000);
     }
     let lab = stiff_boom::SPEC.configuration("lab").unwrap();
@@ -53,7 +54,10 @@ fn mass_matrix_is_symmetric_positive_definite_at_random_poses() {
 }
 
 /// ∂B/∂q against central differences of the generated B.
-fn check_dmass<const N: usize, const L: usize, const P: usize>(model: &dyn KinematicModel<N, L, P>, ranges: &[[f64; 2]]) {
+fn check_dmass<const N: usize, const L: usize, const P: usize>(
+    model: &dyn KinematicModel<N, L, P>,
+    ranges: &[[f64; 2]],
+) {
     let mut rng = Rng(11);
     let h = 1e-6;
     for _ in 0..200 {
@@ -63,7 +67,8 @@ fn check_dmass<const N: usize, const L: usize, const P: usize>(model: &dyn Kinem
             let (mut qp, mut qm) = (q, q);
             qp[d] += h;
             qm[d] -= h;
-            let fd = (model.kinematics(&qp).unwrap().mass_matrix - model.kinematics(&qm).unwrap().mass_matrix) / (2.0 * h);
+            let fd =
+                (model.kinematics(&qp).unwrap().mass_matrix - model.kinematics(&qm).unwrap().mass_matrix) / (2.0 * h);
             // Relative to the size of ∂B/∂q and B, so entries that vanish analytically compare sensibly.
             let scale = k.dmass_dq[d].abs().max().max(1e-3 * k.mass_matrix.abs().max());
             let err = (k.dmass_dq[d] - fd).abs().max() / scale;
@@ -82,7 +87,7 @@ fn dmass_dq_matches_finite_differences() {
 #[test]
 fn mass_matrix_matches_an_independent_numeric_model() {
     for cfg in ["long", "short"] {
-        let p = Params::configuration(cfg);
+        let p = Params::configuration(cfg).crane();
         let ranges = knuckle_boom::SPEC.configuration(cfg).unwrap().ranges;
         let mut rng = Rng(3);
         for _ in 0..200 {
@@ -110,6 +115,30 @@ fn mass_matrix_matches_an_independent_numeric_model() {
             let grads = common::link_length_gradients(&p, &q);
             assert!(common::rel_err(&k.link_length_gradients, &grads) <= 1e-6, "{cfg}: dl/dq");
         }
+    }
+}
+
+/// The benchmarks' numeric baseline computes the same quantities as the generated code.
+#[test]
+fn numeric_baseline_agrees_with_the_generated_kinematics() {
+    let p = Params::configuration("long").crane();
+    let ranges = knuckle_boom::SPEC.configuration("long").unwrap().ranges;
+    let tip = knuckle_boom::SPEC.point_index("tip").unwrap();
+    let mut rng = Rng(17);
+    for _ in 0..100 {
+        let q: [f64; 3] = random_pose::<3>(&mut rng, ranges).into();
+        let k = crane("long", &q);
+        let base = common::baseline(&p, &q);
+        assert!(common::rel_err(&k.mass_matrix, &base.mass_matrix) <= 1e-12);
+        for d in 0..3 {
+            let err = (k.dmass_dq[d] - base.dmass_dq[d]).abs().max() / k.mass_matrix.abs().max();
+            assert!(err <= 1e-8, "dB/dq{d}: {err:e}");
+        }
+        assert!(common::rel_err(&k.gravity, &base.gravity) <= 1e-12);
+        assert!(common::rel_err(&k.link_length_gradients, &base.link_length_gradients) <= 1e-12);
+        assert!((k.point_positions[tip] - base.tip).norm() <= 1e-12);
+        assert!(common::rel_err(&k.point_jacobians[tip], &base.tip_jacobian) <= 1e-12);
+        assert!((k.link_lengths[0] - base.link_lengths[0]).abs() <= 1e-12);
     }
 }
 
@@ -163,7 +192,8 @@ fn thesis_jacobians(p: &Params, q: &[f64; 3]) -> [SMatrix<f64, 3, 3>; 5] {
         -c1 * (s2 * l1 + (s2 * c3 + c2 * s3) * l2),
         -c1 * (s2 * c3 + c2 * s3) * l2,
         0.0,
-        c1 * (c1 * c2 * l1 + (c1 * c2 * c3 - c1 * s2 * s3) * l2) - s1 * (-s1 * c2 * l1 + (-s1 * c2 * c3 + s1 * s2 * s3) * l2),
+        c1 * (c1 * c2 * l1 + (c1 * c2 * c3 - c1 * s2 * s3) * l2)
+            - s1 * (-s1 * c2 * l1 + (-s1 * c2 * c3 + s1 * s2 * s3) * l2),
         c1 * (c1 * c2 * c3 - c1 * s2 * s3) * l2 - s1 * (-s1 * c2 * c3 + s1 * s2 * s3) * l2,
     );
     [j6, arm(b, u), arm(w, r), j9, j10]
@@ -215,14 +245,14 @@ fn short_arm_stroke_limits_give_the_angular_range_of_table_6_1() {
     let [a2min, a2max] = strokes[1].unwrap();
     let lower_min = angle_at_length("short", 0, 1, a1min, 0.0, 60.0);
     let lower_max = angle_at_length("short", 0, 1, a1max, 60.0, 120.0);
-    // The upper actuator shortens as θ3 grows towards the folded position.
-    let upper_a = angle_at_length("short", 1, 2, a2min, -60.0, 0.0);
-    let upper_b = angle_at_length("short", 1, 2, a2max, -120.0, -60.0);
+    // The upper actuator lengthens as the upper arm unfolds (θ3 towards 0).
+    let upper_min = angle_at_length("short", 1, 2, a2min, -120.0, -60.0);
+    let upper_max = angle_at_length("short", 1, 2, a2max, -60.0, 0.0);
     let within = |got: f64, want: f64| assert!((got - want).abs() <= 1.0, "{got:.2} deg vs table 6.1 {want} deg");
     within(lower_min, 30.2);
     within(lower_max, 85.0);
-    within(upper_b, -90.5);
-    within(upper_a, -24.4);
+    within(upper_min, -90.5);
+    within(upper_max, -24.4);
 }
 
 #[test]
@@ -292,9 +322,10 @@ fn parametric_variant_follows_an_overridden_geometry() {
     let k = knuckle_boom::parametric::Parametric { values }.kinematics(&SVector::from(q)).unwrap();
     let mut p = Params::configuration("short");
     p.0[l2] = 1.4;
-    let b = common::mass_matrix(&p, &q, Jacobians::FiniteDifference);
+    let c = p.crane();
+    let b = common::mass_matrix(&c, &q, Jacobians::FiniteDifference);
     assert!(common::rel_err(&k.mass_matrix, &b) <= 1e-6);
-    let tip = common::geometry(&p, &q).pins[4];
+    let tip = common::geometry(&c, &q).pins[4];
     assert!((k.point_positions[4] - tip).norm() <= 1e-12);
 }
 
@@ -306,7 +337,11 @@ fn no_nan_or_infinity_at_unfavourable_poses() {
         let f = knuckle_boom::folded(cfg).unwrap();
         for i in 0..=72 {
             for j in 0..=72 {
-                let q = SVector::from([0.3, (-90.0 + 3.75 * i as f64).to_radians(), (-180.0 + 5.0 * j as f64).to_radians()]);
+                let q = SVector::from([
+                    0.3,
+                    (-90.0 + 3.75 * i as f64).to_radians(),
+                    (-180.0 + 5.0 * j as f64).to_radians(),
+                ]);
                 f(&q, &mut k).unwrap();
                 let all = k
                     .mass_matrix
@@ -327,7 +362,8 @@ fn no_nan_or_infinity_at_unfavourable_poses() {
 fn degenerate_links_and_bad_poses_are_errors() {
     let info = knuckle_boom::SPEC.configuration("short").unwrap();
     let mut values: [f64; knuckle_boom::NPARAM] = info.values.try_into().unwrap();
-    let set = |v: &mut [f64; knuckle_boom::NPARAM], n: &str, x: f64| v[knuckle_boom::SPEC.parameter_index(n).unwrap()] = x;
+    let set =
+        |v: &mut [f64; knuckle_boom::NPARAM], n: &str, x: f64| v[knuckle_boom::SPEC.parameter_index(n).unwrap()] = x;
     // Top pin at the base pin when θ2 = 0: a = b, h = 0, u = 0.
     set(&mut values, "a", 0.461);
     set(&mut values, "h", 0.0);

@@ -27,7 +27,8 @@ static GLOBAL: Counting = Counting;
 #[test]
 fn fused_evaluation_does_not_allocate() {
     let mut out = knuckle_boom::Output::default();
-    let values: [f64; knuckle_boom::NPARAM] = knuckle_boom::SPEC.configuration("long").unwrap().values.try_into().unwrap();
+    let values: [f64; knuckle_boom::NPARAM] =
+        knuckle_boom::SPEC.configuration("long").unwrap().values.try_into().unwrap();
     let q = SVector::from([0.1, 0.9, -1.0]);
     // Count before and after a batch of calls; the counter is process-wide, so
     // the harness's own allocations happen outside the window.

@@ -182,11 +182,7 @@ fn dot(a: &V3, b: &V3) -> Atom {
 }
 
 fn cross(a: &V3, b: &V3) -> V3 {
-    [
-        &a[1] * &b[2] - &a[2] * &b[1],
-        &a[2] * &b[0] - &a[0] * &b[2],
-        &a[0] * &b[1] - &a[1] * &b[0],
-    ]
+    [&a[1] * &b[2] - &a[2] * &b[1], &a[2] * &b[0] - &a[0] * &b[2], &a[0] * &b[1] - &a[1] * &b[0]]
 }
 
 fn mat_vec(m: &M3, v: &V3) -> V3 {
@@ -241,13 +237,8 @@ impl<'a> Deriver<'a> {
             model.coordinates.iter().map(|c| symbol!(&format!("{prefix}_sin_{}", c.name))).collect();
         let cos_sym: Vec<Symbol> =
             model.coordinates.iter().map(|c| symbol!(&format!("{prefix}_cos_{}", c.name))).collect();
-        let len_sym: Vec<Symbol> =
-            model.links.iter().map(|l| symbol!(&format!("{prefix}_len_{}", l.name))).collect();
-        let params = model
-            .parameters
-            .iter()
-            .map(|p| Atom::var(symbol!(&format!("{prefix}_par_{}", p.name))))
-            .collect();
+        let len_sym: Vec<Symbol> = model.links.iter().map(|l| symbol!(&format!("{prefix}_len_{}", l.name))).collect();
+        let params = model.parameters.iter().map(|p| Atom::var(symbol!(&format!("{prefix}_par_{}", p.name)))).collect();
         Deriver {
             model,
             mode,
@@ -342,9 +333,7 @@ impl<'a> Deriver<'a> {
             let one_minus_c2 = Atom::num(1) - c.pow(Atom::num(2));
             let mut acc = zero();
             for (key, coeff) in g.coefficient_list::<u16>(std::slice::from_ref(s)) {
-                let e = (0..64u16)
-                    .find(|&e| key == s.pow(Atom::num(i64::from(e))))
-                    .expect("key is a power of s");
+                let e = (0..64u16).find(|&e| key == s.pow(Atom::num(i64::from(e)))).expect("key is a power of s");
                 let term = coeff * s.pow(Atom::num(i64::from(e % 2))) * one_minus_c2.pow(Atom::num(i64::from(e / 2)));
                 acc = acc + term;
             }
@@ -406,9 +395,7 @@ impl<'a> Deriver<'a> {
 }
 
 fn has_power_ge2(g: &Atom, s: &Atom) -> bool {
-    g.coefficient_list::<u16>(std::slice::from_ref(s))
-        .iter()
-        .any(|(k, _)| !(k.is_one() || k == s))
+    g.coefficient_list::<u16>(std::slice::from_ref(s)).iter().any(|(k, _)| !(k.is_one() || k == s))
 }
 
 /// Derives every output of `model` in `mode`.
@@ -496,10 +483,7 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
             rotation: root.rotation.clone(),
             angular: root.angular.iter().map(|w| dv.reduce_v(&mat_t_vec(&root.rotation, w))).collect(),
         },
-        None => Reference {
-            rotation: identity(),
-            angular: vec![std::array::from_fn(|_| zero()); n],
-        },
+        None => Reference { rotation: identity(), angular: vec![std::array::from_fn(|_| zero()); n] },
     };
     let mut mass = vec![vec![zero(); n]; n];
     let mut potential = zero();
@@ -567,11 +551,7 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
     }
 
     mark("bodies");
-    let layout = Layout {
-        n,
-        links: model.links.len(),
-        points: model.points.len(),
-    };
+    let layout = Layout { n, links: model.links.len(), points: model.points.len() };
     let mut outputs = vec![zero(); layout.len()];
     for i in 0..n {
         for j in i..n {
@@ -655,12 +635,19 @@ struct Reference {
 /// frame): J' = Qᵀ J_v = ∂(Qᵀr)/∂q + Ω_Q × (Qᵀr), with Ω_Q the angular Jacobian of Q in
 /// its own axes. J'ᵀJ' = J_vᵀJ_v, and Qᵀr does not contain the angles Q turns by, so
 /// the products stay small (the slew angle never enters B's expansion).
-fn add_body(dv: &Deriver, reference: &Reference, mass: &mut [Vec<Atom>], m: &Atom, com: &V3, omega: &[V3], inertia: &M3) {
+fn add_body(
+    dv: &Deriver,
+    reference: &Reference,
+    mass: &mut [Vec<Atom>],
+    m: &Atom,
+    com: &V3,
+    omega: &[V3],
+    inertia: &M3,
+) {
     let n = mass.len();
     let local = dv.reduce_v(&mat_t_vec(&reference.rotation, com));
-    let jv: Vec<V3> = (0..n)
-        .map(|k| dv.reduce_v(&add(&dv.dv(&local, k), &cross(&reference.angular[k], &local))))
-        .collect();
+    let jv: Vec<V3> =
+        (0..n).map(|k| dv.reduce_v(&add(&dv.dv(&local, k), &cross(&reference.angular[k], &local)))).collect();
     for i in 0..n {
         for j in i..n {
             let mut e = m * dot(&jv[i], &jv[j]);

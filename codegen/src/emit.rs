@@ -73,17 +73,16 @@ fn lit(v: f64) -> TokenStream {
 
 /// Optimises `exprs` over `params` and turns the instruction stream into statements.
 /// `inputs` gives the Rust expression of each parameter; `tag` prefixes the temporaries.
-fn stage(file: &str, exprs: &[Atom], params: &[Atom], inputs: &[TokenStream], tag: &str) -> Result<Stage, CodegenError> {
-    let fail = |m: String| CodegenError::Derivation {
-        file: file.to_string(),
-        message: m,
-    };
+fn stage(
+    file: &str,
+    exprs: &[Atom],
+    params: &[Atom],
+    inputs: &[TokenStream],
+    tag: &str,
+) -> Result<Stage, CodegenError> {
+    let fail = |m: String| CodegenError::Derivation { file: file.to_string(), message: m };
     if exprs.is_empty() {
-        return Ok(Stage {
-            statements: vec![],
-            outputs: vec![],
-            ops: OpCount::default(),
-        });
+        return Ok(Stage { statements: vec![], outputs: vec![], ops: OpCount::default() });
     }
     let evaluator = Atom::evaluator_multiple(exprs, params)
         .cores(1)
@@ -98,14 +97,8 @@ fn stage(file: &str, exprs: &[Atom], params: &[Atom], inputs: &[TokenStream], ta
         function_calls: c.function_calls,
     };
     let evaluator = evaluator.map_coeff(&|x| x.re.to_f64());
-    let ExportedInstructions {
-        output_count,
-        instructions,
-        constants,
-        sub_evaluators,
-        temporary_count,
-        ..
-    } = evaluator.export_instructions();
+    let ExportedInstructions { output_count, instructions, constants, sub_evaluators, temporary_count, .. } =
+        evaluator.export_instructions();
     if !sub_evaluators.is_empty() {
         return Err(fail("unexpected sub-evaluators in the instruction stream".into()));
     }
@@ -177,11 +170,7 @@ fn stage(file: &str, exprs: &[Atom], params: &[Atom], inputs: &[TokenStream], ta
             }
         })
         .collect();
-    Ok(Stage {
-        statements,
-        outputs,
-        ops,
-    })
+    Ok(Stage { statements, outputs, ops })
 }
 
 /// `a op b op c ...`.
@@ -224,18 +213,8 @@ fn input_tokens(model: &Model, inputs: &[Input]) -> Vec<TokenStream> {
 /// The body of one variant's fused evaluation.
 fn variant_body(model: &Model, der: &Derivation) -> Result<(TokenStream, OpCount), CodegenError> {
     let n = model.coordinates.len();
-    let layout = Layout {
-        n,
-        links: model.links.len(),
-        points: model.points.len(),
-    };
-    let s1 = stage(
-        &model.file,
-        &der.length_squared,
-        &der.stage1_atoms,
-        &input_tokens(model, &der.stage1_inputs),
-        "a",
-    )?;
+    let layout = Layout { n, links: model.links.len(), points: model.points.len() };
+    let s1 = stage(&model.file, &der.length_squared, &der.stage1_atoms, &input_tokens(model, &der.stage1_inputs), "a")?;
     let s2 = stage(&model.file, &der.outputs, &der.stage2_atoms, &input_tokens(model, &der.stage2_inputs), "")?;
     let ops = OpCount {
         additions: s1.ops.additions + s2.ops.additions,
@@ -540,7 +519,9 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
         model.file,
         model.hash
     ));
-    header.push_str("// Operation counts of the fused evaluation (additions, multiplications, inversions, calls; total):\n");
+    header.push_str(
+        "// Operation counts of the fused evaluation (additions, multiplications, inversions, calls; total):\n",
+    );
     for s in &summaries {
         header.push_str(&format!(
             "//   {:<12} {:>5} {:>5} {:>4} {:>3}; {:>5} total; {} of {} outputs exactly zero\n",

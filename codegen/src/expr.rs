@@ -106,10 +106,8 @@ fn tokenize(src: &str) -> Result<Vec<(usize, Tok)>, ParseError> {
                 }
             }
             let text = &src[start..i];
-            let value: f64 = text.parse().map_err(|_| ParseError {
-                offset: start,
-                message: format!("`{text}` is not a number"),
-            })?;
+            let value: f64 =
+                text.parse().map_err(|_| ParseError { offset: start, message: format!("`{text}` is not a number") })?;
             out.push((start, Tok::Num(value)));
         } else if c.is_ascii_alphabetic() || c == '_' {
             let start = i;
@@ -121,10 +119,7 @@ fn tokenize(src: &str) -> Result<Vec<(usize, Tok)>, ParseError> {
             out.push((i, Tok::Op(c)));
             i += 1;
         } else {
-            return Err(ParseError {
-                offset: i,
-                message: format!("unexpected character `{c}`"),
-            });
+            return Err(ParseError { offset: i, message: format!("unexpected character `{c}`") });
         }
     }
     Ok(out)
@@ -152,10 +147,7 @@ impl Parser {
         }
     }
     fn err<T>(&self, message: impl Into<String>) -> Result<T, ParseError> {
-        Err(ParseError {
-            offset: self.offset(),
-            message: message.into(),
-        })
+        Err(ParseError { offset: self.offset(), message: message.into() })
     }
     fn expr(&mut self) -> Result<Expr, ParseError> {
         let mut lhs = self.term()?;
@@ -222,9 +214,7 @@ impl Parser {
                     }
                     Ok(Expr::Call(func, Box::new(arg)))
                 } else if self.peek() == Some(&Tok::Op('(')) {
-                    self.err(format!(
-                        "unknown function `{name}` (known: sqrt, sin, cos)"
-                    ))
+                    self.err(format!("unknown function `{name}` (known: sqrt, sin, cos)"))
                 } else if name == "pi" {
                     Ok(Expr::Pi)
                 } else {
@@ -250,16 +240,9 @@ impl Expr {
     pub fn parse(src: &str) -> Result<Expr, ParseError> {
         let toks = tokenize(src)?;
         if toks.is_empty() {
-            return Err(ParseError {
-                offset: 0,
-                message: "empty expression".into(),
-            });
+            return Err(ParseError { offset: 0, message: "empty expression".into() });
         }
-        let mut p = Parser {
-            toks,
-            pos: 0,
-            end: src.len(),
-        };
+        let mut p = Parser { toks, pos: 0, end: src.len() };
         let e = p.expr()?;
         if p.pos != p.toks.len() {
             return p.err("unexpected trailing input");

@@ -33,11 +33,7 @@ pub use model::Model;
 /// Phases 1 and 2: parses and validates spec text. `file` names it in errors and
 /// its stem names the generated module.
 pub fn compile(file: &str, src: &str) -> Result<Model, SpecError> {
-    let name = Path::new(file)
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .unwrap_or("spec")
-        .to_string();
+    let name = Path::new(file).file_stem().and_then(|s| s.to_str()).unwrap_or("spec").to_string();
     let valid_ident = name.chars().next().is_some_and(|c| c.is_ascii_lowercase())
         && name.chars().all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_');
     if !valid_ident {
@@ -50,10 +46,7 @@ pub fn compile(file: &str, src: &str) -> Result<Model, SpecError> {
             )),
         });
     }
-    let hash = Sha256::digest(src.as_bytes())
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect::<String>();
+    let hash = Sha256::digest(src.as_bytes()).iter().map(|b| format!("{b:02x}")).collect::<String>();
     let parsed = spec::parse(file, src)?;
     let model = resolve::resolve(file, &name, src, hash, &parsed)?;
     for cfg in &model.configurations {
@@ -78,11 +71,12 @@ pub fn generate(file: &str, src: &str) -> Result<(String, Vec<VariantSummary>), 
 /// Compiles the spec at `path` (named `display` in errors and headers) into
 /// `out_dir/<stem>.rs`, written to a temporary file and renamed, so no partial
 /// output is ever left behind.
-pub fn generate_file(path: &Path, display: &str, out_dir: &Path) -> Result<(String, Vec<VariantSummary>), CodegenError> {
-    let io = |p: &Path, e: std::io::Error| CodegenError::Io {
-        path: p.display().to_string(),
-        message: e.to_string(),
-    };
+pub fn generate_file(
+    path: &Path,
+    display: &str,
+    out_dir: &Path,
+) -> Result<(String, Vec<VariantSummary>), CodegenError> {
+    let io = |p: &Path, e: std::io::Error| CodegenError::Io { path: p.display().to_string(), message: e.to_string() };
     let src = std::fs::read_to_string(path).map_err(|e| io(path, e))?;
     let model = compile(display, &src)?;
     let (code, summaries) = emit::generate(&model)?;

@@ -18,12 +18,7 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     fn err(&self, span: Range<usize>, entity: impl Into<String>, kind: ErrorKind) -> SpecError {
-        SpecError {
-            file: self.file.to_string(),
-            line: self.lines.line(span.start),
-            entity: entity.into(),
-            kind,
-        }
+        SpecError { file: self.file.to_string(), line: self.lines.line(span.start), entity: entity.into(), kind }
     }
     fn line(&self, span: Range<usize>) -> usize {
         self.lines.line(span.start)
@@ -40,33 +35,18 @@ impl Scope<'_> {
     fn unknown(&self, name: &str) -> ErrorKind {
         ErrorKind::UnknownParameter {
             name: name.to_string(),
-            suggestions: closest_names(
-                name,
-                self.parameters.iter().chain(&self.coordinates).copied(),
-            ),
+            suggestions: closest_names(name, self.parameters.iter().chain(&self.coordinates).copied()),
         }
     }
 }
 
-fn parse_text(
-    ctx: &Ctx,
-    span: Range<usize>,
-    entity: &str,
-    text: &ExprText,
-) -> Result<Expr, SpecError> {
+fn parse_text(ctx: &Ctx, span: Range<usize>, entity: &str, text: &ExprText) -> Result<Expr, SpecError> {
     match text {
         ExprText::Int(i) => Ok(Expr::Num(*i as f64)),
         ExprText::Float(f) => Ok(Expr::Num(*f)),
-        ExprText::Text(t) => Expr::parse(t).map_err(|error| {
-            ctx.err(
-                span,
-                entity,
-                ErrorKind::BadExpression {
-                    text: t.clone(),
-                    error,
-                },
-            )
-        }),
+        ExprText::Text(t) => {
+            Expr::parse(t).map_err(|error| ctx.err(span, entity, ErrorKind::BadExpression { text: t.clone(), error }))
+        }
     }
 }
 
@@ -82,14 +62,7 @@ fn param_expr(
     let e = parse_text(ctx, span.clone(), entity, text)?;
     for n in e.names() {
         if scope.coordinates.contains(&n.as_str()) {
-            return Err(ctx.err(
-                span,
-                entity,
-                ErrorKind::DependsOnCoordinate {
-                    field: field.into(),
-                    coordinate: n,
-                },
-            ));
+            return Err(ctx.err(span, entity, ErrorKind::DependsOnCoordinate { field: field.into(), coordinate: n }));
         }
         if !scope.parameters.contains(&n.as_str()) {
             return Err(ctx.err(span, entity, scope.unknown(&n)));
@@ -113,10 +86,7 @@ fn vec3(
         return Err(ctx.err(
             v.span(),
             entity,
-            ErrorKind::Invalid(format!(
-                "`{field}` must have 3 components, not {}",
-                v.get_ref().len()
-            )),
+            ErrorKind::Invalid(format!("`{field}` must have 3 components, not {}", v.get_ref().len())),
         ));
     }
     let mut out = Vec::with_capacity(3);
@@ -164,11 +134,9 @@ fn inertia(
             }
             Ok(out.try_into().expect("3"))
         }
-        (None, None) => Err(ctx.err(
-            span,
-            entity,
-            ErrorKind::Invalid("an inertia is required: `inertia` or `inertia_diag`".into()),
-        )),
+        (None, None) => {
+            Err(ctx.err(span, entity, ErrorKind::Invalid("an inertia is required: `inertia` or `inertia_diag`".into())))
+        }
     }
 }
 
@@ -177,11 +145,9 @@ fn axis(ctx: &Ctx, s: &Spanned<String>, entity: &str) -> Result<Axis, SpecError>
         "x" => Ok(Axis::X),
         "y" => Ok(Axis::Y),
         "z" => Ok(Axis::Z),
-        other => Err(ctx.err(
-            s.span(),
-            entity,
-            ErrorKind::Invalid(format!("axis must be `x`, `y` or `z`, not `{other}`")),
-        )),
+        other => {
+            Err(ctx.err(s.span(), entity, ErrorKind::Invalid(format!("axis must be `x`, `y` or `z`, not `{other}`"))))
+        }
     }
 }
 
@@ -192,10 +158,7 @@ fn linear_angle(e: &Expr, coords: &[&str]) -> Option<(BTreeMap<usize, i64>, Vec<
         return Some((BTreeMap::new(), vec![(1, e.clone())]));
     }
     let scale = |(m, c): (BTreeMap<usize, i64>, Vec<(i64, Expr)>), k: i64| {
-        (
-            m.into_iter().map(|(i, v)| (i, v * k)).collect(),
-            c.into_iter().map(|(s, e)| (s * k, e)).collect(),
-        )
+        (m.into_iter().map(|(i, v)| (i, v * k)).collect(), c.into_iter().map(|(s, e)| (s * k, e)).collect())
     };
     let merge = |(mut m1, mut c1): (BTreeMap<usize, i64>, Vec<(i64, Expr)>),
                  (m2, c2): (BTreeMap<usize, i64>, Vec<(i64, Expr)>)| {
@@ -213,10 +176,7 @@ fn linear_angle(e: &Expr, coords: &[&str]) -> Option<(BTreeMap<usize, i64>, Vec<
         }
         Expr::Neg(a) => linear_angle(a, coords).map(|x| scale(x, -1)),
         Expr::Add(a, b) => Some(merge(linear_angle(a, coords)?, linear_angle(b, coords)?)),
-        Expr::Sub(a, b) => Some(merge(
-            linear_angle(a, coords)?,
-            scale(linear_angle(b, coords)?, -1),
-        )),
+        Expr::Sub(a, b) => Some(merge(linear_angle(a, coords)?, scale(linear_angle(b, coords)?, -1))),
         Expr::Mul(a, b) => {
             if let Some(k) = int(a) {
                 linear_angle(b, coords).map(|x| scale(x, k))
@@ -241,10 +201,7 @@ fn check_unique<'a>(
             return Err(ctx.err(
                 n.span(),
                 format!("{kind} \"{}\"", n.get_ref()),
-                ErrorKind::DuplicateName {
-                    name: n.get_ref().clone(),
-                    first_line: *first,
-                },
+                ErrorKind::DuplicateName { name: n.get_ref().clone(), first_line: *first },
             ));
         }
         seen.insert(n.get_ref().clone(), line);
@@ -254,10 +211,7 @@ fn check_unique<'a>(
 
 /// Resolves and validates a parsed spec.
 pub fn resolve(file: &str, name: &str, src: &str, hash: String, spec: &SpecFile) -> Result<Model, SpecError> {
-    let ctx = Ctx {
-        file,
-        lines: Lines::new(src),
-    };
+    let ctx = Ctx { file, lines: Lines::new(src) };
 
     // Phase 1: names.
     let mut expr_names = BTreeMap::new();
@@ -284,12 +238,7 @@ pub fn resolve(file: &str, name: &str, src: &str, hash: String, spec: &SpecFile)
     check_unique(&ctx, "point", spec.point.iter().map(|p| &p.name), &mut BTreeMap::new())?;
     check_unique(&ctx, "link", spec.link.iter().map(|l| &l.name), &mut BTreeMap::new())?;
     check_unique(&ctx, "point mass", spec.point_mass.iter().map(|p| &p.name), &mut BTreeMap::new())?;
-    check_unique(
-        &ctx,
-        "drive inertia",
-        spec.drive_inertia.iter().map(|d| &d.name),
-        &mut BTreeMap::new(),
-    )?;
+    check_unique(&ctx, "drive inertia", spec.drive_inertia.iter().map(|d| &d.name), &mut BTreeMap::new())?;
     if spec.coordinate.is_empty() {
         return Err(ctx.err(0..0, "spec", ErrorKind::Invalid("no `[[coordinate]]` declared".into())));
     }
@@ -379,13 +328,7 @@ pub fn resolve(file: &str, name: &str, src: &str, hash: String, spec: &SpecFile)
                     }
                 }
                 let (multiples, consts) = linear_angle(&e, &scope.coordinates).ok_or_else(|| {
-                    ctx.err(
-                        angle.span(),
-                        &entity,
-                        ErrorKind::NonlinearAngle {
-                            text: angle.get_ref().text(),
-                        },
-                    )
+                    ctx.err(angle.span(), &entity, ErrorKind::NonlinearAngle { text: angle.get_ref().text() })
                 })?;
                 let constant = consts.into_iter().fold(None, |acc: Option<Expr>, (k, e)| {
                     let term = match k {
@@ -417,11 +360,7 @@ pub fn resolve(file: &str, name: &str, src: &str, hash: String, spec: &SpecFile)
     }
     let frame_of = |s: &Spanned<String>, entity: &str| -> Result<usize, SpecError> {
         find_frame(s, entity)?.map(|i| new_index[i]).ok_or_else(|| {
-            ctx.err(
-                s.span(),
-                entity,
-                ErrorKind::Invalid("entities must be fixed in a frame other than `world`".into()),
-            )
+            ctx.err(s.span(), entity, ErrorKind::Invalid("entities must be fixed in a frame other than `world`".into()))
         })
     };
 
@@ -509,8 +448,8 @@ pub fn resolve(file: &str, name: &str, src: &str, hash: String, spec: &SpecFile)
     for d in &spec.drive_inertia {
         let entity = format!("drive inertia \"{}\"", d.name.get_ref());
         let target = match (&d.coordinate, &d.link) {
-            (Some(c), None) => DriveTarget::Coordinate(
-                scope.coordinates.iter().position(|n| n == c.get_ref()).ok_or_else(|| {
+            (Some(c), None) => {
+                DriveTarget::Coordinate(scope.coordinates.iter().position(|n| n == c.get_ref()).ok_or_else(|| {
                     ctx.err(
                         c.span(),
                         &entity,
@@ -519,10 +458,10 @@ pub fn resolve(file: &str, name: &str, src: &str, hash: String, spec: &SpecFile)
                             suggestions: closest_names(c.get_ref(), scope.coordinates.iter().copied()),
                         },
                     )
-                })?,
-            ),
-            (None, Some(l)) => DriveTarget::Link(links.iter().position(|k| &k.name == l.get_ref()).ok_or_else(
-                || {
+                })?)
+            }
+            (None, Some(l)) => {
+                DriveTarget::Link(links.iter().position(|k| &k.name == l.get_ref()).ok_or_else(|| {
                     ctx.err(
                         l.span(),
                         &entity,
@@ -531,8 +470,8 @@ pub fn resolve(file: &str, name: &str, src: &str, hash: String, spec: &SpecFile)
                             suggestions: closest_names(l.get_ref(), links.iter().map(|k| k.name.as_str())),
                         },
                     )
-                },
-            )?),
+                })?)
+            }
             _ => {
                 return Err(ctx.err(
                     d.name.span(),
@@ -556,11 +495,18 @@ pub fn resolve(file: &str, name: &str, src: &str, hash: String, spec: &SpecFile)
     let mut configurations = Vec::new();
     for (cname, c) in &spec.configuration {
         let entity = format!("configuration \"{cname}\"");
+        // toml's spans do not cover tables opened by a dotted header alone
+        // (`[configuration.lab.values]`), so the header is found in the text.
+        let header = format!("[configuration.{cname}");
+        let at = src.find(&format!("{header}]")).or_else(|| src.find(&format!("{header}."))).unwrap_or(0);
+        let span = at..at;
         let mut values = vec![f64::NAN; spec.parameter.len()];
-        for (pname, v) in &c.get_ref().values {
-            let i = scope.parameters.iter().position(|p| p == pname).ok_or_else(|| {
-                ctx.err(v.span(), &entity, scope.unknown(pname))
-            })?;
+        for (pname, v) in &c.values {
+            let i = scope
+                .parameters
+                .iter()
+                .position(|p| p == pname)
+                .ok_or_else(|| ctx.err(v.span(), &entity, scope.unknown(pname)))?;
             if !v.get_ref().is_finite() {
                 return Err(ctx.err(v.span(), &entity, ErrorKind::Invalid(format!("`{pname}` is not finite"))));
             }
@@ -568,16 +514,13 @@ pub fn resolve(file: &str, name: &str, src: &str, hash: String, spec: &SpecFile)
         }
         if let Some(i) = values.iter().position(|v| v.is_nan()) {
             return Err(ctx.err(
-                c.span(),
+                span.clone(),
                 &entity,
-                ErrorKind::MissingParameter {
-                    configuration: cname.clone(),
-                    name: scope.parameters[i].to_string(),
-                },
+                ErrorKind::MissingParameter { configuration: cname.clone(), name: scope.parameters[i].to_string() },
             ));
         }
         let mut ranges = vec![[-std::f64::consts::PI, std::f64::consts::PI]; scope.coordinates.len()];
-        for (qname, r) in &c.get_ref().range_deg {
+        for (qname, r) in &c.range_deg {
             let i = scope.coordinates.iter().position(|q| q == qname).ok_or_else(|| {
                 ctx.err(
                     r.span(),
@@ -590,16 +533,16 @@ pub fn resolve(file: &str, name: &str, src: &str, hash: String, spec: &SpecFile)
             })?;
             let [lo, hi] = *r.get_ref();
             if !(lo < hi) {
-                return Err(ctx.err(r.span(), &entity, ErrorKind::Invalid(format!("range of `{qname}` must have min < max"))));
+                return Err(ctx.err(
+                    r.span(),
+                    &entity,
+                    ErrorKind::Invalid(format!("range of `{qname}` must have min < max")),
+                ));
             }
             ranges[i] = [lo.to_radians(), hi.to_radians()];
         }
-        configurations.push((c.span(), Configuration {
-            name: cname.clone(),
-            description: c.get_ref().description.clone(),
-            values,
-            ranges,
-        }));
+        configurations
+            .push((span, Configuration { name: cname.clone(), description: c.description.clone(), values, ranges }));
     }
 
     let model = Model {
@@ -611,10 +554,7 @@ pub fn resolve(file: &str, name: &str, src: &str, hash: String, spec: &SpecFile)
         coordinates: spec
             .coordinate
             .iter()
-            .map(|c| Coordinate {
-                name: c.name.get_ref().clone(),
-                description: c.description.clone(),
-            })
+            .map(|c| Coordinate { name: c.name.get_ref().clone(), description: c.description.clone() })
             .collect(),
         parameters: spec
             .parameter
@@ -643,11 +583,7 @@ pub fn resolve(file: &str, name: &str, src: &str, hash: String, spec: &SpecFile)
                 return Err(ctx.err(
                     line_span,
                     entity,
-                    ErrorKind::NonPositiveMass {
-                        text: e.to_string(),
-                        value: v,
-                        configuration: cfg.name.clone(),
-                    },
+                    ErrorKind::NonPositiveMass { text: e.to_string(), value: v, configuration: cfg.name.clone() },
                 ));
             }
             Ok(())
@@ -672,13 +608,7 @@ pub fn resolve(file: &str, name: &str, src: &str, hash: String, spec: &SpecFile)
                         return Err(ctx.err(
                             line_span.clone(),
                             entity,
-                            ErrorKind::AsymmetricInertia {
-                                i,
-                                j,
-                                a,
-                                b,
-                                configuration: cfg.name.clone(),
-                            },
+                            ErrorKind::AsymmetricInertia { i, j, a, b, configuration: cfg.name.clone() },
                         ));
                     }
                 }
@@ -715,11 +645,7 @@ pub fn resolve(file: &str, name: &str, src: &str, hash: String, spec: &SpecFile)
                 return Err(ctx.err(
                     decl.inertia.span(),
                     format!("drive inertia \"{}\"", d.name),
-                    ErrorKind::NegativeInertia {
-                        field: "inertia".into(),
-                        value: v,
-                        configuration: cfg.name.clone(),
-                    },
+                    ErrorKind::NegativeInertia { field: "inertia".into(), value: v, configuration: cfg.name.clone() },
                 ));
             }
         }

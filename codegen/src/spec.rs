@@ -68,7 +68,7 @@ pub struct SpecFile {
     pub drive_inertia: Vec<DriveInertiaDecl>,
     /// Named configurations.
     #[serde(default)]
-    pub configuration: BTreeMap<String, Spanned<ConfigurationDecl>>,
+    pub configuration: BTreeMap<String, ConfigurationDecl>,
 }
 
 /// A generalized coordinate (an angle, radians).

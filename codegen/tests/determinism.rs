@@ -1,7 +1,11 @@
-//! The generator runs Symbolica: this binary holds exactly one test, so it uses
-//! Symbolica from one thread only (run with --test-threads=1).
+//! The generator runs Symbolica, which without a licence key allows one thread: this
+//! test has no harness (`harness = false`) and runs on the process's main thread.
 
-#[test]
+fn main() {
+    generation_is_deterministic_and_folds_exact_zeros();
+    println!("test generation_is_deterministic_and_folds_exact_zeros ... ok");
+}
+
 fn generation_is_deterministic_and_folds_exact_zeros() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../kinematics-spec");
     for spec in ["knuckle_boom.toml", "stiff_boom.toml"] {

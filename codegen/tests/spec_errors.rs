@@ -102,7 +102,10 @@ fn the_fixture_is_valid() {
 #[test]
 fn unknown_frame() {
     let e = compile_with("parent = \"base\"", "parent = \"bsae\"");
-    assert!(matches!(&e.kind, ErrorKind::UnknownFrame { name, suggestions } if name == "bsae" && suggestions[0] == "base"), "{e}");
+    assert!(
+        matches!(&e.kind, ErrorKind::UnknownFrame { name, suggestions } if name == "bsae" && suggestions[0] == "base"),
+        "{e}"
+    );
     assert_eq!(e.entity, "frame \"arm\"");
     assert_eq!(e.line, line_of(&VALID.replacen("parent = \"base\"", "parent = \"bsae\"", 1), "bsae"));
     let text = e.to_string();
@@ -120,7 +123,10 @@ fn unknown_point() {
 #[test]
 fn unknown_parameter_in_an_expression() {
     let e = compile_with("mass = \"m/20\"", "mass = \"mm/20\"");
-    assert!(matches!(&e.kind, ErrorKind::UnknownParameter { name, suggestions } if name == "mm" && suggestions.contains(&"m".to_string())), "{e}");
+    assert!(
+        matches!(&e.kind, ErrorKind::UnknownParameter { name, suggestions } if name == "mm" && suggestions.contains(&"m".to_string())),
+        "{e}"
+    );
     assert_eq!(e.line, line_of(VALID, "mass = \"m/20\""));
 }
 
@@ -144,7 +150,10 @@ fn cycle_among_frame_parents() {
 #[test]
 fn duplicate_names() {
     let e = compile_with("name = \"pin_arm\"", "name = \"pin_base\"");
-    assert!(matches!(&e.kind, ErrorKind::DuplicateName { name, first_line } if name == "pin_base" && *first_line == line_of(VALID, "name = \"pin_base\"")), "{e}");
+    assert!(
+        matches!(&e.kind, ErrorKind::DuplicateName { name, first_line } if name == "pin_base" && *first_line == line_of(VALID, "name = \"pin_base\"")),
+        "{e}"
+    );
     let e = compile_with("name = \"base\"\nparent", "name = \"world\"\nparent");
     assert!(matches!(&e.kind, ErrorKind::DuplicateName { name, .. } if name == "world"), "{e}");
 }
@@ -160,7 +169,10 @@ fn unparsable_expression() {
 #[test]
 fn non_positive_mass() {
     let e = compile_with("mass = \"m/10\"", "mass = \"m/10 - m\"");
-    assert!(matches!(&e.kind, ErrorKind::NonPositiveMass { value, configuration, .. } if *value == -9.0 && configuration == "lab"), "{e}");
+    assert!(
+        matches!(&e.kind, ErrorKind::NonPositiveMass { value, configuration, .. } if *value == -9.0 && configuration == "lab"),
+        "{e}"
+    );
     assert_eq!(e.entity, "link \"actuator\"");
 }
 
@@ -181,7 +193,10 @@ fn link_pins_on_the_same_body() {
 #[test]
 fn configuration_missing_a_parameter() {
     let e = compile_with("J = 0.5\n", "");
-    assert!(matches!(&e.kind, ErrorKind::MissingParameter { name, configuration } if name == "J" && configuration == "lab"), "{e}");
+    assert!(
+        matches!(&e.kind, ErrorKind::MissingParameter { name, configuration } if name == "J" && configuration == "lab"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -203,5 +218,8 @@ fn offsets_must_not_depend_on_coordinates() {
 fn toml_schema_errors_carry_a_line() {
     let e = compile_with("hinge_axis = \"x\"", "hinge_axis = \"x\"\ncolour = \"red\"");
     assert!(matches!(e.kind, ErrorKind::Syntax(_)), "{e}");
-    assert_eq!(e.line, line_of(&VALID.replacen("hinge_axis = \"x\"", "hinge_axis = \"x\"\ncolour = \"red\"", 1), "colour"));
+    assert_eq!(
+        e.line,
+        line_of(&VALID.replacen("hinge_axis = \"x\"", "hinge_axis = \"x\"\ncolour = \"red\"", 1), "colour")
+    );
 }

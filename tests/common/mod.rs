@@ -10,7 +10,7 @@ use nalgebra::{Matrix3, Rotation3, SMatrix, Vector3};
 use knuckle::kinematics::SpecInfo;
 use knuckle::specs::knuckle_boom;
 
-/// The crane's parameters, by appendix E.1 name.
+/// The crane's parameter values, in the spec's parameter order (appendix E.1 names).
 #[derive(Debug, Clone)]
 pub struct Params(pub Vec<f64>);
 
@@ -23,6 +23,75 @@ impl Params {
     pub fn get(&self, name: &str) -> f64 {
         self.0[spec().parameter_index(name).unwrap_or_else(|| panic!("parameter {name}"))]
     }
+    /// The values the reference model uses, looked up once by name.
+    pub fn crane(&self) -> Crane {
+        let lead = (2.0 * std::f64::consts::PI / self.get("TSL")).powi(2);
+        let ring = self.get("SRLGT") / self.get("SRSGT");
+        let n_lower = self.get("n_lower");
+        Crane {
+            h: self.get("h"),
+            l1: self.get("L1"),
+            l2: self.get("L2"),
+            a: self.get("a"),
+            b: self.get("b"),
+            u: self.get("u"),
+            w: self.get("w"),
+            r: self.get("r"),
+            c: self.get("c"),
+            s: self.get("s"),
+            k: self.get("k"),
+            n: self.get("n"),
+            o: self.get("o"),
+            p: self.get("p"),
+            xcm1: self.get("Xcm1"),
+            ycm1: self.get("Ycm1"),
+            m: [self.get("m1"), self.get("m2"), self.get("m3"), self.get("m4"), self.get("m5")],
+            ix: [0.0, self.get("I_2x"), self.get("I_3x"), self.get("I_4x"), self.get("I_5x")],
+            iz: [self.get("I_1z"), self.get("I_2z"), self.get("I_3z"), self.get("I_4z"), self.get("I_5z")],
+            point_masses: [n_lower * self.get("MARN") + self.get("MassA1top"), self.get("MARN")],
+            g: self.get("g"),
+            n_lower,
+            drive: [
+                n_lower * ((self.get("RE50RI") + self.get("LAGI")) * self.get("LAGR").powi(2) + self.get("TSI")) * lead,
+                ((self.get("RE50RI") + self.get("UAGI")) * self.get("UAGR").powi(2) + self.get("TSI")) * lead,
+                (self.get("RE50RI") + self.get("BGI")) * (self.get("BGR") * ring).powi(2)
+                    + self.get("SRSGI") * ring.powi(2),
+            ],
+        }
+    }
+}
+
+/// The reference model's values [SI], resolved from [`Params`] by name.
+#[derive(Debug, Clone)]
+pub struct Crane {
+    pub h: f64,
+    pub l1: f64,
+    pub l2: f64,
+    pub a: f64,
+    pub b: f64,
+    pub u: f64,
+    pub w: f64,
+    pub r: f64,
+    pub c: f64,
+    pub s: f64,
+    pub k: f64,
+    pub n: f64,
+    pub o: f64,
+    pub p: f64,
+    pub xcm1: f64,
+    pub ycm1: f64,
+    /// Masses m1..m5: base, lower arm, upper arm, lower housing, upper housing.
+    pub m: [f64; 5],
+    /// Inertias about the body x axes (the base has none).
+    pub ix: [f64; 5],
+    /// Inertias about the body z axes.
+    pub iz: [f64; 5],
+    /// Point masses at the lower and the upper actuator's top pin.
+    pub point_masses: [f64; 2],
+    pub g: f64,
+    pub n_lower: f64,
+    /// Reflected drive inertias: lower link [kg], upper link [kg], slew [kg m²].
+    pub drive: [f64; 3],
 }
 
 pub fn spec() -> &'static SpecInfo {
@@ -48,24 +117,25 @@ pub struct Geometry {
     pub pins: [Vector3<f64>; 5],
 }
 
-pub fn geometry(p: &Params, q: &[f64; 3]) -> Geometry {
+pub fn geometry(p: &Crane, q: &[f64; 3]) -> Geometry {
     let r1 = Rotation3::from_axis_angle(&Vector3::z_axis(), q[0]);
     let r2 = r1 * Rotation3::from_axis_angle(&Vector3::x_axis(), q[1]);
     let r3 = r2 * Rotation3::from_axis_angle(&Vector3::x_axis(), q[2]);
     let o1 = Vector3::zeros();
-    let o2 = o1 + r1 * Vector3::new(0.0, 0.0, p.get("h"));
-    let o3 = o2 + r2 * Vector3::new(0.0, p.get("L1"), 0.0);
+    let o2 = o1 + r1 * Vector3::new(0.0, 0.0, p.h);
+    let o3 = o2 + r2 * Vector3::new(0.0, p.l1, 0.0);
     let pins = [
-        r1 * Vector3::new(0.0, p.get("a"), 0.0),
-        o2 + r2 * Vector3::new(0.0, p.get("b"), -p.get("u")),
-        o2 + r2 * Vector3::new(0.0, p.get("w"), -p.get("r")),
-        o3 + r3 * Vector3::new(0.0, p.get("c"), -p.get("s")),
-        o3 + r3 * Vector3::new(0.0, p.get("L2"), 0.0),
+        r1 * Vector3::new(0.0, p.a, 0.0),
+        o2 + r2 * Vector3::new(0.0, p.b, -p.u),
+        o2 + r2 * Vector3::new(0.0, p.w, -p.r),
+        o3 + r3 * Vector3::new(0.0, p.c, -p.s),
+        o3 + r3 * Vector3::new(0.0, p.l2, 0.0),
     ];
     Geometry { r: [r1, r2, r3], o: [o1, o2, o3], pins }
 }
 
 /// A rigid body's state at a pose: centre of mass, orientation.
+#[derive(Clone, Copy)]
 struct BodyPose {
     mass: f64,
     com: Vector3<f64>,
@@ -74,60 +144,46 @@ struct BodyPose {
 }
 
 /// All bodies (base, arms, two actuator housings) and point masses at a pose.
-fn bodies(p: &Params, q: &[f64; 3]) -> (Vec<BodyPose>, Vec<(f64, Vector3<f64>)>) {
+fn bodies(p: &Crane, q: &[f64; 3]) -> ([BodyPose; 5], [(f64, Vector3<f64>); 2]) {
     let g = geometry(p, q);
-    let diag = |x: f64, z: f64| Matrix3::from_diagonal(&Vector3::new(x, 0.0, z));
-    let mut out = vec![
-        BodyPose {
-            mass: p.get("m1"),
-            com: g.r[0] * Vector3::new(p.get("Xcm1"), p.get("Ycm1"), 0.0),
-            rot: *g.r[0].matrix(),
-            inertia: diag(0.0, p.get("I_1z")),
-        },
-        BodyPose {
-            mass: p.get("m2"),
-            com: g.o[1] + g.r[1] * Vector3::new(0.0, p.get("k"), 0.0),
-            rot: *g.r[1].matrix(),
-            inertia: diag(p.get("I_2x"), p.get("I_2z")),
-        },
-        BodyPose {
-            mass: p.get("m3"),
-            com: g.o[2] + g.r[2] * Vector3::new(0.0, p.get("n"), 0.0),
-            rot: *g.r[2].matrix(),
-            inertia: diag(p.get("I_3x"), p.get("I_3z")),
-        },
-    ];
+    let diag = |i: usize| Matrix3::from_diagonal(&Vector3::new(p.ix[i], 0.0, p.iz[i]));
     // Housing hinged about the x axis of the frame of its base pin, aligned with the pin line.
-    let housing = |base: Vector3<f64>, top: Vector3<f64>, frame: &Rotation3<f64>, m: f64, dist: f64, ix: f64, iz: f64| {
+    let housing = |i: usize, base: Vector3<f64>, top: Vector3<f64>, frame: &Rotation3<f64>, dist: f64| {
         let line = (top - base).normalize();
         let local = frame.inverse() * line;
         let ex = Vector3::x();
         let axes = Matrix3::from_columns(&[ex, local, ex.cross(&local)]);
-        BodyPose { mass: m, com: base + dist * line, rot: frame.matrix() * axes, inertia: diag(ix, iz) }
+        BodyPose { mass: p.m[i], com: base + dist * line, rot: frame.matrix() * axes, inertia: diag(i) }
     };
-    out.push(housing(g.pins[0], g.pins[1], &g.r[0], p.get("m4"), p.get("p"), p.get("I_4x"), p.get("I_4z")));
-    out.push(housing(g.pins[2], g.pins[3], &g.r[1], p.get("m5"), p.get("o"), p.get("I_5x"), p.get("I_5z")));
-    let point_masses = vec![
-        (p.get("n_lower") * p.get("MARN") + p.get("MassA1top"), g.pins[1]),
-        (p.get("MARN"), g.pins[3]),
+    let out = [
+        BodyPose {
+            mass: p.m[0],
+            com: g.r[0] * Vector3::new(p.xcm1, p.ycm1, 0.0),
+            rot: *g.r[0].matrix(),
+            inertia: diag(0),
+        },
+        BodyPose {
+            mass: p.m[1],
+            com: g.o[1] + g.r[1] * Vector3::new(0.0, p.k, 0.0),
+            rot: *g.r[1].matrix(),
+            inertia: diag(1),
+        },
+        BodyPose {
+            mass: p.m[2],
+            com: g.o[2] + g.r[2] * Vector3::new(0.0, p.n, 0.0),
+            rot: *g.r[2].matrix(),
+            inertia: diag(2),
+        },
+        housing(3, g.pins[0], g.pins[1], &g.r[0], p.p),
+        housing(4, g.pins[2], g.pins[3], &g.r[1], p.o),
     ];
-    (out, point_masses)
+    (out, [(p.point_masses[0], g.pins[1]), (p.point_masses[1], g.pins[3])])
 }
 
 /// Link lengths ℓ₁ (lower) and ℓ₂ (upper).
-pub fn link_lengths(p: &Params, q: &[f64; 3]) -> [f64; 2] {
+pub fn link_lengths(p: &Crane, q: &[f64; 3]) -> [f64; 2] {
     let g = geometry(p, q);
     [(g.pins[1] - g.pins[0]).norm(), (g.pins[3] - g.pins[2]).norm()]
-}
-
-/// Reflected drive inertias: lower link [kg], upper link [kg], slew [kg m²].
-pub fn drive_inertias(p: &Params) -> [f64; 3] {
-    let lead = (2.0 * std::f64::consts::PI / p.get("TSL")).powi(2);
-    let lower = p.get("n_lower") * ((p.get("RE50RI") + p.get("LAGI")) * p.get("LAGR").powi(2) + p.get("TSI")) * lead;
-    let upper = ((p.get("RE50RI") + p.get("UAGI")) * p.get("UAGR").powi(2) + p.get("TSI")) * lead;
-    let ring = p.get("SRLGT") / p.get("SRSGT");
-    let slew = (p.get("RE50RI") + p.get("BGI")) * (p.get("BGR") * ring).powi(2) + p.get("SRSGI") * ring.powi(2);
-    [lower, upper, slew]
 }
 
 const H: f64 = 1e-6;
@@ -148,17 +204,86 @@ fn skew_vector(m: &Matrix3<f64>) -> Vector3<f64> {
 }
 
 /// Gradients ∂ℓ/∂q of both links by finite differences.
-pub fn link_length_gradients(p: &Params, q: &[f64; 3]) -> SMatrix<f64, 2, 3> {
-    fd(q, |x| SMatrix::<f64, 2, 1>::from(link_lengths(p, x))).into_owned()
+pub fn link_length_gradients(p: &Crane, q: &[f64; 3]) -> SMatrix<f64, 2, 3> {
+    fd(q, |x| SMatrix::<f64, 2, 1>::from(link_lengths(p, x)))
 }
 
-/// Linear and angular Jacobians (world axes) of every body, and linear Jacobians of the point masses.
-fn jacobians(p: &Params, q: &[f64; 3], mode: Jacobians) -> (Vec<(SMatrix<f64, 3, 3>, SMatrix<f64, 3, 3>)>, Vec<SMatrix<f64, 3, 3>>) {
-    let (bs, pms) = bodies(p, q);
+/// Linear and angular Jacobians (world axes) of every body and analytic Jacobians of the
+/// five points, e_k × (r − o_k) for the joints k the point moves with.
+struct Analytic {
+    bodies: [(SMatrix<f64, 3, 3>, SMatrix<f64, 3, 3>); 5],
+    pins: [SMatrix<f64, 3, 3>; 5],
+    link_gradients: SMatrix<f64, 2, 3>,
+}
+
+fn analytic(p: &Crane, g: &Geometry, bs: &[BodyPose; 5]) -> Analytic {
+    let e = [Vector3::z(), g.r[0] * Vector3::x(), g.r[1] * Vector3::x()];
+    let point_jac = |r: Vector3<f64>, last: usize| {
+        let mut j = SMatrix::<f64, 3, 3>::zeros();
+        for k in 0..=last {
+            j.set_column(k, &e[k].cross(&(r - g.o[k])));
+        }
+        j
+    };
+    let rot_jac = |last: usize| {
+        let mut j = SMatrix::<f64, 3, 3>::zeros();
+        for k in 0..=last {
+            j.set_column(k, &e[k]);
+        }
+        j
+    };
+    let pins = [
+        point_jac(g.pins[0], 0),
+        point_jac(g.pins[1], 1),
+        point_jac(g.pins[2], 1),
+        point_jac(g.pins[3], 2),
+        point_jac(g.pins[4], 2),
+    ];
+    let mut link_gradients = SMatrix::<f64, 2, 3>::zeros();
+    // A housing: com = A + d·u, u = (B − A)/ℓ; u̇ = (I − uuᵀ)(v_B − v_A)/ℓ; ℓ̇ = u·(v_B − v_A).
+    let mut housing = |link: usize, frame_last: usize, dist: f64| {
+        let (a, b) = (g.pins[2 * link], g.pins[2 * link + 1]);
+        let (ja, jb) = (pins[2 * link], pins[2 * link + 1]);
+        let l = (b - a).norm();
+        let u = (b - a) / l;
+        link_gradients.set_row(link, &(u.transpose() * (jb - ja)));
+        let proj = Matrix3::identity() - u * u.transpose();
+        let du = proj * (jb - ja) / l;
+        let jv = ja + dist * du;
+        // The housing turns with its hinge frame plus the line's rate about the hinge
+        // axis: δ̇ e_h = u × (u̇ − ω_frame × u), since u ⟂ e_h.
+        let mut jw = rot_jac(frame_last);
+        for k in 0..3 {
+            let w = jw.column(k).into_owned();
+            let relative = du.column(k) - w.cross(&u);
+            jw.set_column(k, &(w + u.cross(&relative)));
+        }
+        (jv, jw)
+    };
+    let lower = housing(0, 0, p.p);
+    let upper = housing(1, 1, p.o);
+    let bodies = [
+        (point_jac(bs[0].com, 0), rot_jac(0)),
+        (point_jac(bs[1].com, 1), rot_jac(1)),
+        (point_jac(bs[2].com, 2), rot_jac(2)),
+        lower,
+        upper,
+    ];
+    Analytic { bodies, pins, link_gradients }
+}
+
+/// Linear and angular Jacobians (world axes) of every body, linear Jacobians of the point
+/// masses, and the link-length gradients.
+#[allow(clippy::type_complexity)]
+fn jacobians(
+    p: &Crane,
+    q: &[f64; 3],
+    mode: Jacobians,
+) -> ([(SMatrix<f64, 3, 3>, SMatrix<f64, 3, 3>); 5], [SMatrix<f64, 3, 3>; 2], SMatrix<f64, 2, 3>) {
+    let (bs, _) = bodies(p, q);
     match mode {
         Jacobians::FiniteDifference => {
-            let mut out = Vec::new();
-            for (i, b) in bs.iter().enumerate() {
+            let out = std::array::from_fn(|i| {
                 let jv = fd(q, |x| bodies(p, x).0[i].com);
                 let mut jw = SMatrix::<f64, 3, 3>::zeros();
                 for k in 0..3 {
@@ -166,62 +291,24 @@ fn jacobians(p: &Params, q: &[f64; 3], mode: Jacobians) -> (Vec<(SMatrix<f64, 3,
                     qp[k] += H;
                     qm[k] -= H;
                     let dr = (bodies(p, &qp).0[i].rot - bodies(p, &qm).0[i].rot) / (2.0 * H);
-                    jw.set_column(k, &skew_vector(&(dr * b.rot.transpose())));
+                    jw.set_column(k, &skew_vector(&(dr * bs[i].rot.transpose())));
                 }
-                out.push((jv, jw));
-            }
-            let pm = (0..pms.len()).map(|i| fd(q, |x| bodies(p, x).1[i].1)).collect();
-            (out, pm)
+                (jv, jw)
+            });
+            let pm = std::array::from_fn(|i| fd(q, |x| bodies(p, x).1[i].1));
+            (out, pm, link_length_gradients(p, q))
         }
         Jacobians::Analytic => {
-            let g = geometry(p, q);
-            let e = [Vector3::z(), g.r[0] * Vector3::x(), g.r[1] * Vector3::x()];
-            // Columns of a point fixed after joints 0..=last: e_k × (r − o_k).
-            let point_jac = |r: Vector3<f64>, last: usize| {
-                let mut j = SMatrix::<f64, 3, 3>::zeros();
-                for k in 0..=last {
-                    j.set_column(k, &e[k].cross(&(r - g.o[k])));
-                }
-                j
-            };
-            let rot_jac = |last: usize| {
-                let mut j = SMatrix::<f64, 3, 3>::zeros();
-                for k in 0..=last {
-                    j.set_column(k, &e[k]);
-                }
-                j
-            };
-            let mut out = vec![
-                (point_jac(bs[0].com, 0), rot_jac(0)),
-                (point_jac(bs[1].com, 1), rot_jac(1)),
-                (point_jac(bs[2].com, 2), rot_jac(2)),
-            ];
-            let pin_jacs = [point_jac(g.pins[0], 0), point_jac(g.pins[1], 1), point_jac(g.pins[2], 1), point_jac(g.pins[3], 2)];
-            // A housing: com = A + d·u, u = (B − A)/ℓ; u̇ = (I − uuᵀ)(v_B − v_A)/ℓ; ω = ω_A + u × u̇.
-            for (link, frame_last, dist) in [(0usize, 0usize, p.get("p")), (1, 1, p.get("o"))] {
-                let (a, b) = (g.pins[2 * link], g.pins[2 * link + 1]);
-                let (ja, jb) = (pin_jacs[2 * link], pin_jacs[2 * link + 1]);
-                let l = (b - a).norm();
-                let u = (b - a) / l;
-                let proj = Matrix3::identity() - u * u.transpose();
-                let du = proj * (jb - ja) / l;
-                let jv = ja + dist * du;
-                let mut jw = rot_jac(frame_last);
-                for k in 0..3 {
-                    let c = u.cross(&du.column(k).into_owned());
-                    jw.set_column(k, &(jw.column(k) + c));
-                }
-                out.push((jv, jw));
-            }
-            (out, vec![pin_jacs[1], pin_jacs[3]])
+            let a = analytic(p, &geometry(p, q), &bs);
+            (a.bodies, [a.pins[1], a.pins[3]], a.link_gradients)
         }
     }
 }
 
 /// B(q) of the reference model.
-pub fn mass_matrix(p: &Params, q: &[f64; 3], mode: Jacobians) -> Matrix3<f64> {
+pub fn mass_matrix(p: &Crane, q: &[f64; 3], mode: Jacobians) -> Matrix3<f64> {
     let (bs, pms) = bodies(p, q);
-    let (jac, pm_jac) = jacobians(p, q, mode);
+    let (jac, pm_jac, grads) = jacobians(p, q, mode);
     let mut b = Matrix3::zeros();
     for (body, (jv, jw)) in bs.iter().zip(&jac) {
         let iw = body.rot * body.inertia * body.rot.transpose();
@@ -230,24 +317,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; 3], mode: Jacobians) -> Matrix3<f64> {
     for ((m, _), jv) in pms.iter().zip(&pm_jac) {
         b += *m * jv.transpose() * jv;
     }
-    let [lower, upper, slew] = drive_inertias(p);
-    let grads = match mode {
-        Jacobians::FiniteDifference => link_length_gradients(p, q),
-        Jacobians::Analytic => {
-            let g = geometry(p, q);
-            let e = [Vector3::z(), g.r[0] * Vector3::x(), g.r[1] * Vector3::x()];
-            let mut out = SMatrix::<f64, 2, 3>::zeros();
-            for (j, (ia, ib, la, lb)) in [(0usize, 1usize, 0usize, 1usize), (2, 3, 1, 2)].into_iter().enumerate() {
-                let u = (g.pins[ib] - g.pins[ia]).normalize();
-                for k in 0..3 {
-                    let va = if k <= la { e[k].cross(&(g.pins[ia] - g.o[k])) } else { Vector3::zeros() };
-                    let vb = if k <= lb { e[k].cross(&(g.pins[ib] - g.o[k])) } else { Vector3::zeros() };
-                    out[(j, k)] = u.dot(&(vb - va));
-                }
-            }
-            out
-        }
-    };
+    let [lower, upper, slew] = p.drive;
     let (g1, g2) = (grads.row(0).transpose(), grads.row(1).transpose());
     b += lower * g1 * g1.transpose() + upper * g2 * g2.transpose();
     b[(0, 0)] += slew;
@@ -255,7 +325,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; 3], mode: Jacobians) -> Matrix3<f64> {
 }
 
 /// ∂B/∂qₖ of the reference by central differences of B.
-pub fn dmass_dq(p: &Params, q: &[f64; 3], mode: Jacobians) -> [Matrix3<f64>; 3] {
+pub fn dmass_dq(p: &Crane, q: &[f64; 3], mode: Jacobians) -> [Matrix3<f64>; 3] {
     let h = 1e-5;
     std::array::from_fn(|k| {
         let (mut qp, mut qm) = (*q, *q);
@@ -266,9 +336,46 @@ pub fn dmass_dq(p: &Params, q: &[f64; 3], mode: Jacobians) -> [Matrix3<f64>; 3] 
 }
 
 /// Potential energy of the crane's own masses [J].
-pub fn potential(p: &Params, q: &[f64; 3]) -> f64 {
+pub fn potential(p: &Crane, q: &[f64; 3]) -> f64 {
     let (bs, pms) = bodies(p, q);
-    p.get("g") * (bs.iter().map(|b| b.mass * b.com.z).sum::<f64>() + pms.iter().map(|(m, r)| m * r.z).sum::<f64>())
+    p.g * (bs.iter().map(|b| b.mass * b.com.z).sum::<f64>() + pms.iter().map(|(m, r)| m * r.z).sum::<f64>())
+}
+
+/// What the numeric baseline computes at a pose: the same set as the generated fused
+/// evaluation (B, ∂B/∂q, gravity, link lengths and gradients, tip and its Jacobian).
+pub struct Baseline {
+    pub mass_matrix: Matrix3<f64>,
+    pub dmass_dq: [Matrix3<f64>; 3],
+    pub gravity: Vector3<f64>,
+    pub link_lengths: [f64; 2],
+    pub link_length_gradients: SMatrix<f64, 2, 3>,
+    pub tip: Vector3<f64>,
+    pub tip_jacobian: Matrix3<f64>,
+}
+
+/// The numeric baseline of the benchmarks: nalgebra frames, analytic cross-product
+/// Jacobians, gravity as −Σ m g J_vᵀ e_z, ∂B/∂q by central differences of B.
+pub fn baseline(p: &Crane, q: &[f64; 3]) -> Baseline {
+    let g = geometry(p, q);
+    let (bs, pms) = bodies(p, q);
+    let a = analytic(p, &g, &bs);
+    let down = Vector3::new(0.0, 0.0, -p.g);
+    let mut gravity = Vector3::zeros();
+    for (body, (jv, _)) in bs.iter().zip(&a.bodies) {
+        gravity += jv.transpose() * (body.mass * down);
+    }
+    for ((m, _), jv) in pms.iter().zip([a.pins[1], a.pins[3]]) {
+        gravity += jv.transpose() * (*m * down);
+    }
+    Baseline {
+        mass_matrix: mass_matrix(p, q, Jacobians::Analytic),
+        dmass_dq: dmass_dq(p, q, Jacobians::Analytic),
+        gravity,
+        link_lengths: [(g.pins[1] - g.pins[0]).norm(), (g.pins[3] - g.pins[2]).norm()],
+        link_length_gradients: a.link_gradients,
+        tip: g.pins[4],
+        tip_jacobian: a.pins[4],
+    }
 }
 
 /// Relative difference of two matrices in the max norm.

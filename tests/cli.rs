@@ -1,0 +1,132 @@
+//! The `knuckle kinematics` command end to end: its JSON against the independent
+//! reference model, overrides, and errors with non-zero exit codes.
+
+mod common;
+
+use std::process::{Command, Output};
+
+use common::{Jacobians, Params};
+use serde_json::Value;
+
+fn knuckle(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_knuckle")).args(args).output().expect("knuckle runs")
+}
+
+fn json(args: &[&str]) -> Value {
+    let out = knuckle(args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("valid JSON")
+}
+
+fn matrix(v: &Value) -> nalgebra::Matrix3<f64> {
+    let rows: Vec<Vec<f64>> = serde_json::from_value(v.clone()).unwrap();
+    assert_eq!(rows.len(), 3);
+    nalgebra::Matrix3::from_fn(|i, j| rows[i][j])
+}
+
+fn stderr_of(args: &[&str]) -> String {
+    let out = knuckle(args);
+    assert!(!out.status.success(), "expected failure of {args:?}");
+    assert_eq!(out.status.code(), Some(2), "{args:?}");
+    assert!(out.stdout.is_empty(), "no output on failure");
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+#[test]
+fn json_report_matches_the_reference_model() {
+    let v = json(&["kinematics", "--config", "short", "--q-deg", "0,45,-57", "--json"]);
+    for key in ["mass_matrix", "dmass_dq", "gravity", "link_lengths", "link_length_gradients", "tip", "tip_jacobian"] {
+        assert!(v.get(key).is_some(), "JSON lacks `{key}`");
+    }
+    let q = [0.0, 45f64.to_radians(), -57f64.to_radians()];
+    let crane = Params::configuration("short").crane();
+    let b = common::mass_matrix(&crane, &q, Jacobians::FiniteDifference);
+    assert!(common::rel_err(&matrix(&v["mass_matrix"]), &b) <= 1e-6);
+    let db = common::dmass_dq(&crane, &q, Jacobians::Analytic);
+    for (k, want) in db.iter().enumerate() {
+        let got = matrix(&v["dmass_dq"][k]);
+        assert!((got - want).abs().max() <= 1e-5 * b.abs().max(), "dB/dq{k}: {got} vs {want}");
+    }
+    let tip: Vec<f64> = serde_json::from_value(v["tip"].clone()).unwrap();
+    let want = common::geometry(&crane, &q).pins[4];
+    assert!((nalgebra::Vector3::from_vec(tip) - want).norm() <= 1e-12);
+    let lengths: Vec<f64> = serde_json::from_value(v["link_lengths"].clone()).unwrap();
+    let want = common::link_lengths(&crane, &q);
+    assert!((lengths[0] - want[0]).abs() <= 1e-12 && (lengths[1] - want[1]).abs() <= 1e-12);
+}
+
+#[test]
+fn radians_and_degrees_give_the_same_pose() {
+    let a = json(&["kinematics", "--config", "long", "--q-deg", "10,60,-45", "--json"]);
+    let q = format!("{},{},{}", 10f64.to_radians(), 60f64.to_radians(), (-45f64).to_radians());
+    let b = json(&["kinematics", "--config", "long", "--q", &q, "--json"]);
+    assert!((matrix(&a["mass_matrix"]) - matrix(&b["mass_matrix"])).abs().max() <= 1e-9);
+}
+
+#[test]
+fn set_overrides_a_parameter_through_the_parametric_module() {
+    let v = json(&["kinematics", "--config", "short", "--q-deg", "0,45,-57", "--set", "L2=1.2", "--json"]);
+    assert_eq!(v["variant"], "parametric");
+    let mut p = Params::configuration("short");
+    let l2 = common::spec().parameter_index("L2").unwrap();
+    p.0[l2] = 1.2;
+    let q = [0.0, 45f64.to_radians(), -57f64.to_radians()];
+    let tip: Vec<f64> = serde_json::from_value(v["tip"].clone()).unwrap();
+    let want = common::geometry(&p.crane(), &q).pins[4];
+    assert!((nalgebra::Vector3::from_vec(tip) - want).norm() <= 1e-12);
+}
+
+#[test]
+fn text_report_labels_units() {
+    let out = knuckle(&["kinematics", "--config", "short", "--q-deg", "0,45,-57"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    for label in ["[kg m^2]", "[N m]", "[m/rad]", "tip position [m]", "45.0000 deg"] {
+        assert!(text.contains(label), "text report lacks `{label}`:\n{text}");
+    }
+}
+
+#[test]
+fn unknown_parameter_lists_the_closest_names() {
+    let err = stderr_of(&["kinematics", "--config", "short", "--q-deg", "0,45,-57", "--set", "LAGRR=20"]);
+    assert!(err.contains("unknown parameter `LAGRR`") && err.contains("`LAGR`"), "{err}");
+}
+
+#[test]
+fn bad_arguments_are_errors() {
+    let err = stderr_of(&["kinematics", "--config", "medium", "--q-deg", "0,45,-57"]);
+    assert!(err.contains("long") && err.contains("short"), "{err}");
+    let err = stderr_of(&["kinematics", "--config", "short", "--q-deg", "0,45"]);
+    assert!(err.contains("expected 3 values"), "{err}");
+    let err = stderr_of(&["kinematics", "--config", "short", "--q-deg", "0,x,1"]);
+    assert!(err.contains("--q-deg"), "{err}");
+    let err = stderr_of(&["kinematics", "--spec", "knuckle_bom", "--config", "short", "--q-deg", "0,45,-57"]);
+    assert!(err.contains("knuckle_boom"), "{err}");
+    let err = stderr_of(&["kinematics", "--config", "short", "--q-deg", "0,45,-57", "--set", "L1"]);
+    assert!(err.contains("NAME=VALUE"), "{err}");
+}
+
+#[test]
+fn a_degenerate_link_is_an_error() {
+    // The lower actuator's pins coincide at θ2 = 0 when a = b and h = u = 0.
+    let err = stderr_of(&[
+        "kinematics",
+        "--config",
+        "short",
+        "--q",
+        "0,0,-1",
+        "--set",
+        "a=0.461",
+        "--set",
+        "h=0",
+        "--set",
+        "u=0",
+    ]);
+    assert!(err.contains("lower_actuator") && err.contains("degenerates"), "{err}");
+}
+
+#[test]
+fn an_indefinite_mass_matrix_is_an_error() {
+    let err = stderr_of(&["kinematics", "--config", "short", "--q-deg", "0,45,-57", "--set", "m2=-5000"]);
+    assert!(err.contains("positive definite"), "{err}");
+}
