@@ -38,7 +38,16 @@ fn main() {
                     ));
                 }
                 for s in &summaries {
-                    report.push_str(&format!("  {} profile: {:?}\n", s.module, s.profile));
+                    if let Some(m) = &s.mass_matrix_ops {
+                        report.push_str(&format!(
+                            "  {}: mass_matrix_and_derivatives {} operations\n",
+                            s.module,
+                            m.additions + m.multiplications + m.inversions + m.function_calls
+                        ));
+                    }
+                }
+                for s in &summaries {
+                    report.push_str(&format!("  {} derivation profile [s, cumulative]: {:?}\n", s.module, s.profile));
                 }
                 names.push(name.clone());
                 modules.push_str(&format!(

@@ -9,7 +9,7 @@
 mod common;
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 
 use knuckle::kinematics::KinematicModel;
 use knuckle::specs::{knuckle_boom, stiff_boom};
@@ -35,6 +35,29 @@ fn fused(c: &mut Criterion) {
                 i = (i + 1) % POOL;
                 f(black_box(&pool[i]), &mut out).unwrap();
                 black_box(&out);
+            })
+        });
+    }
+
+    type MassFn = fn(
+        &SVector<f64, 3>,
+        &mut SMatrix<f64, 3, 3>,
+        &mut [SMatrix<f64, 3, 3>; 3],
+    ) -> Result<(), knuckle::kinematics::KinematicsError>;
+    let parts: [(&str, MassFn); 2] = [
+        ("long", knuckle_boom::long::mass_matrix_and_derivatives),
+        ("short", knuckle_boom::short::mass_matrix_and_derivatives),
+    ];
+    for (cfg, f) in parts {
+        let info = knuckle_boom::SPEC.configuration(cfg).unwrap();
+        let pool = poses::<3>(info.ranges);
+        let (mut b, mut db) = (SMatrix::<f64, 3, 3>::zeros(), [SMatrix::<f64, 3, 3>::zeros(); 3]);
+        let mut i = 0;
+        group.bench_function(format!("mass_matrix_and_derivatives_{cfg}"), |bench| {
+            bench.iter(|| {
+                i = (i + 1) % POOL;
+                f(black_box(&pool[i]), &mut b, &mut db).unwrap();
+                black_box((&b, &db));
             })
         });
     }

@@ -312,6 +312,38 @@ fn folded_and_parametric_variants_agree() {
 }
 
 #[test]
+fn mass_matrix_part_equals_the_fused_evaluation() {
+    let mut rng = Rng(19);
+    let parts: [(&str, knuckle_boom::FoldedFn, MassFn<3>); 2] = [
+        ("long", knuckle_boom::long::evaluate, knuckle_boom::long::mass_matrix_and_derivatives),
+        ("short", knuckle_boom::short::evaluate, knuckle_boom::short::mass_matrix_and_derivatives),
+    ];
+    for (cfg, fused, part) in parts {
+        let ranges = knuckle_boom::SPEC.configuration(cfg).unwrap().ranges;
+        let mut k = Crane::default();
+        for _ in 0..200 {
+            let q = random_pose::<3>(&mut rng, ranges);
+            fused(&q, &mut k).unwrap();
+            let (mut b, mut db) = (SMatrix::<f64, 3, 3>::zeros(), [SMatrix::<f64, 3, 3>::zeros(); 3]);
+            part(&q, &mut b, &mut db).unwrap();
+            let scale = k.mass_matrix.abs().max();
+            assert!((b - k.mass_matrix).abs().max() <= 1e-12 * scale, "{cfg}: B");
+            for d in 0..3 {
+                assert!((db[d] - k.dmass_dq[d]).abs().max() <= 1e-12 * scale, "{cfg}: dB/dq{d}");
+            }
+        }
+    }
+    let mut b = SMatrix::<f64, 3, 3>::zeros();
+    let mut db = [b; 3];
+    let err =
+        knuckle_boom::long::mass_matrix_and_derivatives(&SVector::from([0.0, f64::INFINITY, 0.0]), &mut b, &mut db);
+    assert_eq!(err.unwrap_err(), KinematicsError::NonFiniteCoordinate);
+}
+
+type MassFn<const N: usize> =
+    fn(&SVector<f64, N>, &mut SMatrix<f64, N, N>, &mut [SMatrix<f64, N, N>; N]) -> Result<(), KinematicsError>;
+
+#[test]
 fn parametric_variant_follows_an_overridden_geometry() {
     // A longer upper arm moves the tip: check against the reference with the same override.
     let info = knuckle_boom::SPEC.configuration("short").unwrap();

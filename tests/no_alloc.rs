@@ -37,6 +37,7 @@ fn fused_evaluation_does_not_allocate() {
         knuckle_boom::long::evaluate(&q, &mut out).unwrap();
         knuckle_boom::short::evaluate(&q, &mut out).unwrap();
         knuckle_boom::parametric::evaluate(&q, &values, &mut out).unwrap();
+        knuckle_boom::long::mass_matrix_and_derivatives(&q, &mut out.mass_matrix, &mut out.dmass_dq).unwrap();
     }
     let after = ALLOCATIONS.load(Ordering::SeqCst);
     assert_eq!(after - before, 0, "the fused evaluation allocated");

@@ -59,8 +59,11 @@ pub struct Derivation {
     pub length_squared: Vec<Atom>,
     /// Inputs of stage 1.
     pub stage1_inputs: Vec<Input>,
-    /// The fused outputs (stage 2), in [`Layout`] order.
+    /// The fused outputs (stage 2), in [`Layout`] order, in normal form.
     pub outputs: Vec<Atom>,
+    /// B and ∂B/∂q (the first [`Layout::gravity`] outputs) as the unexpanded sums of
+    /// products they were built as; exactly zero where the normal form is.
+    pub structured_mass: Vec<Atom>,
     /// Inputs of stage 2 (stage 1 inputs followed by the link lengths).
     pub stage2_inputs: Vec<Input>,
     /// Atoms of the stage 2 inputs.
@@ -553,20 +556,30 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
     mark("bodies");
     let layout = Layout { n, links: model.links.len(), points: model.points.len() };
     let mut outputs = vec![zero(); layout.len()];
+    let mut structured = vec![zero(); layout.gravity()];
     for i in 0..n {
         for j in i..n {
             let b = dv.reduce(&mass[i][j]);
             mark(&format!("B[{i}][{j}]"));
+            // The structured alternative: the sum of products as built, where the normal
+            // form is not exactly zero; the emitter keeps whichever evaluates cheaper.
+            if !b.is_zero() {
+                structured[layout.mass() + layout.tri_index(i, j)] = mass[i][j].clone();
+            }
             for k in 0..n {
                 // Folded: the exact normal form. Parametric: expanding ∂B/∂q over every
                 // symbolic parameter costs tens of seconds for little gain, so the
                 // derivative of the reduced B is left to the evaluator's Horner and
                 // common-subexpression passes (exact zeros still vanish).
                 let db = dv.d(&b, k);
-                outputs[layout.dmass(k) + layout.tri_index(i, j)] = match mode {
+                let db = match mode {
                     Mode::Folded(_) => dv.reduce(&db),
                     Mode::Parametric => db,
                 };
+                if !db.is_zero() {
+                    structured[layout.dmass(k) + layout.tri_index(i, j)] = dv.d(&mass[i][j], k);
+                }
+                outputs[layout.dmass(k) + layout.tri_index(i, j)] = db;
             }
             outputs[layout.mass() + layout.tri_index(i, j)] = b;
         }
@@ -613,6 +626,7 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
         length_squared,
         stage1_inputs,
         outputs,
+        structured_mass: structured,
         stage2_inputs,
         stage2_atoms,
         stage1_atoms,

@@ -43,6 +43,10 @@ pub struct VariantSummary {
     pub module: String,
     /// Operations of the fused evaluation (both stages plus square roots).
     pub ops: OpCount,
+    /// Operations of `mass_matrix_and_derivatives` (folded variants only).
+    pub mass_matrix_ops: Option<OpCount>,
+    /// Form of B and ∂B/∂q the fused evaluation was optimised from.
+    pub mass_form: MassForm,
     /// Outputs that are exactly zero.
     pub zero_outputs: usize,
     /// Total outputs.
@@ -210,12 +214,58 @@ fn input_tokens(model: &Model, inputs: &[Input]) -> Vec<TokenStream> {
         .collect()
 }
 
-/// The body of one variant's fused evaluation.
-fn variant_body(model: &Model, der: &Derivation) -> Result<(TokenStream, OpCount), CodegenError> {
+/// The form in which B and ∂B/∂q were handed to the optimising evaluator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MassForm {
+    /// Expanded trigonometric normal form (sin² reduced through cos²).
+    Normal,
+    /// The sums of products J_vᵀ m J_v + Ωᵀ I Ω as built, unexpanded.
+    Structured,
+}
+
+impl MassForm {
+    fn name(self) -> &'static str {
+        match self {
+            MassForm::Normal => "normal form",
+            MassForm::Structured => "structured form",
+        }
+    }
+}
+
+/// Which outputs a generated function computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Part {
+    /// Everything: the fused evaluation into `Output`.
+    All,
+    /// B and ∂B/∂q only, into two nalgebra matrices.
+    MassMatrix,
+}
+
+/// The body of one variant's fused evaluation (or of its mass-matrix part).
+fn variant_body(
+    model: &Model,
+    der: &Derivation,
+    part: Part,
+) -> Result<(TokenStream, OpCount, MassForm), CodegenError> {
     let n = model.coordinates.len();
     let layout = Layout { n, links: model.links.len(), points: model.points.len() };
+    let wanted = match part {
+        Part::All => &der.outputs[..],
+        Part::MassMatrix => &der.outputs[..layout.gravity()],
+    };
     let s1 = stage(&model.file, &der.length_squared, &der.stage1_atoms, &input_tokens(model, &der.stage1_inputs), "a")?;
-    let s2 = stage(&model.file, &der.outputs, &der.stage2_atoms, &input_tokens(model, &der.stage2_inputs), "")?;
+    let inputs2 = input_tokens(model, &der.stage2_inputs);
+    let normal = stage(&model.file, wanted, &der.stage2_atoms, &inputs2, "")?;
+    // B and ∂B/∂q in the structured (sum-of-products) form instead: cheaper when the
+    // expanded normal form is long, as it is with symbolic parameters. Keep the cheaper.
+    let mut alternative = wanted.to_vec();
+    alternative[..layout.gravity()].clone_from_slice(&der.structured_mass);
+    let structured = stage(&model.file, &alternative, &der.stage2_atoms, &inputs2, "")?;
+    let (s2, form) = if structured.ops.total() < normal.ops.total() {
+        (structured, MassForm::Structured)
+    } else {
+        (normal, MassForm::Normal)
+    };
     let ops = OpCount {
         additions: s1.ops.additions + s2.ops.additions,
         multiplications: s1.ops.multiplications + s2.ops.multiplications,
@@ -231,49 +281,59 @@ fn variant_body(model: &Model, der: &Derivation) -> Result<(TokenStream, OpCount
         let id = format_ident!("len_{}", l.name);
         let sq = &s1.outputs[j];
         let name = &l.name;
+        let store = (part == Part::All).then(|| quote!(out.link_lengths[#j] = #id;));
         quote! {
             let #id = (#sq).sqrt();
             if !(#id > crate::kinematics::MIN_LINK_LENGTH) {
                 return Err(crate::kinematics::KinematicsError::DegenerateLink { link: #name, length: #id });
             }
-            out.link_lengths[#j] = #id;
+            #store
         }
     });
+    let (b, db) = match part {
+        Part::All => (quote!(out.mass_matrix), quote!(out.dmass_dq)),
+        Part::MassMatrix => (quote!(mass_matrix), quote!(dmass_dq)),
+    };
     let s1_statements = &s1.statements;
     let s2_statements = &s2.statements;
     let mut stores = Vec::new();
     for i in 0..n {
         for j in i..n {
             let v = &s2.outputs[layout.mass() + layout.tri_index(i, j)];
-            stores.push(quote!(out.mass_matrix[(#i, #j)] = #v;));
+            stores.push(quote!(#b[(#i, #j)] = #v;));
             if i != j {
-                stores.push(quote!(out.mass_matrix[(#j, #i)] = #v;));
+                stores.push(quote!(#b[(#j, #i)] = #v;));
             }
             for k in 0..n {
                 let v = &s2.outputs[layout.dmass(k) + layout.tri_index(i, j)];
-                stores.push(quote!(out.dmass_dq[#k][(#i, #j)] = #v;));
+                stores.push(quote!(#db[#k][(#i, #j)] = #v;));
                 if i != j {
-                    stores.push(quote!(out.dmass_dq[#k][(#j, #i)] = #v;));
+                    stores.push(quote!(#db[#k][(#j, #i)] = #v;));
                 }
             }
         }
-        let v = &s2.outputs[layout.gravity() + i];
-        stores.push(quote!(out.gravity[#i] = #v;));
-    }
-    for j in 0..layout.links {
-        for k in 0..n {
-            let v = &s2.outputs[layout.length_gradients() + j * n + k];
-            stores.push(quote!(out.link_length_gradients[(#j, #k)] = #v;));
+        if part == Part::All {
+            let v = &s2.outputs[layout.gravity() + i];
+            stores.push(quote!(out.gravity[#i] = #v;));
         }
     }
-    for p in 0..layout.points {
-        let base = layout.point(p);
-        for r in 0..3 {
-            let v = &s2.outputs[base + r];
-            stores.push(quote!(out.point_positions[#p][#r] = #v;));
+
+    if part == Part::All {
+        for j in 0..layout.links {
             for k in 0..n {
-                let v = &s2.outputs[base + 3 + r * n + k];
-                stores.push(quote!(out.point_jacobians[#p][(#r, #k)] = #v;));
+                let v = &s2.outputs[layout.length_gradients() + j * n + k];
+                stores.push(quote!(out.link_length_gradients[(#j, #k)] = #v;));
+            }
+        }
+        for p in 0..layout.points {
+            let base = layout.point(p);
+            for r in 0..3 {
+                let v = &s2.outputs[base + r];
+                stores.push(quote!(out.point_positions[#p][#r] = #v;));
+                for k in 0..n {
+                    let v = &s2.outputs[base + 3 + r * n + k];
+                    stores.push(quote!(out.point_jacobians[#p][(#r, #k)] = #v;));
+                }
             }
         }
     }
@@ -288,7 +348,7 @@ fn variant_body(model: &Model, der: &Derivation) -> Result<(TokenStream, OpCount
         #(#stores)*
         Ok(())
     };
-    Ok((body, ops))
+    Ok((body, ops, form))
 }
 
 fn str_list<'a>(items: impl Iterator<Item = &'a str>) -> TokenStream {
@@ -321,9 +381,11 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
         let t0 = std::time::Instant::now();
         let der = derive(model, Mode::Folded(cfg))?;
         let t1 = std::time::Instant::now();
-        let (body, ops) = variant_body(model, &der)?;
+        let (body, ops, form) = variant_body(model, &der, Part::All)?;
+        let (mass_body, mass_ops, _) = variant_body(model, &der, Part::MassMatrix)?;
         let (derive_seconds, optimize_seconds) = ((t1 - t0).as_secs_f64(), t1.elapsed().as_secs_f64());
         let module = format_ident!("{}", cfg.name);
+        let mass_ops_tokens = mass_ops.tokens();
         let ty = camel(&cfg.name);
         let ops_tokens = ops.tokens();
         let doc = format!(
@@ -356,11 +418,24 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
                 pub fn evaluate(q: &nalgebra::SVector<f64, #n>, out: &mut Output) -> Result<(), crate::kinematics::KinematicsError> {
                     #body
                 }
+                /// Operation count of [`mass_matrix_and_derivatives`].
+                pub const MASS_MATRIX_OPERATIONS: crate::kinematics::OperationCount = #mass_ops_tokens;
+                /// B(q) and ∂B/∂qₖ (indexed `[k]`) only, at `q` [rad]: the part of
+                /// [`evaluate`] an energy or inertia computation needs. Does not allocate.
+                pub fn mass_matrix_and_derivatives(
+                    q: &nalgebra::SVector<f64, #n>,
+                    mass_matrix: &mut nalgebra::SMatrix<f64, #n, #n>,
+                    dmass_dq: &mut [nalgebra::SMatrix<f64, #n, #n>; #n],
+                ) -> Result<(), crate::kinematics::KinematicsError> {
+                    #mass_body
+                }
             }
         });
         summaries.push(VariantSummary {
             module: cfg.name.clone(),
             ops,
+            mass_matrix_ops: Some(mass_ops),
+            mass_form: form,
             zero_outputs: der.zero_outputs,
             outputs: der.outputs.len(),
             derive_seconds,
@@ -373,7 +448,7 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
     let t0 = std::time::Instant::now();
     let der = derive(model, Mode::Parametric)?;
     let t1 = std::time::Instant::now();
-    let (body, ops) = variant_body(model, &der)?;
+    let (body, ops, form) = variant_body(model, &der, Part::All)?;
     let (derive_seconds, optimize_seconds) = ((t1 - t0).as_secs_f64(), t1.elapsed().as_secs_f64());
     let par_names: Vec<Ident> = model.parameters.iter().map(|p| format_ident!("par_{}", p.name)).collect();
     let par_idx = 0..npar;
@@ -422,6 +497,8 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
     summaries.push(VariantSummary {
         module: "parametric".into(),
         ops,
+        mass_matrix_ops: None,
+        mass_form: form,
         zero_outputs: der.zero_outputs,
         outputs: der.outputs.len(),
         derive_seconds,
@@ -524,7 +601,7 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
     );
     for s in &summaries {
         header.push_str(&format!(
-            "//   {:<12} {:>5} {:>5} {:>4} {:>3}; {:>5} total; {} of {} outputs exactly zero\n",
+            "//   {:<12} {:>5} {:>5} {:>4} {:>3}; {:>5} total; {} of {} outputs exactly zero; B from its {}\n",
             s.module,
             s.ops.additions,
             s.ops.multiplications,
@@ -532,8 +609,22 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
             s.ops.function_calls,
             s.ops.total(),
             s.zero_outputs,
-            s.outputs
+            s.outputs,
+            s.mass_form.name()
         ));
+    }
+    for s in &summaries {
+        if let Some(m) = &s.mass_matrix_ops {
+            header.push_str(&format!(
+                "//   {:<12} {:>5} {:>5} {:>4} {:>3}; {:>5} total (mass_matrix_and_derivatives)\n",
+                s.module,
+                m.additions,
+                m.multiplications,
+                m.inversions,
+                m.function_calls,
+                m.total()
+            ));
+        }
     }
     header.push('\n');
     header.push_str(&body);
