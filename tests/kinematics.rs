@@ -2,6 +2,9 @@
 //! model (tests/common), finite differences, the thesis's Jacobians J6-J10
 //! (appendix E.5.1-E.5.4, E.7.1), table 6.1 and section 5.5.1.
 
+// Index loops mirror the matrix indices of the formulas and tolerances they check.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use common::{Jacobians, Params, Rng};

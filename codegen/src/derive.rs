@@ -10,8 +10,8 @@
 //!   exact zeros vanish and B comes out free of a slew angle it does not depend on.
 //!
 //! The model (thesis §4.1, eq. 2.16-2.19, with the actuator housing corrected as in
-//! the seed notes): B(q) = Σ bodies (m J_vᵀJ_v + Ωᵀ I Ω) + Σ point masses m J_vᵀJ_v
-//! + drive inertias, with Ω the angular Jacobian in body axes; τ_g = −∂V/∂q with
+//! the seed notes): B(q) = Σ bodies (m J_vᵀJ_v + Ωᵀ I Ω) + Σ point masses m J_vᵀJ_v plus
+//! the drive inertias, with Ω the angular Jacobian in body axes; τ_g = −∂V/∂q with
 //! V = g Σ m z.
 
 use symbolica::atom::{Atom, AtomCore, Symbol};
@@ -279,7 +279,7 @@ impl<'a> Deriver<'a> {
                 _ => self.derived_quantity(e),
             },
             Expr::Pow(a, b) => match b.constant() {
-                Some(v) if v.fract() == 0.0 && v >= 0.0 && v < 16.0 => self.parametric(a).pow(Atom::num(v as i64)),
+                Some(v) if v.fract() == 0.0 && (0.0..16.0).contains(&v) => self.parametric(a).pow(Atom::num(v as i64)),
                 _ => self.derived_quantity(e),
             },
             Expr::Pi | Expr::Call(..) => self.derived_quantity(e),
@@ -338,7 +338,7 @@ impl<'a> Deriver<'a> {
             for (key, coeff) in g.coefficient_list::<u16>(std::slice::from_ref(s)) {
                 let e = (0..64u16).find(|&e| key == s.pow(Atom::num(i64::from(e)))).expect("key is a power of s");
                 let term = coeff * s.pow(Atom::num(i64::from(e % 2))) * one_minus_c2.pow(Atom::num(i64::from(e / 2)));
-                acc = acc + term;
+                acc += term;
             }
             g = acc.expand();
         }
@@ -352,7 +352,7 @@ impl<'a> Deriver<'a> {
             if let Some(dl) = self.dlen.get(j) {
                 let df = f.derivative(*l);
                 if !df.is_zero() {
-                    out = out + df * &dl[k];
+                    out += df * &dl[k];
                 }
             }
         }
@@ -500,7 +500,7 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
         let com = dv.reduce_v(&add(&pose.origin, &mat_vec(&pose.rotation, &com_local)));
         let omega: Vec<V3> = pose.angular.iter().map(|w| dv.reduce_v(&mat_t_vec(&pose.rotation, w))).collect();
         add_body(&dv, &reference, &mut mass, &m, &com, &omega, &inertia);
-        potential = potential + &m * &com[2];
+        potential += &m * &com[2];
     }
     for (j, l) in model.links.iter().enumerate() {
         let pose = &poses[model.points[l.from].frame];
@@ -531,22 +531,22 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
             })
             .collect();
         add_body(&dv, &reference, &mut mass, &m, &com, &omega, &inertia);
-        potential = potential + &m * &com[2];
+        potential += &m * &com[2];
     }
     for pm in &model.point_masses {
         let m = dv.quantity(&pm.mass);
         let com = point_world[pm.at].clone();
         add_body(&dv, &reference, &mut mass, &m, &com, &[], &identity());
-        potential = potential + &m * &com[2];
+        potential += &m * &com[2];
     }
     for di in &model.drive_inertias {
         let inertia = dv.quantity(&di.inertia);
         match di.target {
             DriveTarget::Coordinate(c) => mass[c][c] = &mass[c][c] + &inertia,
             DriveTarget::Link(l) => {
-                for i in 0..n {
-                    for j in i..n {
-                        mass[i][j] = &mass[i][j] + &inertia * &dv.dlen[l][i] * &dv.dlen[l][j];
+                for (i, row) in mass.iter_mut().enumerate() {
+                    for (j, entry) in row.iter_mut().enumerate().skip(i) {
+                        *entry = &*entry + &inertia * &dv.dlen[l][i] * &dv.dlen[l][j];
                     }
                 }
             }
@@ -666,7 +666,7 @@ fn add_body(
         for j in i..n {
             let mut e = m * dot(&jv[i], &jv[j]);
             if !omega.is_empty() {
-                e = e + dot(&omega[i], &mat_vec(inertia, &omega[j]));
+                e += dot(&omega[i], &mat_vec(inertia, &omega[j]));
             }
             mass[i][j] = &mass[i][j] + e;
         }

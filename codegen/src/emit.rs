@@ -242,11 +242,7 @@ enum Part {
 }
 
 /// The body of one variant's fused evaluation (or of its mass-matrix part).
-fn variant_body(
-    model: &Model,
-    der: &Derivation,
-    part: Part,
-) -> Result<(TokenStream, OpCount, MassForm), CodegenError> {
+fn variant_body(model: &Model, der: &Derivation, part: Part) -> Result<(TokenStream, OpCount, MassForm), CodegenError> {
     let n = model.coordinates.len();
     let layout = Layout { n, links: model.links.len(), points: model.points.len() };
     let wanted = match part {

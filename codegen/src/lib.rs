@@ -13,6 +13,11 @@
 //! thread only.
 
 #![warn(missing_docs)]
+// Spec errors carry file, line, entity and a descriptive kind; they occur once per
+// failed build, so their size does not matter and boxing would only add noise.
+#![allow(clippy::result_large_err)]
+// `!(x > 0.0)` is deliberate throughout validation: it rejects NaN as well.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod derive;
 pub mod emit;

@@ -151,8 +151,11 @@ fn axis(ctx: &Ctx, s: &Spanned<String>, entity: &str) -> Result<Axis, SpecError>
     }
 }
 
+/// An angle as integer multiples of coordinates (by index) plus constant terms.
+type LinearAngle = (BTreeMap<usize, i64>, Vec<(i64, Expr)>);
+
 /// Splits an angle into integer multiples of coordinates plus a constant.
-fn linear_angle(e: &Expr, coords: &[&str]) -> Option<(BTreeMap<usize, i64>, Vec<(i64, Expr)>)> {
+fn linear_angle(e: &Expr, coords: &[&str]) -> Option<LinearAngle> {
     let has_coord = |e: &Expr| e.names().iter().any(|n| coords.contains(&n.as_str()));
     if !has_coord(e) {
         return Some((BTreeMap::new(), vec![(1, e.clone())]));
@@ -588,6 +591,7 @@ pub fn resolve(file: &str, name: &str, src: &str, hash: String, spec: &SpecFile)
             }
             Ok(())
         };
+        #[allow(clippy::needless_range_loop)] // (i, j) index a symmetric pair of entries
         let check_inertia = |m: &[[Expr; 3]; 3], entity: &str, line_span: Range<usize>| -> Result<(), SpecError> {
             for i in 0..3 {
                 let d = ev(&m[i][i]);

@@ -4,6 +4,8 @@
 //! Nothing here comes from the generated code except the parameter values.
 
 #![allow(dead_code)]
+// Indices here are the matrix indices of the formulas they transcribe.
+#![allow(clippy::needless_range_loop)]
 
 use nalgebra::{Matrix3, Rotation3, SMatrix, Vector3};
 
