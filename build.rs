@@ -9,6 +9,9 @@ fn main() {
     let spec_dir = Path::new("kinematics-spec");
     println!("cargo:rerun-if-changed={}", spec_dir.display());
     println!("cargo:rerun-if-changed=build.rs");
+    // The generator is a build-dependency, so cargo rebuilds and reruns this script when
+    // it changes; named here as well so that the dependency is explicit.
+    println!("cargo:rerun-if-changed=codegen/src");
     let mut specs: Vec<_> = std::fs::read_dir(spec_dir)
         .expect("kinematics-spec/ exists")
         .filter_map(|e| e.ok().map(|e| e.path()))

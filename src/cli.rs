@@ -202,6 +202,7 @@ pub fn report<const N: usize, const L: usize, const P: usize>(
             "mass_matrix": rows(&k.mass_matrix),
             "dmass_dq": k.dmass_dq.iter().map(rows).collect::<Vec<_>>(),
             "gravity": k.gravity.as_slice(),
+            "potential_energy": k.potential_energy,
             "links": spec.links,
             "link_lengths": k.link_lengths.as_slice(),
             "link_length_gradients": rows(&k.link_length_gradients),
@@ -233,6 +234,7 @@ pub fn report<const N: usize, const L: usize, const P: usize>(
     for (i, name) in spec.coordinates.iter().enumerate() {
         out.push_str(&format!("  {name:<8} {:>15.6e}\n", k.gravity[i]));
     }
+    out.push_str(&format!("potential energy V [J]: {:.6e}\n", k.potential_energy));
     out.push_str("link lengths [m] and gradients dl/dq [m/rad]:\n");
     for (j, name) in spec.links.iter().enumerate() {
         out.push_str(&format!("  {name:<16} {:>10.6}   [", k.link_lengths[j]));

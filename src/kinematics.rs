@@ -140,6 +140,8 @@ pub struct Kinematics<const N: usize, const L: usize, const P: usize> {
     pub point_positions: [Vector3<f64>; P],
     /// ∂(point position)/∂q of each named point [m/rad].
     pub point_jacobians: [SMatrix<f64, 3, N>; P],
+    /// Potential energy V = g Σ m z of the spec's own masses [J], zero at z = 0 of `world`.
+    pub potential_energy: f64,
 }
 
 impl<const N: usize, const L: usize, const P: usize> Default for Kinematics<N, L, P> {
@@ -152,6 +154,7 @@ impl<const N: usize, const L: usize, const P: usize> Default for Kinematics<N, L
             link_length_gradients: SMatrix::zeros(),
             point_positions: [Vector3::zeros(); P],
             point_jacobians: [SMatrix::zeros(); P],
+            potential_energy: 0.0,
         }
     }
 }

@@ -101,6 +101,12 @@ fn mass_matrix_matches_an_independent_numeric_model() {
                 let err = common::rel_err(&k.mass_matrix, &b);
                 assert!(err <= 1e-6, "{cfg} {mode:?}: B off by {err:e} at {q:?}\n{}\n{}", k.mass_matrix, b);
             }
+            let v = common::potential(&p, &q);
+            assert!(
+                (k.potential_energy - v).abs() <= 1e-9 * v.abs().max(1.0),
+                "{cfg}: V {} vs {v}",
+                k.potential_energy
+            );
             // Gravity force against −∂V/∂q of the same reference.
             let h = 1e-6;
             for d in 0..3 {
@@ -348,20 +354,38 @@ type MassFn<const N: usize> =
 
 #[test]
 fn parametric_variant_follows_an_overridden_geometry() {
-    // A longer upper arm moves the tip: check against the reference with the same override.
+    // A longer upper arm moves the tip, and a 16 kg load hangs there: check against
+    // the reference with the same overrides.
     let info = knuckle_boom::SPEC.configuration("short").unwrap();
     let mut values: [f64; knuckle_boom::NPARAM] = info.values.try_into().unwrap();
     let l2 = knuckle_boom::SPEC.parameter_index("L2").unwrap();
+    let m0 = knuckle_boom::SPEC.parameter_index("m0").unwrap();
     values[l2] = 1.4;
+    values[m0] = 16.0;
     let q = [0.2, 0.8, -0.9];
     let k = knuckle_boom::parametric::Parametric { values }.kinematics(&SVector::from(q)).unwrap();
     let mut p = Params::configuration("short");
     p.0[l2] = 1.4;
+    p.0[m0] = 16.0;
     let c = p.crane();
     let b = common::mass_matrix(&c, &q, Jacobians::FiniteDifference);
     assert!(common::rel_err(&k.mass_matrix, &b) <= 1e-6);
     let tip = common::geometry(&c, &q).pins[4];
     assert!((k.point_positions[4] - tip).norm() <= 1e-12);
+    let v = common::potential(&c, &q);
+    assert!((k.potential_energy - v).abs() <= 1e-9 * v.abs());
+    // The load adds m0 J_tipᵀ J_tip to B and −m0 g J_tipᵀ e_z to the gravity force.
+    let alone = knuckle_boom::short::Short.kinematics(&SVector::from(q)).unwrap();
+    let mut values_alone = values;
+    values_alone[m0] = 0.0;
+    let alone_long_arm =
+        knuckle_boom::parametric::Parametric { values: values_alone }.kinematics(&SVector::from(q)).unwrap();
+    let j = k.point_jacobians[4];
+    let g = p.get("g");
+    assert!(common::rel_err(&(k.mass_matrix - alone_long_arm.mass_matrix), &(16.0 * j.transpose() * j)) <= 1e-9);
+    let load_gravity = j.transpose() * nalgebra::Vector3::new(0.0, 0.0, -16.0 * g);
+    assert!(common::rel_err(&(k.gravity - alone_long_arm.gravity), &load_gravity) <= 1e-9);
+    assert!(alone.mass_matrix != alone_long_arm.mass_matrix, "L2 override has an effect");
 }
 
 #[test]

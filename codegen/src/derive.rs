@@ -119,9 +119,13 @@ impl Layout {
     pub fn point(&self, p: usize) -> usize {
         self.length_gradients() + self.links * self.n + p * 3 * (1 + self.n)
     }
+    /// The potential energy of gravity.
+    pub fn potential(&self) -> usize {
+        self.point(self.points)
+    }
     /// Total number of outputs.
     pub fn len(&self) -> usize {
-        self.point(self.points)
+        self.potential() + 1
     }
     /// Whether there are no outputs.
     pub fn is_empty(&self) -> bool {
@@ -591,6 +595,7 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
     for k in 0..n {
         outputs[layout.gravity() + k] = dv.reduce(&-dv.d(&potential, k));
     }
+    outputs[layout.potential()] = potential;
     for j in 0..layout.links {
         for k in 0..n {
             outputs[layout.length_gradients() + j * n + k] = dv.dlen[j][k].clone();

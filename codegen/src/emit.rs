@@ -332,6 +332,8 @@ fn variant_body(model: &Model, der: &Derivation, part: Part) -> Result<(TokenStr
                 }
             }
         }
+        let v = &s2.outputs[layout.potential()];
+        stores.push(quote!(out.potential_energy = #v;));
     }
     let body = quote! {
         if !q.iter().all(|v| v.is_finite()) {

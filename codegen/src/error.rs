@@ -109,6 +109,18 @@ pub enum ErrorKind {
         /// The configuration.
         configuration: String,
     },
+    /// A point mass that is negative (or not a number) in some configuration.
+    #[error(
+        "point mass `{text}` is {value} kg in configuration `{configuration}`; point masses must be zero or positive"
+    )]
+    NegativePointMass {
+        /// The mass expression.
+        text: String,
+        /// Its value.
+        value: f64,
+        /// The configuration.
+        configuration: String,
+    },
     /// An inertia (or reflected drive inertia) that is negative in some configuration.
     #[error("`{field}` is {value} in configuration `{configuration}`; it must not be negative")]
     NegativeInertia {

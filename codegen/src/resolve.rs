@@ -640,8 +640,20 @@ pub fn resolve(file: &str, name: &str, src: &str, hash: String, spec: &SpecFile)
                 }
             }
         }
+        // A point mass may be zero: an absent load, which folds away exactly.
         for (pm, decl) in model.point_masses.iter().zip(&spec.point_mass) {
-            check_mass(&pm.mass, &format!("point mass \"{}\"", pm.name), decl.mass.span())?;
+            let v = ev(&pm.mass);
+            if !(v >= 0.0) {
+                return Err(ctx.err(
+                    decl.mass.span(),
+                    format!("point mass \"{}\"", pm.name),
+                    ErrorKind::NegativePointMass {
+                        text: pm.mass.to_string(),
+                        value: v,
+                        configuration: cfg.name.clone(),
+                    },
+                ));
+            }
         }
         for (d, decl) in model.drive_inertias.iter().zip(&spec.drive_inertia) {
             let v = ev(&d.inertia);

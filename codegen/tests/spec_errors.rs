@@ -177,6 +177,19 @@ fn non_positive_mass() {
 }
 
 #[test]
+fn negative_point_mass() {
+    let e = compile_with("mass = \"m/20\"", "mass = \"-m/20\"");
+    assert!(
+        matches!(&e.kind, ErrorKind::NegativePointMass { value, configuration, .. } if *value == -0.5 && configuration == "lab"),
+        "{e}"
+    );
+    assert_eq!(e.entity, "point mass \"rod\"");
+    assert_eq!(e.line, line_of(VALID, "mass = \"m/20\""));
+    // Zero is an absent load, not an error.
+    compile("specs/test_crane.toml", &VALID.replacen("mass = \"m/20\"", "mass = \"0*m\"", 1)).expect("zero point mass");
+}
+
+#[test]
 fn asymmetric_inertia_tensor() {
     let e = compile_with("[[\"J\", 0, 0], [0, 0, 0]", "[[\"J\", 0.1, 0], [0, 0, 0]");
     assert!(matches!(&e.kind, ErrorKind::AsymmetricInertia { i: 0, j: 1, .. }), "{e}");

@@ -50,7 +50,7 @@ impl Params {
             m: [self.get("m1"), self.get("m2"), self.get("m3"), self.get("m4"), self.get("m5")],
             ix: [0.0, self.get("I_2x"), self.get("I_3x"), self.get("I_4x"), self.get("I_5x")],
             iz: [self.get("I_1z"), self.get("I_2z"), self.get("I_3z"), self.get("I_4z"), self.get("I_5z")],
-            point_masses: [n_lower * self.get("MARN") + self.get("MassA1top"), self.get("MARN")],
+            point_masses: [n_lower * self.get("MARN") + self.get("MassA1top"), self.get("MARN"), self.get("m0")],
             g: self.get("g"),
             n_lower,
             drive: [
@@ -88,8 +88,8 @@ pub struct Crane {
     pub ix: [f64; 5],
     /// Inertias about the body z axes.
     pub iz: [f64; 5],
-    /// Point masses at the lower and the upper actuator's top pin.
-    pub point_masses: [f64; 2],
+    /// Point masses at the lower and the upper actuator's top pin, and the load m0 at the tip.
+    pub point_masses: [f64; 3],
     pub g: f64,
     pub n_lower: f64,
     /// Reflected drive inertias: lower link [kg], upper link [kg], slew [kg m²].
@@ -146,7 +146,7 @@ struct BodyPose {
 }
 
 /// All bodies (base, arms, two actuator housings) and point masses at a pose.
-fn bodies(p: &Crane, q: &[f64; 3]) -> ([BodyPose; 5], [(f64, Vector3<f64>); 2]) {
+fn bodies(p: &Crane, q: &[f64; 3]) -> ([BodyPose; 5], [(f64, Vector3<f64>); 3]) {
     let g = geometry(p, q);
     let diag = |i: usize| Matrix3::from_diagonal(&Vector3::new(p.ix[i], 0.0, p.iz[i]));
     // Housing hinged about the x axis of the frame of its base pin, aligned with the pin line.
@@ -179,7 +179,7 @@ fn bodies(p: &Crane, q: &[f64; 3]) -> ([BodyPose; 5], [(f64, Vector3<f64>); 2]) 
         housing(3, g.pins[0], g.pins[1], &g.r[0], p.p),
         housing(4, g.pins[2], g.pins[3], &g.r[1], p.o),
     ];
-    (out, [(p.point_masses[0], g.pins[1]), (p.point_masses[1], g.pins[3])])
+    (out, [(p.point_masses[0], g.pins[1]), (p.point_masses[1], g.pins[3]), (p.point_masses[2], g.pins[4])])
 }
 
 /// Link lengths ℓ₁ (lower) and ℓ₂ (upper).
@@ -281,7 +281,7 @@ fn jacobians(
     p: &Crane,
     q: &[f64; 3],
     mode: Jacobians,
-) -> ([(SMatrix<f64, 3, 3>, SMatrix<f64, 3, 3>); 5], [SMatrix<f64, 3, 3>; 2], SMatrix<f64, 2, 3>) {
+) -> ([(SMatrix<f64, 3, 3>, SMatrix<f64, 3, 3>); 5], [SMatrix<f64, 3, 3>; 3], SMatrix<f64, 2, 3>) {
     let (bs, _) = bodies(p, q);
     match mode {
         Jacobians::FiniteDifference => {
@@ -302,7 +302,7 @@ fn jacobians(
         }
         Jacobians::Analytic => {
             let a = analytic(p, &geometry(p, q), &bs);
-            (a.bodies, [a.pins[1], a.pins[3]], a.link_gradients)
+            (a.bodies, [a.pins[1], a.pins[3], a.pins[4]], a.link_gradients)
         }
     }
 }
@@ -366,7 +366,7 @@ pub fn baseline(p: &Crane, q: &[f64; 3]) -> Baseline {
     for (body, (jv, _)) in bs.iter().zip(&a.bodies) {
         gravity += jv.transpose() * (body.mass * down);
     }
-    for ((m, _), jv) in pms.iter().zip([a.pins[1], a.pins[3]]) {
+    for ((m, _), jv) in pms.iter().zip([a.pins[1], a.pins[3], a.pins[4]]) {
         gravity += jv.transpose() * (*m * down);
     }
     Baseline {

@@ -1,0 +1,92 @@
+//! Fixed-step classical Runge-Kutta (RK4): the reference integrator that adaptive
+//! solutions are cross-checked against. A state that turns non-finite stops the run
+//! with an error naming the time and the state.
+
+use nalgebra::SVector;
+
+/// A first-order system ẋ = f(t, x) of dimension `D`.
+pub trait System<const D: usize> {
+    /// Error of the right-hand side.
+    type Error: std::error::Error + 'static;
+    /// ẋ at `(t, x)`.
+    fn derivative(&mut self, t: f64, x: &SVector<f64, D>) -> Result<SVector<f64, D>, Self::Error>;
+}
+
+/// Why an integration stopped.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum IntegrationError<E: std::error::Error + 'static> {
+    /// The right-hand side failed.
+    #[error("at t = {t} s: {source}")]
+    System {
+        /// Time [s].
+        t: f64,
+        /// The failure.
+        #[source]
+        source: E,
+    },
+    /// The state became NaN or infinite: the simulation diverged.
+    #[error("the state diverged at t = {t} s: {state:?}")]
+    Diverged {
+        /// Time [s].
+        t: f64,
+        /// The state at the start of the failing step.
+        state: Vec<f64>,
+    },
+    /// A step size that is not positive and finite.
+    #[error("step size {0} s is not positive and finite")]
+    BadStep(f64),
+}
+
+/// Classical fourth-order Runge-Kutta with a fixed step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rk4 {
+    /// Step size [s].
+    pub step: f64,
+}
+
+impl Rk4 {
+    /// One step of size `h` from `(t, x)`.
+    pub fn step<const D: usize, S: System<D>>(
+        sys: &mut S,
+        t: f64,
+        x: &SVector<f64, D>,
+        h: f64,
+    ) -> Result<SVector<f64, D>, IntegrationError<S::Error>> {
+        let wrap = |t: f64| move |source| IntegrationError::System { t, source };
+        let k1 = sys.derivative(t, x).map_err(wrap(t))?;
+        let k2 = sys.derivative(t + 0.5 * h, &(x + 0.5 * h * k1)).map_err(wrap(t + 0.5 * h))?;
+        let k3 = sys.derivative(t + 0.5 * h, &(x + 0.5 * h * k2)).map_err(wrap(t + 0.5 * h))?;
+        let k4 = sys.derivative(t + h, &(x + h * k3)).map_err(wrap(t + h))?;
+        let next = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+        if next.iter().all(|v| v.is_finite()) {
+            Ok(next)
+        } else {
+            Err(IntegrationError::Diverged { t, state: x.as_slice().to_vec() })
+        }
+    }
+
+    /// Integrates from `(t0, x0)` to `t_end`, calling `observe(t, x)` at the start and
+    /// after every step. The last step is shortened to land on `t_end`.
+    pub fn integrate<const D: usize, S: System<D>>(
+        &self,
+        sys: &mut S,
+        t0: f64,
+        x0: SVector<f64, D>,
+        t_end: f64,
+        mut observe: impl FnMut(f64, &SVector<f64, D>),
+    ) -> Result<SVector<f64, D>, IntegrationError<S::Error>> {
+        if !(self.step > 0.0 && self.step.is_finite()) {
+            return Err(IntegrationError::BadStep(self.step));
+        }
+        let (mut t, mut x) = (t0, x0);
+        observe(t, &x);
+        let steps = ((t_end - t0) / self.step).ceil().max(0.0) as usize;
+        for i in 0..steps {
+            let next_t = (t0 + (i + 1) as f64 * self.step).min(t_end);
+            x = Self::step(sys, t, &x, next_t - t)?;
+            t = next_t;
+            observe(t, &x);
+        }
+        Ok(x)
+    }
+}
