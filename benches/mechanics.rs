@@ -1,0 +1,51 @@
+//! Per-step cost of the mechanics: one right-hand-side evaluation (kinematics,
+//! Cholesky, port efforts) and one RK4 step, for the loaded short crane.
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use nalgebra::{SVector, Vector6};
+
+use knuckle::integrator::{Rk4, System};
+use knuckle::kinematics::KinematicModel;
+use knuckle::mechanics::{self, Efforts};
+use knuckle::specs::knuckle_boom;
+
+struct Crane {
+    model: knuckle_boom::parametric::Parametric,
+    k: knuckle_boom::Output,
+    efforts: Efforts<3, 2>,
+}
+
+impl System<6> for Crane {
+    type Error = knuckle::kinematics::KinematicsError;
+    fn derivative(&mut self, _t: f64, x: &Vector6<f64>) -> Result<Vector6<f64>, Self::Error> {
+        let q = x.fixed_rows::<3>(0).into_owned();
+        let p = x.fixed_rows::<3>(3).into_owned();
+        self.model.evaluate(&q, &mut self.k)?;
+        let f = mechanics::flows(&self.k, &p, &self.efforts, 4, &q).expect("B positive definite");
+        Ok(Vector6::from_iterator(f.q_dot.iter().chain(f.p_dot.iter()).copied()))
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let info = knuckle_boom::SPEC.configuration("short").unwrap();
+    let mut values: [f64; knuckle_boom::NPARAM] = info.values.try_into().unwrap();
+    values[knuckle_boom::SPEC.parameter_index("m0").unwrap()] = 16.0;
+    let efforts = Efforts {
+        link_forces: SVector::from([900.0, 300.0]),
+        coordinate_torques: SVector::from([5.0, 0.0, 0.0]),
+        ..Efforts::default()
+    };
+    let mut crane = Crane { model: knuckle_boom::parametric::Parametric { values }, k: Default::default(), efforts };
+    let x = Vector6::new(0.1, 0.9, -1.0, 0.3, -0.2, 0.1);
+    let mut group = c.benchmark_group("mechanics");
+    group.bench_function("right_hand_side_short_loaded", |b| {
+        b.iter(|| black_box(crane.derivative(0.0, black_box(&x)).unwrap()))
+    });
+    group.bench_function("rk4_step_short_loaded", |b| {
+        b.iter(|| black_box(Rk4::step(&mut crane, 0.0, black_box(&x), 1e-3).unwrap()))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
