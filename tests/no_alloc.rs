@@ -1,4 +1,5 @@
-//! The fused evaluation does not allocate: a counting global allocator around the calls.
+//! The fused evaluation and the mechanics' right-hand side do not allocate: a counting
+//! global allocator around the calls.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -38,6 +39,9 @@ fn fused_evaluation_does_not_allocate() {
         knuckle_boom::short::evaluate(&q, &mut out).unwrap();
         knuckle_boom::parametric::evaluate(&q, &values, &mut out).unwrap();
         knuckle_boom::long::mass_matrix_and_derivatives(&q, &mut out.mass_matrix, &mut out.dmass_dq).unwrap();
+        let p = knuckle::mechanics::momentum(&out, &SVector::from([0.1, 0.2, -0.1]));
+        let flows = knuckle::mechanics::flows(&out, &p, &knuckle::mechanics::Efforts::default(), 4, &q).unwrap();
+        std::hint::black_box(flows);
     }
     let after = ALLOCATIONS.load(Ordering::SeqCst);
     assert_eq!(after - before, 0, "the fused evaluation allocated");
