@@ -4,11 +4,13 @@
 //! time (see the `knuckle-codegen` crate) and linked here as [`specs`]; the run-time
 //! types are in [`kinematics`]. [`mechanics`] turns them into the state-space equations
 //! of motion, and [`integrator`] holds the fixed-step reference integrator. The drive
-//! parts built so far: the DC [`motor`], the speed [`controller`] with its current
+//! parts built so far: the screw [`actuator`] with its thread-force loop, the DC
+//! [`motor`], the speed [`controller`] with its current
 //! limiter, and the [`limit_switches`].
 
 #![warn(missing_docs)]
 
+pub mod actuator;
 pub mod cli;
 pub mod controller;
 pub mod integrator;

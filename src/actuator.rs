@@ -1,0 +1,205 @@
+//! The electric screw actuator of section 4.2.2 (fig. 4.10) as a two-port: current and
+//! link rate in, force at the link port out. Motor ([`DcMotor`]) → gearbox (ratio n,
+//! efficiency η on the effort, eq. 4.23) → trapezoidal screw (lead `TSL`, friction on the
+//! screw shaft by eq. 4.24 with the thread's normal force F_N) → the link.
+//!
+//! The rotor, gearbox and screw inertias are reflected into B(q) by the spec, so the
+//! drive is kinematic here: ω_screw = (2π/TSL) ℓ̇, ω_motor = n ω_screw.
+//!
+//! # Closing the loop through F_N
+//!
+//! F_N is the axial force in the thread, between nut and rod. Because the drive's
+//! inertia m_d sits on the screw side of the thread, that force is not the force the
+//! drive applies at the link port but F = F_port − m_d ℓ̈, and both F_port (through the
+//! friction) and ℓ̈ (through the dynamics) depend on it. [`thread_forces`] solves this
+//! exactly for all links at once: with the port forces F_port = A − C |F| and the
+//! dynamics q̈ = B⁻¹(r + Gᵀ F_port), F = W (A − C |F|) − b with W = I − M_d G B⁻¹ Gᵀ and
+//! b = M_d (G B⁻¹ r + Ġ q̇), a piecewise-linear system solved over the sign patterns of F.
+//! Because W carries only the load side's share of the inertia (the drive inertia
+//! dominates), the solution is unique where a massless screw's self-locking friction
+//! (2π/TSL·μ ≈ 1.45 > 1 with table 6.2) would give two or none.
+
+use nalgebra::{SMatrix, SVector};
+
+use crate::motor::DcMotor;
+
+/// The friction of eq. 4.24 (Pedersen and Engja, 2010) as a torque per unit of normal
+/// force plus a viscous torque: F_f = F_N (μ_s tanh(s v) − ½(μ_s − μ_c) tanh(s(v − 6.5/s))) + μ_v v.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Friction {
+    /// Static coefficient μ_s.
+    pub static_coefficient: f64,
+    /// Coulomb coefficient μ_c.
+    pub coulomb_coefficient: f64,
+    /// Viscous coefficient μ_v [N m s/rad].
+    pub viscous_coefficient: f64,
+    /// Slope s [s/rad].
+    pub slope: f64,
+}
+
+impl Friction {
+    /// The final trapezoidal-screw friction of table 6.2 (Coulomb only, μ = 0.0023, s = 100).
+    pub const SCREW_TABLE_6_2: Friction =
+        Friction { static_coefficient: 0.0023, coulomb_coefficient: 0.0023, viscous_coefficient: 0.0, slope: 100.0 };
+    /// The final slewing-ring friction of table 6.3 (Coulomb only, μ = 0.06, s = 1000).
+    pub const SLEWING_RING_TABLE_6_3: Friction =
+        Friction { static_coefficient: 0.06, coulomb_coefficient: 0.06, viscous_coefficient: 0.0, slope: 1000.0 };
+
+    /// The factor of F_N in eq. 4.24 at speed `v` [rad/s].
+    pub fn normal_force_factor(&self, v: f64) -> f64 {
+        let (s, mu_s, mu_c) = (self.slope, self.static_coefficient, self.coulomb_coefficient);
+        mu_s * (s * v).tanh() - 0.5 * (mu_s - mu_c) * (s * (v - 6.5 / s)).tanh()
+    }
+
+    /// Friction torque [N m] at normal force `normal_force` [N] and speed `v` [rad/s], eq. 4.24.
+    pub fn torque(&self, normal_force: f64, v: f64) -> f64 {
+        normal_force * self.normal_force_factor(v) + self.viscous_coefficient * v
+    }
+}
+
+/// One link's screw drive: `count` identical actuators in parallel on the same link
+/// (the long arm's dual lower actuator), each with its own motor.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScrewActuator {
+    /// The motor of each actuator.
+    pub motor: DcMotor,
+    /// Gearbox reduction n (`LAGR`, `UAGR`).
+    pub gear_ratio: f64,
+    /// Gearbox efficiency η on the effort (`LAGE`, `UAGE`), eq. 4.23.
+    pub gear_efficiency: f64,
+    /// Screw lead [m per revolution] (`TSL`).
+    pub lead: f64,
+    /// Thread friction, eq. 4.24.
+    pub friction: Friction,
+    /// Actuators in parallel (`n_lower` for the lower link).
+    pub count: f64,
+}
+
+impl ScrewActuator {
+    /// Screw shaft speed [rad/s] at link rate `link_rate` [m/s].
+    pub fn screw_speed(&self, link_rate: f64) -> f64 {
+        2.0 * std::f64::consts::PI / self.lead * link_rate
+    }
+
+    /// Motor speed [rad/s] at link rate `link_rate` [m/s].
+    pub fn motor_speed(&self, link_rate: f64) -> f64 {
+        self.gear_ratio * self.screw_speed(link_rate)
+    }
+
+    /// Torque one motor delivers to its screw through the gearbox [N m], eq. 4.23.
+    pub fn screw_drive_torque(&self, current: f64) -> f64 {
+        self.gear_efficiency * self.gear_ratio * self.motor.torque(current)
+    }
+
+    /// The port force's part that does not depend on F_N [N]: all actuators' screw
+    /// torques less the viscous friction, through the lead.
+    pub fn driving_force(&self, current: f64, link_rate: f64) -> f64 {
+        let omega = self.screw_speed(link_rate);
+        let k = 2.0 * std::f64::consts::PI / self.lead;
+        self.count * k * (self.screw_drive_torque(current) - self.friction.viscous_coefficient * omega)
+    }
+
+    /// Port force lost per newton of total thread force |F| [1]: each of the `count`
+    /// threads carries |F|/count and loses φ(ω)·|F|/count of torque.
+    pub fn friction_factor(&self, link_rate: f64) -> f64 {
+        2.0 * std::f64::consts::PI / self.lead * self.friction.normal_force_factor(self.screw_speed(link_rate))
+    }
+
+    /// Force at the link port [N] for a given total thread force `thread_force` [N].
+    pub fn port_force(&self, current: f64, link_rate: f64, thread_force: f64) -> f64 {
+        self.driving_force(current, link_rate) - self.friction_factor(link_rate) * thread_force.abs()
+    }
+
+    /// di/dt of each motor [A/s] at `voltage` [V].
+    pub fn current_rate(&self, voltage: f64, current: f64, link_rate: f64) -> f64 {
+        self.motor.current_rate(voltage, current, self.motor_speed(link_rate))
+    }
+}
+
+/// Why the thread forces could not be found.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ThreadForceError {
+    /// No sign pattern of the thread forces is consistent.
+    #[error("no consistent thread forces (driving forces {driving:?} N)")]
+    NoSolution {
+        /// The driving forces A [N].
+        driving: Vec<f64>,
+    },
+    /// More than one sign pattern is consistent with different forces.
+    #[error("thread forces are not unique: {first:?} N and {second:?} N")]
+    NotUnique {
+        /// One solution [N].
+        first: Vec<f64>,
+        /// Another [N].
+        second: Vec<f64>,
+    },
+}
+
+/// The thread forces F of all links (see the module documentation) for driving forces
+/// `driving` (A), friction factors `friction` (C), drive masses `drive_mass` (M_d, the
+/// drive inertia reflected onto each link's length rate [kg]), and the mechanics at the
+/// pose: B, the link gradients G, `rest` = r (all generalized forces but the link ports,
+/// less Ḃq̇) and `centripetal` = Ġq̇ [m/s²]. Returns (F, F_port).
+#[allow(clippy::too_many_arguments)]
+pub fn thread_forces<const N: usize, const L: usize>(
+    driving: &SVector<f64, L>,
+    friction: &SVector<f64, L>,
+    drive_mass: &SVector<f64, L>,
+    mass_matrix: &SMatrix<f64, N, N>,
+    gradients: &SMatrix<f64, L, N>,
+    rest: &SVector<f64, N>,
+    centripetal: &SVector<f64, L>,
+) -> Result<(SVector<f64, L>, SVector<f64, L>), ThreadForceError> {
+    let chol = mass_matrix.cholesky().expect("B is positive definite");
+    let binv_gt = chol.solve(&gradients.transpose());
+    let m_d = SMatrix::<f64, L, L>::from_diagonal(drive_mass);
+    let w = SMatrix::<f64, L, L>::identity() - m_d * gradients * binv_gt;
+    let b = m_d * (gradients * chol.solve(rest) + centripetal);
+    let rhs = w * driving - b;
+    let mut found: Option<SVector<f64, L>> = None;
+    for pattern in 0..(1usize << L) {
+        let sigma = SVector::<f64, L>::from_fn(|j, _| if pattern >> j & 1 == 1 { -1.0 } else { 1.0 });
+        // F = W (A − C Σ F) − b  ⇒  (I + W C Σ) F = W A − b.
+        let system = SMatrix::<f64, L, L>::identity() + w * SMatrix::from_diagonal(&friction.component_mul(&sigma));
+        let Some(f) = solve(system, rhs) else { continue };
+        let consistent = (0..L).all(|j| sigma[j] * f[j] >= -1e-9 * (1.0 + rhs[j].abs()));
+        if !consistent {
+            continue;
+        }
+        match &found {
+            None => found = Some(f),
+            Some(g) if (g - f).norm() <= 1e-9 * (1.0 + f.norm()) => {}
+            Some(g) => {
+                return Err(ThreadForceError::NotUnique { first: g.as_slice().to_vec(), second: f.as_slice().to_vec() })
+            }
+        }
+    }
+    let f = found.ok_or_else(|| ThreadForceError::NoSolution { driving: driving.as_slice().to_vec() })?;
+    let port = driving - friction.component_mul(&f.abs());
+    Ok((f, port))
+}
+
+/// Gaussian elimination with partial pivoting for a small dense system; `None` if singular.
+fn solve<const L: usize>(mut a: SMatrix<f64, L, L>, mut b: SVector<f64, L>) -> Option<SVector<f64, L>> {
+    let scale = a.abs().max().max(f64::MIN_POSITIVE);
+    for col in 0..L {
+        let pivot = (col..L).max_by(|&i, &j| a[(i, col)].abs().total_cmp(&a[(j, col)].abs()))?;
+        if a[(pivot, col)].abs() <= 1e-14 * scale {
+            return None;
+        }
+        a.swap_rows(col, pivot);
+        b.swap_rows(col, pivot);
+        for row in col + 1..L {
+            let factor = a[(row, col)] / a[(col, col)];
+            for k in col..L {
+                a[(row, k)] -= factor * a[(col, k)];
+            }
+            b[row] -= factor * b[col];
+        }
+    }
+    for col in (0..L).rev() {
+        let tail: f64 = (col + 1..L).map(|k| a[(col, k)] * b[k]).sum();
+        b[col] = (b[col] - tail) / a[(col, col)];
+    }
+    Some(b)
+}
