@@ -142,6 +142,8 @@ pub struct Kinematics<const N: usize, const L: usize, const P: usize> {
     pub point_jacobians: [SMatrix<f64, 3, N>; P],
     /// Potential energy V = g Σ m z of the spec's own masses [J], zero at z = 0 of `world`.
     pub potential_energy: f64,
+    /// ∂²ℓⱼ/∂q² of each link [m/rad²]: ℓ̈ⱼ = (∂ℓⱼ/∂q) q̈ + q̇ᵀ (∂²ℓⱼ/∂q²) q̇.
+    pub link_length_hessians: [SMatrix<f64, N, N>; L],
 }
 
 impl<const N: usize, const L: usize, const P: usize> Default for Kinematics<N, L, P> {
@@ -155,6 +157,7 @@ impl<const N: usize, const L: usize, const P: usize> Default for Kinematics<N, L
             point_positions: [Vector3::zeros(); P],
             point_jacobians: [SMatrix::zeros(); P],
             potential_energy: 0.0,
+            link_length_hessians: [SMatrix::zeros(); L],
         }
     }
 }

@@ -141,3 +141,18 @@ fn thread_forces_satisfy_the_dynamics_of_the_crane() {
         assert!((f - want).norm() <= 1e-6 * (1.0 + want.norm()), "F {f} vs {want}");
     }
 }
+
+#[test]
+fn slew_drive_follows_gearbox_pinion_and_ring() {
+    use knuckle::slew_drive::SlewDrive;
+    let d = SlewDrive::LAB_CRANE;
+    assert!((d.total_ratio() - 186.0 * 74.0 / 13.0).abs() < 1e-9);
+    // 7.1 A through BGE = 0.68 and the ring, less 0.06 · 1000 N m of ring friction when turning.
+    let torque = d.slew_torque(7.1, 0.1);
+    let want = 0.68 * 186.0 * 74.0 / 13.0 * 0.0604 * 7.1 - 1000.0 * 0.06 * 100f64.tanh();
+    assert!((torque - want).abs() < 1e-9, "{torque} vs {want}");
+    // At rest the friction vanishes (tanh(0) = 0) and the drive torque passes whole.
+    assert!((d.slew_torque(2.0, 0.0) - 0.68 * d.total_ratio() * 0.0604 * 2.0).abs() < 1e-12);
+    // The motor turns with the base through the whole train.
+    assert!((d.motor_speed(0.01) - 0.01 * d.total_ratio()).abs() < 1e-12);
+}

@@ -127,6 +127,45 @@ fn mass_matrix_matches_an_independent_numeric_model() {
     }
 }
 
+/// ∂²ℓ/∂q² against central differences of the generated ∂ℓ/∂q; the drive inertias
+/// against the reference's own formula.
+#[test]
+fn link_hessians_and_drive_inertias() {
+    let h = 1e-6;
+    for cfg in ["long", "short"] {
+        let info = knuckle_boom::SPEC.configuration(cfg).unwrap();
+        let mut rng = Rng(23);
+        for _ in 0..200 {
+            let q = random_pose::<3>(&mut rng, info.ranges);
+            let k = crane(cfg, &q.into());
+            for d in 0..3 {
+                let (mut qp, mut qm) = (q, q);
+                qp[d] += h;
+                qm[d] -= h;
+                let fd = (crane(cfg, &qp.into()).link_length_gradients - crane(cfg, &qm.into()).link_length_gradients)
+                    / (2.0 * h);
+                for j in 0..2 {
+                    for i in 0..3 {
+                        let err = (k.link_length_hessians[j][(i, d)] - fd[(j, i)]).abs();
+                        assert!(err <= 1e-7, "{cfg}: d2l{j}/dq{i}dq{d} off by {err:e}");
+                    }
+                }
+            }
+        }
+        let values: [f64; knuckle_boom::NPARAM] = info.values.try_into().unwrap();
+        let drive = knuckle_boom::link_drive_inertias(&values);
+        let want = Params::configuration(cfg).crane().drive;
+        for j in 0..2 {
+            assert!(
+                (drive[j] - want[j]).abs() <= 1e-9 * want[j],
+                "{cfg}: link {j} drive inertia {} vs {}",
+                drive[j],
+                want[j]
+            );
+        }
+    }
+}
+
 /// The benchmarks' numeric baseline computes the same quantities as the generated code.
 #[test]
 fn numeric_baseline_agrees_with_the_generated_kinematics() {

@@ -123,9 +123,13 @@ impl Layout {
     pub fn potential(&self) -> usize {
         self.point(self.points)
     }
+    /// Start of the Hessian of link `j`'s length (upper triangle).
+    pub fn length_hessian(&self, j: usize) -> usize {
+        self.potential() + 1 + j * self.tri()
+    }
     /// Total number of outputs.
     pub fn len(&self) -> usize {
-        self.potential() + 1
+        self.length_hessian(self.links)
     }
     /// Whether there are no outputs.
     pub fn is_empty(&self) -> bool {
@@ -596,6 +600,14 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
         outputs[layout.gravity() + k] = dv.reduce(&-dv.d(&potential, k));
     }
     outputs[layout.potential()] = potential;
+    // ∂²ℓⱼ/∂qᵢ∂qₖ, for the centripetal part q̇ᵀ∇²ℓ q̇ of a link's acceleration.
+    for j in 0..layout.links {
+        for i in 0..n {
+            for k in i..n {
+                outputs[layout.length_hessian(j) + layout.tri_index(i, k)] = dv.reduce(&dv.d(&dv.dlen[j][i], k));
+            }
+        }
+    }
     for j in 0..layout.links {
         for k in 0..n {
             outputs[layout.length_gradients() + j * n + k] = dv.dlen[j][k].clone();

@@ -334,6 +334,17 @@ fn variant_body(model: &Model, der: &Derivation, part: Part) -> Result<(TokenStr
         }
         let v = &s2.outputs[layout.potential()];
         stores.push(quote!(out.potential_energy = #v;));
+        for j in 0..layout.links {
+            for i in 0..n {
+                for k in i..n {
+                    let v = &s2.outputs[layout.length_hessian(j) + layout.tri_index(i, k)];
+                    stores.push(quote!(out.link_length_hessians[#j][(#i, #k)] = #v;));
+                    if i != k {
+                        stores.push(quote!(out.link_length_hessians[#j][(#k, #i)] = #v;));
+                    }
+                }
+            }
+        }
     }
     let body = quote! {
         if !q.iter().all(|v| v.is_finite()) {
@@ -540,7 +551,32 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
         let (name, module) = (&c.name, format_ident!("{}", c.name));
         quote!(#name => Some(#module::evaluate),)
     });
+    // Drive inertias reflected onto each link's length rate, from the parameters.
+    let link_drive = (0..nl).map(|j| {
+        let terms: Vec<TokenStream> = model
+            .drive_inertias
+            .iter()
+            .filter(|d| matches!(d.target, crate::model::DriveTarget::Link(l) if l == j))
+            .map(|d| {
+                let src = d
+                    .inertia
+                    .to_rust(&|name| format!("params[{}]", model.parameter_index(name).expect("resolved parameter")));
+                let e: syn::Expr = syn::parse_str(&src).expect("printed expression parses");
+                quote!((#e))
+            })
+            .collect();
+        if terms.is_empty() {
+            quote!(0.0_f64)
+        } else {
+            quote!(#(#terms)+*)
+        }
+    });
     let tokens = quote! {
+        /// Drive inertia reflected onto each link's length rate [kg] (the spec's
+        /// `drive_inertia` entries on links), for parameter values `params` [SI].
+        pub fn link_drive_inertias(params: &[f64; #npar]) -> [f64; #nl] {
+            [#(#link_drive),*]
+        }
         /// Signature of a folded evaluation.
         pub type FoldedFn = fn(&nalgebra::SVector<f64, #n>, &mut Output) -> Result<(), crate::kinematics::KinematicsError>;
         /// The folded evaluation of a configuration, by name.

@@ -1,0 +1,90 @@
+//! The assembled simulator's right-hand side against its physics: the power at the
+//! mechanical ports equals the rate of the crane's energy, a self-locking screw holds
+//! the unpowered arm, and the start of the lab test 1 step keeps the motor current at
+//! the limiter's 7.1 A.
+
+use nalgebra::Vector3;
+
+use knuckle::integrator::Rk4;
+use knuckle::kinematics::KinematicModel;
+use knuckle::simulator::{Crane, CraneModel, SetPoints, StateVector};
+use knuckle::specs::knuckle_boom;
+
+fn hamiltonian(model: &CraneModel, x: &StateVector) -> f64 {
+    let q: Vector3<f64> = x.fixed_rows::<3>(0).into_owned();
+    let p: Vector3<f64> = x.fixed_rows::<3>(3).into_owned();
+    let k = knuckle_boom::parametric::Parametric { values: model.parameters }.kinematics(&q).unwrap();
+    0.5 * p.dot(&k.mass_matrix.cholesky().unwrap().solve(&p)) + k.potential_energy
+}
+
+#[test]
+fn port_power_is_the_rate_of_the_crane_energy() {
+    let model = CraneModel::thesis("long", 16.0).unwrap();
+    let mut crane = Crane::new(&model, |_| SetPoints { lower: 0.4, upper: -0.3, slew: 0.2 });
+    let q = Vector3::new(0.2, 60f64.to_radians(), -50f64.to_radians());
+    let mut x = model.initial_state(q);
+    // Some momentum and motor currents, mid-motion.
+    let k = knuckle_boom::parametric::Parametric { values: model.parameters }.kinematics(&q).unwrap();
+    let p = k.mass_matrix * Vector3::new(0.05, 0.01, -0.02);
+    x.fixed_rows_mut::<3>(3).copy_from(&p);
+    x[6] = 4.0;
+    x[7] = -2.0;
+    x[8] = 3.0;
+    let (obs, dx) = crane.observe(1.5, &x).unwrap();
+    let port_power = obs.link_forces[0] * obs.link_rates[0]
+        + obs.link_forces[1] * obs.link_rates[1]
+        + obs.slew_torque * obs.q_dot[0];
+    // dH/dt along the mechanical part of the flow, by central differences.
+    let h = 1e-7;
+    let mut step = StateVector::zeros();
+    step.fixed_rows_mut::<6>(0).copy_from(&dx.fixed_rows::<6>(0));
+    let rate = (hamiltonian(&model, &(x + h * step)) - hamiltonian(&model, &(x - h * step))) / (2.0 * h);
+    assert!(
+        (rate - port_power).abs() <= 1e-5 * port_power.abs().max(1.0),
+        "dH/dt {rate} W vs port power {port_power} W"
+    );
+    // The port forces are the drives' and the thread forces are consistent with them.
+    for j in 0..2 {
+        let drive = if j == 0 { &model.lower } else { &model.upper };
+        let want = drive.port_force(x[6 + j], obs.link_rates[j], obs.thread_forces[j]);
+        assert!((obs.link_forces[j] - want).abs() <= 1e-9 * want.abs().max(1.0));
+    }
+}
+
+#[test]
+fn the_self_locking_screws_hold_the_unpowered_arms() {
+    // Before the controllers' 0.99 s hold ends, the motors get 0 V: the arms may only creep.
+    let model = CraneModel::thesis("short", 16.0).unwrap();
+    let mut crane = Crane::new(&model, |_| SetPoints::default());
+    let x0 = model.initial_state(Vector3::new(0.0, 45f64.to_radians(), -45f64.to_radians()));
+    let x = Rk4 { step: 2e-6 }.integrate(&mut crane, 0.0, x0, 0.02, |_, _| {}).unwrap();
+    let (obs, _) = crane.observe(0.02, &x).unwrap();
+    assert!(obs.link_rates[0].abs() < 1e-4 && obs.link_rates[1].abs() < 1e-4, "rates {:?} m/s", obs.link_rates);
+    assert!((x[1] - x0[1]).abs() < 1e-5 && (x[2] - x0[2]).abs() < 1e-5, "the arms moved: {x:?}");
+    // Held by friction, not by the motors: the thread carries the load's weight.
+    assert!(obs.thread_forces[0] > 500.0, "lower thread force {} N", obs.thread_forces[0]);
+    assert!(obs.currents.iter().all(|i| i.abs() < 0.5), "currents {:?}", obs.currents);
+}
+
+#[test]
+fn lab_test_1_starts_at_the_current_limit() {
+    // Section 7.3: short arm, 16 kg, θ = (0, 30.2°, −90.5°), full power on the lower actuator.
+    let model = CraneModel::thesis("short", 16.0).unwrap();
+    let mut crane = Crane::new(&model, |_| SetPoints { lower: 1.0, upper: 0.0, slew: 0.0 });
+    let x0 = model.initial_state(Vector3::new(0.0, 30.2f64.to_radians(), -90.5f64.to_radians()));
+    // Until the hold ends at 0.99 s the motors are off and the screws hold the arm (see
+    // the test above), so the run starts at rest at 0.98 s, with a step inside the
+    // current limiter's time constant (L / (K · dCL/di) ≈ 0.4 µs · 2.8 for RK4).
+    let mut peak: f64 = 0.0;
+    let mut last_rate = 0.0;
+    let x = Rk4 { step: 5e-7 }
+        .integrate(&mut crane, 0.98, x0, 1.03, |_, x| {
+            peak = peak.max(x[6].abs());
+            last_rate = x[6];
+        })
+        .unwrap();
+    let (obs, _) = crane.observe(1.03, &x).unwrap();
+    assert!(peak <= 7.1 * 1.1, "peak current {peak} A");
+    assert!(obs.currents[0] > 6.0, "the lower motor should accelerate at the limit: {} A", obs.currents[0]);
+    assert!(obs.link_rates[0] > 0.0 && obs.voltages[0] > 0.0, "{obs:?} {last_rate}");
+}
