@@ -1,5 +1,6 @@
-//! Per-step cost of the mechanics: one right-hand-side evaluation (kinematics,
-//! Cholesky, port efforts) and one RK4 step, for the loaded short crane.
+//! Per-step cost of the mechanics (kinematics, Cholesky, port efforts) and of the whole
+//! simulator (with thread forces, drives and controllers): one right-hand side and one
+//! RK4 step, for the loaded short crane.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::{SVector, Vector6};
@@ -43,6 +44,22 @@ fn bench(c: &mut Criterion) {
     });
     group.bench_function("rk4_step_short_loaded", |b| {
         b.iter(|| black_box(Rk4::step(&mut crane, 0.0, black_box(&x), 1e-3).unwrap()))
+    });
+    group.finish();
+
+    // The whole simulator: kinematics, thread forces, drives and controllers.
+    let model = knuckle::simulator::CraneModel::thesis("short", 16.0).unwrap();
+    let mut sim =
+        knuckle::simulator::Crane::new(&model, |_| knuckle::simulator::SetPoints { lower: 1.0, upper: 0.0, slew: 0.0 });
+    let mut state = model.initial_state(nalgebra::Vector3::new(0.0, 0.8, -1.2));
+    state[3] = 5.0;
+    state[6] = 6.0;
+    let mut group = c.benchmark_group("simulator");
+    group.bench_function("right_hand_side_lab_test_1", |b| {
+        b.iter(|| black_box(sim.derivative(1.5, black_box(&state)).unwrap()))
+    });
+    group.bench_function("rk4_step_lab_test_1", |b| {
+        b.iter(|| black_box(Rk4::step(&mut sim, 1.5, black_box(&state), 5e-7).unwrap()))
     });
     group.finish();
 }
