@@ -1,28 +1,10 @@
-//! The adaptive solver against a closed form, and the thesis's lab test 1 (section 7.3)
-//! run on it: the lower actuator's travel time and the lower arm's acceleration.
+//! The thesis's lab tests 1 and 2 (sections 7.3-7.4) on the adaptive solver: the
+//! actuators' travel times, the arms' accelerations and the motor currents.
 
-use nalgebra::{SVector, Vector3};
+use nalgebra::Vector3;
 
-use knuckle::integrator::System;
 use knuckle::simulator::{Crane, CraneModel, SetPoints};
 use knuckle::solver::{integrate_adaptive, Tolerances};
-
-struct Oscillator;
-
-impl System<2> for Oscillator {
-    type Error = std::convert::Infallible;
-    fn derivative(&mut self, _t: f64, x: &SVector<f64, 2>) -> Result<SVector<f64, 2>, Self::Error> {
-        Ok(SVector::from([x[1], -x[0]]))
-    }
-}
-
-#[test]
-fn adaptive_solver_follows_a_harmonic_oscillator() {
-    let tol = Tolerances { relative: 1e-8, absolute: 1e-10 };
-    let (t, x) = integrate_adaptive(&mut Oscillator, 0.0, SVector::from([1.0, 0.0]), 3.0, tol, |_, _| true).unwrap();
-    assert!((t - 3.0).abs() < 1e-12);
-    assert!((x[0] - 3f64.cos()).abs() < 1e-5 && (x[1] + 3f64.sin()).abs() < 1e-5, "{x:?}");
-}
 
 /// Runs a full-power step on link `link` (0 lower, 1 upper) of the short arm with 16 kg
 /// from θ = (0, 30.2°, −90.5°) until its upper stop trips. Returns the travel time

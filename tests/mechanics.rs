@@ -1,6 +1,6 @@
 //! The state-space mechanics against independent oracles: Hamilton's equations by
-//! finite differences of H(q, p), energy conservation without drives, and the
-//! convergence order of the RK4 reference integrator.
+//! finite differences of H(q, p), energy conservation without drives; the convergence
+//! order of the RK4 reference integrator and the adaptive solver on a closed form.
 
 use nalgebra::{SVector, Vector3, Vector6};
 
@@ -136,6 +136,16 @@ impl System<2> for Oscillator {
     fn derivative(&mut self, _t: f64, x: &SVector<f64, 2>) -> Result<SVector<f64, 2>, Self::Error> {
         Ok(SVector::from([x[1], -x[0]]))
     }
+}
+
+#[test]
+fn adaptive_solver_follows_a_harmonic_oscillator() {
+    let tol = knuckle::solver::Tolerances { relative: 1e-8, absolute: 1e-10 };
+    let (t, x) =
+        knuckle::solver::integrate_adaptive(&mut Oscillator, 0.0, SVector::from([1.0, 0.0]), 3.0, tol, |_, _| true)
+            .unwrap();
+    assert!((t - 3.0).abs() < 1e-12);
+    assert!((x[0] - 3f64.cos()).abs() < 1e-5 && (x[1] + 3f64.sin()).abs() < 1e-5, "{x:?}");
 }
 
 #[test]
