@@ -80,10 +80,10 @@ pub fn integrate_adaptive<const D: usize, S: System<D>>(
                 }
                 let norm_x = x.iter().map(|a| a * a).sum::<f64>().sqrt();
                 let eps = f64::EPSILON.sqrt() * (1.0 + norm_x) / norm_v;
-                let shifted: Vec<f64> = x.iter().zip(v).map(|(a, b)| a + eps * b).collect();
-                let mut f0 = vec![0.0; x.len()];
-                eval(x, t, &mut f0);
-                eval(&shifted, t, y);
+                let shifted = SVector::<f64, D>::from_fn(|i, _| x[i] + eps * v[i]);
+                let mut f0 = SVector::<f64, D>::zeros();
+                eval(x, t, f0.as_mut_slice());
+                eval(shifted.as_slice(), t, y);
                 for (a, b) in y.iter_mut().zip(&f0) {
                     *a = (*a - b) / eps;
                 }
