@@ -66,6 +66,17 @@ pub enum CliError {
     /// The pose cannot be evaluated.
     #[error("cannot evaluate the pose: {0}")]
     Kinematics(#[from] KinematicsError),
+    /// No such scenario.
+    #[error("unknown scenario `{name}`; built in: {known}")]
+    UnknownScenario {
+        /// Given name.
+        name: String,
+        /// Known names.
+        known: String,
+    },
+    /// The run failed.
+    #[error("{0}")]
+    Run(#[from] crate::scenario::RunError),
     /// The overrides make B indefinite.
     #[error("the mass matrix is not positive definite at this pose with these parameters (check masses and inertias in --set)")]
     NotPositiveDefinite,
@@ -276,4 +287,47 @@ pub fn kinematics_command(args: &KinematicsArgs) -> Result<String, CliError> {
     crate::specs::with_spec!(args.spec.as_str(), call).unwrap_or_else(|| {
         Err(CliError::UnknownSpec { name: args.spec.clone(), known: crate::specs::NAMES.join(", ") })
     })
+}
+
+/// Arguments of `knuckle simulate`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SimulateArgs {
+    /// Built-in scenario (`knuckle scenarios` lists them).
+    pub scenario: String,
+    /// Override a spec parameter (SI units), for example --set m0=20; repeatable.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// Directory for the CSV (created if missing).
+    #[arg(long, default_value = "out")]
+    pub out: std::path::PathBuf,
+}
+
+/// Lists the built-in scenarios, a line each.
+pub fn scenarios_command() -> String {
+    crate::scenario::SCENARIOS.iter().map(|s| format!("{:<12} {}\n", s.name, s.description)).collect()
+}
+
+/// Runs `knuckle simulate`: the scenario, its CSV in `--out`, and the summary line.
+pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
+    let scenario = crate::scenario::scenario(&args.scenario).ok_or_else(|| CliError::UnknownScenario {
+        name: args.scenario.clone(),
+        known: crate::scenario::SCENARIOS.iter().map(|s| s.name).collect::<Vec<_>>().join(", "),
+    })?;
+    let spec = &crate::specs::knuckle_boom::SPEC;
+    // Validate every override before anything runs or is written.
+    let values = parameter_values(spec, scenario.configuration, &args.set)?;
+    let mut model = crate::simulator::CraneModel::thesis(scenario.configuration, scenario.load)
+        .map_err(crate::scenario::RunError::from)?;
+    let user_load = args.set.iter().any(|s| s.split_once('=').is_some_and(|(n, _)| n.trim() == "m0"));
+    for (i, p) in spec.parameters.iter().enumerate() {
+        if p.name != "m0" || user_load {
+            model.set(p.name, values[i]).map_err(crate::scenario::RunError::from)?;
+        }
+    }
+    let run = crate::scenario::run(scenario, &model)?;
+    std::fs::create_dir_all(&args.out)
+        .map_err(|source| CliError::Run(crate::scenario::RunError::Output { path: args.out.clone(), source }))?;
+    let path = args.out.join(format!("{}.csv", scenario.name));
+    crate::scenario::write_csv(&run, &path)?;
+    Ok(format!("{}\nwrote {}\n", crate::scenario::summary(scenario, &run), path.display()))
 }

@@ -6,7 +6,8 @@
 //! of motion, and [`integrator`] holds the fixed-step reference integrator. The drives:
 //! the screw [`actuator`] with its thread-force loop, the [`slew_drive`], the DC
 //! [`motor`], the speed [`controller`] with its current limiter, and the
-//! [`limit_switches`]; [`simulator`] composes them with the mechanics.
+//! [`limit_switches`]; [`simulator`] composes them with the mechanics, and [`scenario`]
+//! holds the thesis's test scenarios and their CSV output.
 
 #![warn(missing_docs)]
 
@@ -18,6 +19,7 @@ pub mod kinematics;
 pub mod limit_switches;
 pub mod mechanics;
 pub mod motor;
+pub mod scenario;
 pub mod simulator;
 pub mod slew_drive;
 pub mod solver;

@@ -4,7 +4,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use knuckle::cli::{kinematics_command, KinematicsArgs};
+use knuckle::cli::{kinematics_command, scenarios_command, simulate_command, KinematicsArgs, SimulateArgs};
 
 /// knuckle: modelling, simulation and design of marine knuckle-boom cranes.
 #[derive(Parser)]
@@ -19,12 +19,18 @@ enum Command {
     /// Evaluate the generated kinematics at one pose: B, ∂B/∂q, gravity, link
     /// lengths and gradients, tip position and Jacobian.
     Kinematics(KinematicsArgs),
+    /// Run a built-in scenario (see `knuckle scenarios`) and write its CSV.
+    Simulate(SimulateArgs),
+    /// List the built-in scenarios.
+    Scenarios,
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Kinematics(args) => kinematics_command(&args),
+        Command::Simulate(args) => simulate_command(&args),
+        Command::Scenarios => Ok(scenarios_command()),
     };
     match result {
         Ok(text) => {

@@ -130,3 +130,43 @@ fn an_indefinite_mass_matrix_is_an_error() {
     let err = stderr_of(&["kinematics", "--config", "short", "--q-deg", "0,45,-57", "--set", "m2=-5000"]);
     assert!(err.contains("positive definite"), "{err}");
 }
+
+#[test]
+fn scenarios_are_listed_and_simulated_into_a_csv() {
+    let out = knuckle(&["scenarios"]);
+    assert!(out.status.success());
+    let list = String::from_utf8(out.stdout).unwrap();
+    for name in ["lab-test-1", "lab-test-2", "lab-test-3"] {
+        assert!(list.contains(name), "{list}");
+    }
+    let dir = std::env::temp_dir().join(format!("knuckle-cli-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = knuckle(&["simulate", "lab-test-1", "--out", dir.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary = String::from_utf8(out.stdout).unwrap();
+    assert!(summary.contains("travel") && summary.contains("real time"), "{summary}");
+    let csv = std::fs::read_to_string(dir.join("lab-test-1.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for column in ["time_s", "theta2_rad", "lower_actuator_length_m", "lower_motor_current_A", "tip_z_m"] {
+        assert!(header.contains(&column), "CSV lacks `{column}`");
+    }
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    assert!(rows.len() > 100 && rows.iter().all(|r| r.len() == header.len()));
+    // The run ends at the upper stop A1Max = 0.946 m of the short arm.
+    let length = header.iter().position(|c| *c == "lower_actuator_length_m").unwrap();
+    assert!((rows.last().unwrap()[length] - 0.946).abs() < 1e-3);
+    assert!(!dir.join("lab-test-1.csv.tmp").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_simulations_are_errors_without_output() {
+    let dir = std::env::temp_dir().join(format!("knuckle-cli-bad-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let err = stderr_of(&["simulate", "lab-test-9", "--out", dir.to_str().unwrap()]);
+    assert!(err.contains("lab-test-1"), "{err}");
+    let err = stderr_of(&["simulate", "lab-test-1", "--set", "LAGRR=3", "--out", dir.to_str().unwrap()]);
+    assert!(err.contains("`LAGR`"), "{err}");
+    assert!(!dir.exists(), "no output on failure");
+}
