@@ -314,16 +314,15 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
         known: crate::scenario::SCENARIOS.iter().map(|s| s.name).collect::<Vec<_>>().join(", "),
     })?;
     let spec = &crate::specs::knuckle_boom::SPEC;
-    // Validate every override before anything runs or is written.
-    let values = parameter_values(spec, scenario.configuration, &args.set)?;
-    let mut model = crate::simulator::CraneModel::thesis(scenario.configuration, scenario.load)
-        .map_err(crate::scenario::RunError::from)?;
-    let user_load = args.set.iter().any(|s| s.split_once('=').is_some_and(|(n, _)| n.trim() == "m0"));
-    for (i, p) in spec.parameters.iter().enumerate() {
-        if p.name != "m0" || user_load {
-            model.set(p.name, values[i]).map_err(crate::scenario::RunError::from)?;
-        }
-    }
+    // The scenario's load unless --set m0=... overrides it; every override is validated
+    // before anything runs or is written.
+    let mut load = vec![format!("m0={}", scenario.load)];
+    load.extend(args.set.iter().cloned());
+    let values = parameter_values(spec, scenario.configuration, &load)?;
+    let model = crate::simulator::CraneModel::from_parameters(
+        scenario.configuration,
+        values.try_into().expect("one value per parameter"),
+    );
     let run = crate::scenario::run(scenario, &model)?;
     std::fs::create_dir_all(&args.out)
         .map_err(|source| CliError::Run(crate::scenario::RunError::Output { path: args.out.clone(), source }))?;

@@ -98,7 +98,9 @@ impl CraneModel {
         Ok(Self::from_parameters(configuration, parameters))
     }
 
-    fn from_parameters(configuration: &str, parameters: [f64; knuckle_boom::NPARAM]) -> CraneModel {
+    /// The thesis crane as [`CraneModel::thesis`] builds it, with every spec parameter
+    /// given (by [`knuckle_boom::PARAMETERS`] index) instead of the configuration's.
+    pub fn from_parameters(configuration: &str, parameters: [f64; knuckle_boom::NPARAM]) -> CraneModel {
         let v = |name: &str| parameters[index(name)];
         let motor = DcMotor::RE50;
         let screw = |ratio: f64, count: f64| ScrewActuator {
@@ -197,12 +199,14 @@ pub struct Crane<'a, F: FnMut(f64) -> SetPoints> {
     /// Set-points as functions of time.
     pub set_points: F,
     k: knuckle_boom::Output,
+    tip: usize,
 }
 
 impl<'a, F: FnMut(f64) -> SetPoints> Crane<'a, F> {
     /// A simulator of `model` run by `set_points`.
     pub fn new(model: &'a CraneModel, set_points: F) -> Self {
-        Crane { model, set_points, k: knuckle_boom::Output::default() }
+        let tip = knuckle_boom::SPEC.point_index("tip").expect("knuckle_boom has a tip");
+        Crane { model, set_points, k: knuckle_boom::Output::default(), tip }
     }
 
     /// Evaluates every quantity at `(t, x)`; the state derivative is its second part.
@@ -267,7 +271,7 @@ impl<'a, F: FnMut(f64) -> SetPoints> Crane<'a, F> {
         let q_ddot = chol.solve(&(p_dot - b_dot * q_dot));
         dx.fixed_rows_mut::<3>(0).copy_from(&q_dot);
         dx.fixed_rows_mut::<3>(3).copy_from(&p_dot);
-        let tip = knuckle_boom::SPEC.point_index("tip").expect("knuckle_boom has a tip");
+        let tip = self.tip;
         Ok((
             Observation {
                 q,
