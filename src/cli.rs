@@ -82,7 +82,8 @@ pub enum CliError {
     NotPositiveDefinite,
 }
 
-fn did_you_mean(s: &[String]) -> String {
+/// `; did you mean `a`, `b`?` for non-empty suggestions, else nothing.
+pub fn did_you_mean(s: &[String]) -> String {
     if s.is_empty() {
         String::new()
     } else {
@@ -292,41 +293,63 @@ pub fn kinematics_command(args: &KinematicsArgs) -> Result<String, CliError> {
 /// Arguments of `knuckle simulate`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct SimulateArgs {
-    /// Built-in scenario (`knuckle scenarios` lists them).
+    /// A built-in scenario (`knuckle scenarios` lists them) or a scenario file (.toml).
     pub scenario: String,
-    /// Override a spec parameter (SI units), for example --set m0=20; repeatable.
+    /// Arm configuration, overriding the scenario's (long or short).
+    #[arg(long)]
+    pub config: Option<String>,
+    /// Override any spec, drive or controller parameter (SI units), for example
+    /// --set LAGR=30; repeatable; applied after the scenario's [parameters].
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,
-    /// Directory for the CSV (created if missing).
+    /// Directory for the CSV and the SVG plot (created if missing).
     #[arg(long, default_value = "out")]
     pub out: std::path::PathBuf,
 }
 
 /// Lists the built-in scenarios, a line each.
 pub fn scenarios_command() -> String {
-    crate::scenario::SCENARIOS.iter().map(|s| format!("{:<12} {}\n", s.name, s.description)).collect()
+    crate::scenario::Scenario::list().iter().map(|(name, description)| format!("{name:<18} {description}\n")).collect()
 }
 
-/// Runs `knuckle simulate`: the scenario, its CSV in `--out`, and the summary line.
+/// Parses `--set NAME=VALUE` arguments into (name, value) pairs.
+pub fn parse_overrides(sets: &[String]) -> Result<Vec<(String, f64)>, CliError> {
+    sets.iter()
+        .map(|s| {
+            let (name, value) =
+                s.split_once('=').ok_or_else(|| CliError::BadArgument(format!("--set `{s}`: expected NAME=VALUE")))?;
+            let v: f64 = value
+                .trim()
+                .parse()
+                .ok()
+                .filter(|v: &f64| v.is_finite())
+                .ok_or_else(|| CliError::BadArgument(format!("--set {name}: `{value}` is not a finite number")))?;
+            Ok((name.trim().to_string(), v))
+        })
+        .collect()
+}
+
+/// Runs `knuckle simulate`: the scenario, its CSV and plot in `--out`, and the summary line.
 pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
-    let scenario = crate::scenario::scenario(&args.scenario).ok_or_else(|| CliError::UnknownScenario {
-        name: args.scenario.clone(),
-        known: crate::scenario::SCENARIOS.iter().map(|s| s.name).collect::<Vec<_>>().join(", "),
-    })?;
-    let spec = &crate::specs::knuckle_boom::SPEC;
-    // The scenario's load unless --set m0=... overrides it; every override is validated
-    // before anything runs or is written.
-    let mut load = vec![format!("m0={}", scenario.load)];
-    load.extend(args.set.iter().cloned());
-    let values = parameter_values(spec, scenario.configuration, &load)?;
-    let model = crate::simulator::CraneModel::from_parameters(
-        scenario.configuration,
-        values.try_into().expect("one value per parameter"),
-    );
-    let run = crate::scenario::run(scenario, &model)?;
+    use crate::scenario::Scenario;
+    let path = std::path::Path::new(&args.scenario);
+    let scenario = if args.scenario.ends_with(".toml") || path.exists() {
+        Scenario::read(path).map_err(crate::scenario::RunError::from)?
+    } else {
+        Scenario::built_in(&args.scenario).ok_or_else(|| CliError::UnknownScenario {
+            name: args.scenario.clone(),
+            known: crate::scenario::Scenario::list().into_iter().map(|(n, _)| n).collect::<Vec<_>>().join(", "),
+        })?
+    };
+    let overrides = parse_overrides(&args.set)?;
+    // Every override is validated with the initial pose before anything runs or is written.
+    let model = scenario.model(args.config.as_deref(), &overrides).map_err(crate::scenario::RunError::from)?;
+    let run = crate::scenario::run(&scenario, &model)?;
     std::fs::create_dir_all(&args.out)
         .map_err(|source| CliError::Run(crate::scenario::RunError::Output { path: args.out.clone(), source }))?;
-    let path = args.out.join(format!("{}.csv", scenario.name));
-    crate::scenario::write_csv(&run, &path)?;
-    Ok(format!("{}\nwrote {}\n", crate::scenario::summary(scenario, &run), path.display()))
+    let csv = args.out.join(format!("{}.csv", scenario.name));
+    crate::scenario::write_csv(&run, &csv)?;
+    let svg = args.out.join(format!("{}.svg", scenario.name));
+    crate::plot::write_svg(&scenario, &run, &svg)?;
+    Ok(format!("{}\nwrote {} and {}\n", crate::scenario::summary(&scenario, &run), csv.display(), svg.display()))
 }

@@ -133,25 +133,53 @@ impl SpeedController {
         let normalized_speed = motor_speed / (2.0 * std::f64::consts::PI) * 60.0 / p.max_rpm;
         let error =
             if t < p.hold_time { 0.0 } else { set_point - normalized_speed - p.current_limiter.correction(current) };
-        let proportional = p.gain * error;
-        // limint: the integral stays in [minimum, maximum]; at a bound it only moves inwards.
+        let pid = Pid {
+            gain: p.gain,
+            integral_time: p.integral_time,
+            derivative_time: p.derivative_time,
+            derivative_filter: p.derivative_filter,
+            min: p.min_voltage,
+            max: p.max_voltage,
+        };
+        let (voltage, rates) = pid.evaluate(error, state);
+        SpeedControllerOutput { voltage, error, normalized_speed, rates }
+    }
+}
+
+/// The 20-sim library PID of section 4.3 (the speed controllers' core and the position
+/// controller): uP = K e, uI = limint(K e / Ti, min, max), uD = K e N − uDstate with
+/// d(uDstate)/dt = uD N / Td, output limit(uP + uI + uD, min, max).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pid {
+    /// Proportional gain K [output unit per error unit].
+    pub gain: f64,
+    /// Integral time Ti [s].
+    pub integral_time: f64,
+    /// Derivative time Td [s].
+    pub derivative_time: f64,
+    /// Derivative filter factor N [1].
+    pub derivative_filter: f64,
+    /// Lowest output.
+    pub min: f64,
+    /// Highest output.
+    pub max: f64,
+}
+
+impl Pid {
+    /// Output and state rates at error `error` and state `state`.
+    pub fn evaluate(&self, error: f64, state: &SpeedControllerState) -> (f64, SpeedControllerState) {
+        let proportional = self.gain * error;
+        // limint: the integral stays in [min, max]; at a bound it only moves inwards.
         // A solver step may carry the state past a bound by one increment; the output
         // uses the clamped value, so the overshoot has no effect.
-        let mut integral_rate = p.gain * error / p.integral_time;
-        if (state.integral >= p.max_voltage && integral_rate > 0.0)
-            || (state.integral <= p.min_voltage && integral_rate < 0.0)
-        {
+        let mut integral_rate = self.gain * error / self.integral_time;
+        if (state.integral >= self.max && integral_rate > 0.0) || (state.integral <= self.min && integral_rate < 0.0) {
             integral_rate = 0.0;
         }
-        let integral = state.integral.clamp(p.min_voltage, p.max_voltage);
-        let derivative = p.gain * error * p.derivative_filter - state.derivative_state;
-        let derivative_rate = derivative * p.derivative_filter / p.derivative_time;
-        let voltage = (proportional + integral + derivative).clamp(p.min_voltage, p.max_voltage);
-        SpeedControllerOutput {
-            voltage,
-            error,
-            normalized_speed,
-            rates: SpeedControllerState { integral: integral_rate, derivative_state: derivative_rate },
-        }
+        let integral = state.integral.clamp(self.min, self.max);
+        let derivative = self.gain * error * self.derivative_filter - state.derivative_state;
+        let derivative_rate = derivative * self.derivative_filter / self.derivative_time;
+        let output = (proportional + integral + derivative).clamp(self.min, self.max);
+        (output, SpeedControllerState { integral: integral_rate, derivative_state: derivative_rate })
     }
 }

@@ -1,6 +1,8 @@
 //! Fixed-step classical Runge-Kutta (RK4): the reference integrator that adaptive
-//! solutions are cross-checked against. A state that turns non-finite stops the run
-//! with an error naming the time and the state.
+//! solutions are cross-checked against, for plain systems ([`System`]) and for systems
+//! with discrete modes ([`Hybrid`]), whose time breakpoints it lands on and whose
+//! events it locates by bisection of the step. A state that turns non-finite stops the
+//! run with an error naming the time and the state.
 
 use nalgebra::SVector;
 
@@ -10,6 +12,23 @@ pub trait System<const D: usize> {
     type Error: std::error::Error + 'static;
     /// ẋ at `(t, x)`.
     fn derivative(&mut self, t: f64, x: &SVector<f64, D>) -> Result<SVector<f64, D>, Self::Error>;
+}
+
+/// A system whose right-hand side has discrete modes: constant within a segment,
+/// switched by events (sign changes of event functions of the state) and by time
+/// breakpoints known in advance. Integrators stop on each, then go on from there.
+pub trait Hybrid<const D: usize>: System<D> {
+    /// Number of event functions.
+    const EVENTS: usize;
+    /// Starts a segment at `(t, x)`: the right-hand side is smooth from here to the next
+    /// breakpoint or event. The first call also sets the initial modes.
+    fn begin_segment(&mut self, t: f64, x: &SVector<f64, D>) -> Result<(), Self::Error>;
+    /// The event functions at `(t, x)` in the current modes; all positive between events.
+    fn events(&mut self, t: f64, x: &SVector<f64, D>, out: &mut [f64]) -> Result<(), Self::Error>;
+    /// Event `index` happened at `(t, x)`: switch the modes.
+    fn handle_event(&mut self, index: usize, t: f64, x: &SVector<f64, D>);
+    /// The first time after `t` at which the right-hand side jumps by time alone.
+    fn next_breakpoint(&self, t: f64) -> Option<f64>;
 }
 
 /// Why an integration stopped.
@@ -88,5 +107,70 @@ impl Rk4 {
             observe(t, &x);
         }
         Ok(x)
+    }
+}
+
+impl Rk4 {
+    /// Integrates the hybrid system `sys` from `(t0, x0)` to `t_end`: steps are shortened
+    /// to land on every breakpoint, and a step across which an event function changes
+    /// sign is bisected (40 times, to 1e-12 of the step) to the event, where the modes
+    /// switch. `observe(sys, t, x)` is called at the start, after every step and at
+    /// every event; it returns `false` to stop.
+    pub fn integrate_hybrid<const D: usize, S: Hybrid<D>>(
+        &self,
+        sys: &mut S,
+        t0: f64,
+        x0: SVector<f64, D>,
+        t_end: f64,
+        mut observe: impl FnMut(&mut S, f64, &SVector<f64, D>) -> bool,
+    ) -> Result<(f64, SVector<f64, D>), IntegrationError<S::Error>> {
+        if !(self.step > 0.0 && self.step.is_finite()) {
+            return Err(IntegrationError::BadStep(self.step));
+        }
+        let (mut t, mut x) = (t0, x0);
+        let wrap = |t: f64| move |source| IntegrationError::System { t, source };
+        sys.begin_segment(t, &x).map_err(wrap(t))?;
+        if !observe(sys, t, &x) {
+            return Ok((t, x));
+        }
+        let mut before = vec![0.0; S::EVENTS];
+        let mut after = vec![0.0; S::EVENTS];
+        while t < t_end {
+            let limit = sys.next_breakpoint(t).map_or(t_end, |b| b.min(t_end));
+            let h = self.step.min(limit - t);
+            sys.events(t, &x, &mut before).map_err(wrap(t))?;
+            let next = Self::step(sys, t, &x, h)?;
+            sys.events(t + h, &next, &mut after).map_err(wrap(t + h))?;
+            if let Some(i) = (0..S::EVENTS).find(|&i| before[i] > 0.0 && after[i] <= 0.0) {
+                // Bisect the step to the first crossing of event i.
+                let (mut lo, mut hi) = (0.0, h);
+                for _ in 0..40 {
+                    let mid = 0.5 * (lo + hi);
+                    let xm = Self::step(sys, t, &x, mid)?;
+                    sys.events(t + mid, &xm, &mut after).map_err(wrap(t + mid))?;
+                    if after[i] <= 0.0 {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                x = Self::step(sys, t, &x, hi)?;
+                t += hi;
+                sys.handle_event(i, t, &x);
+                if !observe(sys, t, &x) {
+                    return Ok((t, x));
+                }
+                continue;
+            }
+            x = next;
+            t = if h == limit - t { limit } else { t + h };
+            if t == limit && limit < t_end {
+                sys.begin_segment(t, &x).map_err(wrap(t))?;
+            }
+            if !observe(sys, t, &x) {
+                return Ok((t, x));
+            }
+        }
+        Ok((t, x))
     }
 }

@@ -6,8 +6,11 @@
 //! of motion, and [`integrator`] holds the fixed-step reference integrator. The drives:
 //! the screw [`actuator`] with its thread-force loop, the [`slew_drive`], the DC
 //! [`motor`], the speed [`controller`] with its current limiter, and the
-//! [`limit_switches`]; [`simulator`] composes them with the mechanics, and [`scenario`]
-//! holds the thesis's test scenarios and their CSV output.
+//! [`limit_switches`], the tip [`position_controller`] and the lab program's
+//! [`joystick`] mode, all parameters by name in [`parameters`]; [`simulator`] composes
+//! them with the mechanics, [`solver`] integrates them (adaptive BDF, events located),
+//! [`signal`] holds set-points and references, [`scenario`] the scenario files, runs and
+//! CSV output, and [`plot`] the SVG figures.
 
 #![warn(missing_docs)]
 
@@ -15,11 +18,16 @@ pub mod actuator;
 pub mod cli;
 pub mod controller;
 pub mod integrator;
+pub mod joystick;
 pub mod kinematics;
 pub mod limit_switches;
 pub mod mechanics;
 pub mod motor;
+pub mod parameters;
+pub mod plot;
+pub mod position_controller;
 pub mod scenario;
+pub mod signal;
 pub mod simulator;
 pub mod slew_drive;
 pub mod solver;

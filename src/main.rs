@@ -19,7 +19,8 @@ enum Command {
     /// Evaluate the generated kinematics at one pose: B, ∂B/∂q, gravity, link
     /// lengths and gradients, tip position and Jacobian.
     Kinematics(KinematicsArgs),
-    /// Run a built-in scenario (see `knuckle scenarios`) and write its CSV.
+    /// Run a scenario (built in, see `knuckle scenarios`, or a .toml file) and write
+    /// its CSV and SVG plot.
     Simulate(SimulateArgs),
     /// List the built-in scenarios.
     Scenarios,

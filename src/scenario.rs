@@ -1,120 +1,630 @@
-//! Built-in test scenarios of the thesis (chapter 7) and their runs: initial pose, load,
-//! set-point signals and end condition; a run records every observation and writes a
-//! CSV whose column names carry their units, atomically (temporary file, then rename).
+//! Scenarios: what a run is (configuration, load, parameter overrides, initial pose,
+//! what drives each motor, when it ends), read from TOML — the built-in ones are the
+//! files in `scenarios/`, compiled in — validated against the model before anything
+//! runs, and their runs: every observation at every solver step, a CSV whose column
+//! names carry their units written atomically (temporary file, then rename), and a
+//! one-line summary.
+//!
+//! The file format (every key is checked; unknown keys are errors):
+//!
+//! ```toml
+//! name = "wave-follow-upper"            # how `knuckle simulate` names it
+//! description = "one line"
+//! configuration = "long"                # a knuckle_boom configuration
+//! load_kg = 16.0                        # m0, the load at the tip
+//! duration_s = 9.4                      # the run ends here at the latest
+//! stop_at = "lower-upper-stop"          # optional: or when this switch trips
+//!                                       # (lower-/upper- + lower-/upper-stop)
+//! joystick_file = "session.csv"         # optional, for kind = "joystick" (relative to this file)
+//!
+//! [initial_pose]                        # at rest, motors off
+//! theta1_deg = 0.0
+//! theta2_deg = 80.0
+//! theta3_deg = -60.0
+//!
+//! [upper]                               # [lower], [upper], [slew]; absent = set-point 0
+//! kind = "track"                        # "step", "pulse", "track" or "joystick"
+//! quantity = "tip-z"                    # track: "tip-z" or "tip-x"
+//! reference = "wave"                    # track: "wave" (eq. 5.7) or "pendulum" (eq. 5.11)
+//! amplitude_m = 0.1                     # wave
+//! period_s = 2.8                        # wave
+//! start_s = 1.0                         # step, pulse, track
+//! # value = 1.0                         # step, pulse: set-point in [-1, 1]
+//! # end_s = 2.1                         # pulse
+//! # length_m = 1.0, max_angle_deg = 10  # pendulum
+//! # gain_per_m, ti_s, td_s, n           # track: position PID gains (defaults documented)
+//!
+//! [parameters]                          # any spec or drive parameter by name, SI units
+//! LAGR = 26
+//! ```
 
+use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use nalgebra::Vector3;
+use serde::Deserialize;
+use toml::Spanned;
 
-use crate::simulator::{Crane, CraneModel, Observation, SetPoints, SimulationError};
-use crate::solver::{integrate_adaptive, SolverError, Tolerances};
+use crate::joystick::{read_recording, Channel};
+use crate::position_controller::{PositionController, PositionGains, TrackedQuantity};
+use crate::signal::{Reference, Signal};
+use crate::simulator::{Crane, CraneModel, MotorCommand, Observation, SimulationError, StateVector};
+use crate::solver::{integrate_hybrid, SolverError, Tolerances};
+use crate::specs::knuckle_boom;
 
-/// How a scenario's run ends.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum EndCondition {
-    /// When link `0` (lower) or `1` (upper) reaches its upper stop, or at the time limit [s].
-    UpperStop(usize, f64),
-    /// At a fixed time [s].
-    Time(f64),
+/// The built-in scenarios: the files of `scenarios/`, compiled in.
+pub const BUILT_IN: &[(&str, &str)] = &[
+    ("lab-test-1.toml", include_str!("../scenarios/lab-test-1.toml")),
+    ("lab-test-2.toml", include_str!("../scenarios/lab-test-2.toml")),
+    ("lab-test-3.toml", include_str!("../scenarios/lab-test-3.toml")),
+    ("lower-arm-lift.toml", include_str!("../scenarios/lower-arm-lift.toml")),
+    ("wave-follow-upper.toml", include_str!("../scenarios/wave-follow-upper.toml")),
+    ("pendulum-follow.toml", include_str!("../scenarios/pendulum-follow.toml")),
+];
+
+/// How far beyond a stop an initial pose may put a link [m] and still count as at the
+/// stop: the thesis's poses are rounded to 0.1°, which is 0.3-0.7 mm of stroke (lab
+/// tests 1 and 2 start 0.2 mm below `A1Min`). Further out is an error.
+pub const STROKE_TOLERANCE: f64 = 0.5e-3;
+
+/// The three motors, in the order of every per-motor array.
+pub const MOTORS: [&str; 3] = ["lower", "upper", "slew"];
+
+/// A scenario file that cannot be used: the file, the line and why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{file}:{line}: {message}")]
+pub struct ScenarioError {
+    /// The file (or `scenarios/<name>.toml` for a built-in one).
+    pub file: String,
+    /// Line (1-based; 1 when the fault is not at one line).
+    pub line: usize,
+    /// What is wrong.
+    pub message: String,
 }
 
-/// The set-point signals of a scenario.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Signal {
-    /// Constant set-points from t = 0.
-    Step(SetPoints),
-    /// Set-points from `start` to `end` [s], zero otherwise.
-    Pulse {
-        /// The set-points during the pulse.
-        set_points: SetPoints,
-        /// Start [s].
-        start: f64,
-        /// End [s].
-        end: f64,
+/// How a run ends early: when a link's stop switch trips.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StopAt {
+    /// Link 0 (lower) or 1 (upper).
+    pub link: usize,
+    /// The upper stop (`true`) or the lower stop.
+    pub upper: bool,
+}
+
+/// What drives one motor, as the scenario file gives it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MotorPlan {
+    /// A speed set-point signal.
+    Speed(Signal),
+    /// A position controller.
+    Track {
+        /// The tracked tip coordinate.
+        quantity: TrackedQuantity,
+        /// The reference, relative to the initial value.
+        reference: Reference,
+        /// PID gains.
+        gains: PositionGains,
     },
+    /// The recorded joystick channel of the lab program.
+    Joystick(Channel),
 }
 
-impl Signal {
-    /// The set-points at time `t` [s].
-    pub fn at(&self, t: f64) -> SetPoints {
-        match *self {
-            Signal::Step(s) => s,
-            Signal::Pulse { set_points, start, end } => {
-                if (start..end).contains(&t) {
-                    set_points
-                } else {
-                    SetPoints::default()
+/// A validated scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Name.
+    pub name: String,
+    /// One line saying what it is.
+    pub description: String,
+    /// Where it was read from.
+    pub file: String,
+    /// Configuration.
+    pub configuration: String,
+    /// Load at the tip m0 [kg].
+    pub load: f64,
+    /// Initial pose θ1, θ2, θ3 [rad].
+    pub initial_pose: [f64; 3],
+    /// What drives the lower, upper and slew motors.
+    pub motors: [MotorPlan; 3],
+    /// Parameter overrides, in file order, with their lines.
+    pub parameters: Vec<(String, f64, usize)>,
+    /// Longest run [s].
+    pub duration: f64,
+    /// Early end.
+    pub stop_at: Option<StopAt>,
+    /// The joystick recording, if a motor is driven by one.
+    pub joystick_file: Option<PathBuf>,
+    lines: Lines,
+}
+
+/// Lines of the entries that validation against the model refers to.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Lines {
+    configuration: usize,
+    load: usize,
+    pose: [usize; 3],
+    motors: [usize; 3],
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileScenario {
+    name: Spanned<String>,
+    description: String,
+    configuration: Spanned<String>,
+    load_kg: Spanned<f64>,
+    duration_s: Spanned<f64>,
+    stop_at: Option<Spanned<String>>,
+    joystick_file: Option<Spanned<String>>,
+    initial_pose: FilePose,
+    lower: Option<Spanned<FileMotor>>,
+    upper: Option<Spanned<FileMotor>>,
+    slew: Option<Spanned<FileMotor>>,
+    #[serde(default)]
+    parameters: BTreeMap<Spanned<String>, Spanned<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FilePose {
+    theta1_deg: Spanned<f64>,
+    theta2_deg: Spanned<f64>,
+    theta3_deg: Spanned<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileMotor {
+    kind: Spanned<String>,
+    value: Option<Spanned<f64>>,
+    start_s: Option<Spanned<f64>>,
+    end_s: Option<Spanned<f64>>,
+    quantity: Option<Spanned<String>>,
+    reference: Option<Spanned<String>>,
+    amplitude_m: Option<Spanned<f64>>,
+    period_s: Option<Spanned<f64>>,
+    length_m: Option<Spanned<f64>>,
+    max_angle_deg: Option<Spanned<f64>>,
+    gain_per_m: Option<Spanned<f64>>,
+    ti_s: Option<Spanned<f64>>,
+    td_s: Option<Spanned<f64>>,
+    n: Option<Spanned<f64>>,
+}
+
+/// 1-based line of byte offset `offset` in `text`.
+fn line_of(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())].bytes().filter(|&b| b == b'\n').count() + 1
+}
+
+impl Scenario {
+    /// Parses and validates scenario `text`; `file` names it in errors and `dir` is where
+    /// a joystick file is looked up.
+    pub fn parse(text: &str, file: &str, dir: &Path) -> Result<Scenario, ScenarioError> {
+        let at = |span: std::ops::Range<usize>, message: String| ScenarioError {
+            file: file.into(),
+            line: line_of(text, span.start),
+            message,
+        };
+        let raw: FileScenario = toml::from_str(text).map_err(|e| ScenarioError {
+            file: file.into(),
+            line: e.span().map_or(1, |s| line_of(text, s.start)),
+            message: e.message().trim().to_string(),
+        })?;
+        let number = |v: &Spanned<f64>, what: &str| -> Result<f64, ScenarioError> {
+            if v.get_ref().is_finite() {
+                Ok(*v.get_ref())
+            } else {
+                Err(at(v.span(), format!("{what} must be a finite number")))
+            }
+        };
+        let configuration = raw.configuration.get_ref().clone();
+        if knuckle_boom::SPEC.configuration(&configuration).is_none() {
+            return Err(at(
+                raw.configuration.span(),
+                format!(
+                    "unknown configuration `{configuration}`; known: {}",
+                    knuckle_boom::SPEC.configurations.iter().map(|c| c.name).collect::<Vec<_>>().join(", ")
+                ),
+            ));
+        }
+        let load = number(&raw.load_kg, "load_kg")?;
+        if load < 0.0 {
+            return Err(at(raw.load_kg.span(), format!("load_kg = {load}: a mass cannot be negative")));
+        }
+        let duration = number(&raw.duration_s, "duration_s")?;
+        if duration <= 0.0 {
+            return Err(at(raw.duration_s.span(), format!("duration_s = {duration}: must be positive")));
+        }
+        let stop_at = match &raw.stop_at {
+            None => None,
+            Some(s) => Some(match s.get_ref().as_str() {
+                "lower-lower-stop" => StopAt { link: 0, upper: false },
+                "lower-upper-stop" => StopAt { link: 0, upper: true },
+                "upper-lower-stop" => StopAt { link: 1, upper: false },
+                "upper-upper-stop" => StopAt { link: 1, upper: true },
+                other => {
+                    return Err(at(
+                        s.span(),
+                        format!(
+                            "unknown stop_at `{other}`; known: lower-lower-stop, lower-upper-stop, upper-lower-stop, upper-upper-stop"
+                        ),
+                    ))
                 }
+            }),
+        };
+        let pose = [&raw.initial_pose.theta1_deg, &raw.initial_pose.theta2_deg, &raw.initial_pose.theta3_deg];
+        let mut initial_pose = [0.0; 3];
+        for (i, v) in pose.iter().enumerate() {
+            initial_pose[i] = number(v, &format!("theta{}_deg", i + 1))?.to_radians();
+        }
+        let mut lines = Lines {
+            configuration: line_of(text, raw.configuration.span().start),
+            load: line_of(text, raw.load_kg.span().start),
+            pose: pose.map(|v| line_of(text, v.span().start)),
+            motors: [1; 3],
+        };
+        let mut motors =
+            [MotorPlan::Speed(Signal::Zero), MotorPlan::Speed(Signal::Zero), MotorPlan::Speed(Signal::Zero)];
+        let entries = [&raw.lower, &raw.upper, &raw.slew];
+        let mut uses_joystick = false;
+        for d in 0..3 {
+            let Some(m) = entries[d] else { continue };
+            lines.motors[d] = line_of(text, m.span().start);
+            motors[d] = motor_plan(d, m.get_ref(), &at, &number)?;
+            uses_joystick |= matches!(motors[d], MotorPlan::Joystick(_));
+        }
+        let joystick_file = match (&raw.joystick_file, uses_joystick) {
+            (Some(f), true) => Some(dir.join(f.get_ref())),
+            (None, true) => {
+                return Err(ScenarioError {
+                    file: file.into(),
+                    line: 1,
+                    message: "a motor has kind = \"joystick\" but no joystick_file is given".into(),
+                })
+            }
+            (Some(f), false) => {
+                return Err(at(f.span(), "joystick_file is given but no motor has kind = \"joystick\"".into()))
+            }
+            (None, false) => None,
+        };
+        let mut parameters: Vec<(String, f64, usize)> = Vec::new();
+        for (k, v) in &raw.parameters {
+            let name = k.get_ref();
+            if knuckle_boom::SPEC.parameter_index(name).is_none()
+                && crate::parameters::drive_parameter_index(name).is_none()
+            {
+                return Err(at(
+                    k.span(),
+                    format!(
+                        "unknown parameter `{name}`{}",
+                        crate::cli::did_you_mean(&crate::cli::closest(name, crate::simulator::parameter_names()))
+                    ),
+                ));
+            }
+            if name == "m0" {
+                return Err(at(k.span(), "set the load with load_kg, not parameters.m0".into()));
+            }
+            parameters.push((name.clone(), number(v, name)?, line_of(text, v.span().start)));
+        }
+        parameters.sort_by_key(|p| p.2);
+        let scenario = Scenario {
+            name: raw.name.get_ref().clone(),
+            description: raw.description,
+            file: file.into(),
+            configuration,
+            load,
+            initial_pose,
+            motors,
+            parameters,
+            duration,
+            stop_at,
+            joystick_file,
+            lines,
+        };
+        // Validate against the model now, so that a bad file fails before anything runs.
+        scenario.model(None, &[])?;
+        Ok(scenario)
+    }
+
+    /// Reads and validates a scenario file.
+    pub fn read(path: &Path) -> Result<Scenario, ScenarioError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+            file: file.clone(),
+            line: 1,
+            message: format!("cannot read: {e}"),
+        })?;
+        Scenario::parse(&text, &file, path.parent().unwrap_or(Path::new(".")))
+    }
+
+    /// A built-in scenario by name.
+    pub fn built_in(name: &str) -> Option<Scenario> {
+        BUILT_IN.iter().find(|(f, _)| f.trim_end_matches(".toml") == name).map(|(f, text)| {
+            Scenario::parse(text, &format!("scenarios/{f}"), Path::new("scenarios"))
+                .unwrap_or_else(|e| panic!("built-in scenario: {e}"))
+        })
+    }
+
+    /// Names and descriptions of the built-in scenarios.
+    pub fn list() -> Vec<(String, String)> {
+        BUILT_IN
+            .iter()
+            .map(|(f, _)| {
+                let s = Scenario::built_in(f.trim_end_matches(".toml")).expect("listed");
+                (s.name, s.description)
+            })
+            .collect()
+    }
+
+    fn error(&self, line: usize, message: String) -> ScenarioError {
+        ScenarioError { file: self.file.clone(), line, message }
+    }
+
+    /// The model of this scenario: its configuration (or `configuration`), its load,
+    /// its parameters, then `overrides` (name, value; from the command line), validated
+    /// together with the initial pose (inside both strokes, B positive definite).
+    pub fn model(&self, configuration: Option<&str>, overrides: &[(String, f64)]) -> Result<CraneModel, ScenarioError> {
+        let configuration = configuration.unwrap_or(&self.configuration);
+        let mut model = CraneModel::thesis(configuration, self.load).map_err(|e| {
+            self.error(if configuration == self.configuration { self.lines.configuration } else { 1 }, e.to_string())
+        })?;
+        for (name, value, line) in &self.parameters {
+            model.set(name, *value).map_err(|e| self.error(*line, e.to_string()))?;
+        }
+        for (name, value) in overrides {
+            model.set(name, *value).map_err(|e| self.error(1, format!("--set {name}={value}: {e}")))?;
+        }
+        let q = Vector3::from(self.initial_pose);
+        let mut k = knuckle_boom::Output::default();
+        knuckle_boom::parametric::evaluate(&q, &model.parameters, &mut k)
+            .map_err(|e| self.error(self.lines.pose[1], format!("the initial pose cannot be evaluated: {e}")))?;
+        if k.mass_matrix.cholesky().is_none() {
+            return Err(
+                self.error(self.lines.load, "the mass matrix is not positive definite at the initial pose".into())
+            );
+        }
+        for (j, link) in knuckle_boom::SPEC.links.iter().enumerate() {
+            let [min, max] = model.strokes[j];
+            let l = k.link_lengths[j];
+            if !(min - STROKE_TOLERANCE..=max + STROKE_TOLERANCE).contains(&l) {
+                return Err(self.error(
+                    self.lines.pose[1 + j],
+                    format!(
+                        "the initial pose puts {link} at {:.1} mm, outside its stroke {:.1}-{:.1} mm",
+                        l * 1e3,
+                        min * 1e3,
+                        max * 1e3
+                    ),
+                ));
             }
         }
+        Ok(model)
+    }
+
+    /// The commands of the three motors on `model`: position controllers get their
+    /// origin and sign from the kinematics at the initial pose; a joystick recording is
+    /// read.
+    pub fn commands(&self, model: &CraneModel) -> Result<[MotorCommand; 3], ScenarioError> {
+        let q = Vector3::from(self.initial_pose);
+        let mut k = knuckle_boom::Output::default();
+        knuckle_boom::parametric::evaluate(&q, &model.parameters, &mut k)
+            .map_err(|e| self.error(self.lines.pose[1], e.to_string()))?;
+        let tip = knuckle_boom::SPEC.point_index("tip").expect("knuckle_boom has a tip");
+        let recording = match &self.joystick_file {
+            Some(path) => Some(read_recording(path).map_err(|e| self.error(1, e.to_string()))?),
+            None => None,
+        };
+        let mut commands = [MotorCommand::constant(0.0), MotorCommand::constant(0.0), MotorCommand::constant(0.0)];
+        for d in 0..3 {
+            commands[d] = match &self.motors[d] {
+                MotorPlan::Speed(s) => MotorCommand::Speed(s.clone()),
+                MotorPlan::Joystick(c) => {
+                    MotorCommand::Joystick(*c, recording.as_ref().expect("read above").channels[d].clone())
+                }
+                MotorPlan::Track { quantity, reference, gains } => {
+                    let axis = quantity.axis();
+                    let j = k.point_jacobians[tip];
+                    // Rate of the tracked coordinate per unit of motor speed direction.
+                    let sensitivity = match d {
+                        0 => j[(axis, 1)] / k.link_length_gradients[(0, 1)],
+                        1 => j[(axis, 2)] / k.link_length_gradients[(1, 2)],
+                        _ => j[(axis, 0)],
+                    };
+                    if !(sensitivity.abs() > 1e-6) || !sensitivity.is_finite() {
+                        return Err(self.error(
+                            self.lines.motors[d],
+                            format!(
+                                "the {} motor cannot move {} at the initial pose",
+                                MOTORS[d],
+                                quantity.name().replace('_', "-")
+                            ),
+                        ));
+                    }
+                    MotorCommand::Position(PositionController {
+                        quantity: *quantity,
+                        reference: *reference,
+                        gains: *gains,
+                        origin: k.point_positions[tip][axis],
+                        direction: sensitivity.signum(),
+                    })
+                }
+            };
+        }
+        Ok(commands)
+    }
+
+    /// End of the run [s]: the duration, or the joystick recording's end if sooner.
+    fn end_time(&self) -> f64 {
+        self.duration
     }
 }
 
-/// A test scenario.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Scenario {
-    /// Name, as `knuckle simulate` takes it.
-    pub name: &'static str,
-    /// One line saying what it is.
-    pub description: &'static str,
-    /// Arm configuration (`long` or `short`).
-    pub configuration: &'static str,
-    /// Load at the tip [kg].
-    pub load: f64,
-    /// Initial pose θ1, θ2, θ3 [deg].
-    pub initial_pose_deg: [f64; 3],
-    /// Set-points.
-    pub signal: Signal,
-    /// End of the run.
-    pub end: EndCondition,
-}
+type At<'a> = dyn Fn(std::ops::Range<usize>, String) -> ScenarioError + 'a;
+type Number<'a> = dyn Fn(&Spanned<f64>, &str) -> Result<f64, ScenarioError> + 'a;
 
-const FULL_LOWER: SetPoints = SetPoints { lower: 1.0, upper: 0.0, slew: 0.0 };
-const FULL_UPPER: SetPoints = SetPoints { lower: 0.0, upper: 1.0, slew: 0.0 };
-const FULL_SLEW: SetPoints = SetPoints { lower: 0.0, upper: 0.0, slew: 1.0 };
-
-/// The built-in scenarios.
-pub const SCENARIOS: &[Scenario] = &[
-    Scenario {
-        name: "lab-test-1",
-        description: "section 7.3: short arm, 16 kg, full power on the lower actuator until its upper stop",
-        configuration: "short",
-        load: 16.0,
-        initial_pose_deg: [0.0, 30.2, -90.5],
-        signal: Signal::Step(FULL_LOWER),
-        end: EndCondition::UpperStop(0, 15.0),
-    },
-    Scenario {
-        name: "lab-test-2",
-        description: "section 7.4: short arm, 16 kg, full power on the upper actuator until its upper stop",
-        configuration: "short",
-        load: 16.0,
-        initial_pose_deg: [0.0, 30.2, -90.5],
-        signal: Signal::Step(FULL_UPPER),
-        end: EndCondition::UpperStop(1, 15.0),
-    },
-    Scenario {
-        name: "lab-test-3",
-        description: "section 7.5: short arm, 16 kg, base pulse 0 -> 100 % at 0 s and back to 0 at 2.1 s",
-        configuration: "short",
-        load: 16.0,
-        initial_pose_deg: [0.0, 45.0, -45.0],
-        signal: Signal::Pulse { set_points: FULL_SLEW, start: 0.0, end: 2.1 },
-        end: EndCondition::Time(5.0),
-    },
-];
-
-/// A scenario by name.
-pub fn scenario(name: &str) -> Option<&'static Scenario> {
-    SCENARIOS.iter().find(|s| s.name == name)
+fn motor_plan(d: usize, m: &FileMotor, at: &At, number: &Number) -> Result<MotorPlan, ScenarioError> {
+    let kind = m.kind.get_ref().as_str();
+    let motor = MOTORS[d];
+    let allowed: &[&str] = match kind {
+        "step" => &["value", "start_s"],
+        "pulse" => &["value", "start_s", "end_s"],
+        "track" => &[
+            "quantity",
+            "reference",
+            "amplitude_m",
+            "period_s",
+            "length_m",
+            "max_angle_deg",
+            "start_s",
+            "gain_per_m",
+            "ti_s",
+            "td_s",
+            "n",
+        ],
+        "joystick" => &[],
+        other => {
+            return Err(at(
+                m.kind.span(),
+                format!("[{motor}] unknown kind `{other}`; known: step, pulse, track, joystick"),
+            ))
+        }
+    };
+    let present: [(&str, Option<std::ops::Range<usize>>); 13] = [
+        ("value", m.value.as_ref().map(Spanned::span)),
+        ("start_s", m.start_s.as_ref().map(Spanned::span)),
+        ("end_s", m.end_s.as_ref().map(Spanned::span)),
+        ("quantity", m.quantity.as_ref().map(Spanned::span)),
+        ("reference", m.reference.as_ref().map(Spanned::span)),
+        ("amplitude_m", m.amplitude_m.as_ref().map(Spanned::span)),
+        ("period_s", m.period_s.as_ref().map(Spanned::span)),
+        ("length_m", m.length_m.as_ref().map(Spanned::span)),
+        ("max_angle_deg", m.max_angle_deg.as_ref().map(Spanned::span)),
+        ("gain_per_m", m.gain_per_m.as_ref().map(Spanned::span)),
+        ("ti_s", m.ti_s.as_ref().map(Spanned::span)),
+        ("td_s", m.td_s.as_ref().map(Spanned::span)),
+        ("n", m.n.as_ref().map(Spanned::span)),
+    ];
+    for (key, span) in present {
+        if let Some(span) = span {
+            if !allowed.contains(&key) {
+                return Err(at(span, format!("[{motor}] `{key}` does not apply to kind = \"{kind}\"")));
+            }
+        }
+    }
+    let required = |v: &Option<Spanned<f64>>, key: &str| -> Result<f64, ScenarioError> {
+        match v {
+            Some(v) => number(v, &format!("[{motor}] {key}")),
+            None => Err(at(m.kind.span(), format!("[{motor}] kind = \"{kind}\" needs `{key}`"))),
+        }
+    };
+    let optional = |v: &Option<Spanned<f64>>, key: &str, default: f64| -> Result<f64, ScenarioError> {
+        v.as_ref().map_or(Ok(default), |v| number(v, &format!("[{motor}] {key}")))
+    };
+    let positive = |v: &Option<Spanned<f64>>, key: &str, value: f64| -> Result<f64, ScenarioError> {
+        if value > 0.0 {
+            Ok(value)
+        } else {
+            let span = v.as_ref().map_or(m.kind.span(), Spanned::span);
+            Err(at(span, format!("[{motor}] {key} = {value}: must be positive")))
+        }
+    };
+    let start = optional(&m.start_s, "start_s", 0.0)?;
+    if start < 0.0 {
+        return Err(at(m.start_s.as_ref().expect("given").span(), format!("[{motor}] start_s must not be negative")));
+    }
+    let set_point = |v: &Option<Spanned<f64>>| -> Result<f64, ScenarioError> {
+        let value = required(v, "value")?;
+        if (-1.0..=1.0).contains(&value) {
+            Ok(value)
+        } else {
+            Err(at(
+                v.as_ref().expect("given").span(),
+                format!("[{motor}] value = {value}: a set-point is a normalized speed in [-1, 1]"),
+            ))
+        }
+    };
+    Ok(match kind {
+        "step" => MotorPlan::Speed(Signal::Step { value: set_point(&m.value)?, start }),
+        "pulse" => {
+            let value = set_point(&m.value)?;
+            let end = required(&m.end_s, "end_s")?;
+            if end <= start {
+                return Err(at(
+                    m.end_s.as_ref().expect("given").span(),
+                    format!("[{motor}] end_s must be after start_s"),
+                ));
+            }
+            MotorPlan::Speed(Signal::Pulse { value, start, end })
+        }
+        "joystick" => MotorPlan::Joystick([Channel::A1, Channel::A2, Channel::B1][d]),
+        _ => {
+            let quantity = match m.quantity.as_ref().map(|q| q.get_ref().as_str()) {
+                Some("tip-z") => TrackedQuantity::TipZ,
+                Some("tip-x") => TrackedQuantity::TipX,
+                Some(other) => {
+                    return Err(at(
+                        m.quantity.as_ref().expect("given").span(),
+                        format!("[{motor}] unknown quantity `{other}`; known: tip-z, tip-x"),
+                    ))
+                }
+                None => return Err(at(m.kind.span(), format!("[{motor}] kind = \"track\" needs `quantity`"))),
+            };
+            let reference = match m.reference.as_ref().map(|q| q.get_ref().as_str()) {
+                Some("wave") => {
+                    for (key, v) in [("length_m", &m.length_m), ("max_angle_deg", &m.max_angle_deg)] {
+                        if let Some(v) = v {
+                            return Err(at(
+                                v.span(),
+                                format!("[{motor}] `{key}` does not apply to reference = \"wave\""),
+                            ));
+                        }
+                    }
+                    let amplitude = required(&m.amplitude_m, "amplitude_m")?;
+                    let period = positive(&m.period_s, "period_s", required(&m.period_s, "period_s")?)?;
+                    Reference::Wave { amplitude, period, start }
+                }
+                Some("pendulum") => {
+                    for (key, v) in [("amplitude_m", &m.amplitude_m), ("period_s", &m.period_s)] {
+                        if let Some(v) = v {
+                            return Err(at(
+                                v.span(),
+                                format!("[{motor}] `{key}` does not apply to reference = \"pendulum\""),
+                            ));
+                        }
+                    }
+                    let length = positive(&m.length_m, "length_m", required(&m.length_m, "length_m")?)?;
+                    let max_angle = required(&m.max_angle_deg, "max_angle_deg")?.to_radians();
+                    Reference::Pendulum { length, max_angle, gravity: 9.81, start }
+                }
+                Some(other) => {
+                    return Err(at(
+                        m.reference.as_ref().expect("given").span(),
+                        format!("[{motor}] unknown reference `{other}`; known: wave, pendulum"),
+                    ))
+                }
+                None => return Err(at(m.kind.span(), format!("[{motor}] kind = \"track\" needs `reference`"))),
+            };
+            let g = PositionGains::DEFAULT;
+            let gains = PositionGains {
+                gain: positive(&m.gain_per_m, "gain_per_m", optional(&m.gain_per_m, "gain_per_m", g.gain)?)?,
+                integral_time: positive(&m.ti_s, "ti_s", optional(&m.ti_s, "ti_s", g.integral_time)?)?,
+                derivative_time: positive(&m.td_s, "td_s", optional(&m.td_s, "td_s", g.derivative_time)?)?,
+                derivative_filter: positive(&m.n, "n", optional(&m.n, "n", g.derivative_filter)?)?,
+            };
+            MotorPlan::Track { quantity, reference, gains }
+        }
+    })
 }
 
 /// Why a run failed.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
-    /// The model could not be built or evaluated.
+    /// The scenario does not fit the model.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The model could not be evaluated.
     #[error(transparent)]
     Simulation(#[from] SimulationError),
     /// The solver stopped.
@@ -137,12 +647,14 @@ pub struct Sample {
     pub t: f64,
     /// Everything observed.
     pub observation: Observation,
+    /// Tip acceleration [m/s²].
+    pub tip_acceleration: Vector3<f64>,
 }
 
 /// A finished run.
 #[derive(Debug, Clone)]
 pub struct Run {
-    /// The samples, at the solver's steps.
+    /// The samples: start, every solver step, every breakpoint and event.
     pub samples: Vec<Sample>,
     /// Wall time of the integration [s].
     pub wall_seconds: f64,
@@ -155,38 +667,60 @@ impl Run {
     }
 }
 
-/// Runs `scenario` on `model` (built from the scenario's configuration and load, with
-/// any overrides applied by the caller).
+/// The initial state of `scenario`.
+pub fn initial_state(scenario: &Scenario, model: &CraneModel) -> StateVector {
+    model.initial_state(Vector3::from(scenario.initial_pose))
+}
+
+/// Runs `scenario` on `model` (from [`Scenario::model`]) with the adaptive solver.
+/// The wall time counts the integration; the observations of the recorded states are
+/// computed after it.
 pub fn run(scenario: &Scenario, model: &CraneModel) -> Result<Run, RunError> {
-    let signal = scenario.signal;
-    let q0 = Vector3::from(scenario.initial_pose_deg.map(f64::to_radians));
-    let x0 = model.initial_state(q0);
-    let mut probe = Crane::new(model, |t| signal.at(t));
-    let mut sim = Crane::new(model, |t| signal.at(t));
-    let (t_end, stop_link) = match scenario.end {
-        EndCondition::UpperStop(link, limit) => (limit, Some(link)),
-        EndCondition::Time(t) => (t, None),
-    };
-    let mut samples = Vec::new();
-    let mut failure = None;
+    let commands = scenario.commands(model)?;
+    let mut crane = Crane::new(model, commands);
+    let x0 = initial_state(scenario, model);
+    let mut states = Vec::new();
+    let stop_at = scenario.stop_at;
     let clock = Instant::now();
-    integrate_adaptive(&mut sim, 0.0, x0, t_end, Tolerances { relative: 1e-6, absolute: 1e-9 }, |t, x| {
-        match probe.observe(t, x) {
-            Ok((observation, _)) => {
-                samples.push(Sample { t, observation });
-                !stop_link.is_some_and(|l| observation.stops[l].at_upper_stop)
-            }
-            Err(e) => {
-                failure = Some(e);
-                false
-            }
-        }
-    })?;
+    integrate_hybrid(
+        &mut crane,
+        0.0,
+        x0,
+        scenario.end_time(),
+        Tolerances { relative: 1e-6, absolute: 1e-9 },
+        |crane, t, x| {
+            let discrete = crane.discrete_state();
+            states.push((t, *x, discrete));
+            !stop_at.is_some_and(|s| discrete.0.is_some_and(|m| stop_flag(&m, s)))
+        },
+    )?;
     let wall_seconds = clock.elapsed().as_secs_f64();
-    if let Some(e) = failure {
-        return Err(e.into());
+    let mut samples = Vec::with_capacity(states.len());
+    for (t, x, discrete) in &states {
+        crane.set_discrete_state(*discrete);
+        samples.push(record(&mut crane, *t, x)?);
     }
     Ok(Run { samples, wall_seconds })
+}
+
+fn stop_flag(stops: &[crate::limit_switches::StopSignals; 2], stop: StopAt) -> bool {
+    if stop.upper {
+        stops[stop.link].at_upper_stop
+    } else {
+        stops[stop.link].at_lower_stop
+    }
+}
+
+/// Whether `stop` has tripped in `o`.
+pub fn stop_reached(o: &Observation, stop: StopAt) -> bool {
+    stop_flag(&o.stops, stop)
+}
+
+/// Observes `(t, x)` on `crane` as one sample.
+pub fn record(crane: &mut Crane, t: f64, x: &StateVector) -> Result<Sample, SimulationError> {
+    let (observation, _) = crane.observe(t, x)?;
+    let tip_acceleration = crane.tip_acceleration(t, x)?;
+    Ok(Sample { t, observation, tip_acceleration })
 }
 
 /// The CSV header: every column carries its unit.
@@ -232,97 +766,154 @@ pub const CSV_COLUMNS: &[&str] = &[
     "tip_vx_m_s",
     "tip_vy_m_s",
     "tip_vz_m_s",
+    "tip_ax_m_s2",
+    "tip_ay_m_s2",
+    "tip_az_m_s2",
+    "lower_reference_m",
+    "upper_reference_m",
+    "slew_reference_m",
+    "lower_tracking_error_m",
+    "upper_tracking_error_m",
+    "slew_tracking_error_m",
 ];
 
-/// Writes the run as CSV to `path`, through a temporary file renamed into place.
-pub fn write_csv(run: &Run, path: &Path) -> Result<(), RunError> {
-    let tmp = path.with_extension("csv.tmp");
-    let wrap = |source| RunError::Output { path: path.to_path_buf(), source };
+/// The values of one CSV row, in [`CSV_COLUMNS`] order (NaN where a motor has no
+/// position controller).
+pub fn csv_row(s: &Sample) -> Vec<f64> {
+    let o = &s.observation;
+    let flag = |b: bool| if b { 1.0 } else { 0.0 };
+    [s.t]
+        .into_iter()
+        .chain(o.q.iter().copied())
+        .chain(o.q_dot.iter().copied())
+        .chain(o.q_ddot.iter().copied())
+        .chain(o.link_lengths)
+        .chain(o.link_rates)
+        .chain(o.link_forces)
+        .chain(o.thread_forces)
+        .chain([o.slew_torque])
+        .chain(o.voltages)
+        .chain(o.currents)
+        .chain(o.motor_speeds)
+        .chain(o.set_points)
+        .chain([
+            flag(o.stops[0].at_lower_stop),
+            flag(o.stops[0].at_upper_stop),
+            flag(o.stops[1].at_lower_stop),
+            flag(o.stops[1].at_upper_stop),
+        ])
+        .chain(o.tip.iter().copied())
+        .chain(o.tip_velocity.iter().copied())
+        .chain(s.tip_acceleration.iter().copied())
+        .chain(o.references)
+        .chain(o.tracking_errors)
+        .collect()
+}
+
+/// Writes `contents` to `path` through a temporary file in the same directory, renamed
+/// into place: a reader never sees a partial file, and a failure leaves none.
+pub fn write_atomically(
+    path: &Path,
+    contents: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<(), RunError> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
     let result = (|| -> std::io::Result<()> {
         let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
-        writeln!(w, "{}", CSV_COLUMNS.join(","))?;
-        for s in &run.samples {
-            let o = &s.observation;
-            let flag = |b: bool| if b { 1.0 } else { 0.0 };
-            let row: Vec<f64> = [s.t]
-                .into_iter()
-                .chain(o.q.iter().copied())
-                .chain(o.q_dot.iter().copied())
-                .chain(o.q_ddot.iter().copied())
-                .chain(o.link_lengths)
-                .chain(o.link_rates)
-                .chain(o.link_forces)
-                .chain(o.thread_forces)
-                .chain([o.slew_torque])
-                .chain(o.voltages)
-                .chain(o.currents)
-                .chain(o.motor_speeds)
-                .chain(o.set_points)
-                .chain([
-                    flag(o.stops[0].at_lower_stop),
-                    flag(o.stops[0].at_upper_stop),
-                    flag(o.stops[1].at_lower_stop),
-                    flag(o.stops[1].at_upper_stop),
-                ])
-                .chain(o.tip.iter().copied())
-                .chain(o.tip_velocity.iter().copied())
-                .collect();
-            debug_assert_eq!(row.len(), CSV_COLUMNS.len());
-            let text: Vec<String> = row.iter().map(|v| format!("{v:e}")).collect();
-            writeln!(w, "{}", text.join(","))?;
-        }
+        contents(&mut w)?;
         w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
         std::fs::rename(&tmp, path)
     })();
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
-    result.map_err(wrap)
+    result.map_err(|source| RunError::Output { path: path.to_path_buf(), source })
+}
+
+/// Writes the run as CSV to `path`, atomically.
+pub fn write_csv(run: &Run, path: &Path) -> Result<(), RunError> {
+    write_atomically(path, |w| {
+        writeln!(w, "{}", CSV_COLUMNS.join(","))?;
+        for s in &run.samples {
+            let row = csv_row(s);
+            debug_assert_eq!(row.len(), CSV_COLUMNS.len());
+            let text: Vec<String> = row.iter().map(|v| format!("{v:e}")).collect();
+            writeln!(w, "{}", text.join(","))?;
+        }
+        Ok(())
+    })
+}
+
+/// RMS tracking error of `motor`'s position controller over `t ≥ from` [m], weighting
+/// each sample by its step (trapezoidal rule over the solver's non-uniform steps).
+pub fn rms_tracking_error(run: &Run, motor: usize, from: f64) -> Option<f64> {
+    let mut sum = 0.0;
+    let mut span = 0.0;
+    for w in run.samples.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        if a.t < from {
+            continue;
+        }
+        let (ea, eb) = (a.observation.tracking_errors[motor], b.observation.tracking_errors[motor]);
+        if !(ea.is_finite() && eb.is_finite()) {
+            return None;
+        }
+        let h = b.t - a.t;
+        sum += 0.5 * h * (ea * ea + eb * eb);
+        span += h;
+    }
+    (span > 0.0).then(|| (sum / span).sqrt())
 }
 
 /// The one-line summary of a run: simulated and wall time, real-time factor and the
-/// scenario's key figures.
+/// scenario's key figures (travel time, RMS tracking error, peaks).
 pub fn summary(scenario: &Scenario, run: &Run) -> String {
     let simulated = run.simulated_seconds();
     let mut line = format!(
-        "{}: simulated {simulated:.3} s in {:.3} s wall ({:.0}x real time), {} steps",
+        "{}: simulated {simulated:.3} s in {:.4} s of integration ({:.0}x real time), {} samples",
         scenario.name,
         run.wall_seconds,
         simulated / run.wall_seconds.max(1e-12),
         run.samples.len()
     );
-    let peak =
-        |f: &dyn Fn(&Observation) -> f64| run.samples.iter().map(|s| f(&s.observation).abs()).fold(0.0, f64::max);
-    match scenario.end {
-        EndCondition::UpperStop(link, _) => {
-            if let Some(travel) = travel_time(run, link) {
-                line.push_str(&format!("; travel {travel:.3} s"));
-            } else {
-                line.push_str("; the upper stop was not reached");
-            }
-            line.push_str(&format!(
-                "; peak arm acceleration {:.1} deg/s^2; peak motor current {:.2} A",
-                peak(&|o| o.q_ddot[1 + link]).to_degrees(),
-                peak(&|o| o.currents[link])
-            ));
-        }
-        EndCondition::Time(_) => {
-            let last = run.samples.last().map_or(0.0, |s| s.observation.q[0]);
-            line.push_str(&format!(
-                "; peak slew rate {:.1} deg/s; final theta1 {:.1} deg; peak slew current {:.2} A",
-                peak(&|o| o.q_dot[0]).to_degrees(),
-                last.to_degrees(),
-                peak(&|o| o.currents[2])
-            ));
+    let peak = |f: &dyn Fn(&Sample) -> f64| run.samples.iter().map(|s| f(s).abs()).fold(0.0, f64::max);
+    if let Some(stop) = scenario.stop_at {
+        match travel_time(run, stop) {
+            Some(travel) => line.push_str(&format!("; travel {travel:.3} s")),
+            None => line.push_str("; the stop was not reached"),
         }
     }
+    for (d, plan) in scenario.motors.iter().enumerate() {
+        if let MotorPlan::Track { quantity, reference, .. } = plan {
+            let from = reference.start() + reference.period();
+            if let Some(rms) = rms_tracking_error(run, d, from) {
+                line.push_str(&format!(
+                    "; RMS {} error after the first period {:.1} mm",
+                    quantity.name().replace('_', "-"),
+                    rms * 1e3
+                ));
+            }
+        }
+    }
+    line.push_str(&format!(
+        "; peak accelerations lower/upper arm {:.1}/{:.1} deg/s^2; peak slew rate {:.1} deg/s; peak currents {:.2}/{:.2}/{:.2} A",
+        peak(&|s| s.observation.q_ddot[1]).to_degrees(),
+        peak(&|s| s.observation.q_ddot[2]).to_degrees(),
+        peak(&|s| s.observation.q_dot[0]).to_degrees(),
+        peak(&|s| s.observation.currents[0]),
+        peak(&|s| s.observation.currents[1]),
+        peak(&|s| s.observation.currents[2]),
+    ));
     line
 }
 
-/// Travel time of `link` [s]: from leaving its start length by 0.5 mm to its upper stop.
-pub fn travel_time(run: &Run, link: usize) -> Option<f64> {
+/// Travel time [s]: from when the stopping link leaves its start length by 0.5 mm to
+/// when `stop` trips.
+pub fn travel_time(run: &Run, stop: StopAt) -> Option<f64> {
+    let link = stop.link;
     let start = run.samples.first()?.observation.link_lengths[link];
-    let left = run.samples.iter().find(|s| s.observation.link_lengths[link] >= start + 0.5e-3)?.t;
-    let stop = run.samples.iter().find(|s| s.observation.stops[link].at_upper_stop)?.t;
-    Some(stop - left)
+    let left = run.samples.iter().find(|s| (s.observation.link_lengths[link] - start).abs() >= 0.5e-3)?.t;
+    let tripped = run.samples.iter().find(|s| stop_reached(&s.observation, stop))?.t;
+    Some(tripped - left)
 }

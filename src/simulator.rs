@@ -7,23 +7,33 @@
 //! ([`crate::controller`]) with the stop signals of the limit switches
 //! ([`crate::limit_switches`]).
 //!
-//! The state x (15 values) is q (3), p (3), the motor currents of the lower, upper and
+//! The state x (21 values) is q (3), p (3), the motor currents of the lower, upper and
 //! slew drives (3; the dual lower motors of the long arm are identical and carry one
-//! current each) and the two states of each speed controller (6).
+//! current each), the two states of each speed controller (6) and the two states of
+//! each motor's position controller (6; idle unless that motor tracks a position).
+//!
+//! The stop switches are discrete modes of the right-hand side: between events they are
+//! constant, and [`Crane::event_functions`] gives the signed distances whose zeros
+//! switch them, so the solver locates each switching instant instead of stepping
+//! across it. Time discontinuities (set-point edges, the start-up hold, reference
+//! starts, joystick samples) are listed by [`Crane::next_breakpoint`].
 
 use nalgebra::{SMatrix, SVector, Vector3};
 
-use crate::actuator::{thread_forces, Friction, ScrewActuator, ThreadForceError};
-use crate::controller::{corrected_set_point, SpeedController, SpeedControllerParameters, SpeedControllerState};
-use crate::integrator::System;
+use crate::actuator::{thread_forces, ScrewActuator, ThreadForceError};
+use crate::controller::{corrected_set_point, SpeedController, SpeedControllerState};
+use crate::integrator::{Hybrid, System};
+use crate::joystick::Channel;
 use crate::kinematics::KinematicsError;
 use crate::limit_switches::{stop_signals, StopSignals};
-use crate::motor::DcMotor;
+use crate::parameters::{default_drive_values, drive_parameter_index, Drive, DriveValues, DRIVE_PARAMETERS};
+use crate::position_controller::PositionController;
+use crate::signal::Signal;
 use crate::slew_drive::SlewDrive;
 use crate::specs::knuckle_boom;
 
 /// Dimension of the simulator's state vector.
-pub const STATE_DIM: usize = 15;
+pub const STATE_DIM: usize = 21;
 
 /// The state vector.
 pub type StateVector = SVector<f64, STATE_DIM>;
@@ -41,27 +51,44 @@ pub enum SimulationError {
     #[error("the mass matrix is not positive definite at q = {0:?} rad")]
     MassMatrix(Vec<f64>),
     /// A parameter override names no parameter.
-    #[error("unknown parameter `{name}`; closest: {suggestions:?}")]
+    #[error("unknown parameter `{name}`{}", crate::cli::did_you_mean(.suggestions))]
     UnknownParameter {
         /// The name given.
         name: String,
         /// Known names close to it.
         suggestions: Vec<String>,
     },
+    /// A parameter value that is not admissible.
+    #[error("parameter `{name}` = {value}: {reason}")]
+    InvalidParameter {
+        /// The parameter.
+        name: String,
+        /// Its value.
+        value: f64,
+        /// Why it is rejected.
+        reason: String,
+    },
     /// No such configuration.
     #[error("no configuration `{0}` in knuckle_boom (known: long, short)")]
     UnknownConfiguration(String),
 }
 
-/// Normalized speed set-points in [−1, 1] of the three motors.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct SetPoints {
-    /// Lower actuator(s).
-    pub lower: f64,
-    /// Upper actuator.
-    pub upper: f64,
-    /// Slew drive.
-    pub slew: f64,
+/// What drives one motor.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MotorCommand {
+    /// A speed set-point signal [1] straight into the speed controller.
+    Speed(Signal),
+    /// A position controller producing the speed set-point.
+    Position(PositionController),
+    /// Raw joystick counts through the lab program of appendix F.
+    Joystick(Channel, Signal),
+}
+
+impl MotorCommand {
+    /// A constant set-point from t = 0.
+    pub fn constant(value: f64) -> MotorCommand {
+        MotorCommand::Speed(Signal::Step { value, start: 0.0 })
+    }
 }
 
 /// The constant part of a simulation: configuration, parameters, drives, controllers.
@@ -71,6 +98,8 @@ pub struct CraneModel {
     pub configuration: String,
     /// Values of the spec's parameters [SI], by [`knuckle_boom::PARAMETERS`] index.
     pub parameters: [f64; knuckle_boom::NPARAM],
+    /// Values of the drive and controller parameters [SI], by [`DRIVE_PARAMETERS`] index.
+    pub drive_parameters: DriveValues,
     /// The lower actuator(s).
     pub lower: ScrewActuator,
     /// The upper actuator.
@@ -95,35 +124,45 @@ impl CraneModel {
             .ok_or_else(|| SimulationError::UnknownConfiguration(configuration.into()))?;
         let mut parameters: [f64; knuckle_boom::NPARAM] = info.values.try_into().expect("one value per parameter");
         parameters[index("m0")] = load;
-        Ok(Self::from_parameters(configuration, parameters))
+        let model = Self::from_parameters(configuration, parameters, default_drive_values());
+        model.validate()?;
+        Ok(model)
     }
 
     /// The thesis crane as [`CraneModel::thesis`] builds it, with every spec parameter
-    /// given (by [`knuckle_boom::PARAMETERS`] index) instead of the configuration's.
-    pub fn from_parameters(configuration: &str, parameters: [f64; knuckle_boom::NPARAM]) -> CraneModel {
+    /// (by [`knuckle_boom::PARAMETERS`] index) and every drive parameter (by
+    /// [`DRIVE_PARAMETERS`] index) given. Not validated: see [`CraneModel::validate`].
+    pub fn from_parameters(
+        configuration: &str,
+        parameters: [f64; knuckle_boom::NPARAM],
+        drive_parameters: DriveValues,
+    ) -> CraneModel {
         let v = |name: &str| parameters[index(name)];
-        let motor = DcMotor::RE50;
-        let screw = |ratio: f64, count: f64| ScrewActuator {
+        let d = Drive(&drive_parameters);
+        let motor = d.motor();
+        let screw = |ratio: f64, efficiency: f64, count: f64| ScrewActuator {
             motor,
             gear_ratio: ratio,
-            gear_efficiency: 0.83,
+            gear_efficiency: efficiency,
             lead: v("TSL"),
-            friction: Friction::SCREW_TABLE_6_2,
+            friction: d.friction("TS"),
             count,
         };
-        let supply = 36.0;
-        let control =
-            SpeedController { parameters: SpeedControllerParameters::table_4_2(supply, motor.no_load_rpm(supply)) };
+        let control = SpeedController { parameters: d.speed_controller(&motor) };
         CraneModel {
             configuration: configuration.into(),
             parameters,
-            lower: screw(v("LAGR"), v("n_lower")),
-            upper: screw(v("UAGR"), 1.0),
+            drive_parameters,
+            lower: screw(v("LAGR"), d.get("LAGE"), v("n_lower")),
+            upper: screw(v("UAGR"), d.get("UAGE"), 1.0),
             slew: SlewDrive {
+                motor,
                 gear_ratio: v("BGR"),
+                gear_efficiency: d.get("BGE"),
                 pinion_teeth: v("SRSGT"),
                 ring_teeth: v("SRLGT"),
-                ..SlewDrive::LAB_CRANE
+                friction: d.friction("SR"),
+                normal_force: d.get("SR_FN"),
             },
             controllers: [control; 3],
             link_drive_masses: knuckle_boom::link_drive_inertias(&parameters),
@@ -131,18 +170,68 @@ impl CraneModel {
         }
     }
 
-    /// Overrides a spec parameter by name (SI units) and rebuilds what depends on it.
+    /// Overrides a parameter by name (SI units): a spec parameter
+    /// ([`knuckle_boom::PARAMETERS`]) or a drive or controller parameter
+    /// ([`DRIVE_PARAMETERS`]); rebuilds what depends on it and validates the result.
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), SimulationError> {
-        let i = knuckle_boom::SPEC.parameter_index(name).ok_or_else(|| SimulationError::UnknownParameter {
-            name: name.into(),
-            suggestions: crate::cli::closest(name, knuckle_boom::SPEC.parameters.iter().map(|p| p.name)),
-        })?;
         let mut parameters = self.parameters;
-        parameters[i] = value;
-        let controllers = self.controllers;
-        *self = Self::from_parameters(&self.configuration, parameters);
-        self.controllers = controllers;
+        let mut drive = self.drive_parameters;
+        if let Some(i) = knuckle_boom::SPEC.parameter_index(name) {
+            parameters[i] = value;
+        } else if let Some(i) = drive_parameter_index(name) {
+            drive[i] = value;
+        } else {
+            return Err(SimulationError::UnknownParameter {
+                name: name.into(),
+                suggestions: crate::cli::closest(name, parameter_names()),
+            });
+        }
+        let model = Self::from_parameters(&self.configuration, parameters, drive);
+        model.validate()?;
+        *self = model;
         Ok(())
+    }
+
+    /// Checks every value: finite; masses and inertias (units `kg`, `kg m^2`) not
+    /// negative; strokes with min < max; drive parameters within their ranges.
+    pub fn validate(&self) -> Result<(), SimulationError> {
+        let bad = |name: &str, value: f64, reason: &str| SimulationError::InvalidParameter {
+            name: name.into(),
+            value,
+            reason: reason.into(),
+        };
+        for (p, &value) in knuckle_boom::PARAMETERS.iter().zip(&self.parameters) {
+            if !value.is_finite() {
+                return Err(bad(p.name, value, "not a finite number"));
+            }
+            if matches!(p.unit, "kg" | "kg m^2") && value < 0.0 {
+                return Err(bad(p.name, value, &format!("a {} cannot be negative", p.description)));
+            }
+        }
+        for (p, &value) in DRIVE_PARAMETERS.iter().zip(&self.drive_parameters) {
+            if !(value >= p.range[0] && value <= p.range[1]) {
+                return Err(bad(
+                    p.name,
+                    value,
+                    &format!("{} must be in [{}, {}] {}", p.description, p.range[0], p.range[1], p.unit),
+                ));
+            }
+        }
+        for (j, [min, max]) in self.strokes.iter().enumerate() {
+            if min >= max {
+                let name = ["A1Min", "A2Min"][j];
+                return Err(bad(name, *min, "the stroke minimum must be below its maximum"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The value of a parameter by name (spec or drive table), if there is one.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        knuckle_boom::SPEC
+            .parameter_index(name)
+            .map(|i| self.parameters[i])
+            .or_else(|| drive_parameter_index(name).map(|i| self.drive_parameters[i]))
     }
 
     /// The initial state at pose `q` [rad], at rest, motors off.
@@ -151,6 +240,11 @@ impl CraneModel {
         x.fixed_rows_mut::<3>(0).copy_from(&q);
         x
     }
+}
+
+/// Every parameter name a model takes: the spec's, then the drive table's.
+pub fn parameter_names() -> impl Iterator<Item = &'static str> {
+    knuckle_boom::PARAMETERS.iter().map(|p| p.name).chain(DRIVE_PARAMETERS.iter().map(|p| p.name))
 }
 
 fn index(name: &str) -> usize {
@@ -190,23 +284,52 @@ pub struct Observation {
     pub tip: Vector3<f64>,
     /// Tip velocity [m/s].
     pub tip_velocity: Vector3<f64>,
+    /// Position reference of each motor's position controller [m] (NaN if none).
+    pub references: [f64; 3],
+    /// Tracking error, reference − measured, of each position controller [m] (NaN if none).
+    pub tracking_errors: [f64; 3],
 }
 
-/// The simulator's right-hand side: a model, a set-point signal and the workspace.
-pub struct Crane<'a, F: FnMut(f64) -> SetPoints> {
+/// Offset of a motor's speed-controller states in the state vector.
+const SPEED_STATES: usize = 9;
+/// Offset of a motor's position-controller states in the state vector.
+const POSITION_STATES: usize = 15;
+/// Width of the numerical hysteresis of a stop switch that has tripped [m]: it releases
+/// 1 µm inside the stroke, so that the event that set it cannot fire again at once.
+pub const SWITCH_HYSTERESIS: f64 = 1e-6;
+
+/// The simulator's right-hand side: a model, what drives each motor, the discrete
+/// modes of the current segment and the workspace.
+pub struct Crane<'a> {
     /// The model.
     pub model: &'a CraneModel,
-    /// Set-points as functions of time.
-    pub set_points: F,
+    /// What drives the lower, upper and slew motors.
+    pub commands: [MotorCommand; 3],
     k: knuckle_boom::Output,
     tip: usize,
+    /// The stop switches as discrete modes; `None` evaluates them from the lengths.
+    modes: Option<[StopSignals; 2]>,
+    /// Start of the current segment; `None` evaluates piecewise-constant signals at t.
+    segment_start: Option<f64>,
 }
 
-impl<'a, F: FnMut(f64) -> SetPoints> Crane<'a, F> {
-    /// A simulator of `model` run by `set_points`.
-    pub fn new(model: &'a CraneModel, set_points: F) -> Self {
+impl<'a> Crane<'a> {
+    /// A simulator of `model` with its motors driven by `commands` (lower, upper, slew).
+    pub fn new(model: &'a CraneModel, commands: [MotorCommand; 3]) -> Self {
         let tip = knuckle_boom::SPEC.point_index("tip").expect("knuckle_boom has a tip");
-        Crane { model, set_points, k: knuckle_boom::Output::default(), tip }
+        Crane { model, commands, k: knuckle_boom::Output::default(), tip, modes: None, segment_start: None }
+    }
+
+    /// The discrete state: the stop-switch modes (if held as modes) and the start of
+    /// the current segment (if segmented).
+    pub fn discrete_state(&self) -> (Option<[StopSignals; 2]>, Option<f64>) {
+        (self.modes, self.segment_start)
+    }
+
+    /// Restores a discrete state from [`Crane::discrete_state`], to observe a recorded
+    /// state as the solver saw it.
+    pub fn set_discrete_state(&mut self, state: (Option<[StopSignals; 2]>, Option<f64>)) {
+        (self.modes, self.segment_start) = state;
     }
 
     /// Evaluates every quantity at `(t, x)`; the state derivative is its second part.
@@ -222,22 +345,59 @@ impl<'a, F: FnMut(f64) -> SetPoints> Crane<'a, F> {
         let g = k.link_length_gradients;
         let rates = g * q_dot;
         let lengths = [k.link_lengths[0], k.link_lengths[1]];
-        let stops = [stop_signals(lengths[0], m.strokes[0]), stop_signals(lengths[1], m.strokes[1])];
-        let sp = (self.set_points)(t);
-        let set_points = [
-            corrected_set_point(sp.lower, stops[0].at_lower_stop, stops[0].at_upper_stop),
-            corrected_set_point(sp.upper, stops[1].at_lower_stop, stops[1].at_upper_stop),
-            sp.slew,
-        ];
+        let stops = self
+            .modes
+            .unwrap_or_else(|| [stop_signals(lengths[0], m.strokes[0]), stop_signals(lengths[1], m.strokes[1])]);
+        let tip = k.point_positions[self.tip];
+        let tip_velocity = k.point_jacobians[self.tip] * q_dot;
+        let held_t = self.segment_start.unwrap_or(t);
+        let mut dx = StateVector::zeros();
+        let mut references = [f64::NAN; 3];
+        let mut tracking_errors = [f64::NAN; 3];
+        let mut set_points = [0.0; 3];
+        for d in 0..3 {
+            let stop = (d < 2).then(|| stops[d]);
+            set_points[d] = match &self.commands[d] {
+                MotorCommand::Speed(signal) => signal.at(held_t),
+                MotorCommand::Position(pc) => {
+                    let state = SpeedControllerState {
+                        integral: x[POSITION_STATES + 2 * d],
+                        derivative_state: x[POSITION_STATES + 2 * d + 1],
+                    };
+                    let out = pc.evaluate(t, tip[pc.quantity.axis()], &state);
+                    dx[POSITION_STATES + 2 * d] = out.rates.integral;
+                    dx[POSITION_STATES + 2 * d + 1] = out.rates.derivative_state;
+                    references[d] = out.reference;
+                    tracking_errors[d] = out.error;
+                    out.set_point
+                }
+                MotorCommand::Joystick(channel, counts) => {
+                    let counts = counts.at(held_t);
+                    let stopped = stop.is_some_and(|s| channel.stopped(counts, s.at_lower_stop, s.at_upper_stop));
+                    if stopped {
+                        0.0
+                    } else {
+                        channel.set_point(counts)
+                    }
+                }
+            };
+            if let Some(s) = stop {
+                set_points[d] = corrected_set_point(set_points[d], s.at_lower_stop, s.at_upper_stop);
+            }
+        }
         let motor_speeds = [m.lower.motor_speed(rates[0]), m.upper.motor_speed(rates[1]), m.slew.motor_speed(q_dot[0])];
         let mut voltages = [0.0; 3];
-        let mut dx = StateVector::zeros();
         for d in 0..3 {
-            let state = SpeedControllerState { integral: x[9 + 2 * d], derivative_state: x[10 + 2 * d] };
-            let out = m.controllers[d].evaluate(t, set_points[d], motor_speeds[d], currents[d], &state);
+            let state = SpeedControllerState {
+                integral: x[SPEED_STATES + 2 * d],
+                derivative_state: x[SPEED_STATES + 2 * d + 1],
+            };
+            // The start-up hold is a time discontinuity: evaluated at the segment start.
+            let controller_t = if held_t < m.controllers[d].parameters.hold_time { held_t } else { t };
+            let out = m.controllers[d].evaluate(controller_t, set_points[d], motor_speeds[d], currents[d], &state);
             voltages[d] = out.voltage;
-            dx[9 + 2 * d] = out.rates.integral;
-            dx[10 + 2 * d] = out.rates.derivative_state;
+            dx[SPEED_STATES + 2 * d] = out.rates.integral;
+            dx[SPEED_STATES + 2 * d + 1] = out.rates.derivative_state;
         }
         dx[6] = m.lower.current_rate(voltages[0], currents[0], rates[0]);
         dx[7] = m.upper.current_rate(voltages[1], currents[1], rates[1]);
@@ -271,7 +431,6 @@ impl<'a, F: FnMut(f64) -> SetPoints> Crane<'a, F> {
         let q_ddot = chol.solve(&(p_dot - b_dot * q_dot));
         dx.fixed_rows_mut::<3>(0).copy_from(&q_dot);
         dx.fixed_rows_mut::<3>(3).copy_from(&p_dot);
-        let tip = self.tip;
         Ok((
             Observation {
                 q,
@@ -287,17 +446,112 @@ impl<'a, F: FnMut(f64) -> SetPoints> Crane<'a, F> {
                 motor_speeds,
                 set_points,
                 stops,
-                tip: k.point_positions[tip],
-                tip_velocity: k.point_jacobians[tip] * q_dot,
+                tip,
+                tip_velocity,
+                references,
+                tracking_errors,
             },
             dx,
         ))
     }
+
+    /// Tip acceleration [m/s²] at `(t, x)`: J q̈ + J̇ q̇, with J̇ q̇ as the central
+    /// difference of the generated tip Jacobian along q̇ (an observation, not on the
+    /// right-hand side's path).
+    pub fn tip_acceleration(&mut self, t: f64, x: &StateVector) -> Result<Vector3<f64>, SimulationError> {
+        let (o, _) = self.observe(t, x)?;
+        let speed = o.q_dot.norm();
+        let mut jdot_qdot = Vector3::zeros();
+        if speed > 0.0 {
+            let h = 1e-5 / speed;
+            knuckle_boom::parametric::evaluate(&(o.q + h * o.q_dot), &self.model.parameters, &mut self.k)?;
+            let plus = self.k.point_jacobians[self.tip] * o.q_dot;
+            knuckle_boom::parametric::evaluate(&(o.q - h * o.q_dot), &self.model.parameters, &mut self.k)?;
+            let minus = self.k.point_jacobians[self.tip] * o.q_dot;
+            jdot_qdot = (plus - minus) / (2.0 * h);
+        }
+        knuckle_boom::parametric::evaluate(&o.q, &self.model.parameters, &mut self.k)?;
+        Ok(self.k.point_jacobians[self.tip] * o.q_ddot + jdot_qdot)
+    }
+
+    /// The signed distances whose zeros switch the stop modes, in the order lower
+    /// link's lower switch, its upper switch, upper link's lower switch, its upper
+    /// switch: each positive while its switch keeps its current state.
+    pub fn event_functions(&mut self, x: &StateVector, out: &mut [f64; 4]) -> Result<(), SimulationError> {
+        let q: Vector3<f64> = x.fixed_rows::<3>(0).into_owned();
+        knuckle_boom::parametric::evaluate(&q, &self.model.parameters, &mut self.k)?;
+        let modes = self.modes.unwrap_or_default();
+        for j in 0..2 {
+            let l = self.k.link_lengths[j];
+            let [min, max] = self.model.strokes[j];
+            out[2 * j] = if modes[j].at_lower_stop { min + SWITCH_HYSTERESIS - l } else { l - min };
+            out[2 * j + 1] = if modes[j].at_upper_stop { l - (max - SWITCH_HYSTERESIS) } else { max - l };
+        }
+        Ok(())
+    }
+
+    /// The first time after `t` [s] at which the right-hand side jumps by time alone.
+    pub fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        let mut next: Option<f64> = None;
+        let mut take = |b: Option<f64>| {
+            if let Some(b) = b.filter(|&b| b > t) {
+                next = Some(next.map_or(b, |n: f64| n.min(b)));
+            }
+        };
+        for (d, c) in self.commands.iter().enumerate() {
+            take(Some(self.model.controllers[d].parameters.hold_time));
+            match c {
+                MotorCommand::Speed(s) | MotorCommand::Joystick(_, s) => take(s.next_breakpoint(t)),
+                MotorCommand::Position(pc) => take(Some(pc.reference.start())),
+            }
+        }
+        next
+    }
 }
 
-impl<F: FnMut(f64) -> SetPoints> System<STATE_DIM> for Crane<'_, F> {
+impl System<STATE_DIM> for Crane<'_> {
     type Error = SimulationError;
     fn derivative(&mut self, t: f64, x: &StateVector) -> Result<StateVector, SimulationError> {
         self.observe(t, x).map(|(_, dx)| dx)
+    }
+}
+
+impl Hybrid<STATE_DIM> for Crane<'_> {
+    const EVENTS: usize = 4;
+
+    fn begin_segment(&mut self, t: f64, x: &StateVector) -> Result<(), SimulationError> {
+        self.segment_start = Some(t);
+        if self.modes.is_none() {
+            let q: Vector3<f64> = x.fixed_rows::<3>(0).into_owned();
+            knuckle_boom::parametric::evaluate(&q, &self.model.parameters, &mut self.k)?;
+            let m = self.model;
+            self.modes = Some([
+                stop_signals(self.k.link_lengths[0], m.strokes[0]),
+                stop_signals(self.k.link_lengths[1], m.strokes[1]),
+            ]);
+        }
+        Ok(())
+    }
+
+    fn events(&mut self, _t: f64, x: &StateVector, out: &mut [f64]) -> Result<(), SimulationError> {
+        let mut e = [0.0; 4];
+        self.event_functions(x, &mut e)?;
+        out.copy_from_slice(&e);
+        Ok(())
+    }
+
+    fn handle_event(&mut self, index: usize, _t: f64, _x: &StateVector) {
+        let mut modes = self.modes.unwrap_or_default();
+        let s = &mut modes[index / 2];
+        if index % 2 == 0 {
+            s.at_lower_stop = !s.at_lower_stop;
+        } else {
+            s.at_upper_stop = !s.at_upper_stop;
+        }
+        self.modes = Some(modes);
+    }
+
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        Crane::next_breakpoint(self, t)
     }
 }

@@ -1,0 +1,204 @@
+//! SVG figures of a run, laid out like the thesis's result figures (figs. 5.39, 5.40,
+//! 5.52, 7.x): panels stacked over a shared time axis — tracked position and reference
+//! when a position controller runs, joint angles, angular accelerations, actuator
+//! forces, motor currents — each with its unit, ticks and a legend. Written atomically.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use crate::scenario::{write_atomically, MotorPlan, Run, RunError, Sample, Scenario, MOTORS};
+
+/// One curve: legend label and value per sample.
+struct Series {
+    label: String,
+    value: Box<dyn Fn(&Sample) -> f64>,
+}
+
+/// One panel: title with unit and its curves.
+struct Panel {
+    title: String,
+    series: Vec<Series>,
+}
+
+const WIDTH: f64 = 900.0;
+const PANEL_HEIGHT: f64 = 190.0;
+const LEFT: f64 = 80.0;
+const RIGHT: f64 = 150.0;
+const TOP: f64 = 40.0;
+const GAP: f64 = 45.0;
+const COLOURS: [&str; 4] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd"];
+
+fn series(label: &str, value: impl Fn(&Sample) -> f64 + 'static) -> Series {
+    Series { label: label.into(), value: Box::new(value) }
+}
+
+fn panels(scenario: &Scenario) -> Vec<Panel> {
+    let mut panels = Vec::new();
+    for (d, plan) in scenario.motors.iter().enumerate() {
+        if let MotorPlan::Track { quantity, .. } = plan {
+            let axis = quantity.axis();
+            let name = quantity.name().replace('_', " ");
+            panels.push(Panel {
+                title: format!("{name} and its reference [m] ({} motor)", MOTORS[d]),
+                series: vec![
+                    series(&format!("{name}"), move |s| s.observation.tip[axis]),
+                    series("reference", move |s| s.observation.references[d]),
+                ],
+            });
+            panels.push(Panel {
+                title: format!("{name} tracking error [mm]"),
+                series: vec![series("error", move |s| s.observation.tracking_errors[d] * 1e3)],
+            });
+        }
+    }
+    panels.push(Panel {
+        title: "joint angles [deg]".into(),
+        series: (0..3).map(|i| series(&format!("theta{}", i + 1), move |s| s.observation.q[i].to_degrees())).collect(),
+    });
+    panels.push(Panel {
+        title: "angular accelerations [deg/s^2]".into(),
+        series: (0..3)
+            .map(|i| series(&format!("theta{} ddot", i + 1), move |s| s.observation.q_ddot[i].to_degrees()))
+            .collect(),
+    });
+    panels.push(Panel {
+        title: "actuator forces [kN], slew torque [kN m]".into(),
+        series: vec![
+            series("lower actuator", |s| s.observation.link_forces[0] * 1e-3),
+            series("upper actuator", |s| s.observation.link_forces[1] * 1e-3),
+            series("slew torque", |s| s.observation.slew_torque * 1e-3),
+        ],
+    });
+    panels.push(Panel {
+        title: "motor currents [A]".into(),
+        series: (0..3).map(|d| series(MOTORS[d], move |s| s.observation.currents[d])).collect(),
+    });
+    panels
+}
+
+/// Tick values covering `[lo, hi]`: about five, at 1, 2 or 5 × 10ⁿ.
+fn ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let raw = (hi - lo) / 5.0;
+    let magnitude = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0].into_iter().map(|m| m * magnitude).find(|s| *s >= raw).unwrap_or(raw);
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    (first..=last).map(|i| i as f64 * step).collect()
+}
+
+fn label(v: f64) -> String {
+    let text = format!("{v:.6}");
+    let text = text.trim_end_matches('0').trim_end_matches('.');
+    if text == "-0" {
+        "0".into()
+    } else {
+        text.into()
+    }
+}
+
+/// The SVG document of `run`.
+pub fn svg(scenario: &Scenario, run: &Run) -> String {
+    let panels = panels(scenario);
+    let height = TOP + panels.len() as f64 * (PANEL_HEIGHT + GAP) + 10.0;
+    let plot_width = WIDTH - LEFT - RIGHT;
+    let (t0, t1) = (run.samples.first().map_or(0.0, |s| s.t), run.samples.last().map_or(1.0, |s| s.t));
+    let t1 = if t1 > t0 { t1 } else { t0 + 1.0 };
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{height}" viewBox="0 0 {WIDTH} {height}" font-family="sans-serif" font-size="11">"#
+    );
+    let _ = writeln!(out, r#"<rect width="100%" height="100%" fill="white"/>"#);
+    let _ = writeln!(
+        out,
+        r#"<text x="{LEFT}" y="20" font-size="14">{}: {}</text>"#,
+        escape(&scenario.name),
+        escape(&scenario.description)
+    );
+    for (p, panel) in panels.iter().enumerate() {
+        let y0 = TOP + p as f64 * (PANEL_HEIGHT + GAP) + 15.0;
+        let values: Vec<Vec<f64>> =
+            panel.series.iter().map(|s| run.samples.iter().map(|x| (s.value)(x)).collect()).collect();
+        let finite = values.iter().flatten().copied().filter(|v| v.is_finite());
+        let (mut lo, mut hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        if !lo.is_finite() {
+            (lo, hi) = (-1.0, 1.0);
+        }
+        if hi - lo < 1e-12 * (1.0 + hi.abs()) {
+            (lo, hi) = (lo - 0.5 - 0.05 * lo.abs(), hi + 0.5 + 0.05 * hi.abs());
+        }
+        let pad = 0.05 * (hi - lo);
+        let (lo, hi) = (lo - pad, hi + pad);
+        let x = |t: f64| LEFT + (t - t0) / (t1 - t0) * plot_width;
+        let y = |v: f64| y0 + PANEL_HEIGHT - (v - lo) / (hi - lo) * PANEL_HEIGHT;
+        let _ = writeln!(out, r#"<text x="{LEFT}" y="{:.1}" font-size="12">{}</text>"#, y0 - 5.0, escape(&panel.title));
+        let _ = writeln!(
+            out,
+            r##"<rect x="{LEFT}" y="{y0:.1}" width="{plot_width:.1}" height="{PANEL_HEIGHT}" fill="none" stroke="#444"/>"##
+        );
+        for v in ticks(lo, hi) {
+            let yy = y(v);
+            let _ = writeln!(
+                out,
+                r##"<line x1="{LEFT}" y1="{yy:.1}" x2="{:.1}" y2="{yy:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
+                LEFT + plot_width,
+                LEFT - 5.0,
+                yy + 4.0,
+                label(v)
+            );
+        }
+        for t in ticks(t0, t1) {
+            let xx = x(t);
+            let _ = writeln!(
+                out,
+                r##"<line x1="{xx:.1}" y1="{y0:.1}" x2="{xx:.1}" y2="{:.1}" stroke="#eee"/><text x="{xx:.1}" y="{:.1}" text-anchor="middle">{}</text>"##,
+                y0 + PANEL_HEIGHT,
+                y0 + PANEL_HEIGHT + 14.0,
+                label(t)
+            );
+        }
+        let _ = writeln!(
+            out,
+            r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">time [s]</text>"#,
+            LEFT + plot_width / 2.0,
+            y0 + PANEL_HEIGHT + 28.0
+        );
+        for (i, (s, vals)) in panel.series.iter().zip(&values).enumerate() {
+            let colour = COLOURS[i % COLOURS.len()];
+            let mut points = String::new();
+            for (sample, v) in run.samples.iter().zip(vals) {
+                if v.is_finite() {
+                    let _ = write!(points, "{:.2},{:.2} ", x(sample.t), y(*v));
+                }
+            }
+            let _ = writeln!(
+                out,
+                r#"<polyline fill="none" stroke="{colour}" stroke-width="1.3" points="{}"/>"#,
+                points.trim_end()
+            );
+            let ly = y0 + 15.0 + 16.0 * i as f64;
+            let lx = LEFT + plot_width + 10.0;
+            let _ = writeln!(
+                out,
+                r#"<line x1="{lx:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{colour}" stroke-width="2"/><text x="{:.1}" y="{ly:.1}">{}</text>"#,
+                ly - 4.0,
+                lx + 18.0,
+                ly - 4.0,
+                lx + 22.0,
+                escape(&s.label)
+            );
+        }
+    }
+    out.push_str("</svg>\n");
+    out
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+/// Writes the SVG figure of `run` to `path`, atomically.
+pub fn write_svg(scenario: &Scenario, run: &Run, path: &Path) -> Result<(), RunError> {
+    let text = svg(scenario, run);
+    write_atomically(path, |w| w.write_all(text.as_bytes()))
+}
