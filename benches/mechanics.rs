@@ -50,7 +50,7 @@ fn bench(c: &mut Criterion) {
     // The whole simulator: kinematics, thread forces, drives and controllers.
     let model = knuckle::simulator::CraneModel::thesis("short", 16.0).unwrap();
     let mut sim =
-        knuckle::simulator::Crane::new(&model, |_| knuckle::simulator::SetPoints { lower: 1.0, upper: 0.0, slew: 0.0 });
+        knuckle::simulator::Crane::new(&model, [1.0, 0.0, 0.0].map(knuckle::simulator::MotorCommand::constant));
     let mut state = model.initial_state(nalgebra::Vector3::new(0.0, 0.8, -1.2));
     state[3] = 5.0;
     state[6] = 6.0;
@@ -61,28 +61,19 @@ fn bench(c: &mut Criterion) {
     group.bench_function("rk4_step_lab_test_1", |b| {
         b.iter(|| black_box(Rk4::step(&mut sim, 1.5, black_box(&state), 5e-7).unwrap()))
     });
-    // Lab test 1 end to end on the adaptive solver: 0 s to the upper stop (about 7.8 s).
-    let x0 = model.initial_state(nalgebra::Vector3::new(0.0, 30.2f64.to_radians(), -90.5f64.to_radians()));
+    group.finish();
+
+    // Every built-in scenario end to end on the adaptive solver, as `knuckle simulate`
+    // runs it (integration and the observations of every recorded state).
+    let mut group = c.benchmark_group("scenario");
     group.sample_size(10);
-    group.bench_function("lab_test_1_end_to_end", |b| {
-        b.iter(|| {
-            let mut run = knuckle::simulator::Crane::new(&model, |_| knuckle::simulator::SetPoints {
-                lower: 1.0,
-                upper: 0.0,
-                slew: 0.0,
-            });
-            let mut probe = knuckle::simulator::Crane::new(&model, |_| knuckle::simulator::SetPoints::default());
-            knuckle::solver::integrate_adaptive(
-                &mut run,
-                0.0,
-                x0,
-                12.0,
-                knuckle::solver::Tolerances { relative: 1e-6, absolute: 1e-9 },
-                |t, x| !probe.observe(t, x).unwrap().0.stops[0].at_upper_stop,
-            )
-            .unwrap()
-        })
-    });
+    for (name, _) in knuckle::scenario::Scenario::list() {
+        let scenario = knuckle::scenario::Scenario::built_in(&name).unwrap();
+        let model = scenario.model(None, &[]).unwrap();
+        group.bench_function(name.as_str(), |b| {
+            b.iter(|| black_box(knuckle::scenario::run(&scenario, &model).unwrap()))
+        });
+    }
     group.finish();
 }
 

@@ -135,10 +135,15 @@ impl Rk4 {
         }
         let mut before = vec![0.0; S::EVENTS];
         let mut after = vec![0.0; S::EVENTS];
+        // The event functions at the step's start: the last step's end unless the modes
+        // or the segment changed there.
+        let mut before_valid = false;
         while t < t_end {
             let limit = sys.next_breakpoint(t).map_or(t_end, |b| b.min(t_end));
             let h = self.step.min(limit - t);
-            sys.events(t, &x, &mut before).map_err(wrap(t))?;
+            if !before_valid {
+                sys.events(t, &x, &mut before).map_err(wrap(t))?;
+            }
             let next = Self::step(sys, t, &x, h)?;
             sys.events(t + h, &next, &mut after).map_err(wrap(t + h))?;
             if let Some(i) = (0..S::EVENTS).find(|&i| before[i] > 0.0 && after[i] <= 0.0) {
@@ -157,6 +162,7 @@ impl Rk4 {
                 x = Self::step(sys, t, &x, hi)?;
                 t += hi;
                 sys.handle_event(i, t, &x);
+                before_valid = false;
                 if !observe(sys, t, &x) {
                     return Ok((t, x));
                 }
@@ -164,8 +170,11 @@ impl Rk4 {
             }
             x = next;
             t = if h == limit - t { limit } else { t + h };
+            std::mem::swap(&mut before, &mut after);
+            before_valid = true;
             if t == limit && limit < t_end {
                 sys.begin_segment(t, &x).map_err(wrap(t))?;
+                before_valid = false;
             }
             if !observe(sys, t, &x) {
                 return Ok((t, x));

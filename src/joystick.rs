@@ -34,7 +34,7 @@ impl Channel {
     /// The normalized speed set-point [1] for raw `counts`, appendix F.2.
     pub fn set_point(self, counts: f64) -> f64 {
         let counts = if self == Channel::A2 { counts + 20.0 } else { counts };
-        let corrected = if counts > 19000.0 || counts < 15400.0 { counts * 2.0 - 34405.0 } else { 0.0 };
+        let corrected = if !(15400.0..=19000.0).contains(&counts) { counts * 2.0 - 34405.0 } else { 0.0 };
         let out = if self == Channel::B1 { corrected } else { -corrected };
         (out / FULL_SCALE).clamp(-1.0, 1.0)
     }

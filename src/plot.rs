@@ -41,7 +41,7 @@ fn panels(scenario: &Scenario) -> Vec<Panel> {
             panels.push(Panel {
                 title: format!("{name} and its reference [m] ({} motor)", MOTORS[d]),
                 series: vec![
-                    series(&format!("{name}"), move |s| s.observation.tip[axis]),
+                    series(&name, move |s| s.observation.tip[axis]),
                     series("reference", move |s| s.observation.references[d]),
                 ],
             });

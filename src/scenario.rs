@@ -432,7 +432,7 @@ impl Scenario {
                         1 => j[(axis, 2)] / k.link_length_gradients[(1, 2)],
                         _ => j[(axis, 0)],
                     };
-                    if !(sensitivity.abs() > 1e-6) || !sensitivity.is_finite() {
+                    if sensitivity.abs() <= 1e-6 || !sensitivity.is_finite() {
                         return Err(self.error(
                             self.lines.motors[d],
                             format!(

@@ -543,7 +543,7 @@ impl Hybrid<STATE_DIM> for Crane<'_> {
     fn handle_event(&mut self, index: usize, _t: f64, _x: &StateVector) {
         let mut modes = self.modes.unwrap_or_default();
         let s = &mut modes[index / 2];
-        if index % 2 == 0 {
+        if index.is_multiple_of(2) {
             s.at_lower_stop = !s.at_lower_stop;
         } else {
             s.at_upper_stop = !s.at_upper_stop;

@@ -87,6 +87,9 @@ impl<const D: usize, S: System<D>> Hybrid<D> for Smooth<'_, S> {
     }
 }
 
+/// A right-hand side evaluated at (t, x): (t, x, f(t, x)).
+type Evaluated<const D: usize> = (f64, SVector<f64, D>, SVector<f64, D>);
+
 /// Integrates the hybrid system `sys` from `(t0, x0)` to `t_end` with BDF, segment by
 /// segment (see the module documentation), calling `observe(sys, t, x)` at the start,
 /// after every internal step, at every breakpoint and at every event. `observe` returns
@@ -124,7 +127,7 @@ pub fn integrate_hybrid<const D: usize, S: Hybrid<D>>(
         };
         // f(x) of the last Jacobian-vector product: diffsol asks for one column per
         // state at the same x, and the difference quotient needs f(x) only once.
-        let base: RefCell<Option<(f64, SVector<f64, D>, SVector<f64, D>)>> = RefCell::new(None);
+        let base: RefCell<Option<Evaluated<D>>> = RefCell::new(None);
         let x_start = x;
         let t_segment = t;
         let segment_failed =

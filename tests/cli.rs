@@ -136,7 +136,7 @@ fn scenarios_are_listed_and_simulated_into_a_csv() {
     let out = knuckle(&["scenarios"]);
     assert!(out.status.success());
     let list = String::from_utf8(out.stdout).unwrap();
-    for name in ["lab-test-1", "lab-test-2", "lab-test-3"] {
+    for name in ["lab-test-1", "lab-test-2", "lab-test-3", "lower-arm-lift", "wave-follow-upper", "pendulum-follow"] {
         assert!(list.contains(name), "{list}");
     }
     let dir = std::env::temp_dir().join(format!("knuckle-cli-{}", std::process::id()));
@@ -153,10 +153,17 @@ fn scenarios_are_listed_and_simulated_into_a_csv() {
     }
     let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
     assert!(rows.len() > 100 && rows.iter().all(|r| r.len() == header.len()));
-    // The run ends at the upper stop A1Max = 0.946 m of the short arm.
+    // The run ends at the upper stop A1Max = 0.946 m of the short arm, located as an
+    // event: the last row is on the switch, not a step beyond it.
     let length = header.iter().position(|c| *c == "lower_actuator_length_m").unwrap();
-    assert!((rows.last().unwrap()[length] - 0.946).abs() < 1e-3);
+    let stop = header.iter().position(|c| *c == "lower_stop_high_1").unwrap();
+    let last = rows.last().unwrap();
+    assert!((last[length] - 0.946).abs() < 1e-6, "ends at {} m", last[length]);
+    assert_eq!(last[stop], 1.0);
+    assert!(rows[..rows.len() - 1].iter().all(|r| r[stop] == 0.0 && r[length] < 0.946 + 1e-6));
     assert!(!dir.join("lab-test-1.csv.tmp").exists());
+    let svg = std::fs::read_to_string(dir.join("lab-test-1.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("motor currents [A]") && svg.contains("<polyline"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -169,4 +176,102 @@ fn bad_simulations_are_errors_without_output() {
     let err = stderr_of(&["simulate", "lab-test-1", "--set", "LAGRR=3", "--out", dir.to_str().unwrap()]);
     assert!(err.contains("`LAGR`"), "{err}");
     assert!(!dir.exists(), "no output on failure");
+}
+
+/// A scenario file with `replace` applied to a valid wave-follow scenario.
+fn scenario_file(dir: &std::path::Path, name: &str, edit: &dyn Fn(String) -> String) -> std::path::PathBuf {
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/wave-follow-upper.toml")).unwrap();
+    std::fs::create_dir_all(dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, edit(text)).unwrap();
+    path
+}
+
+#[test]
+fn bad_scenario_files_name_file_line_and_reason_and_write_nothing() {
+    let dir = std::env::temp_dir().join(format!("knuckle-cli-files-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = dir.join("out");
+    type Edit<'a> = &'a dyn Fn(String) -> String;
+    let cases: [(&str, Edit, &str); 8] = [
+        ("unknown-key.toml", &|t| t.replace("period_s = 2.8", "periode_s = 2.8"), ":24: unknown field `periode_s`"),
+        (
+            "unknown-parameter.toml",
+            &|t| t + "\n[parameters]\nLAGRR = 30\n",
+            ":28: unknown parameter `LAGRR`; did you mean `LAGR`",
+        ),
+        (
+            "negative-load.toml",
+            &|t| t.replace("load_kg = 16.0", "load_kg = -16.0"),
+            ":11: load_kg = -16: a mass cannot be negative",
+        ),
+        ("negative-mass.toml", &|t| t + "\n[parameters]\nm2 = -5\n", ":28: parameter `m2` = -5: a"),
+        (
+            "outside-stroke.toml",
+            &|t| t.replace("theta3_deg = -60.0", "theta3_deg = -20.0"),
+            ":17: the initial pose puts upper_actuator at ",
+        ),
+        (
+            "set-point.toml",
+            &|t| {
+                t.replace("kind = \"track\"", "kind = \"step\"\nvalue = 1.5\n#")
+                    .replace("quantity", "#quantity")
+                    .replace("reference", "#reference")
+                    .replace("amplitude_m", "#amplitude_m")
+                    .replace("period_s", "#period_s")
+            },
+            ":21: [upper] value = 1.5: a set-point is a normalized speed in [-1, 1]",
+        ),
+        (
+            "unknown-kind.toml",
+            &|t| t.replace("kind = \"track\"", "kind = \"trak\""),
+            ":20: [upper] unknown kind `trak`",
+        ),
+        (
+            "unknown-configuration.toml",
+            &|t| t.replace("configuration = \"long\"", "configuration = \"medium\""),
+            ":10: unknown configuration `medium`; known: long, short",
+        ),
+    ];
+    for (name, edit, expected) in cases {
+        let path = scenario_file(&dir, name, edit);
+        let output = knuckle(&["simulate", path.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{name}: {err}");
+        assert!(err.contains(&format!("{}{expected}", path.display())), "{name}: {err}");
+        assert!(!out.exists(), "{name}: no output on failure");
+        if name == "outside-stroke.toml" {
+            // A2Min and A2Max of appendix E.1.
+            assert!(err.contains("mm, outside its stroke 672.5-913.0 mm"), "{err}");
+        }
+    }
+    // --set and --config are validated the same way before anything runs.
+    let path = scenario_file(&dir, "good.toml", &|t| t);
+    let err = stderr_of(&["simulate", path.to_str().unwrap(), "--set", "C_Limit=-1", "--out", out.to_str().unwrap()]);
+    assert!(err.contains("--set C_Limit=-1") && err.contains("must be in"), "{err}");
+    let err = stderr_of(&["simulate", path.to_str().unwrap(), "--config", "medium", "--out", out.to_str().unwrap()]);
+    assert!(err.contains("no configuration `medium`"), "{err}");
+    assert!(!out.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn every_file_in_scenarios_is_built_in() {
+    let mut files: Vec<String> = std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|f| f.ends_with(".toml"))
+        .collect();
+    files.sort();
+    let mut built_in: Vec<String> = knuckle::scenario::BUILT_IN.iter().map(|(f, _)| f.to_string()).collect();
+    built_in.sort();
+    assert_eq!(files, built_in);
+    for (file, _) in knuckle::scenario::BUILT_IN {
+        let s = knuckle::scenario::Scenario::read(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios").join(file),
+        )
+        .unwrap();
+        assert_eq!(format!("{}.toml", s.name), *file);
+    }
 }

@@ -1,8 +1,7 @@
 //! The thesis's lab tests 1 and 2 (sections 7.3-7.4) on the adaptive solver: the
 //! actuators' travel times, the arms' accelerations and the motor currents.
 
-use knuckle::scenario::{run, scenario, travel_time};
-use knuckle::simulator::CraneModel;
+use knuckle::scenario::{run, travel_time, Scenario, StopAt};
 
 /// Runs the built-in full-power step `name` on link `link` (0 lower, 1 upper): the short
 /// arm with 16 kg from θ = (0, 30.2°, −90.5°) until the link's upper stop trips. Returns
@@ -10,12 +9,15 @@ use knuckle::simulator::CraneModel;
 /// angular acceleration of the arm the link drives [deg/s²], and the time the motor
 /// current spent above the limiter's band (7.1 A + 10 %).
 fn full_power_step(name: &str, link: usize) -> (f64, f64, f64) {
-    let s = scenario(name).unwrap();
-    assert_eq!((s.configuration, s.load, s.initial_pose_deg), ("short", 16.0, [0.0, 30.2, -90.5]));
-    let result = run(s, &CraneModel::thesis(s.configuration, s.load).unwrap()).unwrap();
+    let s = Scenario::built_in(name).unwrap();
+    let pose = s.initial_pose.map(f64::to_degrees);
+    assert_eq!((s.configuration.as_str(), s.load), ("short", 16.0));
+    assert!(pose.iter().zip([0.0, 30.2, -90.5]).all(|(a, b)| (a - b).abs() < 1e-12), "{pose:?}");
+    assert_eq!(s.stop_at, Some(StopAt { link, upper: true }));
+    let result = run(&s, &s.model(None, &[]).unwrap()).unwrap();
     let last = result.samples.last().unwrap().observation;
     assert!(last.stops[link].at_upper_stop, "the upper stop tripped");
-    let travel = travel_time(&result, link).expect("the actuator moved and stopped");
+    let travel = travel_time(&result, StopAt { link, upper: true }).expect("the actuator moved and stopped");
     let peak_acc = result.samples.iter().map(|s| s.observation.q_ddot[1 + link].abs()).fold(0.0, f64::max);
     let over = result
         .samples

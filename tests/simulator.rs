@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 
 use knuckle::integrator::Rk4;
 use knuckle::kinematics::KinematicModel;
-use knuckle::simulator::{Crane, CraneModel, SetPoints, StateVector};
+use knuckle::simulator::{Crane, CraneModel, MotorCommand, StateVector};
 use knuckle::specs::knuckle_boom;
 
 fn hamiltonian(model: &CraneModel, x: &StateVector) -> f64 {
@@ -20,7 +20,7 @@ fn hamiltonian(model: &CraneModel, x: &StateVector) -> f64 {
 #[test]
 fn port_power_is_the_rate_of_the_crane_energy() {
     let model = CraneModel::thesis("long", 16.0).unwrap();
-    let mut crane = Crane::new(&model, |_| SetPoints { lower: 0.4, upper: -0.3, slew: 0.2 });
+    let mut crane = Crane::new(&model, [0.4, -0.3, 0.2].map(MotorCommand::constant));
     let q = Vector3::new(0.2, 60f64.to_radians(), -50f64.to_radians());
     let mut x = model.initial_state(q);
     // Some momentum and motor currents, mid-motion.
@@ -55,7 +55,7 @@ fn port_power_is_the_rate_of_the_crane_energy() {
 fn the_self_locking_screws_hold_the_unpowered_arms() {
     // Before the controllers' 0.99 s hold ends, the motors get 0 V: the arms may only creep.
     let model = CraneModel::thesis("short", 16.0).unwrap();
-    let mut crane = Crane::new(&model, |_| SetPoints::default());
+    let mut crane = Crane::new(&model, [0.0; 3].map(MotorCommand::constant));
     let x0 = model.initial_state(Vector3::new(0.0, 45f64.to_radians(), -45f64.to_radians()));
     let x = Rk4 { step: 2e-6 }.integrate(&mut crane, 0.0, x0, 0.02, |_, _| {}).unwrap();
     let (obs, _) = crane.observe(0.02, &x).unwrap();
@@ -70,7 +70,7 @@ fn the_self_locking_screws_hold_the_unpowered_arms() {
 fn lab_test_1_starts_at_the_current_limit() {
     // Section 7.3: short arm, 16 kg, θ = (0, 30.2°, −90.5°), full power on the lower actuator.
     let model = CraneModel::thesis("short", 16.0).unwrap();
-    let mut crane = Crane::new(&model, |_| SetPoints { lower: 1.0, upper: 0.0, slew: 0.0 });
+    let mut crane = Crane::new(&model, [1.0, 0.0, 0.0].map(MotorCommand::constant));
     let x0 = model.initial_state(Vector3::new(0.0, 30.2f64.to_radians(), -90.5f64.to_radians()));
     // Until the hold ends at 0.99 s the motors are off and the screws hold the arm (see
     // the test above), so the run starts at rest at 0.98 s, with a step inside the
