@@ -455,7 +455,7 @@ impl Scenario {
         Ok(commands)
     }
 
-    /// End of the run [s]: the duration, or the joystick recording's end if sooner.
+    /// End of the run [s].
     fn end_time(&self) -> f64 {
         self.duration
     }
@@ -719,7 +719,7 @@ pub fn stop_reached(o: &Observation, stop: StopAt) -> bool {
 /// Observes `(t, x)` on `crane` as one sample.
 pub fn record(crane: &mut Crane, t: f64, x: &StateVector) -> Result<Sample, SimulationError> {
     let (observation, _) = crane.observe(t, x)?;
-    let tip_acceleration = crane.tip_acceleration(t, x)?;
+    let tip_acceleration = crane.tip_acceleration(&observation)?;
     Ok(Sample { t, observation, tip_acceleration })
 }
 

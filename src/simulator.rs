@@ -455,11 +455,10 @@ impl<'a> Crane<'a> {
         ))
     }
 
-    /// Tip acceleration [m/s²] at `(t, x)`: J q̈ + J̇ q̇, with J̇ q̇ as the central
-    /// difference of the generated tip Jacobian along q̇ (an observation, not on the
-    /// right-hand side's path).
-    pub fn tip_acceleration(&mut self, t: f64, x: &StateVector) -> Result<Vector3<f64>, SimulationError> {
-        let (o, _) = self.observe(t, x)?;
+    /// Tip acceleration [m/s²] at the state observed as `o`: J q̈ + J̇ q̇, with J̇ q̇ as
+    /// the central difference of the generated tip Jacobian along q̇ (an observation,
+    /// not on the right-hand side's path).
+    pub fn tip_acceleration(&mut self, o: &Observation) -> Result<Vector3<f64>, SimulationError> {
         let speed = o.q_dot.norm();
         let mut jdot_qdot = Vector3::zeros();
         if speed > 0.0 {
