@@ -134,20 +134,11 @@ pub fn parameter_values(spec: &SpecInfo, config: &str, sets: &[String]) -> Resul
         known: spec.configurations.iter().map(|c| c.name).collect::<Vec<_>>().join(", "),
     })?;
     let mut values = cfg.values.to_vec();
-    for s in sets {
-        let (name, value) =
-            s.split_once('=').ok_or_else(|| CliError::BadArgument(format!("--set `{s}`: expected NAME=VALUE")))?;
-        let name = name.trim();
-        let i = spec.parameter_index(name).ok_or_else(|| CliError::UnknownParameter {
-            name: name.into(),
-            suggestions: closest(name, spec.parameters.iter().map(|p| p.name)),
+    for (name, v) in parse_overrides(sets)? {
+        let i = spec.parameter_index(&name).ok_or_else(|| CliError::UnknownParameter {
+            suggestions: closest(&name, spec.parameters.iter().map(|p| p.name)),
+            name,
         })?;
-        let v: f64 = value
-            .trim()
-            .parse()
-            .ok()
-            .filter(|v: &f64| v.is_finite())
-            .ok_or_else(|| CliError::BadArgument(format!("--set {name}: `{value}` is not a finite number")))?;
         values[i] = v;
     }
     Ok(values)

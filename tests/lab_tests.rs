@@ -53,3 +53,32 @@ fn lab_test_2_upper_arm_travel() {
     assert!(acc > 60.0, "peak acceleration {acc} deg/s²");
     assert!(over < 0.05, "{over} s above the limiter band");
 }
+
+#[test]
+fn lab_test_3_slew_pulse() {
+    // Section 7.5: a 0 -> 100 % slew pulse from 0 s to 2.1 s. After the 0.99 s hold the
+    // base runs up to the drive's free speed, 158 rpm/V · 36 V through BGR = 186 and the
+    // 13/74 pinion and ring: 5688 / (186 · 74/13) rpm = 32.2 deg/s; after the pulse it
+    // stops (the self-braking ring friction and the speed controller at set-point 0).
+    let s = Scenario::built_in("lab-test-3").unwrap();
+    let result = run(&s, &s.model(None, &[]).unwrap()).unwrap();
+    let free = 158.0 * 36.0 / (186.0 * 74.0 / 13.0) * 6.0;
+    let peak = result.samples.iter().map(|x| x.observation.q_dot[0].to_degrees().abs()).fold(0.0, f64::max);
+    let last = result.samples.last().unwrap().observation;
+    eprintln!(
+        "lab test 3: peak slew rate {peak:.2} deg/s (free speed {free:.2}), final theta1 {:.1} deg",
+        last.q[0].to_degrees()
+    );
+    assert!(peak <= free * 1.001 && peak > 0.95 * free, "peak slew rate {peak} deg/s");
+    assert!(last.q_dot[0].abs().to_degrees() < 0.01, "the base is still turning at 5 s");
+    // It turned for about 2.1 - 0.99 s at close to the free speed.
+    let turned = last.q[0].to_degrees();
+    assert!((0.8 * free * 1.11..=free * 1.2).contains(&turned), "turned {turned} deg");
+    let over = result
+        .samples
+        .windows(2)
+        .filter(|w| w[1].observation.currents[2].abs() > 7.1 * 1.1)
+        .map(|w| w[1].t - w[0].t)
+        .sum::<f64>();
+    assert!(over < 0.05, "{over} s above the limiter band");
+}
