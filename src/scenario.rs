@@ -687,7 +687,7 @@ pub fn run(scenario: &Scenario, model: &CraneModel) -> Result<Run, RunError> {
         0.0,
         x0,
         scenario.end_time(),
-        Tolerances { relative: 1e-6, absolute: 1e-9 },
+        Tolerances { relative: 1e-6, absolute: 1e-6 },
         |crane, t, x| {
             let discrete = crane.discrete_state();
             states.push((t, *x, discrete));
@@ -718,8 +718,7 @@ pub fn stop_reached(o: &Observation, stop: StopAt) -> bool {
 
 /// Observes `(t, x)` on `crane` as one sample.
 pub fn record(crane: &mut Crane, t: f64, x: &StateVector) -> Result<Sample, SimulationError> {
-    let (observation, _) = crane.observe(t, x)?;
-    let tip_acceleration = crane.tip_acceleration(&observation)?;
+    let (observation, tip_acceleration) = crane.observe_with_tip_acceleration(t, x)?;
     Ok(Sample { t, observation, tip_acceleration })
 }
 
@@ -908,12 +907,21 @@ pub fn summary(scenario: &Scenario, run: &Run) -> String {
     line
 }
 
-/// Travel time [s]: from when the stopping link leaves its start length by 0.5 mm to
-/// when `stop` trips.
+/// Travel time [s]: from when the stopping link leaves its start length by 0.5 mm
+/// (interpolated linearly between samples) to when `stop` trips (an event, so a sample).
 pub fn travel_time(run: &Run, stop: StopAt) -> Option<f64> {
     let link = stop.link;
-    let start = run.samples.first()?.observation.link_lengths[link];
-    let left = run.samples.iter().find(|s| (s.observation.link_lengths[link] - start).abs() >= 0.5e-3)?.t;
+    let length = |s: &Sample| s.observation.link_lengths[link];
+    let start = length(run.samples.first()?);
+    let moved = |s: &Sample| (length(s) - start).abs();
+    let i = run.samples.iter().position(|s| moved(s) >= 0.5e-3)?;
+    let left = match i {
+        0 => run.samples[0].t,
+        _ => {
+            let (a, b) = (&run.samples[i - 1], &run.samples[i]);
+            a.t + (0.5e-3 - moved(a)) / (moved(b) - moved(a)) * (b.t - a.t)
+        }
+    };
     let tripped = run.samples.iter().find(|s| stop_reached(&s.observation, stop))?.t;
     Some(tripped - left)
 }

@@ -455,22 +455,27 @@ impl<'a> Crane<'a> {
         ))
     }
 
-    /// Tip acceleration [m/s²] at the state observed as `o`: J q̈ + J̇ q̇, with J̇ q̇ as
-    /// the central difference of the generated tip Jacobian along q̇ (an observation,
-    /// not on the right-hand side's path).
-    pub fn tip_acceleration(&mut self, o: &Observation) -> Result<Vector3<f64>, SimulationError> {
+    /// [`Crane::observe`] and the tip acceleration [m/s²]: J q̈ + J̇ q̇, with J̇ q̇ as the
+    /// central difference of the generated tip Jacobian along q̇ (for output, not on
+    /// the right-hand side's path).
+    pub fn observe_with_tip_acceleration(
+        &mut self,
+        t: f64,
+        x: &StateVector,
+    ) -> Result<(Observation, Vector3<f64>), SimulationError> {
+        let (o, _) = self.observe(t, x)?;
+        // `observe` left the kinematics of q in the workspace.
+        let mut acceleration = self.k.point_jacobians[self.tip] * o.q_ddot;
         let speed = o.q_dot.norm();
-        let mut jdot_qdot = Vector3::zeros();
         if speed > 0.0 {
             let h = 1e-5 / speed;
             knuckle_boom::parametric::evaluate(&(o.q + h * o.q_dot), &self.model.parameters, &mut self.k)?;
             let plus = self.k.point_jacobians[self.tip] * o.q_dot;
             knuckle_boom::parametric::evaluate(&(o.q - h * o.q_dot), &self.model.parameters, &mut self.k)?;
             let minus = self.k.point_jacobians[self.tip] * o.q_dot;
-            jdot_qdot = (plus - minus) / (2.0 * h);
+            acceleration += (plus - minus) / (2.0 * h);
         }
-        knuckle_boom::parametric::evaluate(&o.q, &self.model.parameters, &mut self.k)?;
-        Ok(self.k.point_jacobians[self.tip] * o.q_ddot + jdot_qdot)
+        Ok((o, acceleration))
     }
 
     /// The signed distances whose zeros switch the stop modes, in the order lower
