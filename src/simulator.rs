@@ -305,6 +305,9 @@ pub struct Crane<'a> {
     pub model: &'a CraneModel,
     /// What drives the lower, upper and slew motors.
     pub commands: [MotorCommand; 3],
+    /// External force on the tip in world axes [N]: the port the wire will use; zero by
+    /// default (the load `m0` hangs rigidly at the tip until then).
+    pub tip_force: Vector3<f64>,
     k: knuckle_boom::Output,
     tip: usize,
     /// The stop switches as discrete modes; `None` evaluates them from the lengths.
@@ -317,7 +320,15 @@ impl<'a> Crane<'a> {
     /// A simulator of `model` with its motors driven by `commands` (lower, upper, slew).
     pub fn new(model: &'a CraneModel, commands: [MotorCommand; 3]) -> Self {
         let tip = knuckle_boom::SPEC.point_index("tip").expect("knuckle_boom has a tip");
-        Crane { model, commands, k: knuckle_boom::Output::default(), tip, modes: None, segment_start: None }
+        Crane {
+            model,
+            commands,
+            tip_force: Vector3::zeros(),
+            k: knuckle_boom::Output::default(),
+            tip,
+            modes: None,
+            segment_start: None,
+        }
     }
 
     /// The discrete state: the stop-switch modes (if held as modes) and the start of
@@ -403,9 +414,10 @@ impl<'a> Crane<'a> {
         dx[7] = m.upper.current_rate(voltages[1], currents[1], rates[1]);
         dx[8] = m.slew.current_rate(voltages[2], currents[2], q_dot[0]);
 
-        // Generalized forces other than the link ports: r = ½ q̇ᵀ ∂B q̇ + τ_g + e₁ T_slew.
+        // Generalized forces other than the link ports:
+        // r = ½ q̇ᵀ ∂B q̇ + τ_g + e₁ T_slew + J_tipᵀ F_tip.
         let slew_torque = m.slew.slew_torque(currents[2], q_dot[0]);
-        let mut rest = k.gravity;
+        let mut rest = k.gravity + k.point_jacobians[self.tip].transpose() * self.tip_force;
         rest[0] += slew_torque;
         let mut b_dot = SMatrix::<f64, 3, 3>::zeros();
         for i in 0..3 {

@@ -1,5 +1,5 @@
 //! The assembled simulator's right-hand side against its physics: the power at the
-//! mechanical ports equals the rate of the crane's energy, a self-locking screw holds
+//! mechanical ports (links, slew, a force at the tip) equals the rate of the crane's energy, a self-locking screw holds
 //! the unpowered arm, and the start of the lab test 1 step keeps the motor current at
 //! the limiter's 7.1 A.
 
@@ -21,6 +21,8 @@ fn hamiltonian(model: &CraneModel, x: &StateVector) -> f64 {
 fn port_power_is_the_rate_of_the_crane_energy() {
     let model = CraneModel::thesis("long", 16.0).unwrap();
     let mut crane = Crane::new(&model, [0.4, -0.3, 0.2].map(MotorCommand::constant));
+    // A force at the tip's port, as the wire will apply.
+    crane.tip_force = nalgebra::Vector3::new(30.0, -20.0, -150.0);
     let q = Vector3::new(0.2, 60f64.to_radians(), -50f64.to_radians());
     let mut x = model.initial_state(q);
     // Some momentum and motor currents, mid-motion.
@@ -33,7 +35,8 @@ fn port_power_is_the_rate_of_the_crane_energy() {
     let (obs, dx) = crane.observe(1.5, &x).unwrap();
     let port_power = obs.link_forces[0] * obs.link_rates[0]
         + obs.link_forces[1] * obs.link_rates[1]
-        + obs.slew_torque * obs.q_dot[0];
+        + obs.slew_torque * obs.q_dot[0]
+        + crane.tip_force.dot(&obs.tip_velocity);
     // dH/dt along the mechanical part of the flow, by central differences.
     let h = 1e-7;
     let mut step = StateVector::zeros();
