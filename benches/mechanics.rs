@@ -55,8 +55,22 @@ fn bench(c: &mut Criterion) {
     state[3] = 5.0;
     state[6] = 6.0;
     let mut group = c.benchmark_group("simulator");
+    // A pool of poses, so that the workspace never holds the kinematics of the pose asked
+    // for (the simulator skips re-evaluating an unchanged pose).
+    let pool: Vec<_> = (0..64)
+        .map(|i| {
+            let mut x = state;
+            x[1] += 1e-3 * i as f64;
+            x[2] -= 1e-3 * i as f64;
+            x
+        })
+        .collect();
+    let mut next = 0;
     group.bench_function("right_hand_side_lab_test_1", |b| {
-        b.iter(|| black_box(sim.derivative(1.5, black_box(&state)).unwrap()))
+        b.iter(|| {
+            next = (next + 1) % pool.len();
+            black_box(sim.derivative(1.5, black_box(&pool[next])).unwrap())
+        })
     });
     group.bench_function("rk4_step_lab_test_1", |b| {
         b.iter(|| black_box(Rk4::step(&mut sim, 1.5, black_box(&state), 5e-7).unwrap()))

@@ -309,6 +309,8 @@ pub struct Crane<'a> {
     /// default (the load `m0` hangs rigidly at the tip until then).
     pub tip_force: Vector3<f64>,
     k: knuckle_boom::Output,
+    /// The pose `k` holds the kinematics of (NaN: none).
+    k_pose: Vector3<f64>,
     tip: usize,
     /// The stop switches as discrete modes; `None` evaluates them from the lengths.
     modes: Option<[StopSignals; 2]>,
@@ -325,6 +327,7 @@ impl<'a> Crane<'a> {
             commands,
             tip_force: Vector3::zeros(),
             k: knuckle_boom::Output::default(),
+            k_pose: Vector3::repeat(f64::NAN),
             tip,
             modes: None,
             segment_start: None,
@@ -343,13 +346,24 @@ impl<'a> Crane<'a> {
         (self.modes, self.segment_start) = state;
     }
 
+    /// Puts the kinematics of pose `q` in the workspace, unless it holds them already
+    /// (the event functions are asked at the states the right-hand side just saw).
+    fn kinematics_at(&mut self, q: &Vector3<f64>) -> Result<(), SimulationError> {
+        if *q != self.k_pose {
+            self.k_pose = Vector3::repeat(f64::NAN);
+            knuckle_boom::parametric::evaluate(q, &self.model.parameters, &mut self.k)?;
+            self.k_pose = *q;
+        }
+        Ok(())
+    }
+
     /// Evaluates every quantity at `(t, x)`; the state derivative is its second part.
     pub fn observe(&mut self, t: f64, x: &StateVector) -> Result<(Observation, StateVector), SimulationError> {
         let m = self.model;
         let q: Vector3<f64> = x.fixed_rows::<3>(0).into_owned();
         let p: Vector3<f64> = x.fixed_rows::<3>(3).into_owned();
         let currents = [x[6], x[7], x[8]];
-        knuckle_boom::parametric::evaluate(&q, &m.parameters, &mut self.k)?;
+        self.kinematics_at(&q)?;
         let k = &self.k;
         let chol = k.mass_matrix.cholesky().ok_or_else(|| SimulationError::MassMatrix(q.as_slice().to_vec()))?;
         let q_dot = chol.solve(&p);
@@ -468,8 +482,8 @@ impl<'a> Crane<'a> {
     }
 
     /// [`Crane::observe`] and the tip acceleration [m/s²]: J q̈ + J̇ q̇, with J̇ q̇ as the
-    /// central difference of the generated tip Jacobian along q̇ (for output, not on
-    /// the right-hand side's path).
+    /// forward difference of the generated tip Jacobian along q̇ over 1 µrad (relative
+    /// error about 1e-6; for output, not on the right-hand side's path).
     pub fn observe_with_tip_acceleration(
         &mut self,
         t: f64,
@@ -480,12 +494,10 @@ impl<'a> Crane<'a> {
         let mut acceleration = self.k.point_jacobians[self.tip] * o.q_ddot;
         let speed = o.q_dot.norm();
         if speed > 0.0 {
-            let h = 1e-5 / speed;
-            knuckle_boom::parametric::evaluate(&(o.q + h * o.q_dot), &self.model.parameters, &mut self.k)?;
-            let plus = self.k.point_jacobians[self.tip] * o.q_dot;
-            knuckle_boom::parametric::evaluate(&(o.q - h * o.q_dot), &self.model.parameters, &mut self.k)?;
-            let minus = self.k.point_jacobians[self.tip] * o.q_dot;
-            acceleration += (plus - minus) / (2.0 * h);
+            let h = 1e-6 / speed;
+            self.kinematics_at(&(o.q + h * o.q_dot))?;
+            let ahead = self.k.point_jacobians[self.tip] * o.q_dot;
+            acceleration += (ahead - o.tip_velocity) / h;
         }
         Ok((o, acceleration))
     }
@@ -495,7 +507,7 @@ impl<'a> Crane<'a> {
     /// switch: each positive while its switch keeps its current state.
     pub fn event_functions(&mut self, x: &StateVector, out: &mut [f64; 4]) -> Result<(), SimulationError> {
         let q: Vector3<f64> = x.fixed_rows::<3>(0).into_owned();
-        knuckle_boom::parametric::evaluate(&q, &self.model.parameters, &mut self.k)?;
+        self.kinematics_at(&q)?;
         let modes = self.modes.unwrap_or_default();
         for j in 0..2 {
             let l = self.k.link_lengths[j];
@@ -539,7 +551,7 @@ impl Hybrid<STATE_DIM> for Crane<'_> {
         self.segment_start = Some(t);
         if self.modes.is_none() {
             let q: Vector3<f64> = x.fixed_rows::<3>(0).into_owned();
-            knuckle_boom::parametric::evaluate(&q, &self.model.parameters, &mut self.k)?;
+            self.kinematics_at(&q)?;
             let m = self.model;
             self.modes = Some([
                 stop_signals(self.k.link_lengths[0], m.strokes[0]),

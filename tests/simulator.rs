@@ -91,3 +91,23 @@ fn lab_test_1_starts_at_the_current_limit() {
     assert!(obs.currents[0] > 6.0, "the lower motor should accelerate at the limit: {} A", obs.currents[0]);
     assert!(obs.link_rates[0] > 0.0 && obs.voltages[0] > 0.0, "{obs:?} {last_rate}");
 }
+
+#[test]
+fn tip_acceleration_is_the_rate_of_the_tip_velocity_along_the_flow() {
+    let model = CraneModel::thesis("long", 16.0).unwrap();
+    let mut crane = Crane::new(&model, [0.4, -0.3, 0.2].map(MotorCommand::constant));
+    let q = Vector3::new(0.2, 60f64.to_radians(), -50f64.to_radians());
+    let mut x = model.initial_state(q);
+    let k = knuckle_boom::parametric::Parametric { values: model.parameters }.kinematics(&q).unwrap();
+    x.fixed_rows_mut::<3>(3).copy_from(&(k.mass_matrix * Vector3::new(0.3, 0.1, -0.2)));
+    x[6] = 4.0;
+    x[7] = -2.0;
+    x[8] = 3.0;
+    let (_, a) = crane.observe_with_tip_acceleration(1.5, &x).unwrap();
+    // d/dt of the observed tip velocity along ẋ, by central differences of the state.
+    let (_, dx) = crane.observe(1.5, &x).unwrap();
+    let h = 1e-6;
+    let v = |crane: &mut Crane, x: &StateVector| crane.observe(1.5, x).unwrap().0.tip_velocity;
+    let want = (v(&mut crane, &(x + h * dx)) - v(&mut crane, &(x - h * dx))) / (2.0 * h);
+    assert!((a - want).norm() <= 1e-5 * want.norm(), "{a:?} vs {want:?}");
+}
