@@ -31,6 +31,21 @@ pub trait Hybrid<const D: usize>: System<D> {
     fn next_breakpoint(&self, t: f64) -> Option<f64>;
 }
 
+/// After an event or at a segment start: switches every event whose function is
+/// already negative at `(t, x)` (events that fell on the same instant as the one
+/// located), so that each segment starts with all event functions positive.
+pub fn settle_events<const D: usize, S: Hybrid<D>>(sys: &mut S, t: f64, x: &SVector<f64, D>) -> Result<(), S::Error> {
+    let mut values = vec![0.0; S::EVENTS];
+    for _ in 0..S::EVENTS {
+        sys.events(t, x, &mut values)?;
+        match values.iter().position(|v| *v <= 0.0) {
+            Some(i) => sys.handle_event(i, t, x),
+            None => break,
+        }
+    }
+    Ok(())
+}
+
 /// Why an integration stopped.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum IntegrationError<E: std::error::Error + 'static> {
@@ -130,6 +145,7 @@ impl Rk4 {
         let (mut t, mut x) = (t0, x0);
         let wrap = |t: f64| move |source| IntegrationError::System { t, source };
         sys.begin_segment(t, &x).map_err(wrap(t))?;
+        settle_events(sys, t, &x).map_err(wrap(t))?;
         if !observe(sys, t, &x) {
             return Ok((t, x));
         }
@@ -162,6 +178,11 @@ impl Rk4 {
                 x = Self::step(sys, t, &x, hi)?;
                 t += hi;
                 sys.handle_event(i, t, &x);
+                if t >= limit && limit < t_end {
+                    // The event fell on the breakpoint: the next segment starts here.
+                    sys.begin_segment(t, &x).map_err(wrap(t))?;
+                }
+                settle_events(sys, t, &x).map_err(wrap(t))?;
                 before_valid = false;
                 if !observe(sys, t, &x) {
                     return Ok((t, x));
@@ -174,6 +195,7 @@ impl Rk4 {
             before_valid = true;
             if t == limit && limit < t_end {
                 sys.begin_segment(t, &x).map_err(wrap(t))?;
+                settle_events(sys, t, &x).map_err(wrap(t))?;
                 before_valid = false;
             }
             if !observe(sys, t, &x) {

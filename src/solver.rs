@@ -14,7 +14,7 @@ use std::cell::RefCell;
 use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason, Vector};
 use nalgebra::SVector;
 
-use crate::integrator::{Hybrid, IntegrationError, System};
+use crate::integrator::{settle_events, Hybrid, IntegrationError, System};
 
 /// Why an adaptive run stopped early.
 #[derive(Debug, thiserror::Error)]
@@ -105,6 +105,7 @@ pub fn integrate_hybrid<const D: usize, S: Hybrid<D>>(
     let (mut t, mut x) = (t0, x0);
     let wrap = |t: f64| move |source| SolverError::from(IntegrationError::System { t, source });
     sys.begin_segment(t, &x).map_err(wrap(t))?;
+    settle_events(sys, t, &x).map_err(wrap(t))?;
     if !observe(sys, t, &x) {
         return Ok((t, x));
     }
@@ -206,12 +207,15 @@ pub fn integrate_hybrid<const D: usize, S: Hybrid<D>>(
             let mut sys = cell.borrow_mut();
             if let Some(index) = event {
                 sys.handle_event(index, t, &x);
+                settle_events(&mut **sys, t, &x).map_err(wrap(t))?;
             }
-            let at_limit = matches!(reason, OdeSolverStopReason::TstopReached);
+            // The stop time, or an event on it: the next segment starts here.
+            let at_limit = matches!(reason, OdeSolverStopReason::TstopReached) || t >= limit;
             if at_limit {
                 t = limit;
                 if limit < t_end {
                     sys.begin_segment(t, &x).map_err(wrap(t))?;
+                    settle_events(&mut **sys, t, &x).map_err(wrap(t))?;
                 }
             }
             if !observe(&mut sys, t, &x) {

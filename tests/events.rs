@@ -1,0 +1,133 @@
+//! Event location and breakpoints of both integrators on a system whose exact solution
+//! is known: a thermostat, ẋ = +1 while heating and −1 while cooling, switching at
+//! x = 1 and x = 0 (a triangle wave of period 2), with a time breakpoint at which the
+//! rate doubles and a shadow switch that trips at the same instants as the main one.
+
+use nalgebra::SVector;
+
+use knuckle::integrator::{Hybrid, Rk4, System};
+use knuckle::solver::{integrate_hybrid, Tolerances};
+
+#[derive(Default)]
+struct Thermostat {
+    cooling: bool,
+    shadow: bool,
+    switches: Vec<f64>,
+    shadow_switches: Vec<f64>,
+    segment_start: f64,
+}
+
+impl Thermostat {
+    /// The rate doubles from t = 3 s: a time breakpoint.
+    fn speed(&self) -> f64 {
+        if self.segment_start >= 3.0 {
+            2.0
+        } else {
+            1.0
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+#[error("never")]
+struct Never;
+
+impl System<1> for Thermostat {
+    type Error = Never;
+    fn derivative(&mut self, _t: f64, _x: &SVector<f64, 1>) -> Result<SVector<f64, 1>, Never> {
+        Ok(SVector::from([if self.cooling { -self.speed() } else { self.speed() }]))
+    }
+}
+
+impl Hybrid<1> for Thermostat {
+    const EVENTS: usize = 3;
+    fn begin_segment(&mut self, t: f64, _x: &SVector<f64, 1>) -> Result<(), Never> {
+        self.segment_start = t;
+        Ok(())
+    }
+    fn events(&mut self, _t: f64, x: &SVector<f64, 1>, out: &mut [f64]) -> Result<(), Never> {
+        let g = |cooling: bool| if cooling { x[0] } else { 1.0 - x[0] };
+        out[0] = g(self.cooling);
+        out[1] = g(self.shadow);
+        out[2] = 1.0; // never fires
+        Ok(())
+    }
+    fn handle_event(&mut self, index: usize, t: f64, _x: &SVector<f64, 1>) {
+        match index {
+            0 => {
+                self.cooling = !self.cooling;
+                self.switches.push(t);
+            }
+            1 => {
+                self.shadow = !self.shadow;
+                self.shadow_switches.push(t);
+            }
+            _ => panic!("event 2 never changes sign"),
+        }
+    }
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        (t < 3.0).then_some(3.0)
+    }
+}
+
+/// x(t): triangle wave of period 2 up to t = 3 (x(3) = 1, cooling starts), then of period 1.
+fn exact(t: f64) -> f64 {
+    if t <= 3.0 {
+        let phase = t % 2.0;
+        if phase <= 1.0 {
+            phase
+        } else {
+            2.0 - phase
+        }
+    } else {
+        let phase = (2.0 * (t - 3.0)) % 2.0;
+        if phase <= 1.0 {
+            1.0 - phase
+        } else {
+            phase - 1.0
+        }
+    }
+}
+
+#[test]
+fn both_integrators_locate_the_switches_and_stop_on_the_breakpoint() {
+    let t_end = 5.3;
+    let mut adaptive = Thermostat::default();
+    let mut worst: f64 = 0.0;
+    let (t, x) = integrate_hybrid(
+        &mut adaptive,
+        0.0,
+        SVector::from([0.0]),
+        t_end,
+        Tolerances { relative: 1e-8, absolute: 1e-10 },
+        |_, t, x| {
+            worst = worst.max((x[0] - exact(t)).abs());
+            true
+        },
+    )
+    .unwrap();
+    assert_eq!(t, t_end);
+    assert!(
+        worst < 1e-6 && (x[0] - exact(t_end)).abs() < 1e-6,
+        "worst {worst}, x({t}) = {}, switches {:?} {:?}",
+        x[0],
+        adaptive.switches,
+        adaptive.shadow_switches
+    );
+    // Switches at 1, 2, 3 (the breakpoint coincides with x = 1), 3.5, 4, 4.5, 5; the
+    // shadow switch at the same instants.
+    let want = [1.0, 2.0, 3.0, 3.5, 4.0, 4.5, 5.0];
+    for switches in [&adaptive.switches, &adaptive.shadow_switches] {
+        assert_eq!(switches.len(), want.len(), "{switches:?}");
+        assert!(switches.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-6), "{switches:?}");
+    }
+
+    let mut fixed = Thermostat::default();
+    let (t, x) =
+        Rk4 { step: 0.013 }.integrate_hybrid(&mut fixed, 0.0, SVector::from([0.0]), t_end, |_, _, _| true).unwrap();
+    assert!((t - t_end).abs() < 1e-12 && (x[0] - exact(t_end)).abs() < 1e-9, "x({t}) = {}", x[0]);
+    for switches in [&fixed.switches, &fixed.shadow_switches] {
+        assert_eq!(switches.len(), want.len(), "{switches:?}");
+        assert!(switches.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-9), "{switches:?}");
+    }
+}
