@@ -84,9 +84,7 @@ fn bench(c: &mut Criterion) {
     for (name, _) in knuckle::scenario::Scenario::list() {
         let scenario = knuckle::scenario::Scenario::built_in(&name).unwrap();
         let model = scenario.model(None, &[]).unwrap();
-        group.bench_function(name.as_str(), |b| {
-            b.iter(|| black_box(knuckle::scenario::run(&scenario, &model).unwrap()))
-        });
+        group.bench_function(name.as_str(), |b| b.iter(|| black_box(knuckle::run::run(&scenario, &model).unwrap())));
     }
     group.finish();
 }

@@ -76,7 +76,7 @@ pub enum CliError {
     },
     /// The run failed.
     #[error("{0}")]
-    Run(#[from] crate::scenario::RunError),
+    Run(#[from] crate::run::RunError),
     /// The overrides make B indefinite.
     #[error("the mass matrix is not positive definite at this pose with these parameters (check masses and inertias in --set)")]
     NotPositiveDefinite,
@@ -325,7 +325,7 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
     use crate::scenario::Scenario;
     let path = std::path::Path::new(&args.scenario);
     let scenario = if args.scenario.ends_with(".toml") || path.exists() {
-        Scenario::read(path).map_err(crate::scenario::RunError::from)?
+        Scenario::read(path).map_err(crate::run::RunError::from)?
     } else {
         Scenario::built_in(&args.scenario).ok_or_else(|| CliError::UnknownScenario {
             name: args.scenario.clone(),
@@ -334,13 +334,13 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
     };
     let overrides = parse_overrides(&args.set)?;
     // Every override is validated with the initial pose before anything runs or is written.
-    let model = scenario.model(args.config.as_deref(), &overrides).map_err(crate::scenario::RunError::from)?;
-    let run = crate::scenario::run(&scenario, &model)?;
+    let model = scenario.model(args.config.as_deref(), &overrides).map_err(crate::run::RunError::from)?;
+    let run = crate::run::run(&scenario, &model)?;
     std::fs::create_dir_all(&args.out)
-        .map_err(|source| CliError::Run(crate::scenario::RunError::Output { path: args.out.clone(), source }))?;
+        .map_err(|source| CliError::Run(crate::run::RunError::Output { path: args.out.clone(), source }))?;
     let csv = args.out.join(format!("{}.csv", scenario.name));
-    crate::scenario::write_csv(&run, &csv)?;
+    crate::run::write_csv(&run, &csv)?;
     let svg = args.out.join(format!("{}.svg", scenario.name));
     crate::plot::write_svg(&scenario, &run, &svg)?;
-    Ok(format!("{}\nwrote {} and {}\n", crate::scenario::summary(&scenario, &run), csv.display(), svg.display()))
+    Ok(format!("{}\nwrote {} and {}\n", crate::run::summary(&scenario, &run), csv.display(), svg.display()))
 }

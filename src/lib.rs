@@ -9,8 +9,8 @@
 //! [`limit_switches`], the tip [`position_controller`] and the lab program's
 //! [`joystick`] mode, all parameters by name in [`parameters`]; [`simulator`] composes
 //! them with the mechanics, [`solver`] integrates them (adaptive BDF, events located),
-//! [`signal`] holds set-points and references, [`scenario`] the scenario files, runs and
-//! CSV output, and [`plot`] the SVG figures.
+//! [`signal`] holds set-points and references, [`scenario`] the scenario files, [`run`]
+//! their runs and CSV output, and [`plot`] the SVG figures.
 
 #![warn(missing_docs)]
 
@@ -26,6 +26,7 @@ pub mod motor;
 pub mod parameters;
 pub mod plot;
 pub mod position_controller;
+pub mod run;
 pub mod scenario;
 pub mod signal;
 pub mod simulator;

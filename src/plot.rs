@@ -6,7 +6,8 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use crate::scenario::{write_atomically, MotorPlan, Run, RunError, Sample, Scenario, MOTORS};
+use crate::run::{write_atomically, Run, RunError, Sample};
+use crate::scenario::{MotorPlan, Scenario, MOTORS};
 
 /// One curve: legend label and value per sample.
 struct Series {

@@ -5,7 +5,8 @@
 
 use knuckle::integrator::Rk4;
 use knuckle::joystick::{parse_recording, Channel};
-use knuckle::scenario::{rms_tracking_error, run, travel_time, Scenario, StopAt};
+use knuckle::run::{rms_tracking_error, run, travel_time};
+use knuckle::scenario::{Scenario, StopAt};
 use knuckle::simulator::Crane;
 use knuckle::specs::knuckle_boom;
 
@@ -16,7 +17,7 @@ fn adaptive_and_fixed_step_solutions_of_lab_test_1_agree() {
     let adaptive = run(&s, &model).unwrap();
     // RK4 at 1 µs: inside its stability limit for the current limiter's loop.
     let mut crane = Crane::new(&model, s.commands(&model).unwrap());
-    let x0 = knuckle::scenario::initial_state(&s, &model);
+    let x0 = knuckle::run::initial_state(&s, &model);
     let mut reference: Vec<(f64, f64)> = Vec::new();
     let mut stopped_at = None;
     Rk4 { step: 1e-6 }
@@ -123,7 +124,7 @@ fn drive_parameters_are_overridden_by_name() {
     let s = Scenario::built_in("lab-test-1").unwrap();
     let base = run(&s, &s.model(None, &[]).unwrap()).unwrap();
     let limited = run(&s, &s.model(None, &[("C_Limit".into(), 4.0)]).unwrap()).unwrap();
-    let peak = |r: &knuckle::scenario::Run| {
+    let peak = |r: &knuckle::run::Run| {
         r.samples.iter().filter(|x| x.t > 1.1).map(|x| x.observation.currents[0].abs()).fold(0.0, f64::max)
     };
     eprintln!("peak current after the start: {:.2} A (7.1 A limit), {:.2} A (4 A limit)", peak(&base), peak(&limited));
