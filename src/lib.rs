@@ -11,6 +11,28 @@
 //! them with the mechanics, [`solver`] integrates them (adaptive BDF, events located),
 //! [`signal`] holds set-points and references, [`scenario`] the scenario files, [`run`]
 //! their runs and CSV output, and [`plot`] the SVG figures.
+//!
+//! ```
+//! use knuckle::run::run;
+//! use knuckle::scenario::Scenario;
+//! use knuckle::simulator::{Crane, CraneModel, MotorCommand};
+//! use knuckle::solver::{integrate_hybrid, Tolerances};
+//!
+//! // A scenario as `knuckle simulate` runs it, with an override by name.
+//! let s = Scenario::built_in("lab-test-1").unwrap();
+//! let model = s.model(None, &[("LAGR".into(), 30.0)]).unwrap();
+//! let result = run(&s, &model).unwrap();
+//! assert!(result.samples.last().unwrap().observation.stops[0].at_upper_stop);
+//!
+//! // Or by hand: a model, what drives each motor, the solver.
+//! let mut model = CraneModel::thesis("short", 16.0).unwrap();
+//! model.set("C_Limit", 5.0).unwrap();
+//! let mut crane = Crane::new(&model, [1.0, 0.0, 0.0].map(MotorCommand::constant));
+//! let x0 = model.initial_state([0.0, 30.2f64.to_radians(), -90.5f64.to_radians()].into());
+//! let (t, x) = integrate_hybrid(&mut crane, 0.0, x0, 2.0, Tolerances::default(), |_, _, _| true).unwrap();
+//! assert_eq!(t, 2.0);
+//! assert!(x[1] > x0[1], "the lower arm rises");
+//! ```
 
 #![warn(missing_docs)]
 
