@@ -344,3 +344,33 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
     crate::plot::write_svg(&scenario, &run, &svg)?;
     Ok(format!("{}\nwrote {} and {}\n", crate::run::summary(&scenario, &run), csv.display(), svg.display()))
 }
+
+/// Arguments of `knuckle parameters`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ParametersArgs {
+    /// Configuration whose spec values to show (long or short).
+    #[arg(long, default_value = "long")]
+    pub config: String,
+}
+
+/// Lists every parameter a simulation takes, by the name `--set` and scenario files use:
+/// the spec's (appendix E.1) with the configuration's values, then the drive and
+/// controller table, each with its unit and meaning.
+pub fn parameters_command(args: &ParametersArgs) -> Result<String, CliError> {
+    use crate::specs::knuckle_boom;
+    let spec = &knuckle_boom::SPEC;
+    let cfg = spec.configuration(&args.config).ok_or_else(|| CliError::UnknownConfiguration {
+        spec: spec.name.into(),
+        name: args.config.clone(),
+        known: spec.configurations.iter().map(|c| c.name).collect::<Vec<_>>().join(", "),
+    })?;
+    let mut out = format!("spec parameters (knuckle_boom, configuration {}):\n", args.config);
+    for (p, v) in spec.parameters.iter().zip(cfg.values) {
+        out.push_str(&format!("  {:<12} {:>14} {:<9} {}\n", p.name, format!("{v}"), p.unit, p.description));
+    }
+    out.push_str("drive and controller parameters:\n");
+    for p in crate::parameters::DRIVE_PARAMETERS {
+        out.push_str(&format!("  {:<12} {:>14} {:<9} {}\n", p.name, format!("{}", p.default), p.unit, p.description));
+    }
+    Ok(out)
+}

@@ -4,7 +4,10 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use knuckle::cli::{kinematics_command, scenarios_command, simulate_command, KinematicsArgs, SimulateArgs};
+use knuckle::cli::{
+    kinematics_command, parameters_command, scenarios_command, simulate_command, KinematicsArgs, ParametersArgs,
+    SimulateArgs,
+};
 
 /// knuckle: modelling, simulation and design of marine knuckle-boom cranes.
 #[derive(Parser)]
@@ -24,6 +27,8 @@ enum Command {
     Simulate(SimulateArgs),
     /// List the built-in scenarios.
     Scenarios,
+    /// List every parameter `--set` and scenario files take: name, value, unit, meaning.
+    Parameters(ParametersArgs),
 }
 
 fn main() -> ExitCode {
@@ -32,6 +37,7 @@ fn main() -> ExitCode {
         Command::Kinematics(args) => kinematics_command(&args),
         Command::Simulate(args) => simulate_command(&args),
         Command::Scenarios => Ok(scenarios_command()),
+        Command::Parameters(args) => parameters_command(&args),
     };
     match result {
         Ok(text) => {

@@ -275,3 +275,19 @@ fn every_file_in_scenarios_is_built_in() {
         assert_eq!(format!("{}.toml", s.name), *file);
     }
 }
+
+#[test]
+fn parameters_are_listed_with_units_and_values() {
+    let out = knuckle(&["parameters", "--config", "short"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    // Appendix E.1 (short arm) and tables 4.1 and 6.2.
+    for line in [("L1", "1.251", "m"), ("LAGR", "26", "1"), ("C_Limit", "7.1", "A"), ("TS_mu_c", "0.0023", "1")] {
+        let found = text.lines().any(|l| {
+            let w: Vec<&str> = l.split_whitespace().collect();
+            w.len() >= 3 && (w[0], w[1], w[2]) == line
+        });
+        assert!(found, "{line:?} missing in\n{text}");
+    }
+    assert!(stderr_of(&["parameters", "--config", "medium"]).contains("medium"));
+}
