@@ -1,4 +1,5 @@
-//! The fused evaluation and the mechanics' right-hand side do not allocate: a counting
+//! The fused evaluation, the mechanics' right-hand side and the simulator's right-hand
+//! side and event functions (what the solver calls per step) do not allocate: a counting
 //! global allocator around the calls.
 
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -49,4 +50,42 @@ fn fused_evaluation_does_not_allocate() {
     let before = ALLOCATIONS.load(Ordering::SeqCst);
     let v = std::hint::black_box(vec![1u8; 16]);
     assert!(ALLOCATIONS.load(Ordering::SeqCst) > before && v.len() == 16);
+}
+
+#[test]
+fn the_simulator_right_hand_side_does_not_allocate() {
+    use knuckle::integrator::{Hybrid, System};
+    use knuckle::signal::{Reference, Signal};
+    use knuckle::simulator::{Crane, CraneModel, MotorCommand};
+    let model = CraneModel::thesis("long", 16.0).unwrap();
+    // Every kind of command: a pulse, a position controller, a joystick table.
+    let tracking = knuckle::position_controller::PositionController {
+        quantity: knuckle::position_controller::TrackedQuantity::TipZ,
+        reference: Reference::Wave { amplitude: 0.1, period: 2.8, start: 1.0 },
+        gains: knuckle::position_controller::PositionGains::DEFAULT,
+        origin: 3.7,
+        direction: 1.0,
+    };
+    let joystick = Signal::Samples(std::sync::Arc::from(vec![(0.0, 17000.0), (1.0, 30000.0)]));
+    let mut crane = Crane::new(
+        &model,
+        [
+            MotorCommand::Speed(Signal::Pulse { value: 0.5, start: 0.0, end: 2.0 }),
+            MotorCommand::Position(tracking),
+            MotorCommand::Joystick(knuckle::joystick::Channel::B1, joystick),
+        ],
+    );
+    let mut x = model.initial_state(nalgebra::Vector3::new(0.1, 1.2, -0.9));
+    x[3] = 2.0;
+    x[6] = 3.0;
+    crane.begin_segment(1.5, &x).unwrap();
+    let mut events = [0.0; 4];
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    for i in 0..100 {
+        x[1] += 1e-4;
+        let dx = crane.derivative(1.5 + 1e-3 * i as f64, &x).unwrap();
+        crane.events(1.5, &x, &mut events).unwrap();
+        std::hint::black_box((dx, events, crane.next_breakpoint(1.5)));
+    }
+    assert_eq!(ALLOCATIONS.load(Ordering::SeqCst) - before, 0, "the simulator allocated");
 }
