@@ -141,6 +141,7 @@ struct Lines {
     load: usize,
     pose: [usize; 3],
     motors: [usize; 3],
+    joystick_file: usize,
 }
 
 #[derive(Deserialize)]
@@ -259,6 +260,7 @@ impl Scenario {
             load: line_of(text, raw.load_kg.span().start),
             pose: pose.map(|v| line_of(text, v.span().start)),
             motors: [1; 3],
+            joystick_file: 1,
         };
         let mut motors =
             [MotorPlan::Speed(Signal::Zero), MotorPlan::Speed(Signal::Zero), MotorPlan::Speed(Signal::Zero)];
@@ -271,7 +273,10 @@ impl Scenario {
             uses_joystick |= matches!(motors[d], MotorPlan::Joystick(_));
         }
         let joystick_file = match (&raw.joystick_file, uses_joystick) {
-            (Some(f), true) => Some(dir.join(f.get_ref())),
+            (Some(f), true) => {
+                lines.joystick_file = line_of(text, f.span().start);
+                Some(dir.join(f.get_ref()))
+            }
             (None, true) => {
                 return Err(ScenarioError {
                     file: file.into(),
@@ -408,7 +413,7 @@ impl Scenario {
             .map_err(|e| self.error(self.lines.pose[1], e.to_string()))?;
         let tip = knuckle_boom::SPEC.point_index("tip").expect("knuckle_boom has a tip");
         let recording = match &self.joystick_file {
-            Some(path) => Some(read_recording(path).map_err(|e| self.error(1, e.to_string()))?),
+            Some(path) => Some(read_recording(path).map_err(|e| self.error(self.lines.joystick_file, e.to_string()))?),
             None => None,
         };
         let mut commands = [MotorCommand::constant(0.0), MotorCommand::constant(0.0), MotorCommand::constant(0.0)];

@@ -187,6 +187,11 @@ kind = "joystick"
 kind = "joystick"
 "#;
     std::fs::write(dir.join("session.toml"), scenario).unwrap();
+    // A missing recording is an error at the joystick_file line, before anything runs.
+    std::fs::write(dir.join("missing.toml"), scenario.replace("session.csv", "nosuch.csv")).unwrap();
+    let missing = Scenario::read(&dir.join("missing.toml")).unwrap();
+    let err = missing.commands(&missing.model(None, &[]).unwrap()).unwrap_err().to_string();
+    assert!(err.contains("missing.toml:7: cannot read") && err.contains("nosuch.csv"), "{err}");
     let s = Scenario::read(&dir.join("session.toml")).unwrap();
     let model = s.model(None, &[]).unwrap();
     let result = run(&s, &model).unwrap();
