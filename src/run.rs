@@ -86,7 +86,7 @@ pub fn run(scenario: &Scenario, model: &CraneModel) -> Result<Run, RunError> {
         |crane, t, x| {
             let discrete = crane.discrete_state();
             states.push((t, *x, discrete));
-            !stop_at.is_some_and(|s| discrete.0.is_some_and(|m| stop_flag(&m, s)))
+            !stop_at.is_some_and(|s| discrete.modes.is_some_and(|m| stop_flag(&m, s)))
         },
     )?;
     let wall_seconds = clock.elapsed().as_secs_f64();

@@ -298,6 +298,17 @@ const POSITION_STATES: usize = 15;
 /// 1 µm inside the stroke, so that the event that set it cannot fire again at once.
 pub const SWITCH_HYSTERESIS: f64 = 1e-6;
 
+/// The discrete part of the simulator's state: constant between events and breakpoints.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DiscreteState {
+    /// The stop switches as modes; `None` before the first segment (then they are
+    /// evaluated from the link lengths).
+    pub modes: Option<[StopSignals; 2]>,
+    /// Start of the current segment [s]; `None` before the first (then piecewise-constant
+    /// signals are evaluated at t).
+    pub segment_start: Option<f64>,
+}
+
 /// The simulator's right-hand side: a model, what drives each motor, the discrete
 /// modes of the current segment and the workspace.
 pub struct Crane<'a> {
@@ -334,16 +345,15 @@ impl<'a> Crane<'a> {
         }
     }
 
-    /// The discrete state: the stop-switch modes (if held as modes) and the start of
-    /// the current segment (if segmented).
-    pub fn discrete_state(&self) -> (Option<[StopSignals; 2]>, Option<f64>) {
-        (self.modes, self.segment_start)
+    /// The discrete state of the current segment.
+    pub fn discrete_state(&self) -> DiscreteState {
+        DiscreteState { modes: self.modes, segment_start: self.segment_start }
     }
 
     /// Restores a discrete state from [`Crane::discrete_state`], to observe a recorded
     /// state as the solver saw it.
-    pub fn set_discrete_state(&mut self, state: (Option<[StopSignals; 2]>, Option<f64>)) {
-        (self.modes, self.segment_start) = state;
+    pub fn set_discrete_state(&mut self, state: DiscreteState) {
+        (self.modes, self.segment_start) = (state.modes, state.segment_start);
     }
 
     /// Puts the kinematics of pose `q` in the workspace, unless it holds them already

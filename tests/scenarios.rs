@@ -25,7 +25,7 @@ fn adaptive_and_fixed_step_solutions_of_lab_test_1_agree() {
             if reference.last().is_none_or(|(last, _)| t - last >= 1e-3) {
                 reference.push((t, x[1]));
             }
-            let at_stop = crane.discrete_state().0.is_some_and(|m| m[0].at_upper_stop);
+            let at_stop = crane.discrete_state().modes.is_some_and(|m| m[0].at_upper_stop);
             if at_stop {
                 stopped_at = Some(t);
             }
