@@ -131,3 +131,40 @@ fn both_integrators_locate_the_switches_and_stop_on_the_breakpoint() {
         assert!(switches.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-9), "{switches:?}");
     }
 }
+
+/// ẋ = x², x(0) = 1: x = 1/(1 − t) blows up at t = 1.
+struct BlowUp;
+
+impl System<1> for BlowUp {
+    type Error = Never;
+    fn derivative(&mut self, _t: f64, x: &SVector<f64, 1>) -> Result<SVector<f64, 1>, Never> {
+        Ok(SVector::from([x[0] * x[0]]))
+    }
+}
+
+#[test]
+fn a_diverging_run_stops_with_an_error_naming_the_time() {
+    let err = knuckle::solver::integrate_adaptive(
+        &mut BlowUp,
+        0.0,
+        SVector::from([1.0]),
+        2.0,
+        Tolerances::default(),
+        |_, _| true,
+    )
+    .unwrap_err()
+    .to_string();
+    // Either the state turns non-finite or the step size collapses: both before t = 1.
+    let t: f64 = err
+        .split("t = ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no time in `{err}`"));
+    assert!((0.99..=1.0).contains(&t), "{err}");
+    let err = Rk4 { step: 1e-3 }.integrate(&mut BlowUp, 0.0, SVector::from([1.0]), 2.0, |_, _| {}).unwrap_err();
+    assert!(
+        matches!(err, knuckle::integrator::IntegrationError::Diverged { t, .. } if (0.99..=1.01).contains(&t)),
+        "{err}"
+    );
+}
