@@ -49,8 +49,9 @@ pub enum Input {
     Parameter(usize),
     /// A derived quantity, by index.
     Derived(usize),
-    /// A link length ℓⱼ.
-    Length(usize),
+    /// The inverse 1/ℓⱼ of a link length: every output is a polynomial in it, so the
+    /// generated code divides once per link and multiplies for the powers.
+    InverseLength(usize),
 }
 
 /// Output of the derivation, ready to be optimised and emitted.
@@ -176,11 +177,12 @@ struct Deriver<'a> {
     cos: Vec<Atom>,
     sin_sym: Vec<Symbol>,
     cos_sym: Vec<Symbol>,
+    /// λⱼ = 1/ℓⱼ, the inverse link lengths: every quantity of a link is a polynomial in it.
     len: Vec<Atom>,
     len_sym: Vec<Symbol>,
     params: Vec<Atom>,
     derived: Vec<(String, DerivedQuantity, Atom)>,
-    /// ∂ℓⱼ/∂qₖ in terms of ℓ.
+    /// ∂ℓⱼ/∂qₖ in terms of λ.
     dlen: Vec<Vec<Atom>>,
 }
 
@@ -248,7 +250,8 @@ impl<'a> Deriver<'a> {
             model.coordinates.iter().map(|c| symbol!(&format!("{prefix}_sin_{}", c.name))).collect();
         let cos_sym: Vec<Symbol> =
             model.coordinates.iter().map(|c| symbol!(&format!("{prefix}_cos_{}", c.name))).collect();
-        let len_sym: Vec<Symbol> = model.links.iter().map(|l| symbol!(&format!("{prefix}_len_{}", l.name))).collect();
+        let len_sym: Vec<Symbol> =
+            model.links.iter().map(|l| symbol!(&format!("{prefix}_inv_len_{}", l.name))).collect();
         let params = model.parameters.iter().map(|p| Atom::var(symbol!(&format!("{prefix}_par_{}", p.name)))).collect();
         Deriver {
             model,
@@ -356,11 +359,12 @@ impl<'a> Deriver<'a> {
     /// Total derivative with respect to qₖ.
     fn d(&self, f: &Atom, k: usize) -> Atom {
         let mut out = &self.cos[k] * f.derivative(self.sin_sym[k]) - &self.sin[k] * f.derivative(self.cos_sym[k]);
+        // Through λⱼ = 1/ℓⱼ: dλⱼ/dqₖ = −λⱼ² ∂ℓⱼ/∂qₖ.
         for (j, l) in self.len_sym.iter().enumerate() {
             if let Some(dl) = self.dlen.get(j) {
                 let df = f.derivative(*l);
                 if !df.is_zero() {
-                    out += df * &dl[k];
+                    out -= df * self.len[j].pow(Atom::num(2)) * &dl[k];
                 }
             }
         }
@@ -479,7 +483,7 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
             .into());
         }
         length_squared.push(dv.reduce(&dot(&d, &d)));
-        let inv = dv.len[j].pow(Atom::num(-1));
+        let inv = dv.len[j].clone();
         let grads: Vec<Atom> = (0..n).map(|k| dv.reduce(&(dot(&d, &dv.dv(&d, k)) * &inv))).collect();
         dv.dlen.push(grads);
         link_d.push(d);
@@ -514,7 +518,7 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
         let pose = &poses[model.points[l.from].frame];
         let h = l.hinge.index();
         let d = &link_d[j];
-        let inv = dv.len[j].pow(Atom::num(-1));
+        let inv = dv.len[j].clone();
         let u: V3 = std::array::from_fn(|i| &d[i] * &inv);
         let eh = unit(h);
         let third = cross(&eh, &u);
@@ -529,7 +533,7 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
         let pin = dv.vec(&model.points[l.from].at);
         let local: V3 = std::array::from_fn(|i| &pin[i] + &u[i] * &dist);
         let com = dv.reduce_v(&add(&pose.origin, &mat_vec(&pose.rotation, &local)));
-        let inv2 = dv.len[j].pow(Atom::num(-2));
+        let inv2 = dv.len[j].pow(Atom::num(2));
         let omega: Vec<V3> = (0..n)
             .map(|k| {
                 let body = mat_t_vec(&pose.rotation, &pose.angular[k]);
@@ -635,7 +639,7 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
         stage1_atoms.extend(dv.derived.iter().map(|(_, _, a)| a.clone()));
     }
     let mut stage2_inputs = stage1_inputs.clone();
-    stage2_inputs.extend((0..layout.links).map(Input::Length));
+    stage2_inputs.extend((0..layout.links).map(Input::InverseLength));
     let mut stage2_atoms = stage1_atoms.clone();
     stage2_atoms.extend(dv.len.iter().cloned());
 

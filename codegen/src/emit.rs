@@ -206,8 +206,8 @@ fn input_tokens(model: &Model, inputs: &[Input]) -> Vec<TokenStream> {
                 let id = format_ident!("derived_{}", k);
                 quote!(#id)
             }
-            Input::Length(k) => {
-                let id = format_ident!("len_{}", model.links[*k].name);
+            Input::InverseLength(k) => {
+                let id = format_ident!("inv_len_{}", model.links[*k].name);
                 quote!(#id)
             }
         })
@@ -275,6 +275,7 @@ fn variant_body(model: &Model, der: &Derivation, part: Part) -> Result<(TokenStr
     });
     let lengths = model.links.iter().enumerate().map(|(j, l)| {
         let id = format_ident!("len_{}", l.name);
+        let inv = format_ident!("inv_len_{}", l.name);
         let sq = &s1.outputs[j];
         let name = &l.name;
         let store = (part == Part::All).then(|| quote!(out.link_lengths[#j] = #id;));
@@ -283,6 +284,7 @@ fn variant_body(model: &Model, der: &Derivation, part: Part) -> Result<(TokenStr
             if !(#id > crate::kinematics::MIN_LINK_LENGTH) {
                 return Err(crate::kinematics::KinematicsError::DegenerateLink { link: #name, length: #id });
             }
+            let #inv = 1.0 / #id;
             #store
         }
     });
