@@ -90,7 +90,7 @@ pub struct PositionControllerOutput {
 impl PositionController {
     /// The reference at `t` [s] [m].
     pub fn reference_at(&self, t: f64) -> f64 {
-        self.origin + self.reference.offset(t).0
+        self.origin + self.reference.offset(t)
     }
 
     /// The controller at `t` [s] for the measured quantity `measured` [m].

@@ -99,21 +99,16 @@ pub enum Reference {
 }
 
 impl Reference {
-    /// Offset from the initial position at `t` [s]: (value [m], rate [m/s]).
-    pub fn offset(&self, t: f64) -> (f64, f64) {
+    /// Offset from the initial position at `t` [s] [m].
+    pub fn offset(&self, t: f64) -> f64 {
         match *self {
             Reference::Wave { amplitude, period, start } => {
                 let w = 2.0 * std::f64::consts::PI / period;
-                let tau = (t - start).max(0.0);
-                let rate = if t > start { -amplitude * w * (w * tau).sin() } else { 0.0 };
-                (amplitude * ((w * tau).cos() - 1.0), rate)
+                amplitude * ((w * (t - start).max(0.0)).cos() - 1.0)
             }
             Reference::Pendulum { length, max_angle, gravity, start } => {
                 let w = (gravity / length).sqrt();
-                let tau = (t - start).max(0.0);
-                let theta = max_angle * (w * tau).sin();
-                let rate = if t > start { length * theta.cos() * max_angle * w * (w * tau).cos() } else { 0.0 };
-                (length * theta.sin(), rate)
+                length * (max_angle * (w * (t - start).max(0.0)).sin()).sin()
             }
         }
     }

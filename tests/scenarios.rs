@@ -114,6 +114,13 @@ fn the_long_arm_lifts_and_the_base_follows_the_pendulum() {
     let swing = result.samples.iter().map(|x| x.observation.tip.x.abs()).fold(0.0, f64::max);
     eprintln!("pendulum-follow: RMS tip-x error {:.1} mm, peak |tip x| {:.0} mm", rms * 1e3, swing * 1e3);
     assert!(swing > 0.1 && rms < 0.174 / 2f64.sqrt(), "swing {swing} m, RMS {rms} m");
+    // The reference is eq. 5.11 (with L = 1 m) around the tip's initial x, from 1 s.
+    let x0 = result.samples[0].observation.tip.x;
+    for sample in result.samples.iter().step_by(97) {
+        let tau = (sample.t - 1.0).max(0.0);
+        let want = x0 + (10f64.to_radians() * (9.81f64.sqrt() * tau).sin()).sin();
+        assert!((sample.observation.references[2] - want).abs() < 1e-12, "at {} s", sample.t);
+    }
 }
 
 #[test]
