@@ -75,9 +75,9 @@ impl SpeedControllerParameters {
     }
 }
 
-/// The two continuous states of a speed controller.
+/// The two continuous states of a [`Pid`] (of a speed or a position controller).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct SpeedControllerState {
+pub struct PidState {
     /// The limited integral uI [V].
     pub integral: f64,
     /// The derivative filter's state uDstate [V].
@@ -94,7 +94,7 @@ pub struct SpeedControllerOutput {
     /// The motor speed, normalized by `MaxRpm` [1].
     pub normalized_speed: f64,
     /// Rates of the controller's states.
-    pub rates: SpeedControllerState,
+    pub rates: PidState,
 }
 
 /// A speed controller with its parameters.
@@ -127,7 +127,7 @@ impl SpeedController {
         set_point: f64,
         motor_speed: f64,
         current: f64,
-        state: &SpeedControllerState,
+        state: &PidState,
     ) -> SpeedControllerOutput {
         let p = &self.parameters;
         let normalized_speed = motor_speed / (2.0 * std::f64::consts::PI) * 60.0 / p.max_rpm;
@@ -167,7 +167,7 @@ pub struct Pid {
 
 impl Pid {
     /// Output and state rates at error `error` and state `state`.
-    pub fn evaluate(&self, error: f64, state: &SpeedControllerState) -> (f64, SpeedControllerState) {
+    pub fn evaluate(&self, error: f64, state: &PidState) -> (f64, PidState) {
         let proportional = self.gain * error;
         // limint: the integral stays in [min, max]; at a bound it only moves inwards.
         // A solver step may carry the state past a bound by one increment; the output
@@ -180,6 +180,6 @@ impl Pid {
         let derivative = self.gain * error * self.derivative_filter - state.derivative_state;
         let derivative_rate = derivative * self.derivative_filter / self.derivative_time;
         let output = (proportional + integral + derivative).clamp(self.min, self.max);
-        (output, SpeedControllerState { integral: integral_rate, derivative_state: derivative_rate })
+        (output, PidState { integral: integral_rate, derivative_state: derivative_rate })
     }
 }

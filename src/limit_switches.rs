@@ -16,9 +16,3 @@ pub struct StopSignals {
 pub fn stop_signals(length: f64, stroke: [f64; 2]) -> StopSignals {
     StopSignals { at_lower_stop: length <= stroke[0], at_upper_stop: length >= stroke[1] }
 }
-
-/// Signed distance to the nearer end of the stroke [m]: positive inside, zero at a
-/// switch, negative beyond it. Its zero crossings are the switching events.
-pub fn stroke_margin(length: f64, stroke: [f64; 2]) -> f64 {
-    (length - stroke[0]).min(stroke[1] - length)
-}

@@ -72,6 +72,22 @@ pub fn flows<const N: usize, const L: usize, const P: usize>(
         .cholesky()
         .ok_or_else(|| MechanicsError::MassMatrixNotPositiveDefinite { q: q.as_slice().to_vec() })?;
     let q_dot = chol.solve(p);
+    Ok(Flows {
+        q_dot,
+        p_dot: momentum_rate(k, &q_dot, efforts, point),
+        link_rates: k.link_length_gradients * q_dot,
+        point_velocity: k.point_jacobians[point] * q_dot,
+    })
+}
+
+/// ṗ = ½ q̇ᵀ (∂B/∂qₖ) q̇ + τ_g + Σᵢ (∂ℓᵢ/∂q)ᵀ Fᵢ + τ + J_pointᵀ F_point at velocity `q_dot`
+/// (eq. 2.21 with the efforts at the ports) [N m].
+pub fn momentum_rate<const N: usize, const L: usize, const P: usize>(
+    k: &Kinematics<N, L, P>,
+    q_dot: &SVector<f64, N>,
+    efforts: &Efforts<N, L>,
+    point: usize,
+) -> SVector<f64, N> {
     let mut p_dot = k.gravity
         + k.link_length_gradients.transpose() * efforts.link_forces
         + efforts.coordinate_torques
@@ -79,12 +95,7 @@ pub fn flows<const N: usize, const L: usize, const P: usize>(
     for (i, db) in k.dmass_dq.iter().enumerate() {
         p_dot[i] += 0.5 * q_dot.dot(&(db * q_dot));
     }
-    Ok(Flows {
-        q_dot,
-        p_dot,
-        link_rates: k.link_length_gradients * q_dot,
-        point_velocity: k.point_jacobians[point] * q_dot,
-    })
+    p_dot
 }
 
 /// Kinetic energy ½ pᵀ q̇ [J], including the reflected drive inertias that are part of B.

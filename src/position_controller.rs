@@ -5,7 +5,7 @@
 //! drive for the pendulum of fig. 5.52). The thesis gives no gains for it; the defaults
 //! here are documented in [`PositionGains::DEFAULT`].
 
-use crate::controller::{Pid, SpeedControllerState};
+use crate::controller::{Pid, PidState};
 use crate::signal::Reference;
 
 /// The tip coordinate a position controller acts on.
@@ -84,7 +84,7 @@ pub struct PositionControllerOutput {
     /// Tracking error, reference − measured [m].
     pub error: f64,
     /// State rates.
-    pub rates: SpeedControllerState,
+    pub rates: PidState,
 }
 
 impl PositionController {
@@ -94,7 +94,7 @@ impl PositionController {
     }
 
     /// The controller at `t` [s] for the measured quantity `measured` [m].
-    pub fn evaluate(&self, t: f64, measured: f64, state: &SpeedControllerState) -> PositionControllerOutput {
+    pub fn evaluate(&self, t: f64, measured: f64, state: &PidState) -> PositionControllerOutput {
         let reference = self.reference_at(t);
         let error = reference - measured;
         let g = &self.gains;

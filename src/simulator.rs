@@ -13,19 +13,20 @@
 //! each motor's position controller (6; idle unless that motor tracks a position).
 //!
 //! The stop switches are discrete modes of the right-hand side: between events they are
-//! constant, and [`Crane::event_functions`] gives the signed distances whose zeros
+//! constant, and the crane's [`Hybrid::events`] gives the signed distances whose zeros
 //! switch them, so the solver locates each switching instant instead of stepping
 //! across it. Time discontinuities (set-point edges, the start-up hold, reference
-//! starts, joystick samples) are listed by [`Crane::next_breakpoint`].
+//! starts, joystick samples) are listed by its [`Hybrid::next_breakpoint`].
 
 use nalgebra::{SMatrix, SVector, Vector3};
 
 use crate::actuator::{thread_forces, ScrewActuator, ThreadForceError};
-use crate::controller::{corrected_set_point, SpeedController, SpeedControllerState};
+use crate::controller::{corrected_set_point, PidState, SpeedController};
 use crate::integrator::{Hybrid, System};
 use crate::joystick::Channel;
 use crate::kinematics::KinematicsError;
 use crate::limit_switches::{stop_signals, StopSignals};
+use crate::mechanics::{momentum_rate, Efforts};
 use crate::parameters::{default_drive_values, drive_parameter_index, Drive, DriveValues, DRIVE_PARAMETERS};
 use crate::position_controller::PositionController;
 use crate::signal::Signal;
@@ -395,7 +396,7 @@ impl<'a> Crane<'a> {
             set_points[d] = match &self.commands[d] {
                 MotorCommand::Speed(signal) => signal.at(held_t),
                 MotorCommand::Position(pc) => {
-                    let state = SpeedControllerState {
+                    let state = PidState {
                         integral: x[POSITION_STATES + 2 * d],
                         derivative_state: x[POSITION_STATES + 2 * d + 1],
                     };
@@ -423,10 +424,7 @@ impl<'a> Crane<'a> {
         let motor_speeds = [m.lower.motor_speed(rates[0]), m.upper.motor_speed(rates[1]), m.slew.motor_speed(q_dot[0])];
         let mut voltages = [0.0; 3];
         for d in 0..3 {
-            let state = SpeedControllerState {
-                integral: x[SPEED_STATES + 2 * d],
-                derivative_state: x[SPEED_STATES + 2 * d + 1],
-            };
+            let state = PidState { integral: x[SPEED_STATES + 2 * d], derivative_state: x[SPEED_STATES + 2 * d + 1] };
             // The start-up hold is a time discontinuity: evaluated at the segment start.
             let controller_t = if held_t < m.controllers[d].parameters.hold_time { held_t } else { t };
             let out = m.controllers[d].evaluate(controller_t, set_points[d], motor_speeds[d], currents[d], &state);
@@ -441,11 +439,14 @@ impl<'a> Crane<'a> {
         // Generalized forces other than the link ports:
         // r = ½ q̇ᵀ ∂B q̇ + τ_g + e₁ T_slew + J_tipᵀ F_tip.
         let slew_torque = m.slew.slew_torque(currents[2], q_dot[0]);
-        let mut rest = k.gravity + k.point_jacobians[self.tip].transpose() * self.tip_force;
-        rest[0] += slew_torque;
+        let efforts = Efforts {
+            link_forces: SVector::zeros(),
+            coordinate_torques: Vector3::new(slew_torque, 0.0, 0.0),
+            point_force: self.tip_force,
+        };
+        let rest = momentum_rate(k, &q_dot, &efforts, self.tip);
         let mut b_dot = SMatrix::<f64, 3, 3>::zeros();
         for i in 0..3 {
-            rest[i] += 0.5 * q_dot.dot(&(k.dmass_dq[i] * q_dot));
             b_dot += k.dmass_dq[i] * q_dot[i];
         }
         let centripetal = SVector::<f64, 2>::from_fn(|j, _| q_dot.dot(&(k.link_length_hessians[j] * q_dot)));
@@ -511,40 +512,6 @@ impl<'a> Crane<'a> {
         }
         Ok((o, acceleration))
     }
-
-    /// The signed distances whose zeros switch the stop modes, in the order lower
-    /// link's lower switch, its upper switch, upper link's lower switch, its upper
-    /// switch: each positive while its switch keeps its current state.
-    pub fn event_functions(&mut self, x: &StateVector, out: &mut [f64; 4]) -> Result<(), SimulationError> {
-        let q: Vector3<f64> = x.fixed_rows::<3>(0).into_owned();
-        self.kinematics_at(&q)?;
-        let modes = self.modes.unwrap_or_default();
-        for j in 0..2 {
-            let l = self.k.link_lengths[j];
-            let [min, max] = self.model.strokes[j];
-            out[2 * j] = if modes[j].at_lower_stop { min + SWITCH_HYSTERESIS - l } else { l - min };
-            out[2 * j + 1] = if modes[j].at_upper_stop { l - (max - SWITCH_HYSTERESIS) } else { max - l };
-        }
-        Ok(())
-    }
-
-    /// The first time after `t` [s] at which the right-hand side jumps by time alone.
-    pub fn next_breakpoint(&self, t: f64) -> Option<f64> {
-        let mut next: Option<f64> = None;
-        let mut take = |b: Option<f64>| {
-            if let Some(b) = b.filter(|&b| b > t) {
-                next = Some(next.map_or(b, |n: f64| n.min(b)));
-            }
-        };
-        for (d, c) in self.commands.iter().enumerate() {
-            take(Some(self.model.controllers[d].parameters.hold_time));
-            match c {
-                MotorCommand::Speed(s) | MotorCommand::Joystick(_, s) => take(s.next_breakpoint(t)),
-                MotorCommand::Position(pc) => take(Some(pc.reference.start())),
-            }
-        }
-        next
-    }
 }
 
 impl System<STATE_DIM> for Crane<'_> {
@@ -571,10 +538,19 @@ impl Hybrid<STATE_DIM> for Crane<'_> {
         Ok(())
     }
 
+    /// The signed distances whose zeros switch the stop modes, in the order lower
+    /// link's lower switch, its upper switch, upper link's lower switch, its upper
+    /// switch: each positive while its switch keeps its current state.
     fn events(&mut self, _t: f64, x: &StateVector, out: &mut [f64]) -> Result<(), SimulationError> {
-        let mut e = [0.0; 4];
-        self.event_functions(x, &mut e)?;
-        out.copy_from_slice(&e);
+        let q: Vector3<f64> = x.fixed_rows::<3>(0).into_owned();
+        self.kinematics_at(&q)?;
+        let modes = self.modes.unwrap_or_default();
+        for j in 0..2 {
+            let l = self.k.link_lengths[j];
+            let [min, max] = self.model.strokes[j];
+            out[2 * j] = if modes[j].at_lower_stop { min + SWITCH_HYSTERESIS - l } else { l - min };
+            out[2 * j + 1] = if modes[j].at_upper_stop { l - (max - SWITCH_HYSTERESIS) } else { max - l };
+        }
         Ok(())
     }
 
@@ -589,7 +565,21 @@ impl Hybrid<STATE_DIM> for Crane<'_> {
         self.modes = Some(modes);
     }
 
+    /// The hold time, set-point edges and joystick samples, reference starts.
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
-        Crane::next_breakpoint(self, t)
+        let mut next: Option<f64> = None;
+        let mut take = |b: Option<f64>| {
+            if let Some(b) = b.filter(|&b| b > t) {
+                next = Some(next.map_or(b, |n: f64| n.min(b)));
+            }
+        };
+        for (d, c) in self.commands.iter().enumerate() {
+            take(Some(self.model.controllers[d].parameters.hold_time));
+            match c {
+                MotorCommand::Speed(s) | MotorCommand::Joystick(_, s) => take(s.next_breakpoint(t)),
+                MotorCommand::Position(pc) => take(Some(pc.reference.start())),
+            }
+        }
+        next
     }
 }

@@ -4,11 +4,9 @@
 
 use nalgebra::SVector;
 
-use knuckle::controller::{
-    corrected_set_point, CurrentLimiter, SpeedController, SpeedControllerParameters, SpeedControllerState,
-};
+use knuckle::controller::{corrected_set_point, CurrentLimiter, PidState, SpeedController, SpeedControllerParameters};
 use knuckle::integrator::{Rk4, System};
-use knuckle::limit_switches::{stop_signals, stroke_margin};
+use knuckle::limit_switches::stop_signals;
 use knuckle::motor::DcMotor;
 
 #[test]
@@ -34,7 +32,6 @@ fn set_point_correction_lets_only_motion_back_into_the_stroke_pass() {
     assert!(stop_signals(0.7095, stroke).at_lower_stop && !stop_signals(0.7095, stroke).at_upper_stop);
     assert!(stop_signals(0.95, stroke).at_upper_stop);
     assert_eq!(stop_signals(0.8, stroke), Default::default());
-    assert!((stroke_margin(0.8, stroke) - 0.0905).abs() < 1e-12 && stroke_margin(0.96, stroke) < 0.0);
 }
 
 #[test]
@@ -61,7 +58,7 @@ struct FrozenPlant {
 impl System<2> for FrozenPlant {
     type Error = std::convert::Infallible;
     fn derivative(&mut self, t: f64, x: &SVector<f64, 2>) -> Result<SVector<f64, 2>, Self::Error> {
-        let state = SpeedControllerState { integral: x[0], derivative_state: x[1] };
+        let state = PidState { integral: x[0], derivative_state: x[1] };
         let out = self.controller.evaluate(t, self.set_point, 0.0, 0.0, &state);
         Ok(SVector::from([out.rates.integral, out.rates.derivative_state]))
     }
@@ -74,8 +71,8 @@ fn pid_responds_to_a_constant_error_as_its_closed_form() {
     let e = 0.01;
     let mut plant = FrozenPlant { controller, set_point: e };
     // Before the hold time nothing moves.
-    let out = controller.evaluate(0.5, e, 0.0, 0.0, &SpeedControllerState::default());
-    assert_eq!((out.voltage, out.error, out.rates), (0.0, 0.0, SpeedControllerState::default()));
+    let out = controller.evaluate(0.5, e, 0.0, 0.0, &PidState::default());
+    assert_eq!((out.voltage, out.error, out.rates), (0.0, 0.0, PidState::default()));
     // From t0 = 1 s: uI = K e (t − t0)/Ti until it reaches 36 V; uD = K e N exp(−N (t − t0)/Td).
     let t0 = 1.0;
     let mut worst: f64 = 0.0;
@@ -84,7 +81,7 @@ fn pid_responds_to_a_constant_error_as_its_closed_form() {
             let s = t - t0;
             let integral = (p.gain * e * s / p.integral_time).min(p.max_voltage);
             let derivative = p.gain * e * p.derivative_filter * (-p.derivative_filter * s / p.derivative_time).exp();
-            let state = SpeedControllerState { integral: x[0], derivative_state: x[1] };
+            let state = PidState { integral: x[0], derivative_state: x[1] };
             let got = controller.evaluate(t, e, 0.0, 0.0, &state);
             let want = (p.gain * e + integral + derivative).clamp(p.min_voltage, p.max_voltage);
             worst = worst.max((got.voltage - want).abs());
@@ -113,7 +110,7 @@ impl System<4> for MotorOnInertia {
     type Error = std::convert::Infallible;
     fn derivative(&mut self, t: f64, x: &SVector<f64, 4>) -> Result<SVector<f64, 4>, Self::Error> {
         let (current, speed) = (x[0], x[1]);
-        let state = SpeedControllerState { integral: x[2], derivative_state: x[3] };
+        let state = PidState { integral: x[2], derivative_state: x[3] };
         let out = self.controller.evaluate(t, self.set_point, speed, current, &state);
         Ok(SVector::from([
             self.motor.current_rate(out.voltage, current, speed),
