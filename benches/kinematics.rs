@@ -13,6 +13,7 @@ use nalgebra::{SMatrix, SVector};
 
 use knuckle::kinematics::KinematicModel;
 use knuckle::specs::{knuckle_boom, stiff_boom};
+use knuckle::trig::sin_cos;
 
 const POOL: usize = 256;
 
@@ -94,6 +95,25 @@ fn fused(c: &mut Criterion) {
             i = (i + 1) % POOL;
             stiff_boom::lab::evaluate(black_box(&pool[i]), &mut out).unwrap();
             black_box(&out);
+        })
+    });
+    // The floor under every folded evaluation: the sines and cosines of the pose, as the
+    // generated code takes them (one shared reduction per angle) and as `std` gives them.
+    let pool = poses::<3>(info.ranges);
+    let mut i = 0;
+    group.bench_function("sin_cos_of_pose", |b| {
+        b.iter(|| {
+            i = (i + 1) % POOL;
+            let q = black_box(&pool[i]);
+            black_box([sin_cos(q[0]), sin_cos(q[1]), sin_cos(q[2])])
+        })
+    });
+    let mut i = 0;
+    group.bench_function("sin_cos_of_pose_std", |b| {
+        b.iter(|| {
+            i = (i + 1) % POOL;
+            let q = black_box(&pool[i]);
+            black_box([q[0].sin_cos(), q[1].sin_cos(), q[2].sin_cos()])
         })
     });
     group.finish();

@@ -46,7 +46,7 @@ pub struct VariantSummary {
     /// Operations of `mass_matrix_and_derivatives` (folded variants only).
     pub mass_matrix_ops: Option<OpCount>,
     /// Form of B and ∂B/∂q the fused evaluation was optimised from.
-    pub mass_form: MassForm,
+    pub mass_form: MassForms,
     /// Outputs that are exactly zero.
     pub zero_outputs: usize,
     /// Total outputs.
@@ -214,7 +214,8 @@ fn input_tokens(model: &Model, inputs: &[Input]) -> Vec<TokenStream> {
         .collect()
 }
 
-/// The form in which B and ∂B/∂q were handed to the optimising evaluator.
+/// The form in which one entry of B, with its derivatives ∂B/∂qₖ, was handed to the
+/// optimising evaluator.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MassForm {
     /// Expanded trigonometric normal form (sin² reduced through cos²).
@@ -223,11 +224,23 @@ pub enum MassForm {
     Structured,
 }
 
-impl MassForm {
-    fn name(self) -> &'static str {
-        match self {
-            MassForm::Normal => "normal form",
-            MassForm::Structured => "structured form",
+/// The form chosen for each entry of B's upper triangle, row by row.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MassForms(pub Vec<MassForm>);
+
+impl MassForms {
+    /// "normal form", "structured form", or which entries took the structured form.
+    pub fn describe(&self, n: usize) -> String {
+        let structured: Vec<String> = (0..n)
+            .flat_map(|i| (i..n).map(move |j| (i, j)))
+            .zip(&self.0)
+            .filter(|(_, f)| **f == MassForm::Structured)
+            .map(|((i, j), _)| format!("B[{i}][{j}]"))
+            .collect();
+        match structured.len() {
+            0 => "normal form".into(),
+            k if k == self.0.len() => "structured form".into(),
+            _ => format!("normal form, structured for {}", structured.join(", ")),
         }
     }
 }
@@ -242,7 +255,11 @@ enum Part {
 }
 
 /// The body of one variant's fused evaluation (or of its mass-matrix part).
-fn variant_body(model: &Model, der: &Derivation, part: Part) -> Result<(TokenStream, OpCount, MassForm), CodegenError> {
+fn variant_body(
+    model: &Model,
+    der: &Derivation,
+    part: Part,
+) -> Result<(TokenStream, OpCount, MassForms), CodegenError> {
     let n = model.coordinates.len();
     let layout = Layout { n, links: model.links.len(), points: model.points.len() };
     let wanted = match part {
@@ -251,17 +268,45 @@ fn variant_body(model: &Model, der: &Derivation, part: Part) -> Result<(TokenStr
     };
     let s1 = stage(&model.file, &der.length_squared, &der.stage1_atoms, &input_tokens(model, &der.stage1_inputs), "a")?;
     let inputs2 = input_tokens(model, &der.stage2_inputs);
-    let normal = stage(&model.file, wanted, &der.stage2_atoms, &inputs2, "")?;
-    // B and ∂B/∂q in the structured (sum-of-products) form instead: cheaper when the
-    // expanded normal form is long, as it is with symbolic parameters. Keep the cheaper.
-    let mut alternative = wanted.to_vec();
-    alternative[..layout.gravity()].clone_from_slice(&der.structured_mass);
-    let structured = stage(&model.file, &alternative, &der.stage2_atoms, &inputs2, "")?;
-    let (s2, form) = if structured.ops.total() < normal.ops.total() {
-        (structured, MassForm::Structured)
-    } else {
-        (normal, MassForm::Normal)
-    };
+    // Each entry of B, with its derivatives, from whichever form the evaluator turns into
+    // fewer operations: the expanded normal form is short where few terms survive the
+    // expansion; the structured (sum-of-products) form where squares of long sums, such
+    // as a slew inertia Σ m y², would expand into many.
+    let mut chosen = wanted.to_vec();
+    let mut forms = Vec::with_capacity(layout.tri());
+    for i in 0..n {
+        for j in i..n {
+            let group: Vec<usize> = std::iter::once(layout.mass() + layout.tri_index(i, j))
+                .chain((0..n).map(|k| layout.dmass(k) + layout.tri_index(i, j)))
+                .filter(|&o| !wanted[o].is_zero())
+                .collect();
+            let pick = |from: &[Atom]| group.iter().map(|&o| from[o].clone()).collect::<Vec<_>>();
+            let normal = stage(&model.file, &pick(wanted), &der.stage2_atoms, &inputs2, "")?.ops.total();
+            let structured =
+                stage(&model.file, &pick(&der.structured_mass), &der.stage2_atoms, &inputs2, "")?.ops.total();
+            if structured < normal {
+                for &o in &group {
+                    chosen[o] = der.structured_mass[o].clone();
+                }
+                forms.push(MassForm::Structured);
+            } else {
+                forms.push(MassForm::Normal);
+            }
+        }
+    }
+    // Chosen entry by entry, the forms lose the evaluator's sharing across entries, which
+    // matters when parameters are symbolic: keep the whole-block forms when they win.
+    let mut s2 = stage(&model.file, &chosen, &der.stage2_atoms, &inputs2, "")?;
+    let mut form = MassForms(forms);
+    let mut all_structured = wanted.to_vec();
+    all_structured[..layout.gravity()].clone_from_slice(&der.structured_mass);
+    for (block, f) in [(wanted.to_vec(), MassForm::Normal), (all_structured, MassForm::Structured)] {
+        let candidate = stage(&model.file, &block, &der.stage2_atoms, &inputs2, "")?;
+        if candidate.ops.total() < s2.ops.total() {
+            s2 = candidate;
+            form = MassForms(vec![f; layout.tri()]);
+        }
+    }
     let ops = OpCount {
         additions: s1.ops.additions + s2.ops.additions,
         multiplications: s1.ops.multiplications + s2.ops.multiplications,
@@ -271,7 +316,7 @@ fn variant_body(model: &Model, der: &Derivation, part: Part) -> Result<(TokenStr
 
     let trig = model.coordinates.iter().enumerate().map(|(k, c)| {
         let (s, co) = (format_ident!("sin_{}", c.name), format_ident!("cos_{}", c.name));
-        quote!(let (#s, #co) = q[#k].sin_cos();)
+        quote!(let (#s, #co) = crate::trig::sin_cos(q[#k]);)
     });
     let lengths = model.links.iter().enumerate().map(|(j, l)| {
         let id = format_ident!("len_{}", l.name);
@@ -646,7 +691,7 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
             s.ops.total(),
             s.zero_outputs,
             s.outputs,
-            s.mass_form.name()
+            s.mass_form.describe(model.coordinates.len())
         ));
     }
     for s in &summaries {

@@ -3,7 +3,7 @@
 //
 // Operation counts of the fused evaluation (additions, multiplications, inversions, calls; total):
 //   lab             99   132    0   1;   232 total; 16 of 44 outputs exactly zero; B from its normal form
-//   parametric     207   412    0   1;   620 total; 16 of 44 outputs exactly zero; B from its structured form
+//   parametric     207   412    0   1;   620 total; 16 of 44 outputs exactly zero; B from its normal form, structured for B[0][0], B[1][1]
 //   lab             73    80    0   1;   154 total (mass_matrix_and_derivatives)
 
 /// Drive inertia reflected onto each link's length rate [kg] (the spec's
@@ -241,8 +241,8 @@ pub mod lab {
         if !q.iter().all(|v| v.is_finite()) {
             return Err(crate::kinematics::KinematicsError::NonFiniteCoordinate);
         }
-        let (sin_theta1, cos_theta1) = q[0usize].sin_cos();
-        let (sin_theta2, cos_theta2) = q[1usize].sin_cos();
+        let (sin_theta1, cos_theta1) = crate::trig::sin_cos(q[0usize]);
+        let (sin_theta2, cos_theta2) = crate::trig::sin_cos(q[1usize]);
         let [mut at0, mut at1, mut at2, mut ao0]: [f64; 4usize] = [0.0; 4usize];
         ao0 = sin_theta2 * 0.42839f64;
         at1 = cos_theta2 * (-0.2308f64);
@@ -533,8 +533,8 @@ pub mod lab {
         if !q.iter().all(|v| v.is_finite()) {
             return Err(crate::kinematics::KinematicsError::NonFiniteCoordinate);
         }
-        let (sin_theta1, cos_theta1) = q[0usize].sin_cos();
-        let (sin_theta2, cos_theta2) = q[1usize].sin_cos();
+        let (sin_theta1, cos_theta1) = crate::trig::sin_cos(q[0usize]);
+        let (sin_theta2, cos_theta2) = crate::trig::sin_cos(q[1usize]);
         let [mut at0, mut at1, mut at2, mut ao0]: [f64; 4usize] = [0.0; 4usize];
         ao0 = sin_theta2 * 0.42839f64;
         at1 = cos_theta2 * (-0.2308f64);
@@ -742,8 +742,8 @@ pub mod parametric {
         if !q.iter().all(|v| v.is_finite()) {
             return Err(crate::kinematics::KinematicsError::NonFiniteCoordinate);
         }
-        let (sin_theta1, cos_theta1) = q[0usize].sin_cos();
-        let (sin_theta2, cos_theta2) = q[1usize].sin_cos();
+        let (sin_theta1, cos_theta1) = crate::trig::sin_cos(q[0usize]);
+        let (sin_theta2, cos_theta2) = crate::trig::sin_cos(q[1usize]);
         let [mut at0, mut at1, mut at2, mut at3, mut at4, mut ao0]: [f64; 6usize] = [0.0; 6usize];
         ao0 = cos_theta2 * par_a * (-2f64);
         ao0 = par_b + ao0;
