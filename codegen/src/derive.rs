@@ -52,6 +52,21 @@ pub enum Input {
     /// The inverse 1/ℓⱼ of a link length: every output is a polynomial in it, so the
     /// generated code divides once per link and multiplies for the powers.
     InverseLength(usize),
+    /// A link quantity of [`Derivation::link_quantities`], by index.
+    LinkQuantity(usize),
+}
+
+/// A quantity of one link that the link form of B treats as a variable of its own:
+/// the components of the link's unit vector, its length and angle rates, and their
+/// derivatives. Computed before the mass matrix from the sines, cosines and λ.
+#[derive(Clone)]
+pub struct LinkQuantity {
+    /// Rust identifier of the value in the generated code.
+    pub name: String,
+    /// Its value in the stage 2 inputs (normal form).
+    pub value: Atom,
+    /// The symbol the link form uses for it.
+    pub symbol: Atom,
 }
 
 /// Output of the derivation, ready to be optimised and emitted.
@@ -65,6 +80,14 @@ pub struct Derivation {
     /// B and ∂B/∂q (the first [`Layout::gravity`] outputs) as the unexpanded sums of
     /// products they were built as; exactly zero where the normal form is.
     pub structured_mass: Vec<Atom>,
+    /// B and ∂B/∂q in the link form (normal form in the sines and cosines of coordinates
+    /// and link angles, with the link quantities as variables); zero where the normal
+    /// form is.
+    pub link_mass: Vec<Atom>,
+    /// The link form's sums of products as built, unexpanded.
+    pub link_structured_mass: Vec<Atom>,
+    /// The link quantities the link forms use (exactly zero ones left out).
+    pub link_quantities: Vec<LinkQuantity>,
     /// Inputs of stage 2 (stage 1 inputs followed by the link lengths).
     pub stage2_inputs: Vec<Input>,
     /// Atoms of the stage 2 inputs.
@@ -184,6 +207,28 @@ struct Deriver<'a> {
     derived: Vec<(String, DerivedQuantity, Atom)>,
     /// ∂ℓⱼ/∂qₖ in terms of λ.
     dlen: Vec<Vec<Atom>>,
+    /// The link form's variables, per link (filled once the links are known).
+    link_vars: Vec<LinkVars>,
+    /// Prefix of this variant's symbols.
+    prefix: String,
+}
+
+/// The link form's variables of one link: symbols, or exact zeros.
+struct LinkVars {
+    /// Components of the unit vector along the hinge frame's axes hinge+1 and hinge+2
+    /// (cosine and sine of the link's angle ψ in the hinge plane).
+    cos: Atom,
+    sin: Atom,
+    cos_sym: Option<Symbol>,
+    sin_sym: Option<Symbol>,
+    /// ∂ℓ/∂qₖ and ∂ψ/∂qₖ.
+    length_rate: Vec<Atom>,
+    angle_rate: Vec<Atom>,
+    length_rate_sym: Vec<Option<Symbol>>,
+    angle_rate_sym: Vec<Option<Symbol>>,
+    /// ∂²ℓ/∂qᵢ∂qₖ and ∂²ψ/∂qᵢ∂qₖ.
+    length_rate_d: Vec<Vec<Atom>>,
+    angle_rate_d: Vec<Vec<Atom>>,
 }
 
 fn zero() -> Atom {
@@ -265,6 +310,8 @@ impl<'a> Deriver<'a> {
             params,
             derived: Vec::new(),
             dlen: Vec::new(),
+            link_vars: Vec::new(),
+            prefix,
         }
     }
 
@@ -339,21 +386,70 @@ impl<'a> Deriver<'a> {
 
     /// Reduces with sₖ² = 1 − cₖ² to the normal form (expanded, sₖ degree ≤ 1).
     fn reduce(&self, f: &Atom) -> Atom {
-        let mut g = f.expand();
-        for (s, c) in self.sin.iter().zip(&self.cos) {
-            if !has_power_ge2(&g, s) {
-                continue;
+        let pairs: Vec<(&Atom, &Atom)> = self.sin.iter().zip(&self.cos).collect();
+        reduce_pairs(&f.expand(), &pairs)
+    }
+
+    /// The link form's reduction: also sin² ψⱼ = 1 − cos² ψⱼ for every link angle.
+    fn reduce_link(&self, f: &Atom) -> Atom {
+        let mut pairs: Vec<(&Atom, &Atom)> = self.sin.iter().zip(&self.cos).collect();
+        for lv in &self.link_vars {
+            if lv.sin_sym.is_some() && lv.cos_sym.is_some() {
+                pairs.push((&lv.sin, &lv.cos));
             }
-            let one_minus_c2 = Atom::num(1) - c.pow(Atom::num(2));
-            let mut acc = zero();
-            for (key, coeff) in g.coefficient_list::<u16>(std::slice::from_ref(s)) {
-                let e = (0..64u16).find(|&e| key == s.pow(Atom::num(i64::from(e)))).expect("key is a power of s");
-                let term = coeff * s.pow(Atom::num(i64::from(e % 2))) * one_minus_c2.pow(Atom::num(i64::from(e / 2)));
-                acc += term;
-            }
-            g = acc.expand();
         }
-        g
+        reduce_pairs(&f.expand(), &pairs)
+    }
+
+    /// Total derivative with respect to qₖ of an expression of the link form: the
+    /// chain rule of [`Self::d`] plus d cos ψ = −sin ψ dψ, d sin ψ = cos ψ dψ and the
+    /// derivatives of the rates. Expressions that already hold second derivatives of
+    /// the rates are never differentiated (B is differentiated once).
+    fn d_link(&self, f: &Atom, k: usize) -> Atom {
+        let mut out = self.d(f, k);
+        for lv in &self.link_vars {
+            if let Some(c) = lv.cos_sym {
+                let df = f.derivative(c);
+                if !df.is_zero() {
+                    out -= df * &lv.sin * &lv.angle_rate[k];
+                }
+            }
+            if let Some(s) = lv.sin_sym {
+                let df = f.derivative(s);
+                if !df.is_zero() {
+                    out += df * &lv.cos * &lv.angle_rate[k];
+                }
+            }
+            for i in 0..lv.length_rate.len() {
+                for (sym, rate_d) in
+                    [(lv.length_rate_sym[i], &lv.length_rate_d), (lv.angle_rate_sym[i], &lv.angle_rate_d)]
+                {
+                    if let Some(sym) = sym {
+                        let df = f.derivative(sym);
+                        if !df.is_zero() {
+                            out += df * &rate_d[i][k];
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    fn deriv(&self, f: &Atom, k: usize, link_form: bool) -> Atom {
+        if link_form {
+            self.d_link(f, k)
+        } else {
+            self.d(f, k)
+        }
+    }
+
+    fn red(&self, f: &Atom, link_form: bool) -> Atom {
+        if link_form {
+            self.reduce_link(f)
+        } else {
+            self.reduce(f)
+        }
     }
 
     /// Total derivative with respect to qₖ.
@@ -407,6 +503,25 @@ impl<'a> Deriver<'a> {
         }
         (c, s)
     }
+}
+
+/// Reduces an expanded `g` with s² = 1 − c² for every (s, c) pair.
+fn reduce_pairs(g: &Atom, pairs: &[(&Atom, &Atom)]) -> Atom {
+    let mut g = g.clone();
+    for &(s, c) in pairs {
+        if !has_power_ge2(&g, s) {
+            continue;
+        }
+        let one_minus_c2 = Atom::num(1) - c.pow(Atom::num(2));
+        let mut acc = zero();
+        for (key, coeff) in g.coefficient_list::<u16>(std::slice::from_ref(s)) {
+            let e = (0..64u16).find(|&e| key == s.pow(Atom::num(i64::from(e)))).expect("key is a power of s");
+            let term = coeff * s.pow(Atom::num(i64::from(e % 2))) * one_minus_c2.pow(Atom::num(i64::from(e / 2)));
+            acc += term;
+        }
+        g = acc.expand();
+    }
+    g
 }
 
 fn has_power_ge2(g: &Atom, s: &Atom) -> bool {
@@ -489,6 +604,69 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
         link_d.push(d);
     }
 
+    // The link form's variables: a symbol for each link quantity that is not exactly zero.
+    let mut link_quantities: Vec<LinkQuantity> = Vec::new();
+    let prefix = dv.prefix.clone();
+    let mut quantity = |name: String, value: Atom| -> (Atom, Option<Symbol>) {
+        if value.is_zero() {
+            return (zero(), None);
+        }
+        let sym = symbol!(&format!("{prefix}_lq_{name}"));
+        let a = Atom::var(sym);
+        link_quantities.push(LinkQuantity { name: format!("lq_{name}"), value, symbol: a.clone() });
+        (a, Some(sym))
+    };
+    for (j, l) in model.links.iter().enumerate() {
+        let h = l.hinge.index();
+        let d = &link_d[j];
+        let inv = dv.len[j].clone();
+        let (cos, cos_sym) = quantity(format!("{}_cos", l.name), dv.reduce(&(&d[(h + 1) % 3] * &inv)));
+        let (sin, sin_sym) = quantity(format!("{}_sin", l.name), dv.reduce(&(&d[(h + 2) % 3] * &inv)));
+        let coord = |k: usize| model.coordinates[k].name.as_str();
+        let angle_values: Vec<Atom> =
+            (0..n).map(|k| dv.reduce(&(cross(d, &dv.dv(d, k))[h].clone() * inv.pow(Atom::num(2))))).collect();
+        let (mut length_rate, mut length_rate_sym, mut angle_rate, mut angle_rate_sym) =
+            (vec![], vec![], vec![], vec![]);
+        for (k, angle) in angle_values.iter().enumerate() {
+            let (a, sy) = quantity(format!("{}_length_rate_{}", l.name, coord(k)), dv.dlen[j][k].clone());
+            length_rate.push(a);
+            length_rate_sym.push(sy);
+            let (a, sy) = quantity(format!("{}_angle_rate_{}", l.name, coord(k)), angle.clone());
+            angle_rate.push(a);
+            angle_rate_sym.push(sy);
+        }
+        let mut length_rate_d = vec![vec![zero(); n]; n];
+        let mut angle_rate_d = vec![vec![zero(); n]; n];
+        for i in 0..n {
+            for k in i..n {
+                let (a, _) = quantity(
+                    format!("{}_length_rate_{}_{}", l.name, coord(i), coord(k)),
+                    dv.reduce(&dv.d(&dv.dlen[j][i], k)),
+                );
+                length_rate_d[i][k] = a.clone();
+                length_rate_d[k][i] = a;
+                let (a, _) = quantity(
+                    format!("{}_angle_rate_{}_{}", l.name, coord(i), coord(k)),
+                    dv.reduce(&dv.d(&angle_values[i], k)),
+                );
+                angle_rate_d[i][k] = a.clone();
+                angle_rate_d[k][i] = a;
+            }
+        }
+        dv.link_vars.push(LinkVars {
+            cos,
+            sin,
+            cos_sym,
+            sin_sym,
+            length_rate,
+            angle_rate,
+            length_rate_sym,
+            angle_rate_sym,
+            length_rate_d,
+            angle_rate_d,
+        });
+    }
+
     let clock = std::time::Instant::now();
     let mut profile: Vec<(String, f64)> = Vec::new();
     let mut mark = |what: &str| profile.push((what.to_string(), clock.elapsed().as_secs_f64()));
@@ -504,14 +682,17 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
     let mut potential = zero();
     let g = dv.quantity(&model.gravity);
 
-    // Σ m J_vᵀ J_v + Ωᵀ I Ω, Ω in body axes.
-
+    // Σ m J_vᵀ J_v + Ωᵀ I Ω, Ω in body axes; `mass_link` the same in the link form.
+    let mut mass_link = vec![vec![zero(); n]; n];
     for b in &model.bodies {
         let pose = &poses[b.frame];
         let (m, com_local, inertia) = (dv.quantity(&b.mass), dv.vec(&b.com), dv.mat(&b.inertia));
         let com = dv.reduce_v(&add(&pose.origin, &mat_vec(&pose.rotation, &com_local)));
         let omega: Vec<V3> = pose.angular.iter().map(|w| dv.reduce_v(&mat_t_vec(&pose.rotation, w))).collect();
-        add_body(&dv, &reference, &mut mass, &m, &com, &omega, &inertia);
+        // A rigid body holds no link quantity: both forms take the same terms.
+        let terms = body_mass(&dv, &reference, &m, &com, &omega, &inertia, false);
+        accumulate(&mut mass, &terms);
+        accumulate(&mut mass_link, &terms);
         potential += &m * &com[2];
     }
     for (j, l) in model.links.iter().enumerate() {
@@ -519,46 +700,77 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
         let h = l.hinge.index();
         let d = &link_d[j];
         let inv = dv.len[j].clone();
-        let u: V3 = std::array::from_fn(|i| &d[i] * &inv);
         let eh = unit(h);
-        let third = cross(&eh, &u);
-        // Columns of the link axes in the hinge frame: hinge, line, hinge × line.
-        let mut rel: M3 = identity();
-        for r in 0..3 {
-            rel[r][h] = eh[r].clone();
-            rel[r][(h + 1) % 3] = u[r].clone();
-            rel[r][(h + 2) % 3] = third[r].clone();
-        }
         let (m, dist, inertia) = (dv.quantity(&l.mass), dv.quantity(&l.com_distance), dv.mat(&l.inertia));
         let pin = dv.vec(&model.points[l.from].at);
-        let local: V3 = std::array::from_fn(|i| &pin[i] + &u[i] * &dist);
-        let com = dv.reduce_v(&add(&pose.origin, &mat_vec(&pose.rotation, &local)));
         let inv2 = dv.len[j].pow(Atom::num(2));
-        let omega: Vec<V3> = (0..n)
-            .map(|k| {
-                let body = mat_t_vec(&pose.rotation, &pose.angular[k]);
-                let rate = cross(d, &dv.dv(d, k))[h].clone() * &inv2;
-                let in_hinge: V3 = std::array::from_fn(|i| &body[i] + &eh[i] * &rate);
-                dv.reduce_v(&mat_t_vec(&rel, &in_hinge))
-            })
-            .collect();
-        add_body(&dv, &reference, &mut mass, &m, &com, &omega, &inertia);
-        potential += &m * &com[2];
+        let lv = &dv.link_vars[j];
+        // The unit vector along the link: λd, or (cos ψ, sin ψ) in the link form.
+        let u: V3 = std::array::from_fn(|i| &d[i] * &inv);
+        let u_link: V3 = std::array::from_fn(|i| {
+            if i == (h + 1) % 3 {
+                lv.cos.clone()
+            } else if i == (h + 2) % 3 {
+                lv.sin.clone()
+            } else {
+                zero()
+            }
+        });
+        for (u, link_form) in [(u, false), (u_link, true)] {
+            let third = cross(&eh, &u);
+            // Columns of the link axes in the hinge frame: hinge, line, hinge × line.
+            let mut rel: M3 = identity();
+            for r in 0..3 {
+                rel[r][h] = eh[r].clone();
+                rel[r][(h + 1) % 3] = u[r].clone();
+                rel[r][(h + 2) % 3] = third[r].clone();
+            }
+            let local: V3 = std::array::from_fn(|i| &pin[i] + &u[i] * &dist);
+            let com: V3 =
+                std::array::from_fn(|i| dv.red(&add(&pose.origin, &mat_vec(&pose.rotation, &local))[i], link_form));
+            let omega: Vec<V3> = (0..n)
+                .map(|k| {
+                    let body = mat_t_vec(&pose.rotation, &pose.angular[k]);
+                    let rate = if link_form {
+                        dv.link_vars[j].angle_rate[k].clone()
+                    } else {
+                        cross(d, &dv.dv(d, k))[h].clone() * &inv2
+                    };
+                    let in_hinge: V3 = std::array::from_fn(|i| &body[i] + &eh[i] * &rate);
+                    let w = mat_t_vec(&rel, &in_hinge);
+                    std::array::from_fn(|i| dv.red(&w[i], link_form))
+                })
+                .collect();
+            let terms = body_mass(&dv, &reference, &m, &com, &omega, &inertia, link_form);
+            if link_form {
+                accumulate(&mut mass_link, &terms);
+            } else {
+                accumulate(&mut mass, &terms);
+                potential += &m * &com[2];
+            }
+        }
     }
     for pm in &model.point_masses {
         let m = dv.quantity(&pm.mass);
         let com = point_world[pm.at].clone();
-        add_body(&dv, &reference, &mut mass, &m, &com, &[], &identity());
+        let terms = body_mass(&dv, &reference, &m, &com, &[], &identity(), false);
+        accumulate(&mut mass, &terms);
+        accumulate(&mut mass_link, &terms);
         potential += &m * &com[2];
     }
     for di in &model.drive_inertias {
         let inertia = dv.quantity(&di.inertia);
         match di.target {
-            DriveTarget::Coordinate(c) => mass[c][c] = &mass[c][c] + &inertia,
+            DriveTarget::Coordinate(c) => {
+                mass[c][c] = &mass[c][c] + &inertia;
+                mass_link[c][c] = &mass_link[c][c] + &inertia;
+            }
             DriveTarget::Link(l) => {
-                for (i, row) in mass.iter_mut().enumerate() {
-                    for (j, entry) in row.iter_mut().enumerate().skip(i) {
-                        *entry = &*entry + &inertia * &dv.dlen[l][i] * &dv.dlen[l][j];
+                for i in 0..n {
+                    for j in i..n {
+                        mass[i][j] = &mass[i][j] + &inertia * &dv.dlen[l][i] * &dv.dlen[l][j];
+                        let rates = &dv.link_vars[l].length_rate;
+                        mass_link[i][j] = &mass_link[i][j] + &inertia * &rates[i] * &rates[j];
                     }
                 }
             }
@@ -569,14 +781,18 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
     let layout = Layout { n, links: model.links.len(), points: model.points.len() };
     let mut outputs = vec![zero(); layout.len()];
     let mut structured = vec![zero(); layout.gravity()];
+    let (mut link_mass, mut link_structured) = (vec![zero(); layout.gravity()], vec![zero(); layout.gravity()]);
     for i in 0..n {
         for j in i..n {
             let b = dv.reduce(&mass[i][j]);
             mark(&format!("B[{i}][{j}]"));
             // The structured alternative: the sum of products as built, where the normal
             // form is not exactly zero; the emitter keeps whichever evaluates cheaper.
+            let b_link = dv.reduce_link(&mass_link[i][j]);
             if !b.is_zero() {
                 structured[layout.mass() + layout.tri_index(i, j)] = mass[i][j].clone();
+                link_mass[layout.mass() + layout.tri_index(i, j)] = b_link.clone();
+                link_structured[layout.mass() + layout.tri_index(i, j)] = mass_link[i][j].clone();
             }
             for k in 0..n {
                 // Folded: the exact normal form. Parametric: expanding ∂B/∂q over every
@@ -589,7 +805,14 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
                     Mode::Parametric => db,
                 };
                 if !db.is_zero() {
-                    structured[layout.dmass(k) + layout.tri_index(i, j)] = dv.d(&mass[i][j], k);
+                    let at = layout.dmass(k) + layout.tri_index(i, j);
+                    structured[at] = dv.d(&mass[i][j], k);
+                    let db_link = dv.d_link(&b_link, k);
+                    link_mass[at] = match mode {
+                        Mode::Folded(_) => dv.reduce_link(&db_link),
+                        Mode::Parametric => db_link,
+                    };
+                    link_structured[at] = dv.d_link(&mass_link[i][j], k);
                 }
                 outputs[layout.dmass(k) + layout.tri_index(i, j)] = db;
             }
@@ -648,6 +871,9 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
         stage1_inputs,
         outputs,
         structured_mass: structured,
+        link_mass,
+        link_structured_mass: link_structured,
+        link_quantities,
         stage2_inputs,
         stage2_atoms,
         stage1_atoms,
@@ -664,32 +890,51 @@ struct Reference {
     angular: Vec<V3>,
 }
 
-/// Adds m J_vᵀ J_v + Ωᵀ I Ω of one body to the upper triangle of B.
+/// m J_vᵀ J_v + Ωᵀ I Ω of one body: the upper triangle of its part of B (the lower
+/// entries are left zero). `link_form` differentiates and reduces in the link form.
 ///
 /// The linear Jacobian is taken in the axes of a reference frame Q (the first root
 /// frame): J' = Qᵀ J_v = ∂(Qᵀr)/∂q + Ω_Q × (Qᵀr), with Ω_Q the angular Jacobian of Q in
 /// its own axes. J'ᵀJ' = J_vᵀJ_v, and Qᵀr does not contain the angles Q turns by, so
 /// the products stay small (the slew angle never enters B's expansion).
-fn add_body(
+fn body_mass(
     dv: &Deriver,
     reference: &Reference,
-    mass: &mut [Vec<Atom>],
     m: &Atom,
     com: &V3,
     omega: &[V3],
     inertia: &M3,
-) {
-    let n = mass.len();
-    let local = dv.reduce_v(&mat_t_vec(&reference.rotation, com));
-    let jv: Vec<V3> =
-        (0..n).map(|k| dv.reduce_v(&add(&dv.dv(&local, k), &cross(&reference.angular[k], &local)))).collect();
+    link_form: bool,
+) -> Vec<Vec<Atom>> {
+    let n = reference.angular.len();
+    let local: V3 = std::array::from_fn(|i| dv.red(&mat_t_vec(&reference.rotation, com)[i], link_form));
+    let jv: Vec<V3> = (0..n)
+        .map(|k| {
+            let v =
+                add(&std::array::from_fn(|i| dv.deriv(&local[i], k, link_form)), &cross(&reference.angular[k], &local));
+            std::array::from_fn(|i| dv.red(&v[i], link_form))
+        })
+        .collect();
+    let mut out = vec![vec![zero(); n]; n];
     for i in 0..n {
         for j in i..n {
             let mut e = m * dot(&jv[i], &jv[j]);
             if !omega.is_empty() {
                 e += dot(&omega[i], &mat_vec(inertia, &omega[j]));
             }
-            mass[i][j] = &mass[i][j] + e;
+            out[i][j] = e;
+        }
+    }
+    out
+}
+
+/// Adds a body's upper triangle to B's.
+fn accumulate(mass: &mut [Vec<Atom>], terms: &[Vec<Atom>]) {
+    for (row, add) in mass.iter_mut().zip(terms) {
+        for (entry, t) in row.iter_mut().zip(add) {
+            if !t.is_zero() {
+                *entry = &*entry + t;
+            }
         }
     }
 }

@@ -186,7 +186,7 @@ fn join(mut terms: impl Iterator<Item = TokenStream>, op: TokenStream) -> TokenS
     out
 }
 
-fn input_tokens(model: &Model, inputs: &[Input]) -> Vec<TokenStream> {
+fn input_tokens(model: &Model, der: &Derivation, inputs: &[Input]) -> Vec<TokenStream> {
     inputs
         .iter()
         .map(|i| match i {
@@ -210,6 +210,10 @@ fn input_tokens(model: &Model, inputs: &[Input]) -> Vec<TokenStream> {
                 let id = format_ident!("inv_len_{}", model.links[*k].name);
                 quote!(#id)
             }
+            Input::LinkQuantity(k) => {
+                let id = format_ident!("{}", der.link_quantities[*k].name);
+                quote!(#id)
+            }
         })
         .collect()
 }
@@ -222,25 +226,53 @@ pub enum MassForm {
     Normal,
     /// The sums of products J_vᵀ m J_v + Ωᵀ I Ω as built, unexpanded.
     Structured,
+    /// The normal form with each link's unit vector (cos ψ, sin ψ), length and angle
+    /// rates and their derivatives as variables ([`crate::derive::LinkQuantity`]).
+    Link,
+    /// The link form's sums of products, unexpanded.
+    LinkStructured,
 }
 
-/// The form chosen for each entry of B's upper triangle, row by row.
+impl MassForm {
+    const ALL: [MassForm; 4] = [MassForm::Normal, MassForm::Structured, MassForm::Link, MassForm::LinkStructured];
+
+    fn name(self) -> &'static str {
+        match self {
+            MassForm::Normal => "normal form",
+            MassForm::Structured => "structured form",
+            MassForm::Link => "link form",
+            MassForm::LinkStructured => "structured link form",
+        }
+    }
+
+    fn is_link(self) -> bool {
+        matches!(self, MassForm::Link | MassForm::LinkStructured)
+    }
+
+    /// B and ∂B/∂q in this form, in output order.
+    fn block(self, der: &Derivation, normal: &[Atom]) -> Vec<Atom> {
+        match self {
+            MassForm::Normal => normal.to_vec(),
+            MassForm::Structured => der.structured_mass.clone(),
+            MassForm::Link => der.link_mass.clone(),
+            MassForm::LinkStructured => der.link_structured_mass.clone(),
+        }
+    }
+}
+
+/// The form chosen for each entry (i, j) of B's upper triangle that is not exactly zero.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct MassForms(pub Vec<MassForm>);
+pub struct MassForms(pub Vec<((usize, usize), MassForm)>);
 
 impl MassForms {
-    /// "normal form", "structured form", or which entries took the structured form.
-    pub fn describe(&self, n: usize) -> String {
-        let structured: Vec<String> = (0..n)
-            .flat_map(|i| (i..n).map(move |j| (i, j)))
-            .zip(&self.0)
-            .filter(|(_, f)| **f == MassForm::Structured)
-            .map(|((i, j), _)| format!("B[{i}][{j}]"))
-            .collect();
-        match structured.len() {
-            0 => "normal form".into(),
-            k if k == self.0.len() => "structured form".into(),
-            _ => format!("normal form, structured for {}", structured.join(", ")),
+    /// The form of every entry, or of each entry where they differ.
+    pub fn describe(&self) -> String {
+        match self.0.first() {
+            None => "normal form".into(),
+            Some((_, first)) if self.0.iter().all(|(_, f)| f == first) => first.name().into(),
+            Some(_) => {
+                self.0.iter().map(|((i, j), f)| format!("B[{i}][{j}] {}", f.name())).collect::<Vec<_>>().join(", ")
+            }
         }
     }
 }
@@ -266,12 +298,25 @@ fn variant_body(
         Part::All => &der.outputs[..],
         Part::MassMatrix => &der.outputs[..layout.gravity()],
     };
-    let s1 = stage(&model.file, &der.length_squared, &der.stage1_atoms, &input_tokens(model, &der.stage1_inputs), "a")?;
-    let inputs2 = input_tokens(model, &der.stage2_inputs);
+    let s1 =
+        stage(&model.file, &der.length_squared, &der.stage1_atoms, &input_tokens(model, der, &der.stage1_inputs), "a")?;
+    let inputs2 = input_tokens(model, der, &der.stage2_inputs);
+    // The link quantities, for the link forms of B.
+    let link_values: Vec<Atom> = der.link_quantities.iter().map(|q| q.value.clone()).collect();
+    let sb = stage(&model.file, &link_values, &der.stage2_atoms, &inputs2, "b")?;
+    let mut atoms3 = der.stage2_atoms.clone();
+    atoms3.extend(der.link_quantities.iter().map(|q| q.symbol.clone()));
+    let mut inputs3 = inputs2.clone();
+    inputs3.extend((0..der.link_quantities.len()).map(|k| {
+        let id = format_ident!("{}", der.link_quantities[k].name);
+        quote!(#id)
+    }));
+    let blocks: Vec<Vec<Atom>> = MassForm::ALL.iter().map(|f| f.block(der, &wanted[..layout.gravity()])).collect();
     // Each entry of B, with its derivatives, from whichever form the evaluator turns into
     // fewer operations: the expanded normal form is short where few terms survive the
     // expansion; the structured (sum-of-products) form where squares of long sums, such
-    // as a slew inertia Σ m y², would expand into many.
+    // as a slew inertia Σ m y², would expand into many; the link forms where a link's
+    // unit vector and rates, as variables, keep |u| = 1 exact and the powers of 1/ℓ out.
     let mut chosen = wanted.to_vec();
     let mut forms = Vec::with_capacity(layout.tri());
     for i in 0..n {
@@ -280,38 +325,44 @@ fn variant_body(
                 .chain((0..n).map(|k| layout.dmass(k) + layout.tri_index(i, j)))
                 .filter(|&o| !wanted[o].is_zero())
                 .collect();
-            let pick = |from: &[Atom]| group.iter().map(|&o| from[o].clone()).collect::<Vec<_>>();
-            let normal = stage(&model.file, &pick(wanted), &der.stage2_atoms, &inputs2, "")?.ops.total();
-            let structured =
-                stage(&model.file, &pick(&der.structured_mass), &der.stage2_atoms, &inputs2, "")?.ops.total();
-            if structured < normal {
-                for &o in &group {
-                    chosen[o] = der.structured_mass[o].clone();
-                }
-                forms.push(MassForm::Structured);
-            } else {
-                forms.push(MassForm::Normal);
+            if group.is_empty() {
+                continue;
             }
+            let mut best: Option<(usize, MassForm)> = None;
+            for (f, block) in MassForm::ALL.iter().zip(&blocks) {
+                let exprs: Vec<Atom> = group.iter().map(|&o| block[o].clone()).collect();
+                let ops = stage(&model.file, &exprs, &atoms3, &inputs3, "")?.ops.total();
+                if best.is_none_or(|(b, _)| ops < b) {
+                    best = Some((ops, *f));
+                }
+            }
+            let Some((_, form)) = best else { continue };
+            for &o in &group {
+                chosen[o] = blocks[MassForm::ALL.iter().position(|f| *f == form).expect("listed")][o].clone();
+            }
+            forms.push(((i, j), form));
         }
     }
     // Chosen entry by entry, the forms lose the evaluator's sharing across entries, which
-    // matters when parameters are symbolic: keep the whole-block forms when they win.
-    let mut s2 = stage(&model.file, &chosen, &der.stage2_atoms, &inputs2, "")?;
+    // matters when parameters are symbolic: keep a whole-block form when it wins.
+    let mut s2 = stage(&model.file, &chosen, &atoms3, &inputs3, "")?;
     let mut form = MassForms(forms);
-    let mut all_structured = wanted.to_vec();
-    all_structured[..layout.gravity()].clone_from_slice(&der.structured_mass);
-    for (block, f) in [(wanted.to_vec(), MassForm::Normal), (all_structured, MassForm::Structured)] {
-        let candidate = stage(&model.file, &block, &der.stage2_atoms, &inputs2, "")?;
+    for (f, block) in MassForm::ALL.iter().zip(&blocks) {
+        let mut all = wanted.to_vec();
+        all[..layout.gravity()].clone_from_slice(block);
+        let candidate = stage(&model.file, &all, &atoms3, &inputs3, "")?;
         if candidate.ops.total() < s2.ops.total() {
             s2 = candidate;
-            form = MassForms(vec![f; layout.tri()]);
+            form = MassForms(form.0.iter().map(|(at, _)| (*at, *f)).collect());
         }
     }
+    let uses_links = form.0.iter().any(|(_, f)| f.is_link());
+    let sb = if uses_links { sb } else { Stage { statements: vec![], outputs: vec![], ops: OpCount::default() } };
     let ops = OpCount {
-        additions: s1.ops.additions + s2.ops.additions,
-        multiplications: s1.ops.multiplications + s2.ops.multiplications,
-        inversions: s1.ops.inversions + s2.ops.inversions,
-        function_calls: s1.ops.function_calls + s2.ops.function_calls + model.links.len(),
+        additions: s1.ops.additions + sb.ops.additions + s2.ops.additions,
+        multiplications: s1.ops.multiplications + sb.ops.multiplications + s2.ops.multiplications,
+        inversions: s1.ops.inversions + sb.ops.inversions + s2.ops.inversions,
+        function_calls: s1.ops.function_calls + sb.ops.function_calls + s2.ops.function_calls + model.links.len(),
     };
 
     let trig = model.coordinates.iter().enumerate().map(|(k, c)| {
@@ -338,6 +389,11 @@ fn variant_body(
         Part::MassMatrix => (quote!(mass_matrix), quote!(dmass_dq)),
     };
     let s1_statements = &s1.statements;
+    let sb_statements = &sb.statements;
+    let link_bindings = der.link_quantities.iter().zip(&sb.outputs).map(|(q, v)| {
+        let id = format_ident!("{}", q.name);
+        quote!(let #id: f64 = #v;)
+    });
     let s2_statements = &s2.statements;
     let mut stores = Vec::new();
     for i in 0..n {
@@ -400,6 +456,8 @@ fn variant_body(
         #(#trig)*
         #(#s1_statements)*
         #(#lengths)*
+        #(#sb_statements)*
+        #(#link_bindings)*
         #(#s2_statements)*
         #(#stores)*
         Ok(())
@@ -682,7 +740,7 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
     );
     for s in &summaries {
         header.push_str(&format!(
-            "//   {:<12} {:>5} {:>5} {:>4} {:>3}; {:>5} total; {} of {} outputs exactly zero; B from its {}\n",
+            "//   {:<12} {:>5} {:>5} {:>4} {:>3}; {:>5} total; {} of {} outputs exactly zero; B in {}\n",
             s.module,
             s.ops.additions,
             s.ops.multiplications,
@@ -691,7 +749,7 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
             s.ops.total(),
             s.zero_outputs,
             s.outputs,
-            s.mass_form.describe(model.coordinates.len())
+            s.mass_form.describe()
         ));
     }
     for s in &summaries {
