@@ -65,6 +65,12 @@ struct Stage {
     ops: OpCount,
 }
 
+/// Horner schemes the optimizer tries for an emitted evaluator.
+const HORNER_ITERATIONS: usize = 50;
+/// Horner schemes tried when only comparing the forms of B (the ranking rarely changes,
+/// and the comparisons are most of the optimizer's time).
+const RANKING_HORNER_ITERATIONS: usize = 10;
+
 fn lit(v: f64) -> TokenStream {
     let l = Literal::f64_suffixed(v);
     if v < 0.0 {
@@ -83,6 +89,7 @@ fn stage(
     params: &[Atom],
     inputs: &[TokenStream],
     tag: &str,
+    horner_iterations: usize,
 ) -> Result<Stage, CodegenError> {
     let fail = |m: String| CodegenError::Derivation { file: file.to_string(), message: m };
     if exprs.is_empty() {
@@ -90,7 +97,7 @@ fn stage(
     }
     let evaluator = Atom::evaluator_multiple(exprs, params)
         .cores(1)
-        .horner_iterations(10)
+        .horner_iterations(horner_iterations)
         .build()
         .map_err(|e| fail(format!("{e:?}")))?;
     let c = evaluator.count_operations();
@@ -298,12 +305,18 @@ fn variant_body(
         Part::All => &der.outputs[..],
         Part::MassMatrix => &der.outputs[..layout.gravity()],
     };
-    let s1 =
-        stage(&model.file, &der.length_squared, &der.stage1_atoms, &input_tokens(model, der, &der.stage1_inputs), "a")?;
+    let s1 = stage(
+        &model.file,
+        &der.length_squared,
+        &der.stage1_atoms,
+        &input_tokens(model, der, &der.stage1_inputs),
+        "a",
+        HORNER_ITERATIONS,
+    )?;
     let inputs2 = input_tokens(model, der, &der.stage2_inputs);
     // The link quantities, for the link forms of B.
     let link_values: Vec<Atom> = der.link_quantities.iter().map(|q| q.value.clone()).collect();
-    let sb = stage(&model.file, &link_values, &der.stage2_atoms, &inputs2, "b")?;
+    let sb = stage(&model.file, &link_values, &der.stage2_atoms, &inputs2, "b", HORNER_ITERATIONS)?;
     let mut atoms3 = der.stage2_atoms.clone();
     atoms3.extend(der.link_quantities.iter().map(|q| q.symbol.clone()));
     let mut inputs3 = inputs2.clone();
@@ -331,7 +344,7 @@ fn variant_body(
             let mut best: Option<(usize, MassForm)> = None;
             for (f, block) in MassForm::ALL.iter().zip(&blocks) {
                 let exprs: Vec<Atom> = group.iter().map(|&o| block[o].clone()).collect();
-                let ops = stage(&model.file, &exprs, &atoms3, &inputs3, "")?.ops.total();
+                let ops = stage(&model.file, &exprs, &atoms3, &inputs3, "", RANKING_HORNER_ITERATIONS)?.ops.total();
                 if best.is_none_or(|(b, _)| ops < b) {
                     best = Some((ops, *f));
                 }
@@ -345,17 +358,19 @@ fn variant_body(
     }
     // Chosen entry by entry, the forms lose the evaluator's sharing across entries, which
     // matters when parameters are symbolic: keep a whole-block form when it wins.
-    let mut s2 = stage(&model.file, &chosen, &atoms3, &inputs3, "")?;
+    let mut best = stage(&model.file, &chosen, &atoms3, &inputs3, "", RANKING_HORNER_ITERATIONS)?.ops.total();
     let mut form = MassForms(forms);
     for (f, block) in MassForm::ALL.iter().zip(&blocks) {
         let mut all = wanted.to_vec();
         all[..layout.gravity()].clone_from_slice(block);
-        let candidate = stage(&model.file, &all, &atoms3, &inputs3, "")?;
-        if candidate.ops.total() < s2.ops.total() {
-            s2 = candidate;
+        let ops = stage(&model.file, &all, &atoms3, &inputs3, "", RANKING_HORNER_ITERATIONS)?.ops.total();
+        if ops < best {
+            best = ops;
+            chosen = all;
             form = MassForms(form.0.iter().map(|(at, _)| (*at, *f)).collect());
         }
     }
+    let s2 = stage(&model.file, &chosen, &atoms3, &inputs3, "", HORNER_ITERATIONS)?;
     let uses_links = form.0.iter().any(|(_, f)| f.is_link());
     let sb = if uses_links { sb } else { Stage { statements: vec![], outputs: vec![], ops: OpCount::default() } };
     let ops = OpCount {
