@@ -50,7 +50,7 @@ const C5: f64 = f64::from_bits(0x3E21EE9E_BDB4B1C4);
 const C6: f64 = f64::from_bits(0xBDA8FAE9_BE8838D4);
 
 /// `(sin x, cos x)`, both within one unit in the last place.
-#[inline]
+#[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     let ax = x.abs();
     if ax <= core::f64::consts::FRAC_PI_4 {
@@ -74,7 +74,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 /// x = n·π/2 + (hi + lo) with |hi + lo| ≤ π/4 (slightly more at worst), for
 /// π/4 < |x| < MEDIUM: fdlibm's medium-size Cody–Waite reduction, which takes a second
 /// and a third part of π/2 when the first cancels too many bits.
-#[inline]
+#[inline(always)]
 fn reduce(x: f64) -> (i32, f64, f64) {
     let f = x * core::f64::consts::FRAC_2_PI + TO_INT - TO_INT;
     let n = f as i32;
@@ -104,7 +104,7 @@ fn reduce(x: f64) -> (i32, f64, f64) {
 }
 
 /// sin(x + y) on [−π/4, π/4], y the tail of x (fdlibm `__sin`).
-#[inline]
+#[inline(always)]
 fn kernel_sin(x: f64, y: f64) -> f64 {
     let z = x * x;
     let w = z * z;
@@ -114,7 +114,7 @@ fn kernel_sin(x: f64, y: f64) -> f64 {
 }
 
 /// cos(x + y) on [−π/4, π/4], y the tail of x (fdlibm `__cos`).
-#[inline]
+#[inline(always)]
 fn kernel_cos(x: f64, y: f64) -> f64 {
     let z = x * x;
     let w = z * z;

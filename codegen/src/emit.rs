@@ -395,7 +395,8 @@ fn variant_body(
             if !(#id > crate::kinematics::MIN_LINK_LENGTH) {
                 return Err(crate::kinematics::KinematicsError::DegenerateLink { link: #name, length: #id });
             }
-            let #inv = 1.0 / #id;
+            // √x · (1/x) rather than 1/√x: the division does not wait for the root.
+            let #inv = #id * (1.0 / (#sq));
             #store
         }
     });

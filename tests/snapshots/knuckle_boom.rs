@@ -492,7 +492,7 @@ pub mod long {
                 length: len_lower_actuator,
             });
         }
-        let inv_len_lower_actuator = 1.0 / len_lower_actuator;
+        let inv_len_lower_actuator = len_lower_actuator * (1.0 / (ao0));
         out.link_lengths[0usize] = len_lower_actuator;
         let len_upper_actuator = (ao1).sqrt();
         if !(len_upper_actuator > crate::kinematics::MIN_LINK_LENGTH) {
@@ -501,7 +501,7 @@ pub mod long {
                 length: len_upper_actuator,
             });
         }
-        let inv_len_upper_actuator = 1.0 / len_upper_actuator;
+        let inv_len_upper_actuator = len_upper_actuator * (1.0 / (ao1));
         out.link_lengths[1usize] = len_upper_actuator;
         let [mut bt0, mut bt1, mut bt2, mut bt3, mut bt4, mut bt5, mut bt6, mut bt7,
         mut bt8, mut bt9, mut bt10, mut bt11, mut bt12, mut bt13, mut bt14, mut bt15,
@@ -1189,7 +1189,7 @@ pub mod long {
                 length: len_lower_actuator,
             });
         }
-        let inv_len_lower_actuator = 1.0 / len_lower_actuator;
+        let inv_len_lower_actuator = len_lower_actuator * (1.0 / (ao0));
         let len_upper_actuator = (ao1).sqrt();
         if !(len_upper_actuator > crate::kinematics::MIN_LINK_LENGTH) {
             return Err(crate::kinematics::KinematicsError::DegenerateLink {
@@ -1197,7 +1197,7 @@ pub mod long {
                 length: len_upper_actuator,
             });
         }
-        let inv_len_upper_actuator = 1.0 / len_upper_actuator;
+        let inv_len_upper_actuator = len_upper_actuator * (1.0 / (ao1));
         let [mut bt0, mut bt1, mut bt2, mut bt3, mut bt4, mut bt5, mut bt6, mut bt7,
         mut bt8, mut bt9, mut bt10, mut bt11, mut bt12, mut bt13, mut bt14, mut bt15,
         mut bt16, mut bo0, mut bo1, mut bo2, mut bo3, mut bo4, mut bo5, mut bo6, mut bo7,
@@ -1533,7 +1533,7 @@ pub mod short {
                 length: len_lower_actuator,
             });
         }
-        let inv_len_lower_actuator = 1.0 / len_lower_actuator;
+        let inv_len_lower_actuator = len_lower_actuator * (1.0 / (ao0));
         out.link_lengths[0usize] = len_lower_actuator;
         let len_upper_actuator = (ao1).sqrt();
         if !(len_upper_actuator > crate::kinematics::MIN_LINK_LENGTH) {
@@ -1542,7 +1542,7 @@ pub mod short {
                 length: len_upper_actuator,
             });
         }
-        let inv_len_upper_actuator = 1.0 / len_upper_actuator;
+        let inv_len_upper_actuator = len_upper_actuator * (1.0 / (ao1));
         out.link_lengths[1usize] = len_upper_actuator;
         let [mut bt0, mut bt1, mut bt2, mut bt3, mut bt4, mut bt5, mut bt6, mut bt7,
         mut bt8, mut bt9, mut bt10, mut bt11, mut bt12, mut bt13, mut bt14, mut bt15,
@@ -2216,7 +2216,7 @@ pub mod short {
                 length: len_lower_actuator,
             });
         }
-        let inv_len_lower_actuator = 1.0 / len_lower_actuator;
+        let inv_len_lower_actuator = len_lower_actuator * (1.0 / (ao0));
         let len_upper_actuator = (ao1).sqrt();
         if !(len_upper_actuator > crate::kinematics::MIN_LINK_LENGTH) {
             return Err(crate::kinematics::KinematicsError::DegenerateLink {
@@ -2224,7 +2224,7 @@ pub mod short {
                 length: len_upper_actuator,
             });
         }
-        let inv_len_upper_actuator = 1.0 / len_upper_actuator;
+        let inv_len_upper_actuator = len_upper_actuator * (1.0 / (ao1));
         let [mut bt0, mut bt1, mut bt2, mut bt3, mut bt4, mut bt5, mut bt6, mut bt7,
         mut bt8, mut bt9, mut bt10, mut bt11, mut bt12, mut bt13, mut bt14, mut bt15,
         mut bt16, mut bo0, mut bo1, mut bo2, mut bo3, mut bo4, mut bo5, mut bo6, mut bo7,
@@ -2643,7 +2643,7 @@ pub mod parametric {
                 length: len_lower_actuator,
             });
         }
-        let inv_len_lower_actuator = 1.0 / len_lower_actuator;
+        let inv_len_lower_actuator = len_lower_actuator * (1.0 / (ao0));
         out.link_lengths[0usize] = len_lower_actuator;
         let len_upper_actuator = (ao1).sqrt();
         if !(len_upper_actuator > crate::kinematics::MIN_LINK_LENGTH) {
@@ -2652,7 +2652,7 @@ pub mod parametric {
                 length: len_upper_actuator,
             });
         }
-        let inv_len_upper_actuator = 1.0 / len_upper_actuator;
+        let inv_len_upper_actuator = len_upper_actuator * (1.0 / (ao1));
         out.link_lengths[1usize] = len_upper_actuator;
         let [mut bt0, mut bt1, mut bt2, mut bt3, mut bt4, mut bt5, mut bt6, mut bt7,
         mut bt8, mut bt9, mut bt10, mut bt11, mut bt12, mut bt13, mut bt14, mut bt15,

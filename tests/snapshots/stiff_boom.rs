@@ -254,7 +254,7 @@ pub mod lab {
                 length: len_actuator,
             });
         }
-        let inv_len_actuator = 1.0 / len_actuator;
+        let inv_len_actuator = len_actuator * (1.0 / (ao0));
         out.link_lengths[0usize] = len_actuator;
         let [mut bt0, mut bt1, mut bt2, mut bt3, mut bt4, mut bt5, mut bt6, mut bt7,
         mut bt8, mut bt9, mut bt10, mut bo0, mut bo1, mut bo2, mut bo3, mut bo4, mut bo5,
@@ -501,7 +501,7 @@ pub mod lab {
                 length: len_actuator,
             });
         }
-        let inv_len_actuator = 1.0 / len_actuator;
+        let inv_len_actuator = len_actuator * (1.0 / (ao0));
         let [mut bt0, mut bt1, mut bt2, mut bt3, mut bt4, mut bt5, mut bt6, mut bt7,
         mut bt8, mut bt9, mut bt10, mut bo0, mut bo1, mut bo2, mut bo3, mut bo4, mut bo5,
         ]: [f64; 17usize] = [0.0; 17usize];
@@ -678,7 +678,7 @@ pub mod parametric {
                 length: len_actuator,
             });
         }
-        let inv_len_actuator = 1.0 / len_actuator;
+        let inv_len_actuator = len_actuator * (1.0 / (ao0));
         out.link_lengths[0usize] = len_actuator;
         let [mut bt0, mut bt1, mut bt2, mut bt3, mut bt4, mut bt5, mut bt6, mut bt7,
         mut bt8, mut bt9, mut bt10, mut bt11, mut bt12, mut bt13, mut bt14, mut bt15,
