@@ -67,6 +67,9 @@ pub struct LinkQuantity {
     pub value: Atom,
     /// The symbol the link form uses for it.
     pub symbol: Atom,
+    /// The fused evaluation's output that equals it, if any (length gradients and
+    /// Hessians), by [`Layout`] index.
+    pub output: Option<usize>,
 }
 
 /// Output of the derivation, ready to be optimised and emitted.
@@ -86,6 +89,8 @@ pub struct Derivation {
     pub link_mass: Vec<Atom>,
     /// The link form's sums of products as built, unexpanded.
     pub link_structured_mass: Vec<Atom>,
+    /// τ_g (n entries) and V in the link form.
+    pub link_gravity: Vec<Atom>,
     /// The link quantities the link forms use (exactly zero ones left out).
     pub link_quantities: Vec<LinkQuantity>,
     /// Inputs of stage 2 (stage 1 inputs followed by the link lengths).
@@ -607,31 +612,36 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
     // The link form's variables: a symbol for each link quantity that is not exactly zero.
     let mut link_quantities: Vec<LinkQuantity> = Vec::new();
     let prefix = dv.prefix.clone();
-    let mut quantity = |name: String, value: Atom| -> (Atom, Option<Symbol>) {
+    let layout = Layout { n, links: model.links.len(), points: model.points.len() };
+    let mut quantity = |name: String, value: Atom, output: Option<usize>| -> (Atom, Option<Symbol>) {
         if value.is_zero() {
             return (zero(), None);
         }
         let sym = symbol!(&format!("{prefix}_lq_{name}"));
         let a = Atom::var(sym);
-        link_quantities.push(LinkQuantity { name: format!("lq_{name}"), value, symbol: a.clone() });
+        link_quantities.push(LinkQuantity { name: format!("lq_{name}"), value, symbol: a.clone(), output });
         (a, Some(sym))
     };
     for (j, l) in model.links.iter().enumerate() {
         let h = l.hinge.index();
         let d = &link_d[j];
         let inv = dv.len[j].clone();
-        let (cos, cos_sym) = quantity(format!("{}_cos", l.name), dv.reduce(&(&d[(h + 1) % 3] * &inv)));
-        let (sin, sin_sym) = quantity(format!("{}_sin", l.name), dv.reduce(&(&d[(h + 2) % 3] * &inv)));
+        let (cos, cos_sym) = quantity(format!("{}_cos", l.name), dv.reduce(&(&d[(h + 1) % 3] * &inv)), None);
+        let (sin, sin_sym) = quantity(format!("{}_sin", l.name), dv.reduce(&(&d[(h + 2) % 3] * &inv)), None);
         let coord = |k: usize| model.coordinates[k].name.as_str();
         let angle_values: Vec<Atom> =
             (0..n).map(|k| dv.reduce(&(cross(d, &dv.dv(d, k))[h].clone() * inv.pow(Atom::num(2))))).collect();
         let (mut length_rate, mut length_rate_sym, mut angle_rate, mut angle_rate_sym) =
             (vec![], vec![], vec![], vec![]);
         for (k, angle) in angle_values.iter().enumerate() {
-            let (a, sy) = quantity(format!("{}_length_rate_{}", l.name, coord(k)), dv.dlen[j][k].clone());
+            let (a, sy) = quantity(
+                format!("{}_length_rate_{}", l.name, coord(k)),
+                dv.dlen[j][k].clone(),
+                Some(layout.length_gradients() + j * n + k),
+            );
             length_rate.push(a);
             length_rate_sym.push(sy);
-            let (a, sy) = quantity(format!("{}_angle_rate_{}", l.name, coord(k)), angle.clone());
+            let (a, sy) = quantity(format!("{}_angle_rate_{}", l.name, coord(k)), angle.clone(), None);
             angle_rate.push(a);
             angle_rate_sym.push(sy);
         }
@@ -642,12 +652,14 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
                 let (a, _) = quantity(
                     format!("{}_length_rate_{}_{}", l.name, coord(i), coord(k)),
                     dv.reduce(&dv.d(&dv.dlen[j][i], k)),
+                    Some(layout.length_hessian(j) + layout.tri_index(i, k)),
                 );
                 length_rate_d[i][k] = a.clone();
                 length_rate_d[k][i] = a;
                 let (a, _) = quantity(
                     format!("{}_angle_rate_{}_{}", l.name, coord(i), coord(k)),
                     dv.reduce(&dv.d(&angle_values[i], k)),
+                    None,
                 );
                 angle_rate_d[i][k] = a.clone();
                 angle_rate_d[k][i] = a;
@@ -684,6 +696,7 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
 
     // Σ m J_vᵀ J_v + Ωᵀ I Ω, Ω in body axes; `mass_link` the same in the link form.
     let mut mass_link = vec![vec![zero(); n]; n];
+    let mut potential_link = zero();
     for b in &model.bodies {
         let pose = &poses[b.frame];
         let (m, com_local, inertia) = (dv.quantity(&b.mass), dv.vec(&b.com), dv.mat(&b.inertia));
@@ -694,6 +707,7 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
         accumulate(&mut mass, &terms);
         accumulate(&mut mass_link, &terms);
         potential += &m * &com[2];
+        potential_link += &m * &com[2];
     }
     for (j, l) in model.links.iter().enumerate() {
         let pose = &poses[model.points[l.from].frame];
@@ -744,6 +758,7 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
             let terms = body_mass(&dv, &reference, &m, &com, &omega, &inertia, link_form);
             if link_form {
                 accumulate(&mut mass_link, &terms);
+                potential_link += &m * &com[2];
             } else {
                 accumulate(&mut mass, &terms);
                 potential += &m * &com[2];
@@ -757,6 +772,7 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
         accumulate(&mut mass, &terms);
         accumulate(&mut mass_link, &terms);
         potential += &m * &com[2];
+        potential_link += &m * &com[2];
     }
     for di in &model.drive_inertias {
         let inertia = dv.quantity(&di.inertia);
@@ -827,6 +843,15 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
         outputs[layout.gravity() + k] = dv.reduce(&-dv.d(&potential, k));
     }
     outputs[layout.potential()] = potential;
+    // The same in the link form, where the normal form is not zero.
+    let mut link_gravity = vec![zero(); n + 1];
+    let potential_link = dv.reduce_link(&(potential_link * &g));
+    for k in 0..n {
+        if !outputs[layout.gravity() + k].is_zero() {
+            link_gravity[k] = dv.reduce_link(&-dv.d_link(&potential_link, k));
+        }
+    }
+    link_gravity[n] = potential_link;
     // ∂²ℓⱼ/∂qᵢ∂qₖ, for the centripetal part q̇ᵀ∇²ℓ q̇ of a link's acceleration.
     for j in 0..layout.links {
         for i in 0..n {
@@ -874,6 +899,7 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
         link_mass,
         link_structured_mass: link_structured,
         link_quantities,
+        link_gravity,
         stage2_inputs,
         stage2_atoms,
         stage1_atoms,

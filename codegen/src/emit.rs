@@ -47,6 +47,8 @@ pub struct VariantSummary {
     pub mass_matrix_ops: Option<OpCount>,
     /// Form of B and ∂B/∂q the fused evaluation was optimised from.
     pub mass_form: MassForms,
+    /// Form of τ_g and V in the fused evaluation (normal or link form).
+    pub gravity_form: MassForm,
     /// Outputs that are exactly zero.
     pub zero_outputs: usize,
     /// Total outputs.
@@ -298,7 +300,7 @@ fn variant_body(
     model: &Model,
     der: &Derivation,
     part: Part,
-) -> Result<(TokenStream, OpCount, MassForms), CodegenError> {
+) -> Result<(TokenStream, OpCount, MassForms, MassForm), CodegenError> {
     let n = model.coordinates.len();
     let layout = Layout { n, links: model.links.len(), points: model.points.len() };
     let wanted = match part {
@@ -370,8 +372,31 @@ fn variant_body(
             form = MassForms(form.0.iter().map(|(at, _)| (*at, *f)).collect());
         }
     }
+    // τ_g and V in the link form too, when that is cheaper (fused evaluation only).
+    let mut gravity_form = MassForm::Normal;
+    if part == Part::All {
+        let at: Vec<usize> = (0..n).map(|k| layout.gravity() + k).chain([layout.potential()]).collect();
+        let normal: Vec<Atom> = at.iter().map(|&o| wanted[o].clone()).collect();
+        let ops = |e: &[Atom]| -> Result<usize, CodegenError> {
+            Ok(stage(&model.file, e, &atoms3, &inputs3, "", RANKING_HORNER_ITERATIONS)?.ops.total())
+        };
+        if ops(&der.link_gravity)? < ops(&normal)? {
+            for (t, &o) in at.iter().enumerate() {
+                chosen[o] = der.link_gravity[t].clone();
+            }
+            gravity_form = MassForm::Link;
+        }
+    }
+    let uses_links = form.0.iter().any(|(_, f)| f.is_link()) || gravity_form.is_link();
+    if uses_links && part == Part::All {
+        // The link length gradients and Hessians are link quantities already.
+        for q in &der.link_quantities {
+            if let Some(o) = q.output {
+                chosen[o] = q.symbol.clone();
+            }
+        }
+    }
     let s2 = stage(&model.file, &chosen, &atoms3, &inputs3, "", HORNER_ITERATIONS)?;
-    let uses_links = form.0.iter().any(|(_, f)| f.is_link());
     let sb = if uses_links { sb } else { Stage { statements: vec![], outputs: vec![], ops: OpCount::default() } };
     let ops = OpCount {
         additions: s1.ops.additions + sb.ops.additions + s2.ops.additions,
@@ -478,7 +503,7 @@ fn variant_body(
         #(#stores)*
         Ok(())
     };
-    Ok((body, ops, form))
+    Ok((body, ops, form, gravity_form))
 }
 
 fn str_list<'a>(items: impl Iterator<Item = &'a str>) -> TokenStream {
@@ -511,8 +536,8 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
         let t0 = std::time::Instant::now();
         let der = derive(model, Mode::Folded(cfg))?;
         let t1 = std::time::Instant::now();
-        let (body, ops, form) = variant_body(model, &der, Part::All)?;
-        let (mass_body, mass_ops, _) = variant_body(model, &der, Part::MassMatrix)?;
+        let (body, ops, form, gravity_form) = variant_body(model, &der, Part::All)?;
+        let (mass_body, mass_ops, _, _) = variant_body(model, &der, Part::MassMatrix)?;
         let (derive_seconds, optimize_seconds) = ((t1 - t0).as_secs_f64(), t1.elapsed().as_secs_f64());
         let module = format_ident!("{}", cfg.name);
         let mass_ops_tokens = mass_ops.tokens();
@@ -566,6 +591,7 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
             ops,
             mass_matrix_ops: Some(mass_ops),
             mass_form: form,
+            gravity_form,
             zero_outputs: der.zero_outputs,
             outputs: der.outputs.len(),
             derive_seconds,
@@ -578,7 +604,7 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
     let t0 = std::time::Instant::now();
     let der = derive(model, Mode::Parametric)?;
     let t1 = std::time::Instant::now();
-    let (body, ops, form) = variant_body(model, &der, Part::All)?;
+    let (body, ops, form, gravity_form) = variant_body(model, &der, Part::All)?;
     let (derive_seconds, optimize_seconds) = ((t1 - t0).as_secs_f64(), t1.elapsed().as_secs_f64());
     let par_names: Vec<Ident> = model.parameters.iter().map(|p| format_ident!("par_{}", p.name)).collect();
     let par_idx = 0..npar;
@@ -629,6 +655,7 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
         ops,
         mass_matrix_ops: None,
         mass_form: form,
+        gravity_form,
         zero_outputs: der.zero_outputs,
         outputs: der.outputs.len(),
         derive_seconds,
@@ -756,7 +783,7 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
     );
     for s in &summaries {
         header.push_str(&format!(
-            "//   {:<12} {:>5} {:>5} {:>4} {:>3}; {:>5} total; {} of {} outputs exactly zero; B in {}\n",
+            "//   {:<12} {:>5} {:>5} {:>4} {:>3}; {:>5} total; {} of {} outputs exactly zero; B in {}; gravity in {}\n",
             s.module,
             s.ops.additions,
             s.ops.multiplications,
@@ -765,7 +792,8 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
             s.ops.total(),
             s.zero_outputs,
             s.outputs,
-            s.mass_form.describe()
+            s.mass_form.describe(),
+            s.gravity_form.name()
         ));
     }
     for s in &summaries {

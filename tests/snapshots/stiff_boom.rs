@@ -2,8 +2,8 @@
 // Do not edit: change the spec and rebuild.
 //
 // Operation counts of the fused evaluation (additions, multiplications, inversions, calls; total):
-//   lab             53    98    0   1;   152 total; 16 of 44 outputs exactly zero; B in link form
-//   parametric     122   250    0   1;   373 total; 16 of 44 outputs exactly zero; B in B[0][0] structured link form, B[1][1] link form
+//   lab             40    79    0   1;   120 total; 16 of 44 outputs exactly zero; B in link form; gravity in link form
+//   parametric      87   172    0   1;   260 total; 16 of 44 outputs exactly zero; B in B[0][0] structured link form, B[1][1] link form; gravity in link form
 //   lab             29    47    0   1;    77 total (mass_matrix_and_derivatives)
 
 /// Drive inertia reflected onto each link's length rate [kg] (the spec's
@@ -210,13 +210,13 @@ pub const SPEC: crate::kinematics::SpecInfo = crate::kinematics::SpecInfo {
         },
     ],
 };
-///Configuration `lab` (short-arm lab values of appendix E.1 with the upper arm removed): parameter values folded in. Fused evaluation: 152 operations (53 additions, 98 multiplications, 0 inversions, 1 square roots and calls).
+///Configuration `lab` (short-arm lab values of appendix E.1 with the upper arm removed): parameter values folded in. Fused evaluation: 120 operations (40 additions, 79 multiplications, 0 inversions, 1 square roots and calls).
 pub mod lab {
     use super::*;
     /// Operation count of [`evaluate`].
     pub const OPERATIONS: crate::kinematics::OperationCount = crate::kinematics::OperationCount {
-        additions: 53usize,
-        multiplications: 98usize,
+        additions: 40usize,
+        multiplications: 79usize,
         inversions: 0usize,
         function_calls: 1usize,
     };
@@ -303,13 +303,12 @@ pub mod lab {
         let lq_actuator_angle_rate_theta2_theta2: f64 = bo5;
         let [mut t0, mut t1, mut t2, mut t3, mut t4, mut t5, mut t6, mut t7, mut t8,
         mut t9, mut t10, mut t11, mut t12, mut t13, mut t14, mut t15, mut t16, mut t17,
-        mut t18, mut t19, mut t20, mut t21, mut t22, mut t23, mut t24, mut t25, mut t26,
-        mut t27, mut t28, mut t29, mut o0, mut o1, mut o2, mut o3, mut o4, mut o5,
-        mut o6, mut o7, mut o8, mut o9, mut o10, mut o11, mut o12, mut o13, mut o14,
-        mut o15, mut o16, mut o17, mut o18, mut o19, mut o20, mut o21, mut o22, mut o23,
-        mut o24, mut o25, mut o26, mut o27, mut o28, mut o29, mut o30, mut o31, mut o32,
-        mut o33, mut o34, mut o35, mut o36, mut o37, mut o38, mut o39, mut o40, mut o41,
-        mut o42, mut o43]: [f64; 74usize] = [0.0; 74usize];
+        mut t18, mut t19, mut t20, mut t21, mut t22, mut t23, mut t24, mut t25, mut o0,
+        mut o1, mut o2, mut o3, mut o4, mut o5, mut o6, mut o7, mut o8, mut o9, mut o10,
+        mut o11, mut o12, mut o13, mut o14, mut o15, mut o16, mut o17, mut o18, mut o19,
+        mut o20, mut o21, mut o22, mut o23, mut o24, mut o25, mut o26, mut o27, mut o28,
+        mut o29, mut o30, mut o31, mut o32, mut o33, mut o34, mut o35, mut o36, mut o37,
+        mut o38, mut o39, mut o40, mut o41, mut o42, mut o43]: [f64; 70usize] = [0.0; 70usize];
         o0 = sin_theta2 * 0.116172f64;
         o2 = cos_theta2 * 18.5404041f64;
         o0 = o0 + o2;
@@ -333,28 +332,13 @@ pub mod lab {
         o6 = (-0.116172f64) + o8 + o6;
         o8 = lq_actuator_length_rate_theta2 * lq_actuator_length_rate_theta2_theta2
             * 30462f64;
-        o12 = lq_actuator_angle_rate_theta2 * lq_actuator_angle_rate_theta2_theta2
+        o10 = lq_actuator_angle_rate_theta2 * lq_actuator_angle_rate_theta2_theta2
             * 7.8912f64;
-        o8 = o8 + o12;
-        o12 = sin_theta2 * (-1.23606f64);
+        o8 = o8 + o10;
+        o10 = sin_theta2 * (-1.23606f64);
         o13 = cos_theta2 * (-144.308043f64);
-        o10 = sin_theta2 * (-5.136516f64);
-        o16 = cos_theta2 * (-16.9138134f64);
-        t8 = inv_len_actuator * inv_len_actuator;
-        o25 = sin_theta2 * 2.0958085962f64;
-        o14 = sin_theta2 * 3.030100314813f64;
-        o22 = cos_theta2 * (-3.05207011098f64);
-        o14 = 3.890049586335f64 + o14 + o22;
-        o22 = cos_theta2 * o14;
-        o14 = 1.95185406636f64 + o25 + o22;
-        o25 = t8 * o14;
-        o22 = o10 + o16 + o25;
-        o14 = inv_len_actuator * o22;
-        o10 = o12 + o13 + o14;
-        o16 = sin_theta2 * 0.1154f64;
-        o25 = cos_theta2 * 0.214195f64;
-        o22 = o16 + o25;
-        o12 = inv_len_actuator * o22;
+        o14 = lq_actuator_cos * lq_actuator_angle_rate_theta2 * (-36.6894f64);
+        o10 = o10 + o13 + o14;
         o13 = sin_theta1 * (-0.1f64);
         o14 = cos_theta1 * 0.1f64;
         o16 = cos_theta1 * (-0.1f64);
@@ -385,23 +369,10 @@ pub mod lab {
         o34 = cos_theta1 * o34;
         o35 = sin_theta1 * o35;
         o37 = sin_theta2 * cos_theta1 * (-1.251f64);
-        t24 = sin_theta2 * 144.308043f64;
-        t25 = cos_theta2 * (-1.23606f64);
-        o40 = sin_theta2 * 16.9138134f64;
-        o43 = cos_theta2 * (-5.136516f64);
-        o40 = 18.161253f64 + o40 + o43;
-        o43 = inv_len_actuator * o40;
-        o40 = 124.797915f64 + t24 + t25 + o43;
-        t24 = sin_theta2 * (-0.214195f64);
-        t25 = cos_theta2 * 0.1154f64;
-        o43 = sin_theta2 * (-0.049436206f64);
-        t28 = cos_theta2 * (-0.032562338025f64);
-        o43 = o43 + t28;
-        t28 = cos_theta2 * o43;
-        o43 = (-0.01331716f64) + t28;
-        t28 = t8 * o43;
-        t8 = t24 + t25 + t28;
-        o43 = inv_len_actuator * t8;
+        o40 = sin_theta2 * 144.308043f64;
+        t23 = cos_theta2 * (-1.23606f64);
+        t24 = lq_actuator_sin * 36.6894f64;
+        o40 = 124.797915f64 + o40 + t23 + t24;
         o1 = 0f64;
         o3 = 0f64;
         o4 = 0f64;
@@ -409,6 +380,7 @@ pub mod lab {
         o7 = 0f64;
         o9 = 0f64;
         o11 = 0f64;
+        o12 = lq_actuator_length_rate_theta2;
         o15 = 0f64;
         o17 = 0f64;
         o18 = o13;
@@ -421,6 +393,7 @@ pub mod lab {
         o38 = 0f64;
         o41 = 0f64;
         o42 = 0f64;
+        o43 = lq_actuator_length_rate_theta2_theta2;
         out.mass_matrix[(0usize, 0usize)] = o0;
         out.dmass_dq[0usize][(0usize, 0usize)] = o3;
         out.dmass_dq[1usize][(0usize, 0usize)] = o6;
@@ -595,13 +568,13 @@ pub mod lab {
         Ok(())
     }
 }
-///Every parameter an input at run time (the thesis DLL's 39-input form). Fused evaluation: 373 operations (122 additions, 250 multiplications, 0 inversions, 1 square roots and calls), plus 0 derived quantities.
+///Every parameter an input at run time (the thesis DLL's 39-input form). Fused evaluation: 260 operations (87 additions, 172 multiplications, 0 inversions, 1 square roots and calls), plus 0 derived quantities.
 pub mod parametric {
     use super::*;
     /// Operation count of [`evaluate`] (derived quantities excluded).
     pub const OPERATIONS: crate::kinematics::OperationCount = crate::kinematics::OperationCount {
-        additions: 122usize,
-        multiplications: 250usize,
+        additions: 87usize,
+        multiplications: 172usize,
         inversions: 0usize,
         function_calls: 1usize,
     };
@@ -798,221 +771,122 @@ pub mod parametric {
         let [mut t0, mut t1, mut t2, mut t3, mut t4, mut t5, mut t6, mut t7, mut t8,
         mut t9, mut t10, mut t11, mut t12, mut t13, mut t14, mut t15, mut t16, mut t17,
         mut t18, mut t19, mut t20, mut t21, mut t22, mut t23, mut t24, mut t25, mut t26,
-        mut t27, mut t28, mut t29, mut t30, mut t31, mut t32, mut t33, mut t34, mut t35,
-        mut t36, mut t37, mut t38, mut t39, mut t40, mut t41, mut o0, mut o1, mut o2,
-        mut o3, mut o4, mut o5, mut o6, mut o7, mut o8, mut o9, mut o10, mut o11,
-        mut o12, mut o13, mut o14, mut o15, mut o16, mut o17, mut o18, mut o19, mut o20,
-        mut o21, mut o22, mut o23, mut o24, mut o25, mut o26, mut o27, mut o28, mut o29,
-        mut o30, mut o31, mut o32, mut o33, mut o34, mut o35, mut o36, mut o37, mut o38,
-        mut o39, mut o40, mut o41, mut o42, mut o43]: [f64; 86usize] = [0.0; 86usize];
-        o12 = par_Xcm1 * par_Xcm1;
-        o2 = par_Ycm1 * par_Ycm1;
-        o12 = o12 + o2;
-        o2 = par_m1 * o12;
-        o12 = par_p * lq_actuator_cos;
-        o12 = par_a + o12;
-        o28 = o12 * o12;
-        o28 = par_m4 * o28;
-        t3 = sin_theta2 * par_u;
+        mut t27, mut t28, mut o0, mut o1, mut o2, mut o3, mut o4, mut o5, mut o6, mut o7,
+        mut o8, mut o9, mut o10, mut o11, mut o12, mut o13, mut o14, mut o15, mut o16,
+        mut o17, mut o18, mut o19, mut o20, mut o21, mut o22, mut o23, mut o24, mut o25,
+        mut o26, mut o27, mut o28, mut o29, mut o30, mut o31, mut o32, mut o33, mut o34,
+        mut o35, mut o36, mut o37, mut o38, mut o39, mut o40, mut o41, mut o42, mut o43,
+        ]: [f64; 73usize] = [0.0; 73usize];
+        t0 = par_Xcm1 * par_Xcm1;
+        o0 = par_Ycm1 * par_Ycm1;
+        t0 = t0 + o0;
+        o0 = par_m1 * t0;
+        t0 = par_p * lq_actuator_cos;
+        t0 = par_a + t0;
+        o2 = t0 * t0;
+        o2 = par_m4 * o2;
+        o34 = sin_theta2 * par_u;
         o23 = cos_theta2 * par_b;
-        o30 = t3 + o23;
-        t6 = o30 * o30;
-        t6 = par_MARN * t6;
-        o8 = lq_actuator_cos * lq_actuator_cos;
-        o8 = par_I_4z * o8;
-        t8 = cos_theta2 * cos_theta2;
-        o40 = par_L1 * par_L1;
-        t10 = par_m_sheave + par_m0;
-        o6 = o40 * t10;
-        o10 = par_k * par_k;
-        o10 = par_m2 * o10;
-        o6 = o6 + o10;
-        o0 = par_I_2z + o6;
-        t8 = t8 * o0;
-        o0 = par_I_1z + par_J_slew + o2 + o28 + t6 + o8 + t8;
+        o30 = o34 + o23;
+        o28 = o30 * o30;
+        o28 = par_MARN * o28;
+        o14 = lq_actuator_cos * lq_actuator_cos;
+        o14 = par_I_4z * o14;
+        o10 = cos_theta2 * cos_theta2;
+        o6 = par_L1 * par_L1;
+        o40 = par_m_sheave + par_m0;
+        o6 = o6 * o40;
+        t11 = par_k * par_k;
+        t11 = par_m2 * t11;
+        o6 = o6 + t11;
+        t11 = par_I_2z + o6;
+        o10 = o10 * t11;
+        o0 = par_I_1z + par_J_slew + o0 + o2 + o28 + o14 + o10;
+        o2 = par_b * par_b;
+        o28 = par_u * par_u;
+        o14 = o2 + o28;
+        o10 = par_MARN * o14;
         o2 = lq_actuator_angle_rate_theta2 * lq_actuator_angle_rate_theta2;
         o28 = par_I_4x * o2;
-        t6 = lq_actuator_length_rate_theta2 * lq_actuator_length_rate_theta2;
-        o8 = par_J_drive * t6;
-        t8 = par_b * par_b;
-        t6 = par_MARN * t8;
-        t14 = par_u * par_u;
-        t15 = par_MARN * t14;
-        t16 = par_p * par_p;
-        t16 = par_m4 * t16;
-        o2 = o2 * t16;
-        o2 = par_I_2x + o6 + o28 + o8 + t6 + t15 + o2;
+        o14 = lq_actuator_length_rate_theta2 * lq_actuator_length_rate_theta2;
+        o14 = par_J_drive * o14;
+        o8 = par_p * par_p;
+        o8 = par_m4 * o8;
+        o2 = o2 * o8;
+        o2 = par_I_2x + o6 + o10 + o28 + o14 + o2;
         o28 = cos_theta2 * par_u;
-        t6 = par_MARN * o30;
-        o8 = 2f64 * o28 * t6;
-        o6 = cos_theta2 * par_I_2z;
-        t15 = cos_theta2 * o10;
-        o10 = par_b * t6;
-        t6 = cos_theta2 * par_m_sheave;
-        o43 = cos_theta2 * par_m0;
-        t6 = t6 + o43;
-        o43 = o40 * t6;
-        t6 = o6 + t15 + o10 + o43;
-        o40 = sin_theta2 * t6;
-        o6 = par_p * par_m4 * o12;
-        o10 = par_I_4z * lq_actuator_cos;
-        t15 = o6 + o10;
-        o43 = lq_actuator_sin * lq_actuator_angle_rate_theta2 * t15;
-        t6 = o40 + o43;
-        o12 = (-2f64) * t6;
-        o6 = o8 + o12;
-        o10 = par_J_drive * lq_actuator_length_rate_theta2
+        o14 = par_MARN * o30;
+        o10 = 2f64 * o28 * o14;
+        o6 = cos_theta2 * t11;
+        t11 = par_b * o14;
+        o14 = o6 + t11;
+        o6 = sin_theta2 * o14;
+        t11 = par_p * par_m4;
+        o14 = t0 * t11;
+        t0 = par_I_4z * lq_actuator_cos;
+        t0 = o14 + t0;
+        o14 = lq_actuator_sin * lq_actuator_angle_rate_theta2 * t0;
+        t0 = o6 + o14;
+        o14 = (-2f64) * t0;
+        o6 = o10 + o14;
+        t0 = par_J_drive * lq_actuator_length_rate_theta2
             * lq_actuator_length_rate_theta2_theta2;
-        t15 = par_I_4x * lq_actuator_angle_rate_theta2;
-        o40 = lq_actuator_angle_rate_theta2 * t16;
-        o43 = t15 + o40;
-        t6 = lq_actuator_angle_rate_theta2_theta2 * o43;
-        o12 = o10 + t6;
-        o8 = 2f64 * o12;
-        t16 = par_u * par_p;
-        o40 = sin_theta2 * par_g;
-        t15 = t16 * o40;
-        o43 = par_b * par_p;
-        t6 = cos_theta2 * par_g;
-        o10 = o43 * t6;
-        o12 = t15 + o10;
-        o10 = (-1f64) * o12;
-        t15 = inv_len_actuator * inv_len_actuator;
-        o12 = par_a * o43;
-        t18 = par_h * t16;
-        o12 = o12 + t18;
-        t18 = par_h * o40 * o12;
-        o12 = par_a * par_b;
-        t19 = (-2f64) * t16 * o12;
-        t20 = par_p * t8;
-        t21 = (-1f64) * t14;
-        o13 = par_p * t21;
-        t20 = t20 + o13;
-        o13 = par_h * t20;
-        t20 = t19 + o13;
-        t19 = o40 * t20;
-        o13 = par_a * par_p;
-        t20 = (-1f64) * t8;
-        o14 = o13 * t20;
-        t24 = t14 * o13;
-        t25 = par_b * par_h;
-        t26 = t16 * t25;
-        o16 = (-2f64) * t26;
-        o14 = o14 + t24 + o16;
-        t24 = t6 * o14;
-        o16 = par_a * (-1f64);
-        o14 = t16 * o16;
-        t28 = par_h * o43;
-        o14 = o14 + t28;
-        t28 = par_g * par_h;
-        o14 = o14 * t28;
-        t19 = t19 + t24 + o14;
-        o14 = cos_theta2 * t19;
-        t24 = t8 * o13;
-        t19 = t26 + t24;
-        o13 = par_g * t19;
-        t24 = t18 + o14 + o13;
-        t26 = t15 * t24;
-        t19 = o10 + t26;
-        t18 = par_m4 * inv_len_actuator;
-        o13 = t19 * t18;
-        o14 = par_u * par_MARN * o40;
-        t24 = par_L1 * t10;
-        o10 = par_b * par_MARN;
-        t26 = par_k * par_m2;
-        t19 = t24 + o10 + t26;
-        o10 = t6 * t19;
-        t24 = o14 + o10;
-        t26 = (-1f64) * t24;
-        o10 = o13 + t26;
-        o14 = par_h * par_u;
-        t24 = o12 + o14;
-        o13 = sin_theta2 * t24;
-        t26 = par_u * (-1f64);
-        o12 = par_a * t26;
-        o14 = t25 + o12;
-        o12 = cos_theta2 * o14;
-        o14 = o13 + o12;
-        o12 = inv_len_actuator * o14;
-        o13 = sin_theta1 * o16;
+        o14 = par_I_4x * lq_actuator_angle_rate_theta2;
+        o10 = lq_actuator_angle_rate_theta2 * o8;
+        o8 = o14 + o10;
+        o14 = lq_actuator_angle_rate_theta2_theta2 * o8;
+        o10 = t0 + o14;
+        o8 = 2f64 * o10;
+        t0 = par_g * par_MARN;
+        o14 = o34 * t0;
+        o10 = par_L1 * o40;
+        t13 = par_b * par_MARN;
+        o13 = par_k * par_m2;
+        o10 = o10 + t13 + o13;
+        t13 = par_g * o10;
+        o13 = cos_theta2 * t13;
+        o10 = par_g * lq_actuator_cos * lq_actuator_angle_rate_theta2 * t11;
+        o14 = o14 + o13 + o10;
+        o10 = (-1f64) * o14;
+        o13 = sin_theta1 * par_a * (-1f64);
         o14 = cos_theta1 * par_a;
-        o16 = cos_theta1 * o16;
-        o26 = sin_theta1 * t3;
-        o22 = sin_theta1 * o23;
-        o26 = o26 + o22;
-        o22 = (-1f64) * o26;
-        o26 = cos_theta1 * t3;
-        t3 = cos_theta1 * o23;
-        o23 = o26 + t3;
-        t3 = sin_theta2 * par_b;
-        o26 = cos_theta2 * t26;
-        o24 = par_h + t3 + o26;
-        o25 = (-1f64) * o23;
-        o37 = sin_theta1 * t3;
-        o26 = sin_theta1 * o26;
-        o26 = o37 + o26;
         o37 = cos_theta1 * (-1f64);
-        t3 = t3 * o37;
-        o28 = cos_theta1 * o28;
-        o28 = t3 + o28;
-        t3 = cos_theta2 * (-1f64);
-        o34 = par_L1 * t3;
+        o16 = par_a * o37;
+        o39 = sin_theta1 * o34;
+        o22 = sin_theta1 * o23;
+        o39 = o39 + o22;
+        o22 = (-1f64) * o39;
+        o39 = cos_theta1 * o34;
+        o34 = cos_theta1 * o23;
+        o23 = o39 + o34;
+        o34 = sin_theta2 * par_b;
+        o39 = cos_theta2 * (-1f64);
+        t19 = par_u * o39;
+        o24 = par_h + o34 + t19;
+        o25 = (-1f64) * o23;
+        o26 = sin_theta1 * o34;
+        o31 = sin_theta1 * t19;
+        o26 = o26 + o31;
+        o31 = o37 * o34;
+        o34 = cos_theta1 * o28;
+        o28 = o31 + o34;
+        o34 = par_L1 * o39;
         o31 = sin_theta1 * o34;
         o39 = cos_theta2 * par_L1;
         o32 = cos_theta1 * o39;
-        t38 = sin_theta2 * par_L1;
-        o33 = par_h + t38;
+        t25 = sin_theta2 * par_L1;
+        o33 = par_h + t25;
         o34 = cos_theta1 * o34;
-        o35 = sin_theta1 * t38;
-        o37 = o37 * t38;
-        t38 = o40 * t19;
-        t19 = par_MARN * t6 * t26;
-        t6 = o40 * o43;
-        t26 = par_g * t16 * t3;
-        o40 = par_p * t28;
-        o43 = t6 + t26 + o40;
-        t3 = t18 * o43;
-        t16 = par_m2 + par_MARN + t10;
-        t6 = t28 * t16;
-        o40 = t38 + t19 + t3 + t6;
-        t26 = par_a * par_u;
-        o43 = (-1f64) * t25;
-        t18 = t26 + o43;
-        t10 = sin_theta2 * t18;
-        t16 = cos_theta2 * t24;
-        t28 = par_a * 2f64 * t14;
-        t3 = par_a * t8;
-        t6 = par_b * par_u;
-        t19 = par_h * t6;
-        t38 = t3 + t19;
-        t25 = (-2f64) * t38;
-        o43 = t28 + t25;
-        t26 = par_h * o43;
-        t18 = par_a * par_a;
-        t24 = 2f64 * t6 * t18;
-        t3 = t26 + t24;
-        t19 = sin_theta2 * t3;
-        t38 = par_a * t6;
-        t25 = 4f64 * t38;
-        t28 = t14 + t20;
-        o43 = par_h * t28;
-        t24 = t25 + o43;
-        t26 = par_h * t24;
-        t3 = t8 * t18;
-        t6 = t21 * t18;
-        t14 = t26 + t3 + t6;
-        t28 = cos_theta2 * t14;
-        o43 = t19 + t28;
-        t25 = cos_theta2 * o43;
-        t24 = (-2f64) * t38;
-        t8 = par_h * t21;
-        t3 = t24 + t8;
-        t6 = par_h * t3;
-        t26 = t20 * t18;
-        t14 = t25 + t6 + t26;
-        t19 = t15 * t14;
-        t28 = t10 + t16 + t19;
-        o43 = inv_len_actuator * t28;
+        o35 = sin_theta1 * t25;
+        o37 = o37 * t25;
+        t25 = sin_theta2 * t13;
+        t13 = t0 * t19;
+        t0 = par_m2 + par_MARN + o40;
+        t19 = par_h * t0;
+        o40 = lq_actuator_sin * t11;
+        t0 = t19 + o40;
+        t11 = par_g * t0;
+        o40 = t25 + t13 + t11;
         o1 = 0f64;
         o3 = 0f64;
         o4 = 0f64;
@@ -1020,6 +894,7 @@ pub mod parametric {
         o7 = 0f64;
         o9 = 0f64;
         o11 = 0f64;
+        o12 = lq_actuator_length_rate_theta2;
         o15 = 0f64;
         o17 = 0f64;
         o18 = o13;
@@ -1032,6 +907,7 @@ pub mod parametric {
         o38 = 0f64;
         o41 = 0f64;
         o42 = 0f64;
+        o43 = lq_actuator_length_rate_theta2_theta2;
         out.mass_matrix[(0usize, 0usize)] = o0;
         out.dmass_dq[0usize][(0usize, 0usize)] = o3;
         out.dmass_dq[1usize][(0usize, 0usize)] = o6;
