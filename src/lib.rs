@@ -10,7 +10,8 @@
 //! [`joystick`] mode, all parameters by name in [`parameters`]; [`simulator`] composes
 //! them with the mechanics, [`solver`] integrates them (adaptive BDF, events located),
 //! [`signal`] holds set-points and references, [`scenario`] the scenario files, [`run`]
-//! their runs and CSV output, and [`plot`] the SVG figures.
+//! their runs and CSV output, [`plot`] the SVG figures, and [`trig`] the sines and
+//! cosines the generated code takes of every coordinate.
 //!
 //! ```
 //! use knuckle::run::run;

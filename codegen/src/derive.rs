@@ -9,6 +9,13 @@
 //!   through sₖ² = 1 − cₖ², which gives each trigonometric polynomial one normal form:
 //!   exact zeros vanish and B comes out free of a slew angle it does not depend on.
 //!
+//! B and ∂B/∂q are also derived in the **link form**: each link's unit vector
+//! u = (cos ψ, sin ψ) in its hinge plane, its length rates ∂ℓ/∂qₖ, angle rates ∂ψ/∂qₖ
+//! and their derivatives are symbols of their own ([`LinkQuantity`]), differentiated by
+//! d cos ψ = −sin ψ dψ, d sin ψ = cos ψ dψ, and reduced with sin² ψ = 1 − cos² ψ. That
+//! keeps |u| = 1 exact, where the normal form in λ = 1/ℓ cannot see it, and turns a
+//! reflected drive inertia into m (∂ℓ/∂qᵢ)(∂ℓ/∂qⱼ). The emitter picks per entry.
+//!
 //! The model (thesis §4.1, eq. 2.16-2.19, with the actuator housing corrected as in
 //! the seed notes): B(q) = Σ bodies (m J_vᵀJ_v + Ωᵀ I Ω) + Σ point masses m J_vᵀJ_v plus
 //! the drive inertias, with Ω the angular Jacobian in body axes; τ_g = −∂V/∂q with
