@@ -19,7 +19,7 @@
 //! dominates), the solution is unique where a massless screw's self-locking friction
 //! (2π/TSL·μ ≈ 1.45 > 1 with table 6.2) would give two or none.
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{Cholesky, Const, SMatrix, SVector};
 
 use crate::motor::DcMotor;
 
@@ -138,23 +138,23 @@ pub enum ThreadForceError {
 /// The thread forces F of all links (see the module documentation) for driving forces
 /// `driving` (A), friction factors `friction` (C), drive masses `drive_mass` (M_d, the
 /// drive inertia reflected onto each link's length rate [kg]), and the mechanics at the
-/// pose: B, the link gradients G, `rest` = r (all generalized forces but the link ports,
-/// less Ḃq̇) and `centripetal` = Ġq̇ [m/s²]. Returns (F, F_port).
+/// pose: B's Cholesky factor (the caller has it already, for q̇ = B⁻¹p), the link
+/// gradients G, `rest` = r (all generalized forces but the link ports, less Ḃq̇) and
+/// `centripetal` = Ġq̇ [m/s²]. Returns (F, F_port).
 #[allow(clippy::too_many_arguments)]
 pub fn thread_forces<const N: usize, const L: usize>(
     driving: &SVector<f64, L>,
     friction: &SVector<f64, L>,
     drive_mass: &SVector<f64, L>,
-    mass_matrix: &SMatrix<f64, N, N>,
+    mass_factor: &Cholesky<f64, Const<N>>,
     gradients: &SMatrix<f64, L, N>,
     rest: &SVector<f64, N>,
     centripetal: &SVector<f64, L>,
 ) -> Result<(SVector<f64, L>, SVector<f64, L>), ThreadForceError> {
-    let chol = mass_matrix.cholesky().expect("B is positive definite");
-    let binv_gt = chol.solve(&gradients.transpose());
+    let binv_gt = mass_factor.solve(&gradients.transpose());
     let m_d = SMatrix::<f64, L, L>::from_diagonal(drive_mass);
     let w = SMatrix::<f64, L, L>::identity() - m_d * gradients * binv_gt;
-    let b = m_d * (gradients * chol.solve(rest) + centripetal);
+    let b = m_d * (gradients * mass_factor.solve(rest) + centripetal);
     let rhs = w * driving - b;
     let mut found: Option<SVector<f64, L>> = None;
     for pattern in 0..(1usize << L) {

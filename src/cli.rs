@@ -5,6 +5,7 @@ use nalgebra::{SMatrix, SVector};
 use serde_json::json;
 
 use crate::kinematics::{Kinematics, KinematicsError, SpecInfo};
+use crate::naming::{closest, did_you_mean};
 
 /// Arguments of `knuckle kinematics`.
 #[derive(clap::Args, Debug, Clone)]
@@ -80,37 +81,6 @@ pub enum CliError {
     /// The overrides make B indefinite.
     #[error("the mass matrix is not positive definite at this pose with these parameters (check masses and inertias in --set)")]
     NotPositiveDefinite,
-}
-
-/// `; did you mean `a`, `b`?` for non-empty suggestions, else nothing.
-pub fn did_you_mean(s: &[String]) -> String {
-    if s.is_empty() {
-        String::new()
-    } else {
-        format!("; did you mean {}?", s.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", "))
-    }
-}
-
-/// Levenshtein distance, case-insensitive.
-fn edit_distance(a: &str, b: &str) -> usize {
-    let (a, b): (Vec<char>, Vec<char>) = (a.to_lowercase().chars().collect(), b.to_lowercase().chars().collect());
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.iter().enumerate() {
-        let mut cur = vec![i + 1];
-        for (j, cb) in b.iter().enumerate() {
-            cur.push((prev[j] + usize::from(ca != cb)).min(prev[j + 1] + 1).min(cur[j] + 1));
-        }
-        prev = cur;
-    }
-    prev[b.len()]
-}
-
-/// Up to three known names closest to `name`, best first.
-pub fn closest<'a>(name: &str, known: impl IntoIterator<Item = &'a str>) -> Vec<String> {
-    let mut scored: Vec<(usize, &str)> = known.into_iter().map(|k| (edit_distance(name, k), k)).collect();
-    scored.sort();
-    let limit = (name.chars().count() / 2).max(2);
-    scored.into_iter().filter(|(d, _)| *d <= limit).take(3).map(|(_, k)| k.to_string()).collect()
 }
 
 fn parse_list(text: &str, what: &str, n: usize) -> Result<Vec<f64>, CliError> {

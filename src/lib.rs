@@ -46,6 +46,7 @@ pub mod kinematics;
 pub mod limit_switches;
 pub mod mechanics;
 pub mod motor;
+pub mod naming;
 pub mod parameters;
 pub mod plot;
 pub mod position_controller;

@@ -299,7 +299,7 @@ impl Scenario {
                     k.span(),
                     format!(
                         "unknown parameter `{name}`{}",
-                        crate::cli::did_you_mean(&crate::cli::closest(name, crate::simulator::parameter_names()))
+                        crate::naming::did_you_mean(&crate::naming::closest(name, crate::simulator::parameter_names()))
                     ),
                 ));
             }

@@ -52,7 +52,7 @@ pub enum SimulationError {
     #[error("the mass matrix is not positive definite at q = {0:?} rad")]
     MassMatrix(Vec<f64>),
     /// A parameter override names no parameter.
-    #[error("unknown parameter `{name}`{}", crate::cli::did_you_mean(.suggestions))]
+    #[error("unknown parameter `{name}`{}", crate::naming::did_you_mean(.suggestions))]
     UnknownParameter {
         /// The name given.
         name: String,
@@ -184,7 +184,7 @@ impl CraneModel {
         } else {
             return Err(SimulationError::UnknownParameter {
                 name: name.into(),
-                suggestions: crate::cli::closest(name, parameter_names()),
+                suggestions: crate::naming::closest(name, parameter_names()),
             });
         }
         let model = Self::from_parameters(&self.configuration, parameters, drive);
@@ -459,7 +459,7 @@ impl<'a> Crane<'a> {
             &driving,
             &friction,
             &SVector::from(m.link_drive_masses),
-            &k.mass_matrix,
+            &chol,
             &g,
             &(rest - b_dot * q_dot),
             &centripetal,

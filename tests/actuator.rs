@@ -70,7 +70,7 @@ fn a_self_locking_screw_needs_its_drive_inertia_for_a_unique_thread_force() {
     let (b, g) = (SMatrix::<f64, 1, 1>::new(50.0), SMatrix::<f64, 1, 1>::new(1.0));
     let gravity = SVector::<f64, 1>::new(-50.0 * 9.81);
     let none = SVector::<f64, 1>::zeros();
-    match thread_forces(&driving, &friction, &none, &b, &g, &gravity, &none).unwrap_err() {
+    match thread_forces(&driving, &friction, &none, &b.cholesky().unwrap(), &g, &gravity, &none).unwrap_err() {
         ThreadForceError::NotUnique { first, second } => {
             let driving_branch = if first[0] > 0.0 { first[0] } else { second[0] };
             assert!((driving_branch / driving[0] - 0.409).abs() < 1e-3, "{}", driving_branch / driving[0]);
@@ -78,14 +78,15 @@ fn a_self_locking_screw_needs_its_drive_inertia_for_a_unique_thread_force() {
         other => panic!("{other}"),
     }
     let braking = -driving;
-    let err = thread_forces(&braking, &friction, &none, &b, &g, &gravity, &none).unwrap_err();
+    let err = thread_forces(&braking, &friction, &none, &b.cholesky().unwrap(), &g, &gravity, &none).unwrap_err();
     assert!(matches!(err, ThreadForceError::NoSolution { .. }), "{err}");
     // With the drive's inertia on the screw side (5 t against the 50 kg load), both
     // have exactly one solution, and it satisfies F = F_port − m_d ℓ̈.
     let m_d = SVector::<f64, 1>::new(5000.0);
     let total = SMatrix::<f64, 1, 1>::new(5050.0);
     for a_drive in [driving, braking] {
-        let (f, port) = thread_forces(&a_drive, &friction, &m_d, &total, &g, &gravity, &none).unwrap();
+        let (f, port) =
+            thread_forces(&a_drive, &friction, &m_d, &total.cholesky().unwrap(), &g, &gravity, &none).unwrap();
         let l_ddot = (gravity[0] + port[0]) / total[(0, 0)];
         assert!((f[0] - (port[0] - 5000.0 * l_ddot)).abs() < 1e-9 * f[0].abs().max(1.0));
         // The load side sees its weight plus its own acceleration.
@@ -128,9 +129,16 @@ fn thread_forces_satisfy_the_dynamics_of_the_crane() {
         let ahead = model.kinematics(&(q + eps * q_dot)).unwrap();
         let behind = model.kinematics(&(q - eps * q_dot)).unwrap();
         let centripetal = (ahead.link_length_gradients - behind.link_length_gradients) / (2.0 * eps) * q_dot;
-        let (f, port) =
-            thread_forces(&driving, &friction, &m_d, &k.mass_matrix, &k.link_length_gradients, &rest, &centripetal)
-                .unwrap_or_else(|e| panic!("at q {q:?}, q̇ {q_dot:?}, i {currents:?}: {e}"));
+        let (f, port) = thread_forces(
+            &driving,
+            &friction,
+            &m_d,
+            &k.mass_matrix.cholesky().unwrap(),
+            &k.link_length_gradients,
+            &rest,
+            &centripetal,
+        )
+        .unwrap_or_else(|e| panic!("at q {q:?}, q̇ {q_dot:?}, i {currents:?}: {e}"));
         // The defining equations, substituted back.
         for j in 0..2 {
             assert!((port[j] - (driving[j] - friction[j] * f[j].abs())).abs() <= 1e-9 * driving[j].abs().max(1.0));

@@ -1,0 +1,49 @@
+//! Suggestions for misspelt names (parameters, scenario keys): the closest known names
+//! by edit distance, and the "did you mean" clause the error messages append.
+
+/// `; did you mean `a`, `b`?` for non-empty suggestions, else nothing.
+pub fn did_you_mean(s: &[String]) -> String {
+    if s.is_empty() {
+        String::new()
+    } else {
+        format!("; did you mean {}?", s.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", "))
+    }
+}
+
+/// Levenshtein distance, case-insensitive.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let (a, b): (Vec<char>, Vec<char>) = (a.to_lowercase().chars().collect(), b.to_lowercase().chars().collect());
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.iter().enumerate() {
+        let mut cur = vec![i + 1];
+        for (j, cb) in b.iter().enumerate() {
+            cur.push((prev[j] + usize::from(ca != cb)).min(prev[j + 1] + 1).min(cur[j] + 1));
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+/// Up to three known names closest to `name`, best first.
+pub fn closest<'a>(name: &str, known: impl IntoIterator<Item = &'a str>) -> Vec<String> {
+    let mut scored: Vec<(usize, &str)> = known.into_iter().map(|k| (edit_distance(name, k), k)).collect();
+    scored.sort();
+    let limit = (name.chars().count() / 2).max(2);
+    scored.into_iter().filter(|(d, _)| *d <= limit).take(3).map(|(_, k)| k.to_string()).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn closest_names_best_first_within_the_limit() {
+        let known = ["LAGR", "LAGI", "UAGR", "L1", "RE50RI"];
+        // LAGRR: LAGR at 1, LAGI and UAGR at 2 (ties by name), L1 at 4 > max(5/2, 2).
+        assert_eq!(closest("LAGRR", known), ["LAGR", "LAGI", "UAGR"]);
+        assert_eq!(closest("lagr", known)[0], "LAGR", "case-insensitive");
+        assert!(closest("completely_different", known).is_empty());
+        assert_eq!(did_you_mean(&[]), "");
+        assert_eq!(did_you_mean(&["L1".into(), "L2".into()]), "; did you mean `L1`, `L2`?");
+    }
+}
