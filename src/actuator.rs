@@ -51,7 +51,7 @@ impl Friction {
         mu_s * (s * v).tanh() - 0.5 * (mu_s - mu_c) * (s * (v - 6.5 / s)).tanh()
     }
 
-    /// Friction torque [N m] at normal force `normal_force` [N] and speed `v` [rad/s], eq. 4.24.
+    /// Friction torque [N m] at normal force `normal_force` \[N\] and speed `v` [rad/s], eq. 4.24.
     pub fn torque(&self, normal_force: f64, v: f64) -> f64 {
         normal_force * self.normal_force_factor(v) + self.viscous_coefficient * v
     }
@@ -91,7 +91,7 @@ impl ScrewActuator {
         self.gear_efficiency * self.gear_ratio * self.motor.torque(current)
     }
 
-    /// The port force's part that does not depend on F_N [N]: all actuators' screw
+    /// The port force's part that does not depend on F_N \[N\]: all actuators' screw
     /// torques less the viscous friction, through the lead.
     pub fn driving_force(&self, current: f64, link_rate: f64) -> f64 {
         let omega = self.screw_speed(link_rate);
@@ -99,18 +99,18 @@ impl ScrewActuator {
         self.count * k * (self.screw_drive_torque(current) - self.friction.viscous_coefficient * omega)
     }
 
-    /// Port force lost per newton of total thread force |F| [1]: each of the `count`
+    /// Port force lost per newton of total thread force |F| \[1\]: each of the `count`
     /// threads carries |F|/count and loses φ(ω)·|F|/count of torque.
     pub fn friction_factor(&self, link_rate: f64) -> f64 {
         2.0 * std::f64::consts::PI / self.lead * self.friction.normal_force_factor(self.screw_speed(link_rate))
     }
 
-    /// Force at the link port [N] for a given total thread force `thread_force` [N].
+    /// Force at the link port \[N\] for a given total thread force `thread_force` \[N\].
     pub fn port_force(&self, current: f64, link_rate: f64, thread_force: f64) -> f64 {
         self.driving_force(current, link_rate) - self.friction_factor(link_rate) * thread_force.abs()
     }
 
-    /// di/dt of each motor [A/s] at `voltage` [V].
+    /// di/dt of each motor [A/s] at `voltage` \[V\].
     pub fn current_rate(&self, voltage: f64, current: f64, link_rate: f64) -> f64 {
         self.motor.current_rate(voltage, current, self.motor_speed(link_rate))
     }
@@ -122,22 +122,22 @@ pub enum ThreadForceError {
     /// No sign pattern of the thread forces is consistent.
     #[error("no consistent thread forces (driving forces {driving:?} N)")]
     NoSolution {
-        /// The driving forces A [N].
+        /// The driving forces A \[N\].
         driving: Vec<f64>,
     },
     /// More than one sign pattern is consistent with different forces.
     #[error("thread forces are not unique: {first:?} N and {second:?} N")]
     NotUnique {
-        /// One solution [N].
+        /// One solution \[N\].
         first: Vec<f64>,
-        /// Another [N].
+        /// Another \[N\].
         second: Vec<f64>,
     },
 }
 
 /// The thread forces F of all links (see the module documentation) for driving forces
 /// `driving` (A), friction factors `friction` (C), drive masses `drive_mass` (M_d, the
-/// drive inertia reflected onto each link's length rate [kg]), and the mechanics at the
+/// drive inertia reflected onto each link's length rate \[kg\]), and the mechanics at the
 /// pose: B's Cholesky factor (the caller has it already, for q̇ = B⁻¹p), the link
 /// gradients G, `rest` = r (all generalized forces but the link ports, less Ḃq̇) and
 /// `centripetal` = Ġq̇ [m/s²]. Returns (F, F_port).

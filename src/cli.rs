@@ -260,7 +260,7 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub config: Option<String>,
     /// Override any spec, drive or controller parameter (SI units), for example
-    /// --set LAGR=30; repeatable; applied after the scenario's [parameters].
+    /// --set LAGR=30; repeatable; applied after the scenario's `[parameters]`.
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,
     /// Directory for the CSV and the SVG plot (created if missing).

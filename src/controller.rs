@@ -11,11 +11,11 @@
 /// with |i| clamped to [0, 10] A as in the thesis's listing.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CurrentLimiter {
-    /// CL_Gain [1].
+    /// CL_Gain \[1\].
     pub gain: f64,
     /// CL_Incline [1/A].
     pub incline: f64,
-    /// C_Limit, the motor's current limit [A].
+    /// C_Limit, the motor's current limit \[A\].
     pub limit: f64,
 }
 
@@ -23,7 +23,7 @@ impl CurrentLimiter {
     /// Table 4.1 with the 7.1 A limit of fig. 4.19.
     pub const TABLE_4_1: CurrentLimiter = CurrentLimiter { gain: 1.0, incline: 20.0, limit: 7.1 };
 
-    /// The correction subtracted from the speed error at motor current `current` [A].
+    /// The correction subtracted from the speed error at motor current `current` \[A\].
     pub fn correction(&self, current: f64) -> f64 {
         let magnitude = self.gain / (1.0 + (-self.incline * (current.abs().clamp(0.0, 10.0) - self.limit)).exp());
         if current >= 0.0 {
@@ -39,21 +39,21 @@ impl CurrentLimiter {
 pub struct SpeedControllerParameters {
     /// Proportional gain K [V per unit of normalized speed error].
     pub gain: f64,
-    /// Integral time Ti [s].
+    /// Integral time Ti \[s\].
     pub integral_time: f64,
-    /// Derivative time Td [s].
+    /// Derivative time Td \[s\].
     pub derivative_time: f64,
-    /// Derivative filter factor N [1].
+    /// Derivative filter factor N \[1\].
     pub derivative_filter: f64,
-    /// Lowest output voltage [V] (`minimum`).
+    /// Lowest output voltage \[V\] (`minimum`).
     pub min_voltage: f64,
-    /// Highest output voltage [V] (`maximum`).
+    /// Highest output voltage \[V\] (`maximum`).
     pub max_voltage: f64,
-    /// Motor speed that normalized speed 1 stands for [rpm] (`MaxRpm`).
+    /// Motor speed that normalized speed 1 stands for \[rpm\] (`MaxRpm`).
     pub max_rpm: f64,
     /// The current limiter.
     pub current_limiter: CurrentLimiter,
-    /// Until this time the error is held at zero (the thesis's 0.99 s) [s].
+    /// Until this time the error is held at zero (the thesis's 0.99 s) \[s\].
     pub hold_time: f64,
 }
 
@@ -78,20 +78,20 @@ impl SpeedControllerParameters {
 /// The two continuous states of a [`Pid`] (of a speed or a position controller).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct PidState {
-    /// The limited integral uI [V].
+    /// The limited integral uI \[V\].
     pub integral: f64,
-    /// The derivative filter's state uDstate [V].
+    /// The derivative filter's state uDstate \[V\].
     pub derivative_state: f64,
 }
 
 /// What one evaluation of a speed controller gives.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpeedControllerOutput {
-    /// Motor voltage [V], clamped to the supply.
+    /// Motor voltage \[V\], clamped to the supply.
     pub voltage: f64,
-    /// The error the PID acted on [1].
+    /// The error the PID acted on \[1\].
     pub error: f64,
-    /// The motor speed, normalized by `MaxRpm` [1].
+    /// The motor speed, normalized by `MaxRpm` \[1\].
     pub normalized_speed: f64,
     /// Rates of the controller's states.
     pub rates: PidState,
@@ -118,9 +118,9 @@ pub fn corrected_set_point(set_point: f64, at_lower_stop: bool, at_upper_stop: b
 }
 
 impl SpeedController {
-    /// The controller at time `t` [s], for the corrected set-point `set_point`
+    /// The controller at time `t` \[s\], for the corrected set-point `set_point`
     /// (normalized speed in [−1, 1]), the motor speed `motor_speed` [rad/s], the motor
-    /// current `current` [A] and the controller state.
+    /// current `current` \[A\] and the controller state.
     pub fn evaluate(
         &self,
         t: f64,
@@ -153,11 +153,11 @@ impl SpeedController {
 pub struct Pid {
     /// Proportional gain K [output unit per error unit].
     pub gain: f64,
-    /// Integral time Ti [s].
+    /// Integral time Ti \[s\].
     pub integral_time: f64,
-    /// Derivative time Td [s].
+    /// Derivative time Td \[s\].
     pub derivative_time: f64,
-    /// Derivative filter factor N [1].
+    /// Derivative filter factor N \[1\].
     pub derivative_filter: f64,
     /// Lowest output.
     pub min: f64,

@@ -52,7 +52,7 @@ pub enum IntegrationError<E: std::error::Error + 'static> {
     /// The right-hand side failed.
     #[error("at t = {t} s: {source}")]
     System {
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
         /// The failure.
         #[source]
@@ -61,7 +61,7 @@ pub enum IntegrationError<E: std::error::Error + 'static> {
     /// The state became NaN or infinite: the simulation diverged.
     #[error("the state diverged at t = {t} s: {state:?}")]
     Diverged {
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
         /// The state at the start of the failing step.
         state: Vec<f64>,
@@ -74,7 +74,7 @@ pub enum IntegrationError<E: std::error::Error + 'static> {
 /// Classical fourth-order Runge-Kutta with a fixed step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Rk4 {
-    /// Step size [s].
+    /// Step size \[s\].
     pub step: f64,
 }
 

@@ -27,11 +27,11 @@ pub enum Channel {
     B1,
 }
 
-/// Full scale of the analogue speed output [counts].
+/// Full scale of the analogue speed output \[counts\].
 pub const FULL_SCALE: f64 = 32767.0;
 
 impl Channel {
-    /// The normalized speed set-point [1] for raw `counts`, appendix F.2.
+    /// The normalized speed set-point \[1\] for raw `counts`, appendix F.2.
     pub fn set_point(self, counts: f64) -> f64 {
         let counts = if self == Channel::A2 { counts + 20.0 } else { counts };
         let corrected = if !(15400.0..=19000.0).contains(&counts) { counts * 2.0 - 34405.0 } else { 0.0 };
@@ -51,7 +51,7 @@ impl Channel {
 pub struct Recording {
     /// Counts of each channel as a held signal.
     pub channels: [Signal; 3],
-    /// Time of the last sample [s].
+    /// Time of the last sample \[s\].
     pub end: f64,
 }
 

@@ -7,7 +7,7 @@
 
 use nalgebra::{SMatrix, SVector, Vector3};
 
-/// Shortest pin-to-pin length [m] accepted before a link counts as degenerate.
+/// Shortest pin-to-pin length \[m\] accepted before a link counts as degenerate.
 pub const MIN_LINK_LENGTH: f64 = 1e-9;
 
 /// Why a pose could not be evaluated.
@@ -21,7 +21,7 @@ pub enum KinematicsError {
     DegenerateLink {
         /// The link.
         link: &'static str,
-        /// Its length [m].
+        /// Its length \[m\].
         length: f64,
     },
 }
@@ -65,11 +65,11 @@ pub struct ConfigurationInfo {
     pub name: &'static str,
     /// Description.
     pub description: &'static str,
-    /// Parameter values [SI], in the spec's parameter order.
+    /// Parameter values \[SI\], in the spec's parameter order.
     pub values: &'static [f64],
-    /// Range `[min, max]` of each coordinate [rad].
+    /// Range `[min, max]` of each coordinate \[rad\].
     pub ranges: &'static [[f64; 2]],
-    /// Stroke limits `[min, max]` of each link [m], if declared.
+    /// Stroke limits `[min, max]` of each link \[m\], if declared.
     pub strokes: &'static [Option<[f64; 2]>],
 }
 
@@ -132,15 +132,15 @@ pub struct Kinematics<const N: usize, const L: usize, const P: usize> {
     pub dmass_dq: [SMatrix<f64, N, N>; N],
     /// Generalized gravity force τ_g = −∂V/∂q of the spec's own masses [N m].
     pub gravity: SVector<f64, N>,
-    /// Pin-to-pin length of each link [m].
+    /// Pin-to-pin length of each link \[m\].
     pub link_lengths: SVector<f64, L>,
     /// ∂ℓⱼ/∂qₖ, row j per link [m/rad].
     pub link_length_gradients: SMatrix<f64, L, N>,
-    /// World position of each named point [m].
+    /// World position of each named point \[m\].
     pub point_positions: [Vector3<f64>; P],
     /// ∂(point position)/∂q of each named point [m/rad].
     pub point_jacobians: [SMatrix<f64, 3, N>; P],
-    /// Potential energy V = g Σ m z of the spec's own masses [J], zero at z = 0 of `world`.
+    /// Potential energy V = g Σ m z of the spec's own masses \[J\], zero at z = 0 of `world`.
     pub potential_energy: f64,
     /// ∂²ℓⱼ/∂q² of each link [m/rad²]: ℓ̈ⱼ = (∂ℓⱼ/∂q) q̈ + q̇ᵀ (∂²ℓⱼ/∂q²) q̇.
     pub link_length_hessians: [SMatrix<f64, N, N>; L],
@@ -175,7 +175,7 @@ impl<const N: usize, const L: usize, const P: usize> Kinematics<N, L, P> {
     pub fn gravity(&self) -> &SVector<f64, N> {
         &self.gravity
     }
-    /// Length of link `j` [m].
+    /// Length of link `j` \[m\].
     pub fn link_length(&self, j: usize) -> f64 {
         self.link_lengths[j]
     }
@@ -183,7 +183,7 @@ impl<const N: usize, const L: usize, const P: usize> Kinematics<N, L, P> {
     pub fn link_length_gradient(&self, j: usize) -> SMatrix<f64, 1, N> {
         self.link_length_gradients.row(j).into_owned()
     }
-    /// Position of point `p` [m].
+    /// Position of point `p` \[m\].
     pub fn point_position(&self, p: usize) -> &Vector3<f64> {
         &self.point_positions[p]
     }
@@ -195,7 +195,7 @@ impl<const N: usize, const L: usize, const P: usize> Kinematics<N, L, P> {
 
 /// A generated kinematics variant (folded or parametric).
 pub trait KinematicModel<const N: usize, const L: usize, const P: usize> {
-    /// Evaluates everything at `q` [rad] into `out`, without allocating.
+    /// Evaluates everything at `q` \[rad\] into `out`, without allocating.
     fn evaluate(&self, q: &SVector<f64, N>, out: &mut Kinematics<N, L, P>) -> Result<(), KinematicsError>;
 
     /// Allocating convenience around [`KinematicModel::evaluate`].

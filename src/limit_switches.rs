@@ -11,7 +11,7 @@ pub struct StopSignals {
     pub at_upper_stop: bool,
 }
 
-/// Stop signals of a link of `length` [m] with stroke `[min, max]` [m], as E.6
+/// Stop signals of a link of `length` \[m\] with stroke `[min, max]` \[m\], as E.6
 /// compares them (inclusive at both ends).
 pub fn stop_signals(length: f64, stroke: [f64; 2]) -> StopSignals {
     StopSignals { at_lower_stop: length <= stroke[0], at_upper_stop: length >= stroke[1] }

@@ -23,7 +23,7 @@ pub enum MechanicsError {
     /// B(q) is not positive definite (masses or inertias overridden to nonsense).
     #[error("the mass matrix is not positive definite at q = {q:?} rad")]
     MassMatrixNotPositiveDefinite {
-        /// The pose [rad].
+        /// The pose \[rad\].
         q: Vec<f64>,
     },
 }
@@ -31,11 +31,11 @@ pub enum MechanicsError {
 /// Efforts applied at the ports of the mechanics, in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Efforts<const N: usize, const L: usize> {
-    /// Axial force of each link [N], positive pushing its pins apart.
+    /// Axial force of each link \[N\], positive pushing its pins apart.
     pub link_forces: SVector<f64, L>,
     /// Efforts acting directly on the coordinates [N m] (for example the slew torque on θ1).
     pub coordinate_torques: SVector<f64, N>,
-    /// Force at the chosen point (the tip) in world axes [N].
+    /// Force at the chosen point (the tip) in world axes \[N\].
     pub point_force: Vector3<f64>,
 }
 
@@ -98,7 +98,7 @@ pub fn momentum_rate<const N: usize, const L: usize, const P: usize>(
     p_dot
 }
 
-/// Kinetic energy ½ pᵀ q̇ [J], including the reflected drive inertias that are part of B.
+/// Kinetic energy ½ pᵀ q̇ \[J\], including the reflected drive inertias that are part of B.
 pub fn kinetic_energy<const N: usize, const L: usize>(p: &SVector<f64, N>, flows: &Flows<N, L>) -> f64 {
     0.5 * p.dot(&flows.q_dot)
 }

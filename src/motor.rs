@@ -6,9 +6,9 @@
 /// Parameters of a DC motor, as appendix E.1 names them for the Maxon RE50.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DcMotor {
-    /// Terminal inductance L [H] (`RE50TI`).
+    /// Terminal inductance L \[H\] (`RE50TI`).
     pub inductance: f64,
-    /// Terminal resistance R [Ω] (`RE50TR`; E.1's 0.224, table 5.16 prints 0.244).
+    /// Terminal resistance R \[Ω\] (`RE50TR`; E.1's 0.224, table 5.16 prints 0.244).
     pub resistance: f64,
     /// Torque constant k_t [N m/A] (`RE50TC`).
     pub torque_constant: f64,
@@ -30,24 +30,24 @@ impl DcMotor {
         60.0 / (2.0 * std::f64::consts::PI * self.speed_constant_rpm_per_volt)
     }
 
-    /// di/dt [A/s] of the armature circuit at `voltage` [V], `current` [A] and rotor
+    /// di/dt [A/s] of the armature circuit at `voltage` \[V\], `current` \[A\] and rotor
     /// speed `speed` [rad/s].
     pub fn current_rate(&self, voltage: f64, current: f64, speed: f64) -> f64 {
         (voltage - self.resistance * current - self.back_emf_constant() * speed) / self.inductance
     }
 
-    /// Torque on the rotor [N m] at `current` [A].
+    /// Torque on the rotor [N m] at `current` \[A\].
     pub fn torque(&self, current: f64) -> f64 {
         self.torque_constant * current
     }
 
-    /// Speed at `voltage` [V] without load [rpm]: the `MaxRpm` of the speed controllers
+    /// Speed at `voltage` \[V\] without load \[rpm\]: the `MaxRpm` of the speed controllers
     /// (table 4.2) at the supply voltage.
     pub fn no_load_rpm(&self, voltage: f64) -> f64 {
         self.speed_constant_rpm_per_volt * voltage
     }
 
-    /// Electrical time constant L/R [s].
+    /// Electrical time constant L/R \[s\].
     pub fn electrical_time_constant(&self) -> f64 {
         self.inductance / self.resistance
     }

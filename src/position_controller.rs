@@ -11,9 +11,9 @@ use crate::signal::Reference;
 /// The tip coordinate a position controller acts on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TrackedQuantity {
-    /// The tip's height z [m].
+    /// The tip's height z \[m\].
     TipZ,
-    /// The tip's horizontal position x [m] (perpendicular to the arm plane at θ1 = 0).
+    /// The tip's horizontal position x \[m\] (perpendicular to the arm plane at θ1 = 0).
     TipX,
 }
 
@@ -40,11 +40,11 @@ impl TrackedQuantity {
 pub struct PositionGains {
     /// K [1/m]: set-point per metre of error.
     pub gain: f64,
-    /// Ti [s].
+    /// Ti \[s\].
     pub integral_time: f64,
-    /// Td [s].
+    /// Td \[s\].
     pub derivative_time: f64,
-    /// N [1].
+    /// N \[1\].
     pub derivative_filter: f64,
 }
 
@@ -67,7 +67,7 @@ pub struct PositionController {
     pub reference: Reference,
     /// Its gains.
     pub gains: PositionGains,
-    /// The quantity's initial value [m]: the reference's origin.
+    /// The quantity's initial value \[m\]: the reference's origin.
     pub origin: f64,
     /// +1 if a positive set-point increases the quantity, −1 if it decreases it (from the
     /// kinematics at the initial pose).
@@ -77,23 +77,23 @@ pub struct PositionController {
 /// What one evaluation gives.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PositionControllerOutput {
-    /// Speed set-point [1], in [−1, 1].
+    /// Speed set-point \[1\], in [−1, 1].
     pub set_point: f64,
-    /// Reference value [m].
+    /// Reference value \[m\].
     pub reference: f64,
-    /// Tracking error, reference − measured [m].
+    /// Tracking error, reference − measured \[m\].
     pub error: f64,
     /// State rates.
     pub rates: PidState,
 }
 
 impl PositionController {
-    /// The reference at `t` [s] [m].
+    /// The reference at `t` \[s\] \[m\].
     pub fn reference_at(&self, t: f64) -> f64 {
         self.origin + self.reference.offset(t)
     }
 
-    /// The controller at `t` [s] for the measured quantity `measured` [m].
+    /// The controller at `t` \[s\] for the measured quantity `measured` \[m\].
     pub fn evaluate(&self, t: f64, measured: f64, state: &PidState) -> PositionControllerOutput {
         let reference = self.reference_at(t);
         let error = reference - measured;

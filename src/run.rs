@@ -38,7 +38,7 @@ pub enum RunError {
 /// One recorded instant.
 #[derive(Debug, Clone, Copy)]
 pub struct Sample {
-    /// Time [s].
+    /// Time \[s\].
     pub t: f64,
     /// Everything observed.
     pub observation: Observation,
@@ -51,12 +51,12 @@ pub struct Sample {
 pub struct Run {
     /// The samples: start, every solver step, every breakpoint and event.
     pub samples: Vec<Sample>,
-    /// Wall time of the integration [s].
+    /// Wall time of the integration \[s\].
     pub wall_seconds: f64,
 }
 
 impl Run {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub fn simulated_seconds(&self) -> f64 {
         self.samples.last().map_or(0.0, |s| s.t) - self.samples.first().map_or(0.0, |s| s.t)
     }
@@ -239,7 +239,7 @@ pub fn write_csv(run: &Run, path: &Path) -> Result<(), RunError> {
     })
 }
 
-/// RMS tracking error of `motor`'s position controller over `t ≥ from` [m], weighting
+/// RMS tracking error of `motor`'s position controller over `t ≥ from` \[m\], weighting
 /// each sample by its step (trapezoidal rule over the solver's non-uniform steps).
 pub fn rms_tracking_error(run: &Run, motor: usize, from: f64) -> Option<f64> {
     let mut sum = 0.0;
@@ -302,7 +302,7 @@ pub fn summary(scenario: &Scenario, run: &Run) -> String {
     line
 }
 
-/// Travel time [s]: from when the stopping link leaves its start length by 0.5 mm
+/// Travel time \[s\]: from when the stopping link leaves its start length by 0.5 mm
 /// (interpolated linearly between samples) to when `stop` trips (an event, so a sample).
 pub fn travel_time(run: &Run, stop: StopAt) -> Option<f64> {
     let link = stop.link;

@@ -59,7 +59,7 @@ pub const BUILT_IN: &[(&str, &str)] = &[
     ("pendulum-follow.toml", include_str!("../scenarios/pendulum-follow.toml")),
 ];
 
-/// How far beyond a stop an initial pose may put a link [m] and still count as at the
+/// How far beyond a stop an initial pose may put a link \[m\] and still count as at the
 /// stop: the thesis's poses are rounded to 0.1°, which is 0.3-0.7 mm of stroke (lab
 /// tests 1 and 2 start 0.2 mm below `A1Min`). Further out is an error.
 pub const STROKE_TOLERANCE: f64 = 0.5e-3;
@@ -117,15 +117,15 @@ pub struct Scenario {
     pub file: String,
     /// Configuration.
     pub configuration: String,
-    /// Load at the tip m0 [kg].
+    /// Load at the tip m0 \[kg\].
     pub load: f64,
-    /// Initial pose θ1, θ2, θ3 [rad].
+    /// Initial pose θ1, θ2, θ3 \[rad\].
     pub initial_pose: [f64; 3],
     /// What drives the lower, upper and slew motors.
     pub motors: [MotorPlan; 3],
     /// Parameter overrides, in file order, with their lines.
     pub parameters: Vec<(String, f64, usize)>,
-    /// Longest run [s].
+    /// Longest run \[s\].
     pub duration: f64,
     /// Early end.
     pub stop_at: Option<StopAt>,

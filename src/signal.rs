@@ -6,35 +6,35 @@
 
 use std::sync::Arc;
 
-/// A piecewise-constant speed set-point [1] (normalized motor speed).
+/// A piecewise-constant speed set-point \[1\] (normalized motor speed).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Signal {
     /// Zero throughout.
     Zero,
-    /// `value` from `start` [s] on, zero before.
+    /// `value` from `start` \[s\] on, zero before.
     Step {
-        /// Set-point after the step [1].
+        /// Set-point after the step \[1\].
         value: f64,
-        /// Time of the step [s].
+        /// Time of the step \[s\].
         start: f64,
     },
-    /// `value` from `start` to `end` [s], zero otherwise.
+    /// `value` from `start` to `end` \[s\], zero otherwise.
     Pulse {
-        /// Set-point during the pulse [1].
+        /// Set-point during the pulse \[1\].
         value: f64,
-        /// Start [s].
+        /// Start \[s\].
         start: f64,
-        /// End [s].
+        /// End \[s\].
         end: f64,
     },
-    /// Samples `(t [s], value)` in increasing time, each held until the next (zero-order
+    /// Samples `(t \[s\], value)` in increasing time, each held until the next (zero-order
     /// hold, as a controller cycle holds its output); the first value also holds before
     /// the first sample. Never empty.
     Samples(Arc<[(f64, f64)]>),
 }
 
 impl Signal {
-    /// The value at `t` [s] (right-continuous).
+    /// The value at `t` \[s\] (right-continuous).
     pub fn at(&self, t: f64) -> f64 {
         match self {
             Signal::Zero => 0.0,
@@ -59,7 +59,7 @@ impl Signal {
         }
     }
 
-    /// The first discontinuity strictly after `t` [s].
+    /// The first discontinuity strictly after `t` \[s\].
     pub fn next_breakpoint(&self, t: f64) -> Option<f64> {
         let after = |e: f64| (e > t).then_some(e);
         match self {
@@ -77,29 +77,29 @@ pub enum Reference {
     /// The scaled wave of eq. 5.7: y₀ + A cos(2π(t − start)/T), with y₀ chosen so the
     /// reference starts at the initial position (y₀ = y(0) − A): no step at the start.
     Wave {
-        /// Amplitude A [m] (0.1 m, table 3.1).
+        /// Amplitude A \[m\] (0.1 m, table 3.1).
         amplitude: f64,
-        /// Period T [s] (2.8 s, table 3.1).
+        /// Period T \[s\] (2.8 s, table 3.1).
         period: f64,
-        /// Time the wave starts [s]; before it the reference holds its start value.
+        /// Time the wave starts \[s\]; before it the reference holds its start value.
         start: f64,
     },
     /// The pendulum's horizontal position, eq. 5.10-5.11: y(0) + L sin(θmax sin(√(g/L)(t − start))).
     /// The thesis writes eq. 5.11 for L = 1 m without the factor L.
     Pendulum {
-        /// Pendulum length L [m].
+        /// Pendulum length L \[m\].
         length: f64,
-        /// Release angle θmax [rad].
+        /// Release angle θmax \[rad\].
         max_angle: f64,
         /// Gravitational acceleration g [m/s²].
         gravity: f64,
-        /// Time the pendulum is released [s].
+        /// Time the pendulum is released \[s\].
         start: f64,
     },
 }
 
 impl Reference {
-    /// Offset from the initial position at `t` [s] [m].
+    /// Offset from the initial position at `t` \[s\] \[m\].
     pub fn offset(&self, t: f64) -> f64 {
         match *self {
             Reference::Wave { amplitude, period, start } => {
@@ -113,14 +113,14 @@ impl Reference {
         }
     }
 
-    /// Time the reference starts moving [s]: its one discontinuity (of the rate).
+    /// Time the reference starts moving \[s\]: its one discontinuity (of the rate).
     pub fn start(&self) -> f64 {
         match *self {
             Reference::Wave { start, .. } | Reference::Pendulum { start, .. } => start,
         }
     }
 
-    /// Period of the motion [s].
+    /// Period of the motion \[s\].
     pub fn period(&self) -> f64 {
         match *self {
             Reference::Wave { period, .. } => period,

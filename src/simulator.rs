@@ -77,7 +77,7 @@ pub enum SimulationError {
 /// What drives one motor.
 #[derive(Debug, Clone, PartialEq)]
 pub enum MotorCommand {
-    /// A speed set-point signal [1] straight into the speed controller.
+    /// A speed set-point signal \[1\] straight into the speed controller.
     Speed(Signal),
     /// A position controller producing the speed set-point.
     Position(PositionController),
@@ -97,9 +97,9 @@ impl MotorCommand {
 pub struct CraneModel {
     /// Configuration name.
     pub configuration: String,
-    /// Values of the spec's parameters [SI], by [`knuckle_boom::PARAMETERS`] index.
+    /// Values of the spec's parameters \[SI\], by [`knuckle_boom::PARAMETERS`] index.
     pub parameters: [f64; knuckle_boom::NPARAM],
-    /// Values of the drive and controller parameters [SI], by [`DRIVE_PARAMETERS`] index.
+    /// Values of the drive and controller parameters \[SI\], by [`DRIVE_PARAMETERS`] index.
     pub drive_parameters: DriveValues,
     /// The lower actuator(s).
     pub lower: ScrewActuator,
@@ -109,14 +109,14 @@ pub struct CraneModel {
     pub slew: SlewDrive,
     /// Speed controllers: lower, upper, slew.
     pub controllers: [SpeedController; 3],
-    /// Drive inertia reflected onto each link's length rate [kg].
+    /// Drive inertia reflected onto each link's length rate \[kg\].
     pub link_drive_masses: [f64; 2],
-    /// Stroke `[min, max]` of each link [m].
+    /// Stroke `[min, max]` of each link \[m\].
     pub strokes: [[f64; 2]; 2],
 }
 
 impl CraneModel {
-    /// The thesis crane in `configuration` (`long` or `short`) with a load `m0` [kg] at
+    /// The thesis crane in `configuration` (`long` or `short`) with a load `m0` \[kg\] at
     /// the tip, appendix E.1 values, the final friction of tables 6.2 and 6.3, the
     /// controllers of tables 4.1 and 4.2 on a 36 V supply.
     pub fn thesis(configuration: &str, load: f64) -> Result<CraneModel, SimulationError> {
@@ -235,7 +235,7 @@ impl CraneModel {
             .or_else(|| drive_parameter_index(name).map(|i| self.drive_parameters[i]))
     }
 
-    /// The initial state at pose `q` [rad], at rest, motors off.
+    /// The initial state at pose `q` \[rad\], at rest, motors off.
     pub fn initial_state(&self, q: Vector3<f64>) -> StateVector {
         let mut x = StateVector::zeros();
         x.fixed_rows_mut::<3>(0).copy_from(&q);
@@ -255,39 +255,39 @@ fn index(name: &str) -> usize {
 /// Everything observable at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Observation {
-    /// q [rad].
+    /// q \[rad\].
     pub q: Vector3<f64>,
     /// q̇ [rad/s].
     pub q_dot: Vector3<f64>,
     /// q̈ [rad/s²].
     pub q_ddot: Vector3<f64>,
-    /// Link lengths [m].
+    /// Link lengths \[m\].
     pub link_lengths: [f64; 2],
     /// Link rates [m/s].
     pub link_rates: [f64; 2],
-    /// Forces at the link ports [N] (all actuators of a link together).
+    /// Forces at the link ports \[N\] (all actuators of a link together).
     pub link_forces: [f64; 2],
-    /// Thread forces [N].
+    /// Thread forces \[N\].
     pub thread_forces: [f64; 2],
     /// Slew torque on θ1 [N m].
     pub slew_torque: f64,
-    /// Motor voltages: lower, upper, slew [V].
+    /// Motor voltages: lower, upper, slew \[V\].
     pub voltages: [f64; 3],
-    /// Motor currents [A].
+    /// Motor currents \[A\].
     pub currents: [f64; 3],
     /// Motor speeds [rad/s].
     pub motor_speeds: [f64; 3],
-    /// Set-points after the stop correction [1].
+    /// Set-points after the stop correction \[1\].
     pub set_points: [f64; 3],
     /// Stop signals of the two links.
     pub stops: [StopSignals; 2],
-    /// Tip position [m].
+    /// Tip position \[m\].
     pub tip: Vector3<f64>,
     /// Tip velocity [m/s].
     pub tip_velocity: Vector3<f64>,
-    /// Position reference of each motor's position controller [m] (NaN if none).
+    /// Position reference of each motor's position controller \[m\] (NaN if none).
     pub references: [f64; 3],
-    /// Tracking error, reference − measured, of each position controller [m] (NaN if none).
+    /// Tracking error, reference − measured, of each position controller \[m\] (NaN if none).
     pub tracking_errors: [f64; 3],
 }
 
@@ -295,7 +295,7 @@ pub struct Observation {
 const SPEED_STATES: usize = 9;
 /// Offset of a motor's position-controller states in the state vector.
 const POSITION_STATES: usize = 15;
-/// Width of the numerical hysteresis of a stop switch that has tripped [m]: it releases
+/// Width of the numerical hysteresis of a stop switch that has tripped \[m\]: it releases
 /// 1 µm inside the stroke, so that the event that set it cannot fire again at once.
 pub const SWITCH_HYSTERESIS: f64 = 1e-6;
 
@@ -305,7 +305,7 @@ pub struct DiscreteState {
     /// The stop switches as modes; `None` before the first segment (then they are
     /// evaluated from the link lengths).
     pub modes: Option<[StopSignals; 2]>,
-    /// Start of the current segment [s]; `None` before the first (then piecewise-constant
+    /// Start of the current segment \[s\]; `None` before the first (then piecewise-constant
     /// signals are evaluated at t).
     pub segment_start: Option<f64>,
 }
@@ -317,7 +317,7 @@ pub struct Crane<'a> {
     pub model: &'a CraneModel,
     /// What drives the lower, upper and slew motors.
     pub commands: [MotorCommand; 3],
-    /// External force on the tip in world axes [N]: the port the wire will use; zero by
+    /// External force on the tip in world axes \[N\]: the port the wire will use; zero by
     /// default (the load `m0` hangs rigidly at the tip until then).
     pub tip_force: Vector3<f64>,
     k: knuckle_boom::Output,

@@ -22,7 +22,7 @@ pub struct SlewDrive {
     pub ring_teeth: f64,
     /// Ring friction, eq. 4.24, at speed θ̇1.
     pub friction: Friction,
-    /// Constant normal force of the ring friction [N] (table 6.3: 1000 N).
+    /// Constant normal force of the ring friction \[N\] (table 6.3: 1000 N).
     pub normal_force: f64,
 }
 
@@ -38,7 +38,7 @@ impl SlewDrive {
         normal_force: 1000.0,
     };
 
-    /// Motor revolutions per revolution of the base [1].
+    /// Motor revolutions per revolution of the base \[1\].
     pub fn total_ratio(&self) -> f64 {
         self.gear_ratio * self.ring_teeth / self.pinion_teeth
     }
@@ -54,7 +54,7 @@ impl SlewDrive {
             - self.friction.torque(self.normal_force, slew_rate)
     }
 
-    /// di/dt of the motor [A/s] at `voltage` [V].
+    /// di/dt of the motor [A/s] at `voltage` \[V\].
     pub fn current_rate(&self, voltage: f64, current: f64, slew_rate: f64) -> f64 {
         self.motor.current_rate(voltage, current, self.motor_speed(slew_rate))
     }

@@ -25,7 +25,7 @@ pub enum SolverError<E: std::error::Error + 'static> {
     /// The solver itself failed (step size underflow, no convergence).
     #[error("the adaptive solver failed at t = {t} s: {message}")]
     Solver {
-        /// Time reached [s].
+        /// Time reached \[s\].
         t: f64,
         /// diffsol's message.
         message: String,

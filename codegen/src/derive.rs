@@ -110,7 +110,7 @@ pub struct Derivation {
     pub derived: Vec<DerivedQuantity>,
     /// Number of outputs that are exactly zero.
     pub zero_outputs: usize,
-    /// Cumulative wall time after each derivation step [s].
+    /// Cumulative wall time after each derivation step \[s\].
     pub profile: Vec<(String, f64)>,
 }
 

@@ -53,11 +53,11 @@ pub struct VariantSummary {
     pub zero_outputs: usize,
     /// Total outputs.
     pub outputs: usize,
-    /// Wall time of the symbolic derivation [s].
+    /// Wall time of the symbolic derivation \[s\].
     pub derive_seconds: f64,
-    /// Wall time of the evaluator optimisation and emission [s].
+    /// Wall time of the evaluator optimisation and emission \[s\].
     pub optimize_seconds: f64,
-    /// Cumulative time after each derivation step [s].
+    /// Cumulative time after each derivation step \[s\].
     pub profile: Vec<(String, f64)>,
 }
 
@@ -569,13 +569,13 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
                     }
                 }
                 /// B, ∂B/∂q, gravity, link lengths and gradients, point positions and
-                /// Jacobians at `q` [rad], written into `out`. Does not allocate.
+                /// Jacobians at `q` \[rad\], written into `out`. Does not allocate.
                 pub fn evaluate(q: &nalgebra::SVector<f64, #n>, out: &mut Output) -> Result<(), crate::kinematics::KinematicsError> {
                     #body
                 }
                 /// Operation count of [`mass_matrix_and_derivatives`].
                 pub const MASS_MATRIX_OPERATIONS: crate::kinematics::OperationCount = #mass_ops_tokens;
-                /// B(q) and ∂B/∂qₖ (indexed `[k]`) only, at `q` [rad]: the part of
+                /// B(q) and ∂B/∂qₖ (indexed `[k]`) only, at `q` \[rad\]: the part of
                 /// [`evaluate`] an energy or inertia computation needs. Does not allocate.
                 pub fn mass_matrix_and_derivatives(
                     q: &nalgebra::SVector<f64, #n>,
@@ -634,7 +634,7 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
             /// The parametric evaluator with its parameter values, by [`PARAMETERS`] index.
             #[derive(Debug, Clone, Copy)]
             pub struct Parametric {
-                /// Parameter values [SI], in [`PARAMETERS`] order.
+                /// Parameter values \[SI\], in [`PARAMETERS`] order.
                 pub values: [f64; #npar],
             }
             impl crate::kinematics::KinematicModel<#dims> for Parametric {
@@ -642,7 +642,7 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
                     evaluate(q, &self.values, out)
                 }
             }
-            /// As the folded `evaluate`, with parameter values from `params` [SI], in [`PARAMETERS`] order.
+            /// As the folded `evaluate`, with parameter values from `params` \[SI\], in [`PARAMETERS`] order.
             pub fn evaluate(q: &nalgebra::SVector<f64, #n>, params: &[f64; #npar], out: &mut Output) -> Result<(), crate::kinematics::KinematicsError> {
                 #(let #par_names: f64 = params[#par_idx];)*
                 #(#derived)*
@@ -720,8 +720,8 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
         }
     });
     let tokens = quote! {
-        /// Drive inertia reflected onto each link's length rate [kg] (the spec's
-        /// `drive_inertia` entries on links), for parameter values `params` [SI].
+        /// Drive inertia reflected onto each link's length rate \[kg\] (the spec's
+        /// `drive_inertia` entries on links), for parameter values `params` \[SI\].
         pub fn link_drive_inertias(params: &[f64; #npar]) -> [f64; #nl] {
             [#(#link_drive),*]
         }

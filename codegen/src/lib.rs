@@ -4,7 +4,7 @@
 //! 1. **parse** ([`spec`]): TOML to a human-shaped spec with source spans;
 //! 2. **resolve and validate** ([`resolve`]): names to indices, expressions parsed,
 //!    frames ordered, masses, inertias and configurations checked in every configuration;
-//! 3. **derive** ([`derive`]): positions, Jacobians, B(q), ∂B/∂q, gravity, link lengths,
+//! 3. **derive** ([`derive`](mod@derive)): positions, Jacobians, B(q), ∂B/∂q, gravity, link lengths,
 //!    symbolically with Symbolica;
 //! 4. **emit** ([`emit`]): Symbolica's optimised instruction stream to Rust via
 //!    `quote`, checked with `syn`, formatted with `prettyplease`.

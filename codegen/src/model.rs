@@ -146,7 +146,7 @@ pub struct DriveInertia {
     pub name: String,
     /// Where it acts.
     pub target: DriveTarget,
-    /// The inertia [kg m²] on a coordinate, [kg] on a link.
+    /// The inertia [kg m²] on a coordinate, \[kg\] on a link.
     pub inertia: Expr,
 }
 
@@ -159,7 +159,7 @@ pub struct Configuration {
     pub description: String,
     /// Value of every parameter, by parameter index.
     pub values: Vec<f64>,
-    /// Range of every coordinate [rad], by coordinate index.
+    /// Range of every coordinate \[rad\], by coordinate index.
     pub ranges: Vec<[f64; 2]>,
 }
 

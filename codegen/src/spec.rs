@@ -103,13 +103,13 @@ pub struct FrameDecl {
     pub name: Spanned<String>,
     /// Parent frame (`world` for the root).
     pub parent: Spanned<String>,
-    /// Origin in the parent frame [m].
+    /// Origin in the parent frame \[m\].
     #[serde(default)]
     pub offset: Option<Spanned<Vec<ExprText>>>,
     /// Axis of rotation, `x`, `y` or `z` of the parent, after the offset.
     #[serde(default)]
     pub axis: Option<Spanned<String>>,
-    /// Rotation angle [rad]: integer combination of coordinates plus a constant.
+    /// Rotation angle \[rad\]: integer combination of coordinates plus a constant.
     #[serde(default)]
     pub angle: Option<SExpr>,
 }
@@ -122,9 +122,9 @@ pub struct BodyDecl {
     pub name: Spanned<String>,
     /// Frame the body is fixed in.
     pub frame: Spanned<String>,
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass: SExpr,
-    /// Centre of mass in the frame [m].
+    /// Centre of mass in the frame \[m\].
     pub com: Spanned<Vec<ExprText>>,
     /// Inertia tensor about the centre of mass, in frame axes [kg m²].
     #[serde(default)]
@@ -142,7 +142,7 @@ pub struct PointDecl {
     pub name: Spanned<String>,
     /// Frame the point is fixed in.
     pub frame: Spanned<String>,
-    /// Position in the frame [m].
+    /// Position in the frame \[m\].
     pub at: Spanned<Vec<ExprText>>,
 }
 
@@ -158,9 +158,9 @@ pub struct LinkDecl {
     pub to: Spanned<String>,
     /// Hinge axis of the `from` pin, `x`, `y` or `z` of that pin's frame.
     pub hinge_axis: Spanned<String>,
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass: SExpr,
-    /// Distance of the centre of mass from the `from` pin along the line [m].
+    /// Distance of the centre of mass from the `from` pin along the line \[m\].
     pub com_distance: SExpr,
     /// Inertia tensor about the centre of mass in link axes [kg m²].
     #[serde(default)]
@@ -168,7 +168,7 @@ pub struct LinkDecl {
     /// Principal inertias in link axes [kg m²].
     #[serde(default)]
     pub inertia_diag: Option<Spanned<Vec<ExprText>>>,
-    /// Stroke limits `[min, max]` of the pin-to-pin length [m].
+    /// Stroke limits `[min, max]` of the pin-to-pin length \[m\].
     #[serde(default)]
     pub stroke: Option<Spanned<Vec<ExprText>>>,
 }
@@ -181,7 +181,7 @@ pub struct PointMassDecl {
     pub name: Spanned<String>,
     /// The point it sits at.
     pub at: Spanned<String>,
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass: SExpr,
 }
 
@@ -194,7 +194,7 @@ pub struct DriveInertiaDecl {
     /// Coordinate whose rate the inertia is reflected onto [kg m²].
     #[serde(default)]
     pub coordinate: Option<Spanned<String>>,
-    /// Link whose length rate the inertia is reflected onto [kg].
+    /// Link whose length rate the inertia is reflected onto \[kg\].
     #[serde(default)]
     pub link: Option<Spanned<String>>,
     /// The reflected inertia.

@@ -8,8 +8,8 @@
 //   long           122   152    0   2;   276 total (mass_matrix_and_derivatives)
 //   short          122   152    0   2;   276 total (mass_matrix_and_derivatives)
 
-/// Drive inertia reflected onto each link's length rate [kg] (the spec's
-/// `drive_inertia` entries on links), for parameter values `params` [SI].
+/// Drive inertia reflected onto each link's length rate \[kg\] (the spec's
+/// `drive_inertia` entries on links), for parameter values `params` \[SI\].
 pub fn link_drive_inertias(params: &[f64; 51usize]) -> [f64; 2usize] {
     [
         (((params[25] * (((params[35] + params[36]) * params[37].powi(2)) + params[45]))
@@ -467,7 +467,7 @@ pub mod long {
         }
     }
     /// B, ∂B/∂q, gravity, link lengths and gradients, point positions and
-    /// Jacobians at `q` [rad], written into `out`. Does not allocate.
+    /// Jacobians at `q` \[rad\], written into `out`. Does not allocate.
     pub fn evaluate(
         q: &nalgebra::SVector<f64, 3usize>,
         out: &mut Output,
@@ -1109,7 +1109,7 @@ pub mod long {
         inversions: 0usize,
         function_calls: 2usize,
     };
-    /// B(q) and ∂B/∂qₖ (indexed `[k]`) only, at `q` [rad]: the part of
+    /// B(q) and ∂B/∂qₖ (indexed `[k]`) only, at `q` \[rad\]: the part of
     /// [`evaluate`] an energy or inertia computation needs. Does not allocate.
     pub fn mass_matrix_and_derivatives(
         q: &nalgebra::SVector<f64, 3usize>,
@@ -1455,7 +1455,7 @@ pub mod short {
         }
     }
     /// B, ∂B/∂q, gravity, link lengths and gradients, point positions and
-    /// Jacobians at `q` [rad], written into `out`. Does not allocate.
+    /// Jacobians at `q` \[rad\], written into `out`. Does not allocate.
     pub fn evaluate(
         q: &nalgebra::SVector<f64, 3usize>,
         out: &mut Output,
@@ -2083,7 +2083,7 @@ pub mod short {
         inversions: 0usize,
         function_calls: 2usize,
     };
-    /// B(q) and ∂B/∂qₖ (indexed `[k]`) only, at `q` [rad]: the part of
+    /// B(q) and ∂B/∂qₖ (indexed `[k]`) only, at `q` \[rad\]: the part of
     /// [`evaluate`] an energy or inertia computation needs. Does not allocate.
     pub fn mass_matrix_and_derivatives(
         q: &nalgebra::SVector<f64, 3usize>,
@@ -2419,7 +2419,7 @@ pub mod parametric {
     /// The parametric evaluator with its parameter values, by [`PARAMETERS`] index.
     #[derive(Debug, Clone, Copy)]
     pub struct Parametric {
-        /// Parameter values [SI], in [`PARAMETERS`] order.
+        /// Parameter values \[SI\], in [`PARAMETERS`] order.
         pub values: [f64; 51usize],
     }
     impl crate::kinematics::KinematicModel<3usize, 2usize, 5usize> for Parametric {
@@ -2431,7 +2431,7 @@ pub mod parametric {
             evaluate(q, &self.values, out)
         }
     }
-    /// As the folded `evaluate`, with parameter values from `params` [SI], in [`PARAMETERS`] order.
+    /// As the folded `evaluate`, with parameter values from `params` \[SI\], in [`PARAMETERS`] order.
     pub fn evaluate(
         q: &nalgebra::SVector<f64, 3usize>,
         params: &[f64; 51usize],

@@ -6,8 +6,8 @@
 //   parametric      87   172    0   1;   260 total; 16 of 44 outputs exactly zero; B in B[0][0] structured link form, B[1][1] link form; gravity in link form
 //   lab             29    47    0   1;    77 total (mass_matrix_and_derivatives)
 
-/// Drive inertia reflected onto each link's length rate [kg] (the spec's
-/// `drive_inertia` entries on links), for parameter values `params` [SI].
+/// Drive inertia reflected onto each link's length rate \[kg\] (the spec's
+/// `drive_inertia` entries on links), for parameter values `params` \[SI\].
 pub fn link_drive_inertias(params: &[f64; 25usize]) -> [f64; 1usize] {
     [(params[21])]
 }
@@ -233,7 +233,7 @@ pub mod lab {
         }
     }
     /// B, ∂B/∂q, gravity, link lengths and gradients, point positions and
-    /// Jacobians at `q` [rad], written into `out`. Does not allocate.
+    /// Jacobians at `q` \[rad\], written into `out`. Does not allocate.
     pub fn evaluate(
         q: &nalgebra::SVector<f64, 2usize>,
         out: &mut Output,
@@ -451,7 +451,7 @@ pub mod lab {
         inversions: 0usize,
         function_calls: 1usize,
     };
-    /// B(q) and ∂B/∂qₖ (indexed `[k]`) only, at `q` [rad]: the part of
+    /// B(q) and ∂B/∂qₖ (indexed `[k]`) only, at `q` \[rad\]: the part of
     /// [`evaluate`] an energy or inertia computation needs. Does not allocate.
     pub fn mass_matrix_and_derivatives(
         q: &nalgebra::SVector<f64, 2usize>,
@@ -581,7 +581,7 @@ pub mod parametric {
     /// The parametric evaluator with its parameter values, by [`PARAMETERS`] index.
     #[derive(Debug, Clone, Copy)]
     pub struct Parametric {
-        /// Parameter values [SI], in [`PARAMETERS`] order.
+        /// Parameter values \[SI\], in [`PARAMETERS`] order.
         pub values: [f64; 25usize],
     }
     impl crate::kinematics::KinematicModel<2usize, 1usize, 3usize> for Parametric {
@@ -593,7 +593,7 @@ pub mod parametric {
             evaluate(q, &self.values, out)
         }
     }
-    /// As the folded `evaluate`, with parameter values from `params` [SI], in [`PARAMETERS`] order.
+    /// As the folded `evaluate`, with parameter values from `params` \[SI\], in [`PARAMETERS`] order.
     pub fn evaluate(
         q: &nalgebra::SVector<f64, 2usize>,
         params: &[f64; 25usize],
