@@ -620,6 +620,8 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
     let mut link_quantities: Vec<LinkQuantity> = Vec::new();
     let prefix = dv.prefix.clone();
     let layout = Layout { n, links: model.links.len(), points: model.points.len() };
+    // ∂²ℓⱼ/∂qᵢ∂qₖ (upper triangles): link quantities here, outputs of the fused evaluation below.
+    let mut length_hessians: Vec<Vec<Atom>> = Vec::new();
     let mut quantity = |name: String, value: Atom, output: Option<usize>| -> (Atom, Option<Symbol>) {
         if value.is_zero() {
             return (zero(), None);
@@ -654,11 +656,13 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
         }
         let mut length_rate_d = vec![vec![zero(); n]; n];
         let mut angle_rate_d = vec![vec![zero(); n]; n];
+        let mut hessian = vec![zero(); layout.tri()];
         for i in 0..n {
             for k in i..n {
+                hessian[layout.tri_index(i, k)] = dv.reduce(&dv.d(&dv.dlen[j][i], k));
                 let (a, _) = quantity(
                     format!("{}_length_rate_{}_{}", l.name, coord(i), coord(k)),
-                    dv.reduce(&dv.d(&dv.dlen[j][i], k)),
+                    hessian[layout.tri_index(i, k)].clone(),
                     Some(layout.length_hessian(j) + layout.tri_index(i, k)),
                 );
                 length_rate_d[i][k] = a.clone();
@@ -672,6 +676,7 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
                 angle_rate_d[k][i] = a;
             }
         }
+        length_hessians.push(hessian);
         dv.link_vars.push(LinkVars {
             cos,
             sin,
@@ -860,12 +865,9 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
     }
     link_gravity[n] = potential_link;
     // ∂²ℓⱼ/∂qᵢ∂qₖ, for the centripetal part q̇ᵀ∇²ℓ q̇ of a link's acceleration.
-    for j in 0..layout.links {
-        for i in 0..n {
-            for k in i..n {
-                outputs[layout.length_hessian(j) + layout.tri_index(i, k)] = dv.reduce(&dv.d(&dv.dlen[j][i], k));
-            }
-        }
+    for (j, hessian) in length_hessians.into_iter().enumerate() {
+        let at = layout.length_hessian(j);
+        outputs[at..at + layout.tri()].clone_from_slice(&hessian);
     }
     for j in 0..layout.links {
         for k in 0..n {

@@ -343,19 +343,20 @@ fn variant_body(
             if group.is_empty() {
                 continue;
             }
-            let mut best: Option<(usize, MassForm)> = None;
-            for (f, block) in MassForm::ALL.iter().zip(&blocks) {
+            // (operations, index into MassForm::ALL) of the cheapest form.
+            let mut best: Option<(usize, usize)> = None;
+            for (f, block) in blocks.iter().enumerate() {
                 let exprs: Vec<Atom> = group.iter().map(|&o| block[o].clone()).collect();
                 let ops = stage(&model.file, &exprs, &atoms3, &inputs3, "", RANKING_HORNER_ITERATIONS)?.ops.total();
                 if best.is_none_or(|(b, _)| ops < b) {
-                    best = Some((ops, *f));
+                    best = Some((ops, f));
                 }
             }
-            let Some((_, form)) = best else { continue };
+            let Some((_, f)) = best else { continue };
             for &o in &group {
-                chosen[o] = blocks[MassForm::ALL.iter().position(|f| *f == form).expect("listed")][o].clone();
+                chosen[o] = blocks[f][o].clone();
             }
-            forms.push(((i, j), form));
+            forms.push(((i, j), MassForm::ALL[f]));
         }
     }
     // Chosen entry by entry, the forms lose the evaluator's sharing across entries, which
