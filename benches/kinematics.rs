@@ -11,9 +11,9 @@ mod common;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::{SMatrix, SVector};
 
+use knuckle::kinematics::trig::sin_cos;
 use knuckle::kinematics::KinematicModel;
 use knuckle::specs::{knuckle_boom, stiff_boom};
-use knuckle::trig::sin_cos;
 
 const POOL: usize = 256;
 

@@ -5,9 +5,10 @@
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::{SVector, Vector6};
 
-use knuckle::integrator::{Rk4, System};
 use knuckle::kinematics::KinematicModel;
 use knuckle::mechanics::{self, Efforts};
+use knuckle::sim::integrator::{Rk4, System};
+use knuckle::sim::{CraneState, Motor};
 use knuckle::specs::knuckle_boom;
 
 struct Crane {
@@ -48,20 +49,18 @@ fn bench(c: &mut Criterion) {
     group.finish();
 
     // The whole simulator: kinematics, thread forces, drives and controllers.
-    let model = knuckle::simulator::CraneModel::thesis("short", 16.0).unwrap();
-    let mut sim =
-        knuckle::simulator::Crane::new(&model, [1.0, 0.0, 0.0].map(knuckle::simulator::MotorCommand::constant));
+    let model = knuckle::sim::crane::CraneModel::thesis("short", 16.0).unwrap();
+    let mut sim = knuckle::sim::Crane::new(&model, [1.0, 0.0, 0.0].map(knuckle::sim::MotorCommand::constant));
     let mut state = model.initial_state(nalgebra::Vector3::new(0.0, 0.8, -1.2));
-    state[3] = 5.0;
-    state[6] = 6.0;
+    state.set_p(&nalgebra::Vector3::new(5.0, 0.0, 0.0));
+    state.set_motor_current(Motor::Lower, 6.0);
     let mut group = c.benchmark_group("simulator");
     // A pool of poses, so that the workspace never holds the kinematics of the pose asked
     // for (the simulator skips re-evaluating an unchanged pose).
     let pool: Vec<_> = (0..64)
         .map(|i| {
             let mut x = state;
-            x[1] += 1e-3 * i as f64;
-            x[2] -= 1e-3 * i as f64;
+            x.set_q(&(x.q() + nalgebra::Vector3::new(0.0, 1e-3, -1e-3) * i as f64));
             x
         })
         .collect();
@@ -84,7 +83,9 @@ fn bench(c: &mut Criterion) {
     for (name, _) in knuckle::scenario::Scenario::list() {
         let scenario = knuckle::scenario::Scenario::built_in(&name).unwrap();
         let model = scenario.model(None, &[]).unwrap();
-        group.bench_function(name.as_str(), |b| b.iter(|| black_box(knuckle::run::run(&scenario, &model).unwrap())));
+        group.bench_function(name.as_str(), |b| {
+            b.iter(|| black_box(knuckle::scenario::run::run(&scenario, &model).unwrap()))
+        });
     }
     group.finish();
 }

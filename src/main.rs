@@ -2,7 +2,7 @@
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 use knuckle::cli::{
     kinematics_command, parameters_command, scenarios_command, simulate_command, KinematicsArgs, ParametersArgs,
@@ -32,7 +32,11 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    // `simulate --help` lists the CSV columns from the output table.
+    let matches = Cli::command()
+        .mut_subcommand("simulate", |c| c.after_long_help(knuckle::io::outputs::help_text()))
+        .get_matches();
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     let result = match cli.command {
         Command::Kinematics(args) => kinematics_command(&args),
         Command::Simulate(args) => simulate_command(&args),

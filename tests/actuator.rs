@@ -6,9 +6,9 @@ use std::f64::consts::PI;
 
 use nalgebra::{SMatrix, SVector};
 
-use knuckle::actuator::{thread_forces, Friction, ScrewActuator, ThreadForceError};
+use knuckle::drives::actuator::{thread_forces, Friction, ScrewActuator, ThreadForceError};
+use knuckle::drives::motor::DcMotor;
 use knuckle::kinematics::KinematicModel;
-use knuckle::motor::DcMotor;
 use knuckle::specs::knuckle_boom;
 
 /// Lower actuators of the long arm, appendix E.1 (LAGR, LAGE, TSL) and table 6.2.
@@ -152,7 +152,7 @@ fn thread_forces_satisfy_the_dynamics_of_the_crane() {
 
 #[test]
 fn slew_drive_follows_gearbox_pinion_and_ring() {
-    use knuckle::slew_drive::SlewDrive;
+    use knuckle::drives::slew_drive::SlewDrive;
     let d = SlewDrive::LAB_CRANE;
     assert!((d.total_ratio() - 186.0 * 74.0 / 13.0).abs() < 1e-9);
     // 7.1 A through BGE = 0.68 and the ring, less 0.06 · 1000 N m of ring friction when turning.

@@ -4,10 +4,12 @@
 
 use nalgebra::SVector;
 
-use knuckle::controller::{corrected_set_point, CurrentLimiter, PidState, SpeedController, SpeedControllerParameters};
-use knuckle::integrator::{Rk4, System};
-use knuckle::limit_switches::stop_signals;
-use knuckle::motor::DcMotor;
+use knuckle::control::limit_switches::stop_signals;
+use knuckle::control::speed::{
+    corrected_set_point, CurrentLimiter, PidState, SpeedController, SpeedControllerParameters,
+};
+use knuckle::drives::motor::DcMotor;
+use knuckle::sim::integrator::{Rk4, System};
 
 #[test]
 fn current_limiter_follows_eq_4_30() {

@@ -5,8 +5,8 @@
 
 use nalgebra::SVector;
 
-use knuckle::integrator::{Hybrid, Rk4, System};
-use knuckle::solver::{integrate_hybrid, Tolerances};
+use knuckle::sim::integrator::{Hybrid, Rk4, System};
+use knuckle::sim::solver::{integrate_hybrid, Tolerances};
 
 #[derive(Default)]
 struct Thermostat {
@@ -144,7 +144,7 @@ impl System<1> for BlowUp {
 
 #[test]
 fn a_diverging_run_stops_with_an_error_naming_the_time() {
-    let err = knuckle::solver::integrate_adaptive(
+    let err = knuckle::sim::solver::integrate_adaptive(
         &mut BlowUp,
         0.0,
         SVector::from([1.0]),
@@ -164,7 +164,7 @@ fn a_diverging_run_stops_with_an_error_naming_the_time() {
     assert!((0.99..=1.0).contains(&t), "{err}");
     let err = Rk4 { step: 1e-3 }.integrate(&mut BlowUp, 0.0, SVector::from([1.0]), 2.0, |_, _| {}).unwrap_err();
     assert!(
-        matches!(err, knuckle::integrator::IntegrationError::Diverged { t, .. } if (0.99..=1.01).contains(&t)),
+        matches!(err, knuckle::sim::integrator::IntegrationError::Diverged { t, .. } if (0.99..=1.01).contains(&t)),
         "{err}"
     );
 }

@@ -1,7 +1,7 @@
 //! The thesis's lab tests 1 and 2 (sections 7.3-7.4) on the adaptive solver: the
 //! actuators' travel times, the arms' accelerations and the motor currents.
 
-use knuckle::run::{run, travel_time};
+use knuckle::scenario::run::{run, travel_time};
 use knuckle::scenario::{Scenario, StopAt};
 
 /// Runs the built-in full-power step `name` on link `link` (0 lower, 1 upper): the short

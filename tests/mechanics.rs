@@ -4,9 +4,9 @@
 
 use nalgebra::{SVector, Vector3, Vector6};
 
-use knuckle::integrator::{Rk4, System};
 use knuckle::kinematics::{KinematicModel, KinematicsError};
 use knuckle::mechanics::{self, Efforts, MechanicsError};
+use knuckle::sim::integrator::{Rk4, System};
 use knuckle::specs::knuckle_boom;
 
 type Output = knuckle_boom::Output;
@@ -140,10 +140,12 @@ impl System<2> for Oscillator {
 
 #[test]
 fn adaptive_solver_follows_a_harmonic_oscillator() {
-    let tol = knuckle::solver::Tolerances { relative: 1e-8, absolute: 1e-10 };
+    let tol = knuckle::sim::solver::Tolerances { relative: 1e-8, absolute: 1e-10 };
     let (t, x) =
-        knuckle::solver::integrate_adaptive(&mut Oscillator, 0.0, SVector::from([1.0, 0.0]), 3.0, tol, |_, _| true)
-            .unwrap();
+        knuckle::sim::solver::integrate_adaptive(&mut Oscillator, 0.0, SVector::from([1.0, 0.0]), 3.0, tol, |_, _| {
+            true
+        })
+        .unwrap();
     assert!((t - 3.0).abs() < 1e-12);
     assert!((x[0] - 3f64.cos()).abs() < 1e-5 && (x[1] + 3f64.sin()).abs() < 1e-5, "{x:?}");
 }

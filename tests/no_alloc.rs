@@ -54,15 +54,15 @@ fn fused_evaluation_does_not_allocate() {
 
 #[test]
 fn the_simulator_right_hand_side_does_not_allocate() {
-    use knuckle::integrator::{Hybrid, System};
-    use knuckle::signal::{Reference, Signal};
-    use knuckle::simulator::{Crane, CraneModel, MotorCommand};
+    use knuckle::scenario::signal::{Reference, Signal};
+    use knuckle::sim::integrator::{Hybrid, System};
+    use knuckle::sim::{Crane, CraneModel, CraneState, Motor, MotorCommand};
     let model = CraneModel::thesis("long", 16.0).unwrap();
     // Every kind of command: a pulse, a position controller, a joystick table.
-    let tracking = knuckle::position_controller::PositionController {
-        quantity: knuckle::position_controller::TrackedQuantity::TipZ,
+    let tracking = knuckle::control::position::PositionController {
+        quantity: knuckle::control::position::TrackedQuantity::TipZ,
         reference: Reference::Wave { amplitude: 0.1, period: 2.8, start: 1.0 },
-        gains: knuckle::position_controller::PositionGains::DEFAULT,
+        gains: knuckle::control::position::PositionGains::DEFAULT,
         origin: 3.7,
         direction: 1.0,
     };
@@ -72,17 +72,17 @@ fn the_simulator_right_hand_side_does_not_allocate() {
         [
             MotorCommand::Speed(Signal::Pulse { value: 0.5, start: 0.0, end: 2.0 }),
             MotorCommand::Position(tracking),
-            MotorCommand::Joystick(knuckle::joystick::Channel::B1, joystick),
+            MotorCommand::Joystick(knuckle::control::joystick::Channel::B1, joystick),
         ],
     );
     let mut x = model.initial_state(nalgebra::Vector3::new(0.1, 1.2, -0.9));
-    x[3] = 2.0;
-    x[6] = 3.0;
+    x.set_p(&nalgebra::Vector3::new(2.0, 0.0, 0.0));
+    x.set_motor_current(Motor::Lower, 3.0);
     crane.begin_segment(1.5, &x).unwrap();
     let mut events = [0.0; 4];
     let before = ALLOCATIONS.load(Ordering::SeqCst);
     for i in 0..100 {
-        x[1] += 1e-4;
+        x.set_q(&(x.q() + nalgebra::Vector3::new(0.0, 1e-4, 0.0)));
         let dx = crane.derivative(1.5 + 1e-3 * i as f64, &x).unwrap();
         crane.events(1.5, &x, &mut events).unwrap();
         std::hint::black_box((dx, events, crane.next_breakpoint(1.5)));

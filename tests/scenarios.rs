@@ -3,11 +3,11 @@
 //! runs, parameters overridden by name, and a recorded joystick session through the
 //! lab program of appendix F.
 
-use knuckle::integrator::Rk4;
-use knuckle::joystick::{parse_recording, Channel};
-use knuckle::run::{rms_tracking_error, run, travel_time};
+use knuckle::control::joystick::{parse_recording, Channel};
+use knuckle::scenario::run::{rms_tracking_error, run, travel_time};
 use knuckle::scenario::{Scenario, StopAt};
-use knuckle::simulator::Crane;
+use knuckle::sim::integrator::Rk4;
+use knuckle::sim::{Crane, CraneState};
 use knuckle::specs::knuckle_boom;
 
 #[test]
@@ -17,13 +17,13 @@ fn adaptive_and_fixed_step_solutions_of_lab_test_1_agree() {
     let adaptive = run(&s, &model).unwrap();
     // RK4 at 1 µs: inside its stability limit for the current limiter's loop.
     let mut crane = Crane::new(&model, s.commands(&model).unwrap());
-    let x0 = knuckle::run::initial_state(&s, &model);
+    let x0 = knuckle::scenario::run::initial_state(&s, &model);
     let mut reference: Vec<(f64, f64)> = Vec::new();
     let mut stopped_at = None;
     Rk4 { step: 1e-6 }
         .integrate_hybrid(&mut crane, 0.0, x0, s.duration, |crane, t, x| {
             if reference.last().is_none_or(|(last, _)| t - last >= 1e-3) {
-                reference.push((t, x[1]));
+                reference.push((t, x.q()[1]));
             }
             let at_stop = crane.discrete_state().modes.is_some_and(|m| m[0].at_upper_stop);
             if at_stop {
@@ -75,7 +75,7 @@ fn the_tip_follows_the_wave_within_the_bound_the_drive_allows() {
     // proportional part alone asks for full speed, which outruns the reference and
     // closes the error again: the error stays of the order of 1/K = 10 mm (K = 100 /m).
     assert!(free_tip_rate > peak_rate, "the drive cannot follow the wave at all");
-    let bound = 1.0 / knuckle::position_controller::PositionGains::DEFAULT.gain;
+    let bound = 1.0 / knuckle::control::position::PositionGains::DEFAULT.gain;
     let result = run(&s, &model).unwrap();
     let rms = rms_tracking_error(&result, 1, start + period).unwrap();
     let peak = result
@@ -131,7 +131,7 @@ fn drive_parameters_are_overridden_by_name() {
     let s = Scenario::built_in("lab-test-1").unwrap();
     let base = run(&s, &s.model(None, &[]).unwrap()).unwrap();
     let limited = run(&s, &s.model(None, &[("C_Limit".into(), 4.0)]).unwrap()).unwrap();
-    let peak = |r: &knuckle::run::Run| {
+    let peak = |r: &knuckle::scenario::run::Run| {
         r.samples.iter().filter(|x| x.t > 1.1).map(|x| x.observation.currents[0].abs()).fold(0.0, f64::max)
     };
     eprintln!("peak current after the start: {:.2} A (7.1 A limit), {:.2} A (4 A limit)", peak(&base), peak(&limited));

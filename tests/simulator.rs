@@ -5,14 +5,13 @@
 
 use nalgebra::Vector3;
 
-use knuckle::integrator::Rk4;
 use knuckle::kinematics::KinematicModel;
-use knuckle::simulator::{Crane, CraneModel, MotorCommand, StateVector};
+use knuckle::sim::integrator::Rk4;
+use knuckle::sim::{Crane, CraneModel, CraneState, Motor, MotorCommand, StateVector};
 use knuckle::specs::knuckle_boom;
 
 fn hamiltonian(model: &CraneModel, x: &StateVector) -> f64 {
-    let q: Vector3<f64> = x.fixed_rows::<3>(0).into_owned();
-    let p: Vector3<f64> = x.fixed_rows::<3>(3).into_owned();
+    let (q, p) = (x.q(), x.p());
     let k = knuckle_boom::parametric::Parametric { values: model.parameters }.kinematics(&q).unwrap();
     0.5 * p.dot(&k.mass_matrix.cholesky().unwrap().solve(&p)) + k.potential_energy
 }
@@ -28,10 +27,10 @@ fn port_power_is_the_rate_of_the_crane_energy() {
     // Some momentum and motor currents, mid-motion.
     let k = knuckle_boom::parametric::Parametric { values: model.parameters }.kinematics(&q).unwrap();
     let p = k.mass_matrix * Vector3::new(0.05, 0.01, -0.02);
-    x.fixed_rows_mut::<3>(3).copy_from(&p);
-    x[6] = 4.0;
-    x[7] = -2.0;
-    x[8] = 3.0;
+    x.set_p(&p);
+    x.set_motor_current(Motor::Lower, 4.0);
+    x.set_motor_current(Motor::Upper, -2.0);
+    x.set_motor_current(Motor::Slew, 3.0);
     let (obs, dx) = crane.observe(1.5, &x).unwrap();
     let port_power = obs.link_forces[0] * obs.link_rates[0]
         + obs.link_forces[1] * obs.link_rates[1]
@@ -40,7 +39,8 @@ fn port_power_is_the_rate_of_the_crane_energy() {
     // dH/dt along the mechanical part of the flow, by central differences.
     let h = 1e-7;
     let mut step = StateVector::zeros();
-    step.fixed_rows_mut::<6>(0).copy_from(&dx.fixed_rows::<6>(0));
+    step.set_q(&dx.q());
+    step.set_p(&dx.p());
     let rate = (hamiltonian(&model, &(x + h * step)) - hamiltonian(&model, &(x - h * step))) / (2.0 * h);
     assert!(
         (rate - port_power).abs() <= 1e-5 * port_power.abs().max(1.0),
@@ -49,7 +49,7 @@ fn port_power_is_the_rate_of_the_crane_energy() {
     // The port forces are the drives' and the thread forces are consistent with them.
     for j in 0..2 {
         let drive = if j == 0 { &model.lower } else { &model.upper };
-        let want = drive.port_force(x[6 + j], obs.link_rates[j], obs.thread_forces[j]);
+        let want = drive.port_force(x.motor_current(Motor::ALL[j]), obs.link_rates[j], obs.thread_forces[j]);
         assert!((obs.link_forces[j] - want).abs() <= 1e-9 * want.abs().max(1.0));
     }
 }
@@ -63,7 +63,8 @@ fn the_self_locking_screws_hold_the_unpowered_arms() {
     let x = Rk4 { step: 2e-6 }.integrate(&mut crane, 0.0, x0, 0.02, |_, _| {}).unwrap();
     let (obs, _) = crane.observe(0.02, &x).unwrap();
     assert!(obs.link_rates[0].abs() < 1e-4 && obs.link_rates[1].abs() < 1e-4, "rates {:?} m/s", obs.link_rates);
-    assert!((x[1] - x0[1]).abs() < 1e-5 && (x[2] - x0[2]).abs() < 1e-5, "the arms moved: {x:?}");
+    let (q, q0) = (x.q(), x0.q());
+    assert!((q[1] - q0[1]).abs() < 1e-5 && (q[2] - q0[2]).abs() < 1e-5, "the arms moved: {x:?}");
     // Held by friction, not by the motors: the thread carries the load's weight.
     assert!(obs.thread_forces[0] > 500.0, "lower thread force {} N", obs.thread_forces[0]);
     assert!(obs.currents.iter().all(|i| i.abs() < 0.5), "currents {:?}", obs.currents);
@@ -82,8 +83,8 @@ fn lab_test_1_starts_at_the_current_limit() {
     let mut last_rate = 0.0;
     let x = Rk4 { step: 5e-7 }
         .integrate(&mut crane, 0.98, x0, 1.03, |_, x| {
-            peak = peak.max(x[6].abs());
-            last_rate = x[6];
+            peak = peak.max(x.motor_current(Motor::Lower).abs());
+            last_rate = x.motor_current(Motor::Lower);
         })
         .unwrap();
     let (obs, _) = crane.observe(1.03, &x).unwrap();
@@ -99,10 +100,10 @@ fn tip_acceleration_is_the_rate_of_the_tip_velocity_along_the_flow() {
     let q = Vector3::new(0.2, 60f64.to_radians(), -50f64.to_radians());
     let mut x = model.initial_state(q);
     let k = knuckle_boom::parametric::Parametric { values: model.parameters }.kinematics(&q).unwrap();
-    x.fixed_rows_mut::<3>(3).copy_from(&(k.mass_matrix * Vector3::new(0.3, 0.1, -0.2)));
-    x[6] = 4.0;
-    x[7] = -2.0;
-    x[8] = 3.0;
+    x.set_p(&(k.mass_matrix * Vector3::new(0.3, 0.1, -0.2)));
+    x.set_motor_current(Motor::Lower, 4.0);
+    x.set_motor_current(Motor::Upper, -2.0);
+    x.set_motor_current(Motor::Slew, 3.0);
     let (_, a) = crane.observe_with_tip_acceleration(1.5, &x).unwrap();
     // d/dt of the observed tip velocity along ẋ, by central differences of the state.
     let (_, dx) = crane.observe(1.5, &x).unwrap();

@@ -1,8 +1,8 @@
-//! `knuckle::trig::sin_cos` against the standard library's `sin` and `cos`.
+//! `knuckle::kinematics::trig::sin_cos` against the standard library's `sin` and `cos`.
 
 mod common;
 
-use knuckle::trig::sin_cos;
+use knuckle::kinematics::trig::sin_cos;
 
 /// Distance in units in the last place between two finite doubles.
 fn ulps(a: f64, b: f64) -> u64 {

@@ -31,7 +31,7 @@ impl OpCount {
     fn tokens(&self) -> TokenStream {
         let (a, m, i, f) = (self.additions, self.multiplications, self.inversions, self.function_calls);
         quote! {
-            crate::kinematics::OperationCount { additions: #a, multiplications: #m, inversions: #i, function_calls: #f }
+            crate::specs::prelude::OperationCount { additions: #a, multiplications: #m, inversions: #i, function_calls: #f }
         }
     }
 }
@@ -408,7 +408,7 @@ fn variant_body(
 
     let trig = model.coordinates.iter().enumerate().map(|(k, c)| {
         let (s, co) = (format_ident!("sin_{}", c.name), format_ident!("cos_{}", c.name));
-        quote!(let (#s, #co) = crate::trig::sin_cos(q[#k]);)
+        quote!(let (#s, #co) = crate::specs::prelude::sin_cos(q[#k]);)
     });
     let lengths = model.links.iter().enumerate().map(|(j, l)| {
         let id = format_ident!("len_{}", l.name);
@@ -418,8 +418,8 @@ fn variant_body(
         let store = (part == Part::All).then(|| quote!(out.link_lengths[#j] = #id;));
         quote! {
             let #id = (#sq).sqrt();
-            if !(#id > crate::kinematics::MIN_LINK_LENGTH) {
-                return Err(crate::kinematics::KinematicsError::DegenerateLink { link: #name, length: #id });
+            if !(#id > crate::specs::prelude::MIN_LINK_LENGTH) {
+                return Err(crate::specs::prelude::KinematicsError::DegenerateLink { link: #name, length: #id });
             }
             // √x · (1/x) rather than 1/√x: the division does not wait for the root.
             let #inv = #id * (1.0 / (#sq));
@@ -493,7 +493,7 @@ fn variant_body(
     }
     let body = quote! {
         if !q.iter().all(|v| v.is_finite()) {
-            return Err(crate::kinematics::KinematicsError::NonFiniteCoordinate);
+            return Err(crate::specs::prelude::KinematicsError::NonFiniteCoordinate);
         }
         #(#trig)*
         #(#s1_statements)*
@@ -522,6 +522,61 @@ fn camel(name: &str) -> Ident {
         }
     }
     Ident::new(&s, Span::call_site())
+}
+
+/// Index constants for the spec's parameters, coordinates, links and points, and an
+/// enum of its configurations: code that uses a name breaks at build time when the spec
+/// renames it.
+fn name_items(model: &Model) -> TokenStream {
+    let consts = |names: Vec<&str>| -> Vec<TokenStream> {
+        names
+            .iter()
+            .enumerate()
+            .map(|(i, n)| {
+                let id = format_ident!("{}", n);
+                let doc = format!("`{n}`.");
+                quote!(#[doc = #doc] pub const #id: usize = #i;)
+            })
+            .collect()
+    };
+    let params = consts(model.parameters.iter().map(|p| p.name.as_str()).collect());
+    let coords = consts(model.coordinates.iter().map(|c| c.name.as_str()).collect());
+    let links = consts(model.links.iter().map(|l| l.name.as_str()).collect());
+    let points = consts(model.points.iter().map(|p| p.name.as_str()).collect());
+    let variants: Vec<Ident> = model.configurations.iter().map(|c| camel(&c.name)).collect();
+    let config_names: Vec<&str> = model.configurations.iter().map(|c| c.name.as_str()).collect();
+    let config_docs: Vec<String> =
+        model.configurations.iter().map(|c| format!("`{}`: {}", c.name, c.description)).collect();
+    let indices = 0..model.configurations.len();
+    quote! {
+        /// Index of each parameter in [`PARAMETERS`] (and in the parametric variant's inputs).
+        pub mod param { #(#params)* }
+        /// Index of each generalized coordinate.
+        pub mod coordinate { #(#coords)* }
+        /// Index of each link.
+        pub mod link { #(#links)* }
+        /// Index of each named point.
+        pub mod point { #(#points)* }
+        /// The spec's configurations.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub enum Configuration { #(#[doc = #config_docs] #variants,)* }
+        impl Configuration {
+            /// Every configuration, in spec order.
+            pub const ALL: &'static [Configuration] = &[#(Configuration::#variants),*];
+            /// Its name in the spec.
+            pub fn name(self) -> &'static str {
+                match self { #(Configuration::#variants => #config_names,)* }
+            }
+            /// The configuration named `name`, if the spec has one.
+            pub fn from_name(name: &str) -> Option<Configuration> {
+                Self::ALL.iter().copied().find(|c| c.name() == name)
+            }
+            /// What the spec declares of it: values, ranges and strokes.
+            pub fn info(self) -> &'static crate::specs::prelude::ConfigurationInfo {
+                match self { #(Configuration::#variants => &SPEC.configurations[#indices],)* }
+            }
+        }
+    }
 }
 
 /// Generates the Rust module of one spec: one folded module per configuration and
@@ -560,29 +615,29 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
             pub mod #module {
                 use super::*;
                 /// Operation count of [`evaluate`].
-                pub const OPERATIONS: crate::kinematics::OperationCount = #ops_tokens;
-                /// The folded evaluator as a [`KinematicModel`](crate::kinematics::KinematicModel).
+                pub const OPERATIONS: crate::specs::prelude::OperationCount = #ops_tokens;
+                /// The folded evaluator as a [`KinematicModel`](crate::specs::prelude::KinematicModel).
                 #[derive(Debug, Clone, Copy, Default)]
                 pub struct #ty;
-                impl crate::kinematics::KinematicModel<#dims> for #ty {
-                    fn evaluate(&self, q: &nalgebra::SVector<f64, #n>, out: &mut Output) -> Result<(), crate::kinematics::KinematicsError> {
+                impl crate::specs::prelude::KinematicModel<#dims> for #ty {
+                    fn evaluate(&self, q: &nalgebra::SVector<f64, #n>, out: &mut Output) -> Result<(), crate::specs::prelude::KinematicsError> {
                         evaluate(q, out)
                     }
                 }
                 /// B, ∂B/∂q, gravity, link lengths and gradients, point positions and
                 /// Jacobians at `q` \[rad\], written into `out`. Does not allocate.
-                pub fn evaluate(q: &nalgebra::SVector<f64, #n>, out: &mut Output) -> Result<(), crate::kinematics::KinematicsError> {
+                pub fn evaluate(q: &nalgebra::SVector<f64, #n>, out: &mut Output) -> Result<(), crate::specs::prelude::KinematicsError> {
                     #body
                 }
                 /// Operation count of [`mass_matrix_and_derivatives`].
-                pub const MASS_MATRIX_OPERATIONS: crate::kinematics::OperationCount = #mass_ops_tokens;
+                pub const MASS_MATRIX_OPERATIONS: crate::specs::prelude::OperationCount = #mass_ops_tokens;
                 /// B(q) and ∂B/∂qₖ (indexed `[k]`) only, at `q` \[rad\]: the part of
                 /// [`evaluate`] an energy or inertia computation needs. Does not allocate.
                 pub fn mass_matrix_and_derivatives(
                     q: &nalgebra::SVector<f64, #n>,
                     mass_matrix: &mut nalgebra::SMatrix<f64, #n, #n>,
                     dmass_dq: &mut [nalgebra::SMatrix<f64, #n, #n>; #n],
-                ) -> Result<(), crate::kinematics::KinematicsError> {
+                ) -> Result<(), crate::specs::prelude::KinematicsError> {
                     #mass_body
                 }
             }
@@ -631,20 +686,20 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
         pub mod parametric {
             use super::*;
             /// Operation count of [`evaluate`] (derived quantities excluded).
-            pub const OPERATIONS: crate::kinematics::OperationCount = #ops_tokens;
+            pub const OPERATIONS: crate::specs::prelude::OperationCount = #ops_tokens;
             /// The parametric evaluator with its parameter values, by [`PARAMETERS`] index.
             #[derive(Debug, Clone, Copy)]
             pub struct Parametric {
                 /// Parameter values \[SI\], in [`PARAMETERS`] order.
                 pub values: [f64; #npar],
             }
-            impl crate::kinematics::KinematicModel<#dims> for Parametric {
-                fn evaluate(&self, q: &nalgebra::SVector<f64, #n>, out: &mut Output) -> Result<(), crate::kinematics::KinematicsError> {
+            impl crate::specs::prelude::KinematicModel<#dims> for Parametric {
+                fn evaluate(&self, q: &nalgebra::SVector<f64, #n>, out: &mut Output) -> Result<(), crate::specs::prelude::KinematicsError> {
                     evaluate(q, &self.values, out)
                 }
             }
             /// As the folded `evaluate`, with parameter values from `params` \[SI\], in [`PARAMETERS`] order.
-            pub fn evaluate(q: &nalgebra::SVector<f64, #n>, params: &[f64; #npar], out: &mut Output) -> Result<(), crate::kinematics::KinematicsError> {
+            pub fn evaluate(q: &nalgebra::SVector<f64, #n>, params: &[f64; #npar], out: &mut Output) -> Result<(), crate::specs::prelude::KinematicsError> {
                 #(let #par_names: f64 = params[#par_idx];)*
                 #(#derived)*
                 #body
@@ -670,7 +725,7 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
     let points = str_list(model.points.iter().map(|p| p.name.as_str()));
     let params = model.parameters.iter().map(|p| {
         let (name, unit, desc) = (&p.name, &p.unit, &p.description);
-        quote!(crate::kinematics::ParameterInfo { name: #name, unit: #unit, description: #desc })
+        quote!(crate::specs::prelude::ParameterInfo { name: #name, unit: #unit, description: #desc })
     });
     let configs = model.configurations.iter().map(|c| {
         let (name, desc) = (&c.name, &c.description);
@@ -687,7 +742,7 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
             None => quote!(None),
         });
         quote! {
-            crate::kinematics::ConfigurationInfo {
+            crate::specs::prelude::ConfigurationInfo {
                 name: #name, description: #desc,
                 values: &[#(#values),*],
                 ranges: &[#(#ranges),*],
@@ -720,14 +775,16 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
             quote!(#(#terms)+*)
         }
     });
+    let names = name_items(model);
     let tokens = quote! {
+        #names
         /// Drive inertia reflected onto each link's length rate \[kg\] (the spec's
         /// `drive_inertia` entries on links), for parameter values `params` \[SI\].
         pub fn link_drive_inertias(params: &[f64; #npar]) -> [f64; #nl] {
             [#(#link_drive),*]
         }
         /// Signature of a folded evaluation.
-        pub type FoldedFn = fn(&nalgebra::SVector<f64, #n>, &mut Output) -> Result<(), crate::kinematics::KinematicsError>;
+        pub type FoldedFn = fn(&nalgebra::SVector<f64, #n>, &mut Output) -> Result<(), crate::specs::prelude::KinematicsError>;
         /// The folded evaluation of a configuration, by name.
         pub fn folded(configuration: &str) -> Option<FoldedFn> {
             match configuration {
@@ -744,11 +801,11 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
         /// Number of parameters.
         pub const NPARAM: usize = #npar;
         /// The fused kinematics output of this spec.
-        pub type Output = crate::kinematics::Kinematics<#dims>;
+        pub type Output = crate::specs::prelude::Kinematics<#dims>;
         /// Parameters, in the order of the parametric variant's inputs.
-        pub const PARAMETERS: &[crate::kinematics::ParameterInfo] = &[#(#params),*];
+        pub const PARAMETERS: &[crate::specs::prelude::ParameterInfo] = &[#(#params),*];
         /// What the spec declares.
-        pub const SPEC: crate::kinematics::SpecInfo = crate::kinematics::SpecInfo {
+        pub const SPEC: crate::specs::prelude::SpecInfo = crate::specs::prelude::SpecInfo {
             name: #name,
             file: #file,
             sha256: #hash,

@@ -8,6 +8,173 @@
 //   long           122   152    0   2;   276 total (mass_matrix_and_derivatives)
 //   short          122   152    0   2;   276 total (mass_matrix_and_derivatives)
 
+/// Index of each parameter in [`PARAMETERS`] (and in the parametric variant's inputs).
+pub mod param {
+    ///`g`.
+    pub const g: usize = 0usize;
+    ///`L1`.
+    pub const L1: usize = 1usize;
+    ///`L2`.
+    pub const L2: usize = 2usize;
+    ///`a`.
+    pub const a: usize = 3usize;
+    ///`b`.
+    pub const b: usize = 4usize;
+    ///`h`.
+    pub const h: usize = 5usize;
+    ///`u`.
+    pub const u: usize = 6usize;
+    ///`w`.
+    pub const w: usize = 7usize;
+    ///`r`.
+    pub const r: usize = 8usize;
+    ///`c`.
+    pub const c: usize = 9usize;
+    ///`s`.
+    pub const s: usize = 10usize;
+    ///`k`.
+    pub const k: usize = 11usize;
+    ///`n`.
+    pub const n: usize = 12usize;
+    ///`o`.
+    pub const o: usize = 13usize;
+    ///`p`.
+    pub const p: usize = 14usize;
+    ///`Xcm1`.
+    pub const Xcm1: usize = 15usize;
+    ///`Ycm1`.
+    pub const Ycm1: usize = 16usize;
+    ///`m1`.
+    pub const m1: usize = 17usize;
+    ///`m2`.
+    pub const m2: usize = 18usize;
+    ///`m3`.
+    pub const m3: usize = 19usize;
+    ///`m4`.
+    pub const m4: usize = 20usize;
+    ///`m5`.
+    pub const m5: usize = 21usize;
+    ///`MassA1top`.
+    pub const MassA1top: usize = 22usize;
+    ///`MARN`.
+    pub const MARN: usize = 23usize;
+    ///`m0`.
+    pub const m0: usize = 24usize;
+    ///`n_lower`.
+    pub const n_lower: usize = 25usize;
+    ///`I_1z`.
+    pub const I_1z: usize = 26usize;
+    ///`I_2x`.
+    pub const I_2x: usize = 27usize;
+    ///`I_2z`.
+    pub const I_2z: usize = 28usize;
+    ///`I_3x`.
+    pub const I_3x: usize = 29usize;
+    ///`I_3z`.
+    pub const I_3z: usize = 30usize;
+    ///`I_4x`.
+    pub const I_4x: usize = 31usize;
+    ///`I_4z`.
+    pub const I_4z: usize = 32usize;
+    ///`I_5x`.
+    pub const I_5x: usize = 33usize;
+    ///`I_5z`.
+    pub const I_5z: usize = 34usize;
+    ///`RE50RI`.
+    pub const RE50RI: usize = 35usize;
+    ///`LAGI`.
+    pub const LAGI: usize = 36usize;
+    ///`LAGR`.
+    pub const LAGR: usize = 37usize;
+    ///`UAGI`.
+    pub const UAGI: usize = 38usize;
+    ///`UAGR`.
+    pub const UAGR: usize = 39usize;
+    ///`BGI`.
+    pub const BGI: usize = 40usize;
+    ///`BGR`.
+    pub const BGR: usize = 41usize;
+    ///`SRSGI`.
+    pub const SRSGI: usize = 42usize;
+    ///`SRSGT`.
+    pub const SRSGT: usize = 43usize;
+    ///`SRLGT`.
+    pub const SRLGT: usize = 44usize;
+    ///`TSI`.
+    pub const TSI: usize = 45usize;
+    ///`TSL`.
+    pub const TSL: usize = 46usize;
+    ///`A1Min`.
+    pub const A1Min: usize = 47usize;
+    ///`A1Max`.
+    pub const A1Max: usize = 48usize;
+    ///`A2Min`.
+    pub const A2Min: usize = 49usize;
+    ///`A2Max`.
+    pub const A2Max: usize = 50usize;
+}
+/// Index of each generalized coordinate.
+pub mod coordinate {
+    ///`theta1`.
+    pub const theta1: usize = 0usize;
+    ///`theta2`.
+    pub const theta2: usize = 1usize;
+    ///`theta3`.
+    pub const theta3: usize = 2usize;
+}
+/// Index of each link.
+pub mod link {
+    ///`lower_actuator`.
+    pub const lower_actuator: usize = 0usize;
+    ///`upper_actuator`.
+    pub const upper_actuator: usize = 1usize;
+}
+/// Index of each named point.
+pub mod point {
+    ///`lower_actuator_base`.
+    pub const lower_actuator_base: usize = 0usize;
+    ///`lower_actuator_top`.
+    pub const lower_actuator_top: usize = 1usize;
+    ///`upper_actuator_base`.
+    pub const upper_actuator_base: usize = 2usize;
+    ///`upper_actuator_top`.
+    pub const upper_actuator_top: usize = 3usize;
+    ///`tip`.
+    pub const tip: usize = 4usize;
+}
+/// The spec's configurations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Configuration {
+    ///`long`: long lower arm (L1 = 2.954 m) with two lower actuators in parallel; appendix E.1 config = 1
+    Long,
+    ///`short`: short lower arm (L1 = 1.251 m) with one lower actuator, as built in the lab; appendix E.1
+    Short,
+}
+impl Configuration {
+    /// Every configuration, in spec order.
+    pub const ALL: &'static [Configuration] = &[
+        Configuration::Long,
+        Configuration::Short,
+    ];
+    /// Its name in the spec.
+    pub fn name(self) -> &'static str {
+        match self {
+            Configuration::Long => "long",
+            Configuration::Short => "short",
+        }
+    }
+    /// The configuration named `name`, if the spec has one.
+    pub fn from_name(name: &str) -> Option<Configuration> {
+        Self::ALL.iter().copied().find(|c| c.name() == name)
+    }
+    /// What the spec declares of it: values, ranges and strokes.
+    pub fn info(self) -> &'static crate::specs::prelude::ConfigurationInfo {
+        match self {
+            Configuration::Long => &SPEC.configurations[0usize],
+            Configuration::Short => &SPEC.configurations[1usize],
+        }
+    }
+}
 /// Drive inertia reflected onto each link's length rate \[kg\] (the spec's
 /// `drive_inertia` entries on links), for parameter values `params` \[SI\].
 pub fn link_drive_inertias(params: &[f64; 51usize]) -> [f64; 2usize] {
@@ -22,7 +189,7 @@ pub fn link_drive_inertias(params: &[f64; 51usize]) -> [f64; 2usize] {
 pub type FoldedFn = fn(
     &nalgebra::SVector<f64, 3usize>,
     &mut Output,
-) -> Result<(), crate::kinematics::KinematicsError>;
+) -> Result<(), crate::specs::prelude::KinematicsError>;
 /// The folded evaluation of a configuration, by name.
 pub fn folded(configuration: &str) -> Option<FoldedFn> {
     match configuration {
@@ -40,267 +207,267 @@ pub const NP: usize = 5usize;
 /// Number of parameters.
 pub const NPARAM: usize = 51usize;
 /// The fused kinematics output of this spec.
-pub type Output = crate::kinematics::Kinematics<3usize, 2usize, 5usize>;
+pub type Output = crate::specs::prelude::Kinematics<3usize, 2usize, 5usize>;
 /// Parameters, in the order of the parametric variant's inputs.
-pub const PARAMETERS: &[crate::kinematics::ParameterInfo] = &[
-    crate::kinematics::ParameterInfo {
+pub const PARAMETERS: &[crate::specs::prelude::ParameterInfo] = &[
+    crate::specs::prelude::ParameterInfo {
         name: "g",
         unit: "m/s^2",
         description: "gravitational acceleration",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "L1",
         unit: "m",
         description: "lower arm length, joint to joint",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "L2",
         unit: "m",
         description: "upper arm length, joint to tip",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "a",
         unit: "m",
         description: "lower actuator base pin, along the base's y axis",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "b",
         unit: "m",
         description: "lower actuator top pin, along the lower arm",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "h",
         unit: "m",
         description: "height of the lower arm joint above the slewing ring",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "u",
         unit: "m",
         description: "lower actuator top pin, below the lower arm's axis",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "w",
         unit: "m",
         description: "upper actuator base pin, along the lower arm",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "r",
         unit: "m",
         description: "upper actuator base pin, below the lower arm's axis",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "c",
         unit: "m",
         description: "upper actuator top pin, along the upper arm",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "s",
         unit: "m",
         description: "upper actuator top pin, below the upper arm's axis",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "k",
         unit: "m",
         description: "lower arm centre of mass, along the arm",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "n",
         unit: "m",
         description: "upper arm centre of mass, along the arm",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "o",
         unit: "m",
         description: "upper actuator centre of mass, distance from its base pin",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "p",
         unit: "m",
         description: "lower actuator centre of mass, distance from its base pin",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "Xcm1",
         unit: "m",
         description: "base centre of mass, x",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "Ycm1",
         unit: "m",
         description: "base centre of mass, y",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "m1",
         unit: "kg",
         description: "base mass",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "m2",
         unit: "kg",
         description: "lower arm mass",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "m3",
         unit: "kg",
         description: "upper arm mass",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "m4",
         unit: "kg",
         description: "lower actuator housing mass (all lower actuators)",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "m5",
         unit: "kg",
         description: "upper actuator housing mass",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "MassA1top",
         unit: "kg",
         description: "mass at the lower actuator top pin (bracket)",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "MARN",
         unit: "kg",
         description: "mass of one actuator rod and nut",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "m0",
         unit: "kg",
         description: "load hanging at the tip (appendix E.1: 16 kg in the tests); 0 = the crane alone",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "n_lower",
         unit: "1",
         description: "number of lower actuators in parallel (2: long arm, 1: short arm)",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "I_1z",
         unit: "kg m^2",
         description: "base inertia about z",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "I_2x",
         unit: "kg m^2",
         description: "lower arm inertia about x",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "I_2z",
         unit: "kg m^2",
         description: "lower arm inertia about z",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "I_3x",
         unit: "kg m^2",
         description: "upper arm inertia about x",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "I_3z",
         unit: "kg m^2",
         description: "upper arm inertia about z",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "I_4x",
         unit: "kg m^2",
         description: "lower actuator inertia about its hinge axis",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "I_4z",
         unit: "kg m^2",
         description: "lower actuator inertia about its transverse axis",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "I_5x",
         unit: "kg m^2",
         description: "upper actuator inertia about its hinge axis",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "I_5z",
         unit: "kg m^2",
         description: "upper actuator inertia about its transverse axis",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "RE50RI",
         unit: "kg m^2",
         description: "RE50 motor rotor inertia",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "LAGI",
         unit: "kg m^2",
         description: "lower actuator gearbox inertia",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "LAGR",
         unit: "1",
         description: "lower actuator gearbox reduction",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "UAGI",
         unit: "kg m^2",
         description: "upper actuator gearbox inertia",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "UAGR",
         unit: "1",
         description: "upper actuator gearbox reduction",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "BGI",
         unit: "kg m^2",
         description: "base (slew) gearbox inertia",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "BGR",
         unit: "1",
         description: "base (slew) gearbox reduction",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "SRSGI",
         unit: "kg m^2",
         description: "slewing ring small gear inertia",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "SRSGT",
         unit: "1",
         description: "slewing ring small gear teeth",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "SRLGT",
         unit: "1",
         description: "slewing ring large gear teeth",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "TSI",
         unit: "kg m^2",
         description: "trapezoidal screw assembly inertia",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "TSL",
         unit: "m",
         description: "trapezoidal screw lead, per revolution",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "A1Min",
         unit: "m",
         description: "lower actuator shortest pin-to-pin length (lower stop)",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "A1Max",
         unit: "m",
         description: "lower actuator longest pin-to-pin length (upper stop)",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "A2Min",
         unit: "m",
         description: "upper actuator shortest pin-to-pin length",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "A2Max",
         unit: "m",
         description: "upper actuator longest pin-to-pin length",
     },
 ];
 /// What the spec declares.
-pub const SPEC: crate::kinematics::SpecInfo = crate::kinematics::SpecInfo {
+pub const SPEC: crate::specs::prelude::SpecInfo = crate::specs::prelude::SpecInfo {
     name: "knuckle_boom",
     file: "kinematics-spec/knuckle_boom.toml",
     sha256: "02618d8bb66e81a166894d6c922ff9cb6b8c90166498ac07cfb5bb5635c7dac5",
@@ -316,7 +483,7 @@ pub const SPEC: crate::kinematics::SpecInfo = crate::kinematics::SpecInfo {
     ],
     parameters: PARAMETERS,
     configurations: &[
-        crate::kinematics::ConfigurationInfo {
+        crate::specs::prelude::ConfigurationInfo {
             name: "long",
             description: "long lower arm (L1 = 2.954 m) with two lower actuators in parallel; appendix E.1 config = 1",
             values: &[
@@ -379,7 +546,7 @@ pub const SPEC: crate::kinematics::SpecInfo = crate::kinematics::SpecInfo {
             ],
             strokes: &[Some([0.7095f64, 0.946f64]), Some([0.6725f64, 0.913f64])],
         },
-        crate::kinematics::ConfigurationInfo {
+        crate::specs::prelude::ConfigurationInfo {
             name: "short",
             description: "short lower arm (L1 = 1.251 m) with one lower actuator, as built in the lab; appendix E.1",
             values: &[
@@ -448,21 +615,21 @@ pub const SPEC: crate::kinematics::SpecInfo = crate::kinematics::SpecInfo {
 pub mod long {
     use super::*;
     /// Operation count of [`evaluate`].
-    pub const OPERATIONS: crate::kinematics::OperationCount = crate::kinematics::OperationCount {
+    pub const OPERATIONS: crate::specs::prelude::OperationCount = crate::specs::prelude::OperationCount {
         additions: 188usize,
         multiplications: 268usize,
         inversions: 0usize,
         function_calls: 2usize,
     };
-    /// The folded evaluator as a [`KinematicModel`](crate::kinematics::KinematicModel).
+    /// The folded evaluator as a [`KinematicModel`](crate::specs::prelude::KinematicModel).
     #[derive(Debug, Clone, Copy, Default)]
     pub struct Long;
-    impl crate::kinematics::KinematicModel<3usize, 2usize, 5usize> for Long {
+    impl crate::specs::prelude::KinematicModel<3usize, 2usize, 5usize> for Long {
         fn evaluate(
             &self,
             q: &nalgebra::SVector<f64, 3usize>,
             out: &mut Output,
-        ) -> Result<(), crate::kinematics::KinematicsError> {
+        ) -> Result<(), crate::specs::prelude::KinematicsError> {
             evaluate(q, out)
         }
     }
@@ -471,13 +638,13 @@ pub mod long {
     pub fn evaluate(
         q: &nalgebra::SVector<f64, 3usize>,
         out: &mut Output,
-    ) -> Result<(), crate::kinematics::KinematicsError> {
+    ) -> Result<(), crate::specs::prelude::KinematicsError> {
         if !q.iter().all(|v| v.is_finite()) {
-            return Err(crate::kinematics::KinematicsError::NonFiniteCoordinate);
+            return Err(crate::specs::prelude::KinematicsError::NonFiniteCoordinate);
         }
-        let (sin_theta1, cos_theta1) = crate::trig::sin_cos(q[0usize]);
-        let (sin_theta2, cos_theta2) = crate::trig::sin_cos(q[1usize]);
-        let (sin_theta3, cos_theta3) = crate::trig::sin_cos(q[2usize]);
+        let (sin_theta1, cos_theta1) = crate::specs::prelude::sin_cos(q[0usize]);
+        let (sin_theta2, cos_theta2) = crate::specs::prelude::sin_cos(q[1usize]);
+        let (sin_theta3, cos_theta3) = crate::specs::prelude::sin_cos(q[2usize]);
         let [mut at0, mut at1, mut at2, mut at3, mut ao0, mut ao1]: [f64; 6usize] = [0.0; 6usize];
         ao0 = sin_theta2 * 0.38455f64;
         ao1 = cos_theta2 * (-0.3662f64);
@@ -486,8 +653,8 @@ pub mod long {
         at2 = cos_theta3 * 0.28192f64;
         ao1 = 0.70644f64 + ao1 + at2;
         let len_lower_actuator = (ao0).sqrt();
-        if !(len_lower_actuator > crate::kinematics::MIN_LINK_LENGTH) {
-            return Err(crate::kinematics::KinematicsError::DegenerateLink {
+        if !(len_lower_actuator > crate::specs::prelude::MIN_LINK_LENGTH) {
+            return Err(crate::specs::prelude::KinematicsError::DegenerateLink {
                 link: "lower_actuator",
                 length: len_lower_actuator,
             });
@@ -495,8 +662,8 @@ pub mod long {
         let inv_len_lower_actuator = len_lower_actuator * (1.0 / (ao0));
         out.link_lengths[0usize] = len_lower_actuator;
         let len_upper_actuator = (ao1).sqrt();
-        if !(len_upper_actuator > crate::kinematics::MIN_LINK_LENGTH) {
-            return Err(crate::kinematics::KinematicsError::DegenerateLink {
+        if !(len_upper_actuator > crate::specs::prelude::MIN_LINK_LENGTH) {
+            return Err(crate::specs::prelude::KinematicsError::DegenerateLink {
                 link: "upper_actuator",
                 length: len_upper_actuator,
             });
@@ -1103,7 +1270,7 @@ pub mod long {
         Ok(())
     }
     /// Operation count of [`mass_matrix_and_derivatives`].
-    pub const MASS_MATRIX_OPERATIONS: crate::kinematics::OperationCount = crate::kinematics::OperationCount {
+    pub const MASS_MATRIX_OPERATIONS: crate::specs::prelude::OperationCount = crate::specs::prelude::OperationCount {
         additions: 122usize,
         multiplications: 152usize,
         inversions: 0usize,
@@ -1115,13 +1282,13 @@ pub mod long {
         q: &nalgebra::SVector<f64, 3usize>,
         mass_matrix: &mut nalgebra::SMatrix<f64, 3usize, 3usize>,
         dmass_dq: &mut [nalgebra::SMatrix<f64, 3usize, 3usize>; 3usize],
-    ) -> Result<(), crate::kinematics::KinematicsError> {
+    ) -> Result<(), crate::specs::prelude::KinematicsError> {
         if !q.iter().all(|v| v.is_finite()) {
-            return Err(crate::kinematics::KinematicsError::NonFiniteCoordinate);
+            return Err(crate::specs::prelude::KinematicsError::NonFiniteCoordinate);
         }
-        let (sin_theta1, cos_theta1) = crate::trig::sin_cos(q[0usize]);
-        let (sin_theta2, cos_theta2) = crate::trig::sin_cos(q[1usize]);
-        let (sin_theta3, cos_theta3) = crate::trig::sin_cos(q[2usize]);
+        let (sin_theta1, cos_theta1) = crate::specs::prelude::sin_cos(q[0usize]);
+        let (sin_theta2, cos_theta2) = crate::specs::prelude::sin_cos(q[1usize]);
+        let (sin_theta3, cos_theta3) = crate::specs::prelude::sin_cos(q[2usize]);
         let [mut at0, mut at1, mut at2, mut at3, mut ao0, mut ao1]: [f64; 6usize] = [0.0; 6usize];
         ao0 = sin_theta2 * 0.38455f64;
         ao1 = cos_theta2 * (-0.3662f64);
@@ -1130,16 +1297,16 @@ pub mod long {
         at2 = cos_theta3 * 0.28192f64;
         ao1 = 0.70644f64 + ao1 + at2;
         let len_lower_actuator = (ao0).sqrt();
-        if !(len_lower_actuator > crate::kinematics::MIN_LINK_LENGTH) {
-            return Err(crate::kinematics::KinematicsError::DegenerateLink {
+        if !(len_lower_actuator > crate::specs::prelude::MIN_LINK_LENGTH) {
+            return Err(crate::specs::prelude::KinematicsError::DegenerateLink {
                 link: "lower_actuator",
                 length: len_lower_actuator,
             });
         }
         let inv_len_lower_actuator = len_lower_actuator * (1.0 / (ao0));
         let len_upper_actuator = (ao1).sqrt();
-        if !(len_upper_actuator > crate::kinematics::MIN_LINK_LENGTH) {
-            return Err(crate::kinematics::KinematicsError::DegenerateLink {
+        if !(len_upper_actuator > crate::specs::prelude::MIN_LINK_LENGTH) {
+            return Err(crate::specs::prelude::KinematicsError::DegenerateLink {
                 link: "upper_actuator",
                 length: len_upper_actuator,
             });
@@ -1436,21 +1603,21 @@ pub mod long {
 pub mod short {
     use super::*;
     /// Operation count of [`evaluate`].
-    pub const OPERATIONS: crate::kinematics::OperationCount = crate::kinematics::OperationCount {
+    pub const OPERATIONS: crate::specs::prelude::OperationCount = crate::specs::prelude::OperationCount {
         additions: 180usize,
         multiplications: 256usize,
         inversions: 0usize,
         function_calls: 2usize,
     };
-    /// The folded evaluator as a [`KinematicModel`](crate::kinematics::KinematicModel).
+    /// The folded evaluator as a [`KinematicModel`](crate::specs::prelude::KinematicModel).
     #[derive(Debug, Clone, Copy, Default)]
     pub struct Short;
-    impl crate::kinematics::KinematicModel<3usize, 2usize, 5usize> for Short {
+    impl crate::specs::prelude::KinematicModel<3usize, 2usize, 5usize> for Short {
         fn evaluate(
             &self,
             q: &nalgebra::SVector<f64, 3usize>,
             out: &mut Output,
-        ) -> Result<(), crate::kinematics::KinematicsError> {
+        ) -> Result<(), crate::specs::prelude::KinematicsError> {
             evaluate(q, out)
         }
     }
@@ -1459,13 +1626,13 @@ pub mod short {
     pub fn evaluate(
         q: &nalgebra::SVector<f64, 3usize>,
         out: &mut Output,
-    ) -> Result<(), crate::kinematics::KinematicsError> {
+    ) -> Result<(), crate::specs::prelude::KinematicsError> {
         if !q.iter().all(|v| v.is_finite()) {
-            return Err(crate::kinematics::KinematicsError::NonFiniteCoordinate);
+            return Err(crate::specs::prelude::KinematicsError::NonFiniteCoordinate);
         }
-        let (sin_theta1, cos_theta1) = crate::trig::sin_cos(q[0usize]);
-        let (sin_theta2, cos_theta2) = crate::trig::sin_cos(q[1usize]);
-        let (sin_theta3, cos_theta3) = crate::trig::sin_cos(q[2usize]);
+        let (sin_theta1, cos_theta1) = crate::specs::prelude::sin_cos(q[0usize]);
+        let (sin_theta2, cos_theta2) = crate::specs::prelude::sin_cos(q[1usize]);
+        let (sin_theta3, cos_theta3) = crate::specs::prelude::sin_cos(q[2usize]);
         let [mut at0, mut at1, mut at2, mut at3, mut ao0, mut ao1]: [f64; 6usize] = [0.0; 6usize];
         ao0 = sin_theta2 * 0.42839f64;
         ao1 = cos_theta2 * (-0.2308f64);
@@ -1474,8 +1641,8 @@ pub mod short {
         at2 = cos_theta3 * 0.26716f64;
         ao1 = 0.693724f64 + ao1 + at2;
         let len_lower_actuator = (ao0).sqrt();
-        if !(len_lower_actuator > crate::kinematics::MIN_LINK_LENGTH) {
-            return Err(crate::kinematics::KinematicsError::DegenerateLink {
+        if !(len_lower_actuator > crate::specs::prelude::MIN_LINK_LENGTH) {
+            return Err(crate::specs::prelude::KinematicsError::DegenerateLink {
                 link: "lower_actuator",
                 length: len_lower_actuator,
             });
@@ -1483,8 +1650,8 @@ pub mod short {
         let inv_len_lower_actuator = len_lower_actuator * (1.0 / (ao0));
         out.link_lengths[0usize] = len_lower_actuator;
         let len_upper_actuator = (ao1).sqrt();
-        if !(len_upper_actuator > crate::kinematics::MIN_LINK_LENGTH) {
-            return Err(crate::kinematics::KinematicsError::DegenerateLink {
+        if !(len_upper_actuator > crate::specs::prelude::MIN_LINK_LENGTH) {
+            return Err(crate::specs::prelude::KinematicsError::DegenerateLink {
                 link: "upper_actuator",
                 length: len_upper_actuator,
             });
@@ -2077,7 +2244,7 @@ pub mod short {
         Ok(())
     }
     /// Operation count of [`mass_matrix_and_derivatives`].
-    pub const MASS_MATRIX_OPERATIONS: crate::kinematics::OperationCount = crate::kinematics::OperationCount {
+    pub const MASS_MATRIX_OPERATIONS: crate::specs::prelude::OperationCount = crate::specs::prelude::OperationCount {
         additions: 122usize,
         multiplications: 152usize,
         inversions: 0usize,
@@ -2089,13 +2256,13 @@ pub mod short {
         q: &nalgebra::SVector<f64, 3usize>,
         mass_matrix: &mut nalgebra::SMatrix<f64, 3usize, 3usize>,
         dmass_dq: &mut [nalgebra::SMatrix<f64, 3usize, 3usize>; 3usize],
-    ) -> Result<(), crate::kinematics::KinematicsError> {
+    ) -> Result<(), crate::specs::prelude::KinematicsError> {
         if !q.iter().all(|v| v.is_finite()) {
-            return Err(crate::kinematics::KinematicsError::NonFiniteCoordinate);
+            return Err(crate::specs::prelude::KinematicsError::NonFiniteCoordinate);
         }
-        let (sin_theta1, cos_theta1) = crate::trig::sin_cos(q[0usize]);
-        let (sin_theta2, cos_theta2) = crate::trig::sin_cos(q[1usize]);
-        let (sin_theta3, cos_theta3) = crate::trig::sin_cos(q[2usize]);
+        let (sin_theta1, cos_theta1) = crate::specs::prelude::sin_cos(q[0usize]);
+        let (sin_theta2, cos_theta2) = crate::specs::prelude::sin_cos(q[1usize]);
+        let (sin_theta3, cos_theta3) = crate::specs::prelude::sin_cos(q[2usize]);
         let [mut at0, mut at1, mut at2, mut at3, mut ao0, mut ao1]: [f64; 6usize] = [0.0; 6usize];
         ao0 = sin_theta2 * 0.42839f64;
         ao1 = cos_theta2 * (-0.2308f64);
@@ -2104,16 +2271,16 @@ pub mod short {
         at2 = cos_theta3 * 0.26716f64;
         ao1 = 0.693724f64 + ao1 + at2;
         let len_lower_actuator = (ao0).sqrt();
-        if !(len_lower_actuator > crate::kinematics::MIN_LINK_LENGTH) {
-            return Err(crate::kinematics::KinematicsError::DegenerateLink {
+        if !(len_lower_actuator > crate::specs::prelude::MIN_LINK_LENGTH) {
+            return Err(crate::specs::prelude::KinematicsError::DegenerateLink {
                 link: "lower_actuator",
                 length: len_lower_actuator,
             });
         }
         let inv_len_lower_actuator = len_lower_actuator * (1.0 / (ao0));
         let len_upper_actuator = (ao1).sqrt();
-        if !(len_upper_actuator > crate::kinematics::MIN_LINK_LENGTH) {
-            return Err(crate::kinematics::KinematicsError::DegenerateLink {
+        if !(len_upper_actuator > crate::specs::prelude::MIN_LINK_LENGTH) {
+            return Err(crate::specs::prelude::KinematicsError::DegenerateLink {
                 link: "upper_actuator",
                 length: len_upper_actuator,
             });
@@ -2410,7 +2577,7 @@ pub mod short {
 pub mod parametric {
     use super::*;
     /// Operation count of [`evaluate`] (derived quantities excluded).
-    pub const OPERATIONS: crate::kinematics::OperationCount = crate::kinematics::OperationCount {
+    pub const OPERATIONS: crate::specs::prelude::OperationCount = crate::specs::prelude::OperationCount {
         additions: 300usize,
         multiplications: 543usize,
         inversions: 0usize,
@@ -2422,12 +2589,12 @@ pub mod parametric {
         /// Parameter values \[SI\], in [`PARAMETERS`] order.
         pub values: [f64; 51usize],
     }
-    impl crate::kinematics::KinematicModel<3usize, 2usize, 5usize> for Parametric {
+    impl crate::specs::prelude::KinematicModel<3usize, 2usize, 5usize> for Parametric {
         fn evaluate(
             &self,
             q: &nalgebra::SVector<f64, 3usize>,
             out: &mut Output,
-        ) -> Result<(), crate::kinematics::KinematicsError> {
+        ) -> Result<(), crate::specs::prelude::KinematicsError> {
             evaluate(q, &self.values, out)
         }
     }
@@ -2436,7 +2603,7 @@ pub mod parametric {
         q: &nalgebra::SVector<f64, 3usize>,
         params: &[f64; 51usize],
         out: &mut Output,
-    ) -> Result<(), crate::kinematics::KinematicsError> {
+    ) -> Result<(), crate::specs::prelude::KinematicsError> {
         let par_g: f64 = params[0usize];
         let par_L1: f64 = params[1usize];
         let par_L2: f64 = params[2usize];
@@ -2492,11 +2659,11 @@ pub mod parametric {
         let derived_1: f64 = ((par_BGR * par_SRLGT) / par_SRSGT);
         let derived_2: f64 = (par_SRLGT / par_SRSGT);
         if !q.iter().all(|v| v.is_finite()) {
-            return Err(crate::kinematics::KinematicsError::NonFiniteCoordinate);
+            return Err(crate::specs::prelude::KinematicsError::NonFiniteCoordinate);
         }
-        let (sin_theta1, cos_theta1) = crate::trig::sin_cos(q[0usize]);
-        let (sin_theta2, cos_theta2) = crate::trig::sin_cos(q[1usize]);
-        let (sin_theta3, cos_theta3) = crate::trig::sin_cos(q[2usize]);
+        let (sin_theta1, cos_theta1) = crate::specs::prelude::sin_cos(q[0usize]);
+        let (sin_theta2, cos_theta2) = crate::specs::prelude::sin_cos(q[1usize]);
+        let (sin_theta3, cos_theta3) = crate::specs::prelude::sin_cos(q[2usize]);
         let [mut at0, mut at1, mut at2, mut at3, mut at4, mut at5, mut at6, mut ao0,
         mut ao1]: [f64; 9usize] = [0.0; 9usize];
         ao0 = sin_theta2 * par_u;
@@ -2531,8 +2698,8 @@ pub mod parametric {
         at5 = par_r * par_r;
         ao1 = ao1 + at3 + at2 + at4 + at5;
         let len_lower_actuator = (ao0).sqrt();
-        if !(len_lower_actuator > crate::kinematics::MIN_LINK_LENGTH) {
-            return Err(crate::kinematics::KinematicsError::DegenerateLink {
+        if !(len_lower_actuator > crate::specs::prelude::MIN_LINK_LENGTH) {
+            return Err(crate::specs::prelude::KinematicsError::DegenerateLink {
                 link: "lower_actuator",
                 length: len_lower_actuator,
             });
@@ -2540,8 +2707,8 @@ pub mod parametric {
         let inv_len_lower_actuator = len_lower_actuator * (1.0 / (ao0));
         out.link_lengths[0usize] = len_lower_actuator;
         let len_upper_actuator = (ao1).sqrt();
-        if !(len_upper_actuator > crate::kinematics::MIN_LINK_LENGTH) {
-            return Err(crate::kinematics::KinematicsError::DegenerateLink {
+        if !(len_upper_actuator > crate::specs::prelude::MIN_LINK_LENGTH) {
+            return Err(crate::specs::prelude::KinematicsError::DegenerateLink {
                 link: "upper_actuator",
                 length: len_upper_actuator,
             });

@@ -6,6 +6,106 @@
 //   parametric      87   172    0   1;   260 total; 16 of 44 outputs exactly zero; B in B[0][0] structured link form, B[1][1] link form; gravity in link form
 //   lab             29    47    0   1;    77 total (mass_matrix_and_derivatives)
 
+/// Index of each parameter in [`PARAMETERS`] (and in the parametric variant's inputs).
+pub mod param {
+    ///`g`.
+    pub const g: usize = 0usize;
+    ///`L1`.
+    pub const L1: usize = 1usize;
+    ///`a`.
+    pub const a: usize = 2usize;
+    ///`b`.
+    pub const b: usize = 3usize;
+    ///`h`.
+    pub const h: usize = 4usize;
+    ///`u`.
+    pub const u: usize = 5usize;
+    ///`k`.
+    pub const k: usize = 6usize;
+    ///`p`.
+    pub const p: usize = 7usize;
+    ///`Xcm1`.
+    pub const Xcm1: usize = 8usize;
+    ///`Ycm1`.
+    pub const Ycm1: usize = 9usize;
+    ///`m1`.
+    pub const m1: usize = 10usize;
+    ///`m2`.
+    pub const m2: usize = 11usize;
+    ///`m4`.
+    pub const m4: usize = 12usize;
+    ///`m_sheave`.
+    pub const m_sheave: usize = 13usize;
+    ///`MARN`.
+    pub const MARN: usize = 14usize;
+    ///`m0`.
+    pub const m0: usize = 15usize;
+    ///`I_1z`.
+    pub const I_1z: usize = 16usize;
+    ///`I_2x`.
+    pub const I_2x: usize = 17usize;
+    ///`I_2z`.
+    pub const I_2z: usize = 18usize;
+    ///`I_4x`.
+    pub const I_4x: usize = 19usize;
+    ///`I_4z`.
+    pub const I_4z: usize = 20usize;
+    ///`J_drive`.
+    pub const J_drive: usize = 21usize;
+    ///`J_slew`.
+    pub const J_slew: usize = 22usize;
+    ///`A1Min`.
+    pub const A1Min: usize = 23usize;
+    ///`A1Max`.
+    pub const A1Max: usize = 24usize;
+}
+/// Index of each generalized coordinate.
+pub mod coordinate {
+    ///`theta1`.
+    pub const theta1: usize = 0usize;
+    ///`theta2`.
+    pub const theta2: usize = 1usize;
+}
+/// Index of each link.
+pub mod link {
+    ///`actuator`.
+    pub const actuator: usize = 0usize;
+}
+/// Index of each named point.
+pub mod point {
+    ///`actuator_base`.
+    pub const actuator_base: usize = 0usize;
+    ///`actuator_top`.
+    pub const actuator_top: usize = 1usize;
+    ///`tip`.
+    pub const tip: usize = 2usize;
+}
+/// The spec's configurations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Configuration {
+    ///`lab`: short-arm lab values of appendix E.1 with the upper arm removed
+    Lab,
+}
+impl Configuration {
+    /// Every configuration, in spec order.
+    pub const ALL: &'static [Configuration] = &[Configuration::Lab];
+    /// Its name in the spec.
+    pub fn name(self) -> &'static str {
+        match self {
+            Configuration::Lab => "lab",
+        }
+    }
+    /// The configuration named `name`, if the spec has one.
+    pub fn from_name(name: &str) -> Option<Configuration> {
+        Self::ALL.iter().copied().find(|c| c.name() == name)
+    }
+    /// What the spec declares of it: values, ranges and strokes.
+    pub fn info(self) -> &'static crate::specs::prelude::ConfigurationInfo {
+        match self {
+            Configuration::Lab => &SPEC.configurations[0usize],
+        }
+    }
+}
 /// Drive inertia reflected onto each link's length rate \[kg\] (the spec's
 /// `drive_inertia` entries on links), for parameter values `params` \[SI\].
 pub fn link_drive_inertias(params: &[f64; 25usize]) -> [f64; 1usize] {
@@ -15,7 +115,7 @@ pub fn link_drive_inertias(params: &[f64; 25usize]) -> [f64; 1usize] {
 pub type FoldedFn = fn(
     &nalgebra::SVector<f64, 2usize>,
     &mut Output,
-) -> Result<(), crate::kinematics::KinematicsError>;
+) -> Result<(), crate::specs::prelude::KinematicsError>;
 /// The folded evaluation of a configuration, by name.
 pub fn folded(configuration: &str) -> Option<FoldedFn> {
     match configuration {
@@ -32,137 +132,137 @@ pub const NP: usize = 3usize;
 /// Number of parameters.
 pub const NPARAM: usize = 25usize;
 /// The fused kinematics output of this spec.
-pub type Output = crate::kinematics::Kinematics<2usize, 1usize, 3usize>;
+pub type Output = crate::specs::prelude::Kinematics<2usize, 1usize, 3usize>;
 /// Parameters, in the order of the parametric variant's inputs.
-pub const PARAMETERS: &[crate::kinematics::ParameterInfo] = &[
-    crate::kinematics::ParameterInfo {
+pub const PARAMETERS: &[crate::specs::prelude::ParameterInfo] = &[
+    crate::specs::prelude::ParameterInfo {
         name: "g",
         unit: "m/s^2",
         description: "gravitational acceleration",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "L1",
         unit: "m",
         description: "boom length, joint to tip",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "a",
         unit: "m",
         description: "actuator base pin, along the base's y axis",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "b",
         unit: "m",
         description: "actuator top pin, along the boom",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "h",
         unit: "m",
         description: "height of the boom joint",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "u",
         unit: "m",
         description: "actuator top pin, below the boom axis",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "k",
         unit: "m",
         description: "boom centre of mass, along the boom",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "p",
         unit: "m",
         description: "actuator centre of mass, from its base pin",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "Xcm1",
         unit: "m",
         description: "base centre of mass, x",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "Ycm1",
         unit: "m",
         description: "base centre of mass, y",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "m1",
         unit: "kg",
         description: "base mass",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "m2",
         unit: "kg",
         description: "boom mass",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "m4",
         unit: "kg",
         description: "actuator housing mass",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "m_sheave",
         unit: "kg",
         description: "sheave block at the boom tip",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "MARN",
         unit: "kg",
         description: "actuator rod and nut",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "m0",
         unit: "kg",
         description: "load hanging at the tip (appendix E.1: 16 kg in the tests); 0 = the crane alone",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "I_1z",
         unit: "kg m^2",
         description: "base inertia about z",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "I_2x",
         unit: "kg m^2",
         description: "boom inertia about x",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "I_2z",
         unit: "kg m^2",
         description: "boom inertia about z",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "I_4x",
         unit: "kg m^2",
         description: "actuator inertia about its hinge",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "I_4z",
         unit: "kg m^2",
         description: "actuator inertia, transverse",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "J_drive",
         unit: "kg",
         description: "actuator drive inertia reflected onto its length rate",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "J_slew",
         unit: "kg m^2",
         description: "slew drive inertia reflected onto the slew rate",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "A1Min",
         unit: "m",
         description: "actuator shortest length",
     },
-    crate::kinematics::ParameterInfo {
+    crate::specs::prelude::ParameterInfo {
         name: "A1Max",
         unit: "m",
         description: "actuator longest length",
     },
 ];
 /// What the spec declares.
-pub const SPEC: crate::kinematics::SpecInfo = crate::kinematics::SpecInfo {
+pub const SPEC: crate::specs::prelude::SpecInfo = crate::specs::prelude::SpecInfo {
     name: "stiff_boom",
     file: "kinematics-spec/stiff_boom.toml",
     sha256: "af8d2a01a978a16ce24d190c72f8725242458f752c3b4b48a208b47a07e0aa80",
@@ -172,7 +272,7 @@ pub const SPEC: crate::kinematics::SpecInfo = crate::kinematics::SpecInfo {
     points: &["actuator_base", "actuator_top", "tip"],
     parameters: PARAMETERS,
     configurations: &[
-        crate::kinematics::ConfigurationInfo {
+        crate::specs::prelude::ConfigurationInfo {
             name: "lab",
             description: "short-arm lab values of appendix E.1 with the upper arm removed",
             values: &[
@@ -214,21 +314,21 @@ pub const SPEC: crate::kinematics::SpecInfo = crate::kinematics::SpecInfo {
 pub mod lab {
     use super::*;
     /// Operation count of [`evaluate`].
-    pub const OPERATIONS: crate::kinematics::OperationCount = crate::kinematics::OperationCount {
+    pub const OPERATIONS: crate::specs::prelude::OperationCount = crate::specs::prelude::OperationCount {
         additions: 40usize,
         multiplications: 79usize,
         inversions: 0usize,
         function_calls: 1usize,
     };
-    /// The folded evaluator as a [`KinematicModel`](crate::kinematics::KinematicModel).
+    /// The folded evaluator as a [`KinematicModel`](crate::specs::prelude::KinematicModel).
     #[derive(Debug, Clone, Copy, Default)]
     pub struct Lab;
-    impl crate::kinematics::KinematicModel<2usize, 1usize, 3usize> for Lab {
+    impl crate::specs::prelude::KinematicModel<2usize, 1usize, 3usize> for Lab {
         fn evaluate(
             &self,
             q: &nalgebra::SVector<f64, 2usize>,
             out: &mut Output,
-        ) -> Result<(), crate::kinematics::KinematicsError> {
+        ) -> Result<(), crate::specs::prelude::KinematicsError> {
             evaluate(q, out)
         }
     }
@@ -237,19 +337,19 @@ pub mod lab {
     pub fn evaluate(
         q: &nalgebra::SVector<f64, 2usize>,
         out: &mut Output,
-    ) -> Result<(), crate::kinematics::KinematicsError> {
+    ) -> Result<(), crate::specs::prelude::KinematicsError> {
         if !q.iter().all(|v| v.is_finite()) {
-            return Err(crate::kinematics::KinematicsError::NonFiniteCoordinate);
+            return Err(crate::specs::prelude::KinematicsError::NonFiniteCoordinate);
         }
-        let (sin_theta1, cos_theta1) = crate::trig::sin_cos(q[0usize]);
-        let (sin_theta2, cos_theta2) = crate::trig::sin_cos(q[1usize]);
+        let (sin_theta1, cos_theta1) = crate::specs::prelude::sin_cos(q[0usize]);
+        let (sin_theta2, cos_theta2) = crate::specs::prelude::sin_cos(q[1usize]);
         let [mut at0, mut at1, mut at2, mut ao0]: [f64; 4usize] = [0.0; 4usize];
         ao0 = sin_theta2 * 0.42839f64;
         at1 = cos_theta2 * (-0.2308f64);
         ao0 = 0.487146f64 + ao0 + at1;
         let len_actuator = (ao0).sqrt();
-        if !(len_actuator > crate::kinematics::MIN_LINK_LENGTH) {
-            return Err(crate::kinematics::KinematicsError::DegenerateLink {
+        if !(len_actuator > crate::specs::prelude::MIN_LINK_LENGTH) {
+            return Err(crate::specs::prelude::KinematicsError::DegenerateLink {
                 link: "actuator",
                 length: len_actuator,
             });
@@ -445,7 +545,7 @@ pub mod lab {
         Ok(())
     }
     /// Operation count of [`mass_matrix_and_derivatives`].
-    pub const MASS_MATRIX_OPERATIONS: crate::kinematics::OperationCount = crate::kinematics::OperationCount {
+    pub const MASS_MATRIX_OPERATIONS: crate::specs::prelude::OperationCount = crate::specs::prelude::OperationCount {
         additions: 29usize,
         multiplications: 47usize,
         inversions: 0usize,
@@ -457,19 +557,19 @@ pub mod lab {
         q: &nalgebra::SVector<f64, 2usize>,
         mass_matrix: &mut nalgebra::SMatrix<f64, 2usize, 2usize>,
         dmass_dq: &mut [nalgebra::SMatrix<f64, 2usize, 2usize>; 2usize],
-    ) -> Result<(), crate::kinematics::KinematicsError> {
+    ) -> Result<(), crate::specs::prelude::KinematicsError> {
         if !q.iter().all(|v| v.is_finite()) {
-            return Err(crate::kinematics::KinematicsError::NonFiniteCoordinate);
+            return Err(crate::specs::prelude::KinematicsError::NonFiniteCoordinate);
         }
-        let (sin_theta1, cos_theta1) = crate::trig::sin_cos(q[0usize]);
-        let (sin_theta2, cos_theta2) = crate::trig::sin_cos(q[1usize]);
+        let (sin_theta1, cos_theta1) = crate::specs::prelude::sin_cos(q[0usize]);
+        let (sin_theta2, cos_theta2) = crate::specs::prelude::sin_cos(q[1usize]);
         let [mut at0, mut at1, mut at2, mut ao0]: [f64; 4usize] = [0.0; 4usize];
         ao0 = sin_theta2 * 0.42839f64;
         at1 = cos_theta2 * (-0.2308f64);
         ao0 = 0.487146f64 + ao0 + at1;
         let len_actuator = (ao0).sqrt();
-        if !(len_actuator > crate::kinematics::MIN_LINK_LENGTH) {
-            return Err(crate::kinematics::KinematicsError::DegenerateLink {
+        if !(len_actuator > crate::specs::prelude::MIN_LINK_LENGTH) {
+            return Err(crate::specs::prelude::KinematicsError::DegenerateLink {
                 link: "actuator",
                 length: len_actuator,
             });
@@ -572,7 +672,7 @@ pub mod lab {
 pub mod parametric {
     use super::*;
     /// Operation count of [`evaluate`] (derived quantities excluded).
-    pub const OPERATIONS: crate::kinematics::OperationCount = crate::kinematics::OperationCount {
+    pub const OPERATIONS: crate::specs::prelude::OperationCount = crate::specs::prelude::OperationCount {
         additions: 87usize,
         multiplications: 172usize,
         inversions: 0usize,
@@ -584,12 +684,12 @@ pub mod parametric {
         /// Parameter values \[SI\], in [`PARAMETERS`] order.
         pub values: [f64; 25usize],
     }
-    impl crate::kinematics::KinematicModel<2usize, 1usize, 3usize> for Parametric {
+    impl crate::specs::prelude::KinematicModel<2usize, 1usize, 3usize> for Parametric {
         fn evaluate(
             &self,
             q: &nalgebra::SVector<f64, 2usize>,
             out: &mut Output,
-        ) -> Result<(), crate::kinematics::KinematicsError> {
+        ) -> Result<(), crate::specs::prelude::KinematicsError> {
             evaluate(q, &self.values, out)
         }
     }
@@ -598,7 +698,7 @@ pub mod parametric {
         q: &nalgebra::SVector<f64, 2usize>,
         params: &[f64; 25usize],
         out: &mut Output,
-    ) -> Result<(), crate::kinematics::KinematicsError> {
+    ) -> Result<(), crate::specs::prelude::KinematicsError> {
         let par_g: f64 = params[0usize];
         let par_L1: f64 = params[1usize];
         let par_a: f64 = params[2usize];
@@ -625,10 +725,10 @@ pub mod parametric {
         let par_A1Min: f64 = params[23usize];
         let par_A1Max: f64 = params[24usize];
         if !q.iter().all(|v| v.is_finite()) {
-            return Err(crate::kinematics::KinematicsError::NonFiniteCoordinate);
+            return Err(crate::specs::prelude::KinematicsError::NonFiniteCoordinate);
         }
-        let (sin_theta1, cos_theta1) = crate::trig::sin_cos(q[0usize]);
-        let (sin_theta2, cos_theta2) = crate::trig::sin_cos(q[1usize]);
+        let (sin_theta1, cos_theta1) = crate::specs::prelude::sin_cos(q[0usize]);
+        let (sin_theta2, cos_theta2) = crate::specs::prelude::sin_cos(q[1usize]);
         let [mut at0, mut at1, mut at2, mut at3, mut at4, mut ao0]: [f64; 6usize] = [0.0; 6usize];
         ao0 = cos_theta2 * par_a * (-2f64);
         ao0 = par_b + ao0;
@@ -645,8 +745,8 @@ pub mod parametric {
         at2 = par_a * par_a;
         ao0 = ao0 + at1 + at3 + at2;
         let len_actuator = (ao0).sqrt();
-        if !(len_actuator > crate::kinematics::MIN_LINK_LENGTH) {
-            return Err(crate::kinematics::KinematicsError::DegenerateLink {
+        if !(len_actuator > crate::specs::prelude::MIN_LINK_LENGTH) {
+            return Err(crate::specs::prelude::KinematicsError::DegenerateLink {
                 link: "actuator",
                 length: len_actuator,
             });

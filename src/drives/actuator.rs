@@ -21,40 +21,25 @@
 
 use nalgebra::{Cholesky, Const, SMatrix, SVector};
 
-use crate::motor::DcMotor;
+pub use crate::drives::friction::Friction;
+use crate::drives::motor::DcMotor;
+use crate::sim::parts::{defaults, parameter_table, Part, StateDef, EFFICIENCY, NON_NEGATIVE, POSITIVE};
 
-/// The friction of eq. 4.24 (Pedersen and Engja, 2010) as a torque per unit of normal
-/// force plus a viscous torque: F_f = F_N (μ_s tanh(s v) − ½(μ_s − μ_c) tanh(s(v − 6.5/s))) + μ_v v.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Friction {
-    /// Static coefficient μ_s.
-    pub static_coefficient: f64,
-    /// Coulomb coefficient μ_c.
-    pub coulomb_coefficient: f64,
-    /// Viscous coefficient μ_v [N m s/rad].
-    pub viscous_coefficient: f64,
-    /// Slope s [s/rad].
-    pub slope: f64,
+parameter_table! {
+    /// The screw actuators' parameters besides the spec's (`LAGR`, `UAGR`, `TSL`,
+    /// `n_lower`): gearbox efficiencies (E.1) and the final thread friction of table 6.2.
+    pub const PARAMETERS; pub mod param;
+    LAGE, "1", EFFICIENCY, 0.83, "lower actuator gearbox efficiency (E.1)";
+    UAGE, "1", EFFICIENCY, 0.83, "upper actuator gearbox efficiency (E.1)";
+    TS_mu_s, "1", NON_NEGATIVE, 0.0023, "trapezoidal screw static friction coefficient (table 6.2)";
+    TS_mu_c, "1", NON_NEGATIVE, 0.0023, "trapezoidal screw Coulomb friction coefficient (table 6.2)";
+    TS_mu_v, "N m s/rad", NON_NEGATIVE, 0.0, "trapezoidal screw viscous friction coefficient (table 6.2)";
+    TS_s, "s/rad", POSITIVE, 100.0, "trapezoidal screw friction slope s (table 6.2)";
 }
 
 impl Friction {
     /// The final trapezoidal-screw friction of table 6.2 (Coulomb only, μ = 0.0023, s = 100).
-    pub const SCREW_TABLE_6_2: Friction =
-        Friction { static_coefficient: 0.0023, coulomb_coefficient: 0.0023, viscous_coefficient: 0.0, slope: 100.0 };
-    /// The final slewing-ring friction of table 6.3 (Coulomb only, μ = 0.06, s = 1000).
-    pub const SLEWING_RING_TABLE_6_3: Friction =
-        Friction { static_coefficient: 0.06, coulomb_coefficient: 0.06, viscous_coefficient: 0.0, slope: 1000.0 };
-
-    /// The factor of F_N in eq. 4.24 at speed `v` [rad/s].
-    pub fn normal_force_factor(&self, v: f64) -> f64 {
-        let (s, mu_s, mu_c) = (self.slope, self.static_coefficient, self.coulomb_coefficient);
-        mu_s * (s * v).tanh() - 0.5 * (mu_s - mu_c) * (s * (v - 6.5 / s)).tanh()
-    }
-
-    /// Friction torque [N m] at normal force `normal_force` \[N\] and speed `v` [rad/s], eq. 4.24.
-    pub fn torque(&self, normal_force: f64, v: f64) -> f64 {
-        normal_force * self.normal_force_factor(v) + self.viscous_coefficient * v
-    }
+    pub const SCREW_TABLE_6_2: Friction = Friction::from_table(defaults::<6>(PARAMETERS).split_at(param::TS_mu_s).1);
 }
 
 /// One link's screw drive: `count` identical actuators in parallel on the same link
@@ -113,6 +98,50 @@ impl ScrewActuator {
     /// di/dt of each motor [A/s] at `voltage` \[V\].
     pub fn current_rate(&self, voltage: f64, current: f64, link_rate: f64) -> f64 {
         self.motor.current_rate(voltage, current, self.motor_speed(link_rate))
+    }
+}
+
+/// What arrives at a screw drive's ports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScrewInputs {
+    /// Motor voltage from the speed controller \[V\].
+    pub voltage: f64,
+    /// Link rate ℓ̇ from the mechanics [m/s].
+    pub link_rate: f64,
+}
+
+/// What a screw drive gives at its ports: the port force F_port = A − C |F| as its two
+/// coefficients (the thread force F closes the loop, [`thread_forces`]), and the motor
+/// speed for the speed controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScrewOutputs {
+    /// A: the port force's part that does not depend on the thread force \[N\].
+    pub driving_force: f64,
+    /// C: port force lost per newton of thread force \[1\].
+    pub friction_factor: f64,
+    /// Motor speed [rad/s].
+    pub motor_speed: f64,
+}
+
+/// The states of a screw drive: its motor current (each motor of a dual actuator
+/// carries the same).
+pub const SCREW_STATES: &[StateDef] =
+    &[StateDef { name: "motor_current", unit: "A", description: "armature current of each motor" }];
+
+impl Part for ScrewActuator {
+    const STATES: &'static [StateDef] = SCREW_STATES;
+    const PARAMETERS: &'static [crate::sim::parts::ParameterDef] = PARAMETERS;
+    type Inputs = ScrewInputs;
+    type Outputs = ScrewOutputs;
+
+    fn evaluate(&self, inputs: &ScrewInputs, state: &[f64], rates: &mut [f64]) -> ScrewOutputs {
+        let current = state[0];
+        rates[0] = self.current_rate(inputs.voltage, current, inputs.link_rate);
+        ScrewOutputs {
+            driving_force: self.driving_force(current, inputs.link_rate),
+            friction_factor: self.friction_factor(inputs.link_rate),
+            motor_speed: self.motor_speed(inputs.link_rate),
+        }
     }
 }
 

@@ -5,8 +5,9 @@
 //! drive for the pendulum of fig. 5.52). The thesis gives no gains for it; the defaults
 //! here are documented in [`PositionGains::DEFAULT`].
 
-use crate::controller::{Pid, PidState};
-use crate::signal::Reference;
+use crate::control::speed::{Pid, PidState, PID_STATES};
+use crate::scenario::signal::Reference;
+use crate::sim::parts::{Part, StateDef};
 
 /// The tip coordinate a position controller acts on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -108,5 +109,29 @@ impl PositionController {
         };
         let (output, rates) = pid.evaluate(self.direction * error, state);
         PositionControllerOutput { set_point: output, reference, error, rates }
+    }
+}
+
+/// What arrives at a position controller's ports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PositionInputs {
+    /// Time \[s\].
+    pub t: f64,
+    /// The measured quantity \[m\].
+    pub measured: f64,
+}
+
+impl Part for PositionController {
+    const STATES: &'static [StateDef] = PID_STATES;
+    /// None: its gains come with the scenario (see [`PositionGains`]).
+    const PARAMETERS: &'static [crate::sim::parts::ParameterDef] = &[];
+    type Inputs = PositionInputs;
+    type Outputs = PositionControllerOutput;
+
+    fn evaluate(&self, i: &PositionInputs, state: &[f64], rates: &mut [f64]) -> PositionControllerOutput {
+        let state = PidState { integral: state[0], derivative_state: state[1] };
+        let out = PositionController::evaluate(self, i.t, i.measured, &state);
+        (rates[0], rates[1]) = (out.rates.integral, out.rates.derivative_state);
+        out
     }
 }

@@ -1,18 +1,30 @@
 //! SVG figures of a run, laid out like the thesis's result figures (figs. 5.39, 5.40,
 //! 5.52, 7.x): panels stacked over a shared time axis — tracked position and reference
 //! when a position controller runs, joint angles, angular accelerations, actuator
-//! forces, motor currents — each with its unit, ticks and a legend. Written atomically.
+//! forces, motor currents — each with its unit, ticks and a legend. Every curve is a
+//! quantity of the output table ([`crate::io::outputs`]), scaled for display. Written
+//! atomically.
 
 use std::fmt::Write as _;
 use std::path::Path;
 
-use crate::run::{write_atomically, Run, RunError, Sample};
-use crate::scenario::{MotorPlan, Scenario, MOTORS};
+use crate::io::atomic::{write_atomically, WriteError};
+use crate::io::outputs::{output, OutputQuantity};
+use crate::scenario::run::{Run, Sample};
+use crate::scenario::{MotorPlan, Scenario};
+use crate::sim::topology::Motor;
 
-/// One curve: legend label and value per sample.
+/// One curve: legend label, the output quantity and the factor it is shown with.
 struct Series {
     label: String,
-    value: Box<dyn Fn(&Sample) -> f64>,
+    quantity: &'static OutputQuantity,
+    scale: f64,
+}
+
+impl Series {
+    fn value(&self, s: &Sample) -> f64 {
+        self.quantity.value(s) * self.scale
+    }
 }
 
 /// One panel: title with unit and its curves.
@@ -29,50 +41,52 @@ const TOP: f64 = 40.0;
 const GAP: f64 = 45.0;
 const COLOURS: [&str; 4] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd"];
 
-fn series(label: &str, value: impl Fn(&Sample) -> f64 + 'static) -> Series {
-    Series { label: label.into(), value: Box::new(value) }
+/// The curve of output `name` (a column of the output table), shown times `scale`.
+fn series(label: &str, name: &str, scale: f64) -> Series {
+    Series { label: label.into(), quantity: output(name), scale }
 }
 
+const DEGREES: f64 = 180.0 / std::f64::consts::PI;
+
+/// The panels of a scenario's figure, by output names.
 fn panels(scenario: &Scenario) -> Vec<Panel> {
     let mut panels = Vec::new();
-    for (d, plan) in scenario.motors.iter().enumerate() {
+    for (motor, plan) in Motor::ALL.iter().zip(&scenario.motors) {
         if let MotorPlan::Track { quantity, .. } = plan {
-            let axis = quantity.axis();
             let name = quantity.name().replace('_', " ");
+            let n = motor.name();
             panels.push(Panel {
-                title: format!("{name} and its reference [m] ({} motor)", MOTORS[d]),
+                title: format!("{name} and its reference [m] ({n} motor)"),
                 series: vec![
-                    series(&name, move |s| s.observation.tip[axis]),
-                    series("reference", move |s| s.observation.references[d]),
+                    series(&name, &format!("{}_m", quantity.name()), 1.0),
+                    series("reference", &format!("{n}_reference_m"), 1.0),
                 ],
             });
             panels.push(Panel {
                 title: format!("{name} tracking error [mm]"),
-                series: vec![series("error", move |s| s.observation.tracking_errors[d] * 1e3)],
+                series: vec![series("error", &format!("{n}_tracking_error_m"), 1e3)],
             });
         }
     }
     panels.push(Panel {
         title: "joint angles [deg]".into(),
-        series: (0..3).map(|i| series(&format!("theta{}", i + 1), move |s| s.observation.q[i].to_degrees())).collect(),
+        series: (1..=3).map(|i| series(&format!("theta{i}"), &format!("theta{i}_rad"), DEGREES)).collect(),
     });
     panels.push(Panel {
         title: "angular accelerations [deg/s^2]".into(),
-        series: (0..3)
-            .map(|i| series(&format!("theta{} ddot", i + 1), move |s| s.observation.q_ddot[i].to_degrees()))
-            .collect(),
+        series: (1..=3).map(|i| series(&format!("theta{i} ddot"), &format!("theta{i}_ddot_rad_s2"), DEGREES)).collect(),
     });
     panels.push(Panel {
         title: "actuator forces [kN], slew torque [kN m]".into(),
         series: vec![
-            series("lower actuator", |s| s.observation.link_forces[0] * 1e-3),
-            series("upper actuator", |s| s.observation.link_forces[1] * 1e-3),
-            series("slew torque", |s| s.observation.slew_torque * 1e-3),
+            series("lower actuator", "lower_actuator_force_N", 1e-3),
+            series("upper actuator", "upper_actuator_force_N", 1e-3),
+            series("slew torque", "slew_torque_Nm", 1e-3),
         ],
     });
     panels.push(Panel {
         title: "motor currents [A]".into(),
-        series: (0..3).map(|d| series(MOTORS[d], move |s| s.observation.currents[d])).collect(),
+        series: Motor::ALL.iter().map(|m| series(m.name(), &format!("{}_motor_current_A", m.name()), 1.0)).collect(),
     });
     panels
 }
@@ -119,7 +133,7 @@ pub fn svg(scenario: &Scenario, run: &Run) -> String {
     for (p, panel) in panels.iter().enumerate() {
         let y0 = TOP + p as f64 * (PANEL_HEIGHT + GAP) + 15.0;
         let values: Vec<Vec<f64>> =
-            panel.series.iter().map(|s| run.samples.iter().map(|x| (s.value)(x)).collect()).collect();
+            panel.series.iter().map(|s| run.samples.iter().map(|x| s.value(x)).collect()).collect();
         let finite = values.iter().flatten().copied().filter(|v| v.is_finite());
         let (mut lo, mut hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
         if !lo.is_finite() {
@@ -199,7 +213,7 @@ fn escape(s: &str) -> String {
 }
 
 /// Writes the SVG figure of `run` to `path`, atomically.
-pub fn write_svg(scenario: &Scenario, run: &Run, path: &Path) -> Result<(), RunError> {
+pub fn write_svg(scenario: &Scenario, run: &Run, path: &Path) -> Result<(), WriteError> {
     let text = svg(scenario, run);
     write_atomically(path, |w| w.write_all(text.as_bytes()))
 }

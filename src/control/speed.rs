@@ -7,32 +7,27 @@
 //! derivative filter state) are integrated by the simulator's solver with the rest of
 //! the state, through [`SpeedController::evaluate`], which returns their rates.
 
-/// The logistic current limiter, eq. 4.30: CL = sign(i)·gain / (1 + exp(−incline (|i| − limit))),
-/// with |i| clamped to [0, 10] A as in the thesis's listing.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CurrentLimiter {
-    /// CL_Gain \[1\].
-    pub gain: f64,
-    /// CL_Incline [1/A].
-    pub incline: f64,
-    /// C_Limit, the motor's current limit \[A\].
-    pub limit: f64,
+pub use crate::control::current_limiter::CurrentLimiter;
+use crate::drives::motor::DcMotor;
+use crate::sim::parts::{defaults, parameter_table, Part, StateDef, NON_NEGATIVE, POSITIVE};
+
+parameter_table! {
+    /// The speed controllers' parameters (table 4.2), their current limiter's (table 4.1)
+    /// and the supply they run on; the same for every motor.
+    pub const PARAMETERS; pub mod param;
+    Supply, "V", POSITIVE, 36.0, "motor supply voltage: the controllers' minimum/maximum (section 6.1.6)";
+    K, "V", POSITIVE, 80.0, "speed controller gain per unit of normalized speed error (table 4.2)";
+    Ti, "s", POSITIVE, 0.01, "speed controller integral time (table 4.2)";
+    Td, "s", POSITIVE, 1.0, "speed controller derivative time (table 4.2)";
+    N, "1", POSITIVE, 1.0, "speed controller derivative filter factor (table 4.2)";
+    CL_Gain, "1", NON_NEGATIVE, 1.0, "current limiter gain (table 4.1)";
+    CL_Incline, "1/A", POSITIVE, 20.0, "current limiter incline (table 4.1)";
+    C_Limit, "A", POSITIVE, 7.1, "motor current limit (table 4.1, fig. 4.19)";
+    HoldTime, "s", NON_NEGATIVE, 0.99, "start-up hold: the speed error is zero before this time (section 4.3.1)";
 }
 
-impl CurrentLimiter {
-    /// Table 4.1 with the 7.1 A limit of fig. 4.19.
-    pub const TABLE_4_1: CurrentLimiter = CurrentLimiter { gain: 1.0, incline: 20.0, limit: 7.1 };
-
-    /// The correction subtracted from the speed error at motor current `current` \[A\].
-    pub fn correction(&self, current: f64) -> f64 {
-        let magnitude = self.gain / (1.0 + (-self.incline * (current.abs().clamp(0.0, 10.0) - self.limit)).exp());
-        if current >= 0.0 {
-            magnitude
-        } else {
-            -magnitude
-        }
-    }
-}
+/// The thesis's values of [`PARAMETERS`].
+pub(crate) const SPEED_DEFAULTS: [f64; 9] = defaults::<9>(PARAMETERS);
 
 /// Parameters of one motor's speed controller (table 4.2).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -61,16 +56,29 @@ impl SpeedControllerParameters {
     /// Table 4.2 for a motor supplied with `supply` volts whose no-load speed there is
     /// `max_rpm`, with the limiter of table 4.1 and the 0.99 s start-up hold.
     pub fn table_4_2(supply: f64, max_rpm: f64) -> Self {
+        let mut v = SPEED_DEFAULTS;
+        v[param::Supply] = supply;
+        SpeedControllerParameters { max_rpm, ..Self::from_table(&v, &DcMotor::RE50) }
+    }
+
+    /// The controller of `motor` for the values `v` of [`PARAMETERS`]: `MaxRpm` is the
+    /// motor's no-load speed at the supply voltage.
+    pub fn from_table(v: &[f64], motor: &DcMotor) -> Self {
+        let supply = v[param::Supply];
         SpeedControllerParameters {
-            gain: 80.0,
-            integral_time: 0.01,
-            derivative_time: 1.0,
-            derivative_filter: 1.0,
+            gain: v[param::K],
+            integral_time: v[param::Ti],
+            derivative_time: v[param::Td],
+            derivative_filter: v[param::N],
             min_voltage: -supply,
             max_voltage: supply,
-            max_rpm,
-            current_limiter: CurrentLimiter::TABLE_4_1,
-            hold_time: 0.99,
+            max_rpm: motor.no_load_rpm(supply),
+            current_limiter: CurrentLimiter {
+                gain: v[param::CL_Gain],
+                incline: v[param::CL_Incline],
+                limit: v[param::C_Limit],
+            },
+            hold_time: v[param::HoldTime],
         }
     }
 }
@@ -143,6 +151,39 @@ impl SpeedController {
         };
         let (voltage, rates) = pid.evaluate(error, state);
         SpeedControllerOutput { voltage, error, normalized_speed, rates }
+    }
+}
+
+/// What arrives at a speed controller's ports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpeedInputs {
+    /// Time the controller sees \[s\] (the segment start during the start-up hold).
+    pub t: f64,
+    /// The corrected set-point \[1\].
+    pub set_point: f64,
+    /// Motor speed [rad/s].
+    pub motor_speed: f64,
+    /// Motor current \[A\].
+    pub current: f64,
+}
+
+/// The two states of a PID (a speed or a position controller).
+pub const PID_STATES: &[StateDef] = &[
+    StateDef { name: "integral", unit: "1", description: "limited integral uI, in the controller's output unit" },
+    StateDef { name: "derivative_state", unit: "1", description: "derivative filter state uDstate" },
+];
+
+impl Part for SpeedController {
+    const STATES: &'static [StateDef] = PID_STATES;
+    const PARAMETERS: &'static [crate::sim::parts::ParameterDef] = PARAMETERS;
+    type Inputs = SpeedInputs;
+    type Outputs = SpeedControllerOutput;
+
+    fn evaluate(&self, i: &SpeedInputs, state: &[f64], rates: &mut [f64]) -> SpeedControllerOutput {
+        let state = PidState { integral: state[0], derivative_state: state[1] };
+        let out = SpeedController::evaluate(self, i.t, i.set_point, i.motor_speed, i.current, &state);
+        (rates[0], rates[1]) = (out.rates.integral, out.rates.derivative_state);
+        out
     }
 }
 

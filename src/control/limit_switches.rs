@@ -1,6 +1,6 @@
 //! The actuator limit switches of appendix E.6: a link at or beyond the end of its
 //! stroke raises a stop signal, which the speed controllers use to let only motion
-//! back into the stroke pass ([`crate::controller::corrected_set_point`]).
+//! back into the stroke pass ([`crate::control::speed::corrected_set_point`]).
 
 /// The stop signals of one link.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]

@@ -1,16 +1,14 @@
-//! The crane simulator: a constant [`CraneModel`] (a `knuckle_boom` configuration, its
-//! parameters with overrides, the drives and controllers) and a mutable state vector,
-//! composed through the generalized coordinates as the thesis's bond graph composes
-//! its submodels (fig. 4.18): the mechanics ([`crate::mechanics`]) take the port
-//! forces of the two screw actuators ([`crate::actuator`]) and the slew torque
-//! ([`crate::slew_drive`]); the motors are run by their speed controllers
-//! ([`crate::controller`]) with the stop signals of the limit switches
-//! ([`crate::limit_switches`]).
-//!
-//! The state x (21 values) is q (3), p (3), the motor currents of the lower, upper and
-//! slew drives (3; the dual lower motors of the long arm are identical and carry one
-//! current each), the two states of each speed controller (6) and the two states of
-//! each motor's position controller (6; idle unless that motor tracks a position).
+//! The crane assembled from its parts: a constant [`CraneModel`] (a `knuckle_boom`
+//! configuration, its spec parameters with overrides, the drive and controller table and
+//! the parts built from them, validated once) and the right-hand side [`Crane`], which
+//! composes the parts through the generalized coordinates as the thesis's bond graph
+//! composes its submodels (fig. 4.18): the mechanics ([`crate::mechanics`]) take the
+//! port forces of the screw drives ([`crate::drives::actuator`]) and the slew torque
+//! ([`crate::drives::slew_drive`]); the motors are run by their speed controllers
+//! ([`crate::control::speed`]) with the stop signals of the limit switches
+//! ([`crate::control::limit_switches`]). Which motor drives what is the topology table
+//! ([`crate::sim::topology`]); where each part's states sit is the layout
+//! ([`crate::sim::layout`]), computed from [`PARTS`].
 //!
 //! The stop switches are discrete modes of the right-hand side: between events they are
 //! constant, and the crane's [`Hybrid::events`] gives the signed distances whose zeros
@@ -20,26 +18,69 @@
 
 use nalgebra::{SMatrix, SVector, Vector3};
 
-use crate::actuator::{thread_forces, ScrewActuator, ThreadForceError};
-use crate::controller::{corrected_set_point, PidState, SpeedController};
-use crate::integrator::{Hybrid, System};
-use crate::joystick::Channel;
+use crate::control::joystick::Channel;
+use crate::control::limit_switches::{stop_signals, StopSignals};
+use crate::control::position::{PositionController, PositionInputs};
+use crate::control::speed::{corrected_set_point, SpeedController, SpeedControllerParameters, SpeedInputs};
+use crate::drives::actuator::{thread_forces, ScrewActuator, ScrewInputs, ThreadForceError};
+use crate::drives::motor::DcMotor;
+use crate::drives::slew_drive::{SlewDrive, SlewInputs};
 use crate::kinematics::KinematicsError;
-use crate::limit_switches::{stop_signals, StopSignals};
 use crate::mechanics::{momentum_rate, Efforts};
-use crate::parameters::{default_drive_values, drive_parameter_index, Drive, DriveValues, DRIVE_PARAMETERS};
-use crate::position_controller::PositionController;
-use crate::signal::Signal;
-use crate::slew_drive::SlewDrive;
-use crate::specs::knuckle_boom;
+use crate::scenario::signal::Signal;
+use crate::sim::integrator::{Hybrid, System};
+use crate::sim::layout::{dimension, layout, slot, CraneState, PartId, Slot, StateVector};
+use crate::sim::parameters::{drive_parameter_index, DriveValues, Group, DRIVE_PARAMETERS};
+use crate::sim::parts::Part;
+use crate::sim::topology::{DriveConnection, Motor, ScrewConnection, TOPOLOGY};
+use crate::specs::knuckle_boom::{self, param, Configuration};
 
-/// Dimension of the simulator's state vector.
-pub const STATE_DIM: usize = 21;
+/// The parts the crane is assembled from, in the order of their slices of the state:
+/// adding a part is its file plus a line here.
+pub const PARTS: [PartId; 10] = [
+    PartId::Mechanics,
+    PartId::Drive(Motor::Lower),
+    PartId::Drive(Motor::Upper),
+    PartId::Drive(Motor::Slew),
+    PartId::SpeedController(Motor::Lower),
+    PartId::SpeedController(Motor::Upper),
+    PartId::SpeedController(Motor::Slew),
+    PartId::PositionController(Motor::Lower),
+    PartId::PositionController(Motor::Upper),
+    PartId::PositionController(Motor::Slew),
+];
 
-/// The state vector.
-pub type StateVector = SVector<f64, STATE_DIM>;
+/// Each part's slice of the state, from [`PARTS`] and the parts' state sizes.
+pub const LAYOUT: [Slot; PARTS.len()] = layout(PARTS);
 
-/// Why the simulator's right-hand side failed.
+/// Dimension of the crane's state vector.
+pub const STATE_DIM: usize = dimension(&LAYOUT);
+
+const _: () = {
+    // The topology's position-controller flags and the assembled parts agree.
+    let mut i = 0;
+    while i < TOPOLOGY.len() {
+        let m = TOPOLOGY[i].motor;
+        assert!(TOPOLOGY[i].position_controller == crate::sim::layout::find(PartId::PositionController(m)).is_some());
+        i += 1;
+    }
+};
+
+/// The slots the right-hand side writes, per motor.
+const DRIVE_SLOTS: [Slot; 3] =
+    [slot(PartId::Drive(Motor::Lower)), slot(PartId::Drive(Motor::Upper)), slot(PartId::Drive(Motor::Slew))];
+const SPEED_SLOTS: [Slot; 3] = [
+    slot(PartId::SpeedController(Motor::Lower)),
+    slot(PartId::SpeedController(Motor::Upper)),
+    slot(PartId::SpeedController(Motor::Slew)),
+];
+const POSITION_SLOTS: [Option<Slot>; 3] = [
+    crate::sim::layout::find(PartId::PositionController(Motor::Lower)),
+    crate::sim::layout::find(PartId::PositionController(Motor::Upper)),
+    crate::sim::layout::find(PartId::PositionController(Motor::Slew)),
+];
+
+/// Why the simulator's right-hand side failed at a state.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimulationError {
     /// The pose cannot be evaluated.
@@ -51,6 +92,11 @@ pub enum SimulationError {
     /// B is not positive definite.
     #[error("the mass matrix is not positive definite at q = {0:?} rad")]
     MassMatrix(Vec<f64>),
+}
+
+/// Why a model could not be built: a bad parameter or configuration.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ModelError {
     /// A parameter override names no parameter.
     #[error("unknown parameter `{name}`{}", crate::naming::did_you_mean(.suggestions))]
     UnknownParameter {
@@ -92,12 +138,13 @@ impl MotorCommand {
     }
 }
 
-/// The constant part of a simulation: configuration, parameters, drives, controllers.
+/// The constant part of a simulation: configuration, parameters, and the parts built
+/// from them (validated once).
 #[derive(Debug, Clone)]
 pub struct CraneModel {
-    /// Configuration name.
-    pub configuration: String,
-    /// Values of the spec's parameters \[SI\], by [`knuckle_boom::PARAMETERS`] index.
+    /// Configuration.
+    pub configuration: Configuration,
+    /// Values of the spec's parameters \[SI\], by [`knuckle_boom::param`] index.
     pub parameters: [f64; knuckle_boom::NPARAM],
     /// Values of the drive and controller parameters \[SI\], by [`DRIVE_PARAMETERS`] index.
     pub drive_parameters: DriveValues,
@@ -107,7 +154,7 @@ pub struct CraneModel {
     pub upper: ScrewActuator,
     /// The slew drive.
     pub slew: SlewDrive,
-    /// Speed controllers: lower, upper, slew.
+    /// Speed controllers, by [`Motor::index`].
     pub controllers: [SpeedController; 3],
     /// Drive inertia reflected onto each link's length rate \[kg\].
     pub link_drive_masses: [f64; 2],
@@ -119,75 +166,75 @@ impl CraneModel {
     /// The thesis crane in `configuration` (`long` or `short`) with a load `m0` \[kg\] at
     /// the tip, appendix E.1 values, the final friction of tables 6.2 and 6.3, the
     /// controllers of tables 4.1 and 4.2 on a 36 V supply.
-    pub fn thesis(configuration: &str, load: f64) -> Result<CraneModel, SimulationError> {
-        let info = knuckle_boom::SPEC
-            .configuration(configuration)
-            .ok_or_else(|| SimulationError::UnknownConfiguration(configuration.into()))?;
-        let mut parameters: [f64; knuckle_boom::NPARAM] = info.values.try_into().expect("one value per parameter");
-        parameters[index("m0")] = load;
-        let model = Self::from_parameters(configuration, parameters, default_drive_values());
+    pub fn thesis(configuration: &str, load: f64) -> Result<CraneModel, ModelError> {
+        let c = Configuration::from_name(configuration)
+            .ok_or_else(|| ModelError::UnknownConfiguration(configuration.into()))?;
+        let mut parameters: [f64; knuckle_boom::NPARAM] = c.info().values.try_into().expect("one value per parameter");
+        parameters[param::m0] = load;
+        let model = Self::from_parameters(c, parameters, DriveValues::defaults());
         model.validate()?;
         Ok(model)
     }
 
-    /// The thesis crane as [`CraneModel::thesis`] builds it, with every spec parameter
-    /// (by [`knuckle_boom::PARAMETERS`] index) and every drive parameter (by
-    /// [`DRIVE_PARAMETERS`] index) given. Not validated: see [`CraneModel::validate`].
+    /// The crane of `configuration` with every spec parameter (by
+    /// [`knuckle_boom::param`] index) and every drive parameter given. Not validated:
+    /// see [`CraneModel::validate`].
     pub fn from_parameters(
-        configuration: &str,
+        configuration: Configuration,
         parameters: [f64; knuckle_boom::NPARAM],
         drive_parameters: DriveValues,
     ) -> CraneModel {
-        let v = |name: &str| parameters[index(name)];
-        let d = Drive(&drive_parameters);
-        let motor = d.motor();
-        let screw = |ratio: f64, efficiency: f64, count: f64| ScrewActuator {
-            motor,
-            gear_ratio: ratio,
-            gear_efficiency: efficiency,
-            lead: v("TSL"),
-            friction: d.friction("TS"),
-            count,
+        let motor = DcMotor::from_table(drive_parameters.group(Group::Motor));
+        let screw = |motor_of: Motor| {
+            let DriveConnection::Screw(c) = motor_of.topology().drive else { unreachable!("a screw drive") };
+            screw_actuator(motor, &parameters, &drive_parameters, c)
         };
-        let control = SpeedController { parameters: d.speed_controller(&motor) };
+        let control = SpeedController {
+            parameters: SpeedControllerParameters::from_table(drive_parameters.group(Group::SpeedControl), &motor),
+        };
+        let strokes = [
+            [parameters[param::A1Min], parameters[param::A1Max]],
+            [parameters[param::A2Min], parameters[param::A2Max]],
+        ];
         CraneModel {
-            configuration: configuration.into(),
+            configuration,
             parameters,
             drive_parameters,
-            lower: screw(v("LAGR"), d.get("LAGE"), v("n_lower")),
-            upper: screw(v("UAGR"), d.get("UAGE"), 1.0),
-            slew: SlewDrive {
-                motor,
-                gear_ratio: v("BGR"),
-                gear_efficiency: d.get("BGE"),
-                pinion_teeth: v("SRSGT"),
-                ring_teeth: v("SRLGT"),
-                friction: d.friction("SR"),
-                normal_force: d.get("SR_FN"),
-            },
+            lower: screw(Motor::Lower),
+            upper: screw(Motor::Upper),
+            slew: SlewDrive::new(motor, &parameters, drive_parameters.group(Group::Slew)),
             controllers: [control; 3],
             link_drive_masses: knuckle_boom::link_drive_inertias(&parameters),
-            strokes: [[v("A1Min"), v("A1Max")], [v("A2Min"), v("A2Max")]],
+            strokes,
+        }
+    }
+
+    /// The screw drive of `motor` (`None` for the slew motor).
+    pub fn screw(&self, motor: Motor) -> Option<&ScrewActuator> {
+        match motor {
+            Motor::Lower => Some(&self.lower),
+            Motor::Upper => Some(&self.upper),
+            Motor::Slew => None,
         }
     }
 
     /// Overrides a parameter by name (SI units): a spec parameter
     /// ([`knuckle_boom::PARAMETERS`]) or a drive or controller parameter
     /// ([`DRIVE_PARAMETERS`]); rebuilds what depends on it and validates the result.
-    pub fn set(&mut self, name: &str, value: f64) -> Result<(), SimulationError> {
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), ModelError> {
         let mut parameters = self.parameters;
         let mut drive = self.drive_parameters;
         if let Some(i) = knuckle_boom::SPEC.parameter_index(name) {
             parameters[i] = value;
         } else if let Some(i) = drive_parameter_index(name) {
-            drive[i] = value;
+            drive.0[i] = value;
         } else {
-            return Err(SimulationError::UnknownParameter {
+            return Err(ModelError::UnknownParameter {
                 name: name.into(),
                 suggestions: crate::naming::closest(name, parameter_names()),
             });
         }
-        let model = Self::from_parameters(&self.configuration, parameters, drive);
+        let model = Self::from_parameters(self.configuration, parameters, drive);
         model.validate()?;
         *self = model;
         Ok(())
@@ -195,8 +242,8 @@ impl CraneModel {
 
     /// Checks every value: finite; masses and inertias (units `kg`, `kg m^2`) not
     /// negative; strokes with min < max; drive parameters within their ranges.
-    pub fn validate(&self) -> Result<(), SimulationError> {
-        let bad = |name: &str, value: f64, reason: &str| SimulationError::InvalidParameter {
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let bad = |name: &str, value: f64, reason: &str| ModelError::InvalidParameter {
             name: name.into(),
             value,
             reason: reason.into(),
@@ -209,7 +256,7 @@ impl CraneModel {
                 return Err(bad(p.name, value, &format!("a {} cannot be negative", p.description)));
             }
         }
-        for (p, &value) in DRIVE_PARAMETERS.iter().zip(&self.drive_parameters) {
+        for (p, &value) in DRIVE_PARAMETERS.iter().zip(&self.drive_parameters.0) {
             if !(value >= p.range[0] && value <= p.range[1]) {
                 return Err(bad(
                     p.name,
@@ -220,7 +267,7 @@ impl CraneModel {
         }
         for (j, [min, max]) in self.strokes.iter().enumerate() {
             if min >= max {
-                let name = ["A1Min", "A2Min"][j];
+                let name = knuckle_boom::PARAMETERS[[param::A1Min, param::A2Min][j]].name;
                 return Err(bad(name, *min, "the stroke minimum must be below its maximum"));
             }
         }
@@ -232,24 +279,40 @@ impl CraneModel {
         knuckle_boom::SPEC
             .parameter_index(name)
             .map(|i| self.parameters[i])
-            .or_else(|| drive_parameter_index(name).map(|i| self.drive_parameters[i]))
+            .or_else(|| drive_parameter_index(name).map(|i| self.drive_parameters.0[i]))
     }
 
     /// The initial state at pose `q` \[rad\], at rest, motors off.
     pub fn initial_state(&self, q: Vector3<f64>) -> StateVector {
         let mut x = StateVector::zeros();
-        x.fixed_rows_mut::<3>(0).copy_from(&q);
+        x.set_q(&q);
         x
+    }
+}
+
+/// The screw drive of connection `c`.
+fn screw_actuator(
+    motor: DcMotor,
+    spec: &[f64; knuckle_boom::NPARAM],
+    drive: &DriveValues,
+    c: ScrewConnection,
+) -> ScrewActuator {
+    let table = drive.group(Group::Screw);
+    ScrewActuator {
+        motor,
+        gear_ratio: spec[c.gear_ratio],
+        gear_efficiency: table[c.gear_efficiency],
+        lead: spec[param::TSL],
+        friction: crate::drives::friction::Friction::from_table(
+            table.split_at(crate::drives::actuator::param::TS_mu_s).1,
+        ),
+        count: c.count.map_or(1.0, |n| spec[n]),
     }
 }
 
 /// Every parameter name a model takes: the spec's, then the drive table's.
 pub fn parameter_names() -> impl Iterator<Item = &'static str> {
     knuckle_boom::PARAMETERS.iter().map(|p| p.name).chain(DRIVE_PARAMETERS.iter().map(|p| p.name))
-}
-
-fn index(name: &str) -> usize {
-    knuckle_boom::SPEC.parameter_index(name).unwrap_or_else(|| panic!("knuckle_boom declares `{name}`"))
 }
 
 /// Everything observable at one instant.
@@ -291,10 +354,6 @@ pub struct Observation {
     pub tracking_errors: [f64; 3],
 }
 
-/// Offset of a motor's speed-controller states in the state vector.
-const SPEED_STATES: usize = 9;
-/// Offset of a motor's position-controller states in the state vector.
-const POSITION_STATES: usize = 15;
 /// Width of the numerical hysteresis of a stop switch that has tripped \[m\]: it releases
 /// 1 µm inside the stroke, so that the event that set it cannot fire again at once.
 pub const SWITCH_HYSTERESIS: f64 = 1e-6;
@@ -310,12 +369,13 @@ pub struct DiscreteState {
     pub segment_start: Option<f64>,
 }
 
-/// The simulator's right-hand side: a model, what drives each motor, the discrete
-/// modes of the current segment and the workspace.
-pub struct Crane<'a> {
+/// The simulator's right-hand side: a model, what drives each motor, the external force
+/// at the tip, the discrete modes of the current segment and the workspace.
+#[derive(Debug, Clone)]
+pub struct Crane {
     /// The model.
-    pub model: &'a CraneModel,
-    /// What drives the lower, upper and slew motors.
+    pub model: CraneModel,
+    /// What drives each motor, by [`Motor::index`].
     pub commands: [MotorCommand; 3],
     /// External force on the tip in world axes \[N\]: the port the wire will use; zero by
     /// default (the load `m0` hangs rigidly at the tip until then).
@@ -323,24 +383,24 @@ pub struct Crane<'a> {
     k: knuckle_boom::Output,
     /// The pose `k` holds the kinematics of (NaN: none).
     k_pose: Vector3<f64>,
-    tip: usize,
     /// The stop switches as discrete modes; `None` evaluates them from the lengths.
     modes: Option<[StopSignals; 2]>,
     /// Start of the current segment; `None` evaluates piecewise-constant signals at t.
     segment_start: Option<f64>,
 }
 
-impl<'a> Crane<'a> {
-    /// A simulator of `model` with its motors driven by `commands` (lower, upper, slew).
-    pub fn new(model: &'a CraneModel, commands: [MotorCommand; 3]) -> Self {
-        let tip = knuckle_boom::SPEC.point_index("tip").expect("knuckle_boom has a tip");
+const TIP: usize = knuckle_boom::point::tip;
+
+impl Crane {
+    /// A simulator of (a copy of) `model` with its motors driven by `commands` (by
+    /// [`Motor::index`]).
+    pub fn new(model: &CraneModel, commands: [MotorCommand; 3]) -> Self {
         Crane {
-            model,
+            model: model.clone(),
             commands,
             tip_force: Vector3::zeros(),
             k: knuckle_boom::Output::default(),
             k_pose: Vector3::repeat(f64::NAN),
-            tip,
             modes: None,
             segment_start: None,
         }
@@ -368,13 +428,44 @@ impl<'a> Crane<'a> {
         Ok(())
     }
 
+    /// The speed set-point of `motor` before the stop correction with the reference and
+    /// tracking error of its position controller (NaN without one); the rates of the
+    /// position controller's states are written into `dx`.
+    fn command(
+        &self,
+        motor: Motor,
+        (t, held_t): (f64, f64),
+        x: &StateVector,
+        dx: &mut StateVector,
+        stop: Option<StopSignals>,
+    ) -> (f64, (f64, f64)) {
+        let untracked = (f64::NAN, f64::NAN);
+        match &self.commands[motor.index()] {
+            MotorCommand::Speed(signal) => (signal.at(held_t), untracked),
+            MotorCommand::Position(pc) => {
+                let s = POSITION_SLOTS[motor.index()].expect("the topology gives this motor a position controller");
+                let measured = self.k.point_positions[TIP][pc.quantity.axis()];
+                let out = Part::evaluate(
+                    pc,
+                    &PositionInputs { t, measured },
+                    &x.as_slice()[s.range()],
+                    &mut dx.as_mut_slice()[s.range()],
+                );
+                (out.set_point, (out.reference, out.error))
+            }
+            MotorCommand::Joystick(channel, counts) => {
+                let counts = counts.at(held_t);
+                let stopped = stop.is_some_and(|s| channel.stopped(counts, s.at_lower_stop, s.at_upper_stop));
+                (if stopped { 0.0 } else { channel.set_point(counts) }, untracked)
+            }
+        }
+    }
+
     /// Evaluates every quantity at `(t, x)`; the state derivative is its second part.
     pub fn observe(&mut self, t: f64, x: &StateVector) -> Result<(Observation, StateVector), SimulationError> {
-        let m = self.model;
-        let q: Vector3<f64> = x.fixed_rows::<3>(0).into_owned();
-        let p: Vector3<f64> = x.fixed_rows::<3>(3).into_owned();
-        let currents = [x[6], x[7], x[8]];
+        let (q, p) = (x.q(), x.p());
         self.kinematics_at(&q)?;
+        let m = &self.model;
         let k = &self.k;
         let chol = k.mass_matrix.cholesky().ok_or_else(|| SimulationError::MassMatrix(q.as_slice().to_vec()))?;
         let q_dot = chol.solve(&p);
@@ -384,77 +475,80 @@ impl<'a> Crane<'a> {
         let stops = self
             .modes
             .unwrap_or_else(|| [stop_signals(lengths[0], m.strokes[0]), stop_signals(lengths[1], m.strokes[1])]);
-        let tip = k.point_positions[self.tip];
-        let tip_velocity = k.point_jacobians[self.tip] * q_dot;
         let held_t = self.segment_start.unwrap_or(t);
         let mut dx = StateVector::zeros();
         let mut references = [f64::NAN; 3];
         let mut tracking_errors = [f64::NAN; 3];
         let mut set_points = [0.0; 3];
-        for d in 0..3 {
-            let stop = (d < 2).then(|| stops[d]);
-            set_points[d] = match &self.commands[d] {
-                MotorCommand::Speed(signal) => signal.at(held_t),
-                MotorCommand::Position(pc) => {
-                    let state = PidState {
-                        integral: x[POSITION_STATES + 2 * d],
-                        derivative_state: x[POSITION_STATES + 2 * d + 1],
-                    };
-                    let out = pc.evaluate(t, tip[pc.quantity.axis()], &state);
-                    dx[POSITION_STATES + 2 * d] = out.rates.integral;
-                    dx[POSITION_STATES + 2 * d + 1] = out.rates.derivative_state;
-                    references[d] = out.reference;
-                    tracking_errors[d] = out.error;
-                    out.set_point
-                }
-                MotorCommand::Joystick(channel, counts) => {
-                    let counts = counts.at(held_t);
-                    let stopped = stop.is_some_and(|s| channel.stopped(counts, s.at_lower_stop, s.at_upper_stop));
-                    if stopped {
-                        0.0
-                    } else {
-                        channel.set_point(counts)
-                    }
-                }
+        let mut motor_speeds = [0.0; 3];
+        let mut voltages = [0.0; 3];
+        let mut currents = [0.0; 3];
+        let mut driving = SVector::<f64, 2>::zeros();
+        let mut friction = SVector::<f64, 2>::zeros();
+        let mut slew_torque = 0.0;
+        for row in &TOPOLOGY {
+            let d = row.motor.index();
+            let stop = row.link().map(|l| stops[l]);
+            let (sp, tracking) = self.command(row.motor, (t, held_t), x, &mut dx, stop);
+            (references[d], tracking_errors[d]) = tracking;
+            set_points[d] = match stop {
+                Some(s) => corrected_set_point(sp, s.at_lower_stop, s.at_upper_stop),
+                None => sp,
             };
-            if let Some(s) = stop {
-                set_points[d] = corrected_set_point(set_points[d], s.at_lower_stop, s.at_upper_stop);
+            currents[d] = x.motor_current(row.motor);
+            // The motor speed is a flow of the drive's port; the voltage comes back from
+            // the speed controller, so the drive is evaluated for its speed first.
+            motor_speeds[d] = match row.drive {
+                DriveConnection::Screw(c) => m.screw(row.motor).expect("a screw").motor_speed(rates[c.link]),
+                DriveConnection::Slew => m.slew.motor_speed(q_dot[row.coordinate]),
+            };
+            let controller = &m.controllers[d];
+            // The start-up hold is a time discontinuity: evaluated at the segment start.
+            let controller_t = if held_t < controller.parameters.hold_time { held_t } else { t };
+            let s = SPEED_SLOTS[d];
+            let out = Part::evaluate(
+                controller,
+                &SpeedInputs {
+                    t: controller_t,
+                    set_point: set_points[d],
+                    motor_speed: motor_speeds[d],
+                    current: currents[d],
+                },
+                &x.as_slice()[s.range()],
+                &mut dx.as_mut_slice()[s.range()],
+            );
+            voltages[d] = out.voltage;
+            let s = DRIVE_SLOTS[d];
+            let (state, rate) = (&x.as_slice()[s.range()], &mut dx.as_mut_slice()[s.range()]);
+            match row.drive {
+                DriveConnection::Screw(c) => {
+                    let screw = m.screw(row.motor).expect("a screw");
+                    let ports =
+                        screw.evaluate(&ScrewInputs { voltage: voltages[d], link_rate: rates[c.link] }, state, rate);
+                    (driving[c.link], friction[c.link]) = (ports.driving_force, ports.friction_factor);
+                }
+                DriveConnection::Slew => {
+                    let ports = m.slew.evaluate(
+                        &SlewInputs { voltage: voltages[d], slew_rate: q_dot[row.coordinate] },
+                        state,
+                        rate,
+                    );
+                    slew_torque = ports.torque;
+                }
             }
         }
-        let motor_speeds = [m.lower.motor_speed(rates[0]), m.upper.motor_speed(rates[1]), m.slew.motor_speed(q_dot[0])];
-        let mut voltages = [0.0; 3];
-        for d in 0..3 {
-            let state = PidState { integral: x[SPEED_STATES + 2 * d], derivative_state: x[SPEED_STATES + 2 * d + 1] };
-            // The start-up hold is a time discontinuity: evaluated at the segment start.
-            let controller_t = if held_t < m.controllers[d].parameters.hold_time { held_t } else { t };
-            let out = m.controllers[d].evaluate(controller_t, set_points[d], motor_speeds[d], currents[d], &state);
-            voltages[d] = out.voltage;
-            dx[SPEED_STATES + 2 * d] = out.rates.integral;
-            dx[SPEED_STATES + 2 * d + 1] = out.rates.derivative_state;
-        }
-        dx[6] = m.lower.current_rate(voltages[0], currents[0], rates[0]);
-        dx[7] = m.upper.current_rate(voltages[1], currents[1], rates[1]);
-        dx[8] = m.slew.current_rate(voltages[2], currents[2], q_dot[0]);
 
         // Generalized forces other than the link ports:
         // r = ½ q̇ᵀ ∂B q̇ + τ_g + e₁ T_slew + J_tipᵀ F_tip.
-        let slew_torque = m.slew.slew_torque(currents[2], q_dot[0]);
-        let efforts = Efforts {
-            link_forces: SVector::zeros(),
-            coordinate_torques: Vector3::new(slew_torque, 0.0, 0.0),
-            point_force: self.tip_force,
-        };
-        let rest = momentum_rate(k, &q_dot, &efforts, self.tip);
+        let mut coordinate_torques = Vector3::zeros();
+        coordinate_torques[Motor::Slew.topology().coordinate] = slew_torque;
+        let efforts = Efforts { link_forces: SVector::zeros(), coordinate_torques, point_force: self.tip_force };
+        let rest = momentum_rate(k, &q_dot, &efforts, TIP);
         let mut b_dot = SMatrix::<f64, 3, 3>::zeros();
         for i in 0..3 {
             b_dot += k.dmass_dq[i] * q_dot[i];
         }
         let centripetal = SVector::<f64, 2>::from_fn(|j, _| q_dot.dot(&(k.link_length_hessians[j] * q_dot)));
-        let driving = SVector::<f64, 2>::new(
-            m.lower.driving_force(currents[0], rates[0]),
-            m.upper.driving_force(currents[1], rates[1]),
-        );
-        let friction = SVector::<f64, 2>::new(m.lower.friction_factor(rates[0]), m.upper.friction_factor(rates[1]));
         let (threads, ports) = thread_forces(
             &driving,
             &friction,
@@ -466,8 +560,8 @@ impl<'a> Crane<'a> {
         )?;
         let p_dot = rest + g.transpose() * ports;
         let q_ddot = chol.solve(&(p_dot - b_dot * q_dot));
-        dx.fixed_rows_mut::<3>(0).copy_from(&q_dot);
-        dx.fixed_rows_mut::<3>(3).copy_from(&p_dot);
+        dx.set_q(&q_dot);
+        dx.set_p(&p_dot);
         Ok((
             Observation {
                 q,
@@ -483,8 +577,8 @@ impl<'a> Crane<'a> {
                 motor_speeds,
                 set_points,
                 stops,
-                tip,
-                tip_velocity,
+                tip: k.point_positions[TIP],
+                tip_velocity: k.point_jacobians[TIP] * q_dot,
                 references,
                 tracking_errors,
             },
@@ -502,34 +596,33 @@ impl<'a> Crane<'a> {
     ) -> Result<(Observation, Vector3<f64>), SimulationError> {
         let (o, _) = self.observe(t, x)?;
         // `observe` left the kinematics of q in the workspace.
-        let mut acceleration = self.k.point_jacobians[self.tip] * o.q_ddot;
+        let mut acceleration = self.k.point_jacobians[TIP] * o.q_ddot;
         let speed = o.q_dot.norm();
         if speed > 0.0 {
             let h = 1e-6 / speed;
             self.kinematics_at(&(o.q + h * o.q_dot))?;
-            let ahead = self.k.point_jacobians[self.tip] * o.q_dot;
+            let ahead = self.k.point_jacobians[TIP] * o.q_dot;
             acceleration += (ahead - o.tip_velocity) / h;
         }
         Ok((o, acceleration))
     }
 }
 
-impl System<STATE_DIM> for Crane<'_> {
+impl System<STATE_DIM> for Crane {
     type Error = SimulationError;
     fn derivative(&mut self, t: f64, x: &StateVector) -> Result<StateVector, SimulationError> {
         self.observe(t, x).map(|(_, dx)| dx)
     }
 }
 
-impl Hybrid<STATE_DIM> for Crane<'_> {
+impl Hybrid<STATE_DIM> for Crane {
     const EVENTS: usize = 4;
 
     fn begin_segment(&mut self, t: f64, x: &StateVector) -> Result<(), SimulationError> {
         self.segment_start = Some(t);
         if self.modes.is_none() {
-            let q: Vector3<f64> = x.fixed_rows::<3>(0).into_owned();
-            self.kinematics_at(&q)?;
-            let m = self.model;
+            self.kinematics_at(&x.q())?;
+            let m = &self.model;
             self.modes = Some([
                 stop_signals(self.k.link_lengths[0], m.strokes[0]),
                 stop_signals(self.k.link_lengths[1], m.strokes[1]),
@@ -542,8 +635,7 @@ impl Hybrid<STATE_DIM> for Crane<'_> {
     /// link's lower switch, its upper switch, upper link's lower switch, its upper
     /// switch: each positive while its switch keeps its current state.
     fn events(&mut self, _t: f64, x: &StateVector, out: &mut [f64]) -> Result<(), SimulationError> {
-        let q: Vector3<f64> = x.fixed_rows::<3>(0).into_owned();
-        self.kinematics_at(&q)?;
+        self.kinematics_at(&x.q())?;
         let modes = self.modes.unwrap_or_default();
         for j in 0..2 {
             let l = self.k.link_lengths[j];

@@ -1,7 +1,7 @@
 //! Scenarios: what a run is (configuration, load, parameter overrides, initial pose,
 //! what drives each motor, when it ends), read from TOML — the built-in ones are the
 //! files in `scenarios/`, compiled in — and validated against the model before anything
-//! runs. Running one is [`crate::run`]'s.
+//! runs. Running one is [`run`]'s; its set-points and references are [`signal`]s.
 //!
 //! The file format (every key is checked; unknown keys are errors):
 //!
@@ -36,6 +36,9 @@
 //! LAGR = 26
 //! ```
 
+pub mod run;
+pub mod signal;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -43,29 +46,28 @@ use nalgebra::Vector3;
 use serde::Deserialize;
 use toml::Spanned;
 
-use crate::joystick::{read_recording, Channel};
-use crate::position_controller::{PositionController, PositionGains, TrackedQuantity};
-use crate::signal::{Reference, Signal};
-use crate::simulator::{CraneModel, MotorCommand};
+use crate::control::joystick::{read_recording, Channel};
+use crate::control::position::{PositionController, PositionGains, TrackedQuantity};
+use crate::scenario::signal::{Reference, Signal};
+use crate::sim::crane::{CraneModel, MotorCommand};
+use crate::sim::topology::{DriveConnection, Motor};
 use crate::specs::knuckle_boom;
+use crate::specs::knuckle_boom::{param, Configuration};
 
 /// The built-in scenarios: the files of `scenarios/`, compiled in.
 pub const BUILT_IN: &[(&str, &str)] = &[
-    ("lab-test-1.toml", include_str!("../scenarios/lab-test-1.toml")),
-    ("lab-test-2.toml", include_str!("../scenarios/lab-test-2.toml")),
-    ("lab-test-3.toml", include_str!("../scenarios/lab-test-3.toml")),
-    ("lower-arm-lift.toml", include_str!("../scenarios/lower-arm-lift.toml")),
-    ("wave-follow-upper.toml", include_str!("../scenarios/wave-follow-upper.toml")),
-    ("pendulum-follow.toml", include_str!("../scenarios/pendulum-follow.toml")),
+    ("lab-test-1.toml", include_str!("../../scenarios/lab-test-1.toml")),
+    ("lab-test-2.toml", include_str!("../../scenarios/lab-test-2.toml")),
+    ("lab-test-3.toml", include_str!("../../scenarios/lab-test-3.toml")),
+    ("lower-arm-lift.toml", include_str!("../../scenarios/lower-arm-lift.toml")),
+    ("wave-follow-upper.toml", include_str!("../../scenarios/wave-follow-upper.toml")),
+    ("pendulum-follow.toml", include_str!("../../scenarios/pendulum-follow.toml")),
 ];
 
 /// How far beyond a stop an initial pose may put a link \[m\] and still count as at the
 /// stop: the thesis's poses are rounded to 0.1°, which is 0.3-0.7 mm of stroke (lab
 /// tests 1 and 2 start 0.2 mm below `A1Min`). Further out is an error.
 pub const STROKE_TOLERANCE: f64 = 0.5e-3;
-
-/// The three motors, in the order of every per-motor array.
-pub const MOTORS: [&str; 3] = ["lower", "upper", "slew"];
 
 /// A scenario file that cannot be used: the file, the line and why.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -216,7 +218,7 @@ impl Scenario {
             }
         };
         let configuration = raw.configuration.get_ref().clone();
-        if knuckle_boom::SPEC.configuration(&configuration).is_none() {
+        if Configuration::from_name(&configuration).is_none() {
             return Err(at(
                 raw.configuration.span(),
                 format!(
@@ -264,12 +266,18 @@ impl Scenario {
         };
         let mut motors =
             [MotorPlan::Speed(Signal::Zero), MotorPlan::Speed(Signal::Zero), MotorPlan::Speed(Signal::Zero)];
-        let entries = [&raw.lower, &raw.upper, &raw.slew];
+        let gravity = Configuration::from_name(&configuration).expect("checked above").info().values[param::g];
         let mut uses_joystick = false;
-        for d in 0..3 {
-            let Some(m) = entries[d] else { continue };
+        for motor in Motor::ALL {
+            let d = motor.index();
+            let entry = match motor {
+                Motor::Lower => &raw.lower,
+                Motor::Upper => &raw.upper,
+                Motor::Slew => &raw.slew,
+            };
+            let Some(m) = entry else { continue };
             lines.motors[d] = line_of(text, m.span().start);
-            motors[d] = motor_plan(d, m.get_ref(), &at, &number)?;
+            motors[d] = motor_plan(motor, m.get_ref(), gravity, &at, &number)?;
             uses_joystick |= matches!(motors[d], MotorPlan::Joystick(_));
         }
         let joystick_file = match (&raw.joystick_file, uses_joystick) {
@@ -293,13 +301,16 @@ impl Scenario {
         for (k, v) in &raw.parameters {
             let name = k.get_ref();
             if knuckle_boom::SPEC.parameter_index(name).is_none()
-                && crate::parameters::drive_parameter_index(name).is_none()
+                && crate::sim::parameters::drive_parameter_index(name).is_none()
             {
                 return Err(at(
                     k.span(),
                     format!(
                         "unknown parameter `{name}`{}",
-                        crate::naming::did_you_mean(&crate::naming::closest(name, crate::simulator::parameter_names()))
+                        crate::naming::did_you_mean(&crate::naming::closest(
+                            name,
+                            crate::sim::crane::parameter_names()
+                        ))
                     ),
                 ));
             }
@@ -411,13 +422,14 @@ impl Scenario {
         let mut k = knuckle_boom::Output::default();
         knuckle_boom::parametric::evaluate(&q, &model.parameters, &mut k)
             .map_err(|e| self.error(self.lines.pose[1], e.to_string()))?;
-        let tip = knuckle_boom::SPEC.point_index("tip").expect("knuckle_boom has a tip");
+        let tip = knuckle_boom::point::tip;
         let recording = match &self.joystick_file {
             Some(path) => Some(read_recording(path).map_err(|e| self.error(self.lines.joystick_file, e.to_string()))?),
             None => None,
         };
         let mut commands = [MotorCommand::constant(0.0), MotorCommand::constant(0.0), MotorCommand::constant(0.0)];
-        for d in 0..3 {
+        for motor in Motor::ALL {
+            let (d, row) = (motor.index(), motor.topology());
             commands[d] = match &self.motors[d] {
                 MotorPlan::Speed(s) => MotorCommand::Speed(s.clone()),
                 MotorPlan::Joystick(c) => {
@@ -427,24 +439,24 @@ impl Scenario {
                     let axis = quantity.axis();
                     let j = k.point_jacobians[tip];
                     // Rate of the tracked coordinate per unit of motor speed direction.
-                    let sensitivity = match d {
-                        0 => j[(axis, 1)] / k.link_length_gradients[(0, 1)],
-                        1 => j[(axis, 2)] / k.link_length_gradients[(1, 2)],
-                        _ => j[(axis, 0)],
+                    let c = row.coordinate;
+                    let sensitivity = match row.drive {
+                        DriveConnection::Screw(s) => j[(axis, c)] / k.link_length_gradients[(s.link, c)],
+                        DriveConnection::Slew => j[(axis, c)],
                     };
                     if sensitivity.abs() <= 1e-6 || !sensitivity.is_finite() {
                         return Err(self.error(
                             self.lines.motors[d],
                             format!(
                                 "the {} motor cannot move {} at the initial pose",
-                                MOTORS[d],
+                                motor.name(),
                                 quantity.name().replace('_', "-")
                             ),
                         ));
                     }
                     MotorCommand::Position(PositionController {
                         quantity: *quantity,
-                        reference: *reference,
+                        reference: reference.with_gravity(model.parameters[param::g]),
                         gains: *gains,
                         origin: k.point_positions[tip][axis],
                         direction: sensitivity.signum(),
@@ -459,9 +471,9 @@ impl Scenario {
 type At<'a> = dyn Fn(std::ops::Range<usize>, String) -> ScenarioError + 'a;
 type Number<'a> = dyn Fn(&Spanned<f64>, &str) -> Result<f64, ScenarioError> + 'a;
 
-fn motor_plan(d: usize, m: &FileMotor, at: &At, number: &Number) -> Result<MotorPlan, ScenarioError> {
+fn motor_plan(which: Motor, m: &FileMotor, gravity: f64, at: &At, number: &Number) -> Result<MotorPlan, ScenarioError> {
     let kind = m.kind.get_ref().as_str();
-    let motor = MOTORS[d];
+    let motor = which.name();
     let allowed: &[&str] = match kind {
         "step" => &["value", "start_s"],
         "pulse" => &["value", "start_s", "end_s"],
@@ -553,7 +565,7 @@ fn motor_plan(d: usize, m: &FileMotor, at: &At, number: &Number) -> Result<Motor
             }
             MotorPlan::Speed(Signal::Pulse { value, start, end })
         }
-        "joystick" => MotorPlan::Joystick([Channel::A1, Channel::A2, Channel::B1][d]),
+        "joystick" => MotorPlan::Joystick(which.topology().joystick),
         _ => {
             let quantity = match m.quantity.as_ref().map(|q| q.get_ref().as_str()) {
                 Some("tip-z") => TrackedQuantity::TipZ,
@@ -591,7 +603,7 @@ fn motor_plan(d: usize, m: &FileMotor, at: &At, number: &Number) -> Result<Motor
                     }
                     let length = positive(&m.length_m, "length_m", required(&m.length_m, "length_m")?)?;
                     let max_angle = required(&m.max_angle_deg, "max_angle_deg")?.to_radians();
-                    Reference::Pendulum { length, max_angle, gravity: 9.81, start }
+                    Reference::Pendulum { length, max_angle, gravity, start }
                 }
                 Some(other) => {
                     return Err(at(

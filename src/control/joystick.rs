@@ -14,7 +14,7 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use crate::signal::Signal;
+use crate::scenario::signal::Signal;
 
 /// The three joystick channels of the lab program.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

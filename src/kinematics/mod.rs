@@ -5,6 +5,8 @@
 //! `kinematics-spec/`, each with a folded module per configuration and a
 //! `parametric` module.
 
+pub mod trig;
+
 use nalgebra::{SMatrix, SVector, Vector3};
 
 /// Shortest pin-to-pin length \[m\] accepted before a link counts as degenerate.

@@ -3,6 +3,17 @@
 //! port and the torque τ = k_t i on the mechanical port. The rotor inertia is not here:
 //! it is reflected into B(q) by the spec (`RE50RI` in the drive inertias).
 
+use crate::sim::parts::{parameter_table, POSITIVE};
+
+parameter_table! {
+    /// The RE50's parameters (appendix E.1), shared by every drive of the lab crane.
+    pub const PARAMETERS; pub mod param;
+    RE50TI, "H", POSITIVE, 0.000177, "RE50 terminal inductance (E.1)";
+    RE50TR, "ohm", POSITIVE, 0.224, "RE50 terminal resistance (E.1; table 5.16 prints 0.244)";
+    RE50TC, "N m/A", POSITIVE, 0.0604, "RE50 torque constant (E.1)";
+    RE50SC, "rpm/V", POSITIVE, 158.0, "RE50 speed constant (E.1)";
+}
+
 /// Parameters of a DC motor, as appendix E.1 names them for the Maxon RE50.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DcMotor {
@@ -18,12 +29,17 @@ pub struct DcMotor {
 
 impl DcMotor {
     /// The Maxon RE50 of every drive of the lab crane, appendix E.1.
-    pub const RE50: DcMotor = DcMotor {
-        inductance: 0.000177,
-        resistance: 0.224,
-        torque_constant: 0.0604,
-        speed_constant_rpm_per_volt: 158.0,
-    };
+    pub const RE50: DcMotor = DcMotor::from_table(&crate::sim::parts::defaults::<4>(PARAMETERS));
+
+    /// The motor of the values `v` of [`PARAMETERS`], in its order.
+    pub const fn from_table(v: &[f64]) -> DcMotor {
+        DcMotor {
+            inductance: v[param::RE50TI],
+            resistance: v[param::RE50TR],
+            torque_constant: v[param::RE50TC],
+            speed_constant_rpm_per_volt: v[param::RE50SC],
+        }
+    }
 
     /// Back-EMF constant kₑ [V s/rad] from the speed constant.
     pub fn back_emf_constant(&self) -> f64 {

@@ -113,6 +113,17 @@ impl Reference {
         }
     }
 
+    /// The reference with gravitational acceleration `g` [m/s²] (a pendulum's; a wave
+    /// has none).
+    pub fn with_gravity(self, g: f64) -> Reference {
+        match self {
+            Reference::Pendulum { length, max_angle, start, .. } => {
+                Reference::Pendulum { length, max_angle, gravity: g, start }
+            }
+            wave => wave,
+        }
+    }
+
     /// Time the reference starts moving \[s\]: its one discontinuity (of the rate).
     pub fn start(&self) -> f64 {
         match *self {

@@ -1,5 +1,6 @@
 //! The command-line front end: argument types, parsing of poses and parameter
-//! overrides, and the text and JSON reports. Degrees appear only here, labelled.
+//! overrides, the text and JSON reports and readable errors. Degrees appear only here,
+//! labelled.
 
 use nalgebra::{SMatrix, SVector};
 use serde_json::json;
@@ -77,7 +78,7 @@ pub enum CliError {
     },
     /// The run failed.
     #[error("{0}")]
-    Run(#[from] crate::run::RunError),
+    Run(#[from] crate::scenario::run::RunError),
     /// The overrides make B indefinite.
     #[error("the mass matrix is not positive definite at this pose with these parameters (check masses and inertias in --set)")]
     NotPositiveDefinite,
@@ -295,7 +296,7 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
     use crate::scenario::Scenario;
     let path = std::path::Path::new(&args.scenario);
     let scenario = if args.scenario.ends_with(".toml") || path.exists() {
-        Scenario::read(path).map_err(crate::run::RunError::from)?
+        Scenario::read(path).map_err(crate::scenario::run::RunError::from)?
     } else {
         Scenario::built_in(&args.scenario).ok_or_else(|| CliError::UnknownScenario {
             name: args.scenario.clone(),
@@ -304,15 +305,16 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
     };
     let overrides = parse_overrides(&args.set)?;
     // Every override is validated with the initial pose before anything runs or is written.
-    let model = scenario.model(args.config.as_deref(), &overrides).map_err(crate::run::RunError::from)?;
-    let run = crate::run::run(&scenario, &model)?;
+    let model = scenario.model(args.config.as_deref(), &overrides).map_err(crate::scenario::run::RunError::from)?;
+    let run = crate::scenario::run::run(&scenario, &model)?;
+    let write_error = |e: crate::io::atomic::WriteError| CliError::Run(e.into());
     std::fs::create_dir_all(&args.out)
-        .map_err(|source| CliError::Run(crate::run::RunError::Output { path: args.out.clone(), source }))?;
+        .map_err(|source| write_error(crate::io::atomic::WriteError { path: args.out.clone(), source }))?;
     let csv = args.out.join(format!("{}.csv", scenario.name));
-    crate::run::write_csv(&run, &csv)?;
+    crate::io::csv::write_csv(&run, &csv).map_err(write_error)?;
     let svg = args.out.join(format!("{}.svg", scenario.name));
-    crate::plot::write_svg(&scenario, &run, &svg)?;
-    Ok(format!("{}\nwrote {} and {}\n", crate::run::summary(&scenario, &run), csv.display(), svg.display()))
+    crate::io::svg::write_svg(&scenario, &run, &svg).map_err(write_error)?;
+    Ok(format!("{}\nwrote {} and {}\n", crate::io::summary::summary(&scenario, &run), csv.display(), svg.display()))
 }
 
 /// Arguments of `knuckle parameters`.
@@ -339,7 +341,7 @@ pub fn parameters_command(args: &ParametersArgs) -> Result<String, CliError> {
         out.push_str(&format!("  {:<12} {:>14} {:<9} {}\n", p.name, format!("{v}"), p.unit, p.description));
     }
     out.push_str("drive and controller parameters:\n");
-    for p in crate::parameters::DRIVE_PARAMETERS {
+    for p in &crate::sim::parameters::DRIVE_PARAMETERS {
         out.push_str(&format!("  {:<12} {:>14} {:<9} {}\n", p.name, format!("{}", p.default), p.unit, p.description));
     }
     Ok(out)

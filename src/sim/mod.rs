@@ -1,0 +1,18 @@
+//! The crane assembled from its parts and how it is integrated: the [`parts`] shape,
+//! the [`topology`] table, the state [`layout`], the drive and controller [`parameters`]
+//! table, the assembly and right-hand side ([`crane`]), the fixed-step reference
+//! [`integrator`], the adaptive [`solver`] and the steppable [`simulation`].
+
+pub mod crane;
+pub mod integrator;
+pub mod layout;
+pub mod parameters;
+pub mod parts;
+pub mod simulation;
+pub mod solver;
+pub mod topology;
+
+pub use crane::{Crane, CraneModel, ModelError, MotorCommand, Observation, SimulationError, STATE_DIM};
+pub use layout::{CraneState, PartId, StateVector};
+pub use simulation::{Simulation, Snapshot};
+pub use topology::Motor;

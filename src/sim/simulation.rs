@@ -1,0 +1,136 @@
+//! A crane simulation that can be stepped: model, state, discrete modes and the live
+//! BDF in one value, advanced with [`Simulation::advance_to`], with its inputs (the
+//! motor commands and the tip force port) changeable between calls and held within one.
+//! A scenario run ([`crate::scenario::run`]) is one long advance; an FMU is one advance
+//! per communication step. [`Simulation::save`] and [`Simulation::restore`] take and put
+//! back everything a continuation depends on, so a restored run repeats bit for bit.
+
+use nalgebra::Vector3;
+
+use crate::sim::crane::{Crane, CraneModel, DiscreteState, MotorCommand, Observation, SimulationError, STATE_DIM};
+use crate::sim::layout::StateVector;
+use crate::sim::solver::{HybridSolver, SolverError, Tolerances};
+use crate::sim::topology::Motor;
+
+/// The tolerances of every crane run: relative 1e-6, absolute 1e-6 (SI units: rad,
+/// kg m²/s, A, V).
+pub const TOLERANCES: Tolerances = Tolerances { relative: 1e-6, absolute: 1e-6 };
+
+/// Why a simulation could not advance.
+pub type AdvanceError = SolverError<SimulationError>;
+
+/// A steppable crane simulation.
+pub struct Simulation {
+    solver: HybridSolver<'static, STATE_DIM, Crane>,
+}
+
+/// Everything a continuation of a [`Simulation`] depends on, from [`Simulation::save`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot {
+    /// Time \[s\].
+    pub t: f64,
+    /// The continuous state.
+    pub x: StateVector,
+    /// The discrete state (stop modes, segment start).
+    pub discrete: DiscreteState,
+    /// The motor commands.
+    pub commands: [MotorCommand; 3],
+    /// The tip force \[N\].
+    pub tip_force: Vector3<f64>,
+    started: bool,
+}
+
+impl Simulation {
+    /// A simulation of `model` from pose `q0` \[rad\] at rest at t = 0, its motors driven by
+    /// `commands` (by [`Motor::index`]), with the run [`TOLERANCES`].
+    pub fn new(model: CraneModel, commands: [MotorCommand; 3], q0: Vector3<f64>) -> Simulation {
+        let x0 = model.initial_state(q0);
+        Simulation::from_state(Crane::new(&model, commands), 0.0, x0, TOLERANCES)
+    }
+
+    /// A simulation of `crane` from `(t0, x0)` with `tolerances`.
+    pub fn from_state(crane: Crane, t0: f64, x0: StateVector, tolerances: Tolerances) -> Simulation {
+        Simulation { solver: HybridSolver::new(crane, t0, x0, tolerances) }
+    }
+
+    /// The time reached \[s\].
+    pub fn time(&self) -> f64 {
+        self.solver.time()
+    }
+
+    /// The state reached.
+    pub fn state(&self) -> &StateVector {
+        self.solver.state()
+    }
+
+    /// The crane (model, commands, discrete state).
+    pub fn crane(&self) -> std::cell::Ref<'_, Crane> {
+        self.solver.system()
+    }
+
+    /// The crane, to evaluate at recorded states; changing its inputs through this does
+    /// not restart the solver (use the setters).
+    pub fn crane_mut(&mut self) -> std::cell::RefMut<'_, Crane> {
+        self.solver.system_mut()
+    }
+
+    /// Changes what drives `motor` from the time reached on.
+    pub fn set_command(&mut self, motor: Motor, command: MotorCommand) -> Result<(), AdvanceError> {
+        self.solver.system_mut().commands[motor.index()] = command;
+        self.solver.restart()
+    }
+
+    /// Changes the external force on the tip \[N\] from the time reached on.
+    pub fn set_tip_force(&mut self, force: Vector3<f64>) -> Result<(), AdvanceError> {
+        self.solver.system_mut().tip_force = force;
+        self.solver.restart()
+    }
+
+    /// Advances to `t` \[s\] with the inputs held.
+    pub fn advance_to(&mut self, t: f64) -> Result<(), AdvanceError> {
+        self.solver.advance_to(t, |_, _, _| true).map(|_| ())
+    }
+
+    /// Advances to `t` \[s\], calling `observe(crane, t, x)` at the start (first call
+    /// only), after every solver step, at every breakpoint and event, and at `t`; returns
+    /// `false` if `observe` stopped it early.
+    pub fn advance_observed(
+        &mut self,
+        t: f64,
+        observe: impl FnMut(&mut Crane, f64, &StateVector) -> bool,
+    ) -> Result<bool, AdvanceError> {
+        self.solver.advance_to(t, observe)
+    }
+
+    /// Everything observable at the time and state reached.
+    pub fn observe(&mut self) -> Result<Observation, SimulationError> {
+        let (t, x) = (self.time(), *self.state());
+        self.solver.system_mut().observe(t, &x).map(|(o, _)| o)
+    }
+
+    /// Saves the simulation at the time reached. The live run starts a fresh segment
+    /// here, so that it and any run restored from the snapshot continue identically.
+    pub fn save(&mut self) -> Result<Snapshot, AdvanceError> {
+        self.solver.restart()?;
+        let crane = self.solver.system();
+        Ok(Snapshot {
+            t: self.solver.time(),
+            x: *self.solver.state(),
+            discrete: crane.discrete_state(),
+            commands: crane.commands.clone(),
+            tip_force: crane.tip_force,
+            started: self.solver.started(),
+        })
+    }
+
+    /// Puts the simulation back to `snapshot` (of a simulation of the same model).
+    pub fn restore(&mut self, snapshot: &Snapshot) {
+        {
+            let mut crane = self.solver.system_mut();
+            crane.set_discrete_state(snapshot.discrete);
+            crane.commands = snapshot.commands.clone();
+            crane.tip_force = snapshot.tip_force;
+        }
+        self.solver.reset_to(snapshot.t, snapshot.x, snapshot.started);
+    }
+}

@@ -1,0 +1,454 @@
+//! The default integrator: diffsol's variable-order BDF, adaptive and error-controlled,
+//! for the stiff crane (motor electrical time constants of 0.8 ms, a current limiter
+//! that acts within a microsecond, friction slopes s = 100-1000). Any [`System`] runs on
+//! it; the Jacobian-vector products it needs come from directional finite differences
+//! of the right-hand side. Errors of the right-hand side stop the run with their time.
+//!
+//! Systems with discrete modes ([`Hybrid`]) run segment by segment: each segment ends
+//! at the next time breakpoint (the solver stops exactly there) or at an event, which
+//! diffsol's root finding locates on the step's interpolant; the modes switch and a
+//! fresh BDF starts from the located state.
+//!
+//! [`HybridSolver`] keeps the BDF of the current segment between calls of
+//! [`HybridSolver::advance_to`], so a run advanced in short chunks steps as one run
+//! does, only landing on every chunk's end; [`HybridSolver::restart`] starts a new
+//! segment where inputs changed. [`integrate_hybrid`] is one call of it.
+
+use std::cell::RefCell;
+use std::rc::Rc;
+
+use diffsol::{
+    DiffsolError, NalgebraLU, NalgebraMat, OdeBuilder, OdeEquations, OdeSolverMethod, OdeSolverProblem,
+    OdeSolverStopReason, Op, Vector,
+};
+use nalgebra::SVector;
+
+use crate::sim::integrator::{settle_events, Hybrid, IntegrationError, System};
+
+/// Why an adaptive run stopped early.
+#[derive(Debug, thiserror::Error)]
+pub enum SolverError<E: std::error::Error + 'static> {
+    /// The right-hand side failed or the state diverged.
+    #[error(transparent)]
+    Integration(#[from] IntegrationError<E>),
+    /// The solver itself failed (step size underflow, no convergence).
+    #[error("the adaptive solver failed at t = {t} s: {message}")]
+    Solver {
+        /// Time reached \[s\].
+        t: f64,
+        /// diffsol's message.
+        message: String,
+    },
+}
+
+/// Tolerances of the adaptive solver.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerances {
+    /// Relative tolerance.
+    pub relative: f64,
+    /// Absolute tolerance, for every state.
+    pub absolute: f64,
+}
+
+impl Default for Tolerances {
+    fn default() -> Self {
+        Tolerances { relative: 1e-6, absolute: 1e-8 }
+    }
+}
+
+/// Integrates `sys` from `(t0, x0)` to `t_end` with BDF, calling `observe(t, x)` after
+/// every internal step (and at the start). `observe` returns `false` to stop the run
+/// early. Returns the last time and state.
+pub fn integrate_adaptive<const D: usize, S: System<D>>(
+    sys: &mut S,
+    t0: f64,
+    x0: SVector<f64, D>,
+    t_end: f64,
+    tolerances: Tolerances,
+    mut observe: impl FnMut(f64, &SVector<f64, D>) -> bool,
+) -> Result<(f64, SVector<f64, D>), SolverError<S::Error>> {
+    integrate_hybrid(&mut Smooth(sys), t0, x0, t_end, tolerances, |_, t, x| observe(t, x))
+}
+
+/// A system without modes as a [`Hybrid`] one: one event function that never changes
+/// sign, no breakpoints.
+struct Smooth<'a, S>(&'a mut S);
+
+impl<const D: usize, S: System<D>> System<D> for Smooth<'_, S> {
+    type Error = S::Error;
+    fn derivative(&mut self, t: f64, x: &SVector<f64, D>) -> Result<SVector<f64, D>, S::Error> {
+        self.0.derivative(t, x)
+    }
+}
+
+impl<const D: usize, S: System<D>> Hybrid<D> for Smooth<'_, S> {
+    const EVENTS: usize = 1;
+    fn begin_segment(&mut self, _t: f64, _x: &SVector<f64, D>) -> Result<(), S::Error> {
+        Ok(())
+    }
+    fn events(&mut self, _t: f64, _x: &SVector<f64, D>, out: &mut [f64]) -> Result<(), S::Error> {
+        out.fill(1.0);
+        Ok(())
+    }
+    fn handle_event(&mut self, _index: usize, _t: f64, _x: &SVector<f64, D>) {}
+    fn next_breakpoint(&self, _t: f64) -> Option<f64> {
+        None
+    }
+}
+
+/// Integrates the hybrid system `sys` from `(t0, x0)` to `t_end` with BDF, segment by
+/// segment (see the module documentation), calling `observe(sys, t, x)` at the start,
+/// after every internal step, at every breakpoint and at every event. `observe` returns
+/// `false` to stop early. Returns the last time and state.
+pub fn integrate_hybrid<const D: usize, S: Hybrid<D>>(
+    sys: &mut S,
+    t0: f64,
+    x0: SVector<f64, D>,
+    t_end: f64,
+    tolerances: Tolerances,
+    observe: impl FnMut(&mut S, f64, &SVector<f64, D>) -> bool,
+) -> Result<(f64, SVector<f64, D>), SolverError<S::Error>> {
+    let mut observe = observe;
+    let mut solver = HybridSolver::new(Borrowed(sys), t0, x0, tolerances);
+    solver.advance_to(t_end, |s, t, x| observe(s.0, t, x))?;
+    Ok((solver.time(), *solver.state()))
+}
+
+/// A borrowed system, so that [`integrate_hybrid`] can lend its caller's system to a
+/// [`HybridSolver`].
+struct Borrowed<'a, S>(&'a mut S);
+
+impl<const D: usize, S: System<D>> System<D> for Borrowed<'_, S> {
+    type Error = S::Error;
+    fn derivative(&mut self, t: f64, x: &SVector<f64, D>) -> Result<SVector<f64, D>, S::Error> {
+        self.0.derivative(t, x)
+    }
+}
+
+impl<const D: usize, S: Hybrid<D>> Hybrid<D> for Borrowed<'_, S> {
+    const EVENTS: usize = S::EVENTS;
+    fn begin_segment(&mut self, t: f64, x: &SVector<f64, D>) -> Result<(), S::Error> {
+        self.0.begin_segment(t, x)
+    }
+    fn events(&mut self, t: f64, x: &SVector<f64, D>, out: &mut [f64]) -> Result<(), S::Error> {
+        self.0.events(t, x, out)
+    }
+    fn handle_event(&mut self, index: usize, t: f64, x: &SVector<f64, D>) {
+        self.0.handle_event(index, t, x)
+    }
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        self.0.next_breakpoint(t)
+    }
+}
+
+/// A right-hand side evaluated at (t, x): (t, x, f(t, x)).
+type Evaluated<const D: usize> = (f64, SVector<f64, D>, SVector<f64, D>);
+
+/// diffsol's vector type for the nalgebra back end.
+type DiffsolVector = <NalgebraMat<f64> as diffsol::matrix::MatrixCommon>::V;
+
+/// What the solver's closures share with the [`HybridSolver`]: the system and the first
+/// failure of its right-hand side or event functions.
+struct Shared<S: System<D>, const D: usize> {
+    system: RefCell<S>,
+    failure: RefCell<Option<IntegrationError<S::Error>>>,
+}
+
+impl<S: System<D>, const D: usize> Shared<S, D> {
+    /// f(t, x) into `y`; a failure is recorded and gives NaN, which makes diffsol reject
+    /// the step, and the failure is reported after it.
+    fn eval(&self, x: &[f64], t: f64, y: &mut [f64]) {
+        let state = SVector::<f64, D>::from_column_slice(x);
+        let result = self.system.borrow_mut().derivative(t, &state);
+        match result {
+            Ok(dx) => y.copy_from_slice(dx.as_slice()),
+            Err(source) => {
+                self.failure.borrow_mut().get_or_insert(IntegrationError::System { t, source });
+                y.iter_mut().for_each(|v| *v = f64::NAN);
+            }
+        }
+    }
+}
+
+/// One segment's BDF, behind an object so that the closures' types need no name.
+trait Segment<const D: usize> {
+    fn step(&mut self) -> Result<OdeSolverStopReason<f64>, DiffsolError>;
+    fn set_stop_time(&mut self, t: f64) -> Result<(), DiffsolError>;
+    fn time(&self) -> f64;
+    fn state(&self) -> SVector<f64, D>;
+    fn interpolate(&self, t: f64) -> Result<SVector<f64, D>, DiffsolError>;
+}
+
+/// A BDF with the problem it solves. The solver borrows the problem, which sits in a
+/// box of its own that never moves and outlives it: `solver` is declared first, so it
+/// is dropped first, and the borrow is never handed out.
+struct Live<P, B> {
+    solver: B,
+    _problem: Box<P>,
+}
+
+fn read<const D: usize>(y: &DiffsolVector) -> SVector<f64, D> {
+    SVector::<f64, D>::from_fn(|i, _| y.get_index(i))
+}
+
+impl<'a, const D: usize, Eqn, B> Segment<D> for Live<OdeSolverProblem<Eqn>, B>
+where
+    Eqn: OdeEquations + Op<T = f64, V = DiffsolVector> + 'a,
+    B: OdeSolverMethod<'a, Eqn>,
+{
+    fn step(&mut self) -> Result<OdeSolverStopReason<f64>, DiffsolError> {
+        self.solver.step()
+    }
+    fn set_stop_time(&mut self, t: f64) -> Result<(), DiffsolError> {
+        self.solver.set_stop_time(t)
+    }
+    fn time(&self) -> f64 {
+        self.solver.state().t
+    }
+    fn state(&self) -> SVector<f64, D> {
+        read(self.solver.state().y)
+    }
+    fn interpolate(&self, t: f64) -> Result<SVector<f64, D>, DiffsolError> {
+        Ok(read(&self.solver.interpolate(t)?))
+    }
+}
+
+/// A BDF for the hybrid system `S` that can be advanced in calls (see the module
+/// documentation): it owns the system, its time and state, and the BDF of the current
+/// segment.
+pub struct HybridSolver<'s, const D: usize, S: Hybrid<D> + 's> {
+    shared: Rc<Shared<S, D>>,
+    segment: Option<Box<dyn Segment<D> + 's>>,
+    /// The stop time the live segment was last given.
+    stop: f64,
+    t: f64,
+    x: SVector<f64, D>,
+    tolerances: Tolerances,
+    started: bool,
+}
+
+impl<'s, const D: usize, S: Hybrid<D> + 's> HybridSolver<'s, D, S> {
+    /// A solver of `system` from `(t0, x0)`; nothing is evaluated until the first
+    /// [`HybridSolver::advance_to`].
+    pub fn new(system: S, t0: f64, x0: SVector<f64, D>, tolerances: Tolerances) -> Self {
+        HybridSolver {
+            shared: Rc::new(Shared { system: RefCell::new(system), failure: RefCell::new(None) }),
+            segment: None,
+            stop: f64::NAN,
+            t: t0,
+            x: x0,
+            tolerances,
+            started: false,
+        }
+    }
+
+    /// The time reached \[s\].
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// The state reached.
+    pub fn state(&self) -> &SVector<f64, D> {
+        &self.x
+    }
+
+    /// The system, to read.
+    pub fn system(&self) -> std::cell::Ref<'_, S> {
+        self.shared.system.borrow()
+    }
+
+    /// The system, to change its inputs; call [`HybridSolver::restart`] when the change
+    /// makes its right-hand side jump.
+    pub fn system_mut(&mut self) -> std::cell::RefMut<'_, S> {
+        self.shared.system.borrow_mut()
+    }
+
+    /// Ends the current segment at the time reached, as a breakpoint does: the system
+    /// begins a new segment there (if the run has started) and the next advance starts
+    /// a fresh BDF.
+    pub fn restart(&mut self) -> Result<(), SolverError<S::Error>> {
+        (self.segment, self.stop) = (None, f64::NAN);
+        if self.started {
+            let (t, x) = (self.t, self.x);
+            let wrap = move |source| SolverError::from(IntegrationError::System { t, source });
+            let mut sys = self.shared.system.borrow_mut();
+            sys.begin_segment(t, &x).map_err(wrap)?;
+            settle_events(&mut *sys, t, &x).map_err(wrap)?;
+        }
+        Ok(())
+    }
+
+    /// Puts the solver at `(t, x)` without a live segment, `started` or not; the
+    /// system's discrete state is the caller's to restore. The next advance starts a
+    /// fresh BDF there.
+    pub fn reset_to(&mut self, t: f64, x: SVector<f64, D>, started: bool) {
+        (self.t, self.x, self.started, self.segment, self.stop) = (t, x, started, None, f64::NAN);
+    }
+
+    /// Whether the start (first segment, settled events, first observation) is done.
+    pub fn started(&self) -> bool {
+        self.started
+    }
+
+    /// A fresh BDF from the time and state reached.
+    fn start_segment(&mut self) -> Result<(), SolverError<S::Error>> {
+        let t_segment = self.t;
+        let failed = move |e: DiffsolError| SolverError::Solver { t: t_segment, message: e.to_string() };
+        let (rhs, jac, root) = (self.shared.clone(), self.shared.clone(), self.shared.clone());
+        // f(x) of the last Jacobian-vector product: diffsol asks for one column per
+        // state at the same x, and the difference quotient needs f(x) only once.
+        let base: RefCell<Option<Evaluated<D>>> = RefCell::new(None);
+        let x_start = self.x;
+        let problem = OdeBuilder::<NalgebraMat<f64>>::new()
+            .t0(self.t)
+            .rtol(self.tolerances.relative)
+            .atol([self.tolerances.absolute])
+            .rhs_implicit(
+                move |x, _p, t, y| rhs.eval(x, t, y),
+                move |x, _p, t, v, y| {
+                    let norm_v = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+                    if norm_v == 0.0 {
+                        y.iter_mut().for_each(|a| *a = 0.0);
+                        return;
+                    }
+                    let norm_x = x.iter().map(|a| a * a).sum::<f64>().sqrt();
+                    let eps = f64::EPSILON.sqrt() * (1.0 + norm_x) / norm_v;
+                    let shifted = SVector::<f64, D>::from_fn(|i, _| x[i] + eps * v[i]);
+                    let here = SVector::<f64, D>::from_column_slice(x);
+                    let cached = base.borrow().as_ref().filter(|(bt, bx, _)| *bt == t && *bx == here).map(|b| b.2);
+                    let f0 = cached.unwrap_or_else(|| {
+                        let mut f0 = SVector::<f64, D>::zeros();
+                        jac.eval(x, t, f0.as_mut_slice());
+                        *base.borrow_mut() = Some((t, here, f0));
+                        f0
+                    });
+                    jac.eval(shifted.as_slice(), t, y);
+                    for (a, b) in y.iter_mut().zip(&f0) {
+                        *a = (*a - b) / eps;
+                    }
+                },
+            )
+            .root(
+                move |x, _p, t, y| {
+                    let state = SVector::<f64, D>::from_column_slice(x);
+                    let result = root.system.borrow_mut().events(t, &state, y);
+                    if let Err(source) = result {
+                        root.failure.borrow_mut().get_or_insert(IntegrationError::System { t, source });
+                        y.iter_mut().for_each(|v| *v = 1.0);
+                    }
+                },
+                S::EVENTS,
+            )
+            .init(move |_p, _t, y| y.copy_from_slice(x_start.as_slice()), D)
+            .build()
+            .map_err(failed)?;
+        let mut problem = Box::new(problem);
+        // The run's length is bounded by its end time, not by a step count.
+        problem.ode_options.max_number_timesteps = usize::MAX;
+        // SAFETY: the problem lives in its own box, which `Live` keeps, never moves out of
+        // and drops after the solver (field order); the reference does not leave `Live`.
+        let borrowed: &'s OdeSolverProblem<_> = unsafe { &*(problem.as_ref() as *const OdeSolverProblem<_>) };
+        let solver = borrowed.bdf::<NalgebraLU<f64>>().map_err(failed)?;
+        self.segment = Some(Box::new(Live { solver, _problem: problem }));
+        self.stop = f64::NAN;
+        Ok(())
+    }
+
+    /// Advances to `t_end` (or until `observe` returns `false`), segment by segment,
+    /// calling `observe(system, t, x)` at the start (first call only), after every
+    /// internal step, at every breakpoint and at every event, and at `t_end`. Returns
+    /// `false` if `observe` stopped it.
+    pub fn advance_to(
+        &mut self,
+        t_end: f64,
+        mut observe: impl FnMut(&mut S, f64, &SVector<f64, D>) -> bool,
+    ) -> Result<bool, SolverError<S::Error>> {
+        let wrap = |t: f64| move |source| SolverError::from(IntegrationError::System { t, source });
+        if !self.started {
+            let mut sys = self.shared.system.borrow_mut();
+            sys.begin_segment(self.t, &self.x).map_err(wrap(self.t))?;
+            settle_events(&mut *sys, self.t, &self.x).map_err(wrap(self.t))?;
+            self.started = true;
+            if !observe(&mut sys, self.t, &self.x) {
+                return Ok(false);
+            }
+        }
+        while self.t < t_end {
+            let breakpoint = self.shared.system.borrow().next_breakpoint(self.t);
+            let limit = breakpoint.map_or(t_end, |b| b.min(t_end));
+            if self.segment.is_none() {
+                self.start_segment()?;
+            }
+            if self.stop != limit {
+                let t = self.t;
+                let segment = self.segment.as_mut().expect("started above");
+                segment.set_stop_time(limit).map_err(|e| SolverError::Solver { t, message: e.to_string() })?;
+                self.stop = limit;
+            }
+            let (go_on, segment_ended) = self.step(limit, t_end, &mut observe)?;
+            if !go_on {
+                return Ok(false);
+            }
+            if segment_ended {
+                self.segment = None;
+            }
+        }
+        Ok(true)
+    }
+
+    /// One internal step of the live segment towards `limit`; returns whether to go on
+    /// and whether the segment ended (an event, or a breakpoint before `t_end`).
+    fn step(
+        &mut self,
+        limit: f64,
+        t_end: f64,
+        observe: &mut impl FnMut(&mut S, f64, &SVector<f64, D>) -> bool,
+    ) -> Result<(bool, bool), SolverError<S::Error>> {
+        let wrap = |t: f64| move |source| SolverError::from(IntegrationError::System { t, source });
+        let segment = self.segment.as_mut().expect("a live segment");
+        let reason = segment.step();
+        if let Some(e) = self.shared.failure.borrow_mut().take() {
+            return Err(e.into());
+        }
+        let t_before = self.t;
+        let reason = reason.map_err(|e| SolverError::Solver { t: t_before, message: e.to_string() })?;
+        let event = match reason {
+            OdeSolverStopReason::RootFound(t_root, index) => {
+                self.t = t_root;
+                self.x = segment
+                    .interpolate(t_root)
+                    .map_err(|e| SolverError::Solver { t: t_root, message: e.to_string() })?;
+                Some(index)
+            }
+            _ => {
+                self.t = segment.time();
+                self.x = segment.state();
+                None
+            }
+        };
+        let (t, x) = (self.t, self.x);
+        if !x.iter().all(|v| v.is_finite()) {
+            return Err(IntegrationError::Diverged { t, state: x.as_slice().to_vec() }.into());
+        }
+        let mut sys = self.shared.system.borrow_mut();
+        if let Some(index) = event {
+            sys.handle_event(index, t, &x);
+            settle_events(&mut *sys, t, &x).map_err(wrap(t))?;
+        }
+        // The stop time, or an event on it.
+        let at_limit = matches!(reason, OdeSolverStopReason::TstopReached) || t >= limit;
+        let mut ended = event.is_some();
+        if at_limit {
+            self.t = limit;
+            self.stop = f64::NAN;
+            // A breakpoint: the next segment starts here. The end of a call is not one.
+            let breakpoint = limit < t_end || sys.next_breakpoint(t_before).is_some_and(|b| b <= limit);
+            if breakpoint {
+                sys.begin_segment(limit, &x).map_err(wrap(limit))?;
+                settle_events(&mut *sys, limit, &x).map_err(wrap(limit))?;
+                ended = true;
+            }
+        }
+        Ok((observe(&mut sys, self.t, &x), ended))
+    }
+}

@@ -1,0 +1,139 @@
+//! The steppable simulation: a lab test advanced in 1 ms chunks against the one-call
+//! run, saved and restored states that repeat bit for bit, inputs changed between
+//! calls, and run failures as typed kinds.
+
+use nalgebra::Vector3;
+
+use knuckle::scenario::run::run;
+use knuckle::scenario::Scenario;
+use knuckle::sim::crane::SimulationError;
+use knuckle::sim::integrator::IntegrationError;
+use knuckle::sim::solver::SolverError;
+use knuckle::sim::{Crane, CraneModel, CraneState, Motor, MotorCommand, Simulation};
+use knuckle::specs::knuckle_boom::{param, Configuration};
+
+fn lab_test_1() -> (Scenario, Simulation) {
+    let s = Scenario::built_in("lab-test-1").unwrap();
+    let model = s.model(None, &[]).unwrap();
+    let commands = s.commands(&model).unwrap();
+    let sim = Simulation::new(model, commands, Vector3::from(s.initial_pose));
+    (s, sim)
+}
+
+#[test]
+fn lab_test_1_in_1_ms_chunks_equals_the_one_call_run() {
+    let (s, mut sim) = lab_test_1();
+    let whole = run(&s, &s.model(None, &[]).unwrap()).unwrap();
+    let samples = &whole.samples;
+    let stop_time = samples.last().unwrap().t;
+    let mut max_diff: f64 = 0.0;
+    let mut chunks = 0;
+    let mut stopped = false;
+    while !stopped {
+        let t = (chunks + 1) as f64 * 1e-3;
+        stopped = !sim
+            .advance_observed(t, |crane: &mut Crane, _, _| {
+                !crane.discrete_state().modes.is_some_and(|m| m[0].at_upper_stop)
+            })
+            .unwrap();
+        chunks += 1;
+        // The one-call run's angles, linearly interpolated at the chunk's end.
+        let t = sim.time();
+        let i = samples.partition_point(|x| x.t < t).clamp(1, samples.len() - 1);
+        let (a, b) = (&samples[i - 1], &samples[i]);
+        if t > b.t {
+            break;
+        }
+        let w = if b.t > a.t { (t - a.t) / (b.t - a.t) } else { 0.0 };
+        let q = sim.state().q();
+        for k in 0..3 {
+            let one_call = a.observation.q[k] * (1.0 - w) + b.observation.q[k] * w;
+            max_diff = max_diff.max((q[k] - one_call).abs());
+        }
+    }
+    eprintln!(
+        "chunked: {chunks} chunks, stop at {:.6} s (one call {stop_time:.6} s), max |dtheta| {:.2e} deg",
+        sim.time(),
+        max_diff.to_degrees()
+    );
+    assert!(stopped, "the chunked run reached the upper stop");
+    assert!(max_diff.to_degrees() < 0.01, "max |dtheta| = {} deg", max_diff.to_degrees());
+    assert!((sim.time() - stop_time).abs() < 1e-3, "stop at {} s vs {stop_time} s", sim.time());
+}
+
+#[test]
+fn a_restored_simulation_repeats_bit_for_bit() {
+    let (_, mut sim) = lab_test_1();
+    for k in 1..=2000 {
+        sim.advance_to(k as f64 * 1e-3).unwrap();
+    }
+    let snapshot = sim.save().unwrap();
+    assert_eq!(snapshot.t, 2.0);
+    let mut first = Vec::new();
+    for k in 2001..=3500 {
+        sim.advance_to(k as f64 * 1e-3).unwrap();
+        first.push(*sim.state());
+    }
+    let end = (sim.time(), *sim.state(), sim.crane().discrete_state());
+    // Back to 2 s, the same chunks again: identical to the last bit.
+    sim.restore(&snapshot);
+    assert_eq!((sim.time(), *sim.state()), (snapshot.t, snapshot.x));
+    for (i, k) in (2001..=3500).enumerate() {
+        sim.advance_to(k as f64 * 1e-3).unwrap();
+        assert_eq!(sim.state().as_slice(), first[i].as_slice(), "at chunk {k}");
+    }
+    assert_eq!((sim.time(), *sim.state(), sim.crane().discrete_state()), end);
+    // A second simulation restored from the snapshot does the same.
+    let (_, mut other) = lab_test_1();
+    other.restore(&snapshot);
+    other.advance_to(3.5).unwrap();
+    let (_, mut reference) = lab_test_1();
+    reference.restore(&snapshot);
+    for k in 2001..=3500 {
+        reference.advance_to(k as f64 * 1e-3).unwrap();
+    }
+    assert_eq!(reference.state().as_slice(), end.1.as_slice());
+    // One long advance differs from chunks only at the solver's tolerance.
+    assert!((other.state().q() - end.1.q()).amax() < 1e-5);
+}
+
+#[test]
+fn inputs_change_between_calls_and_hold_within_one() {
+    let (_, mut sim) = lab_test_1();
+    sim.advance_to(3.0).unwrap();
+    let moving = sim.observe().unwrap().link_rates[0];
+    assert!(moving > 0.03, "the lower actuator runs at full speed: {moving} m/s");
+    // Set-point 0 from 3 s: the speed controller stops the motor.
+    sim.set_command(Motor::Lower, MotorCommand::constant(0.0)).unwrap();
+    sim.advance_to(3.5).unwrap();
+    let o = sim.observe().unwrap();
+    assert_eq!(o.set_points[0], 0.0);
+    assert!(o.link_rates[0].abs() < 1e-3, "stopped: {} m/s", o.link_rates[0]);
+    // Full speed down from 3.5 s.
+    sim.set_command(Motor::Lower, MotorCommand::constant(-1.0)).unwrap();
+    sim.advance_to(4.5).unwrap();
+    assert!(sim.observe().unwrap().link_rates[0] < -0.03);
+    // A force on the tip's port: 500 N down pulls on the held arm's thread.
+    let held = sim.observe().unwrap().thread_forces[0];
+    sim.set_tip_force(Vector3::new(0.0, 0.0, -500.0)).unwrap();
+    sim.advance_to(4.6).unwrap();
+    assert!(sim.observe().unwrap().thread_forces[0] > held + 100.0);
+}
+
+#[test]
+fn a_failing_run_is_a_typed_error_with_its_time() {
+    // A negative arm mass (not validated: built from the parameters directly) makes B
+    // indefinite at the start pose.
+    let c = Configuration::Short;
+    let mut values: [f64; knuckle::specs::knuckle_boom::NPARAM] = c.info().values.try_into().unwrap();
+    values[param::m2] = -5000.0;
+    let model = CraneModel::from_parameters(c, values, knuckle::sim::parameters::DriveValues::defaults());
+    let mut sim = Simulation::new(model, [0.0; 3].map(MotorCommand::constant), Vector3::new(0.0, 0.8, -1.2));
+    match sim.advance_to(1.0) {
+        Err(SolverError::Integration(IntegrationError::System { t, source: SimulationError::MassMatrix(q) })) => {
+            assert_eq!(t, 0.0);
+            assert_eq!(q, vec![0.0, 0.8, -1.2]);
+        }
+        other => panic!("expected a mass-matrix failure, got {:?}", other.err()),
+    }
+}
