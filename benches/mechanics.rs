@@ -88,6 +88,31 @@ fn bench(c: &mut Criterion) {
         });
     }
     group.finish();
+
+    // Lab test 1 advanced in 1 ms chunks, as an FMU at a 1 ms communication step would
+    // drive it, until its stop switch trips.
+    let mut group = c.benchmark_group("simulation");
+    group.sample_size(10);
+    let scenario = knuckle::scenario::Scenario::built_in("lab-test-1").unwrap();
+    let model = scenario.model(None, &[]).unwrap();
+    let commands = scenario.commands(&model).unwrap();
+    group.bench_function("lab-test-1_in_1ms_chunks", |b| {
+        b.iter(|| {
+            let q0 = nalgebra::Vector3::from(scenario.initial_pose);
+            let mut sim = knuckle::sim::Simulation::new(model.clone(), commands.clone(), q0);
+            let mut k = 1;
+            while sim
+                .advance_observed(k as f64 * 1e-3, |crane, _, _| {
+                    !crane.discrete_state().modes.is_some_and(|m| m[0].at_upper_stop)
+                })
+                .unwrap()
+            {
+                k += 1;
+            }
+            black_box(sim.time())
+        })
+    });
+    group.finish();
 }
 
 criterion_group!(benches, bench);

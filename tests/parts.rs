@@ -145,4 +145,18 @@ fn model_errors_are_typed_kinds() {
     assert!(matches!(model.set("m2", -5.0), Err(ModelError::InvalidParameter { name, .. }) if name == "m2"));
     // A failed override leaves the model as it was.
     assert_eq!(model.get("C_Limit"), Some(7.1));
+    // Bad poses: outside a stroke (E.1's A2Max = 913 mm), or where a link degenerates.
+    let q = nalgebra::Vector3::new(0.0, 45f64.to_radians(), -20f64.to_radians());
+    match model.check_pose(q) {
+        Err(ModelError::OutsideStroke { link, length, stroke }) => {
+            assert_eq!(link, knuckle_boom::link::upper_actuator);
+            assert!(length > stroke[1] && (stroke[1] - 0.913).abs() < 1e-12, "{length} m");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(model.check_pose(nalgebra::Vector3::new(0.0, 45f64.to_radians(), -45f64.to_radians())).is_ok());
+    assert!(matches!(
+        model.check_pose(nalgebra::Vector3::new(f64::NAN, 0.0, 0.0)),
+        Err(ModelError::PoseNotEvaluable(_))
+    ));
 }

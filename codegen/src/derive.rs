@@ -540,12 +540,78 @@ fn has_power_ge2(g: &Atom, s: &Atom) -> bool {
     g.coefficient_list::<u16>(std::slice::from_ref(s)).iter().any(|(k, _)| !(k.is_one() || k == s))
 }
 
-/// Derives every output of `model` in `mode`.
+/// Derives every output of `model` in `mode`, phase by phase: frame poses, named points,
+/// link geometry, the link form's variables, the energies, then the output blocks.
 pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
     let n = model.coordinates.len();
+    let layout = Layout { n, links: model.links.len(), points: model.points.len() };
     let mut dv = Deriver::new(model, mode);
+    let poses = frame_poses(&mut dv);
+    let point_world = point_positions(&mut dv, &poses);
+    let (link_d, length_squared) = link_geometry(&mut dv, &poses, &point_world)?;
+    let (link_quantities, length_hessians) = link_variables(&mut dv, &link_d, layout);
 
-    // Frame poses, parents first.
+    let mut profile = Profile::start();
+    profile.mark("kinematics");
+    let reference = reference_frame(&dv, &poses);
+    let g = dv.quantity(&model.gravity);
+    let energy = energies(&mut dv, &poses, &link_d, &point_world, &reference);
+    profile.mark("bodies");
+    let mut outputs = vec![zero(); layout.len()];
+    let forms = mass_outputs(&dv, layout, &energy, &mut outputs, &mut profile);
+    let link_gravity = gravity_outputs(&dv, layout, &energy, &g, &mut outputs);
+    // ∂²ℓⱼ/∂qᵢ∂qₖ, for the centripetal part q̇ᵀ∇²ℓ q̇ of a link's acceleration.
+    for (j, hessian) in length_hessians.into_iter().enumerate() {
+        let at = layout.length_hessian(j);
+        outputs[at..at + layout.tri()].clone_from_slice(&hessian);
+    }
+    for j in 0..layout.links {
+        for k in 0..n {
+            outputs[layout.length_gradients() + j * n + k] = dv.dlen[j][k].clone();
+        }
+    }
+    profile.mark("gravity");
+    point_outputs(&dv, layout, &point_world, &mut outputs);
+    profile.mark("points");
+    let zero_outputs = outputs.iter().filter(|o| o.is_zero()).count();
+    let stages = stage_inputs(&dv, layout);
+
+    Ok(Derivation {
+        length_squared,
+        stage1_inputs: stages.stage1_inputs,
+        outputs,
+        structured_mass: forms.structured,
+        link_mass: forms.link,
+        link_structured_mass: forms.link_structured,
+        link_quantities,
+        link_gravity,
+        stage2_inputs: stages.stage2_inputs,
+        stage2_atoms: stages.stage2_atoms,
+        stage1_atoms: stages.stage1_atoms,
+        derived: dv.derived.into_iter().map(|(_, d, _)| d).collect(),
+        zero_outputs,
+        profile: profile.marks,
+    })
+}
+
+/// Cumulative wall time after each derivation step.
+struct Profile {
+    clock: std::time::Instant,
+    marks: Vec<(String, f64)>,
+}
+
+impl Profile {
+    fn start() -> Self {
+        Profile { clock: std::time::Instant::now(), marks: Vec::new() }
+    }
+    fn mark(&mut self, what: &str) {
+        self.marks.push((what.to_string(), self.clock.elapsed().as_secs_f64()));
+    }
+}
+
+/// Phase: every frame's pose and angular Jacobian, parents first.
+fn frame_poses(dv: &mut Deriver) -> Vec<Pose> {
+    let (model, n) = (dv.model, dv.model.coordinates.len());
     let mut poses: Vec<Pose> = Vec::new();
     for f in &model.frames {
         let parent = match f.parent {
@@ -576,8 +642,13 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
             angular: angular.iter().map(|w| dv.reduce_v(w)).collect(),
         });
     }
+    poses
+}
 
-    let point_world: Vec<V3> = model
+/// Phase: the world position of every named point.
+fn point_positions(dv: &mut Deriver, poses: &[Pose]) -> Vec<V3> {
+    let model = dv.model;
+    model
         .points
         .iter()
         .map(|p| {
@@ -585,9 +656,14 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
             let pose = &poses[p.frame];
             dv.reduce_v(&add(&pose.origin, &mat_vec(&pose.rotation, &at)))
         })
-        .collect();
+        .collect()
+}
 
-    // Links: pin-to-pin vector in the hinge frame, lengths, and their gradients.
+/// Phase: each link's pin-to-pin vector in its hinge frame, its squared length and its
+/// length gradient (into `dv.dlen`). A link whose pins leave the hinge plane is a spec
+/// error.
+fn link_geometry(dv: &mut Deriver, poses: &[Pose], point_world: &[V3]) -> Result<(Vec<V3>, Vec<Atom>), CodegenError> {
+    let (model, n) = (dv.model, dv.model.coordinates.len());
     let mut link_d: Vec<V3> = Vec::new();
     let mut length_squared = Vec::new();
     for (j, l) in model.links.iter().enumerate() {
@@ -615,42 +691,55 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
         dv.dlen.push(grads);
         link_d.push(d);
     }
+    Ok((link_d, length_squared))
+}
 
-    // The link form's variables: a symbol for each link quantity that is not exactly zero.
-    let mut link_quantities: Vec<LinkQuantity> = Vec::new();
-    let prefix = dv.prefix.clone();
-    let layout = Layout { n, links: model.links.len(), points: model.points.len() };
-    // ∂²ℓⱼ/∂qᵢ∂qₖ (upper triangles): link quantities here, outputs of the fused evaluation below.
-    let mut length_hessians: Vec<Vec<Atom>> = Vec::new();
-    let mut quantity = |name: String, value: Atom, output: Option<usize>| -> (Atom, Option<Symbol>) {
+/// The link quantities of a variant: a symbol for each one that is not exactly zero.
+struct LinkQuantities {
+    prefix: String,
+    list: Vec<LinkQuantity>,
+}
+
+impl LinkQuantities {
+    /// The variable standing for `value` (zero, without a symbol, if it is exactly zero).
+    fn add(&mut self, name: String, value: Atom, output: Option<usize>) -> (Atom, Option<Symbol>) {
         if value.is_zero() {
             return (zero(), None);
         }
-        let sym = symbol!(&format!("{prefix}_lq_{name}"));
+        let sym = symbol!(&format!("{}_lq_{name}", self.prefix));
         let a = Atom::var(sym);
-        link_quantities.push(LinkQuantity { name: format!("lq_{name}"), value, symbol: a.clone(), output });
+        self.list.push(LinkQuantity { name: format!("lq_{name}"), value, symbol: a.clone(), output });
         (a, Some(sym))
-    };
+    }
+}
+
+/// Phase: the link form's variables of every link (into `dv.link_vars`): the unit
+/// vector's components, the length and angle rates and their derivatives. Returns the
+/// link quantities and each link's ∂²ℓ/∂q² (upper triangle), an output block too.
+fn link_variables(dv: &mut Deriver, link_d: &[V3], layout: Layout) -> (Vec<LinkQuantity>, Vec<Vec<Atom>>) {
+    let (model, n) = (dv.model, layout.n);
+    let mut quantities = LinkQuantities { prefix: dv.prefix.clone(), list: Vec::new() };
+    let mut length_hessians: Vec<Vec<Atom>> = Vec::new();
     for (j, l) in model.links.iter().enumerate() {
         let h = l.hinge.index();
         let d = &link_d[j];
         let inv = dv.len[j].clone();
-        let (cos, cos_sym) = quantity(format!("{}_cos", l.name), dv.reduce(&(&d[(h + 1) % 3] * &inv)), None);
-        let (sin, sin_sym) = quantity(format!("{}_sin", l.name), dv.reduce(&(&d[(h + 2) % 3] * &inv)), None);
+        let (cos, cos_sym) = quantities.add(format!("{}_cos", l.name), dv.reduce(&(&d[(h + 1) % 3] * &inv)), None);
+        let (sin, sin_sym) = quantities.add(format!("{}_sin", l.name), dv.reduce(&(&d[(h + 2) % 3] * &inv)), None);
         let coord = |k: usize| model.coordinates[k].name.as_str();
         let angle_values: Vec<Atom> =
             (0..n).map(|k| dv.reduce(&(cross(d, &dv.dv(d, k))[h].clone() * inv.pow(Atom::num(2))))).collect();
         let (mut length_rate, mut length_rate_sym, mut angle_rate, mut angle_rate_sym) =
             (vec![], vec![], vec![], vec![]);
         for (k, angle) in angle_values.iter().enumerate() {
-            let (a, sy) = quantity(
+            let (a, sy) = quantities.add(
                 format!("{}_length_rate_{}", l.name, coord(k)),
                 dv.dlen[j][k].clone(),
                 Some(layout.length_gradients() + j * n + k),
             );
             length_rate.push(a);
             length_rate_sym.push(sy);
-            let (a, sy) = quantity(format!("{}_angle_rate_{}", l.name, coord(k)), angle.clone(), None);
+            let (a, sy) = quantities.add(format!("{}_angle_rate_{}", l.name, coord(k)), angle.clone(), None);
             angle_rate.push(a);
             angle_rate_sym.push(sy);
         }
@@ -660,14 +749,14 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
         for i in 0..n {
             for k in i..n {
                 hessian[layout.tri_index(i, k)] = dv.reduce(&dv.d(&dv.dlen[j][i], k));
-                let (a, _) = quantity(
+                let (a, _) = quantities.add(
                     format!("{}_length_rate_{}_{}", l.name, coord(i), coord(k)),
                     hessian[layout.tri_index(i, k)].clone(),
                     Some(layout.length_hessian(j) + layout.tri_index(i, k)),
                 );
                 length_rate_d[i][k] = a.clone();
                 length_rate_d[k][i] = a;
-                let (a, _) = quantity(
+                let (a, _) = quantities.add(
                     format!("{}_angle_rate_{}_{}", l.name, coord(i), coord(k)),
                     dv.reduce(&dv.d(&angle_values[i], k)),
                     None,
@@ -690,137 +779,174 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
             angle_rate_d,
         });
     }
+    (quantities.list, length_hessians)
+}
 
-    let clock = std::time::Instant::now();
-    let mut profile: Vec<(String, f64)> = Vec::new();
-    let mut mark = |what: &str| profile.push((what.to_string(), clock.elapsed().as_secs_f64()));
-    mark("kinematics");
-    let reference = match poses.first() {
+/// The frame of the first root, whose axes the linear Jacobians are taken in.
+fn reference_frame(dv: &Deriver, poses: &[Pose]) -> Reference {
+    let n = dv.model.coordinates.len();
+    match poses.first() {
         Some(root) => Reference {
             rotation: root.rotation.clone(),
             angular: root.angular.iter().map(|w| dv.reduce_v(&mat_t_vec(&root.rotation, w))).collect(),
         },
         None => Reference { rotation: identity(), angular: vec![std::array::from_fn(|_| zero()); n] },
-    };
-    let mut mass = vec![vec![zero(); n]; n];
-    let mut potential = zero();
-    let g = dv.quantity(&model.gravity);
+    }
+}
 
-    // Σ m J_vᵀ J_v + Ωᵀ I Ω, Ω in body axes; `mass_link` the same in the link form.
-    let mut mass_link = vec![vec![zero(); n]; n];
-    let mut potential_link = zero();
+/// B's sums of products (upper triangles) and Σ m z, in the normal and the link form.
+struct Energies {
+    mass: Vec<Vec<Atom>>,
+    mass_link: Vec<Vec<Atom>>,
+    potential: Atom,
+    potential_link: Atom,
+}
+
+impl Energies {
+    /// Adds a body's terms and its m z to both forms.
+    fn add_both(&mut self, terms: &[Vec<Atom>], m: &Atom, z: &Atom) {
+        accumulate(&mut self.mass, terms);
+        accumulate(&mut self.mass_link, terms);
+        self.potential += m * z;
+        self.potential_link += m * z;
+    }
+}
+
+/// Phase: Σ m J_vᵀ J_v + Ωᵀ I Ω (Ω in body axes) over bodies, links and point masses,
+/// the reflected drive inertias, and Σ m z; the links in both forms.
+fn energies(dv: &mut Deriver, poses: &[Pose], link_d: &[V3], point_world: &[V3], reference: &Reference) -> Energies {
+    let (model, n) = (dv.model, dv.model.coordinates.len());
+    let mut e = Energies {
+        mass: vec![vec![zero(); n]; n],
+        mass_link: vec![vec![zero(); n]; n],
+        potential: zero(),
+        potential_link: zero(),
+    };
     for b in &model.bodies {
         let pose = &poses[b.frame];
         let (m, com_local, inertia) = (dv.quantity(&b.mass), dv.vec(&b.com), dv.mat(&b.inertia));
         let com = dv.reduce_v(&add(&pose.origin, &mat_vec(&pose.rotation, &com_local)));
         let omega: Vec<V3> = pose.angular.iter().map(|w| dv.reduce_v(&mat_t_vec(&pose.rotation, w))).collect();
         // A rigid body holds no link quantity: both forms take the same terms.
-        let terms = body_mass(&dv, &reference, &m, &com, &omega, &inertia, false);
-        accumulate(&mut mass, &terms);
-        accumulate(&mut mass_link, &terms);
-        potential += &m * &com[2];
-        potential_link += &m * &com[2];
+        let terms = body_mass(dv, reference, &m, &com, &omega, &inertia, false);
+        e.add_both(&terms, &m, &com[2]);
     }
-    for (j, l) in model.links.iter().enumerate() {
-        let pose = &poses[model.points[l.from].frame];
-        let h = l.hinge.index();
-        let d = &link_d[j];
-        let inv = dv.len[j].clone();
-        let eh = unit(h);
-        let (m, dist, inertia) = (dv.quantity(&l.mass), dv.quantity(&l.com_distance), dv.mat(&l.inertia));
-        let pin = dv.vec(&model.points[l.from].at);
-        let inv2 = dv.len[j].pow(Atom::num(2));
-        let lv = &dv.link_vars[j];
-        // The unit vector along the link: λd, or (cos ψ, sin ψ) in the link form.
-        let u: V3 = std::array::from_fn(|i| &d[i] * &inv);
-        let u_link: V3 = std::array::from_fn(|i| {
-            if i == (h + 1) % 3 {
-                lv.cos.clone()
-            } else if i == (h + 2) % 3 {
-                lv.sin.clone()
-            } else {
-                zero()
-            }
-        });
-        for (u, link_form) in [(u, false), (u_link, true)] {
-            let third = cross(&eh, &u);
-            // Columns of the link axes in the hinge frame: hinge, line, hinge × line.
-            let mut rel: M3 = identity();
-            for r in 0..3 {
-                rel[r][h] = eh[r].clone();
-                rel[r][(h + 1) % 3] = u[r].clone();
-                rel[r][(h + 2) % 3] = third[r].clone();
-            }
-            let local: V3 = std::array::from_fn(|i| &pin[i] + &u[i] * &dist);
-            let com: V3 =
-                std::array::from_fn(|i| dv.red(&add(&pose.origin, &mat_vec(&pose.rotation, &local))[i], link_form));
-            let omega: Vec<V3> = (0..n)
-                .map(|k| {
-                    let body = mat_t_vec(&pose.rotation, &pose.angular[k]);
-                    let rate = if link_form {
-                        dv.link_vars[j].angle_rate[k].clone()
-                    } else {
-                        cross(d, &dv.dv(d, k))[h].clone() * &inv2
-                    };
-                    let in_hinge: V3 = std::array::from_fn(|i| &body[i] + &eh[i] * &rate);
-                    let w = mat_t_vec(&rel, &in_hinge);
-                    std::array::from_fn(|i| dv.red(&w[i], link_form))
-                })
-                .collect();
-            let terms = body_mass(&dv, &reference, &m, &com, &omega, &inertia, link_form);
-            if link_form {
-                accumulate(&mut mass_link, &terms);
-                potential_link += &m * &com[2];
-            } else {
-                accumulate(&mut mass, &terms);
-                potential += &m * &com[2];
-            }
-        }
+    for j in 0..model.links.len() {
+        link_energies(dv, &mut e, poses, link_d, reference, j);
     }
     for pm in &model.point_masses {
         let m = dv.quantity(&pm.mass);
         let com = point_world[pm.at].clone();
-        let terms = body_mass(&dv, &reference, &m, &com, &[], &identity(), false);
-        accumulate(&mut mass, &terms);
-        accumulate(&mut mass_link, &terms);
-        potential += &m * &com[2];
-        potential_link += &m * &com[2];
+        let terms = body_mass(dv, reference, &m, &com, &[], &identity(), false);
+        e.add_both(&terms, &m, &com[2]);
     }
     for di in &model.drive_inertias {
         let inertia = dv.quantity(&di.inertia);
         match di.target {
             DriveTarget::Coordinate(c) => {
-                mass[c][c] = &mass[c][c] + &inertia;
-                mass_link[c][c] = &mass_link[c][c] + &inertia;
+                e.mass[c][c] = &e.mass[c][c] + &inertia;
+                e.mass_link[c][c] = &e.mass_link[c][c] + &inertia;
             }
             DriveTarget::Link(l) => {
                 for i in 0..n {
                     for j in i..n {
-                        mass[i][j] = &mass[i][j] + &inertia * &dv.dlen[l][i] * &dv.dlen[l][j];
+                        e.mass[i][j] = &e.mass[i][j] + &inertia * &dv.dlen[l][i] * &dv.dlen[l][j];
                         let rates = &dv.link_vars[l].length_rate;
-                        mass_link[i][j] = &mass_link[i][j] + &inertia * &rates[i] * &rates[j];
+                        e.mass_link[i][j] = &e.mass_link[i][j] + &inertia * &rates[i] * &rates[j];
                     }
                 }
             }
         }
     }
+    e
+}
 
-    mark("bodies");
-    let layout = Layout { n, links: model.links.len(), points: model.points.len() };
-    let mut outputs = vec![zero(); layout.len()];
-    let mut structured = vec![zero(); layout.gravity()];
-    let (mut link_mass, mut link_structured) = (vec![zero(); layout.gravity()], vec![zero(); layout.gravity()]);
+/// Link `j`'s body (an actuator housing on its pin-to-pin line) in both forms.
+fn link_energies(dv: &mut Deriver, e: &mut Energies, poses: &[Pose], link_d: &[V3], reference: &Reference, j: usize) {
+    let (model, n) = (dv.model, dv.model.coordinates.len());
+    let l = &model.links[j];
+    let pose = &poses[model.points[l.from].frame];
+    let h = l.hinge.index();
+    let d = &link_d[j];
+    let inv = dv.len[j].clone();
+    let eh = unit(h);
+    let (m, dist, inertia) = (dv.quantity(&l.mass), dv.quantity(&l.com_distance), dv.mat(&l.inertia));
+    let pin = dv.vec(&model.points[l.from].at);
+    let inv2 = dv.len[j].pow(Atom::num(2));
+    let lv = &dv.link_vars[j];
+    // The unit vector along the link: λd, or (cos ψ, sin ψ) in the link form.
+    let u: V3 = std::array::from_fn(|i| &d[i] * &inv);
+    let u_link: V3 = std::array::from_fn(|i| {
+        if i == (h + 1) % 3 {
+            lv.cos.clone()
+        } else if i == (h + 2) % 3 {
+            lv.sin.clone()
+        } else {
+            zero()
+        }
+    });
+    for (u, link_form) in [(u, false), (u_link, true)] {
+        let third = cross(&eh, &u);
+        // Columns of the link axes in the hinge frame: hinge, line, hinge × line.
+        let mut rel: M3 = identity();
+        for r in 0..3 {
+            rel[r][h] = eh[r].clone();
+            rel[r][(h + 1) % 3] = u[r].clone();
+            rel[r][(h + 2) % 3] = third[r].clone();
+        }
+        let local: V3 = std::array::from_fn(|i| &pin[i] + &u[i] * &dist);
+        let com: V3 =
+            std::array::from_fn(|i| dv.red(&add(&pose.origin, &mat_vec(&pose.rotation, &local))[i], link_form));
+        let omega: Vec<V3> = (0..n)
+            .map(|k| {
+                let body = mat_t_vec(&pose.rotation, &pose.angular[k]);
+                let rate = if link_form {
+                    dv.link_vars[j].angle_rate[k].clone()
+                } else {
+                    cross(d, &dv.dv(d, k))[h].clone() * &inv2
+                };
+                let in_hinge: V3 = std::array::from_fn(|i| &body[i] + &eh[i] * &rate);
+                let w = mat_t_vec(&rel, &in_hinge);
+                std::array::from_fn(|i| dv.red(&w[i], link_form))
+            })
+            .collect();
+        let terms = body_mass(dv, reference, &m, &com, &omega, &inertia, link_form);
+        if link_form {
+            accumulate(&mut e.mass_link, &terms);
+            e.potential_link += &m * &com[2];
+        } else {
+            accumulate(&mut e.mass, &terms);
+            e.potential += &m * &com[2];
+        }
+    }
+}
+
+/// B and ∂B/∂q in the forms besides the normal one.
+struct MassForms {
+    structured: Vec<Atom>,
+    link: Vec<Atom>,
+    link_structured: Vec<Atom>,
+}
+
+/// Phase: B and ∂B/∂q in normal form into `outputs`, and in the other three forms.
+fn mass_outputs(dv: &Deriver, layout: Layout, e: &Energies, outputs: &mut [Atom], profile: &mut Profile) -> MassForms {
+    let n = layout.n;
+    let mut f = MassForms {
+        structured: vec![zero(); layout.gravity()],
+        link: vec![zero(); layout.gravity()],
+        link_structured: vec![zero(); layout.gravity()],
+    };
     for i in 0..n {
         for j in i..n {
-            let b = dv.reduce(&mass[i][j]);
-            mark(&format!("B[{i}][{j}]"));
+            let b = dv.reduce(&e.mass[i][j]);
+            profile.mark(&format!("B[{i}][{j}]"));
             // The structured alternative: the sum of products as built, where the normal
             // form is not exactly zero; the emitter keeps whichever evaluates cheaper.
-            let b_link = dv.reduce_link(&mass_link[i][j]);
+            let b_link = dv.reduce_link(&e.mass_link[i][j]);
             if !b.is_zero() {
-                structured[layout.mass() + layout.tri_index(i, j)] = mass[i][j].clone();
-                link_mass[layout.mass() + layout.tri_index(i, j)] = b_link.clone();
-                link_structured[layout.mass() + layout.tri_index(i, j)] = mass_link[i][j].clone();
+                f.structured[layout.mass() + layout.tri_index(i, j)] = e.mass[i][j].clone();
+                f.link[layout.mass() + layout.tri_index(i, j)] = b_link.clone();
+                f.link_structured[layout.mass() + layout.tri_index(i, j)] = e.mass_link[i][j].clone();
             }
             for k in 0..n {
                 // Folded: the exact normal form. Parametric: expanding ∂B/∂q over every
@@ -828,69 +954,80 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
                 // derivative of the reduced B is left to the evaluator's Horner and
                 // common-subexpression passes (exact zeros still vanish).
                 let db = dv.d(&b, k);
-                let db = match mode {
+                let db = match dv.mode {
                     Mode::Folded(_) => dv.reduce(&db),
                     Mode::Parametric => db,
                 };
                 if !db.is_zero() {
                     let at = layout.dmass(k) + layout.tri_index(i, j);
-                    structured[at] = dv.d(&mass[i][j], k);
+                    f.structured[at] = dv.d(&e.mass[i][j], k);
                     let db_link = dv.d_link(&b_link, k);
-                    link_mass[at] = match mode {
+                    f.link[at] = match dv.mode {
                         Mode::Folded(_) => dv.reduce_link(&db_link),
                         Mode::Parametric => db_link,
                     };
-                    link_structured[at] = dv.d_link(&mass_link[i][j], k);
+                    f.link_structured[at] = dv.d_link(&e.mass_link[i][j], k);
                 }
                 outputs[layout.dmass(k) + layout.tri_index(i, j)] = db;
             }
             outputs[layout.mass() + layout.tri_index(i, j)] = b;
         }
     }
-    mark("mass matrix");
+    profile.mark("mass matrix");
     let sizes: Vec<usize> = outputs.iter().take(layout.tri()).map(|o| o.nterms()).collect();
-    mark(&format!("B terms {sizes:?}"));
-    let potential = dv.reduce(&(potential * &g));
+    profile.mark(&format!("B terms {sizes:?}"));
+    f
+}
+
+/// Phase: V and τ_g = −∂V/∂q into `outputs`; returns τ_g and V in the link form (zero
+/// where the normal form is).
+fn gravity_outputs(dv: &Deriver, layout: Layout, e: &Energies, g: &Atom, outputs: &mut [Atom]) -> Vec<Atom> {
+    let n = layout.n;
+    let potential = dv.reduce(&(e.potential.clone() * g));
     for k in 0..n {
         outputs[layout.gravity() + k] = dv.reduce(&-dv.d(&potential, k));
     }
     outputs[layout.potential()] = potential;
-    // The same in the link form, where the normal form is not zero.
     let mut link_gravity = vec![zero(); n + 1];
-    let potential_link = dv.reduce_link(&(potential_link * &g));
+    let potential_link = dv.reduce_link(&(e.potential_link.clone() * g));
     for k in 0..n {
         if !outputs[layout.gravity() + k].is_zero() {
             link_gravity[k] = dv.reduce_link(&-dv.d_link(&potential_link, k));
         }
     }
     link_gravity[n] = potential_link;
-    // ∂²ℓⱼ/∂qᵢ∂qₖ, for the centripetal part q̇ᵀ∇²ℓ q̇ of a link's acceleration.
-    for (j, hessian) in length_hessians.into_iter().enumerate() {
-        let at = layout.length_hessian(j);
-        outputs[at..at + layout.tri()].clone_from_slice(&hessian);
-    }
-    for j in 0..layout.links {
-        for k in 0..n {
-            outputs[layout.length_gradients() + j * n + k] = dv.dlen[j][k].clone();
-        }
-    }
-    mark("gravity");
+    link_gravity
+}
+
+/// Phase: each named point's position and Jacobian into `outputs`.
+fn point_outputs(dv: &Deriver, layout: Layout, point_world: &[V3], outputs: &mut [Atom]) {
     for (p, pos) in point_world.iter().enumerate() {
         let base = layout.point(p);
         for r in 0..3 {
             outputs[base + r] = pos[r].clone();
-            for k in 0..n {
-                outputs[base + 3 + r * n + k] = dv.reduce(&dv.d(&pos[r], k));
+            for k in 0..layout.n {
+                outputs[base + 3 + r * layout.n + k] = dv.reduce(&dv.d(&pos[r], k));
             }
         }
     }
-    mark("points");
-    let zero_outputs = outputs.iter().filter(|o| o.is_zero()).count();
+}
 
+/// The inputs of the two stages of the generated code, and their atoms.
+struct Stages {
+    stage1_inputs: Vec<Input>,
+    stage1_atoms: Vec<Atom>,
+    stage2_inputs: Vec<Input>,
+    stage2_atoms: Vec<Atom>,
+}
+
+/// Stage 1 takes the sines and cosines (and, parametric, the parameters and derived
+/// quantities); stage 2 the same and the inverse link lengths.
+fn stage_inputs(dv: &Deriver, layout: Layout) -> Stages {
+    let n = layout.n;
     let mut stage1_inputs: Vec<Input> = (0..n).map(Input::Sin).chain((0..n).map(Input::Cos)).collect();
     let mut stage1_atoms: Vec<Atom> = dv.sin.iter().chain(&dv.cos).cloned().collect();
-    if let Mode::Parametric = mode {
-        stage1_inputs.extend((0..model.parameters.len()).map(Input::Parameter));
+    if let Mode::Parametric = dv.mode {
+        stage1_inputs.extend((0..dv.model.parameters.len()).map(Input::Parameter));
         stage1_atoms.extend(dv.params.iter().cloned());
         stage1_inputs.extend((0..dv.derived.len()).map(Input::Derived));
         stage1_atoms.extend(dv.derived.iter().map(|(_, _, a)| a.clone()));
@@ -899,23 +1036,7 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
     stage2_inputs.extend((0..layout.links).map(Input::InverseLength));
     let mut stage2_atoms = stage1_atoms.clone();
     stage2_atoms.extend(dv.len.iter().cloned());
-
-    Ok(Derivation {
-        length_squared,
-        stage1_inputs,
-        outputs,
-        structured_mass: structured,
-        link_mass,
-        link_structured_mass: link_structured,
-        link_quantities,
-        link_gravity,
-        stage2_inputs,
-        stage2_atoms,
-        stage1_atoms,
-        derived: dv.derived.into_iter().map(|(_, d, _)| d).collect(),
-        zero_outputs,
-        profile,
-    })
+    Stages { stage1_inputs, stage1_atoms, stage2_inputs, stage2_atoms }
 }
 
 /// The frame whose axes the linear Jacobians of B are taken in.

@@ -1,6 +1,8 @@
 //! Compiler phase 4: optimise with Symbolica's evaluator (Horner schemes and common
 //! subexpression elimination), export its instruction stream, and emit Rust with
-//! `quote`, parse it back with `syn` and format it with `prettyplease`.
+//! `quote`, parse it back with `syn` and format it with `prettyplease`. The form each
+//! entry of B is emitted from is [`crate::forms`]' choice; the generated file is laid
+//! out in sections, each opened by a comment.
 
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
@@ -9,6 +11,7 @@ use symbolica::evaluate::{ExportedInstructions, Instruction, Slot};
 
 use crate::derive::{derive, Derivation, Input, Layout, Mode};
 use crate::error::CodegenError;
+use crate::forms::{cheapest_form, gravity_form, whole_block_form, MassForm, MassForms};
 use crate::model::Model;
 
 /// Operation counts of one generated function.
@@ -227,111 +230,110 @@ fn input_tokens(model: &Model, der: &Derivation, inputs: &[Input]) -> Vec<TokenS
         .collect()
 }
 
-/// The form in which one entry of B, with its derivatives ∂B/∂qₖ, was handed to the
-/// optimising evaluator.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum MassForm {
-    /// Expanded trigonometric normal form (sin² reduced through cos²).
-    Normal,
-    /// The sums of products J_vᵀ m J_v + Ωᵀ I Ω as built, unexpanded.
-    Structured,
-    /// The normal form with each link's unit vector (cos ψ, sin ψ), length and angle
-    /// rates and their derivatives as variables ([`crate::derive::LinkQuantity`]).
-    Link,
-    /// The link form's sums of products, unexpanded.
-    LinkStructured,
-}
-
-impl MassForm {
-    const ALL: [MassForm; 4] = [MassForm::Normal, MassForm::Structured, MassForm::Link, MassForm::LinkStructured];
-
-    fn name(self) -> &'static str {
-        match self {
-            MassForm::Normal => "normal form",
-            MassForm::Structured => "structured form",
-            MassForm::Link => "link form",
-            MassForm::LinkStructured => "structured link form",
-        }
-    }
-
-    fn is_link(self) -> bool {
-        matches!(self, MassForm::Link | MassForm::LinkStructured)
-    }
-
-    /// B and ∂B/∂q in this form, in output order.
-    fn block(self, der: &Derivation, normal: &[Atom]) -> Vec<Atom> {
-        match self {
-            MassForm::Normal => normal.to_vec(),
-            MassForm::Structured => der.structured_mass.clone(),
-            MassForm::Link => der.link_mass.clone(),
-            MassForm::LinkStructured => der.link_structured_mass.clone(),
-        }
-    }
-}
-
-/// The form chosen for each entry (i, j) of B's upper triangle that is not exactly zero.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct MassForms(pub Vec<((usize, usize), MassForm)>);
-
-impl MassForms {
-    /// The form of every entry, or of each entry where they differ.
-    pub fn describe(&self) -> String {
-        match self.0.first() {
-            None => "normal form".into(),
-            Some((_, first)) if self.0.iter().all(|(_, f)| f == first) => first.name().into(),
-            Some(_) => {
-                self.0.iter().map(|((i, j), f)| format!("B[{i}][{j}] {}", f.name())).collect::<Vec<_>>().join(", ")
-            }
-        }
+/// B and ∂B/∂q in `form`, in output order (`normal`: the normal form's).
+fn form_block(form: MassForm, der: &Derivation, normal: &[Atom]) -> Vec<Atom> {
+    match form {
+        MassForm::Normal => normal.to_vec(),
+        MassForm::Structured => der.structured_mass.clone(),
+        MassForm::Link => der.link_mass.clone(),
+        MassForm::LinkStructured => der.link_structured_mass.clone(),
     }
 }
 
 /// Which outputs a generated function computes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Part {
+enum Outputs {
     /// Everything: the fused evaluation into `Output`.
     All,
     /// B and ∂B/∂q only, into two nalgebra matrices.
     MassMatrix,
 }
 
-/// The body of one variant's fused evaluation (or of its mass-matrix part).
-fn variant_body(
+/// A section comment in the generated code: a marker statement or item that
+/// [`section_comments`] turns into a `//` line after formatting.
+fn section(title: &str) -> TokenStream {
+    quote!(__section!(#title);)
+}
+
+/// Turns the [`section`] markers of formatted code (on one line, or broken over
+/// several by the formatter) into comment lines.
+fn section_comments(code: &str) -> String {
+    let mut out = String::with_capacity(code.len());
+    let mut marker: Option<(String, String)> = None; // (indent, text so far)
+    for line in code.lines() {
+        let trimmed = line.trim_start();
+        if let Some((_, text)) = marker.as_mut() {
+            text.push_str(trimmed);
+        } else if trimmed.starts_with("__section!(") {
+            marker = Some((line[..line.len() - trimmed.len()].to_string(), trimmed.to_string()));
+        } else {
+            out.push_str(line);
+            out.push('\n');
+            continue;
+        }
+        if let Some((indent, text)) = marker.take_if(|(_, t)| t.ends_with(");")) {
+            let title = text.split_once('"').and_then(|(_, r)| r.rsplit_once('"')).map_or("", |(t, _)| t);
+            out.push_str(&format!("{indent}// {title}\n"));
+        }
+    }
+    out
+}
+
+/// The optimised stages one variant's functions share: the squared link lengths
+/// (stage 1) and the link quantities, with the inputs the mass block is optimised over.
+struct Stages {
+    lengths: Stage,
+    link_quantities: Stage,
+    /// Stage 2's atoms and the link quantities' symbols.
+    atoms: Vec<Atom>,
+    /// Their Rust expressions.
+    inputs: Vec<TokenStream>,
+}
+
+impl Stages {
+    fn new(model: &Model, der: &Derivation) -> Result<Stages, CodegenError> {
+        let lengths = stage(
+            &model.file,
+            &der.length_squared,
+            &der.stage1_atoms,
+            &input_tokens(model, der, &der.stage1_inputs),
+            "a",
+            HORNER_ITERATIONS,
+        )?;
+        let inputs2 = input_tokens(model, der, &der.stage2_inputs);
+        let link_values: Vec<Atom> = der.link_quantities.iter().map(|q| q.value.clone()).collect();
+        let link_quantities = stage(&model.file, &link_values, &der.stage2_atoms, &inputs2, "b", HORNER_ITERATIONS)?;
+        let mut atoms = der.stage2_atoms.clone();
+        atoms.extend(der.link_quantities.iter().map(|q| q.symbol.clone()));
+        let mut inputs = inputs2;
+        inputs.extend((0..der.link_quantities.len()).map(|k| {
+            let id = format_ident!("{}", der.link_quantities[k].name);
+            quote!(#id)
+        }));
+        Ok(Stages { lengths, link_quantities, atoms, inputs })
+    }
+
+    /// Operations of `exprs` over these inputs, with the ranking's Horner schemes.
+    fn operations(&self, file: &str, exprs: &[Atom]) -> Result<usize, CodegenError> {
+        Ok(stage(file, exprs, &self.atoms, &self.inputs, "", RANKING_HORNER_ITERATIONS)?.ops.total())
+    }
+}
+
+/// The outputs `wanted` with each entry of B (and its derivatives) in its cheapest form
+/// ([`crate::forms`]): the expanded normal form is short where few terms survive the
+/// expansion; the structured form where squares of long sums, such as a slew inertia
+/// Σ m y², would expand into many; the link forms where a link's unit vector and rates,
+/// as variables, keep |u| = 1 exact and the powers of 1/ℓ out.
+fn choose_mass_forms(
     model: &Model,
     der: &Derivation,
-    part: Part,
-) -> Result<(TokenStream, OpCount, MassForms, MassForm), CodegenError> {
-    let n = model.coordinates.len();
-    let layout = Layout { n, links: model.links.len(), points: model.points.len() };
-    let wanted = match part {
-        Part::All => &der.outputs[..],
-        Part::MassMatrix => &der.outputs[..layout.gravity()],
-    };
-    let s1 = stage(
-        &model.file,
-        &der.length_squared,
-        &der.stage1_atoms,
-        &input_tokens(model, der, &der.stage1_inputs),
-        "a",
-        HORNER_ITERATIONS,
-    )?;
-    let inputs2 = input_tokens(model, der, &der.stage2_inputs);
-    // The link quantities, for the link forms of B.
-    let link_values: Vec<Atom> = der.link_quantities.iter().map(|q| q.value.clone()).collect();
-    let sb = stage(&model.file, &link_values, &der.stage2_atoms, &inputs2, "b", HORNER_ITERATIONS)?;
-    let mut atoms3 = der.stage2_atoms.clone();
-    atoms3.extend(der.link_quantities.iter().map(|q| q.symbol.clone()));
-    let mut inputs3 = inputs2.clone();
-    inputs3.extend((0..der.link_quantities.len()).map(|k| {
-        let id = format_ident!("{}", der.link_quantities[k].name);
-        quote!(#id)
-    }));
-    let blocks: Vec<Vec<Atom>> = MassForm::ALL.iter().map(|f| f.block(der, &wanted[..layout.gravity()])).collect();
-    // Each entry of B, with its derivatives, from whichever form the evaluator turns into
-    // fewer operations: the expanded normal form is short where few terms survive the
-    // expansion; the structured (sum-of-products) form where squares of long sums, such
-    // as a slew inertia Σ m y², would expand into many; the link forms where a link's
-    // unit vector and rates, as variables, keep |u| = 1 exact and the powers of 1/ℓ out.
+    wanted: &[Atom],
+    stages: &Stages,
+    layout: Layout,
+) -> Result<(Vec<Atom>, MassForms), CodegenError> {
+    let n = layout.n;
+    let blocks: Vec<Vec<Atom>> =
+        MassForm::ALL.iter().map(|f| form_block(*f, der, &wanted[..layout.gravity()])).collect();
     let mut chosen = wanted.to_vec();
     let mut forms = Vec::with_capacity(layout.tri());
     for i in 0..n {
@@ -343,53 +345,79 @@ fn variant_body(
             if group.is_empty() {
                 continue;
             }
-            // (operations, index into MassForm::ALL) of the cheapest form.
-            let mut best: Option<(usize, usize)> = None;
+            let mut costs = [0; 4];
             for (f, block) in blocks.iter().enumerate() {
                 let exprs: Vec<Atom> = group.iter().map(|&o| block[o].clone()).collect();
-                let ops = stage(&model.file, &exprs, &atoms3, &inputs3, "", RANKING_HORNER_ITERATIONS)?.ops.total();
-                if best.is_none_or(|(b, _)| ops < b) {
-                    best = Some((ops, f));
-                }
+                costs[f] = stages.operations(&model.file, &exprs)?;
             }
-            let Some((_, f)) = best else { continue };
+            let form = cheapest_form(&costs);
+            let f = MassForm::ALL.iter().position(|x| *x == form).expect("one of ALL");
             for &o in &group {
                 chosen[o] = blocks[f][o].clone();
             }
-            forms.push(((i, j), MassForm::ALL[f]));
+            forms.push(((i, j), form));
         }
     }
-    // Chosen entry by entry, the forms lose the evaluator's sharing across entries, which
-    // matters when parameters are symbolic: keep a whole-block form when it wins.
-    let mut best = stage(&model.file, &chosen, &atoms3, &inputs3, "", RANKING_HORNER_ITERATIONS)?.ops.total();
-    let mut form = MassForms(forms);
-    for (f, block) in MassForm::ALL.iter().zip(&blocks) {
+    let per_entry = stages.operations(&model.file, &chosen)?;
+    let mut whole = [0; 4];
+    let mut whole_outputs = Vec::with_capacity(4);
+    for (f, block) in blocks.iter().enumerate() {
         let mut all = wanted.to_vec();
         all[..layout.gravity()].clone_from_slice(block);
-        let ops = stage(&model.file, &all, &atoms3, &inputs3, "", RANKING_HORNER_ITERATIONS)?.ops.total();
-        if ops < best {
-            best = ops;
-            chosen = all;
-            form = MassForms(form.0.iter().map(|(at, _)| (*at, *f)).collect());
+        whole[f] = stages.operations(&model.file, &all)?;
+        whole_outputs.push(all);
+    }
+    match whole_block_form(per_entry, &whole) {
+        Some(form) => {
+            let f = MassForm::ALL.iter().position(|x| *x == form).expect("one of ALL");
+            let forms = MassForms(forms.iter().map(|(at, _)| (*at, form)).collect());
+            Ok((whole_outputs.swap_remove(f), forms))
+        }
+        None => Ok((chosen, MassForms(forms))),
+    }
+}
+
+/// τ_g and V in the link form in `chosen`, where that is cheaper; returns the form.
+fn choose_gravity_form(
+    model: &Model,
+    der: &Derivation,
+    wanted: &[Atom],
+    chosen: &mut [Atom],
+    stages: &Stages,
+    layout: Layout,
+) -> Result<MassForm, CodegenError> {
+    let at: Vec<usize> = (0..layout.n).map(|k| layout.gravity() + k).chain([layout.potential()]).collect();
+    let normal: Vec<Atom> = at.iter().map(|&o| wanted[o].clone()).collect();
+    let link = stages.operations(&model.file, &der.link_gravity)?;
+    let form = gravity_form(stages.operations(&model.file, &normal)?, link);
+    if form == MassForm::Link {
+        for (t, &o) in at.iter().enumerate() {
+            chosen[o] = der.link_gravity[t].clone();
         }
     }
-    // τ_g and V in the link form too, when that is cheaper (fused evaluation only).
-    let mut gravity_form = MassForm::Normal;
-    if part == Part::All {
-        let at: Vec<usize> = (0..n).map(|k| layout.gravity() + k).chain([layout.potential()]).collect();
-        let normal: Vec<Atom> = at.iter().map(|&o| wanted[o].clone()).collect();
-        let ops = |e: &[Atom]| -> Result<usize, CodegenError> {
-            Ok(stage(&model.file, e, &atoms3, &inputs3, "", RANKING_HORNER_ITERATIONS)?.ops.total())
-        };
-        if ops(&der.link_gravity)? < ops(&normal)? {
-            for (t, &o) in at.iter().enumerate() {
-                chosen[o] = der.link_gravity[t].clone();
-            }
-            gravity_form = MassForm::Link;
-        }
-    }
-    let uses_links = form.0.iter().any(|(_, f)| f.is_link()) || gravity_form.is_link();
-    if uses_links && part == Part::All {
+    Ok(form)
+}
+
+/// The body of one variant's fused evaluation (or of its mass-matrix part), its
+/// operations and the forms it was built from.
+fn variant_body(
+    model: &Model,
+    der: &Derivation,
+    part: Outputs,
+) -> Result<(TokenStream, OpCount, MassForms, MassForm), CodegenError> {
+    let layout = Layout { n: model.coordinates.len(), links: model.links.len(), points: model.points.len() };
+    let wanted = match part {
+        Outputs::All => &der.outputs[..],
+        Outputs::MassMatrix => &der.outputs[..layout.gravity()],
+    };
+    let stages = Stages::new(model, der)?;
+    let (mut chosen, form) = choose_mass_forms(model, der, wanted, &stages, layout)?;
+    let gravity = match part {
+        Outputs::All => choose_gravity_form(model, der, wanted, &mut chosen, &stages, layout)?,
+        Outputs::MassMatrix => MassForm::Normal,
+    };
+    let uses_links = form.0.iter().any(|(_, f)| f.is_link()) || gravity.is_link();
+    if uses_links && part == Outputs::All {
         // The link length gradients and Hessians are link quantities already.
         for q in &der.link_quantities {
             if let Some(o) = q.output {
@@ -397,15 +425,31 @@ fn variant_body(
             }
         }
     }
-    let s2 = stage(&model.file, &chosen, &atoms3, &inputs3, "", HORNER_ITERATIONS)?;
-    let sb = if uses_links { sb } else { Stage { statements: vec![], outputs: vec![], ops: OpCount::default() } };
+    let s2 = stage(&model.file, &chosen, &stages.atoms, &stages.inputs, "", HORNER_ITERATIONS)?;
+    let Stages { lengths: s1, link_quantities, .. } = stages;
+    let sb = if uses_links {
+        link_quantities
+    } else {
+        Stage { statements: vec![], outputs: vec![], ops: OpCount::default() }
+    };
     let ops = OpCount {
         additions: s1.ops.additions + sb.ops.additions + s2.ops.additions,
         multiplications: s1.ops.multiplications + sb.ops.multiplications + s2.ops.multiplications,
         inversions: s1.ops.inversions + sb.ops.inversions + s2.ops.inversions,
         function_calls: s1.ops.function_calls + sb.ops.function_calls + s2.ops.function_calls + model.links.len(),
     };
+    let body = body_tokens(model, der, part, [&s1, &sb, &s2], layout);
+    Ok((body, ops, form, gravity))
+}
 
+/// The statements of a variant's function from its three stages.
+fn body_tokens(
+    model: &Model,
+    der: &Derivation,
+    part: Outputs,
+    [s1, sb, s2]: [&Stage; 3],
+    layout: Layout,
+) -> TokenStream {
     let trig = model.coordinates.iter().enumerate().map(|(k, c)| {
         let (s, co) = (format_ident!("sin_{}", c.name), format_ident!("cos_{}", c.name));
         quote!(let (#s, #co) = crate::specs::prelude::sin_cos(q[#k]);)
@@ -415,7 +459,7 @@ fn variant_body(
         let inv = format_ident!("inv_len_{}", l.name);
         let sq = &s1.outputs[j];
         let name = &l.name;
-        let store = (part == Part::All).then(|| quote!(out.link_lengths[#j] = #id;));
+        let store = (part == Outputs::All).then(|| quote!(out.link_lengths[#j] = #id;));
         quote! {
             let #id = (#sq).sqrt();
             if !(#id > crate::specs::prelude::MIN_LINK_LENGTH) {
@@ -426,10 +470,6 @@ fn variant_body(
             #store
         }
     });
-    let (b, db) = match part {
-        Part::All => (quote!(out.mass_matrix), quote!(out.dmass_dq)),
-        Part::MassMatrix => (quote!(mass_matrix), quote!(dmass_dq)),
-    };
     let s1_statements = &s1.statements;
     let sb_statements = &sb.statements;
     let link_bindings = der.link_quantities.iter().zip(&sb.outputs).map(|(q, v)| {
@@ -437,74 +477,99 @@ fn variant_body(
         quote!(let #id: f64 = #v;)
     });
     let s2_statements = &s2.statements;
-    let mut stores = Vec::new();
-    for i in 0..n {
-        for j in i..n {
-            let v = &s2.outputs[layout.mass() + layout.tri_index(i, j)];
-            stores.push(quote!(#b[(#i, #j)] = #v;));
-            if i != j {
-                stores.push(quote!(#b[(#j, #i)] = #v;));
-            }
-            for k in 0..n {
-                let v = &s2.outputs[layout.dmass(k) + layout.tri_index(i, j)];
-                stores.push(quote!(#db[#k][(#i, #j)] = #v;));
-                if i != j {
-                    stores.push(quote!(#db[#k][(#j, #i)] = #v;));
-                }
-            }
-        }
-        if part == Part::All {
-            let v = &s2.outputs[layout.gravity() + i];
-            stores.push(quote!(out.gravity[#i] = #v;));
-        }
-    }
-
-    if part == Part::All {
-        for j in 0..layout.links {
-            for k in 0..n {
-                let v = &s2.outputs[layout.length_gradients() + j * n + k];
-                stores.push(quote!(out.link_length_gradients[(#j, #k)] = #v;));
-            }
-        }
-        for p in 0..layout.points {
-            let base = layout.point(p);
-            for r in 0..3 {
-                let v = &s2.outputs[base + r];
-                stores.push(quote!(out.point_positions[#p][#r] = #v;));
-                for k in 0..n {
-                    let v = &s2.outputs[base + 3 + r * n + k];
-                    stores.push(quote!(out.point_jacobians[#p][(#r, #k)] = #v;));
-                }
-            }
-        }
-        let v = &s2.outputs[layout.potential()];
-        stores.push(quote!(out.potential_energy = #v;));
-        for j in 0..layout.links {
-            for i in 0..n {
-                for k in i..n {
-                    let v = &s2.outputs[layout.length_hessian(j) + layout.tri_index(i, k)];
-                    stores.push(quote!(out.link_length_hessians[#j][(#i, #k)] = #v;));
-                    if i != k {
-                        stores.push(quote!(out.link_length_hessians[#j][(#k, #i)] = #v;));
-                    }
-                }
-            }
-        }
-    }
-    let body = quote! {
+    let stores = store_tokens(part, &s2.outputs, layout);
+    let (trig_section, lengths_section, links_section, outputs_section, stores_section) = (
+        section("Sines and cosines of the coordinates, one argument reduction each."),
+        section("Stage 1: squared link lengths; the lengths and their inverses."),
+        section("The link quantities: unit vectors, length and angle rates and their derivatives."),
+        section("Stage 2: the outputs, optimised together (Horner schemes, common subexpressions)."),
+        section("Stores into the output."),
+    );
+    let sb_section = (!sb.statements.is_empty() || !der.link_quantities.is_empty() && !sb.outputs.is_empty())
+        .then_some(links_section);
+    quote! {
         if !q.iter().all(|v| v.is_finite()) {
             return Err(crate::specs::prelude::KinematicsError::NonFiniteCoordinate);
         }
+        #trig_section
         #(#trig)*
+        #lengths_section
         #(#s1_statements)*
         #(#lengths)*
+        #sb_section
         #(#sb_statements)*
         #(#link_bindings)*
+        #outputs_section
         #(#s2_statements)*
+        #stores_section
         #(#stores)*
         Ok(())
+    }
+}
+
+/// The stores of stage 2's outputs into the output fields (both triangles of the
+/// symmetric blocks).
+fn store_tokens(part: Outputs, v: &[TokenStream], layout: Layout) -> Vec<TokenStream> {
+    let n = layout.n;
+    let (b, db) = match part {
+        Outputs::All => (quote!(out.mass_matrix), quote!(out.dmass_dq)),
+        Outputs::MassMatrix => (quote!(mass_matrix), quote!(dmass_dq)),
     };
-    Ok((body, ops, form, gravity_form))
+    let mut stores = Vec::new();
+    let symmetric = |stores: &mut Vec<TokenStream>, target: TokenStream, i: usize, j: usize, value: &TokenStream| {
+        stores.push(quote!(#target[(#i, #j)] = #value;));
+        if i != j {
+            stores.push(quote!(#target[(#j, #i)] = #value;));
+        }
+    };
+    for i in 0..n {
+        for j in i..n {
+            symmetric(&mut stores, b.clone(), i, j, &v[layout.mass() + layout.tri_index(i, j)]);
+            for k in 0..n {
+                symmetric(&mut stores, quote!(#db[#k]), i, j, &v[layout.dmass(k) + layout.tri_index(i, j)]);
+            }
+        }
+        if part == Outputs::All {
+            let g = &v[layout.gravity() + i];
+            stores.push(quote!(out.gravity[#i] = #g;));
+        }
+    }
+    if part == Outputs::MassMatrix {
+        return stores;
+    }
+    for j in 0..layout.links {
+        for k in 0..n {
+            let g = &v[layout.length_gradients() + j * n + k];
+            stores.push(quote!(out.link_length_gradients[(#j, #k)] = #g;));
+        }
+    }
+    for p in 0..layout.points {
+        let base = layout.point(p);
+        for r in 0..3 {
+            let x = &v[base + r];
+            stores.push(quote!(out.point_positions[#p][#r] = #x;));
+            for k in 0..n {
+                let jac = &v[base + 3 + r * n + k];
+                stores.push(quote!(out.point_jacobians[#p][(#r, #k)] = #jac;));
+            }
+        }
+    }
+    let e = &v[layout.potential()];
+    stores.push(quote!(out.potential_energy = #e;));
+    for j in 0..layout.links {
+        for i in 0..n {
+            for k in i..n {
+                symmetric(
+                    &mut stores,
+                    quote!(out.link_length_hessians[#j]),
+                    i,
+                    k,
+                    &v[layout.length_hessian(j) + layout.tri_index(i, k)],
+                );
+            }
+        }
+    }
+    stores
 }
 
 fn str_list<'a>(items: impl Iterator<Item = &'a str>) -> TokenStream {
@@ -534,12 +599,20 @@ fn name_items(model: &Model) -> TokenStream {
             .enumerate()
             .map(|(i, n)| {
                 let id = format_ident!("{}", n);
-                let doc = format!("`{n}`.");
+                let doc = format!(" `{n}`.");
                 quote!(#[doc = #doc] pub const #id: usize = #i;)
             })
             .collect()
     };
-    let params = consts(model.parameters.iter().map(|p| p.name.as_str()).collect());
+    let mut params = consts(model.parameters.iter().map(|p| p.name.as_str()).collect());
+    for (c, p) in params.iter_mut().zip(&model.parameters) {
+        let (id, i, doc) = (
+            format_ident!("{}", p.name),
+            model.parameter_index(&p.name).expect("declared"),
+            format!(" `{}` \\[{}\\]: {}.", p.name, p.unit, p.description),
+        );
+        *c = quote!(#[doc = #doc] pub const #id: usize = #i;);
+    }
     let coords = consts(model.coordinates.iter().map(|c| c.name.as_str()).collect());
     let links = consts(model.links.iter().map(|l| l.name.as_str()).collect());
     let points = consts(model.points.iter().map(|p| p.name.as_str()).collect());
@@ -548,7 +621,9 @@ fn name_items(model: &Model) -> TokenStream {
     let config_docs: Vec<String> =
         model.configurations.iter().map(|c| format!("`{}`: {}", c.name, c.description)).collect();
     let indices = 0..model.configurations.len();
+    let heading = section("Names of the spec's parameters, coordinates, links, points and configurations.");
     quote! {
+        #heading
         /// Index of each parameter in [`PARAMETERS`] (and in the parametric variant's inputs).
         pub mod param { #(#params)* }
         /// Index of each generalized coordinate.
@@ -579,88 +654,97 @@ fn name_items(model: &Model) -> TokenStream {
     }
 }
 
-/// Generates the Rust module of one spec: one folded module per configuration and
-/// one parametric module. Returns the formatted source and a summary per variant.
-pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenError> {
+/// The folded module of configuration `cfg`, and its summary.
+fn folded_module(
+    model: &Model,
+    cfg: &crate::model::Configuration,
+) -> Result<(TokenStream, VariantSummary), CodegenError> {
     let n = model.coordinates.len();
-    let (nl, np, npar) = (model.links.len(), model.points.len(), model.parameters.len());
-    let mut items = Vec::new();
-    let mut summaries = Vec::new();
-    let dims = quote!(#n, #nl, #np);
-
-    for cfg in &model.configurations {
-        let t0 = std::time::Instant::now();
-        let der = derive(model, Mode::Folded(cfg))?;
-        let t1 = std::time::Instant::now();
-        let (body, ops, form, gravity_form) = variant_body(model, &der, Part::All)?;
-        let (mass_body, mass_ops, _, _) = variant_body(model, &der, Part::MassMatrix)?;
-        let (derive_seconds, optimize_seconds) = ((t1 - t0).as_secs_f64(), t1.elapsed().as_secs_f64());
-        let module = format_ident!("{}", cfg.name);
-        let mass_ops_tokens = mass_ops.tokens();
-        let ty = camel(&cfg.name);
-        let ops_tokens = ops.tokens();
-        let doc = format!(
-            "Configuration `{}` ({}): parameter values folded in. Fused evaluation: {} operations \
-             ({} additions, {} multiplications, {} inversions, {} square roots and calls).",
-            cfg.name,
-            cfg.description,
-            ops.total(),
-            ops.additions,
-            ops.multiplications,
-            ops.inversions,
-            ops.function_calls
-        );
-        items.push(quote! {
-            #[doc = #doc]
-            pub mod #module {
-                use super::*;
-                /// Operation count of [`evaluate`].
-                pub const OPERATIONS: crate::specs::prelude::OperationCount = #ops_tokens;
-                /// The folded evaluator as a [`KinematicModel`](crate::specs::prelude::KinematicModel).
-                #[derive(Debug, Clone, Copy, Default)]
-                pub struct #ty;
-                impl crate::specs::prelude::KinematicModel<#dims> for #ty {
-                    fn evaluate(&self, q: &nalgebra::SVector<f64, #n>, out: &mut Output) -> Result<(), crate::specs::prelude::KinematicsError> {
-                        evaluate(q, out)
-                    }
-                }
-                /// B, ∂B/∂q, gravity, link lengths and gradients, point positions and
-                /// Jacobians at `q` \[rad\], written into `out`. Does not allocate.
-                pub fn evaluate(q: &nalgebra::SVector<f64, #n>, out: &mut Output) -> Result<(), crate::specs::prelude::KinematicsError> {
-                    #body
-                }
-                /// Operation count of [`mass_matrix_and_derivatives`].
-                pub const MASS_MATRIX_OPERATIONS: crate::specs::prelude::OperationCount = #mass_ops_tokens;
-                /// B(q) and ∂B/∂qₖ (indexed `[k]`) only, at `q` \[rad\]: the part of
-                /// [`evaluate`] an energy or inertia computation needs. Does not allocate.
-                pub fn mass_matrix_and_derivatives(
-                    q: &nalgebra::SVector<f64, #n>,
-                    mass_matrix: &mut nalgebra::SMatrix<f64, #n, #n>,
-                    dmass_dq: &mut [nalgebra::SMatrix<f64, #n, #n>; #n],
-                ) -> Result<(), crate::specs::prelude::KinematicsError> {
-                    #mass_body
+    let dims = dims(model);
+    let t0 = std::time::Instant::now();
+    let der = derive(model, Mode::Folded(cfg))?;
+    let t1 = std::time::Instant::now();
+    let (body, ops, form, gravity_form) = variant_body(model, &der, Outputs::All)?;
+    let (mass_body, mass_ops, _, _) = variant_body(model, &der, Outputs::MassMatrix)?;
+    let (derive_seconds, optimize_seconds) = ((t1 - t0).as_secs_f64(), t1.elapsed().as_secs_f64());
+    let module = format_ident!("{}", cfg.name);
+    let mass_ops_tokens = mass_ops.tokens();
+    let ty = camel(&cfg.name);
+    let ops_tokens = ops.tokens();
+    let doc = format!(
+        "Configuration `{}` ({}): parameter values folded in. Fused evaluation: {} operations \
+         ({} additions, {} multiplications, {} inversions, {} square roots and calls).",
+        cfg.name,
+        cfg.description,
+        ops.total(),
+        ops.additions,
+        ops.multiplications,
+        ops.inversions,
+        ops.function_calls
+    );
+    let heading = section(&format!("Configuration `{}`: every parameter folded in as a constant.", cfg.name));
+    let tokens = quote! {
+        #heading
+        #[doc = #doc]
+        pub mod #module {
+            use super::*;
+            /// Operation count of [`evaluate`].
+            pub const OPERATIONS: crate::specs::prelude::OperationCount = #ops_tokens;
+            /// The folded evaluator as a [`KinematicModel`](crate::specs::prelude::KinematicModel).
+            #[derive(Debug, Clone, Copy, Default)]
+            pub struct #ty;
+            impl crate::specs::prelude::KinematicModel<#dims> for #ty {
+                fn evaluate(&self, q: &nalgebra::SVector<f64, #n>, out: &mut Output) -> Result<(), crate::specs::prelude::KinematicsError> {
+                    evaluate(q, out)
                 }
             }
-        });
-        summaries.push(VariantSummary {
-            module: cfg.name.clone(),
-            ops,
-            mass_matrix_ops: Some(mass_ops),
-            mass_form: form,
-            gravity_form,
-            zero_outputs: der.zero_outputs,
-            outputs: der.outputs.len(),
-            derive_seconds,
-            optimize_seconds,
-            profile: der.profile.clone(),
-        });
-    }
+            /// B, ∂B/∂q, gravity, link lengths and gradients, point positions and
+            /// Jacobians at `q` \[rad\], written into `out`. Does not allocate.
+            pub fn evaluate(q: &nalgebra::SVector<f64, #n>, out: &mut Output) -> Result<(), crate::specs::prelude::KinematicsError> {
+                #body
+            }
+            /// Operation count of [`mass_matrix_and_derivatives`].
+            pub const MASS_MATRIX_OPERATIONS: crate::specs::prelude::OperationCount = #mass_ops_tokens;
+            /// B(q) and ∂B/∂qₖ (indexed `[k]`) only, at `q` \[rad\]: the part of
+            /// [`evaluate`] an energy or inertia computation needs. Does not allocate.
+            pub fn mass_matrix_and_derivatives(
+                q: &nalgebra::SVector<f64, #n>,
+                mass_matrix: &mut nalgebra::SMatrix<f64, #n, #n>,
+                dmass_dq: &mut [nalgebra::SMatrix<f64, #n, #n>; #n],
+            ) -> Result<(), crate::specs::prelude::KinematicsError> {
+                #mass_body
+            }
+        }
+    };
+    let summary = VariantSummary {
+        module: cfg.name.clone(),
+        ops,
+        mass_matrix_ops: Some(mass_ops),
+        mass_form: form,
+        gravity_form,
+        zero_outputs: der.zero_outputs,
+        outputs: der.outputs.len(),
+        derive_seconds,
+        optimize_seconds,
+        profile: der.profile.clone(),
+    };
+    Ok((tokens, summary))
+}
 
-    // Parametric variant.
+/// `N, L, P` of the spec's `Kinematics` type.
+fn dims(model: &Model) -> TokenStream {
+    let (n, nl, np) = (model.coordinates.len(), model.links.len(), model.points.len());
+    quote!(#n, #nl, #np)
+}
+
+/// The parametric module, and its summary.
+fn parametric_module(model: &Model) -> Result<(TokenStream, VariantSummary), CodegenError> {
+    let (n, npar) = (model.coordinates.len(), model.parameters.len());
+    let dims = dims(model);
     let t0 = std::time::Instant::now();
     let der = derive(model, Mode::Parametric)?;
     let t1 = std::time::Instant::now();
-    let (body, ops, form, gravity_form) = variant_body(model, &der, Part::All)?;
+    let (body, ops, form, gravity_form) = variant_body(model, &der, Outputs::All)?;
     let (derive_seconds, optimize_seconds) = ((t1 - t0).as_secs_f64(), t1.elapsed().as_secs_f64());
     let par_names: Vec<Ident> = model.parameters.iter().map(|p| format_ident!("par_{}", p.name)).collect();
     let par_idx = 0..npar;
@@ -681,7 +765,10 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
         ops.function_calls,
         der.derived.len()
     );
-    items.push(quote! {
+    let heading = section("The parametric variant: every parameter an input at run time.");
+    let inputs_section = section("The parameters, and the quantities derived from them before the symbolic part.");
+    let tokens = quote! {
+        #heading
         #[doc = #doc]
         pub mod parametric {
             use super::*;
@@ -700,13 +787,14 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
             }
             /// As the folded `evaluate`, with parameter values from `params` \[SI\], in [`PARAMETERS`] order.
             pub fn evaluate(q: &nalgebra::SVector<f64, #n>, params: &[f64; #npar], out: &mut Output) -> Result<(), crate::specs::prelude::KinematicsError> {
+                #inputs_section
                 #(let #par_names: f64 = params[#par_idx];)*
                 #(#derived)*
                 #body
             }
         }
-    });
-    summaries.push(VariantSummary {
+    };
+    let summary = VariantSummary {
         module: "parametric".into(),
         ops,
         mass_matrix_ops: None,
@@ -717,9 +805,16 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
         derive_seconds,
         optimize_seconds,
         profile: der.profile.clone(),
-    });
+    };
+    Ok((tokens, summary))
+}
 
-    // Metadata.
+/// What the spec declares, as constants: dimensions, parameters, configurations with
+/// their values, ranges and strokes, and `SPEC`.
+fn metadata_items(model: &Model) -> TokenStream {
+    let n = model.coordinates.len();
+    let (nl, np, npar) = (model.links.len(), model.points.len(), model.parameters.len());
+    let dims = dims(model);
     let coords = str_list(model.coordinates.iter().map(|c| c.name.as_str()));
     let links = str_list(model.links.iter().map(|l| l.name.as_str()));
     let points = str_list(model.points.iter().map(|p| p.name.as_str()));
@@ -751,47 +846,9 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
         }
     });
     let (name, file, hash, description) = (&model.name, &model.file, &model.hash, &model.description);
-    let arms = model.configurations.iter().map(|c| {
-        let (name, module) = (&c.name, format_ident!("{}", c.name));
-        quote!(#name => Some(#module::evaluate),)
-    });
-    // Drive inertias reflected onto each link's length rate, from the parameters.
-    let link_drive = (0..nl).map(|j| {
-        let terms: Vec<TokenStream> = model
-            .drive_inertias
-            .iter()
-            .filter(|d| matches!(d.target, crate::model::DriveTarget::Link(l) if l == j))
-            .map(|d| {
-                let src = d
-                    .inertia
-                    .to_rust(&|name| format!("params[{}]", model.parameter_index(name).expect("resolved parameter")));
-                let e: syn::Expr = syn::parse_str(&src).expect("printed expression parses");
-                quote!((#e))
-            })
-            .collect();
-        if terms.is_empty() {
-            quote!(0.0_f64)
-        } else {
-            quote!(#(#terms)+*)
-        }
-    });
-    let names = name_items(model);
-    let tokens = quote! {
-        #names
-        /// Drive inertia reflected onto each link's length rate \[kg\] (the spec's
-        /// `drive_inertia` entries on links), for parameter values `params` \[SI\].
-        pub fn link_drive_inertias(params: &[f64; #npar]) -> [f64; #nl] {
-            [#(#link_drive),*]
-        }
-        /// Signature of a folded evaluation.
-        pub type FoldedFn = fn(&nalgebra::SVector<f64, #n>, &mut Output) -> Result<(), crate::specs::prelude::KinematicsError>;
-        /// The folded evaluation of a configuration, by name.
-        pub fn folded(configuration: &str) -> Option<FoldedFn> {
-            match configuration {
-                #(#arms)*
-                _ => None,
-            }
-        }
+    let heading = section("What the spec declares: dimensions, parameters, configurations.");
+    quote! {
+        #heading
         /// Number of generalized coordinates.
         pub const NQ: usize = #n;
         /// Number of links.
@@ -816,19 +873,59 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
             parameters: PARAMETERS,
             configurations: &[#(#configs),*],
         };
-        #(#items)*
-    };
-    let text = tokens.to_string();
-    let file_ast: syn::File = syn::parse_str(&text).map_err(|e| {
-        let dump = std::env::temp_dir().join(format!("knuckle-codegen-{}.rs.txt", model.name));
-        let _ = std::fs::write(&dump, &text);
-        CodegenError::Emission {
-            file: model.file.clone(),
-            message: format!("{e} (unformatted output left in {})", dump.display()),
-        }
-    })?;
-    let body = prettyplease::unparse(&file_ast);
+    }
+}
 
+/// The folded evaluations by configuration name, and the drive inertias reflected onto
+/// each link's length rate as a function of the parameters.
+fn dispatch_items(model: &Model) -> TokenStream {
+    let n = model.coordinates.len();
+    let (nl, npar) = (model.links.len(), model.parameters.len());
+    let arms = model.configurations.iter().map(|c| {
+        let (name, module) = (&c.name, format_ident!("{}", c.name));
+        quote!(#name => Some(#module::evaluate),)
+    });
+    let link_drive = (0..nl).map(|j| {
+        let terms: Vec<TokenStream> = model
+            .drive_inertias
+            .iter()
+            .filter(|d| matches!(d.target, crate::model::DriveTarget::Link(l) if l == j))
+            .map(|d| {
+                let src = d
+                    .inertia
+                    .to_rust(&|name| format!("params[{}]", model.parameter_index(name).expect("resolved parameter")));
+                let e: syn::Expr = syn::parse_str(&src).expect("printed expression parses");
+                quote!((#e))
+            })
+            .collect();
+        if terms.is_empty() {
+            quote!(0.0_f64)
+        } else {
+            quote!(#(#terms)+*)
+        }
+    });
+    let heading = section("Drive inertias and the folded evaluations by name.");
+    quote! {
+        #heading
+        /// Drive inertia reflected onto each link's length rate \[kg\] (the spec's
+        /// `drive_inertia` entries on links), for parameter values `params` \[SI\].
+        pub fn link_drive_inertias(params: &[f64; #npar]) -> [f64; #nl] {
+            [#(#link_drive),*]
+        }
+        /// Signature of a folded evaluation.
+        pub type FoldedFn = fn(&nalgebra::SVector<f64, #n>, &mut Output) -> Result<(), crate::specs::prelude::KinematicsError>;
+        /// The folded evaluation of a configuration, by name.
+        pub fn folded(configuration: &str) -> Option<FoldedFn> {
+            match configuration {
+                #(#arms)*
+                _ => None,
+            }
+        }
+    }
+}
+
+/// The file header: generator, spec, its hash, "do not edit", the operation counts.
+fn header(model: &Model, summaries: &[VariantSummary]) -> String {
     let mut header = String::new();
     header.push_str(&format!(
         "// @generated by knuckle-codegen {} from `{}` (sha256 {}).\n// Do not edit: change the spec and rebuild.\n//\n",
@@ -839,7 +936,7 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
     header.push_str(
         "// Operation counts of the fused evaluation (additions, multiplications, inversions, calls; total):\n",
     );
-    for s in &summaries {
+    for s in summaries {
         header.push_str(&format!(
             "//   {:<12} {:>5} {:>5} {:>4} {:>3}; {:>5} total; {} of {} outputs exactly zero; B in {}; gravity in {}\n",
             s.module,
@@ -854,7 +951,7 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
             s.gravity_form.name()
         ));
     }
-    for s in &summaries {
+    for s in summaries {
         if let Some(m) = &s.mass_matrix_ops {
             header.push_str(&format!(
                 "//   {:<12} {:>5} {:>5} {:>4} {:>3}; {:>5} total (mass_matrix_and_derivatives)\n",
@@ -868,6 +965,39 @@ pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenE
         }
     }
     header.push('\n');
-    header.push_str(&body);
-    Ok((header, summaries))
+    header
+}
+
+/// Generates the Rust module of one spec: its names, metadata, one folded module per
+/// configuration and one parametric module. Returns the formatted source and a summary
+/// per variant.
+pub fn generate(model: &Model) -> Result<(String, Vec<VariantSummary>), CodegenError> {
+    let mut items = Vec::new();
+    let mut summaries = Vec::new();
+    for cfg in &model.configurations {
+        let (tokens, summary) = folded_module(model, cfg)?;
+        items.push(tokens);
+        summaries.push(summary);
+    }
+    let (tokens, summary) = parametric_module(model)?;
+    items.push(tokens);
+    summaries.push(summary);
+    let (names, dispatch, metadata) = (name_items(model), dispatch_items(model), metadata_items(model));
+    let tokens = quote! {
+        #names
+        #dispatch
+        #metadata
+        #(#items)*
+    };
+    let text = tokens.to_string();
+    let file_ast: syn::File = syn::parse_str(&text).map_err(|e| {
+        let dump = std::env::temp_dir().join(format!("knuckle-codegen-{}.rs.txt", model.name));
+        let _ = std::fs::write(&dump, &text);
+        CodegenError::Emission {
+            file: model.file.clone(),
+            message: format!("{e} (unformatted output left in {})", dump.display()),
+        }
+    })?;
+    let body = section_comments(&prettyplease::unparse(&file_ast));
+    Ok((header(model, &summaries) + body.as_str(), summaries))
 }

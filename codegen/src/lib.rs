@@ -6,8 +6,10 @@
 //!    frames ordered, masses, inertias and configurations checked in every configuration;
 //! 3. **derive** ([`derive`](mod@derive)): positions, Jacobians, B(q), ∂B/∂q, gravity, link lengths,
 //!    symbolically with Symbolica;
-//! 4. **emit** ([`emit`]): Symbolica's optimised instruction stream to Rust via
-//!    `quote`, checked with `syn`, formatted with `prettyplease`.
+//! 4. **choose** ([`forms`]): the cheapest form of each entry of B, a pure function of
+//!    the operation counts;
+//! 5. **emit** ([`emit`]): Symbolica's optimised instruction stream to Rust via
+//!    `quote`, checked with `syn`, formatted with `prettyplease`, in commented sections.
 //!
 //! Symbolica without a licence allows one thread per user: call [`generate`] from one
 //! thread only.
@@ -23,6 +25,7 @@ pub mod derive;
 pub mod emit;
 pub mod error;
 pub mod expr;
+pub mod forms;
 pub mod model;
 pub mod resolve;
 pub mod spec;

@@ -295,7 +295,9 @@ pub fn parse_overrides(sets: &[String]) -> Result<Vec<(String, f64)>, CliError> 
 pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
     use crate::scenario::Scenario;
     let path = std::path::Path::new(&args.scenario);
-    let scenario = if args.scenario.ends_with(".toml") || path.exists() {
+    // A path that is a file (or names a .toml) is a scenario file; anything else is a
+    // built-in name, even where a directory of that name exists.
+    let scenario = if args.scenario.ends_with(".toml") || path.is_file() {
         Scenario::read(path).map_err(crate::scenario::run::RunError::from)?
     } else {
         Scenario::built_in(&args.scenario).ok_or_else(|| CliError::UnknownScenario {

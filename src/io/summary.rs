@@ -3,7 +3,7 @@
 //! through the output table ([`crate::io::outputs`]).
 
 use crate::io::outputs::output;
-use crate::scenario::run::{rms_tracking_error, travel_time, Run};
+use crate::scenario::run::{rms_tracking_error, stop_reached, travel_time, Run};
 use crate::scenario::{MotorPlan, Scenario};
 
 /// The one-line summary of a run: simulated and wall time, real-time factor and the
@@ -22,9 +22,20 @@ pub fn summary(scenario: &Scenario, run: &Run) -> String {
         run.samples.iter().map(|s| q.value(s).abs()).fold(0.0, f64::max)
     };
     if let Some(stop) = scenario.stop_at {
-        match travel_time(run, stop) {
-            Some(travel) => line.push_str(&format!("; travel {travel:.3} s")),
-            None => line.push_str("; the stop was not reached"),
+        let tripped = run.samples.iter().find(|s| stop_reached(&s.observation, stop));
+        match (travel_time(run, stop), tripped) {
+            (Some(travel), _) => line.push_str(&format!("; travel {travel:.3} s")),
+            (None, Some(s)) => {
+                let first = run.samples.first().map_or(0.0, |f| f.observation.link_lengths[stop.link]);
+                let moved = (s.observation.link_lengths[stop.link] - first).abs();
+                line.push_str(&format!(
+                    "; {} tripped at {:.3} s after {:.2} mm of travel (no travel time: it starts at 0.5 mm)",
+                    stop.name(),
+                    s.t,
+                    moved * 1e3
+                ));
+            }
+            (None, None) => line.push_str(&format!("; {} was not reached", stop.name())),
         }
     }
     for (d, plan) in scenario.motors.iter().enumerate() {

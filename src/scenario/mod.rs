@@ -49,7 +49,7 @@ use toml::Spanned;
 use crate::control::joystick::{read_recording, Channel};
 use crate::control::position::{PositionController, PositionGains, TrackedQuantity};
 use crate::scenario::signal::{Reference, Signal};
-use crate::sim::crane::{CraneModel, MotorCommand};
+use crate::sim::crane::{CraneModel, ModelError, MotorCommand};
 use crate::sim::topology::{DriveConnection, Motor};
 use crate::specs::knuckle_boom;
 use crate::specs::knuckle_boom::{param, Configuration};
@@ -64,10 +64,7 @@ pub const BUILT_IN: &[(&str, &str)] = &[
     ("pendulum-follow.toml", include_str!("../../scenarios/pendulum-follow.toml")),
 ];
 
-/// How far beyond a stop an initial pose may put a link \[m\] and still count as at the
-/// stop: the thesis's poses are rounded to 0.1°, which is 0.3-0.7 mm of stroke (lab
-/// tests 1 and 2 start 0.2 mm below `A1Min`). Further out is an error.
-pub const STROKE_TOLERANCE: f64 = 0.5e-3;
+pub use crate::sim::crane::STROKE_TOLERANCE;
 
 /// A scenario file that cannot be used: the file, the line and why.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -88,6 +85,32 @@ pub struct StopAt {
     pub link: usize,
     /// The upper stop (`true`) or the lower stop.
     pub upper: bool,
+}
+
+impl StopAt {
+    /// The name scenario files give it (`lower-upper-stop`).
+    pub fn name(&self) -> String {
+        let link = crate::sim::topology::motor_of_link(self.link).map_or("?", |m| m.name());
+        format!("{link}-{}-stop", if self.upper { "upper" } else { "lower" })
+    }
+}
+
+/// Checks a scenario name as a file stem: the CSV and SVG are `<name>.csv`, `<name>.svg`
+/// in the output directory, so the name may not be empty, start with a dot or hold
+/// anything but ASCII letters, digits, `-`, `_` and `.`.
+pub fn check_name(name: &str) -> Result<(), String> {
+    if name.is_empty() {
+        return Err("name is empty; it names the output files".into());
+    }
+    if name.starts_with('.') {
+        return Err(format!("name `{name}` starts with a dot; it names the output files"));
+    }
+    if let Some(c) = name.chars().find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))) {
+        return Err(format!(
+            "name `{name}` holds {c:?}: a name is a file stem of ASCII letters, digits, `-`, `_` and `.`"
+        ));
+    }
+    Ok(())
 }
 
 /// What drives one motor, as the scenario file gives it.
@@ -210,6 +233,7 @@ impl Scenario {
             line: e.span().map_or(1, |s| line_of(text, s.start)),
             message: e.message().trim().to_string(),
         })?;
+        check_name(raw.name.get_ref()).map_err(|m| at(raw.name.span(), m))?;
         let number = |v: &Spanned<f64>, what: &str| -> Result<f64, ScenarioError> {
             if v.get_ref().is_finite() {
                 Ok(*v.get_ref())
@@ -387,30 +411,14 @@ impl Scenario {
         for (name, value) in overrides {
             model.set(name, *value).map_err(|e| self.error(1, format!("--set {name}={value}: {e}")))?;
         }
-        let q = Vector3::from(self.initial_pose);
-        let mut k = knuckle_boom::Output::default();
-        knuckle_boom::parametric::evaluate(&q, &model.parameters, &mut k)
-            .map_err(|e| self.error(self.lines.pose[1], format!("the initial pose cannot be evaluated: {e}")))?;
-        if k.mass_matrix.cholesky().is_none() {
-            return Err(
-                self.error(self.lines.load, "the mass matrix is not positive definite at the initial pose".into())
-            );
-        }
-        for (j, link) in knuckle_boom::SPEC.links.iter().enumerate() {
-            let [min, max] = model.strokes[j];
-            let l = k.link_lengths[j];
-            if !(min - STROKE_TOLERANCE..=max + STROKE_TOLERANCE).contains(&l) {
-                return Err(self.error(
-                    self.lines.pose[1 + j],
-                    format!(
-                        "the initial pose puts {link} at {:.1} mm, outside its stroke {:.1}-{:.1} mm",
-                        l * 1e3,
-                        min * 1e3,
-                        max * 1e3
-                    ),
-                ));
-            }
-        }
+        model.check_pose(Vector3::from(self.initial_pose)).map_err(|e| {
+            let line = match &e {
+                ModelError::MassMatrixAtPose => self.lines.load,
+                ModelError::OutsideStroke { link, .. } => self.lines.pose[1 + link],
+                _ => self.lines.pose[1],
+            };
+            self.error(line, e.to_string())
+        })?;
         Ok(model)
     }
 

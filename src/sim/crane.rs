@@ -118,7 +118,31 @@ pub enum ModelError {
     /// No such configuration.
     #[error("no configuration `{0}` in knuckle_boom (known: long, short)")]
     UnknownConfiguration(String),
+    /// The kinematics cannot be evaluated at the initial pose.
+    #[error("the initial pose cannot be evaluated: {0}")]
+    PoseNotEvaluable(KinematicsError),
+    /// B is not positive definite at the initial pose.
+    #[error("the mass matrix is not positive definite at the initial pose")]
+    MassMatrixAtPose,
+    /// The initial pose puts a link outside its stroke (beyond [`STROKE_TOLERANCE`]).
+    #[error(
+        "the initial pose puts {} at {:.1} mm, outside its stroke {:.1}-{:.1} mm",
+        knuckle_boom::SPEC.links[*.link], length * 1e3, stroke[0] * 1e3, stroke[1] * 1e3
+    )]
+    OutsideStroke {
+        /// The link ([`knuckle_boom::link`] index).
+        link: usize,
+        /// Its length \[m\].
+        length: f64,
+        /// Its stroke `[min, max]` \[m\].
+        stroke: [f64; 2],
+    },
 }
+
+/// How far beyond a stop an initial pose may put a link \[m\] and still count as at the
+/// stop: the thesis's poses are rounded to 0.1°, which is 0.3-0.7 mm of stroke (lab
+/// tests 1 and 2 start 0.2 mm below `A1Min`). Further out is an error.
+pub const STROKE_TOLERANCE: f64 = 0.5e-3;
 
 /// What drives one motor.
 #[derive(Debug, Clone, PartialEq)]
@@ -280,6 +304,23 @@ impl CraneModel {
             .parameter_index(name)
             .map(|i| self.parameters[i])
             .or_else(|| drive_parameter_index(name).map(|i| self.drive_parameters.0[i]))
+    }
+
+    /// Checks that a run can start at pose `q` \[rad\]: the kinematics evaluate, B is
+    /// positive definite, and every link is inside its stroke (to [`STROKE_TOLERANCE`]).
+    pub fn check_pose(&self, q: Vector3<f64>) -> Result<(), ModelError> {
+        let mut k = knuckle_boom::Output::default();
+        knuckle_boom::parametric::evaluate(&q, &self.parameters, &mut k).map_err(ModelError::PoseNotEvaluable)?;
+        if k.mass_matrix.cholesky().is_none() {
+            return Err(ModelError::MassMatrixAtPose);
+        }
+        for (link, &stroke) in self.strokes.iter().enumerate() {
+            let length = k.link_lengths[link];
+            if !(stroke[0] - STROKE_TOLERANCE..=stroke[1] + STROKE_TOLERANCE).contains(&length) {
+                return Err(ModelError::OutsideStroke { link, length, stroke });
+            }
+        }
+        Ok(())
     }
 
     /// The initial state at pose `q` \[rad\], at rest, motors off.

@@ -8,138 +8,139 @@
 //   long           122   152    0   2;   276 total (mass_matrix_and_derivatives)
 //   short          122   152    0   2;   276 total (mass_matrix_and_derivatives)
 
+// Names of the spec's parameters, coordinates, links, points and configurations.
 /// Index of each parameter in [`PARAMETERS`] (and in the parametric variant's inputs).
 pub mod param {
-    ///`g`.
+    /// `g` \[m/s^2\]: gravitational acceleration.
     pub const g: usize = 0usize;
-    ///`L1`.
+    /// `L1` \[m\]: lower arm length, joint to joint.
     pub const L1: usize = 1usize;
-    ///`L2`.
+    /// `L2` \[m\]: upper arm length, joint to tip.
     pub const L2: usize = 2usize;
-    ///`a`.
+    /// `a` \[m\]: lower actuator base pin, along the base's y axis.
     pub const a: usize = 3usize;
-    ///`b`.
+    /// `b` \[m\]: lower actuator top pin, along the lower arm.
     pub const b: usize = 4usize;
-    ///`h`.
+    /// `h` \[m\]: height of the lower arm joint above the slewing ring.
     pub const h: usize = 5usize;
-    ///`u`.
+    /// `u` \[m\]: lower actuator top pin, below the lower arm's axis.
     pub const u: usize = 6usize;
-    ///`w`.
+    /// `w` \[m\]: upper actuator base pin, along the lower arm.
     pub const w: usize = 7usize;
-    ///`r`.
+    /// `r` \[m\]: upper actuator base pin, below the lower arm's axis.
     pub const r: usize = 8usize;
-    ///`c`.
+    /// `c` \[m\]: upper actuator top pin, along the upper arm.
     pub const c: usize = 9usize;
-    ///`s`.
+    /// `s` \[m\]: upper actuator top pin, below the upper arm's axis.
     pub const s: usize = 10usize;
-    ///`k`.
+    /// `k` \[m\]: lower arm centre of mass, along the arm.
     pub const k: usize = 11usize;
-    ///`n`.
+    /// `n` \[m\]: upper arm centre of mass, along the arm.
     pub const n: usize = 12usize;
-    ///`o`.
+    /// `o` \[m\]: upper actuator centre of mass, distance from its base pin.
     pub const o: usize = 13usize;
-    ///`p`.
+    /// `p` \[m\]: lower actuator centre of mass, distance from its base pin.
     pub const p: usize = 14usize;
-    ///`Xcm1`.
+    /// `Xcm1` \[m\]: base centre of mass, x.
     pub const Xcm1: usize = 15usize;
-    ///`Ycm1`.
+    /// `Ycm1` \[m\]: base centre of mass, y.
     pub const Ycm1: usize = 16usize;
-    ///`m1`.
+    /// `m1` \[kg\]: base mass.
     pub const m1: usize = 17usize;
-    ///`m2`.
+    /// `m2` \[kg\]: lower arm mass.
     pub const m2: usize = 18usize;
-    ///`m3`.
+    /// `m3` \[kg\]: upper arm mass.
     pub const m3: usize = 19usize;
-    ///`m4`.
+    /// `m4` \[kg\]: lower actuator housing mass (all lower actuators).
     pub const m4: usize = 20usize;
-    ///`m5`.
+    /// `m5` \[kg\]: upper actuator housing mass.
     pub const m5: usize = 21usize;
-    ///`MassA1top`.
+    /// `MassA1top` \[kg\]: mass at the lower actuator top pin (bracket).
     pub const MassA1top: usize = 22usize;
-    ///`MARN`.
+    /// `MARN` \[kg\]: mass of one actuator rod and nut.
     pub const MARN: usize = 23usize;
-    ///`m0`.
+    /// `m0` \[kg\]: load hanging at the tip (appendix E.1: 16 kg in the tests); 0 = the crane alone.
     pub const m0: usize = 24usize;
-    ///`n_lower`.
+    /// `n_lower` \[1\]: number of lower actuators in parallel (2: long arm, 1: short arm).
     pub const n_lower: usize = 25usize;
-    ///`I_1z`.
+    /// `I_1z` \[kg m^2\]: base inertia about z.
     pub const I_1z: usize = 26usize;
-    ///`I_2x`.
+    /// `I_2x` \[kg m^2\]: lower arm inertia about x.
     pub const I_2x: usize = 27usize;
-    ///`I_2z`.
+    /// `I_2z` \[kg m^2\]: lower arm inertia about z.
     pub const I_2z: usize = 28usize;
-    ///`I_3x`.
+    /// `I_3x` \[kg m^2\]: upper arm inertia about x.
     pub const I_3x: usize = 29usize;
-    ///`I_3z`.
+    /// `I_3z` \[kg m^2\]: upper arm inertia about z.
     pub const I_3z: usize = 30usize;
-    ///`I_4x`.
+    /// `I_4x` \[kg m^2\]: lower actuator inertia about its hinge axis.
     pub const I_4x: usize = 31usize;
-    ///`I_4z`.
+    /// `I_4z` \[kg m^2\]: lower actuator inertia about its transverse axis.
     pub const I_4z: usize = 32usize;
-    ///`I_5x`.
+    /// `I_5x` \[kg m^2\]: upper actuator inertia about its hinge axis.
     pub const I_5x: usize = 33usize;
-    ///`I_5z`.
+    /// `I_5z` \[kg m^2\]: upper actuator inertia about its transverse axis.
     pub const I_5z: usize = 34usize;
-    ///`RE50RI`.
+    /// `RE50RI` \[kg m^2\]: RE50 motor rotor inertia.
     pub const RE50RI: usize = 35usize;
-    ///`LAGI`.
+    /// `LAGI` \[kg m^2\]: lower actuator gearbox inertia.
     pub const LAGI: usize = 36usize;
-    ///`LAGR`.
+    /// `LAGR` \[1\]: lower actuator gearbox reduction.
     pub const LAGR: usize = 37usize;
-    ///`UAGI`.
+    /// `UAGI` \[kg m^2\]: upper actuator gearbox inertia.
     pub const UAGI: usize = 38usize;
-    ///`UAGR`.
+    /// `UAGR` \[1\]: upper actuator gearbox reduction.
     pub const UAGR: usize = 39usize;
-    ///`BGI`.
+    /// `BGI` \[kg m^2\]: base (slew) gearbox inertia.
     pub const BGI: usize = 40usize;
-    ///`BGR`.
+    /// `BGR` \[1\]: base (slew) gearbox reduction.
     pub const BGR: usize = 41usize;
-    ///`SRSGI`.
+    /// `SRSGI` \[kg m^2\]: slewing ring small gear inertia.
     pub const SRSGI: usize = 42usize;
-    ///`SRSGT`.
+    /// `SRSGT` \[1\]: slewing ring small gear teeth.
     pub const SRSGT: usize = 43usize;
-    ///`SRLGT`.
+    /// `SRLGT` \[1\]: slewing ring large gear teeth.
     pub const SRLGT: usize = 44usize;
-    ///`TSI`.
+    /// `TSI` \[kg m^2\]: trapezoidal screw assembly inertia.
     pub const TSI: usize = 45usize;
-    ///`TSL`.
+    /// `TSL` \[m\]: trapezoidal screw lead, per revolution.
     pub const TSL: usize = 46usize;
-    ///`A1Min`.
+    /// `A1Min` \[m\]: lower actuator shortest pin-to-pin length (lower stop).
     pub const A1Min: usize = 47usize;
-    ///`A1Max`.
+    /// `A1Max` \[m\]: lower actuator longest pin-to-pin length (upper stop).
     pub const A1Max: usize = 48usize;
-    ///`A2Min`.
+    /// `A2Min` \[m\]: upper actuator shortest pin-to-pin length.
     pub const A2Min: usize = 49usize;
-    ///`A2Max`.
+    /// `A2Max` \[m\]: upper actuator longest pin-to-pin length.
     pub const A2Max: usize = 50usize;
 }
 /// Index of each generalized coordinate.
 pub mod coordinate {
-    ///`theta1`.
+    /// `theta1`.
     pub const theta1: usize = 0usize;
-    ///`theta2`.
+    /// `theta2`.
     pub const theta2: usize = 1usize;
-    ///`theta3`.
+    /// `theta3`.
     pub const theta3: usize = 2usize;
 }
 /// Index of each link.
 pub mod link {
-    ///`lower_actuator`.
+    /// `lower_actuator`.
     pub const lower_actuator: usize = 0usize;
-    ///`upper_actuator`.
+    /// `upper_actuator`.
     pub const upper_actuator: usize = 1usize;
 }
 /// Index of each named point.
 pub mod point {
-    ///`lower_actuator_base`.
+    /// `lower_actuator_base`.
     pub const lower_actuator_base: usize = 0usize;
-    ///`lower_actuator_top`.
+    /// `lower_actuator_top`.
     pub const lower_actuator_top: usize = 1usize;
-    ///`upper_actuator_base`.
+    /// `upper_actuator_base`.
     pub const upper_actuator_base: usize = 2usize;
-    ///`upper_actuator_top`.
+    /// `upper_actuator_top`.
     pub const upper_actuator_top: usize = 3usize;
-    ///`tip`.
+    /// `tip`.
     pub const tip: usize = 4usize;
 }
 /// The spec's configurations.
@@ -175,6 +176,7 @@ impl Configuration {
         }
     }
 }
+// Drive inertias and the folded evaluations by name.
 /// Drive inertia reflected onto each link's length rate \[kg\] (the spec's
 /// `drive_inertia` entries on links), for parameter values `params` \[SI\].
 pub fn link_drive_inertias(params: &[f64; 51usize]) -> [f64; 2usize] {
@@ -198,6 +200,7 @@ pub fn folded(configuration: &str) -> Option<FoldedFn> {
         _ => None,
     }
 }
+// What the spec declares: dimensions, parameters, configurations.
 /// Number of generalized coordinates.
 pub const NQ: usize = 3usize;
 /// Number of links.
@@ -611,6 +614,7 @@ pub const SPEC: crate::specs::prelude::SpecInfo = crate::specs::prelude::SpecInf
         },
     ],
 };
+// Configuration `long`: every parameter folded in as a constant.
 ///Configuration `long` (long lower arm (L1 = 2.954 m) with two lower actuators in parallel; appendix E.1 config = 1): parameter values folded in. Fused evaluation: 458 operations (188 additions, 268 multiplications, 0 inversions, 2 square roots and calls).
 pub mod long {
     use super::*;
@@ -642,9 +646,11 @@ pub mod long {
         if !q.iter().all(|v| v.is_finite()) {
             return Err(crate::specs::prelude::KinematicsError::NonFiniteCoordinate);
         }
+        // Sines and cosines of the coordinates, one argument reduction each.
         let (sin_theta1, cos_theta1) = crate::specs::prelude::sin_cos(q[0usize]);
         let (sin_theta2, cos_theta2) = crate::specs::prelude::sin_cos(q[1usize]);
         let (sin_theta3, cos_theta3) = crate::specs::prelude::sin_cos(q[2usize]);
+        // Stage 1: squared link lengths; the lengths and their inverses.
         let [mut at0, mut at1, mut at2, mut at3, mut ao0, mut ao1]: [f64; 6usize] = [0.0; 6usize];
         ao0 = sin_theta2 * 0.38455f64;
         ao1 = cos_theta2 * (-0.3662f64);
@@ -670,6 +676,7 @@ pub mod long {
         }
         let inv_len_upper_actuator = len_upper_actuator * (1.0 / (ao1));
         out.link_lengths[1usize] = len_upper_actuator;
+        // The link quantities: unit vectors, length and angle rates and their derivatives.
         let [mut bt0, mut bt1, mut bt2, mut bt3, mut bt4, mut bt5, mut bt6, mut bt7,
         mut bt8, mut bt9, mut bt10, mut bt11, mut bt12, mut bt13, mut bt14, mut bt15,
         mut bt16, mut bo0, mut bo1, mut bo2, mut bo3, mut bo4, mut bo5, mut bo6, mut bo7,
@@ -758,6 +765,7 @@ pub mod long {
         let lq_upper_actuator_angle_rate_theta3: f64 = bo9;
         let lq_upper_actuator_length_rate_theta3_theta3: f64 = bo10;
         let lq_upper_actuator_angle_rate_theta3_theta3: f64 = bo11;
+        // Stage 2: the outputs, optimised together (Horner schemes, common subexpressions).
         let [mut t0, mut t1, mut t2, mut t3, mut t4, mut t5, mut t6, mut t7, mut t8,
         mut t9, mut t10, mut t11, mut t12, mut t13, mut t14, mut t15, mut t16, mut t17,
         mut t18, mut t19, mut t20, mut t21, mut t22, mut t23, mut t24, mut t25, mut t26,
@@ -1143,6 +1151,7 @@ pub mod long {
         o103 = 0f64;
         o104 = 0f64;
         o105 = lq_upper_actuator_length_rate_theta3_theta3;
+        // Stores into the output.
         out.mass_matrix[(0usize, 0usize)] = o0;
         out.dmass_dq[0usize][(0usize, 0usize)] = o6;
         out.dmass_dq[1usize][(0usize, 0usize)] = o12;
@@ -1286,9 +1295,11 @@ pub mod long {
         if !q.iter().all(|v| v.is_finite()) {
             return Err(crate::specs::prelude::KinematicsError::NonFiniteCoordinate);
         }
+        // Sines and cosines of the coordinates, one argument reduction each.
         let (sin_theta1, cos_theta1) = crate::specs::prelude::sin_cos(q[0usize]);
         let (sin_theta2, cos_theta2) = crate::specs::prelude::sin_cos(q[1usize]);
         let (sin_theta3, cos_theta3) = crate::specs::prelude::sin_cos(q[2usize]);
+        // Stage 1: squared link lengths; the lengths and their inverses.
         let [mut at0, mut at1, mut at2, mut at3, mut ao0, mut ao1]: [f64; 6usize] = [0.0; 6usize];
         ao0 = sin_theta2 * 0.38455f64;
         ao1 = cos_theta2 * (-0.3662f64);
@@ -1312,6 +1323,7 @@ pub mod long {
             });
         }
         let inv_len_upper_actuator = len_upper_actuator * (1.0 / (ao1));
+        // The link quantities: unit vectors, length and angle rates and their derivatives.
         let [mut bt0, mut bt1, mut bt2, mut bt3, mut bt4, mut bt5, mut bt6, mut bt7,
         mut bt8, mut bt9, mut bt10, mut bt11, mut bt12, mut bt13, mut bt14, mut bt15,
         mut bt16, mut bo0, mut bo1, mut bo2, mut bo3, mut bo4, mut bo5, mut bo6, mut bo7,
@@ -1400,6 +1412,7 @@ pub mod long {
         let lq_upper_actuator_angle_rate_theta3: f64 = bo9;
         let lq_upper_actuator_length_rate_theta3_theta3: f64 = bo10;
         let lq_upper_actuator_angle_rate_theta3_theta3: f64 = bo11;
+        // Stage 2: the outputs, optimised together (Horner schemes, common subexpressions).
         let [mut t0, mut t1, mut t2, mut t3, mut t4, mut t5, mut t6, mut t7, mut t8,
         mut t9, mut t10, mut t11, mut t12, mut t13, mut t14, mut t15, mut t16, mut t17,
         mut t18, mut t19, mut t20, mut o0, mut o1, mut o2, mut o3, mut o4, mut o5,
@@ -1560,6 +1573,7 @@ pub mod long {
         o17 = 0f64;
         o19 = 0f64;
         o20 = 0f64;
+        // Stores into the output.
         mass_matrix[(0usize, 0usize)] = o0;
         dmass_dq[0usize][(0usize, 0usize)] = o6;
         dmass_dq[1usize][(0usize, 0usize)] = o12;
@@ -1599,6 +1613,7 @@ pub mod long {
         Ok(())
     }
 }
+// Configuration `short`: every parameter folded in as a constant.
 ///Configuration `short` (short lower arm (L1 = 1.251 m) with one lower actuator, as built in the lab; appendix E.1): parameter values folded in. Fused evaluation: 438 operations (180 additions, 256 multiplications, 0 inversions, 2 square roots and calls).
 pub mod short {
     use super::*;
@@ -1630,9 +1645,11 @@ pub mod short {
         if !q.iter().all(|v| v.is_finite()) {
             return Err(crate::specs::prelude::KinematicsError::NonFiniteCoordinate);
         }
+        // Sines and cosines of the coordinates, one argument reduction each.
         let (sin_theta1, cos_theta1) = crate::specs::prelude::sin_cos(q[0usize]);
         let (sin_theta2, cos_theta2) = crate::specs::prelude::sin_cos(q[1usize]);
         let (sin_theta3, cos_theta3) = crate::specs::prelude::sin_cos(q[2usize]);
+        // Stage 1: squared link lengths; the lengths and their inverses.
         let [mut at0, mut at1, mut at2, mut at3, mut ao0, mut ao1]: [f64; 6usize] = [0.0; 6usize];
         ao0 = sin_theta2 * 0.42839f64;
         ao1 = cos_theta2 * (-0.2308f64);
@@ -1658,6 +1675,7 @@ pub mod short {
         }
         let inv_len_upper_actuator = len_upper_actuator * (1.0 / (ao1));
         out.link_lengths[1usize] = len_upper_actuator;
+        // The link quantities: unit vectors, length and angle rates and their derivatives.
         let [mut bt0, mut bt1, mut bt2, mut bt3, mut bt4, mut bt5, mut bt6, mut bt7,
         mut bt8, mut bt9, mut bt10, mut bt11, mut bt12, mut bt13, mut bt14, mut bt15,
         mut bt16, mut bo0, mut bo1, mut bo2, mut bo3, mut bo4, mut bo5, mut bo6, mut bo7,
@@ -1746,6 +1764,7 @@ pub mod short {
         let lq_upper_actuator_angle_rate_theta3: f64 = bo9;
         let lq_upper_actuator_length_rate_theta3_theta3: f64 = bo10;
         let lq_upper_actuator_angle_rate_theta3_theta3: f64 = bo11;
+        // Stage 2: the outputs, optimised together (Horner schemes, common subexpressions).
         let [mut t0, mut t1, mut t2, mut t3, mut t4, mut t5, mut t6, mut t7, mut t8,
         mut t9, mut t10, mut t11, mut t12, mut t13, mut t14, mut t15, mut t16, mut t17,
         mut t18, mut t19, mut t20, mut t21, mut t22, mut t23, mut t24, mut t25, mut t26,
@@ -2117,6 +2136,7 @@ pub mod short {
         o103 = 0f64;
         o104 = 0f64;
         o105 = lq_upper_actuator_length_rate_theta3_theta3;
+        // Stores into the output.
         out.mass_matrix[(0usize, 0usize)] = o0;
         out.dmass_dq[0usize][(0usize, 0usize)] = o6;
         out.dmass_dq[1usize][(0usize, 0usize)] = o12;
@@ -2260,9 +2280,11 @@ pub mod short {
         if !q.iter().all(|v| v.is_finite()) {
             return Err(crate::specs::prelude::KinematicsError::NonFiniteCoordinate);
         }
+        // Sines and cosines of the coordinates, one argument reduction each.
         let (sin_theta1, cos_theta1) = crate::specs::prelude::sin_cos(q[0usize]);
         let (sin_theta2, cos_theta2) = crate::specs::prelude::sin_cos(q[1usize]);
         let (sin_theta3, cos_theta3) = crate::specs::prelude::sin_cos(q[2usize]);
+        // Stage 1: squared link lengths; the lengths and their inverses.
         let [mut at0, mut at1, mut at2, mut at3, mut ao0, mut ao1]: [f64; 6usize] = [0.0; 6usize];
         ao0 = sin_theta2 * 0.42839f64;
         ao1 = cos_theta2 * (-0.2308f64);
@@ -2286,6 +2308,7 @@ pub mod short {
             });
         }
         let inv_len_upper_actuator = len_upper_actuator * (1.0 / (ao1));
+        // The link quantities: unit vectors, length and angle rates and their derivatives.
         let [mut bt0, mut bt1, mut bt2, mut bt3, mut bt4, mut bt5, mut bt6, mut bt7,
         mut bt8, mut bt9, mut bt10, mut bt11, mut bt12, mut bt13, mut bt14, mut bt15,
         mut bt16, mut bo0, mut bo1, mut bo2, mut bo3, mut bo4, mut bo5, mut bo6, mut bo7,
@@ -2374,6 +2397,7 @@ pub mod short {
         let lq_upper_actuator_angle_rate_theta3: f64 = bo9;
         let lq_upper_actuator_length_rate_theta3_theta3: f64 = bo10;
         let lq_upper_actuator_angle_rate_theta3_theta3: f64 = bo11;
+        // Stage 2: the outputs, optimised together (Horner schemes, common subexpressions).
         let [mut t0, mut t1, mut t2, mut t3, mut t4, mut t5, mut t6, mut t7, mut t8,
         mut t9, mut t10, mut t11, mut t12, mut t13, mut t14, mut t15, mut t16, mut t17,
         mut t18, mut t19, mut t20, mut o0, mut o1, mut o2, mut o3, mut o4, mut o5,
@@ -2534,6 +2558,7 @@ pub mod short {
         o17 = 0f64;
         o19 = 0f64;
         o20 = 0f64;
+        // Stores into the output.
         mass_matrix[(0usize, 0usize)] = o0;
         dmass_dq[0usize][(0usize, 0usize)] = o6;
         dmass_dq[1usize][(0usize, 0usize)] = o12;
@@ -2573,6 +2598,7 @@ pub mod short {
         Ok(())
     }
 }
+// The parametric variant: every parameter an input at run time.
 ///Every parameter an input at run time (the thesis DLL's 39-input form). Fused evaluation: 845 operations (300 additions, 543 multiplications, 0 inversions, 2 square roots and calls), plus 3 derived quantities.
 pub mod parametric {
     use super::*;
@@ -2604,6 +2630,7 @@ pub mod parametric {
         params: &[f64; 51usize],
         out: &mut Output,
     ) -> Result<(), crate::specs::prelude::KinematicsError> {
+        // The parameters, and the quantities derived from them before the symbolic part.
         let par_g: f64 = params[0usize];
         let par_L1: f64 = params[1usize];
         let par_L2: f64 = params[2usize];
@@ -2661,9 +2688,11 @@ pub mod parametric {
         if !q.iter().all(|v| v.is_finite()) {
             return Err(crate::specs::prelude::KinematicsError::NonFiniteCoordinate);
         }
+        // Sines and cosines of the coordinates, one argument reduction each.
         let (sin_theta1, cos_theta1) = crate::specs::prelude::sin_cos(q[0usize]);
         let (sin_theta2, cos_theta2) = crate::specs::prelude::sin_cos(q[1usize]);
         let (sin_theta3, cos_theta3) = crate::specs::prelude::sin_cos(q[2usize]);
+        // Stage 1: squared link lengths; the lengths and their inverses.
         let [mut at0, mut at1, mut at2, mut at3, mut at4, mut at5, mut at6, mut ao0,
         mut ao1]: [f64; 9usize] = [0.0; 9usize];
         ao0 = sin_theta2 * par_u;
@@ -2715,6 +2744,7 @@ pub mod parametric {
         }
         let inv_len_upper_actuator = len_upper_actuator * (1.0 / (ao1));
         out.link_lengths[1usize] = len_upper_actuator;
+        // The link quantities: unit vectors, length and angle rates and their derivatives.
         let [mut bt0, mut bt1, mut bt2, mut bt3, mut bt4, mut bt5, mut bt6, mut bt7,
         mut bt8, mut bt9, mut bt10, mut bt11, mut bt12, mut bt13, mut bt14, mut bt15,
         mut bt16, mut bt17, mut bt18, mut bt19, mut bt20, mut bt21, mut bt22, mut bt23,
@@ -2968,6 +2998,7 @@ pub mod parametric {
         let lq_upper_actuator_angle_rate_theta3: f64 = bo9;
         let lq_upper_actuator_length_rate_theta3_theta3: f64 = bo10;
         let lq_upper_actuator_angle_rate_theta3_theta3: f64 = bo11;
+        // Stage 2: the outputs, optimised together (Horner schemes, common subexpressions).
         let [mut t0, mut t1, mut t2, mut t3, mut t4, mut t5, mut t6, mut t7, mut t8,
         mut t9, mut t10, mut t11, mut t12, mut t13, mut t14, mut t15, mut t16, mut t17,
         mut t18, mut t19, mut t20, mut t21, mut t22, mut t23, mut t24, mut t25, mut t26,
@@ -3525,6 +3556,7 @@ pub mod parametric {
         o103 = 0f64;
         o104 = 0f64;
         o105 = lq_upper_actuator_length_rate_theta3_theta3;
+        // Stores into the output.
         out.mass_matrix[(0usize, 0usize)] = o0;
         out.dmass_dq[0usize][(0usize, 0usize)] = o6;
         out.dmass_dq[1usize][(0usize, 0usize)] = o12;

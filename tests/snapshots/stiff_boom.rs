@@ -6,78 +6,79 @@
 //   parametric      87   172    0   1;   260 total; 16 of 44 outputs exactly zero; B in B[0][0] structured link form, B[1][1] link form; gravity in link form
 //   lab             29    47    0   1;    77 total (mass_matrix_and_derivatives)
 
+// Names of the spec's parameters, coordinates, links, points and configurations.
 /// Index of each parameter in [`PARAMETERS`] (and in the parametric variant's inputs).
 pub mod param {
-    ///`g`.
+    /// `g` \[m/s^2\]: gravitational acceleration.
     pub const g: usize = 0usize;
-    ///`L1`.
+    /// `L1` \[m\]: boom length, joint to tip.
     pub const L1: usize = 1usize;
-    ///`a`.
+    /// `a` \[m\]: actuator base pin, along the base's y axis.
     pub const a: usize = 2usize;
-    ///`b`.
+    /// `b` \[m\]: actuator top pin, along the boom.
     pub const b: usize = 3usize;
-    ///`h`.
+    /// `h` \[m\]: height of the boom joint.
     pub const h: usize = 4usize;
-    ///`u`.
+    /// `u` \[m\]: actuator top pin, below the boom axis.
     pub const u: usize = 5usize;
-    ///`k`.
+    /// `k` \[m\]: boom centre of mass, along the boom.
     pub const k: usize = 6usize;
-    ///`p`.
+    /// `p` \[m\]: actuator centre of mass, from its base pin.
     pub const p: usize = 7usize;
-    ///`Xcm1`.
+    /// `Xcm1` \[m\]: base centre of mass, x.
     pub const Xcm1: usize = 8usize;
-    ///`Ycm1`.
+    /// `Ycm1` \[m\]: base centre of mass, y.
     pub const Ycm1: usize = 9usize;
-    ///`m1`.
+    /// `m1` \[kg\]: base mass.
     pub const m1: usize = 10usize;
-    ///`m2`.
+    /// `m2` \[kg\]: boom mass.
     pub const m2: usize = 11usize;
-    ///`m4`.
+    /// `m4` \[kg\]: actuator housing mass.
     pub const m4: usize = 12usize;
-    ///`m_sheave`.
+    /// `m_sheave` \[kg\]: sheave block at the boom tip.
     pub const m_sheave: usize = 13usize;
-    ///`MARN`.
+    /// `MARN` \[kg\]: actuator rod and nut.
     pub const MARN: usize = 14usize;
-    ///`m0`.
+    /// `m0` \[kg\]: load hanging at the tip (appendix E.1: 16 kg in the tests); 0 = the crane alone.
     pub const m0: usize = 15usize;
-    ///`I_1z`.
+    /// `I_1z` \[kg m^2\]: base inertia about z.
     pub const I_1z: usize = 16usize;
-    ///`I_2x`.
+    /// `I_2x` \[kg m^2\]: boom inertia about x.
     pub const I_2x: usize = 17usize;
-    ///`I_2z`.
+    /// `I_2z` \[kg m^2\]: boom inertia about z.
     pub const I_2z: usize = 18usize;
-    ///`I_4x`.
+    /// `I_4x` \[kg m^2\]: actuator inertia about its hinge.
     pub const I_4x: usize = 19usize;
-    ///`I_4z`.
+    /// `I_4z` \[kg m^2\]: actuator inertia, transverse.
     pub const I_4z: usize = 20usize;
-    ///`J_drive`.
+    /// `J_drive` \[kg\]: actuator drive inertia reflected onto its length rate.
     pub const J_drive: usize = 21usize;
-    ///`J_slew`.
+    /// `J_slew` \[kg m^2\]: slew drive inertia reflected onto the slew rate.
     pub const J_slew: usize = 22usize;
-    ///`A1Min`.
+    /// `A1Min` \[m\]: actuator shortest length.
     pub const A1Min: usize = 23usize;
-    ///`A1Max`.
+    /// `A1Max` \[m\]: actuator longest length.
     pub const A1Max: usize = 24usize;
 }
 /// Index of each generalized coordinate.
 pub mod coordinate {
-    ///`theta1`.
+    /// `theta1`.
     pub const theta1: usize = 0usize;
-    ///`theta2`.
+    /// `theta2`.
     pub const theta2: usize = 1usize;
 }
 /// Index of each link.
 pub mod link {
-    ///`actuator`.
+    /// `actuator`.
     pub const actuator: usize = 0usize;
 }
 /// Index of each named point.
 pub mod point {
-    ///`actuator_base`.
+    /// `actuator_base`.
     pub const actuator_base: usize = 0usize;
-    ///`actuator_top`.
+    /// `actuator_top`.
     pub const actuator_top: usize = 1usize;
-    ///`tip`.
+    /// `tip`.
     pub const tip: usize = 2usize;
 }
 /// The spec's configurations.
@@ -106,6 +107,7 @@ impl Configuration {
         }
     }
 }
+// Drive inertias and the folded evaluations by name.
 /// Drive inertia reflected onto each link's length rate \[kg\] (the spec's
 /// `drive_inertia` entries on links), for parameter values `params` \[SI\].
 pub fn link_drive_inertias(params: &[f64; 25usize]) -> [f64; 1usize] {
@@ -123,6 +125,7 @@ pub fn folded(configuration: &str) -> Option<FoldedFn> {
         _ => None,
     }
 }
+// What the spec declares: dimensions, parameters, configurations.
 /// Number of generalized coordinates.
 pub const NQ: usize = 2usize;
 /// Number of links.
@@ -310,6 +313,7 @@ pub const SPEC: crate::specs::prelude::SpecInfo = crate::specs::prelude::SpecInf
         },
     ],
 };
+// Configuration `lab`: every parameter folded in as a constant.
 ///Configuration `lab` (short-arm lab values of appendix E.1 with the upper arm removed): parameter values folded in. Fused evaluation: 120 operations (40 additions, 79 multiplications, 0 inversions, 1 square roots and calls).
 pub mod lab {
     use super::*;
@@ -341,8 +345,10 @@ pub mod lab {
         if !q.iter().all(|v| v.is_finite()) {
             return Err(crate::specs::prelude::KinematicsError::NonFiniteCoordinate);
         }
+        // Sines and cosines of the coordinates, one argument reduction each.
         let (sin_theta1, cos_theta1) = crate::specs::prelude::sin_cos(q[0usize]);
         let (sin_theta2, cos_theta2) = crate::specs::prelude::sin_cos(q[1usize]);
+        // Stage 1: squared link lengths; the lengths and their inverses.
         let [mut at0, mut at1, mut at2, mut ao0]: [f64; 4usize] = [0.0; 4usize];
         ao0 = sin_theta2 * 0.42839f64;
         at1 = cos_theta2 * (-0.2308f64);
@@ -356,6 +362,7 @@ pub mod lab {
         }
         let inv_len_actuator = len_actuator * (1.0 / (ao0));
         out.link_lengths[0usize] = len_actuator;
+        // The link quantities: unit vectors, length and angle rates and their derivatives.
         let [mut bt0, mut bt1, mut bt2, mut bt3, mut bt4, mut bt5, mut bt6, mut bt7,
         mut bt8, mut bt9, mut bt10, mut bo0, mut bo1, mut bo2, mut bo3, mut bo4, mut bo5,
         ]: [f64; 17usize] = [0.0; 17usize];
@@ -401,6 +408,7 @@ pub mod lab {
         let lq_actuator_angle_rate_theta2: f64 = bo3;
         let lq_actuator_length_rate_theta2_theta2: f64 = bo4;
         let lq_actuator_angle_rate_theta2_theta2: f64 = bo5;
+        // Stage 2: the outputs, optimised together (Horner schemes, common subexpressions).
         let [mut t0, mut t1, mut t2, mut t3, mut t4, mut t5, mut t6, mut t7, mut t8,
         mut t9, mut t10, mut t11, mut t12, mut t13, mut t14, mut t15, mut t16, mut t17,
         mut t18, mut t19, mut t20, mut t21, mut t22, mut t23, mut t24, mut t25, mut o0,
@@ -494,6 +502,7 @@ pub mod lab {
         o41 = 0f64;
         o42 = 0f64;
         o43 = lq_actuator_length_rate_theta2_theta2;
+        // Stores into the output.
         out.mass_matrix[(0usize, 0usize)] = o0;
         out.dmass_dq[0usize][(0usize, 0usize)] = o3;
         out.dmass_dq[1usize][(0usize, 0usize)] = o6;
@@ -561,8 +570,10 @@ pub mod lab {
         if !q.iter().all(|v| v.is_finite()) {
             return Err(crate::specs::prelude::KinematicsError::NonFiniteCoordinate);
         }
+        // Sines and cosines of the coordinates, one argument reduction each.
         let (sin_theta1, cos_theta1) = crate::specs::prelude::sin_cos(q[0usize]);
         let (sin_theta2, cos_theta2) = crate::specs::prelude::sin_cos(q[1usize]);
+        // Stage 1: squared link lengths; the lengths and their inverses.
         let [mut at0, mut at1, mut at2, mut ao0]: [f64; 4usize] = [0.0; 4usize];
         ao0 = sin_theta2 * 0.42839f64;
         at1 = cos_theta2 * (-0.2308f64);
@@ -575,6 +586,7 @@ pub mod lab {
             });
         }
         let inv_len_actuator = len_actuator * (1.0 / (ao0));
+        // The link quantities: unit vectors, length and angle rates and their derivatives.
         let [mut bt0, mut bt1, mut bt2, mut bt3, mut bt4, mut bt5, mut bt6, mut bt7,
         mut bt8, mut bt9, mut bt10, mut bo0, mut bo1, mut bo2, mut bo3, mut bo4, mut bo5,
         ]: [f64; 17usize] = [0.0; 17usize];
@@ -620,6 +632,7 @@ pub mod lab {
         let lq_actuator_angle_rate_theta2: f64 = bo3;
         let lq_actuator_length_rate_theta2_theta2: f64 = bo4;
         let lq_actuator_angle_rate_theta2_theta2: f64 = bo5;
+        // Stage 2: the outputs, optimised together (Horner schemes, common subexpressions).
         let [mut t0, mut t1, mut t2, mut t3, mut t4, mut t5, mut o0, mut o1, mut o2,
         mut o3, mut o4, mut o5, mut o6, mut o7, mut o8]: [f64; 15usize] = [0.0; 15usize];
         o0 = sin_theta2 * 0.116172f64;
@@ -653,6 +666,7 @@ pub mod lab {
         o4 = 0f64;
         o5 = 0f64;
         o7 = 0f64;
+        // Stores into the output.
         mass_matrix[(0usize, 0usize)] = o0;
         dmass_dq[0usize][(0usize, 0usize)] = o3;
         dmass_dq[1usize][(0usize, 0usize)] = o6;
@@ -668,6 +682,7 @@ pub mod lab {
         Ok(())
     }
 }
+// The parametric variant: every parameter an input at run time.
 ///Every parameter an input at run time (the thesis DLL's 39-input form). Fused evaluation: 260 operations (87 additions, 172 multiplications, 0 inversions, 1 square roots and calls), plus 0 derived quantities.
 pub mod parametric {
     use super::*;
@@ -699,6 +714,7 @@ pub mod parametric {
         params: &[f64; 25usize],
         out: &mut Output,
     ) -> Result<(), crate::specs::prelude::KinematicsError> {
+        // The parameters, and the quantities derived from them before the symbolic part.
         let par_g: f64 = params[0usize];
         let par_L1: f64 = params[1usize];
         let par_a: f64 = params[2usize];
@@ -727,8 +743,10 @@ pub mod parametric {
         if !q.iter().all(|v| v.is_finite()) {
             return Err(crate::specs::prelude::KinematicsError::NonFiniteCoordinate);
         }
+        // Sines and cosines of the coordinates, one argument reduction each.
         let (sin_theta1, cos_theta1) = crate::specs::prelude::sin_cos(q[0usize]);
         let (sin_theta2, cos_theta2) = crate::specs::prelude::sin_cos(q[1usize]);
+        // Stage 1: squared link lengths; the lengths and their inverses.
         let [mut at0, mut at1, mut at2, mut at3, mut at4, mut ao0]: [f64; 6usize] = [0.0; 6usize];
         ao0 = cos_theta2 * par_a * (-2f64);
         ao0 = par_b + ao0;
@@ -753,6 +771,7 @@ pub mod parametric {
         }
         let inv_len_actuator = len_actuator * (1.0 / (ao0));
         out.link_lengths[0usize] = len_actuator;
+        // The link quantities: unit vectors, length and angle rates and their derivatives.
         let [mut bt0, mut bt1, mut bt2, mut bt3, mut bt4, mut bt5, mut bt6, mut bt7,
         mut bt8, mut bt9, mut bt10, mut bt11, mut bt12, mut bt13, mut bt14, mut bt15,
         mut bt16, mut bt17, mut bt18, mut bt19, mut bt20, mut bt21, mut bt22, mut bt23,
@@ -868,6 +887,7 @@ pub mod parametric {
         let lq_actuator_angle_rate_theta2: f64 = bo3;
         let lq_actuator_length_rate_theta2_theta2: f64 = bo4;
         let lq_actuator_angle_rate_theta2_theta2: f64 = bo5;
+        // Stage 2: the outputs, optimised together (Horner schemes, common subexpressions).
         let [mut t0, mut t1, mut t2, mut t3, mut t4, mut t5, mut t6, mut t7, mut t8,
         mut t9, mut t10, mut t11, mut t12, mut t13, mut t14, mut t15, mut t16, mut t17,
         mut t18, mut t19, mut t20, mut t21, mut t22, mut t23, mut t24, mut t25, mut t26,
@@ -1008,6 +1028,7 @@ pub mod parametric {
         o41 = 0f64;
         o42 = 0f64;
         o43 = lq_actuator_length_rate_theta2_theta2;
+        // Stores into the output.
         out.mass_matrix[(0usize, 0usize)] = o0;
         out.dmass_dq[0usize][(0usize, 0usize)] = o3;
         out.dmass_dq[1usize][(0usize, 0usize)] = o6;
