@@ -1,6 +1,16 @@
 //! Suggestions for misspelt names (parameters, scenario keys): the closest known names
 //! by edit distance, and the "did you mean" clause the error messages append.
 
+/// A number as messages print it: plainly from 1e-4 to 1e6 (and 0), else in exponent
+/// form (`1e160`, not 161 digits).
+pub fn number(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e6).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// `; did you mean `a`, `b`?` for non-empty suggestions, else nothing.
 pub fn did_you_mean(s: &[String]) -> String {
     if s.is_empty() {
@@ -43,6 +53,10 @@ mod tests {
         assert_eq!(closest("LAGRR", known), ["LAGR", "LAGI", "UAGR"]);
         assert_eq!(closest("lagr", known)[0], "LAGR", "case-insensitive");
         assert!(closest("completely_different", known).is_empty());
+        assert_eq!(
+            (number(1e160), number(-16.0), number(0.0023), number(1e-9), number(0.0)),
+            ("1e160".into(), "-16".into(), "0.0023".into(), "1e-9".into(), "0".into())
+        );
         assert_eq!(did_you_mean(&[]), "");
         assert_eq!(did_you_mean(&["L1".into(), "L2".into()]), "; did you mean `L1`, `L2`?");
     }

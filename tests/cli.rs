@@ -126,9 +126,11 @@ fn a_degenerate_link_is_an_error() {
 }
 
 #[test]
-fn an_indefinite_mass_matrix_is_an_error() {
+fn a_negative_mass_is_refused_before_it_makes_b_indefinite() {
+    // `kinematics` validates overrides as `simulate` does (the hardening issue, class 6):
+    // a negative arm mass, which would make B indefinite, is refused by name.
     let err = stderr_of(&["kinematics", "--config", "short", "--q-deg", "0,45,-57", "--set", "m2=-5000"]);
-    assert!(err.contains("positive definite"), "{err}");
+    assert!(err.contains("--set m2=-5000") && err.contains("cannot be negative"), "{err}");
 }
 
 #[test]

@@ -77,3 +77,84 @@ fn a_stop_that_trips_at_once_is_reported_as_such() {
     assert!(!summary.contains("not reached"), "{summary}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+fn stderr_of(args: &[&str]) -> String {
+    let out = knuckle().args(args).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.stdout.is_empty(), "{args:?}: no output on failure");
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+#[test]
+fn one_validation_for_every_command() {
+    let dir = temp_dir("validation");
+    let out = dir.join("out");
+    let pose = ["--config", "short", "--q-deg", "0,45,-57"];
+    // Refused by both commands, naming the parameter.
+    for (set, says) in [
+        ("m0=-16", "cannot be negative"),
+        ("m1=-67", "cannot be negative"),
+        ("I_2x=-1", "cannot be negative"),
+        ("TSL=0", "must be in (0, 0.1] m"),
+        ("LAGR=0", "must be in (0, 10000] 1"),
+        ("SRSGT=0", "must be in [1, 10000] 1"),
+        ("n_lower=0", "must be in [1, 2] 1"),
+        ("L1=1e160", "must be in (0, 20] m"),
+    ] {
+        let name = set.split('=').next().unwrap();
+        let mut args: Vec<&str> = vec!["kinematics"];
+        args.extend(pose);
+        args.extend(["--set", set]);
+        let err = stderr_of(&args);
+        assert!(err.contains(&format!("parameter `{name}`")) && err.contains(says), "kinematics {set}: {err}");
+        let err = stderr_of(&["simulate", "lab-test-1", "--set", set, "--out", out.to_str().unwrap()]);
+        assert!(err.contains(&format!("parameter `{name}`")) && err.contains(says), "simulate {set}: {err}");
+        // The argument is named, not a line of the scenario file.
+        assert!(err.starts_with(&format!("error: command line: --set {set}")), "{err}");
+        assert!(!out.exists());
+    }
+    // Drive parameters that would make the solver crawl are outside their ranges.
+    for set in ["K=1e9", "RE50TC=1e6", "CL_Incline=1e12", "TS_s=1e12", "SR_s=1e12", "LAGE=1.5"] {
+        let err = stderr_of(&["simulate", "lab-test-1", "--set", set, "--out", out.to_str().unwrap()]);
+        assert!(err.contains("must be in") && !err.contains("0000000000"), "{set}: ranges print compactly: {err}");
+    }
+    // A pose at which the kinematics are not finite is an error, never `inf` printed.
+    let err = stderr_of(&[
+        "kinematics",
+        "--config",
+        "short",
+        "--q",
+        "0,0,-1",
+        "--set",
+        "a=0.461",
+        "--set",
+        "h=0",
+        "--set",
+        "u=0",
+    ]);
+    assert!(err.contains("degenerates"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn scenario_numbers_outside_what_means_something_are_refused_at_their_line() {
+    let dir = temp_dir("numbers");
+    let base =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/wave-follow-upper.toml")).unwrap();
+    let cases = [
+        ("theta1_deg = 0.0", "theta1_deg = 1e300", "within ±360 deg"),
+        ("period_s = 2.8", "period_s = 1e-9", "period_s = 1e-9: must be in [0.1, 10000]"),
+        ("period_s = 2.8", "period_s = 2.8\nn = 1e9", "n = 1e9: must be in (0, 100]"),
+        ("period_s = 2.8", "period_s = 2.8\ngain_per_m = 1e9", "must be in (0, 10000]"),
+    ];
+    for (i, (from, to, says)) in cases.into_iter().enumerate() {
+        assert!(base.contains(from));
+        let text = base.replacen(from, to, 1);
+        let line = text.lines().position(|l| l.starts_with(to.lines().last().unwrap())).unwrap() + 1;
+        let path = dir.join(format!("case-{i}.toml"));
+        std::fs::write(&path, &text).unwrap();
+        let err = stderr_of(&["simulate", path.to_str().unwrap(), "--out", dir.join("out").to_str().unwrap()]);
+        assert!(err.contains(&format!("{}:{line}:", path.display())) && err.contains(says), "{to}: {err}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -731,6 +731,19 @@ fn folded_module(
     Ok((tokens, summary))
 }
 
+/// A range bound as a literal: infinities and the smallest positive number by name.
+fn bound(v: f64) -> TokenStream {
+    if v == f64::INFINITY {
+        quote!(f64::INFINITY)
+    } else if v == f64::NEG_INFINITY {
+        quote!(f64::NEG_INFINITY)
+    } else if v == f64::MIN_POSITIVE {
+        quote!(f64::MIN_POSITIVE)
+    } else {
+        lit(v)
+    }
+}
+
 /// `N, L, P` of the spec's `Kinematics` type.
 fn dims(model: &Model) -> TokenStream {
     let (n, nl, np) = (model.coordinates.len(), model.links.len(), model.points.len());
@@ -820,7 +833,8 @@ fn metadata_items(model: &Model) -> TokenStream {
     let points = str_list(model.points.iter().map(|p| p.name.as_str()));
     let params = model.parameters.iter().map(|p| {
         let (name, unit, desc) = (&p.name, &p.unit, &p.description);
-        quote!(crate::specs::prelude::ParameterInfo { name: #name, unit: #unit, description: #desc })
+        let (lo, hi) = (bound(p.range[0]), bound(p.range[1]));
+        quote!(crate::specs::prelude::ParameterInfo { name: #name, unit: #unit, description: #desc, range: [#lo, #hi] })
     });
     let configs = model.configurations.iter().map(|c| {
         let (name, desc) = (&c.name, &c.description);

@@ -121,6 +121,28 @@ pub enum ErrorKind {
         /// The configuration.
         configuration: String,
     },
+    /// A parameter's range that is empty or not a range.
+    #[error("range {min}..{max} of `{name}` is empty")]
+    EmptyRange {
+        /// The parameter.
+        name: String,
+        /// Lower bound.
+        min: f64,
+        /// Upper bound.
+        max: f64,
+    },
+    /// A configuration value outside its parameter's range.
+    #[error("`{name}` = {value} in configuration `{configuration}` is outside its range {range}")]
+    OutOfRange {
+        /// The parameter.
+        name: String,
+        /// Its value.
+        value: f64,
+        /// The range, as text.
+        range: String,
+        /// The configuration.
+        configuration: String,
+    },
     /// An inertia (or reflected drive inertia) that is negative in some configuration.
     #[error("`{field}` is {value} in configuration `{configuration}`; it must not be negative")]
     NegativeInertia {
@@ -178,6 +200,30 @@ pub enum ErrorKind {
     /// A value or field is out of its allowed set.
     #[error("{0}")]
     Invalid(String),
+}
+
+/// A range as text: `[a, b]`, `(0, b]` for a strictly positive one, `∞` for no bound.
+pub fn range_text([lo, hi]: [f64; 2]) -> String {
+    let bound = |v: f64| {
+        if v.is_infinite() {
+            if v > 0.0 {
+                "∞".to_string()
+            } else {
+                "-∞".to_string()
+            }
+        } else {
+            format!("{v}")
+        }
+    };
+    let open = if lo == f64::MIN_POSITIVE {
+        "(0".to_string()
+    } else if lo.is_infinite() {
+        "(-∞".to_string()
+    } else {
+        format!("[{}", bound(lo))
+    };
+    let close = if hi.is_infinite() { "∞)".to_string() } else { format!("{}]", bound(hi)) };
+    format!("{open}, {close}")
 }
 
 fn suggest(s: &[String]) -> String {

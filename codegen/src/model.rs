@@ -57,6 +57,9 @@ pub struct Parameter {
     pub unit: String,
     /// Description.
     pub description: String,
+    /// Admissible values `[min, max]`, inclusive; a min of `f64::MIN_POSITIVE` means
+    /// strictly positive.
+    pub range: [f64; 2],
 }
 
 /// A frame, with its parent resolved (None: world).

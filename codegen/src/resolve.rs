@@ -236,7 +236,8 @@ pub fn resolve(file: &str, name: &str, src: &str, hash: String, spec: &SpecFile)
     let point_masses = r.point_masses(&points)?;
     let drive_inertias = r.drive_inertias(&links)?;
     let gravity = sexpr(&r.ctx, &r.scope, &spec.gravity, "spec", "gravity")?;
-    let configurations = r.configurations(src)?;
+    let parameters = r.parameters()?;
+    let configurations = r.configurations(src, &parameters)?;
     let model = Model {
         file: file.to_string(),
         name: name.to_string(),
@@ -248,15 +249,7 @@ pub fn resolve(file: &str, name: &str, src: &str, hash: String, spec: &SpecFile)
             .iter()
             .map(|c| Coordinate { name: c.name.get_ref().clone(), description: c.description.clone() })
             .collect(),
-        parameters: spec
-            .parameter
-            .iter()
-            .map(|p| Parameter {
-                name: p.name.get_ref().clone(),
-                unit: p.unit.clone(),
-                description: p.description.clone(),
-            })
-            .collect(),
+        parameters,
         frames,
         bodies,
         points,
@@ -600,9 +593,38 @@ impl Resolver<'_> {
         Ok(drive_inertias)
     }
 
-    /// Configurations: a finite value for every parameter, coordinate ranges with
-    /// min < max; each with the span of its header.
-    fn configurations(&self, src: &str) -> Result<Vec<(Range<usize>, Configuration)>, SpecError> {
+    /// Parameters with their admissible ranges (`range`, `positive`).
+    fn parameters(&self) -> Result<Vec<Parameter>, SpecError> {
+        let mut out = Vec::new();
+        for p in &self.spec.parameter {
+            let entity = format!("parameter \"{}\"", p.name.get_ref());
+            let [lo, hi] = p.range.as_ref().map_or([f64::NEG_INFINITY, f64::INFINITY], |r| *r.get_ref());
+            let lo = if p.positive { lo.max(f64::MIN_POSITIVE) } else { lo };
+            if !(lo <= hi) {
+                let span = p.range.as_ref().map_or(p.name.span(), |r| r.span());
+                return Err(self.ctx.err(
+                    span,
+                    entity,
+                    ErrorKind::EmptyRange { name: p.name.get_ref().clone(), min: lo, max: hi },
+                ));
+            }
+            out.push(Parameter {
+                name: p.name.get_ref().clone(),
+                unit: p.unit.clone(),
+                description: p.description.clone(),
+                range: [lo, hi],
+            });
+        }
+        Ok(out)
+    }
+
+    /// Configurations: a finite value inside its range for every parameter, coordinate
+    /// ranges with min < max; each with the span of its header.
+    fn configurations(
+        &self,
+        src: &str,
+        parameters: &[Parameter],
+    ) -> Result<Vec<(Range<usize>, Configuration)>, SpecError> {
         let (ctx, scope, spec) = (&self.ctx, &self.scope, self.spec);
         if spec.configuration.is_empty() {
             return Err(ctx.err(0..0, "spec", ErrorKind::Invalid("no `[configuration.NAME]` given".into())));
@@ -624,6 +646,19 @@ impl Resolver<'_> {
                     .ok_or_else(|| ctx.err(v.span(), &entity, scope.unknown(pname)))?;
                 if !v.get_ref().is_finite() {
                     return Err(ctx.err(v.span(), &entity, ErrorKind::Invalid(format!("`{pname}` is not finite"))));
+                }
+                let [lo, hi] = parameters[i].range;
+                if !(lo..=hi).contains(v.get_ref()) {
+                    return Err(ctx.err(
+                        v.span(),
+                        &entity,
+                        ErrorKind::OutOfRange {
+                            name: pname.clone(),
+                            value: *v.get_ref(),
+                            range: crate::error::range_text([lo, hi]),
+                            configuration: cname.clone(),
+                        },
+                    ));
                 }
                 values[i] = *v.get_ref();
             }

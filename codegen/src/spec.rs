@@ -93,6 +93,11 @@ pub struct ParameterDecl {
     /// What it is.
     #[serde(default)]
     pub description: String,
+    /// Admissible values `[min, max]`, inclusive (default: any finite value).
+    pub range: Option<Spanned<[f64; 2]>>,
+    /// Whether the value must be strictly positive (with `range`: above 0 and up to its max).
+    #[serde(default)]
+    pub positive: bool,
 }
 
 /// A frame: parent, fixed offset in the parent, optional rotation about a local axis.

@@ -236,3 +236,22 @@ fn toml_schema_errors_carry_a_line() {
         line_of(&VALID.replacen("hinge_axis = \"x\"", "hinge_axis = \"x\"\ncolour = \"red\"", 1), "colour")
     );
 }
+
+#[test]
+fn a_configuration_value_outside_its_parameters_range() {
+    let src = VALID
+        .replacen("unit = \"m\"", "unit = \"m\"\npositive = true\nrange = [0, 10]", 1)
+        .replacen("L = 1.0", "L = 12.0", 1);
+    let e = compile("specs/test_crane.toml", &src).expect_err("L = 12 is outside (0, 10]");
+    assert!(
+        matches!(&e.kind, ErrorKind::OutOfRange { name, value, range, configuration }
+            if name == "L" && *value == 12.0 && range == "(0, 10]" && configuration == "lab"),
+        "{e}"
+    );
+    assert_eq!(e.line, line_of(&src, "L = 12.0"));
+    let ranged = compile("specs/test_crane.toml", &src.replacen("L = 12.0", "L = 1.0", 1)).unwrap();
+    assert_eq!(ranged.parameters[1].range, [f64::MIN_POSITIVE, 10.0]);
+    assert_eq!(ranged.parameters[0].range, [f64::NEG_INFINITY, f64::INFINITY], "no range: any value");
+    let e = compile_with("unit = \"kg\"", "unit = \"kg\"\nrange = [5, 1]");
+    assert!(matches!(&e.kind, ErrorKind::EmptyRange { name, .. } if name == "m"), "{e}");
+}

@@ -80,7 +80,7 @@ pub enum CliError {
     #[error("{0}")]
     Run(#[from] crate::scenario::run::RunError),
     /// The overrides make B indefinite.
-    #[error("the mass matrix is not positive definite at this pose with these parameters (check masses and inertias in --set)")]
+    #[error("the mass matrix is not positive definite at this pose with these parameters")]
     NotPositiveDefinite,
 }
 
@@ -112,6 +112,9 @@ pub fn parameter_values(spec: &SpecInfo, config: &str, sets: &[String]) -> Resul
         })?;
         values[i] = v;
     }
+    // The same check of the spec's parameters `simulate` makes.
+    spec.check_values(&values)
+        .map_err(|e| CliError::BadArgument(format!("--set {}={}: {e}", e.name, crate::naming::number(e.value))))?;
     Ok(values)
 }
 
@@ -139,6 +142,21 @@ fn text_matrix<const R: usize, const C: usize>(out: &mut String, title: &str, m:
     }
 }
 
+/// Whether every value of a fused evaluation is finite: no `inf` or `NaN` is ever
+/// printed as a result.
+fn all_finite<const N: usize, const L: usize, const P: usize>(k: &Kinematics<N, L, P>) -> bool {
+    let finite = |s: &[f64]| s.iter().all(|v| v.is_finite());
+    finite(k.mass_matrix.as_slice())
+        && k.dmass_dq.iter().all(|m| finite(m.as_slice()))
+        && finite(k.gravity.as_slice())
+        && k.potential_energy.is_finite()
+        && finite(k.link_lengths.as_slice())
+        && finite(k.link_length_gradients.as_slice())
+        && k.link_length_hessians.iter().all(|m| finite(m.as_slice()))
+        && k.point_positions.iter().all(|p| finite(p.as_slice()))
+        && k.point_jacobians.iter().all(|j| finite(j.as_slice()))
+}
+
 /// Evaluates and reports one pose of one spec.
 pub fn report<const N: usize, const L: usize, const P: usize>(
     spec: &SpecInfo,
@@ -162,6 +180,12 @@ pub fn report<const N: usize, const L: usize, const P: usize>(
         parametric(&q, &values, &mut k)?;
         "parametric"
     };
+    if !all_finite(&k) {
+        return Err(CliError::BadArgument(
+            "the kinematics are not finite at this pose with these parameters (a link or a parameter degenerates)"
+                .into(),
+        ));
+    }
     if k.mass_matrix.cholesky().is_none() {
         return Err(CliError::NotPositiveDefinite);
     }

@@ -9,21 +9,23 @@
 
 pub use crate::control::current_limiter::CurrentLimiter;
 use crate::drives::motor::DcMotor;
-use crate::sim::parts::{defaults, parameter_table, Part, StateDef, NON_NEGATIVE, POSITIVE};
+use crate::sim::parts::{defaults, parameter_table, Part, StateDef};
 
 parameter_table! {
     /// The speed controllers' parameters (table 4.2), their current limiter's (table 4.1)
-    /// and the supply they run on; the same for every motor.
+    /// and the supply they run on; the same for every motor. The upper bounds keep the
+    /// loops' time constants within what an adaptive solver resolves in seconds (a gain
+    /// of 1e9 V or an incline of 1e12/A would make the current loop femtoseconds fast).
     pub const PARAMETERS; pub mod param;
-    Supply, "V", POSITIVE, 36.0, "motor supply voltage: the controllers' minimum/maximum (section 6.1.6)";
-    K, "V", POSITIVE, 80.0, "speed controller gain per unit of normalized speed error (table 4.2)";
-    Ti, "s", POSITIVE, 0.01, "speed controller integral time (table 4.2)";
-    Td, "s", POSITIVE, 1.0, "speed controller derivative time (table 4.2)";
-    N, "1", POSITIVE, 1.0, "speed controller derivative filter factor (table 4.2)";
-    CL_Gain, "1", NON_NEGATIVE, 1.0, "current limiter gain (table 4.1)";
-    CL_Incline, "1/A", POSITIVE, 20.0, "current limiter incline (table 4.1)";
-    C_Limit, "A", POSITIVE, 7.1, "motor current limit (table 4.1, fig. 4.19)";
-    HoldTime, "s", NON_NEGATIVE, 0.99, "start-up hold: the speed error is zero before this time (section 4.3.1)";
+    Supply, "V", [f64::MIN_POSITIVE, 1000.0], 36.0, "motor supply voltage: the controllers' minimum/maximum (section 6.1.6)";
+    K, "V", [f64::MIN_POSITIVE, 1000.0], 80.0, "speed controller gain per unit of normalized speed error (table 4.2)";
+    Ti, "s", [1e-4, 1000.0], 0.01, "speed controller integral time (table 4.2)";
+    Td, "s", [1e-4, 1000.0], 1.0, "speed controller derivative time (table 4.2)";
+    N, "1", [f64::MIN_POSITIVE, 100.0], 1.0, "speed controller derivative filter factor (table 4.2)";
+    CL_Gain, "1", [0.0, 10.0], 1.0, "current limiter gain (table 4.1)";
+    CL_Incline, "1/A", [f64::MIN_POSITIVE, 1000.0], 20.0, "current limiter incline (table 4.1)";
+    C_Limit, "A", [f64::MIN_POSITIVE, 100.0], 7.1, "motor current limit (table 4.1, fig. 4.19)";
+    HoldTime, "s", [0.0, 1000.0], 0.99, "start-up hold: the speed error is zero before this time (section 4.3.1)";
 }
 
 /// The thesis's values of [`PARAMETERS`].

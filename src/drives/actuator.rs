@@ -23,7 +23,7 @@ use nalgebra::{Cholesky, Const, SMatrix, SVector};
 
 pub use crate::drives::friction::Friction;
 use crate::drives::motor::DcMotor;
-use crate::sim::parts::{defaults, parameter_table, Part, StateDef, EFFICIENCY, NON_NEGATIVE, POSITIVE};
+use crate::sim::parts::{defaults, parameter_table, Part, StateDef, EFFICIENCY};
 
 parameter_table! {
     /// The screw actuators' parameters besides the spec's (`LAGR`, `UAGR`, `TSL`,
@@ -31,10 +31,10 @@ parameter_table! {
     pub const PARAMETERS; pub mod param;
     LAGE, "1", EFFICIENCY, 0.83, "lower actuator gearbox efficiency (E.1)";
     UAGE, "1", EFFICIENCY, 0.83, "upper actuator gearbox efficiency (E.1)";
-    TS_mu_s, "1", NON_NEGATIVE, 0.0023, "trapezoidal screw static friction coefficient (table 6.2)";
-    TS_mu_c, "1", NON_NEGATIVE, 0.0023, "trapezoidal screw Coulomb friction coefficient (table 6.2)";
-    TS_mu_v, "N m s/rad", NON_NEGATIVE, 0.0, "trapezoidal screw viscous friction coefficient (table 6.2)";
-    TS_s, "s/rad", POSITIVE, 100.0, "trapezoidal screw friction slope s (table 6.2)";
+    TS_mu_s, "1", [0.0, 1.0], 0.0023, "trapezoidal screw static friction coefficient (table 6.2)";
+    TS_mu_c, "1", [0.0, 1.0], 0.0023, "trapezoidal screw Coulomb friction coefficient (table 6.2)";
+    TS_mu_v, "N m s/rad", [0.0, 1.0], 0.0, "trapezoidal screw viscous friction coefficient (table 6.2)";
+    TS_s, "s/rad", [1.0, 10000.0], 100.0, "trapezoidal screw friction slope s (table 6.2)";
 }
 
 impl Friction {

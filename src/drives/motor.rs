@@ -3,15 +3,17 @@
 //! port and the torque τ = k_t i on the mechanical port. The rotor inertia is not here:
 //! it is reflected into B(q) by the spec (`RE50RI` in the drive inertias).
 
-use crate::sim::parts::{parameter_table, POSITIVE};
+use crate::sim::parts::parameter_table;
 
 parameter_table! {
-    /// The RE50's parameters (appendix E.1), shared by every drive of the lab crane.
+    /// The RE50's parameters (appendix E.1), shared by every drive of the lab crane. The
+    /// ranges span the DC motors such a crane could carry (a few watts to a few
+    /// kilowatts), so that a run stays numerically tractable.
     pub const PARAMETERS; pub mod param;
-    RE50TI, "H", POSITIVE, 0.000177, "RE50 terminal inductance (E.1)";
-    RE50TR, "ohm", POSITIVE, 0.224, "RE50 terminal resistance (E.1; table 5.16 prints 0.244)";
-    RE50TC, "N m/A", POSITIVE, 0.0604, "RE50 torque constant (E.1)";
-    RE50SC, "rpm/V", POSITIVE, 158.0, "RE50 speed constant (E.1)";
+    RE50TI, "H", [1e-6, 0.1], 0.000177, "RE50 terminal inductance (E.1)";
+    RE50TR, "ohm", [1e-3, 100.0], 0.224, "RE50 terminal resistance (E.1; table 5.16 prints 0.244)";
+    RE50TC, "N m/A", [1e-3, 1.0], 0.0604, "RE50 torque constant (E.1)";
+    RE50SC, "rpm/V", [1.0, 10000.0], 158.0, "RE50 speed constant (E.1)";
 }
 
 /// Parameters of a DC motor, as appendix E.1 names them for the Maxon RE50.

@@ -6,7 +6,7 @@
 
 use crate::drives::friction::Friction;
 use crate::drives::motor::DcMotor;
-use crate::sim::parts::{defaults, parameter_table, Part, StateDef, EFFICIENCY, NON_NEGATIVE, POSITIVE};
+use crate::sim::parts::{defaults, parameter_table, Part, StateDef, EFFICIENCY};
 use crate::specs::knuckle_boom;
 
 parameter_table! {
@@ -14,11 +14,11 @@ parameter_table! {
     /// gearbox efficiency (E.1) and the final slewing-ring friction of table 6.3.
     pub const PARAMETERS; pub mod param;
     BGE, "1", EFFICIENCY, 0.68, "base gearbox efficiency (E.1)";
-    SR_mu_s, "1", NON_NEGATIVE, 0.06, "slewing ring static friction coefficient (table 6.3)";
-    SR_mu_c, "1", NON_NEGATIVE, 0.06, "slewing ring Coulomb friction coefficient (table 6.3)";
-    SR_mu_v, "N m s/rad", NON_NEGATIVE, 0.0, "slewing ring viscous friction coefficient (table 6.3)";
-    SR_s, "s/rad", POSITIVE, 1000.0, "slewing ring friction slope s (table 6.3)";
-    SR_FN, "N", NON_NEGATIVE, 1000.0, "slewing ring friction normal force F_N (table 6.3)";
+    SR_mu_s, "1", [0.0, 1.0], 0.06, "slewing ring static friction coefficient (table 6.3)";
+    SR_mu_c, "1", [0.0, 1.0], 0.06, "slewing ring Coulomb friction coefficient (table 6.3)";
+    SR_mu_v, "N m s/rad", [0.0, 1000.0], 0.0, "slewing ring viscous friction coefficient (table 6.3)";
+    SR_s, "s/rad", [1.0, 100000.0], 1000.0, "slewing ring friction slope s (table 6.3)";
+    SR_FN, "N", [0.0, 1e6], 1000.0, "slewing ring friction normal force F_N (table 6.3)";
 }
 
 impl Friction {

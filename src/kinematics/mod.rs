@@ -58,6 +58,57 @@ pub struct ParameterInfo {
     pub unit: &'static str,
     /// Description.
     pub description: &'static str,
+    /// Admissible values `[min, max]`, inclusive; a min of `f64::MIN_POSITIVE` means
+    /// strictly positive (the spec's `range` and `positive`).
+    pub range: [f64; 2],
+}
+
+/// A parameter value that is not admissible.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("parameter `{name}` = {}: {reason}", crate::naming::number(*.value))]
+pub struct ParameterError {
+    /// The parameter.
+    pub name: &'static str,
+    /// The value given.
+    pub value: f64,
+    /// Why it is rejected.
+    pub reason: String,
+}
+
+/// A range as text for messages: `[0.5, 1]`, `(0, 1000]` for a strictly positive one,
+/// `∞` where unbounded; numbers in their shortest form.
+pub fn range_text([lo, hi]: [f64; 2]) -> String {
+    let n = crate::naming::number;
+    let open = if lo == f64::MIN_POSITIVE {
+        "(0".to_string()
+    } else if lo == f64::NEG_INFINITY {
+        "(-∞".to_string()
+    } else {
+        format!("[{}", n(lo))
+    };
+    let close = if hi == f64::INFINITY { "∞)".to_string() } else { format!("{}]", n(hi)) };
+    format!("{open}, {close}")
+}
+
+/// Checks `value` of a parameter with `range`, `unit` and `description`: finite, and
+/// inside its range (a negative mass or inertia says so).
+pub fn check_value(
+    name: &'static str,
+    unit: &str,
+    description: &str,
+    range: [f64; 2],
+    value: f64,
+) -> Result<(), ParameterError> {
+    let reason = if !value.is_finite() {
+        "not a finite number".to_string()
+    } else if matches!(unit, "kg" | "kg m^2") && value < 0.0 {
+        format!("a {description} cannot be negative")
+    } else if !(range[0]..=range[1]).contains(&value) {
+        format!("{description} must be in {} {unit}", range_text(range))
+    } else {
+        return Ok(());
+    };
+    Err(ParameterError { name, value, reason })
 }
 
 /// A named configuration of a spec.
@@ -121,6 +172,14 @@ impl SpecInfo {
     /// A configuration by name.
     pub fn configuration(&self, name: &str) -> Option<&'static ConfigurationInfo> {
         self.configurations.iter().find(|c| c.name == name)
+    }
+    /// Checks every parameter value (in [`SpecInfo::parameters`] order) against its
+    /// range: the one validation of spec parameters every command runs.
+    pub fn check_values(&self, values: &[f64]) -> Result<(), ParameterError> {
+        for (p, &v) in self.parameters.iter().zip(values) {
+            check_value(p.name, p.unit, p.description, p.range, v)?;
+        }
+        Ok(())
     }
 }
 

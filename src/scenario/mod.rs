@@ -66,13 +66,15 @@ pub const BUILT_IN: &[(&str, &str)] = &[
 
 pub use crate::sim::crane::STROKE_TOLERANCE;
 
-/// A scenario file that cannot be used: the file, the line and why.
+/// A scenario that cannot be used: the file and line (or the command-line argument)
+/// and why.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{file}:{line}: {message}")]
+#[error("{}{message}", if *.line > 0 { format!("{file}:{line}: ") } else { format!("{file}: ") })]
 pub struct ScenarioError {
-    /// The file (or `scenarios/<name>.toml` for a built-in one).
+    /// The file (or `scenarios/<name>.toml` for a built-in one; `command line` for an
+    /// argument's fault).
     pub file: String,
-    /// Line (1-based; 1 when the fault is not at one line).
+    /// Line (1-based; 1 when the fault is not at one line; 0 for the command line).
     pub line: usize,
     /// What is wrong.
     pub message: String,
@@ -279,7 +281,11 @@ impl Scenario {
         let pose = [&raw.initial_pose.theta1_deg, &raw.initial_pose.theta2_deg, &raw.initial_pose.theta3_deg];
         let mut initial_pose = [0.0; 3];
         for (i, v) in pose.iter().enumerate() {
-            initial_pose[i] = number(v, &format!("theta{}_deg", i + 1))?.to_radians();
+            let deg = number(v, &format!("theta{}_deg", i + 1))?;
+            if deg.abs() > 360.0 {
+                return Err(at(v.span(), format!("theta{}_deg = {deg}: an initial angle is within ±360 deg", i + 1)));
+            }
+            initial_pose[i] = deg.to_radians();
         }
         let mut lines = Lines {
             configuration: line_of(text, raw.configuration.span().start),
@@ -402,14 +408,21 @@ impl Scenario {
     /// together with the initial pose (inside both strokes, B positive definite).
     pub fn model(&self, configuration: Option<&str>, overrides: &[(String, f64)]) -> Result<CraneModel, ScenarioError> {
         let configuration = configuration.unwrap_or(&self.configuration);
+        let argument = |message: String| ScenarioError { file: "command line".into(), line: 0, message };
         let mut model = CraneModel::thesis(configuration, self.load).map_err(|e| {
-            self.error(if configuration == self.configuration { self.lines.configuration } else { 1 }, e.to_string())
+            if configuration == self.configuration {
+                self.error(self.lines.configuration, e.to_string())
+            } else {
+                argument(format!("--config {configuration}: {e}"))
+            }
         })?;
         for (name, value, line) in &self.parameters {
             model.set(name, *value).map_err(|e| self.error(*line, e.to_string()))?;
         }
         for (name, value) in overrides {
-            model.set(name, *value).map_err(|e| self.error(1, format!("--set {name}={value}: {e}")))?;
+            model
+                .set(name, *value)
+                .map_err(|e| argument(format!("--set {name}={}: {e}", crate::naming::number(*value))))?;
         }
         model.check_pose(Vector3::from(self.initial_pose)).map_err(|e| {
             let line = match &e {
@@ -537,14 +550,21 @@ fn motor_plan(which: Motor, m: &FileMotor, gravity: f64, at: &At, number: &Numbe
     let optional = |v: &Option<Spanned<f64>>, key: &str, default: f64| -> Result<f64, ScenarioError> {
         v.as_ref().map_or(Ok(default), |v| number(v, &format!("[{motor}] {key}")))
     };
-    let positive = |v: &Option<Spanned<f64>>, key: &str, value: f64| -> Result<f64, ScenarioError> {
-        if value > 0.0 {
+    // Every number of a motor table has a range that means something for the lab crane
+    // (and keeps a run tractable): `(lo, hi]` where lo is 0 for a positive quantity.
+    let within = |v: &Option<Spanned<f64>>, key: &str, value: f64, [lo, hi]: [f64; 2]| -> Result<f64, ScenarioError> {
+        let ok = if lo == 0.0 { value > 0.0 && value <= hi } else { (lo..=hi).contains(&value) };
+        if ok {
             Ok(value)
         } else {
             let span = v.as_ref().map_or(m.kind.span(), Spanned::span);
-            Err(at(span, format!("[{motor}] {key} = {value}: must be positive")))
+            let range = crate::kinematics::range_text([if lo == 0.0 { f64::MIN_POSITIVE } else { lo }, hi]);
+            let what =
+                if lo == 0.0 && value <= 0.0 { "must be positive".to_string() } else { format!("must be in {range}") };
+            Err(at(span, format!("[{motor}] {key} = {}: {what}", crate::naming::number(value))))
         }
     };
+    let positive = |v: &Option<Spanned<f64>>, key: &str, value: f64, max: f64| within(v, key, value, [0.0, max]);
     let start = optional(&m.start_s, "start_s", 0.0)?;
     if start < 0.0 {
         return Err(at(m.start_s.as_ref().expect("given").span(), format!("[{motor}] start_s must not be negative")));
@@ -596,8 +616,9 @@ fn motor_plan(which: Motor, m: &FileMotor, gravity: f64, at: &At, number: &Numbe
                             ));
                         }
                     }
-                    let amplitude = required(&m.amplitude_m, "amplitude_m")?;
-                    let period = positive(&m.period_s, "period_s", required(&m.period_s, "period_s")?)?;
+                    let amplitude =
+                        within(&m.amplitude_m, "amplitude_m", required(&m.amplitude_m, "amplitude_m")?, [-10.0, 10.0])?;
+                    let period = within(&m.period_s, "period_s", required(&m.period_s, "period_s")?, [0.1, 1e4])?;
                     Reference::Wave { amplitude, period, start }
                 }
                 Some("pendulum") => {
@@ -609,8 +630,14 @@ fn motor_plan(which: Motor, m: &FileMotor, gravity: f64, at: &At, number: &Numbe
                             ));
                         }
                     }
-                    let length = positive(&m.length_m, "length_m", required(&m.length_m, "length_m")?)?;
-                    let max_angle = required(&m.max_angle_deg, "max_angle_deg")?.to_radians();
+                    let length = within(&m.length_m, "length_m", required(&m.length_m, "length_m")?, [0.01, 100.0])?;
+                    let max_angle = within(
+                        &m.max_angle_deg,
+                        "max_angle_deg",
+                        required(&m.max_angle_deg, "max_angle_deg")?,
+                        [-90.0, 90.0],
+                    )?
+                    .to_radians();
                     Reference::Pendulum { length, max_angle, gravity, start }
                 }
                 Some(other) => {
@@ -623,10 +650,10 @@ fn motor_plan(which: Motor, m: &FileMotor, gravity: f64, at: &At, number: &Numbe
             };
             let g = PositionGains::DEFAULT;
             let gains = PositionGains {
-                gain: positive(&m.gain_per_m, "gain_per_m", optional(&m.gain_per_m, "gain_per_m", g.gain)?)?,
-                integral_time: positive(&m.ti_s, "ti_s", optional(&m.ti_s, "ti_s", g.integral_time)?)?,
-                derivative_time: positive(&m.td_s, "td_s", optional(&m.td_s, "td_s", g.derivative_time)?)?,
-                derivative_filter: positive(&m.n, "n", optional(&m.n, "n", g.derivative_filter)?)?,
+                gain: positive(&m.gain_per_m, "gain_per_m", optional(&m.gain_per_m, "gain_per_m", g.gain)?, 1e4)?,
+                integral_time: within(&m.ti_s, "ti_s", optional(&m.ti_s, "ti_s", g.integral_time)?, [1e-3, 1e4])?,
+                derivative_time: within(&m.td_s, "td_s", optional(&m.td_s, "td_s", g.derivative_time)?, [1e-3, 1e4])?,
+                derivative_filter: positive(&m.n, "n", optional(&m.n, "n", g.derivative_filter)?, 100.0)?,
             };
             MotorPlan::Track { quantity, reference, gains }
         }

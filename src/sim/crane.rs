@@ -25,7 +25,7 @@ use crate::control::speed::{corrected_set_point, SpeedController, SpeedControlle
 use crate::drives::actuator::{thread_forces, ScrewActuator, ScrewInputs, ThreadForceError};
 use crate::drives::motor::DcMotor;
 use crate::drives::slew_drive::{SlewDrive, SlewInputs};
-use crate::kinematics::KinematicsError;
+use crate::kinematics::{check_value, KinematicsError, ParameterError};
 use crate::mechanics::{momentum_rate, Efforts};
 use crate::scenario::signal::Signal;
 use crate::sim::integrator::{Hybrid, System};
@@ -106,7 +106,7 @@ pub enum ModelError {
         suggestions: Vec<String>,
     },
     /// A parameter value that is not admissible.
-    #[error("parameter `{name}` = {value}: {reason}")]
+    #[error("parameter `{name}` = {}: {reason}", crate::naming::number(*.value))]
     InvalidParameter {
         /// The parameter.
         name: String,
@@ -264,30 +264,19 @@ impl CraneModel {
         Ok(())
     }
 
-    /// Checks every value: finite; masses and inertias (units `kg`, `kg m^2`) not
-    /// negative; strokes with min < max; drive parameters within their ranges.
+    /// Checks every value: spec and drive parameters finite and within their ranges
+    /// (masses and inertias not negative); strokes with min < max.
     pub fn validate(&self) -> Result<(), ModelError> {
         let bad = |name: &str, value: f64, reason: &str| ModelError::InvalidParameter {
             name: name.into(),
             value,
             reason: reason.into(),
         };
-        for (p, &value) in knuckle_boom::PARAMETERS.iter().zip(&self.parameters) {
-            if !value.is_finite() {
-                return Err(bad(p.name, value, "not a finite number"));
-            }
-            if matches!(p.unit, "kg" | "kg m^2") && value < 0.0 {
-                return Err(bad(p.name, value, &format!("a {} cannot be negative", p.description)));
-            }
-        }
+        let invalid =
+            |e: ParameterError| ModelError::InvalidParameter { name: e.name.into(), value: e.value, reason: e.reason };
+        knuckle_boom::SPEC.check_values(&self.parameters).map_err(invalid)?;
         for (p, &value) in DRIVE_PARAMETERS.iter().zip(&self.drive_parameters.0) {
-            if !(value >= p.range[0] && value <= p.range[1]) {
-                return Err(bad(
-                    p.name,
-                    value,
-                    &format!("{} must be in [{}, {}] {}", p.description, p.range[0], p.range[1], p.unit),
-                ));
-            }
+            check_value(p.name, p.unit, p.description, p.range, value).map_err(invalid)?;
         }
         for (j, [min, max]) in self.strokes.iter().enumerate() {
             if min >= max {

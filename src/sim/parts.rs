@@ -17,7 +17,8 @@ pub struct ParameterDef {
     pub description: &'static str,
     /// The thesis's value: the one place the default lives.
     pub default: f64,
-    /// Admissible values `[min, max]`, inclusive.
+    /// Admissible values `[min, max]`, inclusive; a min of `f64::MIN_POSITIVE` means
+    /// strictly positive.
     pub range: [f64; 2],
 }
 
@@ -49,10 +50,6 @@ pub trait Part {
     fn evaluate(&self, inputs: &Self::Inputs, state: &[f64], rates: &mut [f64]) -> Self::Outputs;
 }
 
-/// `(0, ∞)`.
-pub const POSITIVE: [f64; 2] = [f64::MIN_POSITIVE, f64::INFINITY];
-/// `[0, ∞)`.
-pub const NON_NEGATIVE: [f64; 2] = [0.0, f64::INFINITY];
 /// `(0, 1]`: an efficiency.
 pub const EFFICIENCY: [f64; 2] = [f64::MIN_POSITIVE, 1.0];
 
@@ -62,7 +59,7 @@ pub const EFFICIENCY: [f64; 2] = [f64::MIN_POSITIVE, 1.0];
 /// parameter_table! {
 ///     /// The RE50's parameters (appendix E.1).
 ///     pub const PARAMETERS; pub mod param;
-///     RE50TI, "H", POSITIVE, 0.000177, "RE50 terminal inductance (E.1)";
+///     RE50TI, "H", [1e-6, 0.1], 0.000177, "RE50 terminal inductance (E.1)";
 /// }
 /// ```
 macro_rules! parameter_table {
