@@ -32,6 +32,11 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // SIGINT, SIGTERM, SIGHUP: remove the temporaries being written, then end (status 130).
+    let _ = ctrlc::set_handler(|| {
+        knuckle::io::atomic::remove_pending();
+        std::process::exit(130);
+    });
     // `simulate --help` lists the CSV columns from the output table.
     let matches = Cli::command()
         .mut_subcommand("simulate", |c| c.after_long_help(knuckle::io::outputs::help_text()))

@@ -158,3 +158,213 @@ fn scenario_numbers_outside_what_means_something_are_refused_at_their_line() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A scenario file: `base` (a file of `scenarios/`) with `edits` applied, in `dir`.
+fn scenario(dir: &std::path::Path, base: &str, name: &str, edits: &[(&str, &str)]) -> std::path::PathBuf {
+    let mut text = std::fs::read_to_string(format!("{}/scenarios/{base}.toml", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    for (from, to) in edits {
+        assert!(text.contains(from), "{base} has `{from}`");
+        text = text.replacen(from, to, 1);
+    }
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Files in `dir` (not recursive).
+fn listing(dir: &std::path::Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .map(|d| d.map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect())
+        .unwrap_or_default();
+    names.sort();
+    names
+}
+
+/// Checks a published CSV: a header, rows of its length, time not decreasing.
+fn well_formed_csv(path: &std::path::Path) -> usize {
+    let csv = std::fs::read_to_string(path).unwrap();
+    let mut lines = csv.lines();
+    let width = lines.next().unwrap().split(',').count();
+    let mut last = f64::NEG_INFINITY;
+    let mut rows = 0;
+    for l in lines {
+        let values: Vec<f64> = l.split(',').map(|v| v.parse().unwrap()).collect();
+        assert_eq!(values.len(), width, "row {rows} of {}", path.display());
+        assert!(values[0] >= last, "time goes back in {}", path.display());
+        last = values[0];
+        rows += 1;
+    }
+    rows
+}
+
+#[test]
+fn two_runs_into_one_directory_publish_whole_files() {
+    let dir = temp_dir("concurrent");
+    let out = dir.join("out");
+    let children: Vec<_> = (0..2)
+        .map(|i| {
+            let mut c = knuckle();
+            c.args(["simulate", "lab-test-1", "--out", out.to_str().unwrap()]);
+            if i == 1 {
+                c.args(["--set", "LAGR=30"]);
+            }
+            c.stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap()
+        })
+        .collect();
+    for c in children {
+        let o = c.wait_with_output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    assert_eq!(listing(&out), ["lab-test-1.csv", "lab-test-1.svg"], "no temporaries left");
+    assert!(well_formed_csv(&out.join("lab-test-1.csv")) > 100);
+    assert!(std::fs::read_to_string(out.join("lab-test-1.svg")).unwrap().ends_with("</svg>\n"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_long_run_streams_its_csv_in_flat_memory_and_a_kill_leaves_no_debris() {
+    let dir = temp_dir("stream");
+    let out = dir.join("out");
+    let path = scenario(
+        &dir,
+        "wave-follow-upper",
+        "long-wave",
+        &[("name = \"wave-follow-upper\"", "name = \"long-wave\""), ("duration_s = 9.4", "duration_s = 600.0")],
+    );
+    // SIGTERM while it runs: the temporaries go, nothing is published, status 130.
+    let child = knuckle().args(["simulate", path.to_str().unwrap(), "--out", out.to_str().unwrap()]).spawn().unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(400));
+    let pid = child.id().to_string();
+    assert!(Command::new("kill").args(["-TERM", &pid]).status().unwrap().success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "ended by its SIGTERM handler");
+    assert!(listing(&out).is_empty(), "debris: {:?}", listing(&out));
+    // The whole run: peak resident memory from /proc while it runs.
+    let mut child = knuckle()
+        .args(["simulate", path.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let status = format!("/proc/{}/status", child.id());
+    let mut peak_kb = 0u64;
+    loop {
+        if let Ok(text) = std::fs::read_to_string(&status) {
+            if let Some(kb) = text.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| l.split_whitespace().nth(1)) {
+                peak_kb = peak_kb.max(kb.parse().unwrap());
+            }
+        }
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert!(child.wait().unwrap().success());
+    let rows = well_formed_csv(&out.join("long-wave.csv"));
+    eprintln!("600 s wave run: {rows} rows, peak resident memory {} MB", peak_kb / 1024);
+    assert!(rows > 100_000, "every step is a row: {rows}");
+    assert!(peak_kb > 0 && peak_kb < 100 * 1024, "peak resident memory {peak_kb} kB");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_stalled_run_stops_naming_time_step_and_the_stiffest_state() {
+    // Inside every range, but together the current loop becomes femtoseconds fast.
+    let start = std::time::Instant::now();
+    let sets = ["RE50TI=1e-6", "K=1000", "Ti=0.0001", "N=100", "Td=0.0001"];
+    let mut child = knuckle();
+    child.args(["simulate", "lab-test-1", "--out", temp_dir("stall").join("out").to_str().unwrap()]);
+    for s in sets {
+        child.args(["--set", s]);
+    }
+    let o = child.output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("the run stalled at t = 0.99"), "{err}");
+    assert!(
+        err.contains("s long on average") && err.contains("the stiffest state there is lower drive.motor_current"),
+        "{err}"
+    );
+    assert!(start.elapsed().as_secs_f64() < 10.0, "stopped within seconds, not minutes");
+}
+
+#[test]
+fn output_interval_samples_the_csv_and_keeps_the_events() {
+    let dir = temp_dir("interval");
+    let out = dir.join("out");
+    let o = knuckle()
+        .args(["simulate", "lab-test-1", "--output-interval", "0.01", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("lab-test-1.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let stop = header.iter().position(|c| *c == "lower_stop_high_1").unwrap();
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    let low = header.iter().position(|c| *c == "lower_stop_low_1").unwrap();
+    let on_grid = |t: f64| ((t / 0.01).round() * 0.01 - t).abs() < 1e-9;
+    // 0, 0.01, ..., 7.81 and two events: the lower stop releasing (the run starts 0.2 mm
+    // below A1Min) and the upper stop tripping at 7.8155 s.
+    assert_eq!(rows.len(), 782 + 2, "rows at {:?} ...", rows.iter().take(3).map(|r| r[0]).collect::<Vec<_>>());
+    for (i, r) in rows.iter().enumerate().skip(1) {
+        let switched = r[stop] != rows[i - 1][stop] || r[low] != rows[i - 1][low];
+        assert_eq!(!on_grid(r[0]), switched, "row {i} at {} s: off the grid exactly when a stop switches", r[0]);
+    }
+    assert_eq!(rows.last().unwrap()[stop], 1.0, "the last row is the upper stop's event");
+    // Bad intervals are errors.
+    let err = stderr_of(&["simulate", "lab-test-1", "--output-interval", "0", "--out", out.to_str().unwrap()]);
+    assert!(err.contains("--output-interval 0: must be a positive number of seconds"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn output_directories_that_cannot_be_say_why() {
+    let dir = temp_dir("outdirs");
+    let file = dir.join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    std::os::unix::fs::symlink(dir.join("loop-b"), dir.join("loop-a")).unwrap();
+    std::os::unix::fs::symlink(dir.join("loop-a"), dir.join("loop-b")).unwrap();
+    for (out, says) in [
+        ("/dev/null", "exists and is not a directory"),
+        (file.to_str().unwrap(), "exists and is not a directory"),
+        (dir.join("loop-a").to_str().unwrap(), "symbolic links"),
+    ] {
+        let err = stderr_of(&["simulate", "lab-test-1", "--out", out]);
+        assert!(err.contains(&format!("--out {out}: ")) && err.contains(says), "{out}: {err}");
+        assert!(!err.contains("File exists"), "{err}");
+    }
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_joystick_recording_with_a_byte_order_mark_is_read() {
+    let dir = temp_dir("bom");
+    let mut csv = String::from("\u{feff}time_s,A1_counts,A2_counts,B1_counts\n");
+    for i in 0..=20 {
+        csv.push_str(&format!("{:.1},5000,17180,17200\n", i as f64 * 0.1));
+    }
+    std::fs::write(dir.join("session.csv"), csv).unwrap();
+    let path = scenario(
+        &dir,
+        "lab-test-1",
+        "bom",
+        &[
+            ("name = \"lab-test-1\"", "name = \"bom\"\njoystick_file = \"session.csv\""),
+            ("kind = \"step\"", "kind = \"joystick\""),
+        ],
+    );
+    let text = std::fs::read_to_string(&path).unwrap();
+    let text: String = text
+        .lines()
+        .filter(|l| !l.starts_with("value") && !l.starts_with("start_s"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(&path, text).unwrap();
+    let o = knuckle()
+        .args(["simulate", path.to_str().unwrap(), "--out", dir.join("out").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

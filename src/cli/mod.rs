@@ -291,6 +291,10 @@ pub struct SimulateArgs {
     /// Directory for the CSV and the SVG plot (created if missing).
     #[arg(long, default_value = "out")]
     pub out: std::path::PathBuf,
+    /// Record the CSV at this fixed interval [s] (events are recorded too) instead of
+    /// at every solver step; overrides the scenario's `output_interval_s`.
+    #[arg(long, value_name = "SECONDS")]
+    pub output_interval: Option<f64>,
 }
 
 /// Lists the built-in scenarios, a line each.
@@ -315,14 +319,17 @@ pub fn parse_overrides(sets: &[String]) -> Result<Vec<(String, f64)>, CliError> 
         .collect()
 }
 
-/// Runs `knuckle simulate`: the scenario, its CSV and plot in `--out`, and the summary line.
+/// Runs `knuckle simulate`: the scenario, its CSV (streamed) and plot in `--out`,
+/// published together, and the summary line.
 pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
+    use crate::io::{atomic, csv::CsvWriter, summary::Summary, svg};
+    use crate::scenario::run::{run_streamed, RunError, RunOptions};
     use crate::scenario::Scenario;
     let path = std::path::Path::new(&args.scenario);
     // A path that is a file (or names a .toml) is a scenario file; anything else is a
     // built-in name, even where a directory of that name exists.
     let scenario = if args.scenario.ends_with(".toml") || path.is_file() {
-        Scenario::read(path).map_err(crate::scenario::run::RunError::from)?
+        Scenario::read(path).map_err(RunError::from)?
     } else {
         Scenario::built_in(&args.scenario).ok_or_else(|| CliError::UnknownScenario {
             name: args.scenario.clone(),
@@ -331,16 +338,52 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
     };
     let overrides = parse_overrides(&args.set)?;
     // Every override is validated with the initial pose before anything runs or is written.
-    let model = scenario.model(args.config.as_deref(), &overrides).map_err(crate::scenario::run::RunError::from)?;
-    let run = crate::scenario::run::run(&scenario, &model)?;
-    let write_error = |e: crate::io::atomic::WriteError| CliError::Run(e.into());
-    std::fs::create_dir_all(&args.out)
-        .map_err(|source| write_error(crate::io::atomic::WriteError { path: args.out.clone(), source }))?;
-    let csv = args.out.join(format!("{}.csv", scenario.name));
-    crate::io::csv::write_csv(&run, &csv).map_err(write_error)?;
-    let svg = args.out.join(format!("{}.svg", scenario.name));
-    crate::io::svg::write_svg(&scenario, &run, &svg).map_err(write_error)?;
-    Ok(format!("{}\nwrote {} and {}\n", crate::io::summary::summary(&scenario, &run), csv.display(), svg.display()))
+    let model = scenario.model(args.config.as_deref(), &overrides).map_err(RunError::from)?;
+    let interval = match args.output_interval {
+        Some(dt) if !(dt > 0.0 && dt.is_finite()) => {
+            return Err(CliError::BadArgument(format!("--output-interval {dt}: must be a positive number of seconds")))
+        }
+        Some(dt) => Some(dt),
+        None => scenario.output_interval,
+    };
+    let created = output_directory(&args.out)?;
+    let csv_path = args.out.join(format!("{}.csv", scenario.name));
+    let svg_path = args.out.join(format!("{}.svg", scenario.name));
+    let result = (|| -> Result<String, CliError> {
+        let mut csv = CsvWriter::create(&csv_path).map_err(RunError::from)?;
+        let mut figure = svg::FigureSamples::new(scenario.duration);
+        let mut summary = Summary::new(&scenario);
+        let options =
+            RunOptions { output_interval: interval, progress: std::io::IsTerminal::is_terminal(&std::io::stderr()) };
+        let stats = run_streamed(&scenario, &model, options, |s| {
+            figure.add(s);
+            summary.add(s);
+            csv.write(s)
+        })?;
+        let csv = csv.finish().map_err(RunError::from)?;
+        let svg = svg::svg_file(&scenario, &figure.into_run(stats.wall_seconds), &svg_path).map_err(RunError::from)?;
+        atomic::publish(vec![csv, svg]).map_err(RunError::from)?;
+        Ok(format!("{}\nwrote {} and {}\n", summary.line(stats.wall_seconds), csv_path.display(), svg_path.display()))
+    })();
+    if result.is_err() && created {
+        // Nothing was published: leave no empty directory behind either.
+        let _ = std::fs::remove_dir(&args.out);
+    }
+    result
+}
+
+/// Makes sure `out` is a directory to write into; whether it was created here.
+fn output_directory(out: &std::path::Path) -> Result<bool, CliError> {
+    let fail = |message: String| CliError::BadArgument(format!("--out {}: {message}", out.display()));
+    match std::fs::metadata(out) {
+        Ok(m) if m.is_dir() => Ok(false),
+        Ok(_) => Err(fail("exists and is not a directory".into())),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            std::fs::create_dir_all(out).map_err(|e| fail(format!("cannot create the directory: {e}")))?;
+            Ok(true)
+        }
+        Err(e) => Err(fail(e.to_string())),
+    }
 }
 
 /// Arguments of `knuckle parameters`.

@@ -86,6 +86,8 @@ pub const RECORDING_COLUMNS: [&str; 4] = ["time_s", "A1_counts", "A2_counts", "B
 pub fn read_recording(path: &Path) -> Result<Recording, RecordingError> {
     let name = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|source| RecordingError::Io { path: name.clone(), source })?;
+    // A byte-order mark (spreadsheets write one) is not part of the header.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text).to_string();
     parse_recording(&text, &name)
 }
 

@@ -1,9 +1,18 @@
-//! Files written all or nothing: a temporary file in the same directory, synced, then
-//! renamed into place, so that a reader never sees a partial file and a failure leaves
-//! none.
+//! Files written all or nothing. Each file is written to a temporary of its own (hidden,
+//! named after the final file, this process and a counter: `.lab-test-1.csv.4711.0.tmp`),
+//! synced, then renamed into place; a run's files are published together
+//! ([`publish`]): under a lock on their directory, so that two runs into one directory
+//! publish one after the other, the old files but the first are removed before the
+//! first is renamed, so that no kill leaves a new file beside an old one. Temporaries a
+//! run leaves are removed when it fails, and by [`remove_pending`], which the CLI calls
+//! on SIGINT and SIGTERM; those of dead runs (after SIGKILL) are removed by the next
+//! publish into the directory.
 
-use std::io::Write;
+use std::fs::File;
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
 
 /// A file that could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -15,23 +24,116 @@ pub struct WriteError {
     pub source: std::io::Error,
 }
 
-/// Writes `contents` to `path` through a temporary file in the same directory, renamed
-/// into place.
+/// Temporaries being written by this process.
+static PENDING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+static COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// Removes every temporary this process is writing (for a signal handler: a run ended
+/// from outside leaves no debris).
+pub fn remove_pending() {
+    let pending = PENDING.lock().unwrap_or_else(|e| e.into_inner());
+    for p in pending.iter() {
+        let _ = std::fs::remove_file(p);
+    }
+}
+
+fn forget(path: &Path) {
+    let mut pending = PENDING.lock().unwrap_or_else(|e| e.into_inner());
+    pending.retain(|p| p != path);
+}
+
+/// A file being written to its temporary.
+pub struct Pending {
+    tmp: PathBuf,
+    target: PathBuf,
+    writer: Option<BufWriter<File>>,
+}
+
+impl Pending {
+    /// Starts writing `target` (a path in an existing directory).
+    pub fn create(target: &Path) -> Result<Pending, WriteError> {
+        let name = target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+        let tmp = target.with_file_name(format!(".{name}.{}.{n}.tmp", std::process::id()));
+        PENDING.lock().unwrap_or_else(|e| e.into_inner()).push(tmp.clone());
+        let file = File::create(&tmp).map_err(|source| {
+            forget(&tmp);
+            WriteError { path: target.to_path_buf(), source }
+        })?;
+        Ok(Pending { tmp, target: target.to_path_buf(), writer: Some(BufWriter::new(file)) })
+    }
+
+    /// The writer of the temporary.
+    pub fn writer(&mut self) -> &mut dyn Write {
+        self.writer.as_mut().expect("open until finished")
+    }
+
+    /// The error of this file for `source`.
+    pub fn error(&self, source: std::io::Error) -> WriteError {
+        WriteError { path: self.target.clone(), source }
+    }
+
+    /// Flushes and syncs the temporary: ready to [`publish`].
+    pub fn finish(mut self) -> Result<Pending, WriteError> {
+        let writer = self.writer.take().expect("finished once");
+        let file = writer.into_inner().map_err(|e| self.error(e.into_error()))?;
+        file.sync_all().map_err(|e| self.error(e))?;
+        Ok(self)
+    }
+}
+
+impl Drop for Pending {
+    /// An unpublished temporary is removed.
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.tmp);
+        forget(&self.tmp);
+    }
+}
+
+/// Publishes finished files of one run together (see the module documentation).
+pub fn publish(files: Vec<Pending>) -> Result<(), WriteError> {
+    let Some(first) = files.first() else { return Ok(()) };
+    let dir = first.target.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let lock = File::open(dir).map_err(|e| first.error(e))?;
+    lock.lock().map_err(|e| first.error(e))?;
+    remove_stale(dir, &files);
+    for f in &files[1..] {
+        match std::fs::remove_file(&f.target) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(f.error(e)),
+            _ => {}
+        }
+    }
+    for f in &files {
+        std::fs::rename(&f.tmp, &f.target).map_err(|e| f.error(e))?;
+        forget(&f.tmp);
+    }
+    Ok(())
+}
+
+/// Removes temporaries of these files' names left by processes that no longer run.
+fn remove_stale(dir: &Path, files: &[Pending]) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        for f in files {
+            let target = f.target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            let Some(rest) = name.strip_prefix(&format!(".{target}.")).and_then(|r| r.strip_suffix(".tmp")) else {
+                continue;
+            };
+            let pid = rest.split('.').next().and_then(|p| p.parse::<u32>().ok());
+            if pid.is_some_and(|p| p != std::process::id() && !Path::new(&format!("/proc/{p}")).exists()) {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+}
+
+/// Writes `contents` to `path` through a temporary and publishes it.
 pub fn write_atomically(
     path: &Path,
     contents: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<(), WriteError> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
-    let result = (|| -> std::io::Result<()> {
-        let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
-        contents(&mut w)?;
-        w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.map_err(|source| WriteError { path: path.to_path_buf(), source })
+    let mut file = Pending::create(path)?;
+    contents(file.writer()).map_err(|e| file.error(e))?;
+    publish(vec![file.finish()?])
 }

@@ -8,7 +8,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use crate::io::atomic::{write_atomically, WriteError};
+use crate::io::atomic::{publish, Pending, WriteError};
 use crate::io::outputs::{output, OutputQuantity};
 use crate::scenario::run::{Run, Sample};
 use crate::scenario::{MotorPlan, Scenario};
@@ -212,8 +212,52 @@ fn escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
+/// The SVG figure of `run` in a finished temporary for `path`, ready to publish.
+pub fn svg_file(scenario: &Scenario, run: &Run, path: &Path) -> Result<Pending, WriteError> {
+    let text = svg(scenario, run);
+    let mut file = Pending::create(path)?;
+    file.writer().write_all(text.as_bytes()).map_err(|e| file.error(e))?;
+    file.finish()
+}
+
 /// Writes the SVG figure of `run` to `path`, atomically.
 pub fn write_svg(scenario: &Scenario, run: &Run, path: &Path) -> Result<(), WriteError> {
-    let text = svg(scenario, run);
-    write_atomically(path, |w| w.write_all(text.as_bytes()))
+    publish(vec![svg_file(scenario, run, path)?])
+}
+
+/// How many points a curve of the figure keeps at most.
+pub const FIGURE_POINTS: usize = 2000;
+
+/// The samples a figure keeps of a streamed run: the first of each of
+/// [`FIGURE_POINTS`] equal time bins over the duration, and the last, so memory stays
+/// flat however long the run.
+pub struct FigureSamples {
+    samples: Vec<Sample>,
+    bin: f64,
+    next: f64,
+    last: Option<Sample>,
+}
+
+impl FigureSamples {
+    /// For a run of `duration` \[s\].
+    pub fn new(duration: f64) -> Self {
+        FigureSamples { samples: Vec::new(), bin: duration / FIGURE_POINTS as f64, next: f64::NEG_INFINITY, last: None }
+    }
+
+    /// Takes the next sample.
+    pub fn add(&mut self, s: &Sample) {
+        if s.t >= self.next {
+            self.samples.push(*s);
+            self.next = s.t + self.bin;
+            self.last = None;
+        } else {
+            self.last = Some(*s);
+        }
+    }
+
+    /// The kept samples as a run of `wall_seconds`.
+    pub fn into_run(mut self, wall_seconds: f64) -> Run {
+        self.samples.extend(self.last);
+        Run { samples: self.samples, wall_seconds }
+    }
 }

@@ -14,6 +14,7 @@
 //! stop_at = "lower-upper-stop"          # optional: or when this switch trips
 //!                                       # (lower-/upper- + lower-/upper-stop)
 //! joystick_file = "session.csv"         # optional, for kind = "joystick" (relative to this file)
+//! output_interval_s = 0.01              # optional: the CSV every 10 ms (and at events)
 //!
 //! [initial_pose]                        # at rest, motors off
 //! theta1_deg = 0.0
@@ -158,6 +159,8 @@ pub struct Scenario {
     pub stop_at: Option<StopAt>,
     /// The joystick recording, if a motor is driven by one.
     pub joystick_file: Option<PathBuf>,
+    /// Record the CSV at this fixed interval \[s\] (and at events), if given.
+    pub output_interval: Option<f64>,
     lines: Lines,
 }
 
@@ -181,6 +184,7 @@ struct FileScenario {
     duration_s: Spanned<f64>,
     stop_at: Option<Spanned<String>>,
     joystick_file: Option<Spanned<String>>,
+    output_interval_s: Option<Spanned<f64>>,
     initial_pose: FilePose,
     lower: Option<Spanned<FileMotor>>,
     upper: Option<Spanned<FileMotor>>,
@@ -257,6 +261,13 @@ impl Scenario {
         if load < 0.0 {
             return Err(at(raw.load_kg.span(), format!("load_kg = {load}: a mass cannot be negative")));
         }
+        let output_interval = match &raw.output_interval_s {
+            None => None,
+            Some(v) => match number(v, "output_interval_s")? {
+                dt if dt > 0.0 => Some(dt),
+                dt => return Err(at(v.span(), format!("output_interval_s = {dt}: must be positive"))),
+            },
+        };
         let duration = number(&raw.duration_s, "duration_s")?;
         if duration <= 0.0 {
             return Err(at(raw.duration_s.span(), format!("duration_s = {duration}: must be positive")));
@@ -362,6 +373,7 @@ impl Scenario {
             duration,
             stop_at,
             joystick_file,
+            output_interval,
             lines,
         };
         // Validate against the model now, so that a bad file fails before anything runs.

@@ -1,6 +1,9 @@
-//! Runs of a [`Scenario`]: one advance of a [`Simulation`] to the scenario's end (or
-//! its stop switch), the observation of every recorded state, and the key figures
-//! (travel time, RMS tracking error). What a run writes is [`crate::io`]'s.
+//! Runs of a [`Scenario`]: a [`Simulation`] advanced to the scenario's end (or its stop
+//! switch), each recorded state observed as it is reached and handed to a sink (the
+//! CSV streams rows to its file, so memory stays flat however long the run), an
+//! optional fixed output interval, a budget that stops a stalled run naming its
+//! stiffest state, and the key figures (travel time, RMS tracking error). What a run
+//! writes is [`crate::io`]'s.
 
 use std::time::Instant;
 
@@ -9,8 +12,9 @@ use nalgebra::Vector3;
 use crate::io::atomic::WriteError;
 use crate::scenario::{Scenario, ScenarioError, StopAt};
 use crate::sim::crane::{Crane, CraneModel, Observation, SimulationError};
-use crate::sim::layout::StateVector;
+use crate::sim::layout::{state_names, StateVector};
 use crate::sim::simulation::{AdvanceError, Simulation};
+use crate::sim::solver::SolverError;
 
 /// Why a run failed.
 #[derive(Debug, thiserror::Error)]
@@ -25,6 +29,16 @@ pub enum RunError {
     /// solver gave up.
     #[error(transparent)]
     Solver(#[from] AdvanceError),
+    /// The run stalled: its steps collapsed (see [`crate::sim::solver::Budget`]).
+    #[error("{source}; the stiffest state there is {state} (time constant {time_constant:.2e} s)")]
+    Stalled {
+        /// The solver's report.
+        source: AdvanceError,
+        /// The stiffest state, `part.state`.
+        state: String,
+        /// Its time constant \[s\].
+        time_constant: f64,
+    },
     /// The output could not be written.
     #[error(transparent)]
     Output(#[from] WriteError),
@@ -41,12 +55,13 @@ pub struct Sample {
     pub tip_acceleration: Vector3<f64>,
 }
 
-/// A finished run.
+/// A finished run, every sample in memory (for the library and the tests; the CLI
+/// streams, [`run_streamed`]).
 #[derive(Debug, Clone)]
 pub struct Run {
     /// The samples: start, every solver step, every breakpoint and event.
     pub samples: Vec<Sample>,
-    /// Wall time of the integration \[s\].
+    /// Wall time of the run, integration and observation \[s\].
     pub wall_seconds: f64,
 }
 
@@ -57,33 +72,180 @@ impl Run {
     }
 }
 
+/// How a run records.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RunOptions {
+    /// Record at this fixed interval \[s\] (and at every event) instead of at every
+    /// solver step.
+    pub output_interval: Option<f64>,
+    /// Report progress on stderr (simulated time, rate) every half second.
+    pub progress: bool,
+}
+
+/// What a streamed run reports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunStats {
+    /// Samples handed to the sink.
+    pub samples: usize,
+    /// Simulated time \[s\].
+    pub simulated_seconds: f64,
+    /// Wall time \[s\].
+    pub wall_seconds: f64,
+    /// Solver steps.
+    pub steps: u64,
+}
+
 /// The initial state of `scenario`.
 pub fn initial_state(scenario: &Scenario, model: &CraneModel) -> StateVector {
     model.initial_state(Vector3::from(scenario.initial_pose))
 }
 
-/// Runs `scenario` on `model` (from [`Scenario::model`]) with the adaptive solver.
-/// The wall time counts the integration; the observations of the recorded states are
-/// computed after it.
+/// Runs `scenario` on `model` (from [`Scenario::model`]), every sample in memory.
 pub fn run(scenario: &Scenario, model: &CraneModel) -> Result<Run, RunError> {
+    let mut samples = Vec::new();
+    let stats = run_streamed(scenario, model, RunOptions::default(), |s| {
+        samples.push(*s);
+        Ok(())
+    })?;
+    Ok(Run { samples, wall_seconds: stats.wall_seconds })
+}
+
+/// Runs `scenario` on `model`, handing each sample to `sink` as it is made: at the
+/// start, after every solver step (or every `output_interval`), at every breakpoint and
+/// event, until the end or the stop switch. A sink's error ends the run.
+pub fn run_streamed(
+    scenario: &Scenario,
+    model: &CraneModel,
+    options: RunOptions,
+    mut sink: impl FnMut(&Sample) -> Result<(), WriteError>,
+) -> Result<RunStats, RunError> {
     let commands = scenario.commands(model)?;
     let mut sim = Simulation::new(model.clone(), commands, Vector3::from(scenario.initial_pose));
-    let mut states = Vec::new();
     let stop_at = scenario.stop_at;
     let clock = Instant::now();
-    sim.advance_observed(scenario.duration, |crane, t, x| {
-        let discrete = crane.discrete_state();
-        states.push((t, *x, discrete));
-        !stop_at.is_some_and(|s| discrete.modes.is_some_and(|m| stop_flag(&m, s)))
-    })?;
-    let wall_seconds = clock.elapsed().as_secs_f64();
-    let mut crane = sim.crane_mut();
-    let mut samples = Vec::with_capacity(states.len());
-    for (t, x, discrete) in &states {
-        crane.set_discrete_state(*discrete);
-        samples.push(record(&mut crane, *t, x)?);
+    let mut progress = Progress::new(&scenario.name, scenario.duration, options.progress);
+    let mut failure: Option<RunError> = None;
+    let mut count = 0;
+    let mut last_modes = None;
+    // Records (t, x) on the crane as it stands; false (and the failure kept) on error.
+    let mut record_here = |crane: &mut Crane, t: f64, x: &StateVector, failure: &mut Option<RunError>| -> bool {
+        match record(crane, t, x) {
+            Ok(s) => match sink(&s) {
+                Ok(()) => {
+                    count += 1;
+                    true
+                }
+                Err(e) => {
+                    *failure = Some(e.into());
+                    false
+                }
+            },
+            Err(e) => {
+                *failure = Some(e.into());
+                false
+            }
+        }
+    };
+    let stopped = |crane: &Crane| {
+        let modes = crane.discrete_state().modes;
+        stop_at.is_some_and(|s| modes.is_some_and(|m| stop_flag(&m, s)))
+    };
+    let result = match options.output_interval {
+        None => sim
+            .advance_observed(scenario.duration, |crane, t, x| {
+                progress.update(t);
+                record_here(crane, t, x, &mut failure) && !stopped(crane)
+            })
+            .map(|_| ()),
+        Some(dt) => (|| {
+            let mut k = 0u64;
+            loop {
+                k += 1;
+                let t_end = (k as f64 * dt).min(scenario.duration);
+                let mut halted = false;
+                // Events (a change of the stop modes) and the start are recorded too.
+                let go_on = sim.advance_observed(t_end, |crane, t, x| {
+                    progress.update(t);
+                    let modes = crane.discrete_state().modes;
+                    if t == 0.0 || modes != last_modes {
+                        last_modes = modes;
+                        if !record_here(crane, t, x, &mut failure) {
+                            halted = true;
+                            return false;
+                        }
+                    }
+                    !stopped(crane)
+                })?;
+                if halted || !go_on {
+                    return Ok(());
+                }
+                let (t, x) = (sim.time(), *sim.state());
+                let mut crane = sim.crane_mut();
+                if !record_here(&mut crane, t, &x, &mut failure) || t >= scenario.duration {
+                    return Ok(());
+                }
+            }
+        })(),
+    };
+    progress.finish();
+    if let Some(e) = failure {
+        return Err(e);
     }
-    Ok(Run { samples, wall_seconds })
+    match result {
+        Ok(()) => {}
+        Err(source @ SolverError::Budget { .. }) => {
+            let (t, x) = (sim.time(), *sim.state());
+            let stiffest = sim.crane_mut().stiffest_state(t, &x);
+            let (state, time_constant) = match stiffest {
+                Some((i, tau)) => (state_names()[i].0.clone(), tau),
+                None => ("unknown".into(), f64::NAN),
+            };
+            return Err(RunError::Stalled { source, state, time_constant });
+        }
+        Err(e) => return Err(e.into()),
+    }
+    let wall_seconds = clock.elapsed().as_secs_f64();
+    Ok(RunStats { samples: count, simulated_seconds: sim.time(), wall_seconds, steps: sim.steps() })
+}
+
+/// Progress on stderr: simulated time and rate, every half second of wall time, from
+/// two seconds on (a quick run prints nothing).
+struct Progress<'a> {
+    name: &'a str,
+    duration: f64,
+    on: bool,
+    clock: Instant,
+    last: f64,
+    printed: bool,
+}
+
+impl<'a> Progress<'a> {
+    fn new(name: &'a str, duration: f64, on: bool) -> Self {
+        Progress { name, duration, on, clock: Instant::now(), last: 0.0, printed: false }
+    }
+
+    fn update(&mut self, t: f64) {
+        if !self.on {
+            return;
+        }
+        let wall = self.clock.elapsed().as_secs_f64();
+        if wall >= 2.0 && wall - self.last >= 0.5 {
+            self.last = wall;
+            self.printed = true;
+            eprint!(
+                "\r{}: t = {t:.1} s of {:.1} s ({:.0}x real time)   ",
+                self.name,
+                self.duration,
+                t / wall.max(1e-9)
+            );
+        }
+    }
+
+    fn finish(&self) {
+        if self.printed {
+            eprintln!();
+        }
+    }
 }
 
 fn stop_flag(stops: &[crate::control::limit_switches::StopSignals; 2], stop: StopAt) -> bool {
@@ -105,42 +267,100 @@ pub fn record(crane: &mut Crane, t: f64, x: &StateVector) -> Result<Sample, Simu
     Ok(Sample { t, observation, tip_acceleration })
 }
 
-/// RMS tracking error of `motor`'s position controller over `t ≥ from` \[m\], weighting
-/// each sample by its step (trapezoidal rule over the solver's non-uniform steps).
-pub fn rms_tracking_error(run: &Run, motor: usize, from: f64) -> Option<f64> {
-    let mut sum = 0.0;
-    let mut span = 0.0;
-    for w in run.samples.windows(2) {
-        let (a, b) = (&w[0], &w[1]);
-        if a.t < from {
-            continue;
-        }
-        let (ea, eb) = (a.observation.tracking_errors[motor], b.observation.tracking_errors[motor]);
-        if !(ea.is_finite() && eb.is_finite()) {
-            return None;
-        }
-        let h = b.t - a.t;
-        sum += 0.5 * h * (ea * ea + eb * eb);
-        span += h;
-    }
-    (span > 0.0).then(|| (sum / span).sqrt())
+/// The RMS tracking error of one position controller over `t ≥ from`, fed sample by
+/// sample: each interval weighted by its length (trapezoidal rule over the solver's
+/// non-uniform steps). NaN errors (no controller) make it undefined.
+#[derive(Debug, Clone, Copy)]
+pub struct TrackingError {
+    motor: usize,
+    from: f64,
+    previous: Option<(f64, f64)>,
+    sum: f64,
+    span: f64,
+    undefined: bool,
 }
 
-/// Travel time \[s\]: from when the stopping link leaves its start length by 0.5 mm
-/// (interpolated linearly between samples) to when `stop` trips (an event, so a sample).
-pub fn travel_time(run: &Run, stop: StopAt) -> Option<f64> {
-    let link = stop.link;
-    let length = |s: &Sample| s.observation.link_lengths[link];
-    let start = length(run.samples.first()?);
-    let moved = |s: &Sample| (length(s) - start).abs();
-    let i = run.samples.iter().position(|s| moved(s) >= 0.5e-3)?;
-    let left = match i {
-        0 => run.samples[0].t,
-        _ => {
-            let (a, b) = (&run.samples[i - 1], &run.samples[i]);
-            a.t + (0.5e-3 - moved(a)) / (moved(b) - moved(a)) * (b.t - a.t)
+impl TrackingError {
+    /// The accumulator of `motor`'s controller from time `from` \[s\].
+    pub fn new(motor: usize, from: f64) -> Self {
+        TrackingError { motor, from, previous: None, sum: 0.0, span: 0.0, undefined: false }
+    }
+
+    /// Takes the next sample.
+    pub fn add(&mut self, s: &Sample) {
+        let e = s.observation.tracking_errors[self.motor];
+        if let Some((ta, ea)) = self.previous {
+            if ta >= self.from {
+                if !(ea.is_finite() && e.is_finite()) {
+                    self.undefined = true;
+                }
+                let h = s.t - ta;
+                self.sum += 0.5 * h * (ea * ea + e * e);
+                self.span += h;
+            }
         }
-    };
-    let tripped = run.samples.iter().find(|s| stop_reached(&s.observation, stop))?.t;
-    Some(tripped - left)
+        self.previous = Some((s.t, e));
+    }
+
+    /// The RMS error so far \[m\].
+    pub fn value(&self) -> Option<f64> {
+        (!self.undefined && self.span > 0.0).then(|| (self.sum / self.span).sqrt())
+    }
+}
+
+/// RMS tracking error of `motor`'s position controller over `t ≥ from` \[m\] ([`TrackingError`]).
+pub fn rms_tracking_error(run: &Run, motor: usize, from: f64) -> Option<f64> {
+    let mut acc = TrackingError::new(motor, from);
+    run.samples.iter().for_each(|s| acc.add(s));
+    acc.value()
+}
+
+/// The travel of the link `stop` names, fed sample by sample: when it leaves its start
+/// length by 0.5 mm (interpolated linearly between samples) and when `stop` trips (an
+/// event, so a sample).
+#[derive(Debug, Clone, Copy)]
+pub struct Travel {
+    stop: StopAt,
+    start: Option<f64>,
+    previous: Option<(f64, f64)>,
+    /// When it left the start by 0.5 mm \[s\].
+    pub left: Option<f64>,
+    /// When the stop tripped \[s\], and how far the link had moved then \[m\].
+    pub tripped: Option<(f64, f64)>,
+}
+
+impl Travel {
+    /// The travel towards `stop`.
+    pub fn new(stop: StopAt) -> Self {
+        Travel { stop, start: None, previous: None, left: None, tripped: None }
+    }
+
+    /// Takes the next sample.
+    pub fn add(&mut self, s: &Sample) {
+        let length = s.observation.link_lengths[self.stop.link];
+        let start = *self.start.get_or_insert(length);
+        let moved = (length - start).abs();
+        if self.left.is_none() && moved >= 0.5e-3 {
+            self.left = Some(match self.previous {
+                None => s.t,
+                Some((ta, ma)) => ta + (0.5e-3 - ma) / (moved - ma) * (s.t - ta),
+            });
+        }
+        if self.tripped.is_none() && stop_reached(&s.observation, self.stop) {
+            self.tripped = Some((s.t, moved));
+        }
+        self.previous = Some((s.t, moved));
+    }
+
+    /// The travel time \[s\], if the link moved and the stop tripped.
+    pub fn time(&self) -> Option<f64> {
+        Some(self.tripped?.0 - self.left?)
+    }
+}
+
+/// Travel time \[s\] towards `stop` ([`Travel`]).
+pub fn travel_time(run: &Run, stop: StopAt) -> Option<f64> {
+    let mut acc = Travel::new(stop);
+    run.samples.iter().for_each(|s| acc.add(s));
+    acc.time()
 }

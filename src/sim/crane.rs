@@ -638,6 +638,26 @@ impl Crane {
     }
 }
 
+impl Crane {
+    /// The crane's stiffest state at `(t, x)`: the one whose own rate reacts fastest to
+    /// it, by the diagonal of the Jacobian (forward differences). Returns its index and
+    /// time constant 1/|∂ẋᵢ/∂xᵢ| \[s\]; `None` if the right-hand side fails there.
+    pub fn stiffest_state(&mut self, t: f64, x: &StateVector) -> Option<(usize, f64)> {
+        let f0 = self.derivative(t, x).ok()?;
+        let mut stiffest: Option<(usize, f64)> = None;
+        for i in 0..STATE_DIM {
+            let h = 1e-7 * (1.0 + x[i].abs());
+            let mut shifted = *x;
+            shifted[i] += h;
+            let rate = (self.derivative(t, &shifted).ok()?[i] - f0[i]) / h;
+            if rate.is_finite() && stiffest.is_none_or(|(_, r)| rate.abs() > r) {
+                stiffest = Some((i, rate.abs()));
+            }
+        }
+        stiffest.map(|(i, r)| (i, 1.0 / r))
+    }
+}
+
 impl System<STATE_DIM> for Crane {
     type Error = SimulationError;
     fn derivative(&mut self, t: f64, x: &StateVector) -> Result<StateVector, SimulationError> {

@@ -63,6 +63,11 @@ impl Simulation {
         self.solver.state()
     }
 
+    /// Solver steps taken so far.
+    pub fn steps(&self) -> u64 {
+        self.solver.steps()
+    }
+
     /// The crane (model, commands, discrete state).
     pub fn crane(&self) -> std::cell::Ref<'_, Crane> {
         self.solver.system()

@@ -39,6 +39,42 @@ pub enum SolverError<E: std::error::Error + 'static> {
         /// diffsol's message.
         message: String,
     },
+    /// The run went over its [`Budget`]: its steps collapsed or their count exploded.
+    #[error(
+        "the run stalled at t = {t:.6} s: {steps} steps, the last {window} of them {mean_step:.2e} s long on average"
+    )]
+    Budget {
+        /// Time reached \[s\].
+        t: f64,
+        /// Steps taken.
+        steps: u64,
+        /// Steps the mean is taken over.
+        window: u64,
+        /// Mean step over them \[s\].
+        mean_step: f64,
+    },
+}
+
+/// What a run may spend: a run whose mean step over `window` steps falls below
+/// `min_mean_step`, or that takes more than `max_steps`, stops with
+/// [`SolverError::Budget`] instead of crawling for ever.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Budget {
+    /// Steps the mean step is taken over.
+    pub window: u64,
+    /// Least mean step \[s\].
+    pub min_mean_step: f64,
+    /// Most steps of a run.
+    pub max_steps: u64,
+}
+
+impl Default for Budget {
+    /// 20 000 steps of at least 0.1 µs on average (the crane's fastest transients, the
+    /// current limiter's, take a few hundred steps of about a microsecond), at most 10⁸
+    /// steps: a stalled run stops within a fraction of a second of stalling.
+    fn default() -> Self {
+        Budget { window: 20_000, min_mean_step: 1e-7, max_steps: 100_000_000 }
+    }
 }
 
 /// Tolerances of the adaptive solver.
@@ -225,6 +261,10 @@ pub struct HybridSolver<'s, const D: usize, S: Hybrid<D> + 's> {
     x: SVector<f64, D>,
     tolerances: Tolerances,
     started: bool,
+    budget: Budget,
+    /// Steps taken, and (steps, time) at the start of the current budget window.
+    steps: u64,
+    window: (u64, f64),
 }
 
 impl<'s, const D: usize, S: Hybrid<D> + 's> HybridSolver<'s, D, S> {
@@ -239,7 +279,21 @@ impl<'s, const D: usize, S: Hybrid<D> + 's> HybridSolver<'s, D, S> {
             x: x0,
             tolerances,
             started: false,
+            budget: Budget::default(),
+            steps: 0,
+            window: (0, t0),
         }
+    }
+
+    /// The same solver with `budget`.
+    pub fn with_budget(mut self, budget: Budget) -> Self {
+        self.budget = budget;
+        self
+    }
+
+    /// Steps taken so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
     }
 
     /// The time reached \[s\].
@@ -283,6 +337,7 @@ impl<'s, const D: usize, S: Hybrid<D> + 's> HybridSolver<'s, D, S> {
     /// fresh BDF there.
     pub fn reset_to(&mut self, t: f64, x: SVector<f64, D>, started: bool) {
         (self.t, self.x, self.started, self.segment, self.stop) = (t, x, started, None, f64::NAN);
+        self.window = (self.steps, t);
     }
 
     /// Whether the start (first segment, settled events, first observation) is done.
@@ -376,6 +431,22 @@ impl<'s, const D: usize, S: Hybrid<D> + 's> HybridSolver<'s, D, S> {
         while self.t < t_end {
             let breakpoint = self.shared.system.borrow().next_breakpoint(self.t);
             let limit = breakpoint.map_or(t_end, |b| b.min(t_end));
+            if limit - self.t <= 1e-12 * (1.0 + self.t.abs()) {
+                // Closer than a step can resolve: the limit is here. The state stays, a
+                // breakpoint starts its segment.
+                let (t, x) = (limit, self.x);
+                self.t = t;
+                let mut sys = self.shared.system.borrow_mut();
+                if breakpoint.is_some_and(|b| b <= t_end) {
+                    sys.begin_segment(t, &x).map_err(wrap(t))?;
+                    settle_events(&mut *sys, t, &x).map_err(wrap(t))?;
+                    (self.segment, self.stop) = (None, f64::NAN);
+                }
+                if !observe(&mut sys, t, &x) {
+                    return Ok(false);
+                }
+                continue;
+            }
             if self.segment.is_none() {
                 self.start_segment()?;
             }
@@ -429,6 +500,20 @@ impl<'s, const D: usize, S: Hybrid<D> + 's> HybridSolver<'s, D, S> {
         let (t, x) = (self.t, self.x);
         if !x.iter().all(|v| v.is_finite()) {
             return Err(IntegrationError::Diverged { t, state: x.as_slice().to_vec() }.into());
+        }
+        self.steps += 1;
+        let b = self.budget;
+        if self.steps - self.window.0 >= b.window || self.steps > b.max_steps {
+            let mean_step = (t - self.window.1) / (self.steps - self.window.0) as f64;
+            if mean_step < b.min_mean_step || self.steps > b.max_steps {
+                return Err(SolverError::Budget {
+                    t,
+                    steps: self.steps,
+                    window: self.steps - self.window.0,
+                    mean_step,
+                });
+            }
+            self.window = (self.steps, t);
         }
         let mut sys = self.shared.system.borrow_mut();
         if let Some(index) = event {

@@ -1,0 +1,156 @@
+//! Property test: mutated built-in scenario files (through the `knuckle` command) and
+//! mutated spec files (through the generator's parser and validator) never panic. A
+//! scenario run ends with status 0 or 2, and on 2 with a `file:line:` message and
+//! nothing written; a spec is compiled or rejected with a `file:line:` message.
+//! The mutations come from a fixed-seed generator, so a failure repeats.
+
+use std::process::Command;
+
+/// xorshift64*: small, fixed-seed, good enough to pick mutations.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+}
+
+const VALUES: &[&str] = &[
+    "",
+    "-1",
+    "0",
+    "1e300",
+    "-1e300",
+    "nan",
+    "inf",
+    "\"x\"",
+    "[",
+    "]",
+    "{",
+    "1.5",
+    "-0.0",
+    "\"lower-upper-stop\"",
+    "\"track\"",
+    "\"joystick\"",
+    "true",
+    "[1, 2]",
+    "1e-300",
+    "360.5",
+    "\"../x\"",
+    "\"\"",
+];
+
+/// One mutation of `text`: a value replaced, a line deleted, duplicated or swapped, a
+/// key renamed, or junk inserted.
+fn mutate(text: &str, rng: &mut Rng) -> String {
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let i = rng.below(lines.len());
+    match rng.below(6) {
+        0 => {
+            if let Some((key, _)) = lines[i].split_once('=') {
+                lines[i] = format!("{key}= {}", VALUES[rng.below(VALUES.len())]);
+            }
+        }
+        1 => {
+            lines.remove(i);
+        }
+        2 => {
+            let l = lines[i].clone();
+            lines.insert(i, l);
+        }
+        3 => {
+            let j = rng.below(lines.len());
+            lines.swap(i, j);
+        }
+        4 => {
+            if let Some((key, value)) = lines[i].split_once('=') {
+                lines[i] = format!("{}x ={value}", key.trim_end());
+            }
+        }
+        _ => lines.insert(i, VALUES[rng.below(VALUES.len())].to_string()),
+    }
+    lines.join("\n") + "\n"
+}
+
+#[test]
+fn mutated_scenario_files_end_in_0_or_a_located_error() {
+    let dir = std::env::temp_dir().join(format!("knuckle-mutations-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+    let (mut ok, mut rejected) = (0, 0);
+    for case in 0..120 {
+        let (file, text) = knuckle::scenario::BUILT_IN[case % knuckle::scenario::BUILT_IN.len()];
+        let mut mutated = mutate(text, &mut rng);
+        if rng.below(3) == 0 {
+            mutated = mutate(&mutated, &mut rng);
+        }
+        let path = dir.join(format!("case-{case}.toml"));
+        std::fs::write(&path, &mutated).unwrap();
+        let out = dir.join(format!("out-{case}"));
+        let o = Command::new(env!("CARGO_BIN_EXE_knuckle"))
+            .args(["simulate", path.to_str().unwrap(), "--out", out.to_str().unwrap(), "--output-interval", "0.05"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!err.contains("panicked"), "case {case} ({file}) panicked:\n{mutated}\n{err}");
+        match o.status.code() {
+            Some(0) => ok += 1,
+            Some(2) => {
+                rejected += 1;
+                let located = err.starts_with(&format!("error: {}:", path.display()));
+                let argument = err.starts_with("error: command line:");
+                assert!(
+                    located || argument || err.contains("stalled") || err.contains("diverged"),
+                    "case {case}: {err}\n{mutated}"
+                );
+                if located {
+                    let line: Option<usize> = err[format!("error: {}:", path.display()).len()..]
+                        .split(':')
+                        .next()
+                        .and_then(|l| l.parse().ok());
+                    assert!(line.is_some_and(|l| l >= 1), "case {case}: no line in {err}");
+                }
+                assert!(
+                    !out.exists() || std::fs::read_dir(&out).unwrap().next().is_none(),
+                    "case {case}: wrote {out:?}"
+                );
+            }
+            other => panic!("case {case} ({file}): status {other:?}\n{err}\n{mutated}"),
+        }
+    }
+    eprintln!("mutated scenarios: {ok} ran, {rejected} rejected");
+    assert!(ok > 10 && rejected > 10, "both outcomes occur: {ok} ran, {rejected} rejected");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn mutated_spec_files_compile_or_are_rejected_at_a_line() {
+    let file = "kinematics-spec/knuckle_boom.toml";
+    let text = std::fs::read_to_string(format!("{}/{file}", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let mut rng = Rng(0xD1B5_4A32_D192_ED03);
+    let (mut ok, mut rejected) = (0, 0);
+    for case in 0..300 {
+        let mutated = mutate(&text, &mut rng);
+        // Phases 1-2 only (parse, resolve, validate): no Symbolica here.
+        // The error text, or None if it compiled.
+        let compiled =
+            std::panic::catch_unwind(|| knuckle_codegen::compile(file, &mutated).err().map(|e| e.to_string()));
+        match compiled {
+            Err(_) => panic!("case {case} panicked:\n{mutated}"),
+            Ok(None) => ok += 1,
+            Ok(Some(text)) => {
+                rejected += 1;
+                assert!(text.starts_with(&format!("{file}:")), "case {case}: {text}");
+            }
+        }
+    }
+    eprintln!("mutated specs: {ok} compiled, {rejected} rejected");
+    assert!(rejected > 50, "{rejected} rejected");
+}
