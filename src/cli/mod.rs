@@ -291,7 +291,7 @@ pub struct SimulateArgs {
     /// Directory for the CSV and the SVG plot (created if missing).
     #[arg(long, default_value = "out")]
     pub out: std::path::PathBuf,
-    /// Record the CSV at this fixed interval [s] (events are recorded too) instead of
+    /// Record the CSV at this fixed interval, in seconds (events are recorded too), instead of
     /// at every solver step; overrides the scenario's `output_interval_s`.
     #[arg(long, value_name = "SECONDS")]
     pub output_interval: Option<f64>,
