@@ -113,26 +113,16 @@ fn one_validation_for_every_command() {
         assert!(err.starts_with(&format!("error: command line: --set {set}")), "{err}");
         assert!(!out.exists());
     }
+    // Coincident pins (the upper actuator's, to 1e-7 m on a 4 m crane) are degenerate
+    // relative to the crane's size, not only below an absolute 1e-9 m.
+    let err =
+        stderr_of(&["kinematics", "--config", "long", "--q-deg", "0,45,0", "--set", "w=3.144", "--set", "r=0.118"]);
+    assert!(err.contains("upper_actuator") && err.contains("degenerates"), "{err}");
     // Drive parameters that would make the solver crawl are outside their ranges.
     for set in ["K=1e9", "RE50TC=1e6", "CL_Incline=1e12", "TS_s=1e12", "SR_s=1e12", "LAGE=1.5"] {
         let err = stderr_of(&["simulate", "lab-test-1", "--set", set, "--out", out.to_str().unwrap()]);
         assert!(err.contains("must be in") && !err.contains("0000000000"), "{set}: ranges print compactly: {err}");
     }
-    // A pose at which the kinematics are not finite is an error, never `inf` printed.
-    let err = stderr_of(&[
-        "kinematics",
-        "--config",
-        "short",
-        "--q",
-        "0,0,-1",
-        "--set",
-        "a=0.461",
-        "--set",
-        "h=0",
-        "--set",
-        "u=0",
-    ]);
-    assert!(err.contains("degenerates"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

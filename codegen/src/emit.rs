@@ -64,6 +64,33 @@ pub struct VariantSummary {
     pub profile: Vec<(String, f64)>,
 }
 
+impl VariantSummary {
+    /// The summary of variant `module` derived as `der`, with its fused evaluation's
+    /// operations and forms and the (derivation, optimisation) wall times; no
+    /// mass-matrix function.
+    fn of(
+        module: &str,
+        der: &Derivation,
+        ops: OpCount,
+        mass_form: MassForms,
+        gravity_form: MassForm,
+        (derive_seconds, optimize_seconds): (f64, f64),
+    ) -> Self {
+        VariantSummary {
+            module: module.into(),
+            ops,
+            mass_matrix_ops: None,
+            mass_form,
+            gravity_form,
+            zero_outputs: der.zero_outputs,
+            outputs: der.outputs.len(),
+            derive_seconds,
+            optimize_seconds,
+            profile: der.profile.clone(),
+        }
+    }
+}
+
 struct Stage {
     statements: Vec<TokenStream>,
     outputs: Vec<TokenStream>,
@@ -717,16 +744,8 @@ fn folded_module(
         }
     };
     let summary = VariantSummary {
-        module: cfg.name.clone(),
-        ops,
         mass_matrix_ops: Some(mass_ops),
-        mass_form: form,
-        gravity_form,
-        zero_outputs: der.zero_outputs,
-        outputs: der.outputs.len(),
-        derive_seconds,
-        optimize_seconds,
-        profile: der.profile.clone(),
+        ..VariantSummary::of(&cfg.name, &der, ops, form, gravity_form, (derive_seconds, optimize_seconds))
     };
     Ok((tokens, summary))
 }
@@ -807,18 +826,7 @@ fn parametric_module(model: &Model) -> Result<(TokenStream, VariantSummary), Cod
             }
         }
     };
-    let summary = VariantSummary {
-        module: "parametric".into(),
-        ops,
-        mass_matrix_ops: None,
-        mass_form: form,
-        gravity_form,
-        zero_outputs: der.zero_outputs,
-        outputs: der.outputs.len(),
-        derive_seconds,
-        optimize_seconds,
-        profile: der.profile.clone(),
-    };
+    let summary = VariantSummary::of("parametric", &der, ops, form, gravity_form, (derive_seconds, optimize_seconds));
     Ok((tokens, summary))
 }
 

@@ -180,6 +180,7 @@ pub fn report<const N: usize, const L: usize, const P: usize>(
         parametric(&q, &values, &mut k)?;
         "parametric"
     };
+    k.check_links(spec.links)?;
     if !all_finite(&k) {
         return Err(CliError::BadArgument(
             "the kinematics are not finite at this pose with these parameters (a link or a parameter degenerates)"

@@ -9,8 +9,16 @@ pub mod trig;
 
 use nalgebra::{SMatrix, SVector, Vector3};
 
-/// Shortest pin-to-pin length \[m\] accepted before a link counts as degenerate.
+/// Shortest pin-to-pin length \[m\] the generated code accepts before a link counts as
+/// degenerate (it divides by the length); [`Kinematics::check_links`] also applies
+/// the relative [`MIN_RELATIVE_LINK_LENGTH`].
 pub const MIN_LINK_LENGTH: f64 = 1e-9;
+
+/// Shortest pin-to-pin length relative to the size of the machine at the pose (the
+/// farthest named point from the origin) before a link counts as degenerate: pins that
+/// coincide to rounding give lengths of 1e-8 m on a 4 m crane, and a direction that is
+/// rounding noise.
+pub const MIN_RELATIVE_LINK_LENGTH: f64 = 1e-6;
 
 /// Why a pose could not be evaluated.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -19,7 +27,7 @@ pub enum KinematicsError {
     #[error("a generalized coordinate is not finite")]
     NonFiniteCoordinate,
     /// The two pins of a link coincide, so its direction is undefined.
-    #[error("link `{link}` degenerates at this pose: pin-to-pin length {length} m")]
+    #[error("link `{link}` degenerates at this pose: pin-to-pin length {length:.3e} m")]
     DegenerateLink {
         /// The link.
         link: &'static str,
@@ -224,6 +232,19 @@ impl<const N: usize, const L: usize, const P: usize> Default for Kinematics<N, L
 }
 
 impl<const N: usize, const L: usize, const P: usize> Kinematics<N, L, P> {
+    /// Checks every link against [`MIN_RELATIVE_LINK_LENGTH`] of the machine's size at
+    /// this pose (the farthest named point from the origin); `links` names them.
+    pub fn check_links(&self, links: &[&'static str]) -> Result<(), KinematicsError> {
+        let size = self.point_positions.iter().map(|p| p.norm()).fold(0.0, f64::max);
+        for (j, &length) in self.link_lengths.iter().enumerate() {
+            // NaN lengths are degenerate too.
+            if length.is_nan() || length <= MIN_RELATIVE_LINK_LENGTH * size {
+                return Err(KinematicsError::DegenerateLink { link: links[j], length });
+            }
+        }
+        Ok(())
+    }
+
     /// B(q).
     pub fn mass_matrix(&self) -> &SMatrix<f64, N, N> {
         &self.mass_matrix

@@ -300,6 +300,7 @@ impl CraneModel {
     pub fn check_pose(&self, q: Vector3<f64>) -> Result<(), ModelError> {
         let mut k = knuckle_boom::Output::default();
         knuckle_boom::parametric::evaluate(&q, &self.parameters, &mut k).map_err(ModelError::PoseNotEvaluable)?;
+        k.check_links(knuckle_boom::SPEC.links).map_err(ModelError::PoseNotEvaluable)?;
         if k.mass_matrix.cholesky().is_none() {
             return Err(ModelError::MassMatrixAtPose);
         }
