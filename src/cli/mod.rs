@@ -397,7 +397,7 @@ pub struct ParametersArgs {
 
 /// Lists every parameter a simulation takes, by the name `--set` and scenario files use:
 /// the spec's (appendix E.1) with the configuration's values, then the drive and
-/// controller table, each with its unit and meaning.
+/// controller table, each with its unit, admissible range and meaning.
 pub fn parameters_command(args: &ParametersArgs) -> Result<String, CliError> {
     use crate::specs::knuckle_boom;
     let spec = &knuckle_boom::SPEC;
@@ -407,12 +407,27 @@ pub fn parameters_command(args: &ParametersArgs) -> Result<String, CliError> {
         known: spec.configurations.iter().map(|c| c.name).collect::<Vec<_>>().join(", "),
     })?;
     let mut out = format!("spec parameters (knuckle_boom, configuration {}):\n", args.config);
+    let range = crate::kinematics::range_text;
     for (p, v) in spec.parameters.iter().zip(cfg.values) {
-        out.push_str(&format!("  {:<12} {:>14} {:<9} {}\n", p.name, format!("{v}"), p.unit, p.description));
+        out.push_str(&format!(
+            "  {:<12} {:>14} {:<9} {:<18} {}\n",
+            p.name,
+            format!("{v}"),
+            p.unit,
+            range(p.range),
+            p.description
+        ));
     }
     out.push_str("drive and controller parameters:\n");
     for p in &crate::sim::parameters::DRIVE_PARAMETERS {
-        out.push_str(&format!("  {:<12} {:>14} {:<9} {}\n", p.name, format!("{}", p.default), p.unit, p.description));
+        out.push_str(&format!(
+            "  {:<12} {:>14} {:<9} {:<18} {}\n",
+            p.name,
+            format!("{}", p.default),
+            p.unit,
+            range(p.range),
+            p.description
+        ));
     }
     Ok(out)
 }
