@@ -61,89 +61,92 @@ fn flag(b: bool) -> f64 {
     }
 }
 
+/// One quantity per name of `names` (motors, links, axes, coordinates): column
+/// `stem(name)`, described by `describe(name)`, the value the `K`-array `of` gives at
+/// the name's index.
+fn each<const K: usize>(
+    t: &mut Vec<OutputQuantity>,
+    names: [&str; K],
+    stem: impl Fn(&str) -> String,
+    unit: &'static str,
+    describe: impl Fn(&str) -> String,
+    of: fn(&Sample) -> [f64; K],
+) {
+    for (i, n) in names.into_iter().enumerate() {
+        t.push(quantity(&stem(n), unit, describe(n), move |s| of(s)[i]));
+    }
+}
+
 fn build() -> Vec<OutputQuantity> {
     let mut t = vec![quantity("time", "s", "simulated time".into(), |s| s.t)];
-    let coords = knuckle_boom::SPEC.coordinates;
-    for (i, c) in coords.iter().enumerate() {
-        t.push(quantity(c, "rad", format!("joint angle {c}"), move |s| s.observation.q[i]));
-    }
-    for (i, c) in coords.iter().enumerate() {
-        t.push(quantity(&format!("{c}_dot"), "rad/s", format!("joint rate of {c}"), move |s| s.observation.q_dot[i]));
-    }
-    for (i, c) in coords.iter().enumerate() {
-        t.push(quantity(&format!("{c}_ddot"), "rad/s^2", format!("joint acceleration of {c}"), move |s| {
-            s.observation.q_ddot[i]
-        }));
-    }
-    let link_name = |j: usize| motor_of_link(j).map_or(knuckle_boom::SPEC.links[j], Motor::name);
-    for j in 0..knuckle_boom::NL {
-        let n = link_name(j);
-        t.push(quantity(&format!("{n}_actuator_length"), "m", format!("{n} actuator pin-to-pin length"), move |s| {
-            s.observation.link_lengths[j]
-        }));
-    }
-    for j in 0..knuckle_boom::NL {
-        let n = link_name(j);
-        t.push(quantity(&format!("{n}_actuator_rate"), "m/s", format!("{n} actuator length rate"), move |s| {
-            s.observation.link_rates[j]
-        }));
-    }
-    for j in 0..knuckle_boom::NL {
-        let n = link_name(j);
-        t.push(quantity(
-            &format!("{n}_actuator_force"),
-            "N",
-            format!("force at the {n} link's port, all its actuators together (positive pushing the pins apart)"),
-            move |s| s.observation.link_forces[j],
-        ));
-    }
-    for j in 0..knuckle_boom::NL {
-        let n = link_name(j);
-        t.push(quantity(
-            &format!("{n}_thread_force"),
-            "N",
-            format!("axial force in the {n} screws' threads, F_N of eq. 4.24"),
-            move |s| s.observation.thread_forces[j],
-        ));
-    }
+    let coords: [&str; 3] = knuckle_boom::SPEC.coordinates.try_into().expect("three coordinates");
+    let links: [&str; knuckle_boom::NL] =
+        std::array::from_fn(|j| motor_of_link(j).map_or(knuckle_boom::SPEC.links[j], Motor::name));
+    let motors = Motor::ALL.map(Motor::name);
+    each(&mut t, coords, |c| c.into(), "rad", |c| format!("joint angle {c}"), |s| s.observation.q.into());
+    each(
+        &mut t,
+        coords,
+        |c| format!("{c}_dot"),
+        "rad/s",
+        |c| format!("joint rate of {c}"),
+        |s| s.observation.q_dot.into(),
+    );
+    each(
+        &mut t,
+        coords,
+        |c| format!("{c}_ddot"),
+        "rad/s^2",
+        |c| format!("joint acceleration of {c}"),
+        |s| s.observation.q_ddot.into(),
+    );
+    each(
+        &mut t,
+        links,
+        |n| format!("{n}_actuator_length"),
+        "m",
+        |n| format!("{n} actuator pin-to-pin length"),
+        |s| s.observation.link_lengths,
+    );
+    each(
+        &mut t,
+        links,
+        |n| format!("{n}_actuator_rate"),
+        "m/s",
+        |n| format!("{n} actuator length rate"),
+        |s| s.observation.link_rates,
+    );
+    each(
+        &mut t,
+        links,
+        |n| format!("{n}_actuator_force"),
+        "N",
+        |n| format!("force at the {n} link's port, all its actuators together (positive pushing the pins apart)"),
+        |s| s.observation.link_forces,
+    );
+    each(
+        &mut t,
+        links,
+        |n| format!("{n}_thread_force"),
+        "N",
+        |n| format!("axial force in the {n} screws' threads, F_N of eq. 4.24"),
+        |s| s.observation.thread_forces,
+    );
     t.push(quantity("slew_torque", "N m", "slew drive torque on theta1, ring friction included".into(), |s| {
         s.observation.slew_torque
     }));
-    for m in Motor::ALL {
-        let (n, d) = (m.name(), m.index());
-        t.push(quantity(
-            &format!("{n}_motor_voltage"),
-            "V",
-            format!("{n} motor voltage from its speed controller"),
-            move |s| s.observation.voltages[d],
-        ));
-    }
-    for m in Motor::ALL {
-        let (n, d) = (m.name(), m.index());
-        t.push(quantity(
-            &format!("{n}_motor_current"),
-            "A",
-            format!("{n} motor current (one motor's, for a dual actuator)"),
-            move |s| s.observation.currents[d],
-        ));
-    }
-    for m in Motor::ALL {
-        let (n, d) = (m.name(), m.index());
-        t.push(quantity(&format!("{n}_motor_speed"), "rad/s", format!("{n} motor rotor speed"), move |s| {
-            s.observation.motor_speeds[d]
-        }));
-    }
-    for m in Motor::ALL {
-        let (n, d) = (m.name(), m.index());
-        t.push(quantity(
-            &format!("{n}_set_point"),
-            "1",
-            format!("{n} speed set-point after the stop correction, normalized"),
-            move |s| s.observation.set_points[d],
-        ));
-    }
-    for j in 0..knuckle_boom::NL {
-        let n = link_name(j);
+    let per_motor = |t: &mut Vec<OutputQuantity>, stem: &str, unit, what: &str, of| {
+        each(t, motors, |n| format!("{n}_{stem}"), unit, |n| format!("{n} {what}"), of)
+    };
+    per_motor(&mut t, "motor_voltage", "V", "motor voltage from its speed controller", |s| s.observation.voltages);
+    per_motor(&mut t, "motor_current", "A", "motor current (one motor's, for a dual actuator)", |s| {
+        s.observation.currents
+    });
+    per_motor(&mut t, "motor_speed", "rad/s", "motor rotor speed", |s| s.observation.motor_speeds);
+    per_motor(&mut t, "set_point", "1", "speed set-point after the stop correction, normalized", |s| {
+        s.observation.set_points
+    });
+    for (j, n) in links.into_iter().enumerate() {
         t.push(quantity(&format!("{n}_stop_low"), "1", format!("{n} actuator at its lower stop (0/1)"), move |s| {
             flag(s.observation.stops[j].at_lower_stop)
         }));
@@ -151,37 +154,33 @@ fn build() -> Vec<OutputQuantity> {
             flag(s.observation.stops[j].at_upper_stop)
         }));
     }
-    for (a, axis) in AXES.iter().enumerate() {
-        t.push(quantity(&format!("tip_{axis}"), "m", format!("tip position, {axis}"), move |s| s.observation.tip[a]));
-    }
-    for (a, axis) in AXES.iter().enumerate() {
-        t.push(quantity(&format!("tip_v{axis}"), "m/s", format!("tip velocity, {axis}"), move |s| {
-            s.observation.tip_velocity[a]
-        }));
-    }
-    for (a, axis) in AXES.iter().enumerate() {
-        t.push(quantity(&format!("tip_a{axis}"), "m/s^2", format!("tip acceleration, {axis}"), move |s| {
-            s.tip_acceleration[a]
-        }));
-    }
-    for m in Motor::ALL {
-        let (n, d) = (m.name(), m.index());
-        t.push(quantity(
-            &format!("{n}_reference"),
-            "m",
-            format!("{n} position controller's reference (NaN without one)"),
-            move |s| s.observation.references[d],
-        ));
-    }
-    for m in Motor::ALL {
-        let (n, d) = (m.name(), m.index());
-        t.push(quantity(
-            &format!("{n}_tracking_error"),
-            "m",
-            format!("{n} position controller's tracking error, reference - measured (NaN without one)"),
-            move |s| s.observation.tracking_errors[d],
-        ));
-    }
+    each(&mut t, AXES, |a| format!("tip_{a}"), "m", |a| format!("tip position, {a}"), |s| s.observation.tip.into());
+    each(
+        &mut t,
+        AXES,
+        |a| format!("tip_v{a}"),
+        "m/s",
+        |a| format!("tip velocity, {a}"),
+        |s| s.observation.tip_velocity.into(),
+    );
+    each(
+        &mut t,
+        AXES,
+        |a| format!("tip_a{a}"),
+        "m/s^2",
+        |a| format!("tip acceleration, {a}"),
+        |s| s.tip_acceleration.into(),
+    );
+    per_motor(&mut t, "reference", "m", "position controller's reference (NaN without one)", |s| {
+        s.observation.references
+    });
+    per_motor(
+        &mut t,
+        "tracking_error",
+        "m",
+        "position controller's tracking error, reference - measured (NaN without one)",
+        |s| s.observation.tracking_errors,
+    );
     t
 }
 
