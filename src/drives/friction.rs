@@ -35,4 +35,21 @@ impl Friction {
     pub fn torque(&self, normal_force: f64, v: f64) -> f64 {
         normal_force * self.normal_force_factor(v) + self.viscous_coefficient * v
     }
+
+    /// The odd form of eq. 4.24's factor of F_N: μ_s tanh(s v) − ½(μ_s − μ_c)(tanh(s(v − 6.5/s)) +
+    /// tanh(s(v + 6.5/s))): zero at rest, the static peak ≈ μ_s near s v ≈ 4 and the
+    /// Coulomb level μ_c beyond s v ≈ 10, in both directions. With μ_s = μ_c (tables
+    /// 6.2, 6.3) it is eq. 4.24; otherwise eq. 4.24 as printed gives ½(μ_s − μ_c) at
+    /// rest, levels off at ½(μ_s + μ_c) and has no static peak for v < 0.
+    pub fn odd_normal_force_factor(&self, v: f64) -> f64 {
+        let (s, mu_s, mu_c) = (self.slope, self.static_coefficient, self.coulomb_coefficient);
+        let shift = 6.5 / s;
+        mu_s * (s * v).tanh() - 0.5 * (mu_s - mu_c) * ((s * (v - shift)).tanh() + (s * (v + shift)).tanh())
+    }
+
+    /// Friction torque [N m] of the odd form ([`Friction::odd_normal_force_factor`]) at
+    /// normal force `normal_force` \[N\] and speed `v` [rad/s].
+    pub fn odd_torque(&self, normal_force: f64, v: f64) -> f64 {
+        normal_force * self.odd_normal_force_factor(v) + self.viscous_coefficient * v
+    }
 }

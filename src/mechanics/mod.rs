@@ -11,7 +11,10 @@
 //! τ efforts acting directly on the coordinates (the slew torque on θ1) and F_tip a
 //! force at a named point. The ports are bond-graph style: [`Efforts`] in, [`Flows`]
 //! (q̇, link length rates, point velocity) out. B is factorised by Cholesky once per
-//! evaluation; nothing here allocates.
+//! evaluation; nothing here allocates. The lumped hoisting [`wire`] hangs from a point
+//! of the crane and acts on it through that point's port.
+
+pub mod wire;
 
 use nalgebra::{SMatrix, SVector, Vector3};
 

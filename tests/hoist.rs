@@ -1,0 +1,403 @@
+//! The hoisting system's parts (wire, winch and reel, brake, winch and brake
+//! controller) against independent oracles: table 5.29's reel, a numeric annulus,
+//! closed-form statics, finite differences of the wire's energy, the pendulum and
+//! spring-mass frequencies, free fall, and energy conservation of the wire hanging from
+//! a fixed tip (the crane held).
+
+use nalgebra::{SVector, Vector3};
+
+use knuckle::control::speed::PidState;
+use knuckle::control::winch::{corrected_winch_set_point, BrakeController, BRAKE_CONTROLLER_DEFAULTS, MIN_WIRE_LENGTH};
+use knuckle::drives::brake::Brake;
+use knuckle::drives::winch::{Winch, WinchInputs, WINCH_DEFAULTS};
+use knuckle::mechanics::wire::{self, Wire, WireInputs, DAMPER_ENGAGEMENT};
+use knuckle::sim::integrator::{Rk4, System};
+use knuckle::sim::parts::{defaults, Part};
+use knuckle::sim::solver::{integrate_adaptive, Tolerances};
+
+const G: f64 = 9.81;
+const LOAD: f64 = 16.0;
+
+/// E.1's wire.
+fn e1_wire() -> Wire {
+    Wire::from_table(&defaults::<6>(wire::PARAMETERS)).unwrap()
+}
+
+/// E.1's winch winding E.1's wire.
+fn e1_winch() -> Winch {
+    let w = e1_wire();
+    Winch::from_table(&WINCH_DEFAULTS, w.diameter, w.mass_per_length())
+}
+
+#[test]
+fn reel_diameter_follows_table_5_29() {
+    let winch = e1_winch();
+    assert_eq!(winch.reel_diameter(0.0), 0.04, "empty: Dr0");
+    // Table 5.29: 191 m of 2 mm wire fill the reel to 100 mm.
+    let full = winch.reel_diameter(191.0);
+    assert!((full - 0.100).abs() <= 0.0003, "D(191 m) = {full} m");
+    // Eq. 4.28 inverted gives the length back.
+    let stored = winch.reel.stored_at_diameter(full, winch.wire_diameter);
+    assert!((stored - 191.0).abs() <= 1e-9);
+}
+
+#[test]
+fn stored_wire_inertia_is_that_of_an_annulus() {
+    let winch = e1_winch();
+    let stored = 150.0;
+    let (r0, r1) = (0.02, winch.reel_diameter(stored) / 2.0);
+    let mass = winch.wire_mass_per_length * stored;
+    // ∫ r² dm over the annulus, dm = m 2πr dr / (π (r1² − r0²)), by Simpson's rule.
+    let n = 2000;
+    let h = (r1 - r0) / n as f64;
+    let f = |r: f64| r * r * mass * 2.0 * r / (r1 * r1 - r0 * r0);
+    let mut integral = f(r0) + f(r1);
+    for i in 1..n {
+        integral += if i % 2 == 1 { 4.0 } else { 2.0 } * f(r0 + i as f64 * h);
+    }
+    integral *= h / 3.0;
+    let inertia = winch.reel.stored_wire_inertia(stored, winch.wire_diameter, winch.wire_mass_per_length);
+    assert!((inertia - integral).abs() <= 1e-9 * integral, "{inertia} vs {integral}");
+    // E.1's wire: 22.6 g/m, so 3.39 kg on the reel, about 4.15e-3 kg m².
+    assert!((winch.wire_mass_per_length - 0.022619).abs() < 1e-6);
+    assert!((inertia - 4.15e-3).abs() < 0.01e-3, "{inertia}");
+}
+
+/// The winch alone, its reel pulled by a constant tension, the motor at a constant
+/// voltage, no brake.
+struct WinchAtVoltage {
+    winch: Winch,
+    voltage: f64,
+    tension: f64,
+}
+
+impl System<4> for WinchAtVoltage {
+    type Error = std::convert::Infallible;
+    fn derivative(&mut self, _t: f64, x: &SVector<f64, 4>) -> Result<SVector<f64, 4>, Self::Error> {
+        let mut rates = SVector::<f64, 4>::zeros();
+        let inputs =
+            WinchInputs { voltage: self.voltage, open_circuit: false, tension: self.tension, brake_torque: 0.0 };
+        self.winch.evaluate(&inputs, x.as_slice(), rates.as_mut_slice());
+        Ok(rates)
+    }
+}
+
+#[test]
+fn winch_hoists_16_kg_at_the_line_speed_of_its_constants() {
+    let winch = e1_winch();
+    let tension = LOAD * G;
+    let mut sys = WinchAtVoltage { winch, voltage: -24.0, tension };
+    // From rest, 150 m on the reel, 1 m paid out; hauling in at full voltage for 2 s.
+    let x0 = SVector::<f64, 4>::from([0.0, 0.0, 150.0, 1.0]);
+    let x = Rk4 { step: 1e-5 }.integrate(&mut sys, 0.0, x0, 2.0, |_, _| {}).unwrap();
+    let line_speed = winch.line_speed(x[1], x[2]);
+    // The closed form from the data sheet values (E.1): steady current from the torque
+    // balance at the reel, speed from the armature's voltage balance.
+    let stored = x[2];
+    let d = (stored * 0.002f64.powi(2) / (0.13 * 0.7) + 0.04f64.powi(2)).sqrt();
+    let (n, eta, kt, r) = (43.0 * 2.0, 0.75 * 0.9, 0.0534, 0.307);
+    let ke = 60.0 / (2.0 * std::f64::consts::PI * 179.0);
+    let current = -tension * d / 2.0 / (eta * n * kt);
+    let motor_speed = (-24.0 - r * current) / ke;
+    let want = motor_speed / n * d / 2.0;
+    assert!((line_speed - want).abs() <= 1e-4 * want.abs(), "{line_speed} vs {want} m/s");
+    assert!((line_speed - winch.steady_line_speed(-24.0, tension, stored)).abs() <= 1e-4 * want.abs());
+    // About 0.23 m/s hauling in (the README's derivation), current about 2.3 A.
+    assert!((line_speed + 0.230).abs() <= 0.03 * 0.230, "{line_speed} m/s");
+    assert!((x[0] - current).abs() <= 1e-3 * current.abs() && (current + 2.29).abs() < 0.05, "{} A", x[0]);
+    // What left the reel arrived in the wire.
+    assert!((x[2] + x[3] - 151.0).abs() <= 1e-9, "{} + {}", x[2], x[3]);
+}
+
+#[test]
+fn brake_is_odd_holds_40_nm_and_slides_at_its_coulomb_level() {
+    let brake = Brake::TABLE_5_33;
+    for w in [1e-5, 1e-3, 3e-3, 0.01, 0.5, 10.0] {
+        let (a, b) = (brake.torque(1.0, w), brake.torque(1.0, -w));
+        assert!((a + b).abs() <= 1e-12 * a.abs(), "odd at {w}: {a} {b}");
+        assert!(a > 0.0, "opposes motion at {w}");
+    }
+    assert_eq!(brake.torque(1.0, 0.0), 0.0);
+    // Eq. 5.12: μ_b F_pads r_disc = 0.1·5000 N·0.08 m = 40 N m.
+    let hold = brake.holding_torque();
+    assert!((hold - 40.0).abs() <= 0.01 * 40.0, "holding {hold} N m");
+    // Sliding: μ_c F_N = 30 N m (plus μ_v ω).
+    let sliding = brake.torque(1.0, 1.0);
+    assert!((sliding - (0.006 * 5000.0 + 0.0002)).abs() <= 1e-9, "{sliding}");
+    // The signal scales it; released, nothing; clamped to [0, 1].
+    assert!((brake.torque(0.5, 1.0) - 0.5 * sliding).abs() <= 1e-12);
+    assert_eq!(brake.torque(0.0, 1.0), 0.0);
+    assert_eq!(brake.torque(2.0, 1.0), sliding);
+    assert_eq!(brake.torque(-1.0, 1.0), 0.0);
+}
+
+#[test]
+fn brake_controller_brakes_only_to_slow_down() {
+    let c = BrakeController::from_table(&BRAKE_CONTROLLER_DEFAULTS);
+    let rest = PidState::default();
+    // Asked to stop while turning: condition |0.5| − |0| > 0, the brake comes on.
+    let stop = c.evaluate(0.5, 0.0, &rest);
+    assert_eq!(stop.condition, 0.5);
+    assert_eq!(stop.signal, 1.0, "80·0.5 + 80·0.5·1, limited to 1");
+    // Accelerating (asked faster than it turns): no brake.
+    let go = c.evaluate(0.2, -0.8, &rest);
+    assert_eq!(go.signal, 0.0);
+    // The derivative state integrates the brake's own uD_B = K_B e N_B − uDstate_B.
+    let state = PidState { integral: 0.0, derivative_state: 0.3 };
+    let out = c.evaluate(0.005, 0.0, &state);
+    let ud_b = 80.0 * 0.005 * 1.0 - 0.3;
+    assert!((out.rates.derivative_state - ud_b * 1.0 / 1.0).abs() <= 1e-12);
+    assert!((out.signal - (80.0 * 0.005 + ud_b)).abs() <= 1e-12, "{}", out.signal);
+    assert!((out.rates.integral - 80.0 * 0.005 / 0.01).abs() <= 1e-9);
+}
+
+#[test]
+fn winch_set_point_keeps_the_wire_and_the_reel() {
+    // Short wire: only paying out (positive) passes.
+    assert_eq!(corrected_winch_set_point(-0.7, MIN_WIRE_LENGTH, 0.09, 0.04), 0.0);
+    assert_eq!(corrected_winch_set_point(0.7, 0.05, 0.09, 0.04), 0.7);
+    // Empty reel: only hauling in.
+    assert_eq!(corrected_winch_set_point(0.7, 2.0, 0.04, 0.04), 0.0);
+    assert_eq!(corrected_winch_set_point(-0.7, 2.0, 0.04, 0.04), -0.7);
+    assert_eq!(corrected_winch_set_point(0.3, 2.0, 0.09, 0.04), 0.3);
+}
+
+#[test]
+fn wire_parameters_are_checked() {
+    let mut v = defaults::<6>(wire::PARAMETERS);
+    for bad in [0.0, 2.5, -1.0, f64::NAN, 1e6] {
+        v[wire::param::NWE] = bad;
+        let e = Wire::from_table(&v).unwrap_err();
+        assert!(e.contains("NWE"), "{e}");
+    }
+    v[wire::param::NWE] = 1.0;
+    assert_eq!(Wire::from_table(&v).unwrap().elements, 1);
+}
+
+fn inputs(paid_out: f64) -> WireInputs {
+    WireInputs {
+        tip: Vector3::new(0.3, -0.2, 4.0),
+        tip_velocity: Vector3::zeros(),
+        paid_out,
+        payout_rate: 0.0,
+        load: LOAD,
+        gravity: G,
+    }
+}
+
+#[test]
+fn hanging_wire_is_in_equilibrium_with_the_weight_at_the_tip() {
+    for n in [1usize, 5, 12] {
+        let w = Wire { elements: n, ..e1_wire() };
+        let i = inputs(1.0);
+        let mut x = vec![0.0; w.state_len()];
+        w.hanging_state(&i.tip, 1.0, LOAD, G, &Vector3::zeros(), &mut x);
+        let mut rates = vec![0.0; w.state_len()];
+        let out = w.evaluate(&i, &x, &mut rates);
+        // At rest to rounding: a position rounded by 1e-15 m on an element of
+        // k = 7.5e6 N/m (n = 12) moves its 1.9 g node by about 1e-5 m/s².
+        let max_a = rates[3 * n..].iter().fold(0.0f64, |m, a| m.max(a.abs()));
+        assert!(max_a <= 1e-5, "n = {n}: accelerations up to {max_a} m/s^2");
+        // Tension at the tip: (m0 + wire mass) g, straight down.
+        let weight = (LOAD + 7200.0 * std::f64::consts::PI * 1e-6 * 1.0) * G;
+        assert!((out.top.tension - weight).abs() <= 1e-9 * weight, "n = {n}: {} vs {weight}", out.top.tension);
+        assert!((out.tip_force - Vector3::new(0.0, 0.0, -weight)).norm() <= 1e-9 * weight);
+        assert!(!out.slack);
+        // Total stretch, closed form: Σ_j g (m0 + (N − j) m_e) / k with m_e = ρ A L/N.
+        let (ea, me) = (2e11 * std::f64::consts::PI * 1e-6, 7200.0 * std::f64::consts::PI * 1e-6 / n as f64);
+        let k = ea * n as f64;
+        let want: f64 = (0..n).map(|j| G * (LOAD + (n - j) as f64 * me) / k).sum();
+        let got = i.tip.z - x[3 * (n - 1) + 2] - 1.0;
+        assert!((got - want).abs() <= 1e-9 * want + 1e-15, "n = {n}: stretch {got} vs {want}");
+        assert!((w.hanging_stretch(1.0, LOAD, G) - want).abs() <= 1e-12 * want);
+        // 16 kg on 1 m of E.1's wire: 0.25 mm.
+        assert!((want - 0.25e-3).abs() < 0.005e-3, "{want}");
+    }
+}
+
+#[test]
+fn wire_forces_are_the_gradient_of_its_potential_energy() {
+    let w = Wire { damping: 0.0, ..e1_wire() };
+    let n = w.elements;
+    let i = inputs(1.0);
+    let mut x = vec![0.0; w.state_len()];
+    w.hanging_state(&i.tip, 1.0, LOAD, G, &Vector3::new(0.05, -0.03, -0.0002), &mut x);
+    // Move the nodes off the line, keeping every element taut.
+    for j in 0..n {
+        x[3 * j] += 1e-3 * (j as f64 * 1.7).sin();
+        x[3 * j + 1] += 1e-3 * (j as f64 * 0.9).cos();
+    }
+    let mut rates = vec![0.0; w.state_len()];
+    w.evaluate(&i, &x, &mut rates);
+    let potential = |x: &[f64]| {
+        let (_, g, e) = w.energy(&i, x);
+        g + e
+    };
+    for j in 0..n {
+        let m = w.node_mass(j, 1.0, LOAD);
+        for c in 0..3 {
+            let h = 1e-7;
+            let (mut a, mut b) = (x.clone(), x.clone());
+            a[3 * j + c] += h;
+            b[3 * j + c] -= h;
+            let force = -(potential(&a) - potential(&b)) / (2.0 * h);
+            let got = m * rates[3 * n + 3 * j + c];
+            assert!((got - force).abs() <= 1e-5 * force.abs().max(1.0), "node {j} axis {c}: {got} vs {force}");
+        }
+    }
+}
+
+#[test]
+fn a_wire_cannot_push_and_goes_taut_without_a_spike() {
+    let w = e1_wire();
+    let k = w.element_stiffness(1.0);
+    let d = w.element_damping();
+    assert_eq!(d, 50.0, "5 elements of 5·sigma N s/m");
+    // Slack carries nothing, however fast it closes or opens.
+    assert_eq!(w.tension(-1e-3, 5.0, 1.0), 0.0);
+    assert_eq!(w.tension(0.0, 5.0, 1.0), 0.0);
+    // Continuous at taut-again: the damper's force comes in with the stretch.
+    let just = w.tension(1e-12, 5.0, 1.0);
+    assert!(just <= k * 1e-12 + d * 5.0 * 1e-6 + 1e-12, "{just} N just taut");
+    let full = w.tension(2.0 * DAMPER_ENGAGEMENT, 5.0, 1.0);
+    assert!((full - (k * 2.0 * DAMPER_ENGAGEMENT + d * 5.0)).abs() <= 1e-9 * full);
+    // The damper never makes it push.
+    assert_eq!(w.tension(1e-5, -1e4, 1.0), 0.0);
+    // A node above its element's top: slack, flagged, no force on the tip.
+    let i = inputs(1.0);
+    let mut x = vec![0.0; w.state_len()];
+    w.hanging_state(&i.tip, 1.0, LOAD, G, &Vector3::new(0.0, 0.0, 0.05), &mut x);
+    let mut rates = vec![0.0; w.state_len()];
+    let out = w.evaluate(&i, &x, &mut rates);
+    assert!(out.slack && out.top.tension == 0.0 && out.tip_force == Vector3::zeros());
+    for j in 0..w.elements {
+        assert!((rates[3 * w.elements + 3 * j + 2] + G).abs() <= 1e-12, "node {j} falls freely");
+    }
+}
+
+/// The wire hanging from a fixed tip, its length fixed (the crane and the winch held).
+struct FixedTip {
+    wire: Wire,
+    inputs: WireInputs,
+}
+
+const N5: usize = 5;
+const D5: usize = 6 * N5;
+
+impl System<D5> for FixedTip {
+    type Error = std::convert::Infallible;
+    fn derivative(&mut self, _t: f64, x: &SVector<f64, D5>) -> Result<SVector<f64, D5>, Self::Error> {
+        let mut rates = SVector::<f64, D5>::zeros();
+        self.wire.evaluate(&self.inputs, x.as_slice(), rates.as_mut_slice());
+        Ok(rates)
+    }
+}
+
+fn fixed_tip(damping: f64, offset: Vector3<f64>) -> (FixedTip, SVector<f64, D5>) {
+    let wire = Wire { damping, ..e1_wire() };
+    assert_eq!(wire.elements, N5);
+    let inputs = inputs(1.0);
+    let mut x = SVector::<f64, D5>::zeros();
+    wire.hanging_state(&inputs.tip, 1.0, LOAD, G, &offset, x.as_mut_slice());
+    (FixedTip { wire, inputs }, x)
+}
+
+fn load(x: &SVector<f64, D5>) -> Vector3<f64> {
+    Vector3::new(x[3 * N5 - 3], x[3 * N5 - 2], x[3 * N5 - 1])
+}
+
+/// Times at which `signal` crosses its mean upwards, by linear interpolation.
+fn upward_crossings(samples: &[(f64, f64)]) -> Vec<f64> {
+    let mean = samples.iter().map(|s| s.1).sum::<f64>() / samples.len() as f64;
+    samples
+        .windows(2)
+        .filter(|w| w[0].1 < mean && w[1].1 >= mean)
+        .map(|w| w[0].0 + (mean - w[0].1) / (w[1].1 - w[0].1) * (w[1].0 - w[0].0))
+        .collect()
+}
+
+fn period(samples: &[(f64, f64)]) -> f64 {
+    let c = upward_crossings(samples);
+    assert!(c.len() >= 3, "{} crossings", c.len());
+    (c[c.len() - 1] - c[0]) / (c.len() - 1) as f64
+}
+
+#[test]
+fn released_load_swings_with_the_pendulum_period() {
+    let (mut sys, x0) = fixed_tip(10.0, Vector3::new(0.1, 0.0, 0.0));
+    let tip = sys.inputs.tip;
+    let mut xs = Vec::new();
+    let mut lengths = Vec::new();
+    let tol = Tolerances { relative: 1e-8, absolute: 1e-10 };
+    integrate_adaptive(&mut sys, 0.0, x0, 6.0, tol, |t, x| {
+        xs.push((t, load(x).x - tip.x));
+        lengths.push((load(x) - tip).norm());
+        true
+    })
+    .unwrap();
+    let ell = lengths.iter().sum::<f64>() / lengths.len() as f64;
+    let want = 2.0 * std::f64::consts::PI * (ell / G).sqrt();
+    let got = period(&xs);
+    assert!((got - want).abs() <= 0.01 * want, "period {got} s vs 2π√(ℓ/g) = {want} s");
+}
+
+#[test]
+fn load_bounces_at_the_wires_spring_mass_frequency() {
+    let (mut sys, x0) = fixed_tip(10.0, Vector3::new(0.0, 0.0, -0.2e-3));
+    let mut zs = Vec::new();
+    let tol = Tolerances { relative: 1e-9, absolute: 1e-12 };
+    integrate_adaptive(&mut sys, 0.0, x0, 0.3, tol, |t, x| {
+        zs.push((t, load(x).z));
+        true
+    })
+    .unwrap();
+    let got = 1.0 / period(&zs);
+    let want = (2e11 * std::f64::consts::PI * 1e-6 / (1.0 * LOAD)).sqrt() / (2.0 * std::f64::consts::PI);
+    assert!((got - want).abs() <= 0.03 * want, "bounce {got} Hz vs √(EA/(L m0))/2π = {want} Hz");
+}
+
+#[test]
+fn load_released_above_its_rest_falls_freely_until_the_wire_catches_it() {
+    let (mut sys, x0) = fixed_tip(10.0, Vector3::new(0.0, 0.0, 0.05));
+    let wire = sys.wire;
+    // Free fall: the load's speed is g t. Caught: it leaves g t by 1 % (the light nodes
+    // above snap taut one by one before, and tug at it a little).
+    let mut caught = None;
+    let mut rebound = false;
+    let tol = Tolerances { relative: 1e-8, absolute: 1e-10 };
+    integrate_adaptive(&mut sys, 0.0, x0, 0.3, tol, |t, x| {
+        let v = wire.velocity(x.as_slice(), N5 - 1).z;
+        if caught.is_none() && (v + G * t).abs() > 0.01 * G * t {
+            caught = Some(t);
+        }
+        rebound |= caught.is_some() && v > 0.0;
+        !rebound
+    })
+    .unwrap();
+    let want = (2.0 * 0.05 / G).sqrt();
+    let got = caught.expect("the wire catches the load");
+    assert!((got - want).abs() <= 0.01 * want, "free fall {got} s vs √(2·0.05/g) = {want} s");
+    assert!(rebound, "the wire stops the load and throws it back up");
+}
+
+#[test]
+fn swinging_load_conserves_energy_without_damping() {
+    let (mut sys, x0) = fixed_tip(0.0, Vector3::new(0.1, 0.05, 0.0));
+    let (wire, inputs) = (sys.wire, sys.inputs);
+    let energy = |x: &SVector<f64, D5>| {
+        let (k, g, e) = wire.energy(&inputs, x.as_slice());
+        k + g + e
+    };
+    let e0 = energy(&x0);
+    // The scale: the swing's energy, m0 g ℓ (1 − cos θ) with θ ≈ 0.1 rad.
+    let swing = LOAD * G * 1.0 * (1.0 - (0.1f64).cos());
+    let mut worst = 0.0f64;
+    let tol = Tolerances { relative: 1e-10, absolute: 1e-12 };
+    integrate_adaptive(&mut sys, 0.0, x0, 5.0, tol, |_, x| {
+        worst = worst.max((energy(x) - e0).abs());
+        true
+    })
+    .unwrap();
+    assert!(worst <= 1e-6 * e0.abs(), "energy drift {worst} J of {e0} J");
+    assert!(worst <= 1e-3 * swing, "energy drift {worst} J against the swing's {swing} J");
+}
