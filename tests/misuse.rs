@@ -257,6 +257,91 @@ fn a_long_run_streams_its_csv_in_flat_memory_and_a_kill_leaves_no_debris() {
 }
 
 #[test]
+fn a_killed_run_leaves_only_its_temporaries_which_the_next_run_removes() {
+    let dir = temp_dir("sigkill");
+    let out = dir.join("out");
+    let long = scenario(
+        &dir,
+        "wave-follow-upper",
+        "killed",
+        &[("name = \"wave-follow-upper\"", "name = \"killed\""), ("duration_s = 9.4", "duration_s = 600.0")],
+    );
+    // SIGKILL (no handler runs) while it streams its CSV: nothing under a final name.
+    let mut child = knuckle()
+        .args(["simulate", long.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(400));
+    child.kill().unwrap();
+    assert!(!child.wait().unwrap().success());
+    let left = listing(&out);
+    assert!(!left.is_empty(), "the killed run was writing");
+    for name in &left {
+        assert!(name.starts_with(".killed.") && name.ends_with(".tmp"), "{name} under a final name");
+    }
+    // The next run of the same name publishes whole files and removes the dead run's
+    // temporaries (its process is gone), so nothing stale is left to mistake.
+    let short = scenario(
+        &dir,
+        "wave-follow-upper",
+        "killed",
+        &[("name = \"wave-follow-upper\"", "name = \"killed\""), ("duration_s = 9.4", "duration_s = 1.5")],
+    );
+    let o = knuckle().args(["simulate", short.to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(listing(&out), ["killed.csv", "killed.svg"]);
+    well_formed_csv(&out.join("killed.csv"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_long_run_shows_progress_on_a_terminal_only() {
+    let dir = temp_dir("progress");
+    let out = dir.join("out");
+    let long = scenario(
+        &dir,
+        "wave-follow-upper",
+        "progress",
+        &[("name = \"wave-follow-upper\"", "name = \"progress\""), ("duration_s = 9.4", "duration_s = 30000.0")],
+    );
+    let command = format!("{} simulate {} --out {}", env!("CARGO_BIN_EXE_knuckle"), long.display(), out.display());
+    // On a terminal (a pty from util-linux's `script`): progress lines after 2 s.
+    let mut child = Command::new("script")
+        .args(["-qfec", &command, "/dev/null"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("util-linux script");
+    let mut stdout = child.stdout.take().unwrap();
+    let reader = std::thread::spawn(move || {
+        let mut text = Vec::new();
+        let _ = std::io::Read::read_to_end(&mut stdout, &mut text);
+        String::from_utf8_lossy(&text).into_owned()
+    });
+    std::thread::sleep(std::time::Duration::from_millis(3500));
+    let _ = Command::new("pkill").args(["-TERM", "-f", "--", &format!("--out {}", out.display())]).status();
+    let _ = child.wait();
+    let text = reader.join().unwrap();
+    assert!(text.contains("progress: t = ") && text.contains("x real time)"), "no progress on a terminal: {text:?}");
+    // Not a terminal: no progress, whatever the length.
+    let o = knuckle()
+        .args(["simulate", long.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(2600));
+    let _ = Command::new("kill").args(["-TERM", &o.id().to_string()]).status();
+    let o = o.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("real time"), "progress on a pipe: {err}");
+    assert!(listing(&out).is_empty(), "{:?}", listing(&out));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn a_stalled_run_stops_naming_time_step_and_the_stiffest_state() {
     // Inside every range, but together the current loop becomes femtoseconds fast.
     let start = std::time::Instant::now();
