@@ -7,7 +7,7 @@ use nalgebra::{SVector, Vector6};
 
 use knuckle::kinematics::KinematicModel;
 use knuckle::mechanics::{self, Efforts};
-use knuckle::sim::integrator::{Rk4, System};
+use knuckle::sim::integrator::{DynSystem, Rk4, Rk4Workspace, System};
 use knuckle::sim::{CraneState, Motor};
 use knuckle::specs::knuckle_boom;
 
@@ -65,14 +65,20 @@ fn bench(c: &mut Criterion) {
         })
         .collect();
     let mut next = 0;
+    let mut dx = [0.0; knuckle::sim::STATE_DIM];
     group.bench_function("right_hand_side_lab_test_1", |b| {
         b.iter(|| {
             next = (next + 1) % pool.len();
-            black_box(sim.derivative(1.5, black_box(&pool[next])).unwrap())
+            DynSystem::derivative(&mut sim, 1.5, black_box(pool[next].as_slice()), &mut dx).unwrap();
+            black_box(&dx);
         })
     });
+    let mut work = Rk4Workspace::new(knuckle::sim::STATE_DIM);
     group.bench_function("rk4_step_lab_test_1", |b| {
-        b.iter(|| black_box(Rk4::step(&mut sim, 1.5, black_box(&state), 5e-7).unwrap()))
+        b.iter(|| {
+            Rk4::step_into(&mut sim, 1.5, black_box(state.as_slice()), 5e-7, &mut dx, &mut work).unwrap();
+            black_box(&dx);
+        })
     });
     group.finish();
 

@@ -55,7 +55,7 @@ fn fused_evaluation_does_not_allocate() {
 #[test]
 fn the_simulator_right_hand_side_does_not_allocate() {
     use knuckle::scenario::signal::{Reference, Signal};
-    use knuckle::sim::integrator::{Hybrid, System};
+    use knuckle::sim::integrator::{DynHybrid, DynSystem};
     use knuckle::sim::{Crane, CraneModel, CraneState, Motor, MotorCommand};
     let model = CraneModel::thesis("long", 16.0).unwrap();
     // Every kind of command: a pulse, a position controller, a joystick table.
@@ -78,13 +78,14 @@ fn the_simulator_right_hand_side_does_not_allocate() {
     let mut x = model.initial_state(nalgebra::Vector3::new(0.1, 1.2, -0.9));
     x.set_p(&nalgebra::Vector3::new(2.0, 0.0, 0.0));
     x.set_motor_current(Motor::Lower, 3.0);
-    crane.begin_segment(1.5, &x).unwrap();
+    crane.begin_segment(1.5, x.as_slice()).unwrap();
     let mut events = [0.0; 4];
+    let mut dx = [0.0; knuckle::sim::STATE_DIM];
     let before = ALLOCATIONS.load(Ordering::SeqCst);
     for i in 0..100 {
         x.set_q(&(x.q() + nalgebra::Vector3::new(0.0, 1e-4, 0.0)));
-        let dx = crane.derivative(1.5 + 1e-3 * i as f64, &x).unwrap();
-        crane.events(1.5, &x, &mut events).unwrap();
+        crane.derivative(1.5 + 1e-3 * i as f64, x.as_slice(), &mut dx).unwrap();
+        crane.events(1.5, x.as_slice(), &mut events).unwrap();
         std::hint::black_box((dx, events, crane.next_breakpoint(1.5)));
     }
     assert_eq!(ALLOCATIONS.load(Ordering::SeqCst) - before, 0, "the simulator allocated");

@@ -21,7 +21,7 @@ fn adaptive_and_fixed_step_solutions_of_lab_test_1_agree() {
     let mut reference: Vec<(f64, f64)> = Vec::new();
     let mut stopped_at = None;
     Rk4 { step: 1e-6 }
-        .integrate_hybrid(&mut crane, 0.0, x0, s.duration, |crane, t, x| {
+        .integrate_hybrid_dyn(&mut crane, 0.0, x0.as_slice(), s.duration, |crane, t, x| {
             if reference.last().is_none_or(|(last, _)| t - last >= 1e-3) {
                 reference.push((t, x.q()[1]));
             }

@@ -72,17 +72,17 @@ fn a_restored_simulation_repeats_bit_for_bit() {
     let mut first = Vec::new();
     for k in 2001..=3500 {
         sim.advance_to(k as f64 * 1e-3).unwrap();
-        first.push(*sim.state());
+        first.push(sim.state().to_vec());
     }
-    let end = (sim.time(), *sim.state(), sim.crane().discrete_state());
+    let end = (sim.time(), sim.state().to_vec(), sim.crane().discrete_state());
     // Back to 2 s, the same chunks again: identical to the last bit.
     sim.restore(&snapshot);
-    assert_eq!((sim.time(), *sim.state()), (snapshot.t, snapshot.x));
+    assert_eq!((sim.time(), sim.state()), (snapshot.t, snapshot.x.as_slice()));
     for (i, k) in (2001..=3500).enumerate() {
         sim.advance_to(k as f64 * 1e-3).unwrap();
-        assert_eq!(sim.state().as_slice(), first[i].as_slice(), "at chunk {k}");
+        assert_eq!(sim.state(), first[i].as_slice(), "at chunk {k}");
     }
-    assert_eq!((sim.time(), *sim.state(), sim.crane().discrete_state()), end);
+    assert_eq!((sim.time(), sim.state().to_vec(), sim.crane().discrete_state()), end);
     // A second simulation restored from the snapshot does the same.
     let (_, mut other) = lab_test_1();
     other.restore(&snapshot);
@@ -92,7 +92,7 @@ fn a_restored_simulation_repeats_bit_for_bit() {
     for k in 2001..=3500 {
         reference.advance_to(k as f64 * 1e-3).unwrap();
     }
-    assert_eq!(reference.state().as_slice(), end.1.as_slice());
+    assert_eq!(reference.state(), end.1.as_slice());
     // One long advance differs from chunks only at the solver's tolerance.
     assert!((other.state().q() - end.1.q()).amax() < 1e-5);
 }

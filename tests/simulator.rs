@@ -60,7 +60,8 @@ fn the_self_locking_screws_hold_the_unpowered_arms() {
     let model = CraneModel::thesis("short", 16.0).unwrap();
     let mut crane = Crane::new(&model, [0.0; 3].map(MotorCommand::constant));
     let x0 = model.initial_state(Vector3::new(0.0, 45f64.to_radians(), -45f64.to_radians()));
-    let x = Rk4 { step: 2e-6 }.integrate(&mut crane, 0.0, x0, 0.02, |_, _| {}).unwrap();
+    let x = Rk4 { step: 2e-6 }.integrate_dyn(&mut crane, 0.0, x0.as_slice(), 0.02, |_, _| {}).unwrap();
+    let x = StateVector::from_column_slice(&x);
     let (obs, _) = crane.observe(0.02, &x).unwrap();
     assert!(obs.link_rates[0].abs() < 1e-4 && obs.link_rates[1].abs() < 1e-4, "rates {:?} m/s", obs.link_rates);
     let (q, q0) = (x.q(), x0.q());
@@ -82,11 +83,12 @@ fn lab_test_1_starts_at_the_current_limit() {
     let mut peak: f64 = 0.0;
     let mut last_rate = 0.0;
     let x = Rk4 { step: 5e-7 }
-        .integrate(&mut crane, 0.98, x0, 1.03, |_, x| {
+        .integrate_dyn(&mut crane, 0.98, x0.as_slice(), 1.03, |_, x| {
             peak = peak.max(x.motor_current(Motor::Lower).abs());
             last_rate = x.motor_current(Motor::Lower);
         })
         .unwrap();
+    let x = StateVector::from_column_slice(&x);
     let (obs, _) = crane.observe(1.03, &x).unwrap();
     assert!(peak <= 7.1 * 1.1, "peak current {peak} A");
     assert!(obs.currents[0] > 6.0, "the lower motor should accelerate at the limit: {} A", obs.currents[0]);

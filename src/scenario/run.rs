@@ -11,7 +11,7 @@ use nalgebra::Vector3;
 
 use crate::io::atomic::WriteError;
 use crate::scenario::{Scenario, ScenarioError, StopAt};
-use crate::sim::crane::{Crane, CraneModel, Observation, SimulationError};
+use crate::sim::crane::{Crane, CraneModel, Observation, SimulationError, STATE_DIM};
 use crate::sim::layout::{state_names, StateVector};
 use crate::sim::simulation::{AdvanceError, Simulation};
 use crate::sim::solver::SolverError;
@@ -128,7 +128,7 @@ pub fn run_streamed(
     let mut count = 0;
     let mut last_modes = None;
     // Records (t, x) on the crane as it stands; false (and the failure kept) on error.
-    let mut record_here = |crane: &mut Crane, t: f64, x: &StateVector, failure: &mut Option<RunError>| -> bool {
+    let mut record_here = |crane: &mut Crane, t: f64, x: &[f64], failure: &mut Option<RunError>| -> bool {
         match record(crane, t, x) {
             Ok(s) => match sink(&s) {
                 Ok(()) => {
@@ -179,7 +179,7 @@ pub fn run_streamed(
                 if halted || !go_on {
                     return Ok(());
                 }
-                let (t, x) = (sim.time(), *sim.state());
+                let (t, x) = (sim.time(), sim.state().to_vec());
                 let mut crane = sim.crane_mut();
                 if !record_here(&mut crane, t, &x, &mut failure) || t >= scenario.duration {
                     return Ok(());
@@ -194,7 +194,7 @@ pub fn run_streamed(
     match result {
         Ok(()) => {}
         Err(source @ SolverError::Budget { .. }) => {
-            let (t, x) = (sim.time(), *sim.state());
+            let (t, x) = (sim.time(), sim.state().to_vec());
             let stiffest = sim.crane_mut().stiffest_state(t, &x);
             let (state, time_constant) = match stiffest {
                 Some((i, tau)) => (state_names()[i].0.clone(), tau),
@@ -262,8 +262,9 @@ pub fn stop_reached(o: &Observation, stop: StopAt) -> bool {
 }
 
 /// Observes `(t, x)` on `crane` as one sample.
-pub fn record(crane: &mut Crane, t: f64, x: &StateVector) -> Result<Sample, SimulationError> {
-    let (observation, tip_acceleration) = crane.observe_with_tip_acceleration(t, x)?;
+pub fn record(crane: &mut Crane, t: f64, x: &[f64]) -> Result<Sample, SimulationError> {
+    let (observation, tip_acceleration) =
+        crane.observe_with_tip_acceleration(t, &StateVector::from_column_slice(&x[..STATE_DIM]))?;
     Ok(Sample { t, observation, tip_acceleration })
 }
 

@@ -28,7 +28,7 @@ use crate::drives::slew_drive::{SlewDrive, SlewInputs};
 use crate::kinematics::{check_value, KinematicsError, ParameterError};
 use crate::mechanics::{momentum_rate, Efforts};
 use crate::scenario::signal::Signal;
-use crate::sim::integrator::{Hybrid, System};
+use crate::sim::integrator::{DynHybrid, DynSystem};
 use crate::sim::layout::{dimension, layout, slot, CraneState, PartId, Slot, StateVector};
 use crate::sim::parameters::{drive_parameter_index, DriveValues, Group, DRIVE_PARAMETERS};
 use crate::sim::parts::Part;
@@ -643,14 +643,18 @@ impl Crane {
     /// The crane's stiffest state at `(t, x)`: the one whose own rate reacts fastest to
     /// it, by the diagonal of the Jacobian (forward differences). Returns its index and
     /// time constant 1/|∂ẋᵢ/∂xᵢ| \[s\]; `None` if the right-hand side fails there.
-    pub fn stiffest_state(&mut self, t: f64, x: &StateVector) -> Option<(usize, f64)> {
-        let f0 = self.derivative(t, x).ok()?;
+    pub fn stiffest_state(&mut self, t: f64, x: &[f64]) -> Option<(usize, f64)> {
+        let n = self.dimension();
+        let (mut f0, mut f1) = (vec![0.0; n], vec![0.0; n]);
+        self.derivative(t, x, &mut f0).ok()?;
+        let mut shifted = x.to_vec();
         let mut stiffest: Option<(usize, f64)> = None;
-        for i in 0..STATE_DIM {
+        for i in 0..n {
             let h = 1e-7 * (1.0 + x[i].abs());
-            let mut shifted = *x;
-            shifted[i] += h;
-            let rate = (self.derivative(t, &shifted).ok()?[i] - f0[i]) / h;
+            shifted[i] = x[i] + h;
+            self.derivative(t, &shifted, &mut f1).ok()?;
+            shifted[i] = x[i];
+            let rate = (f1[i] - f0[i]) / h;
             if rate.is_finite() && stiffest.is_none_or(|(_, r)| rate.abs() > r) {
                 stiffest = Some((i, rate.abs()));
             }
@@ -659,17 +663,29 @@ impl Crane {
     }
 }
 
-impl System<STATE_DIM> for Crane {
+/// The crane's part of a state (its first [`STATE_DIM`] values).
+fn crane_part(x: &[f64]) -> StateVector {
+    StateVector::from_column_slice(&x[..STATE_DIM])
+}
+
+impl DynSystem for Crane {
     type Error = SimulationError;
-    fn derivative(&mut self, t: f64, x: &StateVector) -> Result<StateVector, SimulationError> {
-        self.observe(t, x).map(|(_, dx)| dx)
+    fn dimension(&self) -> usize {
+        STATE_DIM
+    }
+    fn derivative(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), SimulationError> {
+        let (_, rates) = self.observe(t, &crane_part(x))?;
+        dx[..STATE_DIM].copy_from_slice(rates.as_slice());
+        Ok(())
     }
 }
 
-impl Hybrid<STATE_DIM> for Crane {
-    const EVENTS: usize = 4;
+impl DynHybrid for Crane {
+    fn event_count(&self) -> usize {
+        4
+    }
 
-    fn begin_segment(&mut self, t: f64, x: &StateVector) -> Result<(), SimulationError> {
+    fn begin_segment(&mut self, t: f64, x: &[f64]) -> Result<(), SimulationError> {
         self.segment_start = Some(t);
         if self.modes.is_none() {
             self.kinematics_at(&x.q())?;
@@ -685,7 +701,7 @@ impl Hybrid<STATE_DIM> for Crane {
     /// The signed distances whose zeros switch the stop modes, in the order lower
     /// link's lower switch, its upper switch, upper link's lower switch, its upper
     /// switch: each positive while its switch keeps its current state.
-    fn events(&mut self, _t: f64, x: &StateVector, out: &mut [f64]) -> Result<(), SimulationError> {
+    fn events(&mut self, _t: f64, x: &[f64], out: &mut [f64]) -> Result<(), SimulationError> {
         self.kinematics_at(&x.q())?;
         let modes = self.modes.unwrap_or_default();
         for j in 0..2 {
@@ -697,7 +713,7 @@ impl Hybrid<STATE_DIM> for Crane {
         Ok(())
     }
 
-    fn handle_event(&mut self, index: usize, _t: f64, _x: &StateVector) {
+    fn handle_event(&mut self, index: usize, _t: f64, _x: &[f64]) {
         let mut modes = self.modes.unwrap_or_default();
         let s = &mut modes[index / 2];
         if index.is_multiple_of(2) {

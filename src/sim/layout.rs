@@ -174,18 +174,18 @@ pub trait CraneState {
     fn part_mut(&mut self, part: PartId) -> &mut [f64];
 }
 
-impl CraneState for StateVector {
+impl CraneState for [f64] {
     fn q(&self) -> Vector3<f64> {
-        self.fixed_rows::<3>(MECHANICS).into_owned()
+        Vector3::from_column_slice(&self[MECHANICS..MECHANICS + 3])
     }
     fn p(&self) -> Vector3<f64> {
-        self.fixed_rows::<3>(MECHANICS + 3).into_owned()
+        Vector3::from_column_slice(&self[MECHANICS + 3..MECHANICS + 6])
     }
     fn set_q(&mut self, q: &Vector3<f64>) {
-        self.fixed_rows_mut::<3>(MECHANICS).copy_from(q);
+        self[MECHANICS..MECHANICS + 3].copy_from_slice(q.as_slice());
     }
     fn set_p(&mut self, p: &Vector3<f64>) {
-        self.fixed_rows_mut::<3>(MECHANICS + 3).copy_from(p);
+        self[MECHANICS + 3..MECHANICS + 6].copy_from_slice(p.as_slice());
     }
     fn motor_current(&self, motor: Motor) -> f64 {
         self[CURRENT[motor.index()]]
@@ -197,7 +197,41 @@ impl CraneState for StateVector {
         pid(self.part(PartId::SpeedController(motor)))
     }
     fn position_controller(&self, motor: Motor) -> PidState {
-        find(PartId::PositionController(motor)).map_or_else(PidState::default, |s| pid(&self.as_slice()[s.range()]))
+        find(PartId::PositionController(motor)).map_or_else(PidState::default, |s| pid(&self[s.range()]))
+    }
+    fn part(&self, part: PartId) -> &[f64] {
+        &self[slot(part).range()]
+    }
+    fn part_mut(&mut self, part: PartId) -> &mut [f64] {
+        &mut self[slot(part).range()]
+    }
+}
+
+/// The same accessors on the crane's fixed-size state.
+impl CraneState for StateVector {
+    fn q(&self) -> Vector3<f64> {
+        self.as_slice().q()
+    }
+    fn p(&self) -> Vector3<f64> {
+        self.as_slice().p()
+    }
+    fn set_q(&mut self, q: &Vector3<f64>) {
+        self.as_mut_slice().set_q(q)
+    }
+    fn set_p(&mut self, p: &Vector3<f64>) {
+        self.as_mut_slice().set_p(p)
+    }
+    fn motor_current(&self, motor: Motor) -> f64 {
+        self.as_slice().motor_current(motor)
+    }
+    fn set_motor_current(&mut self, motor: Motor, current: f64) {
+        self.as_mut_slice().set_motor_current(motor, current)
+    }
+    fn speed_controller(&self, motor: Motor) -> PidState {
+        self.as_slice().speed_controller(motor)
+    }
+    fn position_controller(&self, motor: Motor) -> PidState {
+        self.as_slice().position_controller(motor)
     }
     fn part(&self, part: PartId) -> &[f64] {
         &self.as_slice()[slot(part).range()]

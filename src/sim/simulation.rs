@@ -7,7 +7,7 @@
 
 use nalgebra::Vector3;
 
-use crate::sim::crane::{Crane, CraneModel, DiscreteState, MotorCommand, Observation, SimulationError, STATE_DIM};
+use crate::sim::crane::{Crane, CraneModel, DiscreteState, MotorCommand, Observation, SimulationError};
 use crate::sim::layout::StateVector;
 use crate::sim::solver::{HybridSolver, SolverError, Tolerances};
 use crate::sim::topology::Motor;
@@ -21,7 +21,7 @@ pub type AdvanceError = SolverError<SimulationError>;
 
 /// A steppable crane simulation.
 pub struct Simulation {
-    solver: HybridSolver<'static, STATE_DIM, Crane>,
+    solver: HybridSolver<'static, Crane>,
 }
 
 /// Everything a continuation of a [`Simulation`] depends on, from [`Simulation::save`].
@@ -30,7 +30,7 @@ pub struct Snapshot {
     /// Time \[s\].
     pub t: f64,
     /// The continuous state.
-    pub x: StateVector,
+    pub x: Vec<f64>,
     /// The discrete state (stop modes, segment start).
     pub discrete: DiscreteState,
     /// The motor commands.
@@ -45,12 +45,12 @@ impl Simulation {
     /// `commands` (by [`Motor::index`]), with the run [`TOLERANCES`].
     pub fn new(model: CraneModel, commands: [MotorCommand; 3], q0: Vector3<f64>) -> Simulation {
         let x0 = model.initial_state(q0);
-        Simulation::from_state(Crane::new(&model, commands), 0.0, x0, TOLERANCES)
+        Simulation::from_state(Crane::new(&model, commands), 0.0, x0.as_slice(), TOLERANCES)
     }
 
     /// A simulation of `crane` from `(t0, x0)` with `tolerances`.
-    pub fn from_state(crane: Crane, t0: f64, x0: StateVector, tolerances: Tolerances) -> Simulation {
-        Simulation { solver: HybridSolver::new(crane, t0, x0, tolerances) }
+    pub fn from_state(crane: Crane, t0: f64, x0: &[f64], tolerances: Tolerances) -> Simulation {
+        Simulation { solver: HybridSolver::new(crane, t0, x0.to_vec(), tolerances) }
     }
 
     /// The time reached \[s\].
@@ -58,8 +58,8 @@ impl Simulation {
         self.solver.time()
     }
 
-    /// The state reached.
-    pub fn state(&self) -> &StateVector {
+    /// The state reached (read it by name through [`crate::sim::CraneState`]).
+    pub fn state(&self) -> &[f64] {
         self.solver.state()
     }
 
@@ -102,14 +102,14 @@ impl Simulation {
     pub fn advance_observed(
         &mut self,
         t: f64,
-        observe: impl FnMut(&mut Crane, f64, &StateVector) -> bool,
+        observe: impl FnMut(&mut Crane, f64, &[f64]) -> bool,
     ) -> Result<bool, AdvanceError> {
         self.solver.advance_to(t, observe)
     }
 
     /// Everything observable at the time and state reached.
     pub fn observe(&mut self) -> Result<Observation, SimulationError> {
-        let (t, x) = (self.time(), *self.state());
+        let (t, x) = (self.time(), StateVector::from_column_slice(self.state()));
         self.solver.system_mut().observe(t, &x).map(|(o, _)| o)
     }
 
@@ -120,7 +120,7 @@ impl Simulation {
         let crane = self.solver.system();
         Ok(Snapshot {
             t: self.solver.time(),
-            x: *self.solver.state(),
+            x: self.solver.state().to_vec(),
             discrete: crane.discrete_state(),
             commands: crane.commands.clone(),
             tip_force: crane.tip_force,
@@ -136,6 +136,6 @@ impl Simulation {
             crane.commands = snapshot.commands.clone();
             crane.tip_force = snapshot.tip_force;
         }
-        self.solver.reset_to(snapshot.t, snapshot.x, snapshot.started);
+        self.solver.reset_to(snapshot.t, &snapshot.x, snapshot.started);
     }
 }

@@ -23,7 +23,9 @@ use diffsol::{
 };
 use nalgebra::SVector;
 
-use crate::sim::integrator::{settle_events, Hybrid, IntegrationError, System};
+use crate::sim::integrator::{
+    settle_events, Borrowed, DynHybrid, DynSystem, Fixed, FixedHybrid, Hybrid, IntegrationError, Smooth, System,
+};
 
 /// Why an adaptive run stopped early.
 #[derive(Debug, thiserror::Error)]
@@ -92,9 +94,9 @@ impl Default for Tolerances {
     }
 }
 
-/// Integrates `sys` from `(t0, x0)` to `t_end` with BDF, calling `observe(t, x)` after
-/// every internal step (and at the start). `observe` returns `false` to stop the run
-/// early. Returns the last time and state.
+/// Integrates the fixed-size `sys` from `(t0, x0)` to `t_end` with BDF, calling
+/// `observe(t, x)` after every internal step (and at the start). `observe` returns
+/// `false` to stop the run early. Returns the last time and state.
 pub fn integrate_adaptive<const D: usize, S: System<D>>(
     sys: &mut S,
     t0: f64,
@@ -103,116 +105,84 @@ pub fn integrate_adaptive<const D: usize, S: System<D>>(
     tolerances: Tolerances,
     mut observe: impl FnMut(f64, &SVector<f64, D>) -> bool,
 ) -> Result<(f64, SVector<f64, D>), SolverError<S::Error>> {
-    integrate_hybrid(&mut Smooth(sys), t0, x0, t_end, tolerances, |_, t, x| observe(t, x))
+    let mut fixed = Fixed::<S, D>(sys);
+    let mut solver = HybridSolver::new(Smooth(&mut fixed), t0, x0.as_slice().to_vec(), tolerances);
+    solver.advance_to(t_end, |_, t, x| observe(t, &SVector::from_column_slice(x)))?;
+    Ok((solver.time(), SVector::from_column_slice(solver.state())))
 }
 
-/// A system without modes as a [`Hybrid`] one: one event function that never changes
-/// sign, no breakpoints.
-struct Smooth<'a, S>(&'a mut S);
-
-impl<const D: usize, S: System<D>> System<D> for Smooth<'_, S> {
-    type Error = S::Error;
-    fn derivative(&mut self, t: f64, x: &SVector<f64, D>) -> Result<SVector<f64, D>, S::Error> {
-        self.0.derivative(t, x)
-    }
-}
-
-impl<const D: usize, S: System<D>> Hybrid<D> for Smooth<'_, S> {
-    const EVENTS: usize = 1;
-    fn begin_segment(&mut self, _t: f64, _x: &SVector<f64, D>) -> Result<(), S::Error> {
-        Ok(())
-    }
-    fn events(&mut self, _t: f64, _x: &SVector<f64, D>, out: &mut [f64]) -> Result<(), S::Error> {
-        out.fill(1.0);
-        Ok(())
-    }
-    fn handle_event(&mut self, _index: usize, _t: f64, _x: &SVector<f64, D>) {}
-    fn next_breakpoint(&self, _t: f64) -> Option<f64> {
-        None
-    }
-}
-
-/// Integrates the hybrid system `sys` from `(t0, x0)` to `t_end` with BDF, segment by
-/// segment (see the module documentation), calling `observe(sys, t, x)` at the start,
-/// after every internal step, at every breakpoint and at every event. `observe` returns
-/// `false` to stop early. Returns the last time and state.
+/// Integrates the fixed-size hybrid system `sys` from `(t0, x0)` to `t_end` with BDF,
+/// segment by segment (see the module documentation), calling `observe(sys, t, x)` at
+/// the start, after every internal step, at every breakpoint and at every event.
+/// `observe` returns `false` to stop early. Returns the last time and state.
 pub fn integrate_hybrid<const D: usize, S: Hybrid<D>>(
     sys: &mut S,
     t0: f64,
     x0: SVector<f64, D>,
     t_end: f64,
     tolerances: Tolerances,
-    observe: impl FnMut(&mut S, f64, &SVector<f64, D>) -> bool,
+    mut observe: impl FnMut(&mut S, f64, &SVector<f64, D>) -> bool,
 ) -> Result<(f64, SVector<f64, D>), SolverError<S::Error>> {
-    let mut observe = observe;
-    let mut solver = HybridSolver::new(Borrowed(sys), t0, x0, tolerances);
+    let mut solver = HybridSolver::new(FixedHybrid::<S, D>(sys), t0, x0.as_slice().to_vec(), tolerances);
+    solver.advance_to(t_end, |s, t, x| observe(s.0, t, &SVector::from_column_slice(x)))?;
+    Ok((solver.time(), SVector::from_column_slice(solver.state())))
+}
+
+/// [`integrate_hybrid`] for a [`DynHybrid`] system, borrowed for the run.
+pub fn integrate_hybrid_dyn<S: DynHybrid>(
+    sys: &mut S,
+    t0: f64,
+    x0: &[f64],
+    t_end: f64,
+    tolerances: Tolerances,
+    mut observe: impl FnMut(&mut S, f64, &[f64]) -> bool,
+) -> Result<(f64, Vec<f64>), SolverError<S::Error>> {
+    let mut solver = HybridSolver::new(Borrowed(sys), t0, x0.to_vec(), tolerances);
     solver.advance_to(t_end, |s, t, x| observe(s.0, t, x))?;
-    Ok((solver.time(), *solver.state()))
+    Ok((solver.time(), solver.state().to_vec()))
 }
-
-/// A borrowed system, so that [`integrate_hybrid`] can lend its caller's system to a
-/// [`HybridSolver`].
-struct Borrowed<'a, S>(&'a mut S);
-
-impl<const D: usize, S: System<D>> System<D> for Borrowed<'_, S> {
-    type Error = S::Error;
-    fn derivative(&mut self, t: f64, x: &SVector<f64, D>) -> Result<SVector<f64, D>, S::Error> {
-        self.0.derivative(t, x)
-    }
-}
-
-impl<const D: usize, S: Hybrid<D>> Hybrid<D> for Borrowed<'_, S> {
-    const EVENTS: usize = S::EVENTS;
-    fn begin_segment(&mut self, t: f64, x: &SVector<f64, D>) -> Result<(), S::Error> {
-        self.0.begin_segment(t, x)
-    }
-    fn events(&mut self, t: f64, x: &SVector<f64, D>, out: &mut [f64]) -> Result<(), S::Error> {
-        self.0.events(t, x, out)
-    }
-    fn handle_event(&mut self, index: usize, t: f64, x: &SVector<f64, D>) {
-        self.0.handle_event(index, t, x)
-    }
-    fn next_breakpoint(&self, t: f64) -> Option<f64> {
-        self.0.next_breakpoint(t)
-    }
-}
-
-/// A right-hand side evaluated at (t, x): (t, x, f(t, x)).
-type Evaluated<const D: usize> = (f64, SVector<f64, D>, SVector<f64, D>);
 
 /// diffsol's vector type for the nalgebra back end.
 type DiffsolVector = <NalgebraMat<f64> as diffsol::matrix::MatrixCommon>::V;
 
 /// What the solver's closures share with the [`HybridSolver`]: the system and the first
 /// failure of its right-hand side or event functions.
-struct Shared<S: System<D>, const D: usize> {
+struct Shared<S: DynSystem> {
     system: RefCell<S>,
     failure: RefCell<Option<IntegrationError<S::Error>>>,
 }
 
-impl<S: System<D>, const D: usize> Shared<S, D> {
+impl<S: DynSystem> Shared<S> {
     /// f(t, x) into `y`; a failure is recorded and gives NaN, which makes diffsol reject
     /// the step, and the failure is reported after it.
     fn eval(&self, x: &[f64], t: f64, y: &mut [f64]) {
-        let state = SVector::<f64, D>::from_column_slice(x);
-        let result = self.system.borrow_mut().derivative(t, &state);
-        match result {
-            Ok(dx) => y.copy_from_slice(dx.as_slice()),
-            Err(source) => {
-                self.failure.borrow_mut().get_or_insert(IntegrationError::System { t, source });
-                y.iter_mut().for_each(|v| *v = f64::NAN);
-            }
+        let result = self.system.borrow_mut().derivative(t, x, y);
+        if let Err(source) = result {
+            self.failure.borrow_mut().get_or_insert(IntegrationError::System { t, source });
+            y.iter_mut().for_each(|v| *v = f64::NAN);
         }
     }
 }
 
+/// The right-hand side at the point of the last Jacobian-vector product, and the
+/// buffer of the shifted state: diffsol asks for one column per state at the same x,
+/// and the difference quotient needs f(x) only once.
+struct DifferenceQuotient {
+    /// Whether `t`, `x` and `f` hold an evaluation.
+    valid: bool,
+    t: f64,
+    x: Vec<f64>,
+    f: Vec<f64>,
+    shifted: Vec<f64>,
+}
+
 /// One segment's BDF, behind an object so that the closures' types need no name.
-trait Segment<const D: usize> {
+trait Segment {
     fn step(&mut self) -> Result<OdeSolverStopReason<f64>, DiffsolError>;
     fn set_stop_time(&mut self, t: f64) -> Result<(), DiffsolError>;
     fn time(&self) -> f64;
-    fn state(&self) -> SVector<f64, D>;
-    fn interpolate(&self, t: f64) -> Result<SVector<f64, D>, DiffsolError>;
+    fn state_into(&self, out: &mut [f64]);
+    fn interpolate_into(&self, t: f64, out: &mut [f64]) -> Result<(), DiffsolError>;
 }
 
 /// A BDF with the problem it solves. The solver borrows the problem, which sits in a
@@ -223,11 +193,13 @@ struct Live<P, B> {
     _problem: Box<P>,
 }
 
-fn read<const D: usize>(y: &DiffsolVector) -> SVector<f64, D> {
-    SVector::<f64, D>::from_fn(|i, _| y.get_index(i))
+fn read(y: &DiffsolVector, out: &mut [f64]) {
+    for (i, v) in out.iter_mut().enumerate() {
+        *v = y.get_index(i);
+    }
 }
 
-impl<'a, const D: usize, Eqn, B> Segment<D> for Live<OdeSolverProblem<Eqn>, B>
+impl<'a, Eqn, B> Segment for Live<OdeSolverProblem<Eqn>, B>
 where
     Eqn: OdeEquations + Op<T = f64, V = DiffsolVector> + 'a,
     B: OdeSolverMethod<'a, Eqn>,
@@ -241,24 +213,25 @@ where
     fn time(&self) -> f64 {
         self.solver.state().t
     }
-    fn state(&self) -> SVector<f64, D> {
-        read(self.solver.state().y)
+    fn state_into(&self, out: &mut [f64]) {
+        read(self.solver.state().y, out)
     }
-    fn interpolate(&self, t: f64) -> Result<SVector<f64, D>, DiffsolError> {
-        Ok(read(&self.solver.interpolate(t)?))
+    fn interpolate_into(&self, t: f64, out: &mut [f64]) -> Result<(), DiffsolError> {
+        read(&self.solver.interpolate(t)?, out);
+        Ok(())
     }
 }
 
 /// A BDF for the hybrid system `S` that can be advanced in calls (see the module
 /// documentation): it owns the system, its time and state, and the BDF of the current
 /// segment.
-pub struct HybridSolver<'s, const D: usize, S: Hybrid<D> + 's> {
-    shared: Rc<Shared<S, D>>,
-    segment: Option<Box<dyn Segment<D> + 's>>,
+pub struct HybridSolver<'s, S: DynHybrid + 's> {
+    shared: Rc<Shared<S>>,
+    segment: Option<Box<dyn Segment + 's>>,
     /// The stop time the live segment was last given.
     stop: f64,
     t: f64,
-    x: SVector<f64, D>,
+    x: Vec<f64>,
     tolerances: Tolerances,
     started: bool,
     budget: Budget,
@@ -267,10 +240,11 @@ pub struct HybridSolver<'s, const D: usize, S: Hybrid<D> + 's> {
     window: (u64, f64),
 }
 
-impl<'s, const D: usize, S: Hybrid<D> + 's> HybridSolver<'s, D, S> {
-    /// A solver of `system` from `(t0, x0)`; nothing is evaluated until the first
-    /// [`HybridSolver::advance_to`].
-    pub fn new(system: S, t0: f64, x0: SVector<f64, D>, tolerances: Tolerances) -> Self {
+impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
+    /// A solver of `system` from `(t0, x0)` (`x0` of the system's dimension); nothing is
+    /// evaluated until the first [`HybridSolver::advance_to`].
+    pub fn new(system: S, t0: f64, x0: Vec<f64>, tolerances: Tolerances) -> Self {
+        assert_eq!(x0.len(), system.dimension(), "the initial state has the system's dimension");
         HybridSolver {
             shared: Rc::new(Shared { system: RefCell::new(system), failure: RefCell::new(None) }),
             segment: None,
@@ -302,7 +276,7 @@ impl<'s, const D: usize, S: Hybrid<D> + 's> HybridSolver<'s, D, S> {
     }
 
     /// The state reached.
-    pub fn state(&self) -> &SVector<f64, D> {
+    pub fn state(&self) -> &[f64] {
         &self.x
     }
 
@@ -323,11 +297,11 @@ impl<'s, const D: usize, S: Hybrid<D> + 's> HybridSolver<'s, D, S> {
     pub fn restart(&mut self) -> Result<(), SolverError<S::Error>> {
         (self.segment, self.stop) = (None, f64::NAN);
         if self.started {
-            let (t, x) = (self.t, self.x);
+            let t = self.t;
             let wrap = move |source| SolverError::from(IntegrationError::System { t, source });
             let mut sys = self.shared.system.borrow_mut();
-            sys.begin_segment(t, &x).map_err(wrap)?;
-            settle_events(&mut *sys, t, &x).map_err(wrap)?;
+            sys.begin_segment(t, &self.x).map_err(wrap)?;
+            settle_events(&mut *sys, t, &self.x).map_err(wrap)?;
         }
         Ok(())
     }
@@ -335,8 +309,9 @@ impl<'s, const D: usize, S: Hybrid<D> + 's> HybridSolver<'s, D, S> {
     /// Puts the solver at `(t, x)` without a live segment, `started` or not; the
     /// system's discrete state is the caller's to restore. The next advance starts a
     /// fresh BDF there.
-    pub fn reset_to(&mut self, t: f64, x: SVector<f64, D>, started: bool) {
-        (self.t, self.x, self.started, self.segment, self.stop) = (t, x, started, None, f64::NAN);
+    pub fn reset_to(&mut self, t: f64, x: &[f64], started: bool) {
+        self.x.copy_from_slice(x);
+        (self.t, self.started, self.segment, self.stop) = (t, started, None, f64::NAN);
         self.window = (self.steps, t);
     }
 
@@ -350,10 +325,16 @@ impl<'s, const D: usize, S: Hybrid<D> + 's> HybridSolver<'s, D, S> {
         let t_segment = self.t;
         let failed = move |e: DiffsolError| SolverError::Solver { t: t_segment, message: e.to_string() };
         let (rhs, jac, root) = (self.shared.clone(), self.shared.clone(), self.shared.clone());
-        // f(x) of the last Jacobian-vector product: diffsol asks for one column per
-        // state at the same x, and the difference quotient needs f(x) only once.
-        let base: RefCell<Option<Evaluated<D>>> = RefCell::new(None);
-        let x_start = self.x;
+        let n = self.x.len();
+        let events = self.shared.system.borrow().event_count();
+        let quotient = RefCell::new(DifferenceQuotient {
+            valid: false,
+            t: 0.0,
+            x: vec![0.0; n],
+            f: vec![0.0; n],
+            shifted: vec![0.0; n],
+        });
+        let x_start = self.x.clone();
         let problem = OdeBuilder::<NalgebraMat<f64>>::new()
             .t0(self.t)
             .rtol(self.tolerances.relative)
@@ -368,33 +349,33 @@ impl<'s, const D: usize, S: Hybrid<D> + 's> HybridSolver<'s, D, S> {
                     }
                     let norm_x = x.iter().map(|a| a * a).sum::<f64>().sqrt();
                     let eps = f64::EPSILON.sqrt() * (1.0 + norm_x) / norm_v;
-                    let shifted = SVector::<f64, D>::from_fn(|i, _| x[i] + eps * v[i]);
-                    let here = SVector::<f64, D>::from_column_slice(x);
-                    let cached = base.borrow().as_ref().filter(|(bt, bx, _)| *bt == t && *bx == here).map(|b| b.2);
-                    let f0 = cached.unwrap_or_else(|| {
-                        let mut f0 = SVector::<f64, D>::zeros();
-                        jac.eval(x, t, f0.as_mut_slice());
-                        *base.borrow_mut() = Some((t, here, f0));
-                        f0
-                    });
-                    jac.eval(shifted.as_slice(), t, y);
-                    for (a, b) in y.iter_mut().zip(&f0) {
+                    let q = &mut *quotient.borrow_mut();
+                    let x: &[f64] = x;
+                    if !(q.valid && q.t == t && q.x.as_slice() == x) {
+                        jac.eval(x, t, &mut q.f);
+                        q.x.copy_from_slice(x);
+                        (q.t, q.valid) = (t, true);
+                    }
+                    for (s, (a, b)) in q.shifted.iter_mut().zip(x.iter().zip(v.iter())) {
+                        *s = a + eps * b;
+                    }
+                    jac.eval(&q.shifted, t, y);
+                    for (a, b) in y.iter_mut().zip(&q.f) {
                         *a = (*a - b) / eps;
                     }
                 },
             )
             .root(
                 move |x, _p, t, y| {
-                    let state = SVector::<f64, D>::from_column_slice(x);
-                    let result = root.system.borrow_mut().events(t, &state, y);
+                    let result = root.system.borrow_mut().events(t, x, y);
                     if let Err(source) = result {
                         root.failure.borrow_mut().get_or_insert(IntegrationError::System { t, source });
                         y.iter_mut().for_each(|v| *v = 1.0);
                     }
                 },
-                S::EVENTS,
+                events,
             )
-            .init(move |_p, _t, y| y.copy_from_slice(x_start.as_slice()), D)
+            .init(move |_p, _t, y| y.copy_from_slice(&x_start), n)
             .build()
             .map_err(failed)?;
         let mut problem = Box::new(problem);
@@ -416,7 +397,7 @@ impl<'s, const D: usize, S: Hybrid<D> + 's> HybridSolver<'s, D, S> {
     pub fn advance_to(
         &mut self,
         t_end: f64,
-        mut observe: impl FnMut(&mut S, f64, &SVector<f64, D>) -> bool,
+        mut observe: impl FnMut(&mut S, f64, &[f64]) -> bool,
     ) -> Result<bool, SolverError<S::Error>> {
         let wrap = |t: f64| move |source| SolverError::from(IntegrationError::System { t, source });
         if !self.started {
@@ -434,15 +415,15 @@ impl<'s, const D: usize, S: Hybrid<D> + 's> HybridSolver<'s, D, S> {
             if limit - self.t <= 1e-12 * (1.0 + self.t.abs()) {
                 // Closer than a step can resolve: the limit is here. The state stays, a
                 // breakpoint starts its segment.
-                let (t, x) = (limit, self.x);
+                let t = limit;
                 self.t = t;
                 let mut sys = self.shared.system.borrow_mut();
                 if breakpoint.is_some_and(|b| b <= t_end) {
-                    sys.begin_segment(t, &x).map_err(wrap(t))?;
-                    settle_events(&mut *sys, t, &x).map_err(wrap(t))?;
+                    sys.begin_segment(t, &self.x).map_err(wrap(t))?;
+                    settle_events(&mut *sys, t, &self.x).map_err(wrap(t))?;
                     (self.segment, self.stop) = (None, f64::NAN);
                 }
-                if !observe(&mut sys, t, &x) {
+                if !observe(&mut sys, t, &self.x) {
                     return Ok(false);
                 }
                 continue;
@@ -473,7 +454,7 @@ impl<'s, const D: usize, S: Hybrid<D> + 's> HybridSolver<'s, D, S> {
         &mut self,
         limit: f64,
         t_end: f64,
-        observe: &mut impl FnMut(&mut S, f64, &SVector<f64, D>) -> bool,
+        observe: &mut impl FnMut(&mut S, f64, &[f64]) -> bool,
     ) -> Result<(bool, bool), SolverError<S::Error>> {
         let wrap = |t: f64| move |source| SolverError::from(IntegrationError::System { t, source });
         let segment = self.segment.as_mut().expect("a live segment");
@@ -486,20 +467,21 @@ impl<'s, const D: usize, S: Hybrid<D> + 's> HybridSolver<'s, D, S> {
         let event = match reason {
             OdeSolverStopReason::RootFound(t_root, index) => {
                 self.t = t_root;
-                self.x = segment
-                    .interpolate(t_root)
+                segment
+                    .interpolate_into(t_root, &mut self.x)
                     .map_err(|e| SolverError::Solver { t: t_root, message: e.to_string() })?;
                 Some(index)
             }
             _ => {
                 self.t = segment.time();
-                self.x = segment.state();
+                segment.state_into(&mut self.x);
                 None
             }
         };
-        let (t, x) = (self.t, self.x);
+        let t = self.t;
+        let x = &self.x;
         if !x.iter().all(|v| v.is_finite()) {
-            return Err(IntegrationError::Diverged { t, state: x.as_slice().to_vec() }.into());
+            return Err(IntegrationError::Diverged { t, state: x.to_vec() }.into());
         }
         self.steps += 1;
         let b = self.budget;
@@ -517,8 +499,8 @@ impl<'s, const D: usize, S: Hybrid<D> + 's> HybridSolver<'s, D, S> {
         }
         let mut sys = self.shared.system.borrow_mut();
         if let Some(index) = event {
-            sys.handle_event(index, t, &x);
-            settle_events(&mut *sys, t, &x).map_err(wrap(t))?;
+            sys.handle_event(index, t, x);
+            settle_events(&mut *sys, t, x).map_err(wrap(t))?;
         }
         // The stop time, or an event on it.
         let at_limit = matches!(reason, OdeSolverStopReason::TstopReached) || t >= limit;
@@ -529,11 +511,11 @@ impl<'s, const D: usize, S: Hybrid<D> + 's> HybridSolver<'s, D, S> {
             // A breakpoint: the next segment starts here. The end of a call is not one.
             let breakpoint = limit < t_end || sys.next_breakpoint(t_before).is_some_and(|b| b <= limit);
             if breakpoint {
-                sys.begin_segment(limit, &x).map_err(wrap(limit))?;
-                settle_events(&mut *sys, limit, &x).map_err(wrap(limit))?;
+                sys.begin_segment(limit, x).map_err(wrap(limit))?;
+                settle_events(&mut *sys, limit, x).map_err(wrap(limit))?;
                 ended = true;
             }
         }
-        Ok((observe(&mut sys, self.t, &x), ended))
+        Ok((observe(&mut sys, self.t, x), ended))
     }
 }
