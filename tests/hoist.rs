@@ -401,3 +401,103 @@ fn swinging_load_conserves_energy_without_damping() {
     assert!(worst <= 1e-6 * e0.abs(), "energy drift {worst} J of {e0} J");
     assert!(worst <= 1e-3 * swing, "energy drift {worst} J against the swing's {swing} J");
 }
+
+// --- The hoist on the crane ---------------------------------------------------------
+
+use knuckle::sim::hoist::{HoistCommand, HoistStart};
+use knuckle::sim::{CraneModel, MotorCommand, Simulation};
+
+/// The long crane of fig. 5.53's pose with 16 kg on `wire_length` of wire, 150 m on the
+/// reel, the load displaced by `offset`, every motor and the winch held.
+fn hoisted(wire_length: f64, offset: Vector3<f64>) -> Simulation {
+    let model = CraneModel::thesis("long", LOAD).unwrap().with_wire().unwrap();
+    let start = HoistStart { wire_length, wire_on_reel: 150.0, offset };
+    let q0 = Vector3::new(0.0, 86.7f64.to_radians(), -30.6f64.to_radians());
+    Simulation::hoisted(model, [0.0; 3].map(MotorCommand::constant), HoistCommand::hold(), q0, &start).unwrap()
+}
+
+#[test]
+fn the_crane_carries_the_hanging_load_through_its_tip() {
+    let mut sim = hoisted(1.0, Vector3::zeros());
+    let o = sim.observe().unwrap();
+    let h = o.hoist.expect("a hoist");
+    let wire_mass = 7200.0 * std::f64::consts::PI * 1e-6 * 1.0;
+    let weight = (LOAD + wire_mass) * G;
+    assert!((h.tension - weight).abs() <= 1e-9 * weight, "{} vs {weight} N", h.tension);
+    assert!((h.tip_force - Vector3::new(0.0, 0.0, -weight)).norm() <= 1e-9 * weight);
+    assert!(!h.slack);
+    // Through the tip port the hanging weight is what a rigid point mass of the load and
+    // the wire at the tip would be: τ_g(m0 = 0) + J_tipᵀ F = τ_g(m0 = load + wire).
+    let values = |m0: f64| {
+        let mut v = CraneModel::thesis("long", LOAD).unwrap().parameters;
+        v[knuckle::specs::knuckle_boom::param::m0] = m0;
+        knuckle::specs::knuckle_boom::parametric::Parametric { values: v }
+    };
+    use knuckle::kinematics::KinematicModel;
+    let bare = values(0.0).kinematics(&o.q).unwrap();
+    let rigid = values(LOAD + wire_mass).kinematics(&o.q).unwrap();
+    let tip = knuckle::specs::knuckle_boom::point::tip;
+    let through_port = bare.gravity + bare.point_jacobians[tip].transpose() * h.tip_force;
+    assert!(
+        (through_port - rigid.gravity).norm() <= 1e-9 * rigid.gravity.norm(),
+        "{through_port} vs {}",
+        rigid.gravity
+    );
+}
+
+#[test]
+fn hanging_load_follows_only_the_reels_creep_under_the_held_brake() {
+    let mut sim = hoisted(1.0, Vector3::zeros());
+    let o = sim.observe().unwrap();
+    let h0 = o.hoist.unwrap();
+    let rest = h0.load_position - o.tip;
+    let (mut worst, mut last) = (0.0f64, (0.0, h0));
+    sim.advance_observed(0.9, |crane, t, x| {
+        let mut dx = vec![0.0; x.len()];
+        let o = crane.observe_full(t, x, &mut dx).unwrap();
+        let h = o.hoist.unwrap();
+        // Vertically the load moves with the wire let out, nothing else.
+        let dz = (h.load_position - o.tip - rest).z + (h.wire_length - h0.wire_length);
+        worst = worst.max(dz.abs());
+        // Paid-out and stored wire add up.
+        assert!((h.wire_length + h.wire_on_reel - 151.0).abs() <= 1e-9);
+        last = (t, h);
+        true
+    })
+    .unwrap();
+    assert!(worst <= 1e-6, "the load moved {worst} m against the wire let out");
+    // The brake's regularized static friction lets the reel creep at the speed where
+    // μs F_N tanh(s ω) carries the load's torque T D/2 (the shorted motor adds 0.1 %).
+    let (t, h) = last;
+    let reel_speed = h.motor_speed / 86.0;
+    let torque = h.tension * h.reel_diameter / 2.0;
+    let creep = (torque / (0.008 * 5000.0)).atanh() / 1000.0;
+    assert!((reel_speed - creep).abs() <= 0.02 * creep, "reel creeps at {reel_speed} rad/s, tanh gives {creep}");
+    assert!(h.brake_signal == 1.0 && t == 0.9);
+}
+
+#[test]
+fn released_load_swings_under_the_held_crane_with_the_pendulum_period() {
+    let mut sim = hoisted(1.0, Vector3::new(0.1, 0.0, 0.0));
+    let mut xs = Vec::new();
+    let mut lengths = Vec::new();
+    sim.advance_observed(0.95, |crane, t, x| {
+        let mut dx = vec![0.0; x.len()];
+        let o = crane.observe_full(t, x, &mut dx).unwrap();
+        let rel = o.hoist.unwrap().load_position - o.tip;
+        xs.push((t, rel.x));
+        lengths.push(rel.norm());
+        true
+    })
+    .unwrap();
+    let ell = lengths.iter().sum::<f64>() / lengths.len() as f64;
+    let want = 2.0 * std::f64::consts::PI * (ell / G).sqrt();
+    // Less than one period before the 0.99 s hold ends: the swing from its turning
+    // points, x(t) = A cos(2π t/T), has its first zero at T/4 and its minimum at T/2.
+    let first_zero = xs
+        .windows(2)
+        .find(|w| w[0].1 > 0.0 && w[1].1 <= 0.0)
+        .map(|w| w[0].0 + w[0].1 / (w[0].1 - w[1].1) * (w[1].0 - w[0].0));
+    let got = 4.0 * first_zero.expect("the load swings through the vertical");
+    assert!((got - want).abs() <= 0.01 * want, "period {got} s vs 2π√(ℓ/g) = {want} s");
+}

@@ -106,7 +106,7 @@ fn tip_acceleration_is_the_rate_of_the_tip_velocity_along_the_flow() {
     x.set_motor_current(Motor::Lower, 4.0);
     x.set_motor_current(Motor::Upper, -2.0);
     x.set_motor_current(Motor::Slew, 3.0);
-    let (_, a) = crane.observe_with_tip_acceleration(1.5, &x).unwrap();
+    let (_, a) = crane.observe_with_tip_acceleration(1.5, x.as_slice()).unwrap();
     // d/dt of the observed tip velocity along ẋ, by central differences of the state.
     let (_, dx) = crane.observe(1.5, &x).unwrap();
     let h = 1e-6;

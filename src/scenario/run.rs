@@ -11,7 +11,7 @@ use nalgebra::Vector3;
 
 use crate::io::atomic::WriteError;
 use crate::scenario::{Scenario, ScenarioError, StopAt};
-use crate::sim::crane::{Crane, CraneModel, Observation, SimulationError, STATE_DIM};
+use crate::sim::crane::{Crane, CraneModel, Observation, SimulationError};
 use crate::sim::layout::{state_names, StateVector};
 use crate::sim::simulation::{AdvanceError, Simulation};
 use crate::sim::solver::SolverError;
@@ -263,8 +263,7 @@ pub fn stop_reached(o: &Observation, stop: StopAt) -> bool {
 
 /// Observes `(t, x)` on `crane` as one sample.
 pub fn record(crane: &mut Crane, t: f64, x: &[f64]) -> Result<Sample, SimulationError> {
-    let (observation, tip_acceleration) =
-        crane.observe_with_tip_acceleration(t, &StateVector::from_column_slice(&x[..STATE_DIM]))?;
+    let (observation, tip_acceleration) = crane.observe_with_tip_acceleration(t, x)?;
     Ok(Sample { t, observation, tip_acceleration })
 }
 

@@ -28,6 +28,7 @@ use crate::drives::slew_drive::{SlewDrive, SlewInputs};
 use crate::kinematics::{check_value, KinematicsError, ParameterError};
 use crate::mechanics::{momentum_rate, Efforts};
 use crate::scenario::signal::Signal;
+use crate::sim::hoist::{HoistCommand, HoistInputs, HoistModel, HoistObservation, HoistStart};
 use crate::sim::integrator::{DynHybrid, DynSystem};
 use crate::sim::layout::{dimension, layout, slot, CraneState, PartId, Slot, StateVector};
 use crate::sim::parameters::{drive_parameter_index, DriveValues, Group, DRIVE_PARAMETERS};
@@ -184,6 +185,12 @@ pub struct CraneModel {
     pub link_drive_masses: [f64; 2],
     /// Stroke `[min, max]` of each link \[m\].
     pub strokes: [[f64; 2]; 2],
+    /// The hoisting system, when the load hangs on the wire ([`CraneModel::with_wire`]);
+    /// `None`: the load `m0` is a point mass rigidly at the tip.
+    pub hoist: Option<HoistModel>,
+    /// The spec's values the mechanics uses: [`CraneModel::parameters`], with `m0` = 0
+    /// when the load hangs on the wire (it is then the wire's last node).
+    mechanics_parameters: [f64; knuckle_boom::NPARAM],
 }
 
 impl CraneModel {
@@ -230,7 +237,30 @@ impl CraneModel {
             controllers: [control; 3],
             link_drive_masses: knuckle_boom::link_drive_inertias(&parameters),
             strokes,
+            hoist: None,
+            mechanics_parameters: parameters,
         }
+    }
+
+    /// The same crane with its load on the wire of the hoisting system ([`HoistModel`]):
+    /// `m0` leaves the tip for the wire's last node.
+    pub fn with_wire(mut self) -> Result<CraneModel, ModelError> {
+        let hoist = HoistModel::from_parameters(&self.parameters, &self.drive_parameters).map_err(|reason| {
+            ModelError::InvalidParameter { name: "NWE".into(), value: self.get("NWE").unwrap_or(f64::NAN), reason }
+        })?;
+        self.hoist = Some(hoist);
+        self.mechanics_parameters[param::m0] = 0.0;
+        Ok(self)
+    }
+
+    /// The spec's values the mechanics uses (`m0` = 0 with the wire).
+    pub fn mechanics_parameters(&self) -> &[f64; knuckle_boom::NPARAM] {
+        &self.mechanics_parameters
+    }
+
+    /// Number of state values: the crane's [`STATE_DIM`] and the hoist's.
+    pub fn state_len(&self) -> usize {
+        STATE_DIM + self.hoist.map_or(0, |h| h.state_len())
     }
 
     /// The screw drive of `motor` (`None` for the slew motor).
@@ -258,8 +288,11 @@ impl CraneModel {
                 suggestions: crate::naming::closest(name, parameter_names()),
             });
         }
-        let model = Self::from_parameters(self.configuration, parameters, drive);
+        let mut model = Self::from_parameters(self.configuration, parameters, drive);
         model.validate()?;
+        if self.hoist.is_some() {
+            model = model.with_wire()?;
+        }
         *self = model;
         Ok(())
     }
@@ -318,6 +351,21 @@ impl CraneModel {
         let mut x = StateVector::zeros();
         x.set_q(&q);
         x
+    }
+
+    /// The initial state of the crane and its hoist at pose `q` \[rad\], at rest, motors
+    /// off, the wire hanging from the tip as `start` says (see
+    /// [`HoistModel::initial_state`]); the crane's state alone without a hoist.
+    pub fn initial_full_state(&self, q: Vector3<f64>, start: &HoistStart) -> Result<Vec<f64>, ModelError> {
+        let mut x = vec![0.0; self.state_len()];
+        x[..STATE_DIM].copy_from_slice(self.initial_state(q).as_slice());
+        if let Some(h) = &self.hoist {
+            let mut k = knuckle_boom::Output::default();
+            knuckle_boom::parametric::evaluate(&q, &self.mechanics_parameters, &mut k)
+                .map_err(ModelError::PoseNotEvaluable)?;
+            h.initial_state(start, &k.point_positions[TIP], &mut x[STATE_DIM..]);
+        }
+        Ok(x)
     }
 }
 
@@ -383,6 +431,8 @@ pub struct Observation {
     pub references: [f64; 3],
     /// Tracking error, reference − measured, of each position controller \[m\] (NaN if none).
     pub tracking_errors: [f64; 3],
+    /// The hoist (wire, winch, brake), when the load hangs on the wire.
+    pub hoist: Option<HoistObservation>,
 }
 
 /// Width of the numerical hysteresis of a stop switch that has tripped \[m\]: it releases
@@ -411,6 +461,10 @@ pub struct Crane {
     /// External force on the tip in world axes \[N\]: the port the wire will use; zero by
     /// default (the load `m0` hangs rigidly at the tip until then).
     pub tip_force: Vector3<f64>,
+    /// What drives the hoist (when the model has one).
+    pub hoist_command: HoistCommand,
+    /// Force of the wire on the tip \[N\], as last evaluated.
+    wire_force: Vector3<f64>,
     k: knuckle_boom::Output,
     /// The pose `k` holds the kinematics of (NaN: none).
     k_pose: Vector3<f64>,
@@ -430,6 +484,8 @@ impl Crane {
             model: model.clone(),
             commands,
             tip_force: Vector3::zeros(),
+            hoist_command: HoistCommand::hold(),
+            wire_force: Vector3::zeros(),
             k: knuckle_boom::Output::default(),
             k_pose: Vector3::repeat(f64::NAN),
             modes: None,
@@ -453,7 +509,7 @@ impl Crane {
     fn kinematics_at(&mut self, q: &Vector3<f64>) -> Result<(), SimulationError> {
         if *q != self.k_pose {
             self.k_pose = Vector3::repeat(f64::NAN);
-            knuckle_boom::parametric::evaluate(q, &self.model.parameters, &mut self.k)?;
+            knuckle_boom::parametric::evaluate(q, &self.model.mechanics_parameters, &mut self.k)?;
             self.k_pose = *q;
         }
         Ok(())
@@ -573,7 +629,11 @@ impl Crane {
         // r = ½ q̇ᵀ ∂B q̇ + τ_g + e₁ T_slew + J_tipᵀ F_tip.
         let mut coordinate_torques = Vector3::zeros();
         coordinate_torques[Motor::Slew.topology().coordinate] = slew_torque;
-        let efforts = Efforts { link_forces: SVector::zeros(), coordinate_torques, point_force: self.tip_force };
+        let efforts = Efforts {
+            link_forces: SVector::zeros(),
+            coordinate_torques,
+            point_force: self.tip_force + self.wire_force,
+        };
         let rest = momentum_rate(k, &q_dot, &efforts, TIP);
         let mut b_dot = SMatrix::<f64, 3, 3>::zeros();
         for i in 0..3 {
@@ -612,9 +672,38 @@ impl Crane {
                 tip_velocity: k.point_jacobians[TIP] * q_dot,
                 references,
                 tracking_errors,
+                hoist: None,
             },
             dx,
         ))
+    }
+
+    /// Evaluates everything at `(t, x)` for the crane and its hoist (`x` of
+    /// [`CraneModel::state_len`] values): the hoist first, from the tip's motion, then
+    /// the crane with the wire's force on its tip. Writes the state derivative into `dx`.
+    pub fn observe_full(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<Observation, SimulationError> {
+        let base = crane_part(x);
+        let mut hoisted = None;
+        if let Some(h) = self.model.hoist {
+            let q = base.q();
+            self.kinematics_at(&q)?;
+            let chol =
+                self.k.mass_matrix.cholesky().ok_or_else(|| SimulationError::MassMatrix(q.as_slice().to_vec()))?;
+            let tip_velocity = self.k.point_jacobians[TIP] * chol.solve(&base.p());
+            let inputs = HoistInputs {
+                t,
+                held_t: self.segment_start.unwrap_or(t),
+                tip: self.k.point_positions[TIP],
+                tip_velocity,
+            };
+            let o = h.evaluate(&self.hoist_command, &inputs, &x[STATE_DIM..], &mut dx[STATE_DIM..]);
+            self.wire_force = o.tip_force;
+            hoisted = Some(o);
+        }
+        let (mut o, rates) = self.observe(t, &base)?;
+        o.hoist = hoisted;
+        dx[..STATE_DIM].copy_from_slice(rates.as_slice());
+        Ok(o)
     }
 
     /// [`Crane::observe`] and the tip acceleration [m/s²]: J q̈ + J̇ q̇, with J̇ q̇ as the
@@ -623,9 +712,15 @@ impl Crane {
     pub fn observe_with_tip_acceleration(
         &mut self,
         t: f64,
-        x: &StateVector,
+        x: &[f64],
     ) -> Result<(Observation, Vector3<f64>), SimulationError> {
-        let (o, _) = self.observe(t, x)?;
+        let mut dx = [0.0; STATE_DIM];
+        let o = if self.model.hoist.is_some() {
+            let mut full = vec![0.0; x.len()];
+            self.observe_full(t, x, &mut full)?
+        } else {
+            self.observe_full(t, x, &mut dx)?
+        };
         // `observe` left the kinematics of q in the workspace.
         let mut acceleration = self.k.point_jacobians[TIP] * o.q_ddot;
         let speed = o.q_dot.norm();
@@ -671,12 +766,10 @@ fn crane_part(x: &[f64]) -> StateVector {
 impl DynSystem for Crane {
     type Error = SimulationError;
     fn dimension(&self) -> usize {
-        STATE_DIM
+        self.model.state_len()
     }
     fn derivative(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), SimulationError> {
-        let (_, rates) = self.observe(t, &crane_part(x))?;
-        dx[..STATE_DIM].copy_from_slice(rates.as_slice());
-        Ok(())
+        self.observe_full(t, x, dx).map(|_| ())
     }
 }
 
@@ -738,6 +831,10 @@ impl DynHybrid for Crane {
                 MotorCommand::Speed(s) | MotorCommand::Joystick(_, s) => take(s.next_breakpoint(t)),
                 MotorCommand::Position(pc) => take(Some(pc.reference.start())),
             }
+        }
+        if let Some(h) = &self.model.hoist {
+            take(Some(h.speed_controller.parameters.hold_time));
+            take(self.hoist_command.next_breakpoint(t));
         }
         next
     }

@@ -4,6 +4,7 @@
 //! [`integrator`], the adaptive [`solver`] and the steppable [`simulation`].
 
 pub mod crane;
+pub mod hoist;
 pub mod integrator;
 pub mod layout;
 pub mod parameters;

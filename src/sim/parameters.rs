@@ -1,12 +1,14 @@
 //! The drive and controller parameter table: the concatenation of the parts' own tables
 //! ([`ParameterDef`] rows declared in each part's file: the motor's, the screw
-//! actuators', the slew drive's, the speed controllers'), each row with its unit,
+//! actuators', the slew drive's, the speed controllers', the hoisting wire's, the
+//! winch's, the brake's and the brake controller's), each row with its unit,
 //! meaning, default and admissible range. Together with the spec's parameters
 //! (`knuckle_boom::PARAMETERS`) they are every value a [`crate::sim::CraneModel`] is
 //! built from, and every one of them can be overridden by name.
 
-use crate::control::speed;
-use crate::drives::{actuator, motor, slew_drive};
+use crate::control::{speed, winch as winch_control};
+use crate::drives::{actuator, brake, motor, slew_drive, winch};
+use crate::mechanics::wire;
 use crate::sim::parts::ParameterDef;
 
 /// The groups of the drive table: one per part file that declares parameters.
@@ -20,15 +22,40 @@ pub enum Group {
     Slew,
     /// The speed controllers and the supply ([`speed::PARAMETERS`]).
     SpeedControl,
+    /// The hoisting wire ([`wire::PARAMETERS`]).
+    Wire,
+    /// The winch: EC60, gearbox, belt, reel ([`winch::PARAMETERS`]).
+    Winch,
+    /// The winch's brake ([`brake::PARAMETERS`]).
+    Brake,
+    /// The brake controller ([`winch_control::PARAMETERS`]).
+    BrakeControl,
 }
 
 /// The groups' tables, in [`Group`] order: adding a part with parameters is a line here.
-const GROUPS: [&[ParameterDef]; 4] =
-    [motor::PARAMETERS, actuator::PARAMETERS, slew_drive::PARAMETERS, speed::PARAMETERS];
+const GROUPS: [&[ParameterDef]; 8] = [
+    motor::PARAMETERS,
+    actuator::PARAMETERS,
+    slew_drive::PARAMETERS,
+    speed::PARAMETERS,
+    wire::PARAMETERS,
+    winch::PARAMETERS,
+    brake::PARAMETERS,
+    winch_control::PARAMETERS,
+];
 
 impl Group {
     /// Every group, in table order.
-    pub const ALL: [Group; 4] = [Group::Motor, Group::Screw, Group::Slew, Group::SpeedControl];
+    pub const ALL: [Group; 8] = [
+        Group::Motor,
+        Group::Screw,
+        Group::Slew,
+        Group::SpeedControl,
+        Group::Wire,
+        Group::Winch,
+        Group::Brake,
+        Group::BrakeControl,
+    ];
 
     /// The group's table.
     pub const fn table(self) -> &'static [ParameterDef] {
@@ -48,7 +75,7 @@ impl Group {
 }
 
 /// Number of drive and controller parameters.
-pub const NDRIVE: usize = Group::SpeedControl.offset() + Group::SpeedControl.table().len();
+pub const NDRIVE: usize = Group::BrakeControl.offset() + Group::BrakeControl.table().len();
 
 /// Every drive and controller parameter, in the order of [`DriveValues`].
 pub const DRIVE_PARAMETERS: [ParameterDef; NDRIVE] = {

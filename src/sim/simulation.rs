@@ -7,8 +7,8 @@
 
 use nalgebra::Vector3;
 
-use crate::sim::crane::{Crane, CraneModel, DiscreteState, MotorCommand, Observation, SimulationError};
-use crate::sim::layout::StateVector;
+use crate::sim::crane::{Crane, CraneModel, DiscreteState, ModelError, MotorCommand, Observation, SimulationError};
+use crate::sim::hoist::{HoistCommand, HoistStart};
 use crate::sim::solver::{HybridSolver, SolverError, Tolerances};
 use crate::sim::topology::Motor;
 
@@ -37,6 +37,8 @@ pub struct Snapshot {
     pub commands: [MotorCommand; 3],
     /// The tip force \[N\].
     pub tip_force: Vector3<f64>,
+    /// What drives the hoist.
+    pub hoist_command: HoistCommand,
     started: bool,
 }
 
@@ -46,6 +48,22 @@ impl Simulation {
     pub fn new(model: CraneModel, commands: [MotorCommand; 3], q0: Vector3<f64>) -> Simulation {
         let x0 = model.initial_state(q0);
         Simulation::from_state(Crane::new(&model, commands), 0.0, x0.as_slice(), TOLERANCES)
+    }
+
+    /// A simulation of `model` with its load on the wire (a model from
+    /// [`CraneModel::with_wire`]), from pose `q0` \[rad\] with the wire hanging at rest as
+    /// `start` says, at t = 0; its motors driven by `commands`, its hoist by `hoist`.
+    pub fn hoisted(
+        model: CraneModel,
+        commands: [MotorCommand; 3],
+        hoist: HoistCommand,
+        q0: Vector3<f64>,
+        start: &HoistStart,
+    ) -> Result<Simulation, ModelError> {
+        let x0 = model.initial_full_state(q0, start)?;
+        let mut crane = Crane::new(&model, commands);
+        crane.hoist_command = hoist;
+        Ok(Simulation::from_state(crane, 0.0, &x0, TOLERANCES))
     }
 
     /// A simulation of `crane` from `(t0, x0)` with `tolerances`.
@@ -85,6 +103,12 @@ impl Simulation {
         self.solver.restart()
     }
 
+    /// Changes what drives the hoist from the time reached on.
+    pub fn set_hoist_command(&mut self, command: HoistCommand) -> Result<(), AdvanceError> {
+        self.solver.system_mut().hoist_command = command;
+        self.solver.restart()
+    }
+
     /// Changes the external force on the tip \[N\] from the time reached on.
     pub fn set_tip_force(&mut self, force: Vector3<f64>) -> Result<(), AdvanceError> {
         self.solver.system_mut().tip_force = force;
@@ -109,8 +133,9 @@ impl Simulation {
 
     /// Everything observable at the time and state reached.
     pub fn observe(&mut self) -> Result<Observation, SimulationError> {
-        let (t, x) = (self.time(), StateVector::from_column_slice(self.state()));
-        self.solver.system_mut().observe(t, &x).map(|(o, _)| o)
+        let (t, x) = (self.time(), self.state().to_vec());
+        let mut dx = vec![0.0; x.len()];
+        self.solver.system_mut().observe_full(t, &x, &mut dx)
     }
 
     /// Saves the simulation at the time reached. The live run starts a fresh segment
@@ -124,6 +149,7 @@ impl Simulation {
             discrete: crane.discrete_state(),
             commands: crane.commands.clone(),
             tip_force: crane.tip_force,
+            hoist_command: crane.hoist_command.clone(),
             started: self.solver.started(),
         })
     }
@@ -135,6 +161,7 @@ impl Simulation {
             crane.set_discrete_state(snapshot.discrete);
             crane.commands = snapshot.commands.clone();
             crane.tip_force = snapshot.tip_force;
+            crane.hoist_command = snapshot.hoist_command.clone();
         }
         self.solver.reset_to(snapshot.t, &snapshot.x, snapshot.started);
     }

@@ -1,0 +1,256 @@
+//! The hoisting system assembled from its parts (section 4.2.4, fig. 4.13): the winch
+//! ([`Winch`]) pays the wire ([`Wire`]) out over the crane tip, the load `m0` hangs at
+//! the wire's last node, the brake ([`Brake`]) holds the reel, and the winch motor and
+//! brake controller (section 4.3.1) drive both from a speed set-point. The hoist is the
+//! tail of the crane's state after the crane's own [`crate::sim::crane::STATE_DIM`]
+//! values; it couples to the crane only through the tip port: the tip's position and
+//! velocity in, the first wire element's tension out (J_tipᵀF on the crane).
+//!
+//! The tail, in order: the winch (current, reel speed, stored and paid-out wire), the
+//! winch's speed controller (2), the brake controller (2), then the wire's node
+//! positions and velocities (6·`NWE`).
+
+use nalgebra::Vector3;
+
+use crate::control::speed::{PidState, SpeedController, SpeedControllerParameters, SpeedInputs};
+use crate::control::winch::{corrected_winch_set_point, BrakeController, BrakeInputs};
+use crate::drives::brake::Brake;
+use crate::drives::winch::{Winch, WinchInputs, WINCH_STATES};
+use crate::mechanics::wire::{Wire, WireInputs};
+use crate::scenario::signal::Signal;
+use crate::sim::parameters::{DriveValues, Group};
+use crate::sim::parts::Part;
+use crate::specs::knuckle_boom::{self, param};
+
+/// Offsets of the tail's parts, relative to its start.
+const WINCH: usize = 0;
+const SPEED: usize = WINCH + WINCH_STATES.len();
+const BRAKE: usize = SPEED + 2;
+const WIRE: usize = BRAKE + 2;
+
+/// The hoisting system's parts and constants.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HoistModel {
+    /// The wire.
+    pub wire: Wire,
+    /// The winch (EC60, gearbox, belt, reel).
+    pub winch: Winch,
+    /// The brake.
+    pub brake: Brake,
+    /// The brake controller.
+    pub brake_controller: BrakeController,
+    /// The winch motor's speed controller: table 4.2 with the EC60's `MaxRpm`, its
+    /// supply and its current limit.
+    pub speed_controller: SpeedController,
+    /// The load at the wire's end \[kg\] (`m0`).
+    pub load: f64,
+    /// Gravitational acceleration [m/s²] (`g`).
+    pub gravity: f64,
+}
+
+/// Where the hoist starts: how much wire is out and on the reel, and how far the load is
+/// displaced from its hanging rest.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HoistStart {
+    /// Paid-out wire from the tip \[m\].
+    pub wire_length: f64,
+    /// Wire on the reel \[m\].
+    pub wire_on_reel: f64,
+    /// The load's displacement from its hanging rest, at rest \[m\] (world axes).
+    pub offset: Vector3<f64>,
+}
+
+/// What drives the hoist.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HoistCommand {
+    /// The winch's speed set-point, normalized by `MaxRpm`, positive paying out.
+    pub set_point: Signal,
+    /// From this time on the winch motor's circuit is open \[s\].
+    pub motor_failure: Option<f64>,
+    /// Brake forced off from `[0]` and fully on from `[1]` \[s\] (the brake test's override
+    /// of the brake controller).
+    pub brake_override: Option<[f64; 2]>,
+}
+
+impl HoistCommand {
+    /// The winch held at zero speed, nothing failing.
+    pub fn hold() -> HoistCommand {
+        HoistCommand { set_point: Signal::Zero, motor_failure: None, brake_override: None }
+    }
+
+    /// The times after `t` at which the hoist's right-hand side jumps.
+    pub fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        let candidates = [
+            self.set_point.next_breakpoint(t),
+            self.motor_failure,
+            self.brake_override.map(|b| b[0]),
+            self.brake_override.map(|b| b[1]),
+        ];
+        candidates.into_iter().flatten().filter(|&b| b > t).reduce(f64::min)
+    }
+}
+
+/// What arrives at the hoist from the crane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HoistInputs {
+    /// Time \[s\].
+    pub t: f64,
+    /// Start of the current segment \[s\]: piecewise-constant inputs are read there.
+    pub held_t: f64,
+    /// Tip position \[m\].
+    pub tip: Vector3<f64>,
+    /// Tip velocity [m/s].
+    pub tip_velocity: Vector3<f64>,
+}
+
+/// Everything observable of the hoist at an instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HoistObservation {
+    /// Force of the wire on the tip \[N\].
+    pub tip_force: Vector3<f64>,
+    /// Tension of the wire at the tip \[N\].
+    pub tension: f64,
+    /// Whether an element is slack.
+    pub slack: bool,
+    /// The load's position \[m\] and velocity [m/s].
+    pub load_position: Vector3<f64>,
+    /// The load's velocity [m/s].
+    pub load_velocity: Vector3<f64>,
+    /// Paid-out wire \[m\].
+    pub wire_length: f64,
+    /// Wire on the reel \[m\].
+    pub wire_on_reel: f64,
+    /// Reel diameter \[m\].
+    pub reel_diameter: f64,
+    /// Winch motor voltage \[V\], current \[A\], speed [rad/s].
+    pub voltage: f64,
+    /// Winch motor current \[A\].
+    pub current: f64,
+    /// Winch motor speed [rad/s].
+    pub motor_speed: f64,
+    /// The corrected winch set-point \[1\].
+    pub set_point: f64,
+    /// Brake signal \[1\] and torque [N m].
+    pub brake_signal: f64,
+    /// Brake torque [N m].
+    pub brake_torque: f64,
+}
+
+impl HoistModel {
+    /// The hoist of the spec values `spec` (for `m0` and `g`) and the drive table
+    /// `drive`; `Err` names a parameter that is not admissible (`NWE` not whole).
+    pub fn from_parameters(spec: &[f64; knuckle_boom::NPARAM], drive: &DriveValues) -> Result<HoistModel, String> {
+        let wire = Wire::from_table(drive.group(Group::Wire))?;
+        let winch = Winch::from_table(drive.group(Group::Winch), wire.diameter, wire.mass_per_length());
+        let mut table = crate::control::speed::SPEED_DEFAULTS;
+        table.copy_from_slice(drive.group(Group::SpeedControl));
+        table[crate::control::speed::param::Supply] = winch.supply;
+        table[crate::control::speed::param::C_Limit] = winch.current_limit;
+        let speed_controller =
+            SpeedController { parameters: SpeedControllerParameters::from_table(&table, &winch.motor) };
+        Ok(HoistModel {
+            wire,
+            winch,
+            brake: Brake::from_table(drive.group(Group::Brake)),
+            brake_controller: BrakeController::from_table(drive.group(Group::BrakeControl)),
+            speed_controller,
+            load: spec[param::m0],
+            gravity: spec[param::g],
+        })
+    }
+
+    /// Number of state values of the tail.
+    pub fn state_len(&self) -> usize {
+        WIRE + self.wire.state_len()
+    }
+
+    /// The tail at rest from `start` under the tip at `tip` \[m\]: the wire hanging in
+    /// static equilibrium (its elements stretched by the weight below them), the load
+    /// displaced by `start.offset`, the winch still, the brake on (its controller's
+    /// integral at 1: the brake holds from the start).
+    pub fn initial_state(&self, start: &HoistStart, tip: &Vector3<f64>, tail: &mut [f64]) {
+        tail.fill(0.0);
+        tail[WINCH + 2] = start.wire_on_reel;
+        tail[WINCH + 3] = start.wire_length;
+        tail[BRAKE] = 1.0;
+        self.wire.hanging_state(tip, start.wire_length, self.load, self.gravity, &start.offset, &mut tail[WIRE..]);
+    }
+
+    /// Rates of the tail `state` into `rates`, and what is observable, for `command` and
+    /// the tip's motion `i`.
+    pub fn evaluate(
+        &self,
+        command: &HoistCommand,
+        i: &HoistInputs,
+        state: &[f64],
+        rates: &mut [f64],
+    ) -> HoistObservation {
+        let w = &self.winch;
+        let (current, reel_speed, stored, paid_out) =
+            (state[WINCH], state[WINCH + 1], state[WINCH + 2], state[WINCH + 3]);
+        let line_speed = w.line_speed(reel_speed, stored);
+        let wire_inputs = WireInputs {
+            tip: i.tip,
+            tip_velocity: i.tip_velocity,
+            paid_out,
+            payout_rate: line_speed,
+            load: self.load,
+            gravity: self.gravity,
+        };
+        let wire = self.wire.evaluate(&wire_inputs, &state[WIRE..], &mut rates[WIRE..]);
+        let diameter = w.reel_diameter(stored);
+        let set_point =
+            corrected_winch_set_point(command.set_point.at(i.held_t), paid_out, diameter, w.reel.empty_diameter);
+        let motor_speed = w.motor_speed(reel_speed);
+        let hold = self.speed_controller.parameters.hold_time;
+        let controller_t = if i.held_t < hold { i.held_t } else { i.t };
+        let speed = Part::evaluate(
+            &self.speed_controller,
+            &SpeedInputs { t: controller_t, set_point, motor_speed, current },
+            &state[SPEED..SPEED + 2],
+            &mut rates[SPEED..SPEED + 2],
+        );
+        let brake = Part::evaluate(
+            &self.brake_controller,
+            &BrakeInputs { normalized_speed: speed.normalized_speed, set_point },
+            &state[BRAKE..BRAKE + 2],
+            &mut rates[BRAKE..BRAKE + 2],
+        );
+        let brake_signal = match command.brake_override {
+            Some([release, _]) if i.held_t < release => brake.signal,
+            Some([_, apply]) if i.held_t < apply => 0.0,
+            Some(_) => 1.0,
+            None => brake.signal,
+        };
+        let brake_torque = self.brake.torque(brake_signal, reel_speed);
+        let open_circuit = command.motor_failure.is_some_and(|f| i.held_t >= f);
+        let winch = Part::evaluate(
+            w,
+            &WinchInputs { voltage: speed.voltage, open_circuit, tension: wire.top.tension, brake_torque },
+            &state[WINCH..SPEED],
+            &mut rates[WINCH..SPEED],
+        );
+        let n = self.wire.elements;
+        HoistObservation {
+            tip_force: wire.tip_force,
+            tension: wire.top.tension,
+            slack: wire.slack,
+            load_position: self.wire.position(&state[WIRE..], n - 1),
+            load_velocity: self.wire.velocity(&state[WIRE..], n - 1),
+            wire_length: paid_out,
+            wire_on_reel: stored,
+            reel_diameter: diameter,
+            voltage: if open_circuit { 0.0 } else { speed.voltage },
+            current: winch.current,
+            motor_speed,
+            set_point,
+            brake_signal,
+            brake_torque,
+        }
+    }
+
+    /// The winch speed controller's state in a tail.
+    pub fn speed_controller_state(tail: &[f64]) -> PidState {
+        PidState { integral: tail[SPEED], derivative_state: tail[SPEED + 1] }
+    }
+}
