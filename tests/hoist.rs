@@ -501,3 +501,141 @@ fn released_load_swings_under_the_held_crane_with_the_pendulum_period() {
     let got = 4.0 * first_zero.expect("the load swings through the vertical");
     assert!((got - want).abs() <= 0.01 * want, "period {got} s vs 2π√(ℓ/g) = {want} s");
 }
+
+// --- Hoisting scenarios -------------------------------------------------------------
+
+use knuckle::scenario::run::{run, Sample};
+use knuckle::scenario::Scenario;
+
+fn run_built_in(name: &str) -> Vec<Sample> {
+    let s = Scenario::built_in(name).unwrap();
+    let model = s.model(None, &[]).unwrap();
+    run(&s, &model).unwrap().samples
+}
+
+/// The effective mass of the free drive train on the line [kg] with 150 m on the reel:
+/// reel, stored wire, pulley and motor side reflected through the reel's radius, plus
+/// the load and the paid-out wire, from E.1's values.
+fn drive_train_mass(paid_out: f64) -> (f64, f64) {
+    let rho_a = 7200.0 * std::f64::consts::PI * 1e-6;
+    let d = (150.0 * 0.002f64.powi(2) / (0.13 * 0.7) + 0.04f64.powi(2)).sqrt();
+    let stored = 0.5 * rho_a * 150.0 * (d * d + 0.04 * 0.04) / 4.0;
+    let inertia = 0.0099 + stored + 5.5e-5 * 4.0 + (1.21e-4 + 1.73e-6) * 86.0f64.powi(2);
+    let r = d / 2.0;
+    (inertia / (r * r) + LOAD + rho_a * paid_out, r)
+}
+
+#[test]
+fn brake_test_falls_with_the_free_drive_train_and_stops_on_the_brake() {
+    let samples = run_built_in("brake-test");
+    let at = |t: f64| samples.iter().find(|s| s.t >= t).unwrap().observation.hoist.unwrap();
+    let rho_a = 7200.0 * std::f64::consts::PI * 1e-6;
+    // 1-3 s: the motor's circuit is open and the brake released: the weight of load and
+    // wire accelerates the whole train (about 460 kg on the line).
+    let (m, r) = drive_train_mass(1.0);
+    let fall = (LOAD + rho_a * 1.0) * G / m;
+    let (a, b) = (at(1.5), at(2.9));
+    let got = -(b.load_velocity.z - a.load_velocity.z) / (2.9 - 1.5);
+    assert!((got - fall).abs() <= 0.02 * fall, "fall {got} m/s² vs the train's {fall}");
+    assert!(b.current == 0.0 && b.brake_signal == 0.0);
+    // After 3 s the brake slides at μc F_N = 30 N m: deceleration (τ_b/r − W)/m.
+    let (m, _) = drive_train_mass(b.wire_length);
+    let brake = (0.006 * 5000.0 / r - (LOAD + rho_a * b.wire_length) * G) / m;
+    let (c, d) = (at(3.05), at(3.3));
+    let got = (d.load_velocity.z - c.load_velocity.z) / (3.3 - 3.05);
+    assert!((got - brake).abs() <= 0.05 * brake, "deceleration {got} m/s² vs the brake's {brake}");
+    assert!(c.brake_signal == 1.0 && c.brake_torque > 29.0);
+    // Then it holds: the reel only creeps, at tanh's speed (see the README: the issue's
+    // 1e-4 rad/s needs a stiction model).
+    let e = at(4.5);
+    let creep = (e.tension * e.reel_diameter / 2.0 / 40.0).atanh() / 1000.0;
+    assert!((e.motor_speed / 86.0 - creep).abs() <= 0.05 * creep, "{} vs {creep} rad/s", e.motor_speed / 86.0);
+    assert!(e.load_velocity.z.abs() < 0.01);
+}
+
+#[test]
+fn hoist_lifts_16_kg_at_the_winchs_line_speed_and_keeps_every_metre_of_wire() {
+    let samples = run_built_in("hoist");
+    let winch = e1_winch();
+    let mut peak_current = 0.0f64;
+    let mut over_since: Option<f64> = None;
+    let mut longest_over = 0.0f64;
+    for s in &samples {
+        let h = s.observation.hoist.unwrap();
+        assert!(
+            (h.wire_length + h.wire_on_reel - 152.0).abs() <= 1e-9,
+            "at {} s: {}",
+            s.t,
+            h.wire_length + h.wire_on_reel
+        );
+        peak_current = peak_current.max(h.current.abs());
+        if h.current.abs() > 5.5 * 1.1 {
+            let since = *over_since.get_or_insert(s.t);
+            longest_over = longest_over.max(s.t - since);
+        } else {
+            over_since = None;
+        }
+    }
+    assert!(longest_over < 0.05, "current above 5.5 A + 10 % for {longest_over} s (peak {peak_current} A)");
+    // Full speed hauling in (t = 4-5 s): the line speed of the motor's constants at the
+    // tension and the reel diameter of the moment, within 3 %.
+    let s = samples.iter().find(|s| s.t >= 4.5).unwrap();
+    let h = s.observation.hoist.unwrap();
+    let line = winch.line_speed(h.motor_speed / 86.0, h.wire_on_reel);
+    let want = winch.steady_line_speed(-24.0, h.tension, h.wire_on_reel);
+    assert!((line - want).abs() <= 0.03 * want.abs(), "line speed {line} vs {want} m/s");
+    assert!((h.load_velocity.z + line).abs() <= 0.01 * want.abs(), "the load rises with the line");
+    // About 1 m hoisted, then stopped.
+    let first = samples[0].observation.hoist.unwrap();
+    let last = samples.last().unwrap().observation.hoist.unwrap();
+    let lifted = last.load_position.z - first.load_position.z;
+    assert!((lifted - 0.93).abs() < 0.1, "lifted {lifted} m");
+    assert!(last.load_velocity.z.abs() < 0.02 && last.brake_signal > 0.5, "{last:?}");
+}
+
+#[test]
+fn pendulum_release_swings_with_the_pendulum_period() {
+    let s = Scenario::built_in("pendulum-release").unwrap();
+    let model = s.model(None, &[]).unwrap();
+    let samples = run(&s, &model).unwrap().samples;
+    let rel: Vec<(f64, f64)> =
+        samples.iter().map(|s| (s.t, s.observation.hoist.unwrap().load_position.x - s.observation.tip.x)).collect();
+    let lengths: Vec<f64> =
+        samples.iter().map(|s| (s.observation.hoist.unwrap().load_position - s.observation.tip).norm()).collect();
+    let ell = lengths.iter().sum::<f64>() / lengths.len() as f64;
+    let want = 2.0 * std::f64::consts::PI * (ell / G).sqrt();
+    let got = period(&rel);
+    assert!((got - want).abs() <= 0.01 * want, "period {got} s vs 2π√(ℓ/g) = {want} s");
+}
+
+#[test]
+fn bad_hoisting_tables_are_errors_at_their_line() {
+    let base = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/brake-test.toml")).unwrap();
+    let cases: [(&str, &str, &str); 8] = [
+        ("wire_length_m = 1.0", "wire_length_m = 0.05", "at least 0.1 m"),
+        ("wire_length_m = 1.0", "wire_length_m = 1.0\nelements = 0", "1 to 1000 elements"),
+        ("kind = \"wire\"", "kind = \"rigid\"", "does not apply to kind = \"rigid\""),
+        ("kind = \"wire\"", "kind = \"chain\"", "unknown kind `chain`"),
+        ("apply_s = 3.0", "apply_s = 0.5", "must be after release_s"),
+        ("value = 0.0", "value = 2.0", "normalized speed in [-1, 1]"),
+        ("kind = \"step\"", "kind = \"track\"", "known: step, pulse"),
+        ("wire_on_reel_m = 150.0", "wire_on_reel_m = -1.0", "must not be negative"),
+    ];
+    for (from, to, message) in cases {
+        let text = base.replacen(from, to, 1);
+        let e = Scenario::parse(&text, "t.toml", std::path::Path::new(".")).unwrap_err();
+        let line = text.lines().position(|l| l.contains(to.lines().last().unwrap())).unwrap() + 1;
+        assert!(e.to_string().contains(message), "{to}: {e}");
+        assert!(e.line == line || (from.starts_with("kind") && e.line > 0), "{to}: line {} vs {line}: {e}", e.line);
+    }
+    // A [winch] without a wire, and wire parameters out of range.
+    let rigid = base.replace("[load]\nkind = \"wire\"\nwire_length_m = 1.0\nwire_on_reel_m = 150.0\n", "");
+    let e = Scenario::parse(&rigid, "t.toml", std::path::Path::new(".")).unwrap_err();
+    assert!(e.to_string().contains("[winch] needs the load on the wire"), "{e}");
+    for p in ["Dw = 0", "Ew = 0", "RhoWire = 0"] {
+        let text = format!("{base}\n[parameters]\n{p}\n");
+        let e = Scenario::parse(&text, "t.toml", std::path::Path::new(".")).unwrap_err();
+        assert!(e.to_string().contains(p.split(' ').next().unwrap()), "{p}: {e}");
+        assert_eq!(e.line, text.lines().count(), "{p}: {e}");
+    }
+}

@@ -181,7 +181,47 @@ fn build() -> Vec<OutputQuantity> {
         "position controller's tracking error, reference - measured (NaN without one)",
         |s| s.observation.tracking_errors,
     );
+    hoist_columns(&mut t);
     t
+}
+
+/// The hoist's columns: NaN when the load is rigid at the tip.
+fn hoist_columns(t: &mut Vec<OutputQuantity>) {
+    use crate::sim::hoist::HoistObservation;
+    fn of(s: &Sample, f: impl Fn(&HoistObservation) -> f64) -> f64 {
+        s.observation.hoist.as_ref().map_or(f64::NAN, f)
+    }
+    type Field = fn(&HoistObservation) -> f64;
+    type VectorField = fn(&HoistObservation) -> [f64; 3];
+    let vectors: [(&str, &str, &'static str, VectorField); 2] = [
+        ("load_", "load position", "m", |h| h.load_position.into()),
+        ("load_v", "load velocity", "m/s", |h| h.load_velocity.into()),
+    ];
+    for (stem, what, unit, field) in vectors {
+        for (i, a) in AXES.into_iter().enumerate() {
+            t.push(quantity(&format!("{stem}{a}"), unit, format!("{what}, {a} (wire only)"), move |s| {
+                of(s, |h| field(h)[i])
+            }));
+        }
+    }
+    let scalars: [(&str, &'static str, &str, Field); 10] = [
+        ("wire_tension", "N", "wire tension at the tip", |h| h.tension),
+        ("wire_length", "m", "wire paid out from the tip", |h| h.wire_length),
+        ("wire_on_reel", "m", "wire stored on the reel", |h| h.wire_on_reel),
+        ("reel_diameter", "m", "reel diameter with its stored wire, eq. 4.28", |h| h.reel_diameter),
+        ("winch_motor_voltage", "V", "winch motor voltage from its speed controller", |h| h.voltage),
+        ("winch_motor_current", "A", "winch motor current", |h| h.current),
+        ("winch_motor_speed", "rad/s", "winch motor rotor speed (positive paying out)", |h| h.motor_speed),
+        ("winch_set_point", "1", "winch speed set-point after its correction, normalized", |h| h.set_point),
+        ("brake_signal", "1", "brake signal, 0 released to 1 fully applied", |h| h.brake_signal),
+        ("brake_torque", "N m", "brake torque on the reel, against its speed", |h| h.brake_torque),
+    ];
+    for (stem, unit, what, field) in scalars {
+        t.push(quantity(stem, unit, format!("{what} (wire only)"), move |s| of(s, field)));
+    }
+    t.push(quantity("wire_slack", "1", "an element of the wire is slack (0/1; wire only)".into(), |s| {
+        of(s, |h| flag(h.slack))
+    }));
 }
 
 static OUTPUTS: LazyLock<Vec<OutputQuantity>> = LazyLock::new(build);

@@ -36,7 +36,11 @@
 //! [parameters]                          # any spec or drive parameter by name, SI units
 //! LAGR = 26
 //! ```
+//!
+//! The load may hang on the hoisting wire instead (`[load]`, `[winch]`, `[brake]`: see
+//! [`hoist`]).
 
+pub mod hoist;
 pub mod run;
 pub mod signal;
 
@@ -49,8 +53,10 @@ use toml::Spanned;
 
 use crate::control::joystick::{read_recording, Channel};
 use crate::control::position::{PositionController, PositionGains, TrackedQuantity};
+pub use crate::scenario::hoist::ScenarioHoist;
 use crate::scenario::signal::{Reference, Signal};
 use crate::sim::crane::{CraneModel, ModelError, MotorCommand};
+use crate::sim::simulation::Simulation;
 use crate::sim::topology::{DriveConnection, Motor};
 use crate::specs::knuckle_boom;
 use crate::specs::knuckle_boom::{param, Configuration};
@@ -63,6 +69,9 @@ pub const BUILT_IN: &[(&str, &str)] = &[
     ("lower-arm-lift.toml", include_str!("../../scenarios/lower-arm-lift.toml")),
     ("wave-follow-upper.toml", include_str!("../../scenarios/wave-follow-upper.toml")),
     ("pendulum-follow.toml", include_str!("../../scenarios/pendulum-follow.toml")),
+    ("pendulum-release.toml", include_str!("../../scenarios/pendulum-release.toml")),
+    ("hoist.toml", include_str!("../../scenarios/hoist.toml")),
+    ("brake-test.toml", include_str!("../../scenarios/brake-test.toml")),
 ];
 
 pub use crate::sim::crane::STROKE_TOLERANCE;
@@ -161,6 +170,8 @@ pub struct Scenario {
     pub joystick_file: Option<PathBuf>,
     /// Record the CSV at this fixed interval \[s\] (and at events), if given.
     pub output_interval: Option<f64>,
+    /// The hoist, when the load hangs on the wire (`[load] kind = "wire"`).
+    pub hoist: Option<ScenarioHoist>,
     lines: Lines,
 }
 
@@ -189,6 +200,9 @@ struct FileScenario {
     lower: Option<Spanned<FileMotor>>,
     upper: Option<Spanned<FileMotor>>,
     slew: Option<Spanned<FileMotor>>,
+    load: Option<Spanned<hoist::FileLoad>>,
+    winch: Option<Spanned<hoist::FileWinch>>,
+    brake: Option<Spanned<hoist::FileBrake>>,
     #[serde(default)]
     parameters: BTreeMap<Spanned<String>, Spanned<f64>>,
 }
@@ -338,6 +352,9 @@ impl Scenario {
             }
             (None, false) => None,
         };
+        let hoist = hoist::parse(raw.load.as_ref(), raw.winch.as_ref(), raw.brake.as_ref(), &at, &number, &|offset| {
+            line_of(text, offset)
+        })?;
         let mut parameters: Vec<(String, f64, usize)> = Vec::new();
         for (k, v) in &raw.parameters {
             let name = k.get_ref();
@@ -374,6 +391,7 @@ impl Scenario {
             stop_at,
             joystick_file,
             output_interval,
+            hoist,
             lines,
         };
         // Validate against the model now, so that a bad file fails before anything runs.
@@ -435,6 +453,9 @@ impl Scenario {
             model
                 .set(name, *value)
                 .map_err(|e| argument(format!("--set {name}={}: {e}", crate::naming::number(*value))))?;
+        }
+        if let Some(h) = &self.hoist {
+            model = h.apply(model, &|line, message| self.error(line, message))?;
         }
         model.check_pose(Vector3::from(self.initial_pose)).map_err(|e| {
             let line = match &e {
@@ -498,6 +519,18 @@ impl Scenario {
             };
         }
         Ok(commands)
+    }
+
+    /// The simulation of this scenario on `model` (from [`Scenario::model`]), at rest at
+    /// its initial pose, the wire (if any) hanging in equilibrium.
+    pub fn simulation(&self, model: &CraneModel) -> Result<Simulation, ScenarioError> {
+        let commands = self.commands(model)?;
+        let q0 = Vector3::from(self.initial_pose);
+        match &self.hoist {
+            None => Ok(Simulation::new(model.clone(), commands, q0)),
+            Some(h) => Simulation::hoisted(model.clone(), commands, h.command.clone(), q0, &h.start(model))
+                .map_err(|e| self.error(self.lines.pose[1], e.to_string())),
+        }
     }
 }
 

@@ -12,8 +12,8 @@ use nalgebra::Vector3;
 use crate::io::atomic::WriteError;
 use crate::scenario::{Scenario, ScenarioError, StopAt};
 use crate::sim::crane::{Crane, CraneModel, Observation, SimulationError};
-use crate::sim::layout::{state_names, StateVector};
-use crate::sim::simulation::{AdvanceError, Simulation};
+use crate::sim::layout::state_names;
+use crate::sim::simulation::AdvanceError;
 use crate::sim::solver::SolverError;
 
 /// Why a run failed.
@@ -95,9 +95,14 @@ pub struct RunStats {
     pub steps: u64,
 }
 
-/// The initial state of `scenario`.
-pub fn initial_state(scenario: &Scenario, model: &CraneModel) -> StateVector {
-    model.initial_state(Vector3::from(scenario.initial_pose))
+/// The initial state of `scenario` on `model` (from [`Scenario::model`], which has
+/// checked the pose): the crane's, then the hoist's if the load hangs on the wire.
+pub fn initial_state(scenario: &Scenario, model: &CraneModel) -> Vec<f64> {
+    let q = Vector3::from(scenario.initial_pose);
+    match &scenario.hoist {
+        None => model.initial_state(q).as_slice().to_vec(),
+        Some(h) => model.initial_full_state(q, &h.start(model)).expect("the model's pose is checked"),
+    }
 }
 
 /// Runs `scenario` on `model` (from [`Scenario::model`]), every sample in memory.
@@ -119,8 +124,7 @@ pub fn run_streamed(
     options: RunOptions,
     mut sink: impl FnMut(&Sample) -> Result<(), WriteError>,
 ) -> Result<RunStats, RunError> {
-    let commands = scenario.commands(model)?;
-    let mut sim = Simulation::new(model.clone(), commands, Vector3::from(scenario.initial_pose));
+    let mut sim = scenario.simulation(model)?;
     let stop_at = scenario.stop_at;
     let clock = Instant::now();
     let mut progress = Progress::new(&scenario.name, scenario.duration, options.progress);
@@ -196,8 +200,10 @@ pub fn run_streamed(
         Err(source @ SolverError::Budget { .. }) => {
             let (t, x) = (sim.time(), sim.state().to_vec());
             let stiffest = sim.crane_mut().stiffest_state(t, &x);
+            let mut names = state_names();
+            names.extend(model.hoist.map(|h| h.state_names()).unwrap_or_default());
             let (state, time_constant) = match stiffest {
-                Some((i, tau)) => (state_names()[i].0.clone(), tau),
+                Some((i, tau)) => (names[i].0.clone(), tau),
                 None => ("unknown".into(), f64::NAN),
             };
             return Err(RunError::Stalled { source, state, time_constant });

@@ -249,6 +249,23 @@ impl HoistModel {
         }
     }
 
+    /// Name (`part.state`) and unit of every value of the tail, in order.
+    pub fn state_names(&self) -> Vec<(String, &'static str)> {
+        let mut names: Vec<(String, &'static str)> =
+            WINCH_STATES.iter().map(|d| (format!("winch.{}", d.name), d.unit)).collect();
+        for part in ["winch speed controller", "brake controller"] {
+            names.extend(crate::control::speed::PID_STATES.iter().map(|d| (format!("{part}.{}", d.name), d.unit)));
+        }
+        for (kind, unit) in [("position", "m"), ("velocity", "m/s")] {
+            for j in 0..self.wire.elements {
+                for axis in ["x", "y", "z"] {
+                    names.push((format!("wire.node{}_{kind}_{axis}", j + 1), unit));
+                }
+            }
+        }
+        names
+    }
+
     /// The winch speed controller's state in a tail.
     pub fn speed_controller_state(tail: &[f64]) -> PidState {
         PidState { integral: tail[SPEED], derivative_state: tail[SPEED + 1] }

@@ -1,0 +1,254 @@
+//! The hoisting tables of a scenario file:
+//!
+//! ```toml
+//! [load]                        # optional; absent = kind "rigid"
+//! kind = "wire"                 # "rigid" (m0 at the tip) or "wire" (m0 on the hoisting wire)
+//! wire_length_m = 1.0           # paid out at the start (default: wire_init)
+//! wire_on_reel_m = 150.0        # on the reel at the start (default: WireOnReel)
+//! elements = 5                  # wire elements (default: NWE)
+//! initial_offset_m = [0.1, 0, 0] # the load displaced from its hanging rest, at rest
+//!
+//! [winch]                       # wire only; absent = set-point 0
+//! kind = "step"                 # "step" or "pulse": a speed set-point, positive pays out
+//! value = -1.0
+//! start_s = 1.0
+//! # end_s = 3.0                 # pulse
+//! # motor_failure_s = 1.0       # the winch motor's circuit opens then
+//!
+//! [brake]                       # wire only: overrides the brake controller
+//! release_s = 1.0               # brake off from here
+//! apply_s = 3.0                 # fully on from here
+//! ```
+
+use nalgebra::Vector3;
+use serde::Deserialize;
+use toml::Spanned;
+
+use crate::control::winch::MIN_WIRE_LENGTH;
+use crate::scenario::signal::Signal;
+use crate::scenario::ScenarioError;
+use crate::sim::crane::CraneModel;
+use crate::sim::hoist::{HoistCommand, HoistStart};
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct FileLoad {
+    kind: Spanned<String>,
+    wire_length_m: Option<Spanned<f64>>,
+    wire_on_reel_m: Option<Spanned<f64>>,
+    elements: Option<Spanned<i64>>,
+    initial_offset_m: Option<Spanned<[f64; 3]>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct FileWinch {
+    kind: Spanned<String>,
+    value: Option<Spanned<f64>>,
+    start_s: Option<Spanned<f64>>,
+    end_s: Option<Spanned<f64>>,
+    motor_failure_s: Option<Spanned<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct FileBrake {
+    release_s: Spanned<f64>,
+    apply_s: Spanned<f64>,
+}
+
+/// The hoist of a scenario whose load hangs on the wire.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioHoist {
+    /// Paid-out wire at the start \[m\]; `None`: the model's `wire_init`.
+    pub wire_length: Option<f64>,
+    /// Wire on the reel at the start \[m\]; `None`: the model's `WireOnReel`.
+    pub wire_on_reel: Option<f64>,
+    /// Wire elements; `None`: the model's `NWE`.
+    pub elements: Option<usize>,
+    /// The load's displacement from its hanging rest \[m\].
+    pub offset: Vector3<f64>,
+    /// What drives the winch and the brake.
+    pub command: HoistCommand,
+    /// Lines of `wire_length_m`, `wire_on_reel_m`, `elements` (for errors found against
+    /// the model).
+    lines: [usize; 3],
+}
+
+type At<'a> = dyn Fn(std::ops::Range<usize>, String) -> ScenarioError + 'a;
+type Number<'a> = dyn Fn(&Spanned<f64>, &str) -> Result<f64, ScenarioError> + 'a;
+
+/// The hoist of the `[load]`, `[winch]` and `[brake]` tables (`None`: a rigid load);
+/// `line` gives the line of a byte offset.
+pub(super) fn parse(
+    load: Option<&Spanned<FileLoad>>,
+    winch: Option<&Spanned<FileWinch>>,
+    brake: Option<&Spanned<FileBrake>>,
+    at: &At,
+    number: &Number,
+    line: &dyn Fn(usize) -> usize,
+) -> Result<Option<ScenarioHoist>, ScenarioError> {
+    let wire = match load {
+        None => false,
+        Some(l) => match l.get_ref().kind.get_ref().as_str() {
+            "rigid" => false,
+            "wire" => true,
+            other => {
+                return Err(at(l.get_ref().kind.span(), format!("[load] unknown kind `{other}`; known: rigid, wire")))
+            }
+        },
+    };
+    if !wire {
+        if let Some(l) = load {
+            let l = l.get_ref();
+            let keys = [
+                ("wire_length_m", l.wire_length_m.as_ref().map(Spanned::span)),
+                ("wire_on_reel_m", l.wire_on_reel_m.as_ref().map(Spanned::span)),
+                ("elements", l.elements.as_ref().map(Spanned::span)),
+                ("initial_offset_m", l.initial_offset_m.as_ref().map(Spanned::span)),
+            ];
+            if let Some((key, Some(span))) = keys.into_iter().find(|(_, s)| s.is_some()) {
+                return Err(at(span, format!("[load] `{key}` does not apply to kind = \"rigid\"")));
+            }
+        }
+        if let Some(w) = winch {
+            return Err(at(w.span(), "[winch] needs the load on the wire: [load] kind = \"wire\"".into()));
+        }
+        if let Some(b) = brake {
+            return Err(at(b.span(), "[brake] needs the load on the wire: [load] kind = \"wire\"".into()));
+        }
+        return Ok(None);
+    }
+    let l = load.expect("a wire load has a [load] table").get_ref();
+    let non_negative = |v: &Option<Spanned<f64>>, key: &str| -> Result<Option<f64>, ScenarioError> {
+        match v {
+            None => Ok(None),
+            Some(v) => match number(v, key)? {
+                x if x >= 0.0 => Ok(Some(x)),
+                x => Err(at(v.span(), format!("{key} = {x}: must not be negative"))),
+            },
+        }
+    };
+    let wire_length = non_negative(&l.wire_length_m, "[load] wire_length_m")?;
+    if let (Some(length), Some(v)) = (wire_length, &l.wire_length_m) {
+        if length < MIN_WIRE_LENGTH {
+            return Err(at(
+                v.span(),
+                format!("[load] wire_length_m = {length}: the winch keeps at least {MIN_WIRE_LENGTH} m of wire out"),
+            ));
+        }
+    }
+    let wire_on_reel = non_negative(&l.wire_on_reel_m, "[load] wire_on_reel_m")?;
+    let elements = match &l.elements {
+        None => None,
+        Some(e) => match *e.get_ref() {
+            n if (1..=1000).contains(&n) => Some(n as usize),
+            n => return Err(at(e.span(), format!("[load] elements = {n}: a wire has 1 to 1000 elements"))),
+        },
+    };
+    let offset = match &l.initial_offset_m {
+        None => Vector3::zeros(),
+        Some(o) => {
+            let v = Vector3::from(*o.get_ref());
+            if !v.iter().all(|c| c.is_finite() && c.abs() <= 100.0) {
+                return Err(at(o.span(), "[load] initial_offset_m: three finite numbers within ±100 m".into()));
+            }
+            v
+        }
+    };
+    let mut command = HoistCommand::hold();
+    if let Some(w) = winch {
+        let w = w.get_ref();
+        let kind = w.kind.get_ref().as_str();
+        let value = |v: &Option<Spanned<f64>>| -> Result<f64, ScenarioError> {
+            let v = v.as_ref().ok_or_else(|| at(w.kind.span(), format!("[winch] kind = \"{kind}\" needs `value`")))?;
+            match number(v, "[winch] value")? {
+                x if (-1.0..=1.0).contains(&x) => Ok(x),
+                x => Err(at(v.span(), format!("[winch] value = {x}: a set-point is a normalized speed in [-1, 1]"))),
+            }
+        };
+        let start = match &w.start_s {
+            None => 0.0,
+            Some(v) => match number(v, "[winch] start_s")? {
+                x if x >= 0.0 => x,
+                _ => return Err(at(v.span(), "[winch] start_s must not be negative".into())),
+            },
+        };
+        command.set_point = match kind {
+            "step" => {
+                if let Some(e) = &w.end_s {
+                    return Err(at(e.span(), "[winch] `end_s` does not apply to kind = \"step\"".into()));
+                }
+                Signal::Step { value: value(&w.value)?, start }
+            }
+            "pulse" => {
+                let v = value(&w.value)?;
+                let e = w
+                    .end_s
+                    .as_ref()
+                    .ok_or_else(|| at(w.kind.span(), "[winch] kind = \"pulse\" needs `end_s`".into()))?;
+                let end = number(e, "[winch] end_s")?;
+                if end <= start {
+                    return Err(at(e.span(), "[winch] end_s must be after start_s".into()));
+                }
+                Signal::Pulse { value: v, start, end }
+            }
+            other => return Err(at(w.kind.span(), format!("[winch] unknown kind `{other}`; known: step, pulse"))),
+        };
+        if let Some(f) = &w.motor_failure_s {
+            match number(f, "[winch] motor_failure_s")? {
+                x if x >= 0.0 => command.motor_failure = Some(x),
+                _ => return Err(at(f.span(), "[winch] motor_failure_s must not be negative".into())),
+            }
+        }
+    }
+    if let Some(b) = brake {
+        let b = b.get_ref();
+        let (release, apply) = (number(&b.release_s, "[brake] release_s")?, number(&b.apply_s, "[brake] apply_s")?);
+        if release < 0.0 {
+            return Err(at(b.release_s.span(), "[brake] release_s must not be negative".into()));
+        }
+        if apply <= release {
+            return Err(at(b.apply_s.span(), format!("[brake] apply_s = {apply} must be after release_s = {release}")));
+        }
+        command.brake_override = Some([release, apply]);
+    }
+    let span_line = |s: Option<std::ops::Range<usize>>| s.map_or(1, |s| line(s.start));
+    Ok(Some(ScenarioHoist {
+        wire_length,
+        wire_on_reel,
+        elements,
+        offset,
+        command,
+        lines: [
+            span_line(l.wire_length_m.as_ref().map(Spanned::span)),
+            span_line(l.wire_on_reel_m.as_ref().map(Spanned::span)),
+            span_line(l.elements.as_ref().map(Spanned::span)),
+        ],
+    }))
+}
+
+impl ScenarioHoist {
+    /// Puts the load on the wire of `model` (with `elements` if given); `error(line,
+    /// message)` makes the error of a line of the file.
+    pub(super) fn apply(
+        &self,
+        model: CraneModel,
+        error: &dyn Fn(usize, String) -> ScenarioError,
+    ) -> Result<CraneModel, ScenarioError> {
+        let mut model = model;
+        if let Some(n) = self.elements {
+            model.set("NWE", n as f64).map_err(|e| error(self.lines[2], e.to_string()))?;
+        }
+        model.with_wire().map_err(|e| error(self.lines[2], e.to_string()))
+    }
+
+    /// Where the hoist starts on `model`.
+    pub fn start(&self, model: &CraneModel) -> HoistStart {
+        HoistStart {
+            wire_length: self.wire_length.unwrap_or_else(|| model.get("wire_init").expect("a drive parameter")),
+            wire_on_reel: self.wire_on_reel.unwrap_or_else(|| model.get("WireOnReel").expect("a drive parameter")),
+            offset: self.offset,
+        }
+    }
+}
