@@ -82,6 +82,38 @@ fn bench(c: &mut Criterion) {
     });
     group.finish();
 
+    // The crane with its load on 5 wire elements (the hoist's tail of 38 states on the
+    // crane's 21): one right-hand side at the hanging equilibrium of load-follow-wave.
+    let scenario = knuckle::scenario::Scenario::built_in("load-follow-wave").unwrap();
+    let model = scenario.model(None, &[]).unwrap();
+    let sim = scenario.simulation(&model).unwrap();
+    let x = sim.state().to_vec();
+    let mut hoisted = sim.crane().clone();
+    let mut dx = vec![0.0; x.len()];
+    let mut group = c.benchmark_group("hoist");
+    group.bench_function("right_hand_side_crane_and_5_wire_elements", |b| {
+        b.iter(|| {
+            DynSystem::derivative(&mut hoisted, 1.5, black_box(&x), &mut dx).unwrap();
+            black_box(&dx);
+        })
+    });
+    let hoist = model.hoist.unwrap();
+    let wire = hoist.wire;
+    let tail = hoist.wire_state(&x[knuckle::sim::STATE_DIM..]);
+    let inputs = knuckle::mechanics::wire::WireInputs {
+        tip: wire.position(tail, 0) + nalgebra::Vector3::new(0.0, 0.0, 0.2),
+        tip_velocity: nalgebra::Vector3::zeros(),
+        paid_out: 1.0,
+        payout_rate: 0.0,
+        load: 16.0,
+        gravity: 9.81,
+    };
+    let mut rates = vec![0.0; wire.state_len()];
+    group.bench_function("wire_5_elements", |b| {
+        b.iter(|| black_box(wire.evaluate(&inputs, black_box(tail), &mut rates)))
+    });
+    group.finish();
+
     // Every built-in scenario end to end on the adaptive solver, as `knuckle simulate`
     // runs it (integration and the observations of every recorded state).
     let mut group = c.benchmark_group("scenario");

@@ -618,7 +618,7 @@ fn bad_hoisting_tables_are_errors_at_their_line() {
         ("kind = \"wire\"", "kind = \"chain\"", "unknown kind `chain`"),
         ("apply_s = 3.0", "apply_s = 0.5", "must be after release_s"),
         ("value = 0.0", "value = 2.0", "normalized speed in [-1, 1]"),
-        ("kind = \"step\"", "kind = \"track\"", "known: step, pulse"),
+        ("kind = \"step\"", "kind = \"spin\"", "known: step, pulse, track"),
         ("wire_on_reel_m = 150.0", "wire_on_reel_m = -1.0", "must not be negative"),
     ];
     for (from, to, message) in cases {
@@ -638,4 +638,70 @@ fn bad_hoisting_tables_are_errors_at_their_line() {
         assert!(e.to_string().contains(p.split(' ').next().unwrap()), "{p}: {e}");
         assert_eq!(e.line, text.lines().count(), "{p}: {e}");
     }
+}
+
+/// RMS of the winch's tracking error over `t ≥ from` (trapezoidal in time).
+fn rms_winch_error(samples: &[Sample], from: f64) -> f64 {
+    let e: Vec<(f64, f64)> =
+        samples.iter().map(|s| (s.t, s.observation.hoist.unwrap().tracking_error)).filter(|s| s.0 >= from).collect();
+    let (mut sum, mut span) = (0.0, 0.0);
+    for w in e.windows(2) {
+        let dt = w[1].0 - w[0].0;
+        sum += dt * (w[0].1 * w[0].1 + w[1].1 * w[1].1) / 2.0;
+        span += dt;
+    }
+    (sum / span).sqrt()
+}
+
+#[test]
+fn load_follows_the_wave_with_150_m_on_the_reel_and_not_with_100_m() {
+    let s = Scenario::built_in("load-follow-wave").unwrap();
+    let winch = e1_winch();
+    let weight = (LOAD + 7200.0 * std::f64::consts::PI * 1e-6) * G;
+    // The wave's peak speed against the winch's free line speed hauling in the load.
+    let peak = 0.1 * 2.0 * std::f64::consts::PI / 2.8;
+    let free = |stored: f64| -winch.steady_line_speed(-24.0, weight, stored);
+    assert!(free(150.0) > peak && free(100.0) < peak, "free {} / {} m/s, wave {peak}", free(150.0), free(100.0));
+    // The bound: a proportional loop commands full speed at 1/K of error; the winch
+    // also runs into its current limit at the wave's crests (0.5 m/s² asked, about as
+    // much available), which adds about half of that: 1.5/K.
+    let bound = 1.5 / knuckle::control::position::PositionGains::DEFAULT.gain;
+    let from = 1.0 + 2.8;
+    let model = s.model(None, &[]).unwrap();
+    let rms = rms_winch_error(&run(&s, &model).unwrap().samples, from);
+    assert!(rms < bound, "150 m: RMS {rms} m against {bound} m");
+    let mut short = s.clone();
+    short.hoist.as_mut().unwrap().wire_on_reel = Some(100.0);
+    let rms_short = rms_winch_error(&run(&short, &model).unwrap().samples, from);
+    assert!(rms_short > bound, "100 m on the reel cannot follow, yet RMS {rms_short} m is within {bound} m");
+}
+
+#[test]
+fn load_follow_wave_agrees_with_rk4() {
+    let s = Scenario::built_in("load-follow-wave").unwrap();
+    let model = s.model(None, &[]).unwrap();
+    let sim = s.simulation(&model).unwrap();
+    let x0 = sim.state().to_vec();
+    let mut crane = sim.crane().clone();
+    let adaptive = run(&s, &model).unwrap().samples;
+    let mut reference: Vec<(f64, f64)> = Vec::new();
+    let tail = knuckle::sim::STATE_DIM;
+    let hoist = model.hoist.unwrap();
+    Rk4 { step: 1e-6 }
+        .integrate_hybrid_dyn(&mut crane, 0.0, &x0, 3.0, |_, t, x| {
+            if reference.last().is_none_or(|(last, _)| t - last >= 1e-3) {
+                reference.push((t, hoist.load_height(&x[tail..])));
+            }
+            true
+        })
+        .unwrap();
+    let mut worst = 0.0f64;
+    for &(t, z) in &reference {
+        let i = adaptive.partition_point(|s| s.t < t).clamp(1, adaptive.len() - 1);
+        let (a, b) = (&adaptive[i - 1], &adaptive[i]);
+        let (za, zb) = (a.observation.hoist.unwrap().load_position.z, b.observation.hoist.unwrap().load_position.z);
+        let z_adaptive = if b.t > a.t { za + (zb - za) * (t - a.t) / (b.t - a.t) } else { zb };
+        worst = worst.max((z_adaptive - z).abs());
+    }
+    assert!(worst < 0.5e-3, "adaptive and RK4 differ by {worst} m in the load's z");
 }

@@ -16,6 +16,8 @@ pub enum TrackedQuantity {
     TipZ,
     /// The tip's horizontal position x \[m\] (perpendicular to the arm plane at θ1 = 0).
     TipX,
+    /// The height z of the load on the wire \[m\] (the winch's controller).
+    LoadZ,
 }
 
 impl TrackedQuantity {
@@ -23,7 +25,7 @@ impl TrackedQuantity {
     pub fn axis(self) -> usize {
         match self {
             TrackedQuantity::TipX => 0,
-            TrackedQuantity::TipZ => 2,
+            TrackedQuantity::TipZ | TrackedQuantity::LoadZ => 2,
         }
     }
 
@@ -32,6 +34,7 @@ impl TrackedQuantity {
         match self {
             TrackedQuantity::TipX => "tip_x",
             TrackedQuantity::TipZ => "tip_z",
+            TrackedQuantity::LoadZ => "load_z",
         }
     }
 }

@@ -204,7 +204,7 @@ fn hoist_columns(t: &mut Vec<OutputQuantity>) {
             }));
         }
     }
-    let scalars: [(&str, &'static str, &str, Field); 10] = [
+    let scalars: [(&str, &'static str, &str, Field); 12] = [
         ("wire_tension", "N", "wire tension at the tip", |h| h.tension),
         ("wire_length", "m", "wire paid out from the tip", |h| h.wire_length),
         ("wire_on_reel", "m", "wire stored on the reel", |h| h.wire_on_reel),
@@ -213,6 +213,12 @@ fn hoist_columns(t: &mut Vec<OutputQuantity>) {
         ("winch_motor_current", "A", "winch motor current", |h| h.current),
         ("winch_motor_speed", "rad/s", "winch motor rotor speed (positive paying out)", |h| h.motor_speed),
         ("winch_set_point", "1", "winch speed set-point after its correction, normalized", |h| h.set_point),
+        ("winch_reference", "m", "winch position controller's reference for the load's z (NaN without one)", |h| {
+            h.reference
+        }),
+        ("winch_tracking_error", "m", "winch position controller's tracking error, reference - measured", |h| {
+            h.tracking_error
+        }),
         ("brake_signal", "1", "brake signal, 0 released to 1 fully applied", |h| h.brake_signal),
         ("brake_torque", "N m", "brake torque on the reel, against its speed", |h| h.brake_torque),
     ];

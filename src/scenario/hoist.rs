@@ -9,10 +9,12 @@
 //! initial_offset_m = [0.1, 0, 0] # the load displaced from its hanging rest, at rest
 //!
 //! [winch]                       # wire only; absent = set-point 0
-//! kind = "step"                 # "step" or "pulse": a speed set-point, positive pays out
-//! value = -1.0
+//! kind = "step"                 # "step", "pulse" (a speed set-point, positive pays out)
+//! value = -1.0                  #   or "track" (the load's height follows a reference)
 //! start_s = 1.0
 //! # end_s = 3.0                 # pulse
+//! # quantity = "load-z", reference = "wave", amplitude_m = 0.1, period_s = 2.8
+//! # gain_per_m, ti_s, td_s, n   # track: position PID gains (defaults as for the motors)
 //! # motor_failure_s = 1.0       # the winch motor's circuit opens then
 //!
 //! [brake]                       # wire only: overrides the brake controller
@@ -24,8 +26,9 @@ use nalgebra::Vector3;
 use serde::Deserialize;
 use toml::Spanned;
 
+use crate::control::position::{PositionController, PositionGains, TrackedQuantity};
 use crate::control::winch::MIN_WIRE_LENGTH;
-use crate::scenario::signal::Signal;
+use crate::scenario::signal::{Reference, Signal};
 use crate::scenario::ScenarioError;
 use crate::sim::crane::CraneModel;
 use crate::sim::hoist::{HoistCommand, HoistStart};
@@ -48,6 +51,14 @@ pub(super) struct FileWinch {
     start_s: Option<Spanned<f64>>,
     end_s: Option<Spanned<f64>>,
     motor_failure_s: Option<Spanned<f64>>,
+    quantity: Option<Spanned<String>>,
+    reference: Option<Spanned<String>>,
+    amplitude_m: Option<Spanned<f64>>,
+    period_s: Option<Spanned<f64>>,
+    gain_per_m: Option<Spanned<f64>>,
+    ti_s: Option<Spanned<f64>>,
+    td_s: Option<Spanned<f64>>,
+    n: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -174,7 +185,31 @@ pub(super) fn parse(
                 _ => return Err(at(v.span(), "[winch] start_s must not be negative".into())),
             },
         };
+        let track_keys = [
+            ("quantity", w.quantity.as_ref().map(Spanned::span)),
+            ("reference", w.reference.as_ref().map(Spanned::span)),
+            ("amplitude_m", w.amplitude_m.as_ref().map(Spanned::span)),
+            ("period_s", w.period_s.as_ref().map(Spanned::span)),
+            ("gain_per_m", w.gain_per_m.as_ref().map(Spanned::span)),
+            ("ti_s", w.ti_s.as_ref().map(Spanned::span)),
+            ("td_s", w.td_s.as_ref().map(Spanned::span)),
+            ("n", w.n.as_ref().map(Spanned::span)),
+        ];
+        if kind != "track" {
+            if let Some((key, Some(span))) = track_keys.into_iter().find(|(_, s)| s.is_some()) {
+                return Err(at(span, format!("[winch] `{key}` does not apply to kind = \"{kind}\"")));
+            }
+        }
         command.set_point = match kind {
+            "track" => {
+                for (key, v) in [("value", &w.value), ("end_s", &w.end_s)] {
+                    if let Some(v) = v {
+                        return Err(at(v.span(), format!("[winch] `{key}` does not apply to kind = \"track\"")));
+                    }
+                }
+                command.position = Some(track(w, start, at, number)?);
+                Signal::Zero
+            }
             "step" => {
                 if let Some(e) = &w.end_s {
                     return Err(at(e.span(), "[winch] `end_s` does not apply to kind = \"step\"".into()));
@@ -193,7 +228,9 @@ pub(super) fn parse(
                 }
                 Signal::Pulse { value: v, start, end }
             }
-            other => return Err(at(w.kind.span(), format!("[winch] unknown kind `{other}`; known: step, pulse"))),
+            other => {
+                return Err(at(w.kind.span(), format!("[winch] unknown kind `{other}`; known: step, pulse, track")))
+            }
         };
         if let Some(f) = &w.motor_failure_s {
             match number(f, "[winch] motor_failure_s")? {
@@ -226,6 +263,60 @@ pub(super) fn parse(
             span_line(l.elements.as_ref().map(Spanned::span)),
         ],
     }))
+}
+
+/// The winch's position controller of a `kind = "track"` table: the load's height
+/// follows a wave (eq. 5.7) from `start`; its origin is set when the run starts.
+fn track(w: &FileWinch, start: f64, at: &At, number: &Number) -> Result<PositionController, ScenarioError> {
+    let needs = |key: &str| at(w.kind.span(), format!("[winch] kind = \"track\" needs `{key}`"));
+    match w.quantity.as_ref() {
+        Some(q) if q.get_ref() == "load-z" => {}
+        Some(q) => return Err(at(q.span(), format!("[winch] unknown quantity `{}`; known: load-z", q.get_ref()))),
+        None => return Err(needs("quantity")),
+    }
+    match w.reference.as_ref() {
+        Some(r) if r.get_ref() == "wave" => {}
+        Some(r) => return Err(at(r.span(), format!("[winch] unknown reference `{}`; known: wave", r.get_ref()))),
+        None => return Err(needs("reference")),
+    }
+    let within = |v: &Option<Spanned<f64>>, key: &str, default: Option<f64>, [lo, hi]: [f64; 2]| {
+        let value = match v {
+            Some(v) => number(v, &format!("[winch] {key}"))?,
+            None => default.ok_or_else(|| needs(key))?,
+        };
+        let ok = if lo == 0.0 { value > 0.0 && value <= hi } else { (lo..=hi).contains(&value) };
+        if ok {
+            Ok(value)
+        } else {
+            let span = v.as_ref().map_or(w.kind.span(), Spanned::span);
+            Err(at(
+                span,
+                format!(
+                    "[winch] {key} = {}: must be in {}",
+                    crate::naming::number(value),
+                    crate::kinematics::range_text([if lo == 0.0 { f64::MIN_POSITIVE } else { lo }, hi])
+                ),
+            ))
+        }
+    };
+    let g = PositionGains::DEFAULT;
+    Ok(PositionController {
+        quantity: TrackedQuantity::LoadZ,
+        reference: Reference::Wave {
+            amplitude: within(&w.amplitude_m, "amplitude_m", None, [-10.0, 10.0])?,
+            period: within(&w.period_s, "period_s", None, [0.1, 1e4])?,
+            start,
+        },
+        gains: PositionGains {
+            gain: within(&w.gain_per_m, "gain_per_m", Some(g.gain), [0.0, 1e4])?,
+            integral_time: within(&w.ti_s, "ti_s", Some(g.integral_time), [1e-3, 1e4])?,
+            derivative_time: within(&w.td_s, "td_s", Some(g.derivative_time), [1e-3, 1e4])?,
+            derivative_filter: within(&w.n, "n", Some(g.derivative_filter), [0.0, 100.0])?,
+        },
+        origin: f64::NAN,
+        // A positive set-point pays out: the load goes down.
+        direction: -1.0,
+    })
 }
 
 impl ScenarioHoist {

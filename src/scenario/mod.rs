@@ -72,6 +72,7 @@ pub const BUILT_IN: &[(&str, &str)] = &[
     ("pendulum-release.toml", include_str!("../../scenarios/pendulum-release.toml")),
     ("hoist.toml", include_str!("../../scenarios/hoist.toml")),
     ("brake-test.toml", include_str!("../../scenarios/brake-test.toml")),
+    ("load-follow-wave.toml", include_str!("../../scenarios/load-follow-wave.toml")),
 ];
 
 pub use crate::sim::crane::STROKE_TOLERANCE;
@@ -528,8 +529,17 @@ impl Scenario {
         let q0 = Vector3::from(self.initial_pose);
         match &self.hoist {
             None => Ok(Simulation::new(model.clone(), commands, q0)),
-            Some(h) => Simulation::hoisted(model.clone(), commands, h.command.clone(), q0, &h.start(model))
-                .map_err(|e| self.error(self.lines.pose[1], e.to_string())),
+            Some(h) => {
+                let start = h.start(model);
+                let wrong = |e: ModelError| self.error(self.lines.pose[1], e.to_string());
+                let mut command = h.command.clone();
+                if let (Some(pc), Some(hoist)) = (command.position.as_mut(), &model.hoist) {
+                    // The reference's origin: the load's height at rest at the start.
+                    let x0 = model.initial_full_state(q0, &start).map_err(wrong)?;
+                    pc.origin = hoist.load_height(&x0[crate::sim::crane::STATE_DIM..]);
+                }
+                Simulation::hoisted(model.clone(), commands, command, q0, &start).map_err(wrong)
+            }
         }
     }
 }

@@ -7,11 +7,13 @@
 //! velocity in, the first wire element's tension out (J_tipᵀF on the crane).
 //!
 //! The tail, in order: the winch (current, reel speed, stored and paid-out wire), the
-//! winch's speed controller (2), the brake controller (2), then the wire's node
-//! positions and velocities (6·`NWE`).
+//! winch's speed controller (2), the brake controller (2), the winch's position
+//! controller on the load's height (2, zero when idle), then the wire's node positions
+//! and velocities (6·`NWE`).
 
 use nalgebra::Vector3;
 
+use crate::control::position::{PositionController, PositionInputs};
 use crate::control::speed::{PidState, SpeedController, SpeedControllerParameters, SpeedInputs};
 use crate::control::winch::{corrected_winch_set_point, BrakeController, BrakeInputs};
 use crate::drives::brake::Brake;
@@ -26,7 +28,8 @@ use crate::specs::knuckle_boom::{self, param};
 const WINCH: usize = 0;
 const SPEED: usize = WINCH + WINCH_STATES.len();
 const BRAKE: usize = SPEED + 2;
-const WIRE: usize = BRAKE + 2;
+const POSITION: usize = BRAKE + 2;
+const WIRE: usize = POSITION + 2;
 
 /// The hoisting system's parts and constants.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -63,8 +66,12 @@ pub struct HoistStart {
 /// What drives the hoist.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HoistCommand {
-    /// The winch's speed set-point, normalized by `MaxRpm`, positive paying out.
+    /// The winch's speed set-point, normalized by `MaxRpm`, positive paying out (when
+    /// there is no position controller).
     pub set_point: Signal,
+    /// A position controller on the load's height, whose output is the set-point
+    /// (its `origin` is the load's height at the start).
+    pub position: Option<PositionController>,
     /// From this time on the winch motor's circuit is open \[s\].
     pub motor_failure: Option<f64>,
     /// Brake forced off from `[0]` and fully on from `[1]` \[s\] (the brake test's override
@@ -75,13 +82,14 @@ pub struct HoistCommand {
 impl HoistCommand {
     /// The winch held at zero speed, nothing failing.
     pub fn hold() -> HoistCommand {
-        HoistCommand { set_point: Signal::Zero, motor_failure: None, brake_override: None }
+        HoistCommand { set_point: Signal::Zero, position: None, motor_failure: None, brake_override: None }
     }
 
     /// The times after `t` at which the hoist's right-hand side jumps.
     pub fn next_breakpoint(&self, t: f64) -> Option<f64> {
         let candidates = [
             self.set_point.next_breakpoint(t),
+            self.position.map(|p| p.reference.start()),
             self.motor_failure,
             self.brake_override.map(|b| b[0]),
             self.brake_override.map(|b| b[1]),
@@ -130,6 +138,10 @@ pub struct HoistObservation {
     pub motor_speed: f64,
     /// The corrected winch set-point \[1\].
     pub set_point: f64,
+    /// The position controller's reference for the load's height \[m\] (NaN without one).
+    pub reference: f64,
+    /// Its tracking error, reference − measured \[m\] (NaN without one).
+    pub tracking_error: f64,
     /// Brake signal \[1\] and torque [N m].
     pub brake_signal: f64,
     /// Brake torque [N m].
@@ -199,8 +211,24 @@ impl HoistModel {
         };
         let wire = self.wire.evaluate(&wire_inputs, &state[WIRE..], &mut rates[WIRE..]);
         let diameter = w.reel_diameter(stored);
-        let set_point =
-            corrected_winch_set_point(command.set_point.at(i.held_t), paid_out, diameter, w.reel.empty_diameter);
+        let n = self.wire.elements;
+        let load_position = self.wire.position(&state[WIRE..], n - 1);
+        let (requested, reference, tracking_error) = match &command.position {
+            None => {
+                rates[POSITION..POSITION + 2].fill(0.0);
+                (command.set_point.at(i.held_t), f64::NAN, f64::NAN)
+            }
+            Some(pc) => {
+                let out = Part::evaluate(
+                    pc,
+                    &PositionInputs { t: i.t, measured: load_position.z },
+                    &state[POSITION..POSITION + 2],
+                    &mut rates[POSITION..POSITION + 2],
+                );
+                (out.set_point, out.reference, out.error)
+            }
+        };
+        let set_point = corrected_winch_set_point(requested, paid_out, diameter, w.reel.empty_diameter);
         let motor_speed = w.motor_speed(reel_speed);
         let hold = self.speed_controller.parameters.hold_time;
         let controller_t = if i.held_t < hold { i.held_t } else { i.t };
@@ -230,12 +258,11 @@ impl HoistModel {
             &state[WINCH..SPEED],
             &mut rates[WINCH..SPEED],
         );
-        let n = self.wire.elements;
         HoistObservation {
             tip_force: wire.tip_force,
             tension: wire.top.tension,
             slack: wire.slack,
-            load_position: self.wire.position(&state[WIRE..], n - 1),
+            load_position,
             load_velocity: self.wire.velocity(&state[WIRE..], n - 1),
             wire_length: paid_out,
             wire_on_reel: stored,
@@ -244,6 +271,8 @@ impl HoistModel {
             current: winch.current,
             motor_speed,
             set_point,
+            reference,
+            tracking_error,
             brake_signal,
             brake_torque,
         }
@@ -253,7 +282,7 @@ impl HoistModel {
     pub fn state_names(&self) -> Vec<(String, &'static str)> {
         let mut names: Vec<(String, &'static str)> =
             WINCH_STATES.iter().map(|d| (format!("winch.{}", d.name), d.unit)).collect();
-        for part in ["winch speed controller", "brake controller"] {
+        for part in ["winch speed controller", "brake controller", "winch position controller"] {
             names.extend(crate::control::speed::PID_STATES.iter().map(|d| (format!("{part}.{}", d.name), d.unit)));
         }
         for (kind, unit) in [("position", "m"), ("velocity", "m/s")] {
@@ -264,6 +293,16 @@ impl HoistModel {
             }
         }
         names
+    }
+
+    /// The wire's part of a tail (node positions, then velocities).
+    pub fn wire_state<'a>(&self, tail: &'a [f64]) -> &'a [f64] {
+        &tail[WIRE..]
+    }
+
+    /// The load's height \[m\] in a tail.
+    pub fn load_height(&self, tail: &[f64]) -> f64 {
+        self.wire.position(&tail[WIRE..], self.wire.elements - 1).z
     }
 
     /// The winch speed controller's state in a tail.

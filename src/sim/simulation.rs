@@ -16,6 +16,13 @@ use crate::sim::topology::Motor;
 /// kg m²/s, A, V).
 pub const TOLERANCES: Tolerances = Tolerances { relative: 1e-6, absolute: 1e-6 };
 
+/// The tolerances of runs with the load on the wire: relative and absolute 1e-8. The
+/// load bounces on the wire at about 31 Hz with a damping ratio of 0.2 %; at 1e-6 the
+/// solver's error in that lightly damped mode grows to millimetres over seconds
+/// (against a 1 µs RK4 reference on `load-follow-wave`), at 1e-8 it stays below 0.5 mm
+/// for hardly more steps.
+pub const HOIST_TOLERANCES: Tolerances = Tolerances { relative: 1e-8, absolute: 1e-8 };
+
 /// Why a simulation could not advance.
 pub type AdvanceError = SolverError<SimulationError>;
 
@@ -52,7 +59,8 @@ impl Simulation {
 
     /// A simulation of `model` with its load on the wire (a model from
     /// [`CraneModel::with_wire`]), from pose `q0` \[rad\] with the wire hanging at rest as
-    /// `start` says, at t = 0; its motors driven by `commands`, its hoist by `hoist`.
+    /// `start` says, at t = 0; its motors driven by `commands`, its hoist by `hoist`, with
+    /// the [`HOIST_TOLERANCES`].
     pub fn hoisted(
         model: CraneModel,
         commands: [MotorCommand; 3],
@@ -63,7 +71,7 @@ impl Simulation {
         let x0 = model.initial_full_state(q0, start)?;
         let mut crane = Crane::new(&model, commands);
         crane.hoist_command = hoist;
-        Ok(Simulation::from_state(crane, 0.0, &x0, TOLERANCES))
+        Ok(Simulation::from_state(crane, 0.0, &x0, HOIST_TOLERANCES))
     }
 
     /// A simulation of `crane` from `(t0, x0)` with `tolerances`.
