@@ -705,3 +705,45 @@ fn load_follow_wave_agrees_with_rk4() {
     }
     assert!(worst < 0.5e-3, "adaptive and RK4 differ by {worst} m in the load's z");
 }
+
+#[test]
+fn lab_tests_with_the_load_on_the_wire_travel_as_with_it_rigid() {
+    use knuckle::scenario::run::travel_time;
+    let run_of = |name: &str| {
+        let s = Scenario::built_in(name).unwrap();
+        let model = s.model(None, &[]).unwrap();
+        (s.clone(), run(&s, &model).unwrap())
+    };
+    for n in [1, 2] {
+        let (s, rigid) = run_of(&format!("lab-test-{n}"));
+        let (_, wire) = run_of(&format!("lab-test-{n}-wire"));
+        let stop = s.stop_at.unwrap();
+        let (a, b) = (travel_time(&rigid, stop).unwrap(), travel_time(&wire, stop).unwrap());
+        eprintln!("lab test {n}: travel {a:.3} s rigid, {b:.3} s on the wire");
+        // The load swings a little as the arm starts and stops; the travel hardly moves.
+        assert!((a - b).abs() <= 0.01, "lab test {n}: {a} s rigid vs {b} s on the wire");
+        assert!(wire.samples.iter().all(|s| !s.observation.hoist.unwrap().slack), "the wire stays taut");
+    }
+    // Lab test 3's slew pulse sets the load swinging: the slew rate and its run-out
+    // after 2.1 s change by the pendulum's reaction.
+    let (_, rigid) = run_of("lab-test-3");
+    let (_, wire) = run_of("lab-test-3-wire");
+    let end = |r: &knuckle::scenario::run::Run| r.samples.last().unwrap().observation.q[0].to_degrees();
+    let peak =
+        |r: &knuckle::scenario::run::Run| r.samples.iter().map(|s| s.observation.currents[0].abs()).fold(0.0, f64::max);
+    eprintln!(
+        "lab test 3: slew angle at 5 s {:.2} deg rigid, {:.2} deg on the wire; peak lower current {:.2} / {:.2} A",
+        end(&rigid),
+        end(&wire),
+        peak(&rigid),
+        peak(&wire)
+    );
+    assert!((end(&rigid) - end(&wire)).abs() < 2.0);
+    let swing = wire.samples.iter().map(|s| {
+        let h = s.observation.hoist.unwrap();
+        (h.load_position - s.observation.tip).xy().norm()
+    });
+    let swing = swing.fold(0.0, f64::max);
+    eprintln!("lab test 3: the load swings out up to {:.1} mm", swing * 1e3);
+    assert!(swing > 1e-3, "the slew pulse sets the load swinging");
+}
