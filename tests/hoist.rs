@@ -747,3 +747,28 @@ fn lab_tests_with_the_load_on_the_wire_travel_as_with_it_rigid() {
     eprintln!("lab test 3: the load swings out up to {:.1} mm", swing * 1e3);
     assert!(swing > 1e-3, "the slew pulse sets the load swinging");
 }
+
+#[test]
+fn brake_test_summary_gives_the_fall_of_the_free_train_and_the_brake() {
+    let s = Scenario::built_in("brake-test").unwrap();
+    let model = s.model(None, &[]).unwrap();
+    let result = run(&s, &model).unwrap();
+    let line = knuckle::io::summary::summary(&s, &result);
+    let number_after = |key: &str| -> f64 {
+        let rest = &line[line.find(key).unwrap_or_else(|| panic!("{key} in {line}")) + key.len()..];
+        rest.split_whitespace().next().unwrap().parse().unwrap()
+    };
+    // Closed form: 2 s of free fall of the train, a = W/m, then the brake's deceleration
+    // (τ_b/r − W)/m until it stops.
+    let rho_a = 7200.0 * std::f64::consts::PI * 1e-6;
+    let (m, r) = drive_train_mass(1.0);
+    let weight = (LOAD + rho_a) * G;
+    let (a, b) = (weight / m, (0.006 * 5000.0 / r - weight) / m);
+    let v = a * 2.0;
+    let fall = 0.5 * a * 4.0 + v * v / (2.0 * b);
+    let got = number_after("load fell up to ") * 1e-3;
+    assert!((got - fall).abs() <= 0.03 * fall, "fall {got} m vs {fall} m: {line}");
+    // The stop pulls harder than the weight: m0 (g + deceleration) at least.
+    let tension = number_after("peak wire tension ");
+    assert!(tension > LOAD * (G + b), "{tension} N: {line}");
+}

@@ -1,7 +1,8 @@
 //! The one-line summary of a run: simulated and wall time, real-time factor and the
 //! scenario's key figures (travel time, RMS tracking error, peaks read through the output
-//! table, [`crate::io::outputs`]), accumulated sample by sample so a streamed run needs
-//! no samples kept.
+//! table, [`crate::io::outputs`]; with the wire, the peak tension, the load's fall and its
+//! RMS tracking error), accumulated sample by sample so a streamed run needs no samples
+//! kept.
 
 use crate::io::outputs::{output, OutputQuantity};
 use crate::scenario::run::{Run, Sample, TrackingError, Travel};
@@ -23,8 +24,19 @@ pub struct Summary<'a> {
     peaks: [(&'static OutputQuantity, f64); 6],
     tracking: Vec<(String, TrackingError)>,
     travel: Option<Travel>,
+    hoist: Option<HoistFigures>,
     samples: usize,
     span: Option<(f64, f64)>,
+}
+
+/// The hoist's figures: peak tension, the load's fall below its start, its RMS
+/// tracking error after the first period (with a winch position controller).
+struct HoistFigures {
+    peak_tension: f64,
+    peak_current: f64,
+    start_z: Option<f64>,
+    fall: f64,
+    tracking: Option<(f64, Option<(f64, f64)>, f64, f64)>,
 }
 
 impl<'a> Summary<'a> {
@@ -47,6 +59,13 @@ impl<'a> Summary<'a> {
             peaks: PEAKS.map(|n| (output(n), 0.0)),
             tracking,
             travel: scenario.stop_at.map(Travel::new),
+            hoist: scenario.hoist.as_ref().map(|h| HoistFigures {
+                peak_tension: 0.0,
+                peak_current: 0.0,
+                start_z: None,
+                fall: 0.0,
+                tracking: h.command.position.map(|p| (p.reference.start() + p.reference.period(), None, 0.0, 0.0)),
+            }),
             samples: 0,
             span: None,
         }
@@ -62,6 +81,22 @@ impl<'a> Summary<'a> {
         }
         if let Some(t) = &mut self.travel {
             t.add(s);
+        }
+        if let (Some(f), Some(h)) = (&mut self.hoist, &s.observation.hoist) {
+            f.peak_tension = f.peak_tension.max(h.tension);
+            f.peak_current = f.peak_current.max(h.current.abs());
+            let z0 = *f.start_z.get_or_insert(h.load_position.z);
+            f.fall = f.fall.max(z0 - h.load_position.z);
+            if let Some((from, previous, sum, span)) = &mut f.tracking {
+                let e = h.tracking_error;
+                if s.t >= *from {
+                    if let Some((t0, e0)) = *previous {
+                        *sum += (s.t - t0) * (e0 * e0 + e * e) / 2.0;
+                        *span += s.t - t0;
+                    }
+                    *previous = Some((s.t, e));
+                }
+            }
         }
         self.samples += 1;
         self.span = Some((self.span.map_or(s.t, |(a, _)| a), s.t));
@@ -91,6 +126,22 @@ impl<'a> Summary<'a> {
             if let Some(rms) = t.value() {
                 line.push_str(&format!("; RMS {name} error after the first period {:.1} mm", rms * 1e3));
             }
+        }
+        if let Some(f) = &self.hoist {
+            if let Some((_, _, sum, span)) = f.tracking {
+                if span > 0.0 {
+                    line.push_str(&format!(
+                        "; RMS load-z error after the first period {:.1} mm",
+                        (sum / span).sqrt() * 1e3
+                    ));
+                }
+            }
+            line.push_str(&format!(
+                "; peak wire tension {:.1} N; load fell up to {:.1} mm below its start; peak winch current {:.2} A",
+                f.peak_tension,
+                f.fall * 1e3,
+                f.peak_current
+            ));
         }
         let p = self.peaks.map(|(_, v)| v);
         line.push_str(&format!(

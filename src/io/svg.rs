@@ -68,6 +68,30 @@ fn panels(scenario: &Scenario) -> Vec<Panel> {
             });
         }
     }
+    if let Some(h) = &scenario.hoist {
+        if h.command.position.is_some() {
+            panels.push(Panel {
+                title: "load z and its reference [m] (winch)".into(),
+                series: vec![series("load z", "load_z_m", 1.0), series("reference", "winch_reference_m", 1.0)],
+            });
+            panels.push(Panel {
+                title: "load z tracking error [mm]".into(),
+                series: vec![series("error", "winch_tracking_error_m", 1e3)],
+            });
+        }
+        panels.push(Panel {
+            title: "load position [m]".into(),
+            series: ["x", "y", "z"].iter().map(|a| series(&format!("load {a}"), &format!("load_{a}_m"), 1.0)).collect(),
+        });
+        panels.push(Panel {
+            title: "wire tension at the tip [N], brake torque [N m]".into(),
+            series: vec![series("tension", "wire_tension_N", 1.0), series("brake torque", "brake_torque_Nm", 1.0)],
+        });
+        panels.push(Panel {
+            title: "winch motor current [A]".into(),
+            series: vec![series("winch", "winch_motor_current_A", 1.0)],
+        });
+    }
     panels.push(Panel {
         title: "joint angles [deg]".into(),
         series: (1..=3).map(|i| series(&format!("theta{i}"), &format!("theta{i}_rad"), DEGREES)).collect(),
