@@ -36,7 +36,15 @@ struct HoistFigures {
     peak_current: f64,
     start_z: Option<f64>,
     fall: f64,
-    tracking: Option<(f64, Option<(f64, f64)>, f64, f64)>,
+    tracking: Option<LoadTracking>,
+}
+
+/// The RMS of the winch's tracking error from `from` on (trapezoidal in time).
+struct LoadTracking {
+    from: f64,
+    previous: Option<(f64, f64)>,
+    sum: f64,
+    span: f64,
 }
 
 impl<'a> Summary<'a> {
@@ -64,7 +72,12 @@ impl<'a> Summary<'a> {
                 peak_current: 0.0,
                 start_z: None,
                 fall: 0.0,
-                tracking: h.command.position.map(|p| (p.reference.start() + p.reference.period(), None, 0.0, 0.0)),
+                tracking: h.command.position.map(|p| LoadTracking {
+                    from: p.reference.start() + p.reference.period(),
+                    previous: None,
+                    sum: 0.0,
+                    span: 0.0,
+                }),
             }),
             samples: 0,
             span: None,
@@ -87,14 +100,14 @@ impl<'a> Summary<'a> {
             f.peak_current = f.peak_current.max(h.current.abs());
             let z0 = *f.start_z.get_or_insert(h.load_position.z);
             f.fall = f.fall.max(z0 - h.load_position.z);
-            if let Some((from, previous, sum, span)) = &mut f.tracking {
+            if let Some(k) = &mut f.tracking {
                 let e = h.tracking_error;
-                if s.t >= *from {
-                    if let Some((t0, e0)) = *previous {
-                        *sum += (s.t - t0) * (e0 * e0 + e * e) / 2.0;
-                        *span += s.t - t0;
+                if s.t >= k.from {
+                    if let Some((t0, e0)) = k.previous {
+                        k.sum += (s.t - t0) * (e0 * e0 + e * e) / 2.0;
+                        k.span += s.t - t0;
                     }
-                    *previous = Some((s.t, e));
+                    k.previous = Some((s.t, e));
                 }
             }
         }
@@ -128,13 +141,9 @@ impl<'a> Summary<'a> {
             }
         }
         if let Some(f) = &self.hoist {
-            if let Some((_, _, sum, span)) = f.tracking {
-                if span > 0.0 {
-                    line.push_str(&format!(
-                        "; RMS load-z error after the first period {:.1} mm",
-                        (sum / span).sqrt() * 1e3
-                    ));
-                }
+            if let Some(k) = f.tracking.as_ref().filter(|k| k.span > 0.0) {
+                let rms = (k.sum / k.span).sqrt();
+                line.push_str(&format!("; RMS load-z error after the first period {:.1} mm", rms * 1e3));
             }
             line.push_str(&format!(
                 "; peak wire tension {:.1} N; load fell up to {:.1} mm below its start; peak winch current {:.2} A",
