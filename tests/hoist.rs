@@ -677,7 +677,12 @@ fn load_follows_the_wave_with_150_m_on_the_reel_and_not_with_100_m() {
 }
 
 #[test]
-fn load_follow_wave_agrees_with_rk4() {
+fn load_follow_wave_agrees_with_rk4_until_the_wire_first_goes_slack() {
+    // With table 4.2's speed-loop gains the winch limit-cycles on the wire's 31 Hz
+    // bounce once the wave starts: the current swings between its limits, the wire goes
+    // slack and snaps taut (README, "The hoisting system"). From the first slack on two
+    // correct integrators part ways (each snap depends on the instant the element goes
+    // taut); before it they must agree.
     let s = Scenario::built_in("load-follow-wave").unwrap();
     let model = s.model(None, &[]).unwrap();
     let sim = s.simulation(&model).unwrap();
@@ -687,22 +692,32 @@ fn load_follow_wave_agrees_with_rk4() {
     let mut reference: Vec<(f64, f64)> = Vec::new();
     let tail = knuckle::sim::STATE_DIM;
     let hoist = model.hoist.unwrap();
+    let mut slack_at = None;
     Rk4 { step: 1e-6 }
-        .integrate_hybrid_dyn(&mut crane, 0.0, &x0, 3.0, |_, t, x| {
+        .integrate_hybrid_dyn(&mut crane, 0.0, &x0, 3.0, |c, t, x| {
             if reference.last().is_none_or(|(last, _)| t - last >= 1e-3) {
                 reference.push((t, hoist.load_height(&x[tail..])));
+                let mut dx = vec![0.0; x.len()];
+                if c.observe_full(t, x, &mut dx).unwrap().hoist.unwrap().slack {
+                    slack_at = Some(t);
+                }
             }
-            true
+            slack_at.is_none()
         })
         .unwrap();
+    let slack_at = slack_at.expect("the limit cycle slackens the wire within 3 s");
+    assert!(slack_at > 1.0, "the wave has started before the wire first goes slack ({slack_at} s)");
     let mut worst = 0.0f64;
-    for &(t, z) in &reference {
+    for &(t, z) in reference.iter().filter(|r| r.0 < slack_at) {
         let i = adaptive.partition_point(|s| s.t < t).clamp(1, adaptive.len() - 1);
         let (a, b) = (&adaptive[i - 1], &adaptive[i]);
         let (za, zb) = (a.observation.hoist.unwrap().load_position.z, b.observation.hoist.unwrap().load_position.z);
         let z_adaptive = if b.t > a.t { za + (zb - za) * (t - a.t) / (b.t - a.t) } else { zb };
         worst = worst.max((z_adaptive - z).abs());
     }
+    eprintln!(
+        "load-follow-wave: the wire first goes slack at {slack_at:.3} s; adaptive and RK4 within {worst:e} m before"
+    );
     assert!(worst < 0.5e-3, "adaptive and RK4 differ by {worst} m in the load's z");
 }
 

@@ -276,10 +276,14 @@ impl Wire {
             / self.element_stiffness(paid_out)
     }
 
-    /// The wire hanging at rest from `tip`: each element vertical, stretched by the
-    /// weight below it; then the nodes moved onto the straight line from the tip to
-    /// the load displaced by `offset` \[m\], each at its fraction of the way. Writes the
-    /// state (positions, zero velocities) into `state`.
+    /// The wire hanging at rest from `tip`: each element stretched by the weight below
+    /// it, the wire straight. The load is displaced from its hanging rest by `offset`
+    /// \[m\]: its horizontal part swings the straight wire about the tip, keeping its
+    /// length (a pendulum released at rest), its vertical part then moves the load up or
+    /// down, stretching or slackening the wire; every node lies on the straight line
+    /// from the tip to the load, at its fraction of the way. A horizontal offset longer
+    /// than the wire puts the wire horizontal. Writes the state (positions, zero
+    /// velocities) into `state`.
     pub fn hanging_state(
         &self,
         tip: &Vector3<f64>,
@@ -295,7 +299,8 @@ impl Wire {
         // Element j's hanging length: its rest length and the stretch under the weight below.
         let length = |j: usize| rest + self.hanging_tension(j, paid_out, load, gravity) / k;
         let z = rest * n as f64 + self.hanging_stretch(paid_out, load, gravity);
-        let line = (tip - Vector3::z() * z + offset) - tip;
+        let horizontal = offset.x * offset.x + offset.y * offset.y;
+        let line = Vector3::new(offset.x, offset.y, offset.z - (z * z - horizontal).max(0.0).sqrt());
         let mut depth = 0.0;
         for j in 0..n {
             depth += length(j);

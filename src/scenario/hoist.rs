@@ -81,9 +81,9 @@ pub struct ScenarioHoist {
     pub offset: Vector3<f64>,
     /// What drives the winch and the brake.
     pub command: HoistCommand,
-    /// Lines of `wire_length_m`, `wire_on_reel_m`, `elements` (for errors found against
-    /// the model).
-    lines: [usize; 3],
+    /// Lines of `wire_length_m`, `wire_on_reel_m`, `elements`, `initial_offset_m` (for
+    /// errors found against the model).
+    lines: [usize; 4],
 }
 
 type At<'a> = dyn Fn(std::ops::Range<usize>, String) -> ScenarioError + 'a;
@@ -261,6 +261,7 @@ pub(super) fn parse(
             span_line(l.wire_length_m.as_ref().map(Spanned::span)),
             span_line(l.wire_on_reel_m.as_ref().map(Spanned::span)),
             span_line(l.elements.as_ref().map(Spanned::span)),
+            span_line(l.initial_offset_m.as_ref().map(Spanned::span)),
         ],
     }))
 }
@@ -331,7 +332,19 @@ impl ScenarioHoist {
         if let Some(n) = self.elements {
             model.set("NWE", n as f64).map_err(|e| error(self.lines[2], e.to_string()))?;
         }
-        model.with_wire().map_err(|e| error(self.lines[2], e.to_string()))
+        let model = model.with_wire().map_err(|e| error(self.lines[2], e.to_string()))?;
+        let start = self.start(&model);
+        let swing = self.offset.xy().norm();
+        if swing >= start.wire_length {
+            return Err(error(
+                self.lines[3],
+                format!(
+                    "[load] initial_offset_m swings the load {swing} m sideways on {} m of wire: it must be shorter",
+                    start.wire_length
+                ),
+            ));
+        }
+        Ok(model)
     }
 
     /// Where the hoist starts on `model`.

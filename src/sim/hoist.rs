@@ -213,6 +213,8 @@ impl HoistModel {
         let diameter = w.reel_diameter(stored);
         let n = self.wire.elements;
         let load_position = self.wire.position(&state[WIRE..], n - 1);
+        let hold = self.speed_controller.parameters.hold_time;
+        let held = i.held_t < hold;
         let (requested, reference, tracking_error) = match &command.position {
             None => {
                 rates[POSITION..POSITION + 2].fill(0.0);
@@ -225,13 +227,19 @@ impl HoistModel {
                     &state[POSITION..POSITION + 2],
                     &mut rates[POSITION..POSITION + 2],
                 );
-                (out.set_point, out.reference, out.error)
+                if held {
+                    // The position loop starts with the speed loop, after the start-up
+                    // hold: until then it asks for nothing (so the brake stays on).
+                    rates[POSITION..POSITION + 2].fill(0.0);
+                    (0.0, out.reference, out.error)
+                } else {
+                    (out.set_point, out.reference, out.error)
+                }
             }
         };
         let set_point = corrected_winch_set_point(requested, paid_out, diameter, w.reel.empty_diameter);
         let motor_speed = w.motor_speed(reel_speed);
-        let hold = self.speed_controller.parameters.hold_time;
-        let controller_t = if i.held_t < hold { i.held_t } else { i.t };
+        let controller_t = if held { i.held_t } else { i.t };
         let speed = Part::evaluate(
             &self.speed_controller,
             &SpeedInputs { t: controller_t, set_point, motor_speed, current },
