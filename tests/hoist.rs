@@ -172,6 +172,12 @@ fn wire_parameters_are_checked() {
     }
     v[wire::param::NWE] = 1.0;
     assert_eq!(Wire::from_table(&v).unwrap().elements, 1);
+    // The model checks it whether or not the load hangs on the wire.
+    let mut model = knuckle::sim::CraneModel::thesis("long", LOAD).unwrap();
+    let e = model.set("NWE", 2.5).unwrap_err().to_string();
+    assert!(e.contains("NWE") && e.contains("whole number"), "{e}");
+    model.set("NWE", 3.0).unwrap();
+    assert_eq!(model.with_wire().unwrap().hoist.unwrap().wire.elements, 3);
 }
 
 fn inputs(paid_out: f64) -> WireInputs {

@@ -298,7 +298,7 @@ impl CraneModel {
     }
 
     /// Checks every value: spec and drive parameters finite and within their ranges
-    /// (masses and inertias not negative); strokes with min < max.
+    /// (masses and inertias not negative), `NWE` a whole number; strokes with min < max.
     pub fn validate(&self) -> Result<(), ModelError> {
         let bad = |name: &str, value: f64, reason: &str| ModelError::InvalidParameter {
             name: name.into(),
@@ -311,6 +311,9 @@ impl CraneModel {
         for (p, &value) in DRIVE_PARAMETERS.iter().zip(&self.drive_parameters.0) {
             check_value(p.name, p.unit, p.description, p.range, value).map_err(invalid)?;
         }
+        let wire = self.drive_parameters.group(Group::Wire);
+        crate::mechanics::wire::Wire::from_table(wire)
+            .map_err(|reason| bad("NWE", wire[crate::mechanics::wire::param::NWE], &reason))?;
         for (j, [min, max]) in self.strokes.iter().enumerate() {
             if min >= max {
                 let name = knuckle_boom::PARAMETERS[[param::A1Min, param::A2Min][j]].name;
