@@ -19,9 +19,12 @@ fn temp_dir(tag: &str) -> std::path::PathBuf {
 #[test]
 fn a_closed_pipe_ends_quietly_and_a_full_disk_is_one_line() {
     for args in [&["kinematics", "--config", "long", "--q-deg", "0,45,-57", "--json"][..], &["parameters"][..]] {
-        let mut child = knuckle().args(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
-        drop(child.stdout.take()); // the reader goes away before anything is written
-        let out = child.wait_with_output().unwrap();
+        // The reader is gone before the program starts, so its first write fails
+        // (closing the read end after spawning raced with a program that wrote its whole
+        // output into the pipe's buffer first).
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let out = knuckle().args(args).stdout(writer).stderr(Stdio::piped()).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(141), "{args:?}: {err}");
         assert!(err.is_empty(), "{args:?}: quiet, but printed {err}");
