@@ -120,7 +120,7 @@ pub struct HoistObservation {
     pub tension: f64,
     /// Whether an element is slack.
     pub slack: bool,
-    /// The load's position \[m\] and velocity [m/s].
+    /// The load's position \[m\].
     pub load_position: Vector3<f64>,
     /// The load's velocity [m/s].
     pub load_velocity: Vector3<f64>,
@@ -130,7 +130,7 @@ pub struct HoistObservation {
     pub wire_on_reel: f64,
     /// Reel diameter \[m\].
     pub reel_diameter: f64,
-    /// Winch motor voltage \[V\], current \[A\], speed [rad/s].
+    /// Winch motor voltage \[V\] (0 with the circuit open).
     pub voltage: f64,
     /// Winch motor current \[A\].
     pub current: f64,
@@ -142,7 +142,7 @@ pub struct HoistObservation {
     pub reference: f64,
     /// Its tracking error, reference − measured \[m\] (NaN without one).
     pub tracking_error: f64,
-    /// Brake signal \[1\] and torque [N m].
+    /// Brake signal \[1\], 0 released to 1 fully applied.
     pub brake_signal: f64,
     /// Brake torque [N m].
     pub brake_torque: f64,
