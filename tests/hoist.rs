@@ -793,3 +793,29 @@ fn brake_test_summary_gives_the_fall_of_the_free_train_and_the_brake() {
     let tension = number_after("peak wire tension ");
     assert!(tension > LOAD * (G + b), "{tension} N: {line}");
 }
+
+#[test]
+fn a_failed_crane_motor_carries_no_current_and_the_screws_hold_the_arm() {
+    let base = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/lab-test-1.toml")).unwrap();
+    let text = base.replace("start_s = 0.0", "start_s = 0.0\nmotor_failure_s = 3.0");
+    let s = Scenario::parse(&text, "t.toml", std::path::Path::new(".")).unwrap();
+    assert_eq!(s.motor_failures, [Some(3.0), None, None]);
+    let model = s.model(None, &[]).unwrap();
+    let samples = run(&s, &model).unwrap().samples;
+    let before = samples.iter().rfind(|x| x.t < 3.0).unwrap();
+    assert!(before.observation.currents[0] > 1.0 && before.observation.link_rates[0] > 1e-3, "driving before");
+    // From 3 s on: no current, no voltage; the self-locking screws stop the arm.
+    for x in samples.iter().filter(|x| x.t >= 3.0) {
+        assert_eq!((x.observation.currents[0], x.observation.voltages[0]), (0.0, 0.0), "at {} s", x.t);
+    }
+    let last = samples.last().unwrap();
+    assert!(last.t == 15.0 && !last.observation.stops[0].at_upper_stop, "the stop is not reached");
+    assert!(last.observation.link_rates[0].abs() < 1e-4, "held: {} m/s", last.observation.link_rates[0]);
+    let at = |t: f64| samples.iter().find(|x| x.t >= t).unwrap().observation.link_lengths[0];
+    assert!((at(14.0) - at(5.0)).abs() < 1e-3, "the arm stays: {} -> {} m", at(5.0), at(14.0));
+    // A negative failure time is refused at its line.
+    let bad = base.replace("start_s = 0.0", "start_s = 0.0\nmotor_failure_s = -1.0");
+    let e = Scenario::parse(&bad, "t.toml", std::path::Path::new(".")).unwrap_err();
+    assert!(e.to_string().contains("motor_failure_s must not be negative"), "{e}");
+    assert_eq!(e.line, bad.lines().position(|l| l.contains("motor_failure_s")).unwrap() + 1);
+}

@@ -32,6 +32,7 @@
 //! # end_s = 2.1                         # pulse
 //! # length_m = 1.0, max_angle_deg = 10  # pendulum
 //! # gain_per_m, ti_s, td_s, n           # track: position PID gains (defaults documented)
+//! # motor_failure_s = 3.0               # any kind: the motor's circuit opens then
 //!
 //! [parameters]                          # any spec or drive parameter by name, SI units
 //! LAGR = 26
@@ -176,6 +177,8 @@ pub struct Scenario {
     pub output_interval: Option<f64>,
     /// The hoist, when the load hangs on the wire (`[load] kind = "wire"`).
     pub hoist: Option<ScenarioHoist>,
+    /// When each motor's circuit opens (`motor_failure_s`), by [`Motor::index`].
+    pub motor_failures: [Option<f64>; 3],
     lines: Lines,
 }
 
@@ -236,6 +239,7 @@ struct FileMotor {
     ti_s: Option<Spanned<f64>>,
     td_s: Option<Spanned<f64>>,
     n: Option<Spanned<f64>>,
+    motor_failure_s: Option<Spanned<f64>>,
 }
 
 /// 1-based line of byte offset `offset` in `text`.
@@ -327,6 +331,7 @@ impl Scenario {
             [MotorPlan::Speed(Signal::Zero), MotorPlan::Speed(Signal::Zero), MotorPlan::Speed(Signal::Zero)];
         let gravity = Configuration::from_name(&configuration).expect("checked above").info().values[param::g];
         let mut uses_joystick = false;
+        let mut motor_failures = [None; 3];
         for motor in Motor::ALL {
             let d = motor.index();
             let entry = match motor {
@@ -337,6 +342,12 @@ impl Scenario {
             let Some(m) = entry else { continue };
             lines.motors[d] = line_of(text, m.span().start);
             motors[d] = motor_plan(motor, m.get_ref(), gravity, &at, &number)?;
+            if let Some(f) = &m.get_ref().motor_failure_s {
+                match number(f, &format!("[{}] motor_failure_s", motor.name()))? {
+                    t if t >= 0.0 => motor_failures[d] = Some(t),
+                    _ => return Err(at(f.span(), format!("[{}] motor_failure_s must not be negative", motor.name()))),
+                }
+            }
             uses_joystick |= matches!(motors[d], MotorPlan::Joystick(_));
         }
         let joystick_file = match (&raw.joystick_file, uses_joystick) {
@@ -396,6 +407,7 @@ impl Scenario {
             joystick_file,
             output_interval,
             hoist,
+            motor_failures,
             lines,
         };
         // Validate against the model now, so that a bad file fails before anything runs.
@@ -530,8 +542,8 @@ impl Scenario {
     pub fn simulation(&self, model: &CraneModel) -> Result<Simulation, ScenarioError> {
         let commands = self.commands(model)?;
         let q0 = Vector3::from(self.initial_pose);
-        match &self.hoist {
-            None => Ok(Simulation::new(model.clone(), commands, q0)),
+        let mut sim = match &self.hoist {
+            None => Simulation::new(model.clone(), commands, q0),
             Some(h) => {
                 let start = h.start(model);
                 let wrong = |e: ModelError| self.error(self.lines.pose[1], e.to_string());
@@ -541,9 +553,11 @@ impl Scenario {
                     let x0 = model.initial_full_state(q0, &start).map_err(wrong)?;
                     pc.origin = hoist.load_height(&x0[crate::sim::crane::STATE_DIM..]);
                 }
-                Simulation::hoisted(model.clone(), commands, command, q0, &start).map_err(wrong)
+                Simulation::hoisted(model.clone(), commands, command, q0, &start).map_err(wrong)?
             }
-        }
+        };
+        sim.crane_mut().motor_failures = self.motor_failures;
+        Ok(sim)
     }
 }
 

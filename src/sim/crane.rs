@@ -466,6 +466,9 @@ pub struct Crane {
     pub tip_force: Vector3<f64>,
     /// What drives the hoist (when the model has one).
     pub hoist_command: HoistCommand,
+    /// From these times on (by [`Motor::index`]) a motor's circuit is open: it carries
+    /// no current and its drive runs free (held by the screws' self-locking friction).
+    pub motor_failures: [Option<f64>; 3],
     /// Force of the wire on the tip \[N\], as last evaluated.
     wire_force: Vector3<f64>,
     k: knuckle_boom::Output,
@@ -488,6 +491,7 @@ impl Crane {
             commands,
             tip_force: Vector3::zeros(),
             hoist_command: HoistCommand::hold(),
+            motor_failures: [None; 3],
             wire_force: Vector3::zeros(),
             k: knuckle_boom::Output::default(),
             k_pose: Vector3::repeat(f64::NAN),
@@ -585,7 +589,8 @@ impl Crane {
                 Some(s) => corrected_set_point(sp, s.at_lower_stop, s.at_upper_stop),
                 None => sp,
             };
-            currents[d] = x.motor_current(row.motor);
+            let failed = self.motor_failures[d].is_some_and(|f| held_t >= f);
+            currents[d] = if failed { 0.0 } else { x.motor_current(row.motor) };
             // The motor speed is a flow of the drive's port; the voltage comes back from
             // the speed controller, so the drive is evaluated for its speed first.
             motor_speeds[d] = match row.drive {
@@ -607,9 +612,13 @@ impl Crane {
                 &x.as_slice()[s.range()],
                 &mut dx.as_mut_slice()[s.range()],
             );
-            voltages[d] = out.voltage;
+            voltages[d] = if failed { 0.0 } else { out.voltage };
             let s = DRIVE_SLOTS[d];
             let (state, rate) = (&x.as_slice()[s.range()], &mut dx.as_mut_slice()[s.range()]);
+            // An open circuit: the drive sees no current (a drive's states are its motor
+            // currents) and they stay where they were.
+            let open = [0.0; 4];
+            let state = if failed { &open[..s.len] } else { state };
             match row.drive {
                 DriveConnection::Screw(c) => {
                     let screw = m.screw(row.motor).expect("a screw");
@@ -625,6 +634,9 @@ impl Crane {
                     );
                     slew_torque = ports.torque;
                 }
+            }
+            if failed {
+                dx.as_mut_slice()[s.range()].fill(0.0);
             }
         }
 
@@ -835,6 +847,7 @@ impl DynHybrid for Crane {
                 MotorCommand::Position(pc) => take(Some(pc.reference.start())),
             }
         }
+        self.motor_failures.iter().for_each(|f| take(*f));
         if let Some(h) = &self.model.hoist {
             take(Some(h.speed_controller.parameters.hold_time));
             take(self.hoist_command.next_breakpoint(t));
