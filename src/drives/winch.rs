@@ -122,12 +122,8 @@ impl Winch {
     /// `wire_diameter` \[m\] and mass per length `wire_mass_per_length` [kg/m].
     pub fn from_table(v: &[f64], wire_diameter: f64, wire_mass_per_length: f64) -> Winch {
         Winch {
-            motor: DcMotor {
-                inductance: v[param::EC60TI],
-                resistance: v[param::EC60TR],
-                torque_constant: v[param::EC60TC],
-                speed_constant_rpm_per_volt: v[param::EC60SC],
-            },
+            // The EC60's rows are in the order of the DC motor's table.
+            motor: DcMotor::from_table(&v[param::EC60TI..=param::EC60SC]),
             rotor_inertia: v[param::EC60RI],
             supply: v[param::W_Supply],
             current_limit: v[param::W_C_Limit],

@@ -62,8 +62,7 @@ pub trait DynHybrid: DynSystem {
 }
 
 /// A fixed-size system seen as a [`DynSystem`] (and a [`Hybrid`] one as a
-/// [`DynHybrid`]): the slices are copied to and from `SVector`s on the stack. A plain
-/// [`System`] has no events and no breakpoints.
+/// [`DynHybrid`]): the slices are copied to and from `SVector`s on the stack.
 pub struct Fixed<'a, S, const D: usize>(pub &'a mut S);
 
 impl<S: System<D>, const D: usize> DynSystem for Fixed<'_, S, D> {
@@ -78,22 +77,7 @@ impl<S: System<D>, const D: usize> DynSystem for Fixed<'_, S, D> {
     }
 }
 
-/// A fixed-size [`Hybrid`] system seen as a [`DynHybrid`].
-pub struct FixedHybrid<'a, S, const D: usize>(pub &'a mut S);
-
-impl<S: Hybrid<D>, const D: usize> DynSystem for FixedHybrid<'_, S, D> {
-    type Error = S::Error;
-    fn dimension(&self) -> usize {
-        D
-    }
-    fn derivative(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), S::Error> {
-        let rates = self.0.derivative(t, &SVector::from_column_slice(x))?;
-        dx.copy_from_slice(rates.as_slice());
-        Ok(())
-    }
-}
-
-impl<S: Hybrid<D>, const D: usize> DynHybrid for FixedHybrid<'_, S, D> {
+impl<S: Hybrid<D>, const D: usize> DynHybrid for Fixed<'_, S, D> {
     fn event_count(&self) -> usize {
         S::EVENTS
     }
@@ -347,10 +331,9 @@ impl Rk4 {
         t_end: f64,
         mut observe: impl FnMut(&mut S, f64, &SVector<f64, D>) -> bool,
     ) -> Result<(f64, SVector<f64, D>), IntegrationError<S::Error>> {
-        let (t, x) =
-            self.integrate_hybrid_dyn(&mut FixedHybrid::<S, D>(sys), t0, x0.as_slice(), t_end, |s, t, x| {
-                observe(s.0, t, &SVector::from_column_slice(x))
-            })?;
+        let (t, x) = self.integrate_hybrid_dyn(&mut Fixed::<S, D>(sys), t0, x0.as_slice(), t_end, |s, t, x| {
+            observe(s.0, t, &SVector::from_column_slice(x))
+        })?;
         Ok((t, SVector::from_column_slice(&x)))
     }
 

@@ -24,7 +24,7 @@ use diffsol::{
 use nalgebra::SVector;
 
 use crate::sim::integrator::{
-    settle_events, Borrowed, DynHybrid, DynSystem, Fixed, FixedHybrid, Hybrid, IntegrationError, Smooth, System,
+    settle_events, Borrowed, DynHybrid, DynSystem, Fixed, Hybrid, IntegrationError, Smooth, System,
 };
 
 /// Why an adaptive run stopped early.
@@ -123,7 +123,7 @@ pub fn integrate_hybrid<const D: usize, S: Hybrid<D>>(
     tolerances: Tolerances,
     mut observe: impl FnMut(&mut S, f64, &SVector<f64, D>) -> bool,
 ) -> Result<(f64, SVector<f64, D>), SolverError<S::Error>> {
-    let mut solver = HybridSolver::new(FixedHybrid::<S, D>(sys), t0, x0.as_slice().to_vec(), tolerances);
+    let mut solver = HybridSolver::new(Fixed::<S, D>(sys), t0, x0.as_slice().to_vec(), tolerances);
     solver.advance_to(t_end, |s, t, x| observe(s.0, t, &SVector::from_column_slice(x)))?;
     Ok((solver.time(), SVector::from_column_slice(solver.state())))
 }
