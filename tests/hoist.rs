@@ -76,7 +76,7 @@ impl System<4> for WinchAtVoltage {
     fn derivative(&mut self, _t: f64, x: &SVector<f64, 4>) -> Result<SVector<f64, 4>, Self::Error> {
         let mut rates = SVector::<f64, 4>::zeros();
         let inputs =
-            WinchInputs { voltage: self.voltage, open_circuit: false, tension: self.tension, brake_torque: 0.0 };
+            WinchInputs { voltage: self.voltage, open_circuit: false, line_pull: self.tension, brake_torque: 0.0 };
         self.winch.evaluate(&inputs, x.as_slice(), rates.as_mut_slice());
         Ok(rates)
     }
@@ -452,34 +452,110 @@ fn the_crane_carries_the_hanging_load_through_its_tip() {
 }
 
 #[test]
-fn hanging_load_follows_only_the_reels_creep_under_the_held_brake() {
+fn hanging_load_stays_at_its_rest_under_the_tip_while_the_brake_sticks() {
     let mut sim = hoisted(1.0, Vector3::zeros());
     let o = sim.observe().unwrap();
-    let h0 = o.hoist.unwrap();
+    let (h0, tip0) = (o.hoist.unwrap(), o.tip);
     let rest = h0.load_position - o.tip;
-    let (mut worst, mut last) = (0.0f64, (0.0, h0));
-    sim.advance_observed(0.9, |crane, t, x| {
+    let (mut vertical, mut horizontal, mut fastest, mut last) = (0.0f64, 0.0f64, 0.0f64, (0.0, tip0));
+    sim.advance_observed(1.0, |crane, t, x| {
         let mut dx = vec![0.0; x.len()];
         let o = crane.observe_full(t, x, &mut dx).unwrap();
         let h = o.hoist.unwrap();
-        // Vertically the load moves with the wire let out, nothing else.
-        let dz = (h.load_position - o.tip - rest).z + (h.wire_length - h0.wire_length);
-        worst = worst.max(dz.abs());
+        let moved = h.load_position - o.tip - rest;
+        vertical = vertical.max(moved.z.abs());
+        horizontal = horizontal.max(moved.xy().norm());
+        fastest = fastest.max((h.motor_speed / 86.0).abs());
         // Paid-out and stored wire add up.
         assert!((h.wire_length + h.wire_on_reel - 151.0).abs() <= 1e-9);
-        last = (t, h);
+        assert!(h.brake_stuck, "the brake slipped at {t} s");
+        last = (t, o.tip);
         true
     })
     .unwrap();
-    assert!(worst <= 1e-6, "the load moved {worst} m against the wire let out");
-    // The brake's regularized static friction lets the reel creep at the speed where
-    // μs F_N tanh(s ω) carries the load's torque T D/2 (the shorted motor adds 0.1 %).
-    let (t, h) = last;
-    let reel_speed = h.motor_speed / 86.0;
-    let torque = h.tension * h.reel_diameter / 2.0;
-    let creep = (torque / (0.008 * 5000.0)).atanh() / 1000.0;
-    assert!((reel_speed - creep).abs() <= 0.02 * creep, "reel creeps at {reel_speed} rad/s, tanh gives {creep}");
-    assert!(h.brake_signal == 1.0 && t == 0.9);
+    assert!(last.0 == 1.0);
+    // The stuck brake holds the reel: eq. 4.24's tanh alone would let it creep at
+    // atanh(7.1/40)/1000 = 1.8e-4 rad/s, and the load sink 8 µm/s.
+    assert!(fastest < 1e-6, "the reel turned at {fastest} rad/s");
+    assert!(vertical <= 1e-6, "the load moved {vertical} m vertically from its rest under the tip");
+    // Sideways the load lags the tip, which creeps (the arms' screws have no stick
+    // mode: eq. 4.24's tanh lets them slide at the speed where friction carries the
+    // load): a pendulum whose suspension starts moving at v swings v/ω relative to it.
+    let creep = (last.1 - tip0).norm() / last.0;
+    let lag = creep / (G / rest.norm()).sqrt();
+    assert!(creep > 1e-4 && creep < 1e-3, "the tip creeps at {creep} m/s");
+    assert!((horizontal - lag).abs() <= 0.05 * lag, "the load lagged {horizontal} m, a pendulum {lag} m");
+}
+
+/// The energy of the crane (its Hamiltonian with the drives' reflected inertias in B),
+/// the wire and load (kinetic, gravity, elastic), the reel and drive train (½ J(L_stored) ω²)
+/// and the stored wire (on the reel at z = 0: no potential energy), and that potential
+/// energy alone.
+fn hoisted_energy(model: &CraneModel, x: &[f64]) -> (f64, f64) {
+    use knuckle::kinematics::KinematicModel;
+    use knuckle::sim::{CraneState, STATE_DIM};
+    let spec = knuckle::specs::knuckle_boom::parametric::Parametric { values: *model.mechanics_parameters() };
+    let (q, p) = (x.q(), x.p());
+    let k = spec.kinematics(&q).unwrap();
+    let kinetic = 0.5 * p.dot(&k.mass_matrix.cholesky().unwrap().solve(&p));
+    let h = model.hoist.unwrap();
+    let tail = &x[STATE_DIM..];
+    let names = h.state_names();
+    assert_eq!([&names[1].0, &names[2].0, &names[3].0], ["winch.reel_speed", "winch.stored", "winch.paid_out"]);
+    let (omega, stored, paid_out) = (tail[1], tail[2], tail[3]);
+    let tip = k.point_positions[knuckle::specs::knuckle_boom::point::tip];
+    let inputs = WireInputs { tip, tip_velocity: Vector3::zeros(), paid_out, payout_rate: 0.0, load: LOAD, gravity: G };
+    let (wire_kinetic, wire_gravity, elastic) = h.wire.energy(&inputs, h.wire_state(tail));
+    let reel = 0.5 * h.winch.reel_inertia(stored) * omega * omega;
+    let potential = k.potential_energy + wire_gravity + elastic;
+    (kinetic + wire_kinetic + reel + potential, potential)
+}
+
+#[test]
+fn crane_wire_reel_and_drive_train_conserve_energy_while_the_reel_turns() {
+    // Friction, damping and drives off: the screws and the slewing ring without
+    // friction, the wire without damping, the brake without pad force, every motor's
+    // circuit open. The arms swing about their hanging rest while the base turns, the
+    // load swings on the wire, and its weight pays the wire out, turning the reel.
+    let mut model = CraneModel::thesis("short", LOAD).unwrap();
+    for name in ["TS_mu_s", "TS_mu_c", "TS_mu_v", "SR_mu_s", "SR_mu_c", "SR_mu_v", "sigma", "BR_FN", "BR_mu_v"] {
+        model.set(name, 0.0).unwrap();
+    }
+    let model = model.with_wire().unwrap();
+    let q0 = Vector3::new(0.0, -60f64.to_radians(), -30f64.to_radians());
+    let start = HoistStart { wire_length: 1.0, wire_on_reel: 150.0, offset: Vector3::new(0.1, 0.05, 0.0) };
+    let mut x0 = model.initial_full_state(q0, &start).unwrap();
+    {
+        use knuckle::kinematics::KinematicModel;
+        use knuckle::sim::CraneState;
+        let spec = knuckle::specs::knuckle_boom::parametric::Parametric { values: *model.mechanics_parameters() };
+        let b = spec.kinematics(&q0).unwrap().mass_matrix;
+        x0.set_p(&(b * Vector3::new(0.5, 0.0, 0.0)));
+    }
+    let mut crane = knuckle::sim::Crane::new(&model, [0.0; 3].map(MotorCommand::constant));
+    crane.motor_failures = [Some(0.0); 3];
+    crane.hoist_command.motor_failure = Some(0.0);
+    let (e0, v0) = hoisted_energy(&model, &x0);
+    let (mut worst, mut exchanged, mut step) = (0.0f64, 0.0f64, 0usize);
+    let x = Rk4 { step: 5e-6 }
+        .integrate_dyn(&mut crane, 0.0, &x0, 5.0, |_, x| {
+            step += 1;
+            if step.is_multiple_of(200) {
+                let (e, v) = hoisted_energy(&model, x);
+                worst = worst.max((e - e0).abs());
+                exchanged = exchanged.max((v - v0).abs());
+            }
+        })
+        .unwrap();
+    let (e, _) = hoisted_energy(&model, &x);
+    worst = worst.max((e - e0).abs());
+    // The reel turned: the load's weight paid out metres of wire.
+    let tail = &x[knuckle::sim::STATE_DIM..];
+    assert!(tail[3] > 2.0, "only {} m paid out", tail[3] - 1.0);
+    assert!((tail[2] + tail[3] - 151.0).abs() <= 1e-9);
+    // The test means something only if energy moved between the forms.
+    assert!(exchanged > 100.0, "only {exchanged} J exchanged");
+    assert!(worst <= 1e-6 * exchanged, "energy drift {worst:e} J of {exchanged} J exchanged");
 }
 
 #[test]
@@ -538,25 +614,29 @@ fn brake_test_falls_with_the_free_drive_train_and_stops_on_the_brake() {
     let rho_a = 7200.0 * std::f64::consts::PI * 1e-6;
     // 1-3 s: the motor's circuit is open and the brake released: the weight of load and
     // wire accelerates the whole train (about 460 kg on the line).
+    // The line pull is the weight of load and wire less that of a wire column from the
+    // reel at the base (z = 0) up to the tip.
+    let column = rho_a * G * samples[0].observation.tip.z;
     let (m, r) = drive_train_mass(1.0);
-    let fall = (LOAD + rho_a * 1.0) * G / m;
+    let fall = ((LOAD + rho_a * 1.0) * G - column) / m;
     let (a, b) = (at(1.5), at(2.9));
     let got = -(b.load_velocity.z - a.load_velocity.z) / (2.9 - 1.5);
     assert!((got - fall).abs() <= 0.02 * fall, "fall {got} m/s² vs the train's {fall}");
     assert!(b.current == 0.0 && b.brake_signal == 0.0);
     // After 3 s the brake slides at μc F_N = 30 N m: deceleration (τ_b/r − W)/m.
     let (m, _) = drive_train_mass(b.wire_length);
-    let brake = (0.006 * 5000.0 / r - (LOAD + rho_a * b.wire_length) * G) / m;
+    let brake = (0.006 * 5000.0 / r - (LOAD + rho_a * b.wire_length) * G + column) / m;
     let (c, d) = (at(3.05), at(3.3));
     let got = (d.load_velocity.z - c.load_velocity.z) / (3.3 - 3.05);
     assert!((got - brake).abs() <= 0.05 * brake, "deceleration {got} m/s² vs the brake's {brake}");
     assert!(c.brake_signal == 1.0 && c.brake_torque > 29.0);
-    // Then it holds: the reel only creeps, at tanh's speed (see the README: the issue's
-    // 1e-4 rad/s needs a stiction model).
-    let e = at(4.5);
-    let creep = (e.tension * e.reel_diameter / 2.0 / 40.0).atanh() / 1000.0;
-    assert!((e.motor_speed / 86.0 - creep).abs() <= 0.05 * creep, "{} vs {creep} rad/s", e.motor_speed / 86.0);
-    assert!(e.load_velocity.z.abs() < 0.01);
+    // Then it sticks and holds: the reel below 1e-4 rad/s for the last second.
+    let held: Vec<_> = samples.iter().filter(|s| s.t >= 4.0).map(|s| s.observation.hoist.unwrap()).collect();
+    assert!(samples.last().unwrap().t >= 5.0 - 1e-9 && held.len() > 10);
+    for h in &held {
+        assert!((h.motor_speed / 86.0).abs() < 1e-4, "reel at {} rad/s", h.motor_speed / 86.0);
+        assert!(h.brake_stuck && h.load_velocity.z.abs() < 0.01);
+    }
 }
 
 #[test]

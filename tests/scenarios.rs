@@ -212,3 +212,53 @@ kind = "joystick"
     assert!(at(6.5).q[0].abs() < 1e-6 && (at(6.5).q[2] - s.initial_pose[2]).abs() < 1e-3);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_fourth_joystick_channel_drives_the_winch() {
+    // The hoist scenario's pulse from the recording's B2 channel instead: 5000 counts
+    // (Corr = 2·5000 − 34405, not negated: −74.5 %, hauling in) from 1 s to 5.3 s.
+    let dir = std::env::temp_dir().join(format!("knuckle-winch-joystick-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut csv = String::from("time_s,A1_counts,A2_counts,B1_counts,B2_counts\n");
+    for i in 0..=80 {
+        let t = i as f64 * 0.1;
+        let b2 = if (1.0..5.3).contains(&(t + 1e-9)) { 5000 } else { 17200 };
+        csv.push_str(&format!("{t:.1},17200,17180,17200,{b2}\n"));
+    }
+    std::fs::write(dir.join("session.csv"), &csv).unwrap();
+    let hoist = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/hoist.toml")).unwrap();
+    let scenario = hoist
+        .replace("name = \"hoist\"", "name = \"winch-joystick\"\njoystick_file = \"session.csv\"")
+        .replace("kind = \"pulse\"\nvalue = -1.0\nstart_s = 1.0\nend_s = 5.3", "kind = \"joystick\"");
+    assert!(scenario.contains("kind = \"joystick\""));
+    std::fs::write(dir.join("winch.toml"), &scenario).unwrap();
+    let s = Scenario::read(&dir.join("winch.toml")).unwrap();
+    let result = run(&s, &s.model(None, &[]).unwrap()).unwrap();
+    let at = |t: f64| result.samples.iter().find(|x| x.t >= t).unwrap().observation.hoist.unwrap();
+    let set_point = (2.0 * 5000.0 - 34405.0) / 32767.0;
+    assert!((at(4.0).set_point - set_point).abs() < 1e-12 && at(0.5).set_point == 0.0);
+    // The speed loop runs the EC60 towards the set-point times MaxRpm (179 rpm/V · 24 V);
+    // the brake controller's derivative term drags while it accelerates (README), so
+    // it is still 1.5 % short at 4 s.
+    let want = set_point * 179.0 * 24.0 * std::f64::consts::PI / 30.0;
+    assert!((at(4.0).motor_speed - want).abs() <= 0.03 * want.abs(), "{} vs {want} rad/s", at(4.0).motor_speed);
+    // The same run as the hoist scenario with that pulse value: the same wire hauled in.
+    let pulse = hoist.replace("value = -1.0", &format!("value = {set_point}"));
+    std::fs::write(dir.join("pulse.toml"), pulse).unwrap();
+    let p = Scenario::read(&dir.join("pulse.toml")).unwrap();
+    let reference = run(&p, &p.model(None, &[]).unwrap()).unwrap();
+    let pulse_at = |t: f64| reference.samples.iter().find(|x| x.t >= t).unwrap().observation.hoist.unwrap();
+    assert!((at(4.0).motor_speed - pulse_at(4.0).motor_speed).abs() <= 1e-4 * want.abs());
+    let (a, b) = (at(8.0), reference.samples.last().unwrap().observation.hoist.unwrap());
+    // About 0.745 · 0.23 m/s for 4.3 s hauled in from 2 m.
+    assert!((1.2..1.4).contains(&a.wire_length), "{} m out", a.wire_length);
+    assert!((a.wire_length - b.wire_length).abs() < 1e-5, "{} vs {} m", a.wire_length, b.wire_length);
+    // A recording without the B2 column is an error at the joystick_file line.
+    let short: String = csv.lines().map(|l| l.rsplit_once(',').unwrap().0.to_string() + "\n").collect();
+    std::fs::write(dir.join("session.csv"), short).unwrap();
+    let s = Scenario::read(&dir.join("winch.toml")).unwrap();
+    let Err(err) = s.simulation(&s.model(None, &[]).unwrap()) else { panic!("a recording without B2 ran") };
+    let err = err.to_string();
+    assert!(err.contains("winch.toml:4:") && err.contains("B2_counts"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

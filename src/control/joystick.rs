@@ -10,13 +10,19 @@
 //! set-point is `SpeedOut / 32767`, clamped to [−1, 1]. The stop logic: actuator A1 is
 //! stopped (set-point 0) at its lower stop while `SpeedInA1 > 16400`, and at its upper
 //! stop while `SpeedInA1 < 18000`; the same for A2.
+//!
+//! The fourth channel, the winch (`B2` here, the second axis of joystick 2), was not
+//! wired in the lab (L2502: "as the winch is not completed yet"), so the program has no
+//! code for it. knuckle gives it the base's treatment, `SpeedOutB2 = Corr_B2` (counts
+//! above the dead zone pay out), and no stop logic: the winch's own set-point
+//! correction keeps the wire out and the reel from emptying.
 
 use std::path::Path;
 use std::sync::Arc;
 
 use crate::scenario::signal::Signal;
 
-/// The three joystick channels of the lab program.
+/// The joystick channels of the lab program, and the winch's fourth.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Channel {
     /// The lower actuator, `SpeedInA1`.
@@ -25,6 +31,8 @@ pub enum Channel {
     A2,
     /// The base rotation, `SpeedInB1`.
     B1,
+    /// The winch, the fourth channel (not wired in the lab; see the module documentation).
+    B2,
 }
 
 /// Full scale of the analogue speed output \[counts\].
@@ -35,22 +43,25 @@ impl Channel {
     pub fn set_point(self, counts: f64) -> f64 {
         let counts = if self == Channel::A2 { counts + 20.0 } else { counts };
         let corrected = if !(15400.0..=19000.0).contains(&counts) { counts * 2.0 - 34405.0 } else { 0.0 };
-        let out = if self == Channel::B1 { corrected } else { -corrected };
+        let out = if matches!(self, Channel::B1 | Channel::B2) { corrected } else { -corrected };
         (out / FULL_SCALE).clamp(-1.0, 1.0)
     }
 
     /// The program's stop output for raw `counts` with the actuator's stop inputs
-    /// (appendix F.2); always `false` for B1.
+    /// (appendix F.2); always `false` for B1 and B2.
     pub fn stopped(self, counts: f64, at_lower_stop: bool, at_upper_stop: bool) -> bool {
-        self != Channel::B1 && ((at_lower_stop && counts > 16400.0) || (at_upper_stop && counts < 18000.0))
+        matches!(self, Channel::A1 | Channel::A2)
+            && ((at_lower_stop && counts > 16400.0) || (at_upper_stop && counts < 18000.0))
     }
 }
 
-/// A recorded joystick session: raw counts of A1, A2, B1 over time.
+/// A recorded joystick session: raw counts of A1, A2, B1 (and B2, the winch) over time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Recording {
-    /// Counts of each channel as a held signal.
+    /// Counts of A1, A2, B1 as held signals.
     pub channels: [Signal; 3],
+    /// Counts of the winch's channel B2, if the recording has its column.
+    pub winch: Option<Signal>,
     /// Time of the last sample \[s\].
     pub end: f64,
 }
@@ -81,8 +92,12 @@ pub enum RecordingError {
 /// The columns a recording must have, in this order.
 pub const RECORDING_COLUMNS: [&str; 4] = ["time_s", "A1_counts", "A2_counts", "B1_counts"];
 
-/// Reads a recording: a CSV with the header `time_s,A1_counts,A2_counts,B1_counts` and
-/// one row per controller cycle, times strictly increasing, counts in [0, 65535].
+/// The optional last column: the winch's channel B2.
+pub const WINCH_COLUMN: &str = "B2_counts";
+
+/// Reads a recording: a CSV with the header `time_s,A1_counts,A2_counts,B1_counts`
+/// (and `,B2_counts` for the winch) and one row per controller cycle, times strictly
+/// increasing, counts in [0, 65535].
 pub fn read_recording(path: &Path) -> Result<Recording, RecordingError> {
     let name = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|source| RecordingError::Io { path: name.clone(), source })?;
@@ -97,26 +112,34 @@ pub fn parse_recording(text: &str, name: &str) -> Result<Recording, RecordingErr
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
     let (_, header) = lines.next().ok_or_else(|| err(1, "empty file".into()))?;
     let columns: Vec<&str> = header.split(',').map(str::trim).collect();
-    if columns != RECORDING_COLUMNS {
-        return Err(err(1, format!("header must be `{}`, found `{header}`", RECORDING_COLUMNS.join(","))));
+    let with_winch = columns.len() == 5 && columns[4] == WINCH_COLUMN;
+    if columns[..columns.len().min(4)] != RECORDING_COLUMNS || !(columns.len() == 4 || with_winch) {
+        return Err(err(
+            1,
+            format!(
+                "header must be `{}` (and `,{WINCH_COLUMN}` for the winch), found `{header}`",
+                RECORDING_COLUMNS.join(",")
+            ),
+        ));
     }
-    let mut rows: [Vec<(f64, f64)>; 3] = Default::default();
+    let width = columns.len();
+    let mut rows: [Vec<(f64, f64)>; 4] = Default::default();
     let mut last = f64::NEG_INFINITY;
     for (i, l) in lines {
         let values: Result<Vec<f64>, _> = l.split(',').map(|v| v.trim().parse::<f64>()).collect();
-        let values = values.map_err(|_| err(i + 1, format!("`{l}` is not four numbers")))?;
-        if values.len() != 4 {
-            return Err(err(i + 1, format!("expected 4 values, found {}", values.len())));
+        let values = values.map_err(|_| err(i + 1, format!("`{l}` is not {width} numbers")))?;
+        if values.len() != width {
+            return Err(err(i + 1, format!("expected {width} values, found {}", values.len())));
         }
         let t = values[0];
         if !(t.is_finite() && t > last) {
             return Err(err(i + 1, format!("time {t} s does not increase")));
         }
         last = t;
-        for c in 0..3 {
+        for c in 0..width - 1 {
             let v = values[c + 1];
             if !(0.0..=65535.0).contains(&v) {
-                return Err(err(i + 1, format!("{} = {v} is outside 0-65535 counts", RECORDING_COLUMNS[c + 1])));
+                return Err(err(i + 1, format!("{} = {v} is outside 0-65535 counts", columns[c + 1])));
             }
             rows[c].push((t, v));
         }
@@ -124,6 +147,10 @@ pub fn parse_recording(text: &str, name: &str) -> Result<Recording, RecordingErr
     if rows[0].is_empty() {
         return Err(err(2, "no samples".into()));
     }
-    let [a, b, c] = rows;
-    Ok(Recording { channels: [a, b, c].map(|r| Signal::Samples(Arc::from(r))), end: last })
+    let [a, b, c, w] = rows;
+    Ok(Recording {
+        channels: [a, b, c].map(|r| Signal::Samples(Arc::from(r))),
+        winch: with_winch.then(|| Signal::Samples(Arc::from(w))),
+        end: last,
+    })
 }

@@ -170,6 +170,20 @@ impl Winch {
             + (self.rotor_inertia + self.gear_inertia) * n * n
     }
 
+    /// Torque on the reel shaft other than the brake's [N m], positive paying out, with
+    /// armature current `current` \[A\], the wire's `line_pull` \[N\], reel speed
+    /// `reel_speed` [rad/s] and `stored` metres on the reel: the motor's torque through
+    /// the train, η n k_t i, the pull's P·D/2, and −½ (dJ/dL_w) (D/2) ω² from the
+    /// stored wire's inertia changing as it pays out (the reel's Lagrange equation with
+    /// J(L_w): dJ/dL_stored = ρA (D/2)², the wire leaving at the reel's radius).
+    pub fn driving_torque(&self, current: f64, line_pull: f64, reel_speed: f64, stored: f64) -> f64 {
+        let radius = 0.5 * self.reel_diameter(stored);
+        let inertia_slope = if stored > 0.0 { self.wire_mass_per_length * radius * radius } else { 0.0 };
+        self.efficiency() * self.total_ratio() * self.motor.torque(current)
+            + line_pull * radius
+            + 0.5 * inertia_slope * radius * reel_speed * reel_speed
+    }
+
     /// Line speed [m/s] (positive paying out) at reel speed `reel_speed` [rad/s] with
     /// `stored` metres on the reel: the MTF ω·D/2 of fig. 4.17.
     pub fn line_speed(&self, reel_speed: f64, stored: f64) -> f64 {
@@ -207,8 +221,9 @@ pub struct WinchInputs {
     pub voltage: f64,
     /// Whether the motor circuit is open (a failed motor): no current flows.
     pub open_circuit: bool,
-    /// Tension of the wire where it leaves the reel \[N\] (pulls wire off: pays out).
-    pub tension: f64,
+    /// The wire's pull on the line at the reel \[N\], positive paying out
+    /// ([`crate::mechanics::wire::WireOutputs::line_pull`]).
+    pub line_pull: f64,
     /// Brake torque on the reel shaft [N m], against the reel's speed (from
     /// [`crate::drives::brake::Brake::torque`]).
     pub brake_torque: f64,
@@ -241,17 +256,16 @@ impl Part for Winch {
     type Inputs = WinchInputs;
     type Outputs = WinchOutputs;
 
-    /// The armature circuit, the train's speed (J ω̇ = η n k_t i + T D/2 − brake), and
-    /// the wire leaving the reel (L̇_stored = −v, L̇_paid_out = +v: what leaves the reel
-    /// arrives in the wire).
+    /// The armature circuit, the train's speed (J ω̇ = [`Winch::driving_torque`] −
+    /// brake), and the wire leaving the reel (L̇_stored = −v, L̇_paid_out = +v: what
+    /// leaves the reel arrives in the wire).
     fn evaluate(&self, i: &WinchInputs, state: &[f64], rates: &mut [f64]) -> WinchOutputs {
         let (current, reel_speed, stored) = (state[0], state[1], state[2]);
         let motor_speed = self.motor_speed(reel_speed);
         let diameter = self.reel_diameter(stored);
         rates[0] = if i.open_circuit { 0.0 } else { self.motor.current_rate(i.voltage, current, motor_speed) };
         let current = if i.open_circuit { 0.0 } else { current };
-        let torque = self.efficiency() * self.total_ratio() * self.motor.torque(current) + i.tension * 0.5 * diameter
-            - i.brake_torque;
+        let torque = self.driving_torque(current, i.line_pull, reel_speed, stored) - i.brake_torque;
         rates[1] = torque / self.reel_inertia(stored);
         let line_speed = reel_speed * 0.5 * diameter;
         rates[2] = -line_speed;

@@ -9,8 +9,14 @@
 //!   shared equally, so the elements stay alike; stiffness `Ew`·A/l and mass
 //!   `RhoWire`·A·l follow L_w (A = π`Dw`²/4);
 //! - an element's mass sits at its bottom node (fig. 4.16: the I and MSe are on the
-//!   bottom 1-junction), the load `m0` at node N; node masses that change with the
-//!   paid-out length take on the new wire at the node's speed (no thrust term);
+//!   bottom 1-junction), the load `m0` at node N;
+//! - the paid-out length L_w is a coordinate of one Lagrangian for the crane, the wire,
+//!   the reel and the drive train (see [`Wire::evaluate`]): the wire that joins a node
+//!   arrives from the reel at rest, so node j obeys d(m_j v_j)/dt = F_j, and the pull of
+//!   the wire on the reel is its generalized force on L_w ([`WireOutputs::line_pull`]),
+//!   not simply the first element's tension; the stored wire lies on the reel at the
+//!   base's height z = 0 (the winch sits at the base, L1124). With friction, damping
+//!   and drives off the energy is then conserved also while the reel turns;
 //! - `sigma` [N s/m] is the damping coefficient of the whole wire: each element's
 //!   damper is N·`sigma`, so the N dampers in series give `sigma` whatever N, as the N
 //!   springs of stiffness N·EA/L give EA/L;
@@ -99,8 +105,14 @@ pub struct WireInputs {
 /// What the wire gives at its ports.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WireOutputs {
-    /// The first element at the tip: its tension acts on the crane (J_tipᵀF) and on the reel.
+    /// The first element at the tip: its tension acts on the crane (J_tipᵀF).
     pub top: Element,
+    /// The wire's pull on the line at the reel \[N\], positive paying out: its generalized
+    /// force on the paid-out length L_w (see [`Wire::evaluate`]). Hanging at rest it is
+    /// the first element's tension less the weight of a wire column from the reel's
+    /// height (z = 0) to the tip, up to the lumping: what a wire guided over the tip
+    /// to the reel at the base pulls.
+    pub line_pull: f64,
     /// Force of the wire on the tip \[N\]: the first element's tension along it.
     pub tip_force: Vector3<f64>,
     /// Whether any element is slack.
@@ -220,10 +232,31 @@ impl Wire {
 
     /// The rates of the wire's `state` (node velocities, then accelerations from the
     /// elements' tensions and gravity) into `rates`, and the outputs at its ports.
+    ///
+    /// The wire's part of the Lagrangian, with L = L_w, l = L/N, m_j(L) = ρA l (+ m0),
+    /// k = EA/l, s_e = |x_e − x_(e−1)| − l the stretches and the stored wire at z = 0:
+    /// T = Σ ½ m_j |v_j|², V = Σ m_j g z_j + Σ ½ k s_e² (taut elements). Its equations:
+    /// - node j: m_j a_j = F_j − ṁ_j v_j, ṁ_j = ρA L̇/N (the new wire arrives at rest);
+    /// - on L: the line pull P = −∂V/∂L + ∂T/∂L
+    ///   = (1/N) Σ_e (T_e + ½ k s_e²/l) − (ρA g/N) Σ_j z_j + (ρA/2N) Σ_j |v_j|²,
+    ///   with T_e the element's whole tension (its damper's force acts on L the same
+    ///   way as the spring's).
     pub fn evaluate(&self, i: &WireInputs, state: &[f64], rates: &mut [f64]) -> WireOutputs {
         let n = self.elements;
         let (position_rates, accelerations) = rates.split_at_mut(3 * n);
         position_rates.copy_from_slice(&state[3 * n..6 * n]);
+        let rest = self.element_rest_length(i.paid_out);
+        let k = self.element_stiffness(i.paid_out);
+        // Mass per node per metre paid out, ∂m_j/∂L, and the rate at which a node gains mass.
+        let mass_rate_per_length = self.mass_per_length() / n as f64;
+        let mass_rate = mass_rate_per_length * i.payout_rate;
+        // Σ_e (T_e + ½ k s_e²/l), Σ_j z_j and Σ_j |v_j|².
+        let (mut elastic_pull, mut heights, mut speeds) = (0.0, 0.0, 0.0);
+        let mut pull = |e: &Element| {
+            if !e.is_slack() {
+                elastic_pull += e.tension + 0.5 * k * e.stretch * e.stretch / rest;
+            }
+        };
         let mut above = self.element(
             &i.tip,
             &i.tip_velocity,
@@ -232,24 +265,27 @@ impl Wire {
             i.paid_out,
             i.payout_rate,
         );
+        pull(&above);
         let top = above;
         let mut slack = above.is_slack();
         for j in 0..n {
+            let (p, v) = (self.position(state, j), self.velocity(state, j));
             let below = if j + 1 < n {
                 let e = self.element(
-                    &self.position(state, j),
-                    &self.velocity(state, j),
+                    &p,
+                    &v,
                     &self.position(state, j + 1),
                     &self.velocity(state, j + 1),
                     i.paid_out,
                     i.payout_rate,
                 );
                 slack |= e.is_slack();
+                pull(&e);
                 Some(e)
             } else {
                 None
             };
-            let mut force = -above.tension * above.direction;
+            let mut force = -above.tension * above.direction - mass_rate * v;
             if let Some(b) = &below {
                 force += b.tension * b.direction;
             }
@@ -257,11 +293,14 @@ impl Wire {
             let mut a = force / mass;
             a.z -= i.gravity;
             accelerations[3 * j..3 * j + 3].copy_from_slice(a.as_slice());
+            heights += p.z;
+            speeds += v.norm_squared();
             if let Some(b) = below {
                 above = b;
             }
         }
-        WireOutputs { top, tip_force: top.tension * top.direction, slack }
+        let line_pull = elastic_pull / n as f64 - mass_rate_per_length * (i.gravity * heights - 0.5 * speeds);
+        WireOutputs { top, line_pull, tip_force: top.tension * top.direction, slack }
     }
 
     /// Tension \[N\] of element `j` (0-based) when the wire hangs at rest: the weight of

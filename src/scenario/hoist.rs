@@ -9,8 +9,9 @@
 //! initial_offset_m = [0.1, 0, 0] # the load displaced from its hanging rest, at rest
 //!
 //! [winch]                       # wire only; absent = set-point 0
-//! kind = "step"                 # "step", "pulse" (a speed set-point, positive pays out)
-//! value = -1.0                  #   or "track" (the load's height follows a reference)
+//! kind = "step"                 # "step", "pulse" (a speed set-point, positive pays out),
+//! value = -1.0                  #   "track" (the load's height follows a reference) or
+//!                               #   "joystick" (the B2_counts column of joystick_file)
 //! start_s = 1.0
 //! # end_s = 3.0                 # pulse
 //! # quantity = "load-z", reference = "wave", amplitude_m = 0.1, period_s = 2.8
@@ -81,6 +82,9 @@ pub struct ScenarioHoist {
     pub offset: Vector3<f64>,
     /// What drives the winch and the brake.
     pub command: HoistCommand,
+    /// Whether the winch follows the fourth joystick channel of the scenario's
+    /// recording (then `command.set_point` is set from it when the run starts).
+    pub joystick: bool,
     /// Lines of `wire_length_m`, `wire_on_reel_m`, `elements`, `initial_offset_m` (for
     /// errors found against the model).
     lines: [usize; 4],
@@ -168,6 +172,7 @@ pub(super) fn parse(
         }
     };
     let mut command = HoistCommand::hold();
+    let mut joystick = false;
     if let Some(w) = winch {
         let w = w.get_ref();
         let kind = w.kind.get_ref().as_str();
@@ -201,6 +206,15 @@ pub(super) fn parse(
             }
         }
         command.set_point = match kind {
+            "joystick" => {
+                for (key, v) in [("value", &w.value), ("start_s", &w.start_s), ("end_s", &w.end_s)] {
+                    if let Some(v) = v {
+                        return Err(at(v.span(), format!("[winch] `{key}` does not apply to kind = \"joystick\"")));
+                    }
+                }
+                joystick = true;
+                Signal::Zero
+            }
             "track" => {
                 for (key, v) in [("value", &w.value), ("end_s", &w.end_s)] {
                     if let Some(v) = v {
@@ -229,7 +243,10 @@ pub(super) fn parse(
                 Signal::Pulse { value: v, start, end }
             }
             other => {
-                return Err(at(w.kind.span(), format!("[winch] unknown kind `{other}`; known: step, pulse, track")))
+                return Err(at(
+                    w.kind.span(),
+                    format!("[winch] unknown kind `{other}`; known: step, pulse, track, joystick"),
+                ))
             }
         };
         if let Some(f) = &w.motor_failure_s {
@@ -257,6 +274,7 @@ pub(super) fn parse(
         elements,
         offset,
         command,
+        joystick,
         lines: [
             span_line(l.wire_length_m.as_ref().map(Spanned::span)),
             span_line(l.wire_on_reel_m.as_ref().map(Spanned::span)),

@@ -52,7 +52,7 @@ use nalgebra::Vector3;
 use serde::Deserialize;
 use toml::Spanned;
 
-use crate::control::joystick::{read_recording, Channel};
+use crate::control::joystick::{read_recording, Channel, Recording, WINCH_COLUMN};
 use crate::control::position::{PositionController, PositionGains, TrackedQuantity};
 pub use crate::scenario::hoist::ScenarioHoist;
 use crate::scenario::signal::{Reference, Signal};
@@ -350,6 +350,10 @@ impl Scenario {
             }
             uses_joystick |= matches!(motors[d], MotorPlan::Joystick(_));
         }
+        let hoist = hoist::parse(raw.load.as_ref(), raw.winch.as_ref(), raw.brake.as_ref(), &at, &number, &|offset| {
+            line_of(text, offset)
+        })?;
+        uses_joystick |= hoist.as_ref().is_some_and(|h| h.joystick);
         let joystick_file = match (&raw.joystick_file, uses_joystick) {
             (Some(f), true) => {
                 lines.joystick_file = line_of(text, f.span().start);
@@ -359,17 +363,14 @@ impl Scenario {
                 return Err(ScenarioError {
                     file: file.into(),
                     line: 1,
-                    message: "a motor has kind = \"joystick\" but no joystick_file is given".into(),
+                    message: "a motor or the winch has kind = \"joystick\" but no joystick_file is given".into(),
                 })
             }
             (Some(f), false) => {
-                return Err(at(f.span(), "joystick_file is given but no motor has kind = \"joystick\"".into()))
+                return Err(at(f.span(), "joystick_file is given but no motor or winch has kind = \"joystick\"".into()))
             }
             (None, false) => None,
         };
-        let hoist = hoist::parse(raw.load.as_ref(), raw.winch.as_ref(), raw.brake.as_ref(), &at, &number, &|offset| {
-            line_of(text, offset)
-        })?;
         let mut parameters: Vec<(String, f64, usize)> = Vec::new();
         for (k, v) in &raw.parameters {
             let name = k.get_ref();
@@ -493,10 +494,7 @@ impl Scenario {
         knuckle_boom::parametric::evaluate(&q, &model.parameters, &mut k)
             .map_err(|e| self.error(self.lines.pose[1], e.to_string()))?;
         let tip = knuckle_boom::point::tip;
-        let recording = match &self.joystick_file {
-            Some(path) => Some(read_recording(path).map_err(|e| self.error(self.lines.joystick_file, e.to_string()))?),
-            None => None,
-        };
+        let recording = self.recording()?;
         let mut commands = [MotorCommand::constant(0.0), MotorCommand::constant(0.0), MotorCommand::constant(0.0)];
         for motor in Motor::ALL {
             let (d, row) = (motor.index(), motor.topology());
@@ -537,6 +535,16 @@ impl Scenario {
         Ok(commands)
     }
 
+    /// The joystick recording, if the scenario has one.
+    fn recording(&self) -> Result<Option<Recording>, ScenarioError> {
+        match &self.joystick_file {
+            Some(path) => {
+                Ok(Some(read_recording(path).map_err(|e| self.error(self.lines.joystick_file, e.to_string()))?))
+            }
+            None => Ok(None),
+        }
+    }
+
     /// The simulation of this scenario on `model` (from [`Scenario::model`]), at rest at
     /// its initial pose, the wire (if any) hanging in equilibrium.
     pub fn simulation(&self, model: &CraneModel) -> Result<Simulation, ScenarioError> {
@@ -548,6 +556,16 @@ impl Scenario {
                 let start = h.start(model);
                 let wrong = |e: ModelError| self.error(self.lines.pose[1], e.to_string());
                 let mut command = h.command.clone();
+                if h.joystick {
+                    let missing = || {
+                        self.error(
+                            self.lines.joystick_file,
+                            format!("[winch] kind = \"joystick\" reads the recording's `{WINCH_COLUMN}` column, which it lacks"),
+                        )
+                    };
+                    let counts = self.recording()?.and_then(|r| r.winch).ok_or_else(missing)?;
+                    command.set_point = counts.map(|c| Channel::B2.set_point(c));
+                }
                 if let (Some(pc), Some(hoist)) = (command.position.as_mut(), &model.hoist) {
                     // The reference's origin: the load's height at rest at the start.
                     let x0 = model.initial_full_state(q0, &start).map_err(wrong)?;

@@ -34,6 +34,20 @@ pub enum Signal {
 }
 
 impl Signal {
+    /// The signal of `f` applied to this one's values (a held signal's samples stay held).
+    pub fn map(&self, f: impl Fn(f64) -> f64) -> Signal {
+        match self {
+            Signal::Zero => Signal::Samples(Arc::from([(0.0, f(0.0))].as_slice())),
+            Signal::Step { value, start } => {
+                Signal::Samples(Arc::from([(0.0, f(0.0)), (*start, f(*value))].as_slice()))
+            }
+            Signal::Pulse { value, start, end } => {
+                Signal::Samples(Arc::from([(0.0, f(0.0)), (*start, f(*value)), (*end, f(0.0))].as_slice()))
+            }
+            Signal::Samples(s) => Signal::Samples(s.iter().map(|&(t, v)| (t, f(v))).collect()),
+        }
+    }
+
     /// The value at `t` \[s\] (right-continuous).
     pub fn at(&self, t: f64) -> f64 {
         match self {

@@ -448,6 +448,9 @@ pub struct DiscreteState {
     /// The stop switches as modes; `None` before the first segment (then they are
     /// evaluated from the link lengths).
     pub modes: Option<[StopSignals; 2]>,
+    /// Whether the hoist's brake sticks; `None` before the first segment or without a
+    /// hoist (then it sticks if the reel is slow enough and the brake can hold it).
+    pub brake_stuck: Option<bool>,
     /// Start of the current segment \[s\]; `None` before the first (then piecewise-constant
     /// signals are evaluated at t).
     pub segment_start: Option<f64>,
@@ -476,8 +479,12 @@ pub struct Crane {
     k_pose: Vector3<f64>,
     /// The stop switches as discrete modes; `None` evaluates them from the lengths.
     modes: Option<[StopSignals; 2]>,
+    /// The brake's stick mode; `None` decides it from the state.
+    brake_stuck: Option<bool>,
     /// Start of the current segment; `None` evaluates piecewise-constant signals at t.
     segment_start: Option<f64>,
+    /// Room for a state derivative the event functions do not need.
+    scratch: Vec<f64>,
 }
 
 const TIP: usize = knuckle_boom::point::tip;
@@ -496,19 +503,21 @@ impl Crane {
             k: knuckle_boom::Output::default(),
             k_pose: Vector3::repeat(f64::NAN),
             modes: None,
+            brake_stuck: None,
             segment_start: None,
+            scratch: Vec::new(),
         }
     }
 
     /// The discrete state of the current segment.
     pub fn discrete_state(&self) -> DiscreteState {
-        DiscreteState { modes: self.modes, segment_start: self.segment_start }
+        DiscreteState { modes: self.modes, brake_stuck: self.brake_stuck, segment_start: self.segment_start }
     }
 
     /// Restores a discrete state from [`Crane::discrete_state`], to observe a recorded
     /// state as the solver saw it.
     pub fn set_discrete_state(&mut self, state: DiscreteState) {
-        (self.modes, self.segment_start) = (state.modes, state.segment_start);
+        (self.modes, self.brake_stuck, self.segment_start) = (state.modes, state.brake_stuck, state.segment_start);
     }
 
     /// Puts the kinematics of pose `q` in the workspace, unless it holds them already
@@ -705,13 +714,19 @@ impl Crane {
             let chol =
                 self.k.mass_matrix.cholesky().ok_or_else(|| SimulationError::MassMatrix(q.as_slice().to_vec()))?;
             let tip_velocity = self.k.point_jacobians[TIP] * chol.solve(&base.p());
-            let inputs = HoistInputs {
+            let mut inputs = HoistInputs {
                 t,
                 held_t: self.segment_start.unwrap_or(t),
                 tip: self.k.point_positions[TIP],
                 tip_velocity,
+                brake_stuck: self.brake_stuck.unwrap_or(false),
             };
-            let o = h.evaluate(&self.hoist_command, &inputs, &x[STATE_DIM..], &mut dx[STATE_DIM..]);
+            let tail = &x[STATE_DIM..];
+            let mut o = h.evaluate(&self.hoist_command, &inputs, tail, &mut dx[STATE_DIM..]);
+            if self.brake_stuck.is_none() && h.brake_sticks_at_start(&o, HoistModel::reel_speed(tail)) {
+                inputs.brake_stuck = true;
+                o = h.evaluate(&self.hoist_command, &inputs, tail, &mut dx[STATE_DIM..]);
+            }
             self.wire_force = o.tip_force;
             hoisted = Some(o);
         }
@@ -790,11 +805,18 @@ impl DynSystem for Crane {
 
 impl DynHybrid for Crane {
     fn event_count(&self) -> usize {
-        4
+        4 + usize::from(self.model.hoist.is_some())
     }
 
     fn begin_segment(&mut self, t: f64, x: &[f64]) -> Result<(), SimulationError> {
         self.segment_start = Some(t);
+        if self.brake_stuck.is_none() && self.model.hoist.is_some() {
+            let mut dx = std::mem::take(&mut self.scratch);
+            dx.resize(x.len(), 0.0);
+            let stuck = self.observe_full(t, x, &mut dx).map(|o| o.hoist.is_some_and(|h| h.brake_stuck));
+            self.scratch = dx;
+            self.brake_stuck = Some(stuck?);
+        }
         if self.modes.is_none() {
             self.kinematics_at(&x.q())?;
             let m = &self.model;
@@ -808,8 +830,17 @@ impl DynHybrid for Crane {
 
     /// The signed distances whose zeros switch the stop modes, in the order lower
     /// link's lower switch, its upper switch, upper link's lower switch, its upper
-    /// switch: each positive while its switch keeps its current state.
-    fn events(&mut self, _t: f64, x: &[f64], out: &mut [f64]) -> Result<(), SimulationError> {
+    /// switch, then (with a hoist) the brake's ([`HoistModel::brake_event`]): each
+    /// positive while its switch keeps its current state.
+    fn events(&mut self, t: f64, x: &[f64], out: &mut [f64]) -> Result<(), SimulationError> {
+        if let Some(h) = self.model.hoist {
+            let mut dx = std::mem::take(&mut self.scratch);
+            dx.resize(x.len(), 0.0);
+            let o = self.observe_full(t, x, &mut dx);
+            self.scratch = dx;
+            let o = o?.hoist.expect("a hoist");
+            out[4] = h.brake_event(&o, HoistModel::reel_speed(&x[STATE_DIM..]));
+        }
         self.kinematics_at(&x.q())?;
         let modes = self.modes.unwrap_or_default();
         for j in 0..2 {
@@ -822,6 +853,10 @@ impl DynHybrid for Crane {
     }
 
     fn handle_event(&mut self, index: usize, _t: f64, _x: &[f64]) {
+        if index == 4 {
+            self.brake_stuck = self.brake_stuck.map(|s| !s);
+            return;
+        }
         let mut modes = self.modes.unwrap_or_default();
         let s = &mut modes[index / 2];
         if index.is_multiple_of(2) {

@@ -16,7 +16,7 @@ use nalgebra::Vector3;
 use crate::control::position::{PositionController, PositionInputs};
 use crate::control::speed::{PidState, SpeedController, SpeedControllerParameters, SpeedInputs};
 use crate::control::winch::{corrected_winch_set_point, BrakeController, BrakeInputs};
-use crate::drives::brake::Brake;
+use crate::drives::brake::{Brake, GRIP_TIME, STICK_HYSTERESIS};
 use crate::drives::winch::{Winch, WinchInputs, WINCH_STATES};
 use crate::mechanics::wire::{Wire, WireInputs};
 use crate::scenario::signal::Signal;
@@ -109,6 +109,8 @@ pub struct HoistInputs {
     pub tip: Vector3<f64>,
     /// Tip velocity [m/s].
     pub tip_velocity: Vector3<f64>,
+    /// Whether the brake is in its stick mode (a discrete mode of the segment).
+    pub brake_stuck: bool,
 }
 
 /// Everything observable of the hoist at an instant.
@@ -146,6 +148,11 @@ pub struct HoistObservation {
     pub brake_signal: f64,
     /// Brake torque [N m].
     pub brake_torque: f64,
+    /// Whether the brake sticks (its mode).
+    pub brake_stuck: bool,
+    /// The brake's margin [N m]: its static capacity less the torque it needs to hold
+    /// the reel (bring it to rest within the grip time); positive if it can hold.
+    pub brake_margin: f64,
 }
 
 impl HoistModel {
@@ -258,11 +265,15 @@ impl HoistModel {
             Some(_) => 1.0,
             None => brake.signal,
         };
-        let brake_torque = self.brake.torque(brake_signal, reel_speed);
         let open_circuit = command.motor_failure.is_some_and(|f| i.held_t >= f);
+        // The torque a brake must give to bring the reel to rest within its grip time.
+        let driving = w.driving_torque(if open_circuit { 0.0 } else { current }, wire.line_pull, reel_speed, stored);
+        let grip = driving + w.reel_inertia(stored) * reel_speed / GRIP_TIME;
+        let brake_margin = self.brake.static_capacity(brake_signal) - grip.abs();
+        let brake_torque = if i.brake_stuck { grip } else { self.brake.torque(brake_signal, reel_speed) };
         let winch = Part::evaluate(
             w,
-            &WinchInputs { voltage: speed.voltage, open_circuit, tension: wire.top.tension, brake_torque },
+            &WinchInputs { voltage: speed.voltage, open_circuit, line_pull: wire.line_pull, brake_torque },
             &state[WINCH..SPEED],
             &mut rates[WINCH..SPEED],
         );
@@ -283,7 +294,33 @@ impl HoistModel {
             tracking_error,
             brake_signal,
             brake_torque,
+            brake_stuck: i.brake_stuck,
+            brake_margin,
         }
+    }
+
+    /// The brake's event function at an instant observed as `o` with reel speed
+    /// `reel_speed`: positive while the brake stays in its mode. Stuck, its margin; slipping,
+    /// positive until the reel turns slower than the stick speed with the torque needed
+    /// [`STICK_HYSTERESIS`] of the holding torque inside the capacity.
+    pub fn brake_event(&self, o: &HoistObservation, reel_speed: f64) -> f64 {
+        if o.brake_stuck {
+            o.brake_margin
+        } else {
+            let hysteresis = STICK_HYSTERESIS * self.brake.static_capacity(1.0);
+            (reel_speed.abs() - self.brake.stick_speed()).max(hysteresis - o.brake_margin)
+        }
+    }
+
+    /// Whether a brake starting at `o` with reel speed `reel_speed` sticks: the reel
+    /// slower than the stick speed and the brake able to hold it.
+    pub fn brake_sticks_at_start(&self, o: &HoistObservation, reel_speed: f64) -> bool {
+        reel_speed.abs() <= self.brake.stick_speed() && o.brake_margin > 0.0
+    }
+
+    /// The reel's speed [rad/s] in a tail.
+    pub fn reel_speed(tail: &[f64]) -> f64 {
+        tail[WINCH + 1]
     }
 
     /// Name (`part.state`) and unit of every value of the tail, in order.
