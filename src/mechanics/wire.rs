@@ -317,9 +317,12 @@ impl Wire {
 
     /// The wire hanging at rest from `tip`: each element stretched by the weight below
     /// it, the wire straight. The load is displaced from its hanging rest by `offset`
-    /// \[m\]: its horizontal part swings the straight wire about the tip, keeping its
-    /// length (a pendulum released at rest), its vertical part then moves the load up or
-    /// down, stretching or slackening the wire; every node lies on the straight line
+    /// \[m\]: its horizontal part swings the straight wire about the tip by an angle θ
+    /// (a pendulum released at rest), each element then stretched by the weight's
+    /// component along the wire, cos θ times the weight below it (what holds the nodes
+    /// at rest along the wire: a released pendulum has no centripetal load, so the wire
+    /// starts without an axial bounce); its vertical part then moves the load up or
+    /// down, stretching or slackening the wire. Every node lies on the straight line
     /// from the tip to the load, at its fraction of the way. A horizontal offset longer
     /// than the wire puts the wire horizontal. Writes the state (positions, zero
     /// velocities) into `state`.
@@ -335,10 +338,13 @@ impl Wire {
         let n = self.elements;
         let rest = self.element_rest_length(paid_out);
         let k = self.element_stiffness(paid_out);
-        // Element j's hanging length: its rest length and the stretch under the weight below.
-        let length = |j: usize| rest + self.hanging_tension(j, paid_out, load, gravity) / k;
-        let z = rest * n as f64 + self.hanging_stretch(paid_out, load, gravity);
         let horizontal = offset.x * offset.x + offset.y * offset.y;
+        // The swing angle of the wire at its full hanging length.
+        let hanging = rest * n as f64 + self.hanging_stretch(paid_out, load, gravity);
+        let cos = (1.0 - horizontal / (hanging * hanging)).max(0.0).sqrt();
+        // Element j's length: its rest length and the stretch under the weight below along it.
+        let length = |j: usize| rest + cos * self.hanging_tension(j, paid_out, load, gravity) / k;
+        let z: f64 = (0..n).map(length).sum();
         let line = Vector3::new(offset.x, offset.y, offset.z - (z * z - horizontal).max(0.0).sqrt());
         let mut depth = 0.0;
         for j in 0..n {

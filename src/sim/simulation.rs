@@ -16,12 +16,14 @@ use crate::sim::topology::Motor;
 /// kg m²/s, A, V).
 pub const TOLERANCES: Tolerances = Tolerances { relative: 1e-6, absolute: 1e-6 };
 
-/// The tolerances of runs with the load on the wire: relative and absolute 1e-8. The
-/// load bounces on the wire at about 31 Hz with a damping ratio of 0.2 %; at 1e-6 the
-/// solver's error in that lightly damped mode grows to millimetres over seconds
-/// (against a 1 µs RK4 reference on `load-follow-wave`), at 1e-8 it stays below 0.5 mm
-/// for hardly more steps.
-pub const HOIST_TOLERANCES: Tolerances = Tolerances { relative: 1e-8, absolute: 1e-8 };
+/// The tolerances of runs with the load on the wire: relative 1e-8, absolute 1e-6. The
+/// load bounces on the wire at about 31 Hz with a damping ratio of 0.2 %; at a relative
+/// 1e-6 the solver's error in that lightly damped mode grows to millimetres over seconds
+/// (against a 1 µs RK4 reference on `load-follow-wave`), at 1e-8 it stays below 0.5 mm.
+/// The absolute part is 1 µm on the nodes' positions (and µm/s, µA, … on the other
+/// states): at 1e-8 (10 nm) the solver resolved the wire's bounce down to nanometres
+/// and took five times as many steps in `pendulum-release`.
+pub const HOIST_TOLERANCES: Tolerances = Tolerances { relative: 1e-8, absolute: 1e-6 };
 
 /// Why a simulation could not advance.
 pub type AdvanceError = SolverError<SimulationError>;
