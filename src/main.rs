@@ -5,8 +5,8 @@ use std::process::ExitCode;
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 use knuckle::cli::{
-    kinematics_command, parameters_command, scenarios_command, simulate_command, KinematicsArgs, ParametersArgs,
-    SimulateArgs,
+    kinematics_command, parameters_command, scenarios_command, simulate_command, studies_command, sweep_command,
+    KinematicsArgs, ParametersArgs, SimulateArgs, SweepArgs,
 };
 
 /// knuckle: modelling, simulation and design of marine knuckle-boom cranes.
@@ -29,6 +29,11 @@ enum Command {
     Scenarios,
     /// List every parameter `--set` and scenario files take: name, value, unit, meaning.
     Parameters(ParametersArgs),
+    /// Run a design study (built in, see `knuckle studies`, or a .toml file) over its
+    /// points, in parallel, and write one CSV row per point; `sweep merge` joins shards.
+    Sweep(SweepArgs),
+    /// List the built-in design studies.
+    Studies,
 }
 
 fn main() -> ExitCode {
@@ -47,6 +52,8 @@ fn main() -> ExitCode {
         Command::Simulate(args) => simulate_command(&args),
         Command::Scenarios => Ok(scenarios_command()),
         Command::Parameters(args) => parameters_command(&args),
+        Command::Sweep(args) => sweep_command(&args),
+        Command::Studies => Ok(studies_command()),
     };
     match result {
         Ok(text) => {

@@ -82,6 +82,20 @@ pub enum CliError {
     /// The overrides make B indefinite.
     #[error("the mass matrix is not positive definite at this pose with these parameters")]
     NotPositiveDefinite,
+    /// A study file that cannot be used.
+    #[error("{0}")]
+    Study(#[from] crate::study::StudyError),
+    /// No such study.
+    #[error("unknown study `{name}`; built in: {known}")]
+    UnknownStudy {
+        /// Given name.
+        name: String,
+        /// Known names.
+        known: String,
+    },
+    /// A sweep that cannot run or be written.
+    #[error("{0}")]
+    Sweep(String),
 }
 
 fn parse_list(text: &str, what: &str, n: usize) -> Result<Vec<f64>, CliError> {
@@ -430,4 +444,134 @@ pub fn parameters_command(args: &ParametersArgs) -> Result<String, CliError> {
         ));
     }
     Ok(out)
+}
+
+/// Arguments of `knuckle sweep`.
+#[derive(clap::Args, Debug, Clone)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct SweepArgs {
+    /// `merge OUT SHARD_DIR...`: join the shards of a sweep.
+    #[command(subcommand)]
+    pub merge: Option<SweepCommand>,
+    /// A built-in study (`knuckle studies` lists them) or a study file (.toml).
+    #[arg(required = true)]
+    pub study: Option<String>,
+    /// Arm configuration, replacing the study's (long or short).
+    #[arg(long)]
+    pub config: Option<String>,
+    /// Override a spec parameter (SI units), for example --set h=0.5; repeatable;
+    /// applied after the study's `[parameters]` (a varied parameter keeps its values).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// Directory for the CSV (created if missing).
+    #[arg(long, default_value = "out")]
+    pub out: std::path::PathBuf,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Compute only the K-th of N equal parts of the points (1-based K), into
+    /// NAME.shard-K-of-N.csv; `knuckle sweep merge` joins them.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// No progress report on standard error.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// The subcommands of `knuckle sweep`.
+#[derive(clap::Subcommand, Debug, Clone)]
+pub enum SweepCommand {
+    /// Join the shard files of one sweep (NAME.shard-K-of-N.csv, every K) found in
+    /// the SHARD_DIRs into OUT/NAME.csv, the file a single run writes.
+    Merge {
+        /// Directory for the merged CSV (created if missing).
+        out: std::path::PathBuf,
+        /// Directories holding the shards.
+        #[arg(required = true)]
+        shard_dirs: Vec<std::path::PathBuf>,
+    },
+}
+
+/// Lists the built-in studies, a line each.
+pub fn studies_command() -> String {
+    crate::study::Study::list().iter().map(|(name, description)| format!("{name:<14} {description}\n")).collect()
+}
+
+/// Parses `K/N` of `--shard`.
+fn parse_shard(text: &str) -> Result<(usize, usize), CliError> {
+    let bad = || CliError::BadArgument(format!("--shard {text}: expected K/N with 1 <= K <= N, for example 2/4"));
+    let (k, n) = text.split_once('/').ok_or_else(bad)?;
+    let (k, n): (usize, usize) = (k.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+    if n == 0 || k == 0 || k > n {
+        return Err(bad());
+    }
+    Ok((k, n))
+}
+
+/// Runs `knuckle sweep`: the study's points (or a shard of them) into `--out`, and the
+/// summary line; or `knuckle sweep merge`.
+pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
+    use crate::study::sweep::{merge, output_path, sweep, Progress, SweepOptions};
+    use crate::study::Study;
+    if let Some(SweepCommand::Merge { out, shard_dirs }) = &args.merge {
+        let (name, csv) = merge(shard_dirs).map_err(CliError::Sweep)?;
+        let created = output_directory(out)?;
+        let path = out.join(format!("{name}.csv"));
+        let written = crate::io::atomic::write_atomically(&path, |w| w.write_all(csv.as_bytes()));
+        if written.is_err() && created {
+            let _ = std::fs::remove_dir(out);
+        }
+        written.map_err(|e| CliError::Sweep(e.to_string()))?;
+        let rows = csv.lines().count().saturating_sub(1);
+        return Ok(format!("merged {} shard directories: {rows} points\nwrote {}\n", shard_dirs.len(), path.display()));
+    }
+    let given = args.study.as_deref().expect("clap requires a study without a subcommand");
+    let path = std::path::Path::new(given);
+    let mut study = if given.ends_with(".toml") || path.is_file() {
+        Study::read(path)?
+    } else {
+        Study::built_in(given).ok_or_else(|| CliError::UnknownStudy {
+            name: given.into(),
+            known: Study::list().into_iter().map(|(n, _)| n).collect::<Vec<_>>().join(", "),
+        })?
+    };
+    if let Some(c) = &args.config {
+        let configuration =
+            crate::specs::knuckle_boom::Configuration::from_name(c).ok_or_else(|| CliError::UnknownConfiguration {
+                spec: "knuckle_boom".into(),
+                name: c.clone(),
+                known: crate::specs::knuckle_boom::SPEC
+                    .configurations
+                    .iter()
+                    .map(|c| c.name)
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })?;
+        study.configurations = vec![configuration];
+    }
+    let overrides = parse_overrides(&args.set)?;
+    for (name, _) in &overrides {
+        if crate::specs::knuckle_boom::SPEC.parameter_index(name).is_none() {
+            let known = crate::specs::knuckle_boom::SPEC.parameters.iter().map(|p| p.name);
+            return Err(CliError::UnknownParameter { name: name.clone(), suggestions: closest(name, known) });
+        }
+    }
+    let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+    let progress = if args.quiet {
+        Progress::Quiet
+    } else if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        Progress::Bar
+    } else {
+        Progress::Lines
+    };
+    let result = sweep(&study, &overrides, SweepOptions { threads: args.threads, shard, progress })
+        .map_err(|e| CliError::Sweep(e.to_string()))?;
+    let created = output_directory(&args.out)?;
+    let path = output_path(&args.out, &study, shard);
+    let written = crate::io::atomic::write_atomically(&path, |w| w.write_all(result.csv.as_bytes()));
+    if written.is_err() && created {
+        let _ = std::fs::remove_dir(&args.out);
+    }
+    written.map_err(|e| CliError::Sweep(e.to_string()))?;
+    Ok(format!("{}\nwrote {}\n", result.summary(&study), path.display()))
 }

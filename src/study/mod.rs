@@ -1,0 +1,513 @@
+//! Design studies (thesis chapter 5): a study file names a configuration (or several),
+//! the load, fixed parameter overrides, parameters to vary (a grid) and the poses to
+//! evaluate; [`statics`] computes each point, [`sweep`] runs the points in parallel,
+//! in shards, and writes them.
+//!
+//! ```toml
+//! name = "fig-5.3"
+//! description = "lower actuator force and length over theta2 for ten h"
+//! kind = "static"
+//! configuration = "long"          # or ["long", "short"]: one series each
+//! load_kg = 16.0
+//!
+//! [parameters]                    # fixed overrides, as in scenario files (SI units)
+//! L1 = 2.9
+//!
+//! [[vary]]                        # several tables make a grid (the first varies slowest)
+//! parameter = "h"                 # any spec or drive parameter
+//! from = 0.1                      # from/step/count, or values = [...]
+//! step = 0.1
+//! count = 10
+//! # tied = ["w"]                  # parameters set to the same value
+//!
+//! [poses]                         # or [[poses]] with a `label` each: several protocols
+//! theta1_deg = 0.0                # a number or { from, to, step }
+//! theta2_deg = { from = 5.0, to = 85.0, step = 0.5 }
+//! theta3_deg = -45.0
+//! ```
+//!
+//! Points are ordered configuration, then the `[[vary]]` values (the first table
+//! slowest), then protocol and pose: the same order whatever the thread count or shard.
+
+pub mod statics;
+pub mod sweep;
+
+use std::path::Path;
+
+use serde::Deserialize;
+use toml::Spanned;
+
+use crate::naming::{closest, did_you_mean};
+use crate::specs::knuckle_boom::{self, Configuration};
+
+/// The built-in studies: file name and text.
+pub const BUILT_IN: &[(&str, &str)] = &[
+    ("fig-5.2.toml", include_str!("../../studies/fig-5.2.toml")),
+    ("fig-5.3.toml", include_str!("../../studies/fig-5.3.toml")),
+    ("fig-5.4.toml", include_str!("../../studies/fig-5.4.toml")),
+    ("fig-5.5.toml", include_str!("../../studies/fig-5.5.toml")),
+    ("fig-5.6.toml", include_str!("../../studies/fig-5.6.toml")),
+    ("fig-5.7.toml", include_str!("../../studies/fig-5.7.toml")),
+    ("fig-5.8.toml", include_str!("../../studies/fig-5.8.toml")),
+    ("fig-5.9.toml", include_str!("../../studies/fig-5.9.toml")),
+    ("fig-5.10.toml", include_str!("../../studies/fig-5.10.toml")),
+    ("fig-5.11.toml", include_str!("../../studies/fig-5.11.toml")),
+    ("fig-5.12.toml", include_str!("../../studies/fig-5.12.toml")),
+    ("fig-5.13.toml", include_str!("../../studies/fig-5.13.toml")),
+    ("fig-5.28.toml", include_str!("../../studies/fig-5.28.toml")),
+    ("lift-height.toml", include_str!("../../studies/lift-height.toml")),
+    ("workspace.toml", include_str!("../../studies/workspace.toml")),
+];
+
+/// A study file that cannot be used: where and why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{file}:{line}: {message}")]
+pub struct StudyError {
+    /// The file.
+    pub file: String,
+    /// Line (1-based).
+    pub line: usize,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// What a study computes per point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StudyKind {
+    /// Statics at each pose ([`statics::StaticPoint`]).
+    Static,
+}
+
+/// One varied parameter: its values, and the parameters tied to it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Vary {
+    /// The parameter's name (spec or drive table).
+    pub parameter: String,
+    /// Parameters set to the same value.
+    pub tied: Vec<String>,
+    /// Its values, in order.
+    pub values: Vec<f64>,
+}
+
+/// A set of poses with a label (a protocol of the thesis: the lower arm lifted at a
+/// fixed θ3, the upper arm at a fixed θ2).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Protocol {
+    /// The label (empty for a single unlabelled `[poses]` table).
+    pub label: String,
+    /// Its poses [deg, as written], θ1 slowest, θ3 fastest.
+    pub poses: Vec<[f64; 3]>,
+}
+
+/// A validated study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Study {
+    /// Name (the output files' stem).
+    pub name: String,
+    /// One line.
+    pub description: String,
+    /// The file it came from.
+    pub file: String,
+    /// What it computes.
+    pub kind: StudyKind,
+    /// The configurations, a series each.
+    pub configurations: Vec<Configuration>,
+    /// The load at the tip \[kg\] (`m0`).
+    pub load: f64,
+    /// Fixed overrides (name, value), in file order.
+    pub parameters: Vec<(String, f64)>,
+    /// The varied parameters.
+    pub vary: Vec<Vary>,
+    /// The protocols.
+    pub protocols: Vec<Protocol>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileStudy {
+    name: Spanned<String>,
+    description: String,
+    kind: Spanned<String>,
+    configuration: Spanned<OneOrMany>,
+    load_kg: Spanned<f64>,
+    #[serde(default)]
+    parameters: std::collections::BTreeMap<Spanned<String>, Spanned<f64>>,
+    #[serde(default)]
+    vary: Vec<Spanned<FileVary>>,
+    poses: Spanned<FilePoses>,
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum OneOrMany {
+    One(String),
+    Many(Vec<String>),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileVary {
+    parameter: Spanned<String>,
+    from: Option<Spanned<f64>>,
+    step: Option<Spanned<f64>>,
+    count: Option<Spanned<i64>>,
+    values: Option<Spanned<Vec<f64>>>,
+    #[serde(default)]
+    tied: Vec<Spanned<String>>,
+}
+
+/// `[poses]` or `[[poses]]`: one protocol or several. Deserialized by a visitor (an
+/// untagged enum would buffer the tables and lose the spans inside).
+enum FilePoses {
+    One(FileProtocol),
+    Many(Vec<FileProtocol>),
+}
+
+impl<'de> Deserialize<'de> for FilePoses {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<FilePoses, D::Error> {
+        struct Poses;
+        impl<'de> serde::de::Visitor<'de> for Poses {
+            type Value = FilePoses;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a [poses] table or [[poses]] tables")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<FilePoses, A::Error> {
+                FileProtocol::deserialize(serde::de::value::MapAccessDeserializer::new(map)).map(FilePoses::One)
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, seq: A) -> Result<FilePoses, A::Error> {
+                Vec::<FileProtocol>::deserialize(serde::de::value::SeqAccessDeserializer::new(seq)).map(FilePoses::Many)
+            }
+        }
+        d.deserialize_any(Poses)
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileProtocol {
+    label: Option<String>,
+    theta1_deg: Spanned<toml::Value>,
+    theta2_deg: Spanned<toml::Value>,
+    theta3_deg: Spanned<toml::Value>,
+}
+
+/// `x` rounded to 12 significant digits: `from + i·step` without the binary rounding
+/// of the step (0.1 + 2·0.1 is 0.3, not 0.30000000000000004).
+fn tidy(x: f64) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let scale = 10f64.powi(11 - x.abs().log10().floor() as i32);
+    let y = (x * scale).round() / scale;
+    if y.is_finite() {
+        y
+    } else {
+        x
+    }
+}
+
+/// Most values a `[[vary]]` table or an angle range may have.
+pub const MAX_VALUES: usize = 1_000_000;
+
+fn line_of(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())].matches('\n').count() + 1
+}
+
+impl Study {
+    /// Parses and validates a study from `text`; `file` names it in errors.
+    pub fn parse(text: &str, file: &str) -> Result<Study, StudyError> {
+        let err = |line: usize, message: String| StudyError { file: file.into(), line, message };
+        let at = |span: std::ops::Range<usize>, message: String| err(line_of(text, span.start), message);
+        let raw: FileStudy = toml::from_str(text).map_err(|e| {
+            let line = e.span().map_or(1, |s| line_of(text, s.start));
+            err(line, e.message().to_string())
+        })?;
+        let kind = match raw.kind.get_ref().as_str() {
+            "static" => StudyKind::Static,
+            "scenario" => {
+                return Err(at(raw.kind.span(), "kind = \"scenario\" studies are not implemented yet".into()))
+            }
+            other => return Err(at(raw.kind.span(), format!("unknown study kind `{other}`; known: static"))),
+        };
+        let names = match raw.configuration.get_ref() {
+            OneOrMany::One(n) => vec![n.clone()],
+            OneOrMany::Many(v) => v.clone(),
+        };
+        if names.is_empty() {
+            return Err(at(raw.configuration.span(), "configuration: name at least one".into()));
+        }
+        let mut configurations = Vec::new();
+        for n in &names {
+            let c = Configuration::from_name(n).ok_or_else(|| {
+                let known: Vec<&str> = knuckle_boom::SPEC.configurations.iter().map(|c| c.name).collect();
+                at(raw.configuration.span(), format!("unknown configuration `{n}`; known: {}", known.join(", ")))
+            })?;
+            configurations.push(c);
+        }
+        let load = *raw.load_kg.get_ref();
+        if !(load.is_finite() && load >= 0.0) {
+            return Err(at(raw.load_kg.span(), format!("load_kg = {load}: must be a finite mass ≥ 0")));
+        }
+        let known = |name: &Spanned<String>, what: &str| -> Result<(), StudyError> {
+            let n = name.get_ref();
+            if knuckle_boom::SPEC.parameter_index(n).is_some()
+                || crate::sim::parameters::drive_parameter_index(n).is_some()
+            {
+                if n == "m0" {
+                    return Err(at(name.span(), format!("{what}: set the load with load_kg, not m0")));
+                }
+                Ok(())
+            } else {
+                Err(at(
+                    name.span(),
+                    format!(
+                        "{what}: unknown parameter `{n}`{}",
+                        did_you_mean(&closest(n, crate::sim::crane::parameter_names()))
+                    ),
+                ))
+            }
+        };
+        let mut parameters = Vec::new();
+        let mut fixed: Vec<(&Spanned<String>, &Spanned<f64>)> = raw.parameters.iter().collect();
+        fixed.sort_by_key(|(k, _)| k.span().start);
+        for (k, v) in fixed {
+            known(k, "[parameters]")?;
+            if !v.get_ref().is_finite() {
+                return Err(at(v.span(), format!("{} = {}: not a finite number", k.get_ref(), v.get_ref())));
+            }
+            parameters.push((k.get_ref().clone(), *v.get_ref()));
+        }
+        let mut vary = Vec::new();
+        for v in &raw.vary {
+            let table = v.get_ref();
+            known(&table.parameter, "[[vary]] parameter")?;
+            for t in &table.tied {
+                known(t, "[[vary]] tied")?;
+            }
+            let values = match (&table.values, &table.from, &table.step, &table.count) {
+                (Some(values), None, None, None) => {
+                    if values.get_ref().is_empty() {
+                        return Err(at(values.span(), "[[vary]] values: the list is empty".into()));
+                    }
+                    if let Some(x) = values.get_ref().iter().find(|x| !x.is_finite()) {
+                        return Err(at(values.span(), format!("[[vary]] values: {x} is not a finite number")));
+                    }
+                    values.get_ref().clone()
+                }
+                (None, Some(from), Some(step), Some(count)) => {
+                    let n = *count.get_ref();
+                    if n < 1 || n as usize > MAX_VALUES {
+                        return Err(at(count.span(), format!("[[vary]] count = {n}: must be 1 to {MAX_VALUES}")));
+                    }
+                    let (f, s) = (*from.get_ref(), *step.get_ref());
+                    if !(f.is_finite() && s.is_finite()) || (s == 0.0 && n > 1) {
+                        return Err(at(step.span(), format!("[[vary]] step = {s}: must be a finite non-zero number")));
+                    }
+                    (0..n).map(|i| tidy(f + s * i as f64)).collect()
+                }
+                _ => {
+                    return Err(at(
+                        v.span(),
+                        "[[vary]] needs either `values` or all of `from`, `step` and `count`".into(),
+                    ))
+                }
+            };
+            vary.push(Vary {
+                parameter: table.parameter.get_ref().clone(),
+                tied: table.tied.iter().map(|t| t.get_ref().clone()).collect(),
+                values,
+            });
+        }
+        let tables = match raw.poses.get_ref() {
+            FilePoses::One(p) => vec![p],
+            FilePoses::Many(v) => v.iter().collect(),
+        };
+        if tables.is_empty() {
+            return Err(at(raw.poses.span(), "[[poses]]: give at least one table".into()));
+        }
+        let mut protocols = Vec::new();
+        for (i, p) in tables.iter().enumerate() {
+            let angles = |a: &Spanned<toml::Value>, key: &str| -> Result<Vec<f64>, StudyError> {
+                let number = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
+                match a.get_ref() {
+                    toml::Value::Table(t) => {
+                        if let Some(k) = t.keys().find(|k| !["from", "to", "step"].contains(&k.as_str())) {
+                            return Err(at(a.span(), format!("{key}: unknown key `{k}`; a range has from, to, step")));
+                        }
+                        let get = |k: &str| {
+                            t.get(k)
+                                .and_then(number)
+                                .ok_or_else(|| at(a.span(), format!("{key}: the range needs a number `{k}`")))
+                        };
+                        let (f, t, s) = (get("from")?, get("to")?, get("step")?);
+                        if !(f.is_finite() && t.is_finite() && s.is_finite()) {
+                            return Err(at(a.span(), format!("{key}: from, to and step must be finite")));
+                        }
+                        if t == f {
+                            return Ok(vec![f]);
+                        }
+                        if s == 0.0 || (t - f).signum() != s.signum() {
+                            return Err(at(
+                                a.span(),
+                                format!("{key}: step {s} does not lead from {f} to {t} (it must be non-zero, of the sign of to − from)"),
+                            ));
+                        }
+                        let n = ((t - f) / s + 1e-9).floor() as usize + 1;
+                        if n > MAX_VALUES {
+                            return Err(at(a.span(), format!("{key}: {n} angles, more than {MAX_VALUES}")));
+                        }
+                        Ok((0..n).map(|k| tidy(f + s * k as f64)).collect())
+                    }
+                    v => match number(v) {
+                        Some(x) if x.is_finite() => Ok(vec![x]),
+                        _ => Err(at(a.span(), format!("{key}: a finite angle in degrees or {{ from, to, step }}"))),
+                    },
+                }
+            };
+            let (a1, a2, a3) = (
+                angles(&p.theta1_deg, "theta1_deg")?,
+                angles(&p.theta2_deg, "theta2_deg")?,
+                angles(&p.theta3_deg, "theta3_deg")?,
+            );
+            let mut poses = Vec::with_capacity(a1.len() * a2.len() * a3.len());
+            for &t1 in &a1 {
+                for &t2 in &a2 {
+                    for &t3 in &a3 {
+                        poses.push([t1, t2, t3]);
+                    }
+                }
+            }
+            let label = p.label.clone().unwrap_or_default();
+            if tables.len() > 1 && label.is_empty() {
+                return Err(at(
+                    raw.poses.span(),
+                    format!("[[poses]] table {}: several tables need a `label` each", i + 1),
+                ));
+            }
+            protocols.push(Protocol { label, poses });
+        }
+        let name = raw.name.get_ref().clone();
+        if name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.') {
+            return Err(at(raw.name.span(), format!("name `{name}`: must be a plain file name")));
+        }
+        let study = Study {
+            name,
+            description: raw.description,
+            file: file.into(),
+            kind,
+            configurations,
+            load,
+            parameters,
+            vary,
+            protocols,
+        };
+        // Every configuration's values with the overrides and the grid's corners must be
+        // admissible before anything runs.
+        for c in 0..study.configurations.len() {
+            statics::StaticModel::new(&study, c, &[]).map_err(|m| err(1, m))?;
+        }
+        Ok(study)
+    }
+
+    /// Reads and validates a study file.
+    pub fn read(path: &Path) -> Result<Study, StudyError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| StudyError {
+            file: file.clone(),
+            line: 1,
+            message: format!("cannot read: {e}"),
+        })?;
+        Study::parse(text.strip_prefix('\u{feff}').unwrap_or(&text), &file)
+    }
+
+    /// A built-in study by name.
+    pub fn built_in(name: &str) -> Option<Study> {
+        BUILT_IN.iter().find(|(f, _)| f.trim_end_matches(".toml") == name).map(|(f, text)| {
+            Study::parse(text, &format!("studies/{f}")).unwrap_or_else(|e| panic!("built-in study: {e}"))
+        })
+    }
+
+    /// Names and descriptions of the built-in studies.
+    pub fn list() -> Vec<(String, String)> {
+        BUILT_IN
+            .iter()
+            .map(|(f, _)| {
+                let s = Study::built_in(f.trim_end_matches(".toml")).expect("listed");
+                (s.name, s.description)
+            })
+            .collect()
+    }
+
+    /// Number of poses over all protocols.
+    pub fn pose_count(&self) -> usize {
+        self.protocols.iter().map(|p| p.poses.len()).sum()
+    }
+
+    /// Number of points of the grid of varied values.
+    pub fn grid_count(&self) -> usize {
+        self.vary.iter().map(|v| v.values.len()).product()
+    }
+
+    /// Number of points.
+    pub fn point_count(&self) -> usize {
+        self.configurations.len() * self.grid_count() * self.pose_count()
+    }
+
+    /// The point of index `i` (< [`Study::point_count`]).
+    pub fn point(&self, i: usize) -> Point {
+        let poses = self.pose_count();
+        let grid = self.grid_count();
+        let (mut rest, pose) = (i / poses, i % poses);
+        let configuration = rest / grid;
+        rest %= grid;
+        let mut values = vec![0; self.vary.len()];
+        for (j, v) in self.vary.iter().enumerate().rev() {
+            values[j] = rest % v.values.len();
+            rest /= v.values.len();
+        }
+        let (mut protocol, mut p) = (0, pose);
+        while p >= self.protocols[protocol].poses.len() {
+            p -= self.protocols[protocol].poses.len();
+            protocol += 1;
+        }
+        Point {
+            index: i,
+            configuration,
+            values,
+            protocol,
+            degrees: self.protocols[protocol].poses[p],
+            series: configuration * grid + i / poses % grid,
+        }
+    }
+
+    /// The range of point indices of shard `k` of `n` (1-based `k`): contiguous, in
+    /// order, sizes differing by at most one.
+    pub fn shard(&self, k: usize, n: usize) -> std::ops::Range<usize> {
+        let total = self.point_count();
+        (k - 1) * total / n..k * total / n
+    }
+}
+
+impl Point {
+    /// The pose [rad].
+    pub fn q(&self) -> nalgebra::Vector3<f64> {
+        nalgebra::Vector3::from(self.degrees.map(f64::to_radians))
+    }
+}
+
+/// One point of a study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Point {
+    /// Its index in the study's order.
+    pub index: usize,
+    /// Index of its configuration in [`Study::configurations`].
+    pub configuration: usize,
+    /// Index of each varied parameter's value.
+    pub values: Vec<usize>,
+    /// Index of its protocol.
+    pub protocol: usize,
+    /// The pose [deg].
+    pub degrees: [f64; 3],
+    /// Its curve: configuration and grid point (one curve per value, as the figures draw).
+    pub series: usize,
+}

@@ -1,0 +1,138 @@
+//! The statics of one study point (section 5.3, figs. 5.2-5.13 and 5.28): the actuator
+//! lengths and their elongation from the retracted stroke, the actuator forces that hold
+//! the crane and its load at rest, the tip's position and whether the pose is inside the
+//! strokes. Through the generated parametric module: a changed geometry needs no rebuild.
+//!
+//! The forces solve Gᵀ F = −τ_g (the generated gravity force τ_g, which holds the load
+//! `m0` at the tip, and the generated link-length gradients G = ∂ℓ/∂q), the virtual-work
+//! balance of the arm coordinates; the lower link's force is shared by its `n_lower`
+//! actuators. Positive forces push (extend the actuator).
+
+use crate::kinematics::KinematicModel;
+use crate::specs::knuckle_boom::{self, param, parametric::Parametric, NPARAM};
+use crate::study::{Point, Study};
+
+/// The spec values of one configuration of a study, before the varied parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StaticModel {
+    /// The spec values (configuration, `[parameters]`, overrides, load).
+    pub values: [f64; NPARAM],
+    /// Index in the spec's values of each varied parameter and its tied ones.
+    pub varied: Vec<Vec<usize>>,
+}
+
+/// What a study computes at one point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StaticPoint {
+    /// Pin-to-pin length of the lower and upper actuator \[m\].
+    pub lengths: [f64; 2],
+    /// Elongation from the retracted (shortest) length, `A1Min` / `A2Min` \[m\].
+    pub elongations: [f64; 2],
+    /// Force of each lower actuator (the link's force over `n_lower`) and of the upper
+    /// actuator that holds the pose \[N\], positive pushing.
+    pub forces: [f64; 2],
+    /// The tip's position \[m\] (world frame, z up from the base).
+    pub tip: [f64; 3],
+    /// The tip's horizontal distance from the slew axis \[m\].
+    pub reach: f64,
+    /// Whether both actuators are within their strokes.
+    pub within_strokes: bool,
+}
+
+/// Names of the stroke limits of each link, lower then upper.
+const STROKES: [[usize; 2]; 2] = [[param::A1Min, param::A1Max], [param::A2Min, param::A2Max]];
+
+impl StaticModel {
+    /// The model of configuration `c` of `study` with the command line's `overrides`
+    /// (applied after the study's `[parameters]`). `Err` says why the values are not
+    /// admissible.
+    pub fn new(study: &Study, c: usize, overrides: &[(String, f64)]) -> Result<StaticModel, String> {
+        let info = study.configurations[c].info();
+        let mut values: [f64; NPARAM] = info.values.try_into().expect("one value per parameter");
+        let spec = &knuckle_boom::SPEC;
+        let index = |name: &str| -> Result<usize, String> {
+            spec.parameter_index(name).ok_or_else(|| {
+                if crate::sim::parameters::drive_parameter_index(name).is_some() {
+                    format!("`{name}` is a drive parameter: it does not enter a static study")
+                } else {
+                    format!("unknown parameter `{name}`")
+                }
+            })
+        };
+        for (name, v) in study.parameters.iter().chain(overrides) {
+            values[index(name)?] = *v;
+        }
+        values[param::m0] = study.load;
+        let mut varied = Vec::new();
+        for v in &study.vary {
+            let mut at = vec![index(&v.parameter)?];
+            for t in &v.tied {
+                at.push(index(t)?);
+            }
+            varied.push(at);
+        }
+        // The grid's first and last values must be admissible (the ranges are intervals).
+        let model = StaticModel { values, varied };
+        for corner in [0, 1] {
+            let mut v = model.values;
+            for (j, vary) in study.vary.iter().enumerate() {
+                let value = if corner == 0 { vary.values[0] } else { *vary.values.last().expect("not empty") };
+                for &i in &model.varied[j] {
+                    v[i] = value;
+                }
+            }
+            spec.check_values(&v).map_err(|e| format!("configuration {}: {e}", study.configurations[c].info().name))?;
+        }
+        Ok(model)
+    }
+
+    /// The spec values at `point` of `study`.
+    pub fn values_at(&self, study: &Study, point: &Point) -> [f64; NPARAM] {
+        let mut v = self.values;
+        for (j, vary) in study.vary.iter().enumerate() {
+            for &i in &self.varied[j] {
+                v[i] = vary.values[point.values[j]];
+            }
+        }
+        v
+    }
+
+    /// The statics at `point` of `study`; `Err` if the pose cannot be evaluated (an
+    /// impossible geometry) or the arms cannot be held there.
+    pub fn evaluate(&self, study: &Study, point: &Point) -> Result<StaticPoint, String> {
+        let values = self.values_at(study, point);
+        let k = Parametric { values }.kinematics(&point.q()).map_err(|e| e.to_string())?;
+        let forces = crate::mechanics::static_link_forces(&k.link_length_gradients, &k.gravity)
+            .ok_or("the actuators cannot hold this pose (singular link geometry)")?;
+        let lengths = [k.link_lengths[0], k.link_lengths[1]];
+        let tip = k.point_positions[knuckle_boom::point::tip];
+        let within = |j: usize| {
+            let [min, max] = STROKES[j].map(|i| values[i]);
+            (min..=max).contains(&lengths[j])
+        };
+        Ok(StaticPoint {
+            lengths,
+            elongations: [lengths[0] - values[param::A1Min], lengths[1] - values[param::A2Min]],
+            forces: [forces[0] / values[param::n_lower], forces[1]],
+            tip: [tip.x, tip.y, tip.z],
+            reach: tip.xy().norm(),
+            within_strokes: within(0) && within(1),
+        })
+    }
+}
+
+/// Why a pose is outside the strokes, naming the actuator and its limit; `None` inside.
+pub fn stroke_violation(values: &[f64; NPARAM], lengths: [f64; 2]) -> Option<String> {
+    let names = ["lower", "upper"];
+    let limits = [["A1Min", "A1Max"], ["A2Min", "A2Max"]];
+    (0..2).find_map(|j| {
+        let [min, max] = STROKES[j].map(|i| values[i]);
+        if lengths[j] < min {
+            Some(format!("{} actuator {:.4} m < {} {:.4} m", names[j], lengths[j], limits[j][0], min))
+        } else if lengths[j] > max {
+            Some(format!("{} actuator {:.4} m > {} {:.4} m", names[j], lengths[j], limits[j][1], max))
+        } else {
+            None
+        }
+    })
+}

@@ -1,0 +1,438 @@
+//! Running a study: its points on a pool of threads (rayon), in the study's order
+//! whatever the thread count, one CSV row per point (a point that fails is a row with
+//! its reason), shards of the points for a cluster and their merge into the very file a
+//! single run writes, and the summary line.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use crate::specs::knuckle_boom;
+use crate::study::statics::{stroke_violation, StaticModel};
+use crate::study::Study;
+
+/// How to run a sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SweepOptions {
+    /// Worker threads; `None`: one per core.
+    pub threads: Option<usize>,
+    /// Shard `(k, n)`: the k-th (1-based) of n parts of the points; `None`: all.
+    pub shard: Option<(usize, usize)>,
+    /// Progress on standard error.
+    pub progress: Progress,
+}
+
+/// How a sweep reports its progress.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Progress {
+    /// Nothing.
+    #[default]
+    Quiet,
+    /// A line rewritten in place with the rate and the time left (a terminal).
+    Bar,
+    /// A plain line at every tenth of the points (a pipe or a file).
+    Lines,
+}
+
+/// A finished sweep: its CSV text and what the summary says.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepResult {
+    /// The CSV: header and a row per point.
+    pub csv: String,
+    /// Points computed.
+    pub points: usize,
+    /// Points that failed (no statics at that pose).
+    pub failed: usize,
+    /// Points outside the strokes.
+    pub outside: usize,
+    /// Wall time \[s\].
+    pub wall_seconds: f64,
+    /// Peak lower and upper actuator force of each curve \[N\], by series (configuration
+    /// and grid point) and protocol, with the curve's label.
+    pub peaks: Vec<(String, [f64; 2])>,
+    /// Highest tip and its reach \[m\] over the points inside the strokes (NaN if none).
+    pub highest_tip: [f64; 2],
+}
+
+/// Errors of a sweep.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// The study's values are not admissible with the overrides.
+    #[error("{0}")]
+    Model(String),
+    /// A bad shard or thread count.
+    #[error("{0}")]
+    Argument(String),
+    /// The thread pool could not start.
+    #[error("cannot start {threads} worker threads: {reason}")]
+    Pool {
+        /// Threads asked for.
+        threads: usize,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// The CSV column of a parameter's value, with its unit: `h_m`, `LAGR_1`, `I_1z_kg_m2`.
+fn column(name: &str) -> String {
+    let unit = knuckle_boom::SPEC
+        .parameter_index(name)
+        .map(|i| knuckle_boom::SPEC.parameters[i].unit)
+        .or_else(|| {
+            crate::sim::parameters::drive_parameter_index(name)
+                .map(|i| crate::sim::parameters::DRIVE_PARAMETERS[i].unit)
+        })
+        .unwrap_or("1");
+    let unit: String = unit.replace('^', "").split_whitespace().collect::<Vec<_>>().join("_").replace('/', "_per_");
+    format!("{name}_{unit}")
+}
+
+/// The columns of a static study's CSV.
+pub fn header(study: &Study) -> String {
+    let mut h = String::from("point,configuration");
+    for v in &study.vary {
+        h.push(',');
+        h.push_str(&column(&v.parameter));
+    }
+    h.push_str(",protocol,theta1_deg,theta2_deg,theta3_deg,lower_actuator_length_m,upper_actuator_length_m,");
+    h.push_str(
+        "lower_actuator_elongation_m,upper_actuator_elongation_m,lower_actuator_force_N,upper_actuator_force_N,",
+    );
+    h.push_str("tip_x_m,tip_y_m,tip_z_m,reach_m,within_strokes,status\n");
+    h
+}
+
+/// A CSV field in quotes, quotes doubled.
+fn quoted(s: &str) -> String {
+    format!("\"{}\"", s.replace('"', "\"\""))
+}
+
+/// One point's row and its numbers for the summary: (series, forces, tip z and reach
+/// when inside the strokes, failed, outside).
+struct Row {
+    text: String,
+    /// Curve and protocol: series · protocols + protocol.
+    series: usize,
+    forces: Option<[f64; 2]>,
+    tip: Option<[f64; 2]>,
+    failed: bool,
+    outside: bool,
+}
+
+fn row(study: &Study, models: &[StaticModel], i: usize) -> Row {
+    let p = study.point(i);
+    let model = &models[p.configuration];
+    let mut t = format!("{},{}", i, study.configurations[p.configuration].info().name);
+    for (j, v) in study.vary.iter().enumerate() {
+        let _ = write!(t, ",{}", v.values[p.values[j]]);
+    }
+    let [a, b, c] = p.degrees;
+    let _ = write!(t, ",{},{a},{b},{c}", quoted(&study.protocols[p.protocol].label));
+    match model.evaluate(study, &p) {
+        Ok(s) => {
+            let values = model.values_at(study, &p);
+            let status = match stroke_violation(&values, s.lengths) {
+                None => "ok".to_string(),
+                Some(why) => format!("outside the strokes: {why}"),
+            };
+            let _ = writeln!(
+                t,
+                ",{},{},{},{},{},{},{},{},{},{},{},{}",
+                s.lengths[0],
+                s.lengths[1],
+                s.elongations[0],
+                s.elongations[1],
+                s.forces[0],
+                s.forces[1],
+                s.tip[0],
+                s.tip[1],
+                s.tip[2],
+                s.reach,
+                u8::from(s.within_strokes),
+                quoted(&status)
+            );
+            Row {
+                text: t,
+                series: p.series * study.protocols.len() + p.protocol,
+                forces: Some(s.forces),
+                tip: s.within_strokes.then_some([s.tip[2], s.reach]),
+                failed: false,
+                outside: !s.within_strokes,
+            }
+        }
+        Err(why) => {
+            t.push_str(&",NaN".repeat(11));
+            let _ = writeln!(t, ",0,{}", quoted(&format!("failed: {why}")));
+            Row {
+                text: t,
+                series: p.series * study.protocols.len() + p.protocol,
+                forces: None,
+                tip: None,
+                failed: true,
+                outside: false,
+            }
+        }
+    }
+}
+
+/// The label of curve `series`: its configuration and varied values.
+pub fn series_label(study: &Study, series: usize) -> String {
+    let grid = study.grid_count();
+    let (c, mut rest) = (series / grid, series % grid);
+    let mut parts = Vec::new();
+    if study.configurations.len() > 1 {
+        parts.push(study.configurations[c].info().name.to_string());
+    }
+    let mut picks = vec![0; study.vary.len()];
+    for (j, v) in study.vary.iter().enumerate().rev() {
+        picks[j] = rest % v.values.len();
+        rest /= v.values.len();
+    }
+    for (j, v) in study.vary.iter().enumerate() {
+        parts.push(format!("{}={}", v.parameter, v.values[picks[j]]));
+    }
+    if parts.is_empty() {
+        study.name.clone()
+    } else {
+        parts.join(" ")
+    }
+}
+
+/// Runs the points of `study` (all, or the shard of `options`) with the command line's
+/// `overrides`.
+pub fn sweep(study: &Study, overrides: &[(String, f64)], options: SweepOptions) -> Result<SweepResult, SweepError> {
+    let models = (0..study.configurations.len())
+        .map(|c| StaticModel::new(study, c, overrides))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(SweepError::Model)?;
+    let range = match options.shard {
+        None => 0..study.point_count(),
+        Some((k, n)) => {
+            if !(n >= 1 && (1..=n).contains(&k)) {
+                return Err(SweepError::Argument(format!("--shard {k}/{n}: K must be 1 to N")));
+            }
+            study.shard(k, n)
+        }
+    };
+    let threads = match options.threads {
+        Some(0) => return Err(SweepError::Argument("--threads 0: at least one".into())),
+        Some(t) => t,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| SweepError::Pool { threads, reason: e.to_string() })?;
+    let start = Instant::now();
+    let total = range.len();
+    let done = AtomicUsize::new(0);
+    let rows: Vec<Row> = std::thread::scope(|scope| {
+        let reporter = (options.progress != Progress::Quiet && total > 0).then(|| {
+            let done = &done;
+            scope.spawn(move || report_progress(done, total, start, options.progress))
+        });
+        let rows = pool.install(|| {
+            range
+                .clone()
+                .into_par_iter()
+                .map(|i| {
+                    let r = row(study, &models, i);
+                    done.fetch_add(1, Ordering::Relaxed);
+                    r
+                })
+                .collect()
+        });
+        done.store(usize::MAX, Ordering::Relaxed);
+        if let Some(r) = reporter {
+            r.thread().unpark();
+            let _ = r.join();
+        }
+        rows
+    });
+    let wall_seconds = start.elapsed().as_secs_f64();
+    let mut csv = header(study);
+    let series = study.configurations.len() * study.grid_count() * study.protocols.len();
+    let mut peaks = vec![[f64::NEG_INFINITY; 2]; series];
+    let mut highest = [f64::NAN; 2];
+    let (mut failed, mut outside) = (0, 0);
+    for r in &rows {
+        csv.push_str(&r.text);
+        failed += usize::from(r.failed);
+        outside += usize::from(r.outside);
+        if let Some(f) = r.forces {
+            for j in 0..2 {
+                peaks[r.series][j] = peaks[r.series][j].max(f[j]);
+            }
+        }
+        if let Some(t) = r.tip {
+            if highest[0].is_nan() || t[0] > highest[0] {
+                highest = t;
+            }
+        }
+    }
+    let seen: std::collections::BTreeSet<usize> = rows.iter().map(|r| r.series).collect();
+    let protocols = study.protocols.len();
+    let peaks = seen
+        .into_iter()
+        .map(|s| {
+            let mut label = series_label(study, s / protocols);
+            let protocol = &study.protocols[s % protocols].label;
+            if !protocol.is_empty() {
+                label = format!("{label} {protocol}");
+            }
+            (label, peaks[s])
+        })
+        .collect();
+    Ok(SweepResult { csv, points: total, failed, outside, wall_seconds, peaks, highest_tip: highest })
+}
+
+/// Reports `done` of `total` points on standard error every 100 ms until `done` is
+/// `usize::MAX` (the sweeping thread then unparks this one); a sweep done within the
+/// first 100 ms reports nothing.
+fn report_progress(done: &AtomicUsize, total: usize, start: Instant, style: Progress) {
+    use std::io::Write;
+    let mut next_tenth = 1;
+    loop {
+        std::thread::park_timeout(std::time::Duration::from_millis(100));
+        let d = done.load(Ordering::Relaxed);
+        let finished = d == usize::MAX;
+        if finished && next_tenth == 1 && start.elapsed().as_secs_f64() < 0.1 {
+            return;
+        }
+        let d = if finished { total } else { d };
+        let elapsed = start.elapsed().as_secs_f64();
+        let rate = d as f64 / elapsed.max(1e-9);
+        let left = (total - d) as f64 / rate.max(1e-9);
+        let mut err = std::io::stderr().lock();
+        match style {
+            Progress::Bar => {
+                let _ = write!(err, "\r{d}/{total} points, {rate:.0} points/s, {left:.1} s left   ");
+                if finished {
+                    let _ = writeln!(err);
+                }
+            }
+            Progress::Lines => {
+                while next_tenth <= 10 && d * 10 >= next_tenth * total {
+                    let _ = writeln!(err, "progress: {}% ({d}/{total} points, {rate:.0} points/s)", next_tenth * 10);
+                    next_tenth += 1;
+                }
+            }
+            Progress::Quiet => {}
+        }
+        drop(err);
+        if finished {
+            return;
+        }
+        if style == Progress::Bar {
+            next_tenth = 2;
+        }
+    }
+}
+
+impl SweepResult {
+    /// The summary line of `study`.
+    pub fn summary(&self, study: &Study) -> String {
+        let mut s = format!(
+            "{}: {} points ({} failed, {} outside the strokes) in {:.3} s ({:.0} points/s)",
+            study.name,
+            self.points,
+            self.failed,
+            self.outside,
+            self.wall_seconds,
+            self.points as f64 / self.wall_seconds.max(1e-9)
+        );
+        if !self.highest_tip[0].is_nan() {
+            let _ = write!(
+                s,
+                "; highest tip inside the strokes {:.1} mm at a reach of {:.1} mm",
+                self.highest_tip[0] * 1e3,
+                self.highest_tip[1] * 1e3
+            );
+        }
+        let peaks: Vec<String> = self.peaks.iter().map(|(label, [l, u])| format!("{label}: {l:.0}/{u:.0} N")).collect();
+        if !peaks.is_empty() {
+            let _ = write!(s, "; peak lower/upper actuator force {}", peaks.join(", "));
+        }
+        s
+    }
+}
+
+/// File name of shard `k` of `n` of the study `name`.
+pub fn shard_file(name: &str, k: usize, n: usize) -> String {
+    format!("{name}.shard-{k}-of-{n}.csv")
+}
+
+/// Joins the shard files in `dirs` (one study's, `name.shard-K-of-N.csv` for every K
+/// of one N) into the rows a single run writes: returns (study name, CSV text).
+pub fn merge(dirs: &[PathBuf]) -> Result<(String, String), String> {
+    let mut shards: Vec<(String, usize, usize, PathBuf)> = Vec::new();
+    for dir in dirs {
+        let entries = std::fs::read_dir(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        for entry in entries {
+            let path = entry.map_err(|e| format!("{}: {e}", dir.display()))?.path();
+            let Some(file) = path.file_name().and_then(|f| f.to_str()) else { continue };
+            let Some(stem) = file.strip_suffix(".csv") else { continue };
+            let Some((name, part)) = stem.rsplit_once(".shard-") else { continue };
+            let Some((k, n)) = part.split_once("-of-") else { continue };
+            let (Ok(k), Ok(n)) = (k.parse::<usize>(), n.parse::<usize>()) else { continue };
+            shards.push((name.to_string(), k, n, path));
+        }
+    }
+    let Some(first) = shards.first().cloned() else {
+        return Err(format!(
+            "no shard files (NAME.shard-K-of-N.csv) in {}",
+            dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", ")
+        ));
+    };
+    let (name, n) = (first.0.clone(), first.2);
+    if let Some(other) = shards.iter().find(|s| s.0 != name || s.2 != n) {
+        return Err(format!("shards of different runs: {} and {}", first.3.display(), other.3.display()));
+    }
+    shards.sort_by_key(|s| s.1);
+    for k in 1..=n {
+        match shards.iter().filter(|s| s.1 == k).count() {
+            0 => return Err(format!("shard {k} of {n} of {name} is missing")),
+            1 => {}
+            _ => return Err(format!("shard {k} of {n} of {name} is there more than once")),
+        }
+    }
+    let mut csv = String::new();
+    let mut header: Option<String> = None;
+    let mut next_point = 0usize;
+    for (_, _, _, path) in &shards {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let (h, rows) = text.split_once('\n').ok_or_else(|| format!("{}: empty", path.display()))?;
+        match &header {
+            None => {
+                csv.push_str(h);
+                csv.push('\n');
+                header = Some(h.to_string());
+            }
+            Some(first) if first != h => {
+                return Err(format!("{}: its columns differ from the first shard's", path.display()))
+            }
+            Some(_) => {}
+        }
+        for (line, r) in rows.lines().enumerate() {
+            let point: Option<usize> = r.split(',').next().and_then(|p| p.parse().ok());
+            if point != Some(next_point) {
+                return Err(format!("{}:{}: expected point {next_point}", path.display(), line + 2));
+            }
+            next_point += 1;
+            csv.push_str(r);
+            csv.push('\n');
+        }
+    }
+    Ok((name, csv))
+}
+
+/// Where a sweep of `study` writes: `DIR/NAME.csv`, or the shard's file.
+pub fn output_path(dir: &Path, study: &Study, shard: Option<(usize, usize)>) -> PathBuf {
+    match shard {
+        None => dir.join(format!("{}.csv", study.name)),
+        Some((k, n)) => dir.join(shard_file(&study.name, k, n)),
+    }
+}

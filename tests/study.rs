@@ -1,0 +1,312 @@
+//! Design studies (`knuckle sweep`) against independent oracles: an independent
+//! numeric model of the crane's frames with forces by virtual work (finite differences),
+//! closed-form tip geometry, the numbers and trends chapter 5 states, and shards that
+//! merge into the single run's file byte for byte.
+
+use nalgebra::{Rotation3, Vector3};
+
+use knuckle::specs::knuckle_boom::{param, NPARAM};
+use knuckle::study::statics::StaticModel;
+use knuckle::study::sweep::{merge, shard_file, sweep, SweepOptions};
+use knuckle::study::Study;
+
+/// An independent model of `kinematics-spec/knuckle_boom.toml`, written from the spec's
+/// frames, bodies, points, links and point masses: the pin positions, the link lengths
+/// and the potential energy at a pose.
+struct Frames {
+    v: [f64; NPARAM],
+}
+
+/// The five points, and every mass with its position.
+type Placed = ([Vector3<f64>; 5], Vec<(f64, Vector3<f64>)>);
+
+impl Frames {
+    fn get(&self, name: &str) -> f64 {
+        self.v[knuckle::specs::knuckle_boom::SPEC.parameter_index(name).unwrap()]
+    }
+
+    /// (points: lower base, lower top, upper base, upper top, tip; and every mass with
+    /// its position).
+    fn at(&self, q: &Vector3<f64>) -> Placed {
+        let p = |n: &str| self.get(n);
+        let r1 = Rotation3::from_axis_angle(&Vector3::z_axis(), q[0]);
+        let r2 = r1 * Rotation3::from_axis_angle(&Vector3::x_axis(), q[1]);
+        let r3 = r2 * Rotation3::from_axis_angle(&Vector3::x_axis(), q[2]);
+        let o2 = r1 * Vector3::new(0.0, 0.0, p("h"));
+        let o3 = o2 + r2 * Vector3::new(0.0, p("L1"), 0.0);
+        let lower_base = r1 * Vector3::new(0.0, p("a"), 0.0);
+        let lower_top = o2 + r2 * Vector3::new(0.0, p("b"), -p("u"));
+        let upper_base = o2 + r2 * Vector3::new(0.0, p("w"), -p("r"));
+        let upper_top = o3 + r3 * Vector3::new(0.0, p("c"), -p("s"));
+        let tip = o3 + r3 * Vector3::new(0.0, p("L2"), 0.0);
+        let along = |from: Vector3<f64>, to: Vector3<f64>, d: f64| from + (to - from).normalize() * d;
+        let masses = vec![
+            (p("m1"), r1 * Vector3::new(p("Xcm1"), p("Ycm1"), 0.0)),
+            (p("m2"), o2 + r2 * Vector3::new(0.0, p("k"), 0.0)),
+            (p("m3"), o3 + r3 * Vector3::new(0.0, p("n"), 0.0)),
+            (p("m4"), along(lower_base, lower_top, p("p"))),
+            (p("m5"), along(upper_base, upper_top, p("o"))),
+            (p("m0"), tip),
+            (p("n_lower") * p("MARN") + p("MassA1top"), lower_top),
+            (p("MARN"), upper_top),
+        ];
+        ([lower_base, lower_top, upper_base, upper_top, tip], masses)
+    }
+
+    fn potential(&self, q: &Vector3<f64>) -> f64 {
+        self.at(q).1.iter().map(|(m, r)| m * self.get("g") * r.z).sum()
+    }
+
+    fn lengths(&self, q: &Vector3<f64>) -> [f64; 2] {
+        let ([lb, lt, ub, ut, _], _) = self.at(q);
+        [(lt - lb).norm(), (ut - ub).norm()]
+    }
+
+    /// Actuator forces by virtual work: τ = −∂V/∂q and G = ∂ℓ/∂q by fourth-order
+    /// central differences, then Gᵀ F = −τ in the least-squares sense.
+    fn forces(&self, q: &Vector3<f64>) -> [f64; 2] {
+        let h = 1e-4;
+        let d = |f: &dyn Fn(&Vector3<f64>) -> f64, i: usize| {
+            let e = Vector3::ith(i, h);
+            (-f(&(q + 2.0 * e)) + 8.0 * f(&(q + e)) - 8.0 * f(&(q - e)) + f(&(q - 2.0 * e))) / (12.0 * h)
+        };
+        let tau = Vector3::from_fn(|i, _| -d(&|x| self.potential(x), i));
+        let g = nalgebra::Matrix2x3::from_fn(|j, i| d(&|x| self.lengths(x)[j], i));
+        let f = (g * g.transpose()).cholesky().unwrap().solve(&(g * -tau));
+        [f[0] / self.get("n_lower"), f[1]]
+    }
+}
+
+fn close(a: f64, b: f64, relative: f64) -> bool {
+    (a - b).abs() <= relative * a.abs().max(b.abs())
+}
+
+#[test]
+fn static_forces_agree_with_an_independent_model_by_virtual_work() {
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    for name in ["fig-5.3", "fig-5.28"] {
+        let study = Study::built_in(name).unwrap();
+        let models: Vec<StaticModel> =
+            (0..study.configurations.len()).map(|c| StaticModel::new(&study, c, &[]).unwrap()).collect();
+        for _ in 0..40 {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            let point = study.point(seed as usize % study.point_count());
+            let model = &models[point.configuration];
+            let s = model.evaluate(&study, &point).unwrap();
+            let frames = Frames { v: model.values_at(&study, &point) };
+            let q = point.q();
+            let (want, lengths) = (frames.forces(&q), frames.lengths(&q));
+            for (j, (f, l)) in want.iter().zip(lengths).enumerate() {
+                assert!(close(s.forces[j], *f, 1e-6), "{name} point {}: force {j} {} vs {f}", point.index, s.forces[j]);
+                assert!(close(s.lengths[j], l, 1e-12));
+            }
+            let tip = frames.at(&q).0[4];
+            assert!((Vector3::from(s.tip) - tip).norm() <= 1e-12);
+        }
+    }
+}
+
+/// The peak of column `f` (lower 0, upper 1) over the points of protocol `label` and
+/// configuration `config` whose angle `which` lies in `range`.
+fn peak(study: &Study, config: &str, label: &str, which: usize, range: [f64; 2], f: usize) -> f64 {
+    let models: Vec<StaticModel> =
+        (0..study.configurations.len()).map(|c| StaticModel::new(study, c, &[]).unwrap()).collect();
+    (0..study.point_count())
+        .map(|i| study.point(i))
+        .filter(|p| study.configurations[p.configuration].info().name == config)
+        .filter(|p| study.protocols[p.protocol].label == label)
+        .filter(|p| (range[0]..=range[1]).contains(&p.degrees[which]))
+        .map(|p| models[p.configuration].evaluate(study, &p).unwrap().forces[f])
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+#[test]
+fn fig_5_28_needs_about_1750_n_per_lower_actuator() {
+    let study = Study::built_in("fig-5.28").unwrap();
+    let lower = peak(&study, "long", "lower", 1, [10.0, 85.0], 0);
+    assert!((lower - 1750.0).abs() <= 175.0, "peak per lower actuator {lower:.0} N, thesis 1750 N");
+    // The upper actuator's peak over theta3 in [-90, -10] at theta2 = 45 deg, against the
+    // text's 700 N (the README explains the difference).
+    let upper = peak(&study, "long", "upper", 2, [-90.0, -10.0], 1);
+    eprintln!("fig-5.28: peak lower {lower:.0} N (thesis 1750), peak upper {upper:.0} N (thesis 700)");
+    assert!(upper > 0.0 && upper < 1390.0, "the upper screw's 1.39 kN capacity holds it: {upper:.0} N");
+    // The long arm needs about twice the short arm's lower force (L1819): per actuator
+    // the dual pair carries about as much as the short arm's single one.
+    let short = peak(&study, "short", "lower", 1, [10.0, 85.0], 0);
+    assert!(lower > 0.8 * short && lower < 1.6 * short, "long {lower:.0} N per actuator vs short {short:.0} N");
+}
+
+#[test]
+fn lift_height_meets_table_3_1_and_differs_from_the_text_by_46_mm() {
+    let study = Study::built_in("lift-height").unwrap();
+    let model = StaticModel::new(&study, 0, &[]).unwrap();
+    let p = study.point(0);
+    let s = model.evaluate(&study, &p).unwrap();
+    let v = model.values_at(&study, &p);
+    let (t2, t3) = (80f64.to_radians(), (80f64 - 40.0).to_radians());
+    let z = v[param::h] + v[param::L1] * t2.sin() + v[param::L2] * t3.sin();
+    let reach = v[param::L1] * t2.cos() + v[param::L2] * t3.cos();
+    assert!((s.tip[2] - z).abs() < 1e-12 && (s.reach - reach).abs() < 1e-12);
+    // The text's 4067 mm and 1228 mm (L1560): knuckle's kinematics give 4021 and 1248.
+    assert!((s.tip[2] * 1e3 - 4021.0).abs() < 1.0 && (s.reach * 1e3 - 1248.0).abs() < 1.0, "{:?} {}", s.tip, s.reach);
+    assert!(s.tip[2] >= 4.0 && s.reach >= 1.0, "table 3.1: 4 m high, 1 m out");
+}
+
+/// Peak lower (0) or upper (1) force of each curve of a built-in single-protocol study.
+fn peaks_by_curve(name: &str, f: usize) -> Vec<f64> {
+    let study = Study::built_in(name).unwrap();
+    let r = sweep(&study, &[], SweepOptions::default()).unwrap();
+    assert_eq!(r.failed, 0, "{name}");
+    r.peaks.iter().map(|(_, p)| p[f]).collect()
+}
+
+/// The lower (0) or upper (1) force of each curve of a built-in single-protocol study
+/// at the swept joint's angle `angle` [deg].
+fn forces_at(name: &str, angle: f64, f: usize) -> Vec<f64> {
+    let study = Study::built_in(name).unwrap();
+    let model = StaticModel::new(&study, 0, &[]).unwrap();
+    let which = if f == 0 { 1 } else { 2 };
+    (0..study.point_count())
+        .map(|i| study.point(i))
+        .filter(|p| p.degrees[which] == angle)
+        .map(|p| model.evaluate(&study, &p).unwrap().forces[f])
+        .collect()
+}
+
+fn decreasing(v: &[f64]) -> bool {
+    v.windows(2).all(|w| w[1] < w[0])
+}
+
+#[test]
+fn the_geometry_sweeps_show_the_trends_the_text_states() {
+    // Fig. 5.3: a higher pivot h lowers the peak lower-actuator force.
+    let h = peaks_by_curve("fig-5.3", 0);
+    assert!(decreasing(&h), "fig. 5.3 peaks {h:?}");
+    // Fig. 5.5: a larger offset u lowers the force "considerably", from theta2 = 30°
+    // up (below it the force of the largest u rises again, towards theta2 = 5°).
+    for angle in [30.0, 45.0, 60.0, 85.0] {
+        let u = forces_at("fig-5.5", angle, 0);
+        assert!(decreasing(&u), "fig. 5.5 at {angle}°: {u:?}");
+    }
+    let u = forces_at("fig-5.5", 85.0, 0);
+    assert!(u[9] < 0.5 * u[0], "fig. 5.5 at 85°: {u:?}");
+    // Fig. 5.6: the upper force grows with w.
+    let w = peaks_by_curve("fig-5.6", 1);
+    assert!(w.windows(2).all(|x| x[1] > x[0]), "fig. 5.6 peaks {w:?}");
+    // Fig. 5.7: a larger r raises the upper force at low theta3 ("much more force").
+    let r = peaks_by_curve("fig-5.7", 1);
+    assert!(r[9] > r[0], "fig. 5.7 peaks {r:?}");
+}
+
+/// The angle of the protocol's swept joint at which the `link`'s length passes
+/// `length`, first from below, over the points of one curve (linear interpolation).
+fn angle_at_length(study: &Study, series: usize, link: usize, length: f64) -> Option<f64> {
+    let model = StaticModel::new(study, 0, &[]).unwrap();
+    let which = if study.protocols[0].poses[0][1] != study.protocols[0].poses[1][1] { 1 } else { 2 };
+    let samples: Vec<(f64, f64)> = (0..study.point_count())
+        .map(|i| study.point(i))
+        .filter(|p| p.series == series)
+        .map(|p| (p.degrees[which], model.evaluate(study, &p).unwrap().lengths[link]))
+        .collect();
+    samples.windows(2).find_map(|w| {
+        let ((a0, l0), (a1, l1)) = (w[0], w[1]);
+        ((l0 - length) * (l1 - length) <= 0.0 && l0 != l1).then(|| a0 + (length - l0) / (l1 - l0) * (a1 - a0))
+    })
+}
+
+#[test]
+fn the_two_claims_the_pin_geometry_contradicts() {
+    // L1688: b = 445 mm, other parameters initial (table 5.4), "gives min theta2 ≈ 20°
+    // with 700 mm retracted". The geometry reaches 700 mm at 45.3°.
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/studies/fig-5.4.toml")).unwrap();
+    let text = text.replace("from = 0.1\nstep = 0.1\ncount = 10", "values = [0.445]");
+    let study = Study::parse(&text, "b445.toml").unwrap();
+    let angle = angle_at_length(&study, 0, 0, 0.7).unwrap();
+    assert!((angle - 45.3).abs() < 0.2, "700 mm at theta2 = {angle:.2} deg, not the text's 20");
+    // L1787 (fig. 5.10, short arm): "with 700 mm retracted and theta2 < 40°, b < 500 mm
+    // is required". Inverted: a larger b reaches 700 mm at a lower theta2.
+    let short = Study::built_in("fig-5.10").unwrap();
+    let angles: Vec<f64> = [2, 3, 4].iter().map(|&s| angle_at_length(&short, s, 0, 0.7).unwrap()).collect();
+    assert!(decreasing(&angles), "b = 0.3, 0.4, 0.5: 700 mm at {angles:?} deg");
+    assert!((angles[2] - 29.8).abs() < 0.3 && (angles[0] - 71.3).abs() < 0.5, "{angles:?}");
+}
+
+#[test]
+fn shards_merge_into_the_single_runs_file_and_threads_do_not_change_it() {
+    let study = Study::built_in("fig-5.28").unwrap();
+    let single = sweep(&study, &[], SweepOptions { threads: Some(1), ..Default::default() }).unwrap().csv;
+    let two = sweep(&study, &[], SweepOptions { threads: Some(2), ..Default::default() }).unwrap().csv;
+    assert_eq!(single, two);
+    for n in [1, 3, 4] {
+        let dir = std::env::temp_dir().join(format!("knuckle-shards-{}-{n}", std::process::id()));
+        let dirs: Vec<_> = (1..=n).map(|k| dir.join(format!("part{k}"))).collect();
+        for (k, d) in dirs.iter().enumerate() {
+            std::fs::create_dir_all(d).unwrap();
+            let r = sweep(&study, &[], SweepOptions { shard: Some((k + 1, n)), ..Default::default() }).unwrap();
+            std::fs::write(d.join(shard_file(&study.name, k + 1, n)), r.csv).unwrap();
+        }
+        let (name, merged) = merge(&dirs).unwrap();
+        assert_eq!(name, "fig-5.28");
+        assert!(merged == single, "{n} shards merged differ from the single run");
+        // A missing shard is named.
+        if n > 1 {
+            std::fs::remove_file(dirs[1].join(shard_file(&study.name, 2, n))).unwrap();
+            assert_eq!(merge(&dirs).unwrap_err(), format!("shard 2 of {n} of fig-5.28 is missing"));
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
+#[test]
+fn bad_study_files_are_errors_at_their_line() {
+    let base = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/studies/fig-5.3.toml")).unwrap();
+    let cases = [
+        ("parameter = \"h\"", "parameter = \"hh\"", "parameter = \"hh\"", "unknown parameter `hh`; did you mean `h`"),
+        ("from = 0.1\nstep = 0.1\ncount = 10", "values = []", "values = []", "the list is empty"),
+        ("count = 10", "count = 0", "count = 0", "count = 0: must be 1"),
+        (
+            "{ from = 5.0, to = 85.0, step = 0.5 }",
+            "{ from = 5.0, to = 85.0, step = -0.5 }",
+            "theta2_deg",
+            "step -0.5 does not lead from 5 to 85",
+        ),
+        ("kind = \"static\"", "kind = \"dynamic\"", "kind = ", "unknown study kind `dynamic`"),
+        ("L1 = 2.9", "L1 = 2.9\nLl = 3.0", "Ll = 3.0", "unknown parameter `Ll`"),
+    ];
+    for (from, to, at, message) in cases {
+        let text = base.replacen(from, to, 1);
+        let line = text[..text.find(at).unwrap()].matches('\n').count() + 1;
+        let e = Study::parse(&text, "bad.toml").unwrap_err();
+        assert_eq!((e.file.as_str(), e.line), ("bad.toml", line), "{e}");
+        assert!(e.message.contains(message), "{e}");
+    }
+}
+
+#[test]
+fn knuckle_sweep_writes_the_csv_and_reports() {
+    let dir = std::env::temp_dir().join(format!("knuckle-sweep-cli-{}", std::process::id()));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_knuckle"))
+        .args(["sweep", "fig-5.4", "--quiet", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    assert!(stdout.starts_with("fig-5.4: 1610 points (0 failed,"), "{stdout}");
+    let csv = std::fs::read_to_string(dir.join("fig-5.4.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1611);
+    assert!(csv.starts_with("point,configuration,b_m,protocol,theta1_deg,theta2_deg,theta3_deg,"));
+    assert!(csv.lines().nth(1).unwrap().starts_with("0,long,0.1,\"\",0,5,-45,"));
+    // An unknown study: exit 2, the built-in names, nothing written.
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_knuckle"))
+        .args(["sweep", "fig-5.99", "--out"])
+        .arg(dir.join("none"))
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown study `fig-5.99`; built in: fig-5.2"));
+    assert!(!dir.join("none").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
