@@ -102,8 +102,19 @@ fn static_forces_agree_with_an_independent_model_by_virtual_work() {
                 assert!(close(s.forces[j], *f, 1e-6), "{name} point {}: force {j} {} vs {f}", point.index, s.forces[j]);
                 assert!(close(s.lengths[j], l, 1e-12));
             }
-            let tip = frames.at(&q).0[4];
-            assert!((Vector3::from(s.tip) - tip).norm() <= 1e-12);
+            let (points, masses) = frames.at(&q);
+            assert!((Vector3::from(s.tip) - points[4]).norm() <= 1e-12);
+            // The tilting moment and axial force from the masses placed by hand.
+            let g = frames.get("g");
+            let moment: Vector3<f64> = masses.iter().map(|(m, r)| *m * r).sum();
+            let total: f64 = masses.iter().map(|(m, _)| m).sum();
+            assert!(
+                close(s.tilting_moment, g * moment.xy().norm(), 1e-9),
+                "{} vs {}",
+                s.tilting_moment,
+                g * moment.xy().norm()
+            );
+            assert!(close(s.axial_force, g * total, 1e-12));
         }
     }
 }
@@ -309,4 +320,18 @@ fn knuckle_sweep_writes_the_csv_and_reports() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown study `fig-5.99`; built in: fig-5.2"));
     assert!(!dir.join("none").exists());
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_largest_tilting_moment_without_the_load_is_the_texts_821_n_m() {
+    let study = Study::built_in("tilting-moment").unwrap();
+    let r = sweep(&study, &[], SweepOptions::default()).unwrap();
+    let labels: Vec<&str> = r.peaks.iter().map(|(l, _)| l.as_str()).collect();
+    assert_eq!(labels, ["m0=0", "m0=16"]);
+    let [bare, loaded] = [r.max_tilting[0], r.max_tilting[1]];
+    // Section 5.6.1: "821 Nm" for the long arm; E.1's masses give it without the load
+    // (the notes' estimate: 0.80-0.84 kN m), the load adds about 0.5 kN m.
+    assert!((bare - 821.0).abs() <= 0.05 * 821.0, "without the load {bare:.0} N m");
+    assert!(loaded > bare + 400.0 && loaded < bare + 600.0, "with 16 kg {loaded:.0} N m");
+    eprintln!("tilting moment inside the strokes: {bare:.0} N m without the load, {loaded:.0} N m with 16 kg");
 }

@@ -159,9 +159,17 @@ impl Layout {
     pub fn potential(&self) -> usize {
         self.point(self.points)
     }
+    /// The first mass moment Σ m r (3, world frame).
+    pub fn mass_moment(&self) -> usize {
+        self.potential() + 1
+    }
+    /// The total mass Σ m.
+    pub fn total_mass(&self) -> usize {
+        self.mass_moment() + 3
+    }
     /// Start of the Hessian of link `j`'s length (upper triangle).
     pub fn length_hessian(&self, j: usize) -> usize {
-        self.potential() + 1 + j * self.tri()
+        self.total_mass() + 1 + j * self.tri()
     }
     /// Total number of outputs.
     pub fn len(&self) -> usize {
@@ -800,15 +808,28 @@ struct Energies {
     mass_link: Vec<Vec<Atom>>,
     potential: Atom,
     potential_link: Atom,
+    /// Σ m r (normal form only: an output, not differentiated).
+    moment: V3,
+    /// Σ m.
+    total_mass: Atom,
 }
 
 impl Energies {
-    /// Adds a body's terms and its m z to both forms.
-    fn add_both(&mut self, terms: &[Vec<Atom>], m: &Atom, z: &Atom) {
+    /// Adds a body's terms, its m z to both forms, and its m r and m.
+    fn add_both(&mut self, terms: &[Vec<Atom>], m: &Atom, com: &V3) {
         accumulate(&mut self.mass, terms);
         accumulate(&mut self.mass_link, terms);
-        self.potential += m * z;
-        self.potential_link += m * z;
+        self.potential += m * &com[2];
+        self.potential_link += m * &com[2];
+        self.add_moment(m, com);
+    }
+
+    /// Adds a mass `m` at `com` to Σ m r and Σ m.
+    fn add_moment(&mut self, m: &Atom, com: &V3) {
+        for (moment, x) in self.moment.iter_mut().zip(com) {
+            *moment += m * x;
+        }
+        self.total_mass += m;
     }
 }
 
@@ -821,6 +842,8 @@ fn energies(dv: &mut Deriver, poses: &[Pose], link_d: &[V3], point_world: &[V3],
         mass_link: vec![vec![zero(); n]; n],
         potential: zero(),
         potential_link: zero(),
+        moment: [zero(), zero(), zero()],
+        total_mass: zero(),
     };
     for b in &model.bodies {
         let pose = &poses[b.frame];
@@ -829,7 +852,7 @@ fn energies(dv: &mut Deriver, poses: &[Pose], link_d: &[V3], point_world: &[V3],
         let omega: Vec<V3> = pose.angular.iter().map(|w| dv.reduce_v(&mat_t_vec(&pose.rotation, w))).collect();
         // A rigid body holds no link quantity: both forms take the same terms.
         let terms = body_mass(dv, reference, &m, &com, &omega, &inertia, false);
-        e.add_both(&terms, &m, &com[2]);
+        e.add_both(&terms, &m, &com);
     }
     for j in 0..model.links.len() {
         link_energies(dv, &mut e, poses, link_d, reference, j);
@@ -838,7 +861,7 @@ fn energies(dv: &mut Deriver, poses: &[Pose], link_d: &[V3], point_world: &[V3],
         let m = dv.quantity(&pm.mass);
         let com = point_world[pm.at].clone();
         let terms = body_mass(dv, reference, &m, &com, &[], &identity(), false);
-        e.add_both(&terms, &m, &com[2]);
+        e.add_both(&terms, &m, &com);
     }
     for di in &model.drive_inertias {
         let inertia = dv.quantity(&di.inertia);
@@ -917,6 +940,7 @@ fn link_energies(dv: &mut Deriver, e: &mut Energies, poses: &[Pose], link_d: &[V
         } else {
             accumulate(&mut e.mass, &terms);
             e.potential += &m * &com[2];
+            e.add_moment(&m, &com);
         }
     }
 }
@@ -988,6 +1012,10 @@ fn gravity_outputs(dv: &Deriver, layout: Layout, e: &Energies, g: &Atom, outputs
         outputs[layout.gravity() + k] = dv.reduce(&-dv.d(&potential, k));
     }
     outputs[layout.potential()] = potential;
+    for i in 0..3 {
+        outputs[layout.mass_moment() + i] = dv.reduce(&e.moment[i]);
+    }
+    outputs[layout.total_mass()] = dv.reduce(&e.total_mass);
     let mut link_gravity = vec![zero(); n + 1];
     let potential_link = dv.reduce_link(&(e.potential_link.clone() * g));
     for k in 0..n {

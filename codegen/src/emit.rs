@@ -583,6 +583,12 @@ fn store_tokens(part: Outputs, v: &[TokenStream], layout: Layout) -> Vec<TokenSt
     }
     let e = &v[layout.potential()];
     stores.push(quote!(out.potential_energy = #e;));
+    for r in 0..3 {
+        let x = &v[layout.mass_moment() + r];
+        stores.push(quote!(out.mass_moment[#r] = #x;));
+    }
+    let m = &v[layout.total_mass()];
+    stores.push(quote!(out.total_mass = #m;));
     for j in 0..layout.links {
         for i in 0..n {
             for k in i..n {

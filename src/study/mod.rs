@@ -57,6 +57,7 @@ pub const BUILT_IN: &[(&str, &str)] = &[
     ("fig-5.28.toml", include_str!("../../studies/fig-5.28.toml")),
     ("lift-height.toml", include_str!("../../studies/lift-height.toml")),
     ("workspace.toml", include_str!("../../studies/workspace.toml")),
+    ("tilting-moment.toml", include_str!("../../studies/tilting-moment.toml")),
 ];
 
 /// A study file that cannot be used: where and why.
@@ -248,12 +249,13 @@ impl Study {
         if !(load.is_finite() && load >= 0.0) {
             return Err(at(raw.load_kg.span(), format!("load_kg = {load}: must be a finite mass ≥ 0")));
         }
+        // `m0` may be varied (with and without the load) but is fixed by load_kg.
         let known = |name: &Spanned<String>, what: &str| -> Result<(), StudyError> {
             let n = name.get_ref();
             if knuckle_boom::SPEC.parameter_index(n).is_some()
                 || crate::sim::parameters::drive_parameter_index(n).is_some()
             {
-                if n == "m0" {
+                if n == "m0" && !what.starts_with("[[vary]] parameter") {
                     return Err(at(name.span(), format!("{what}: set the load with load_kg, not m0")));
                 }
                 Ok(())

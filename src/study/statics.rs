@@ -1,7 +1,7 @@
 //! The statics of one study point (section 5.3, figs. 5.2-5.13 and 5.28): the actuator
 //! lengths and their elongation from the retracted stroke, the actuator forces that hold
-//! the crane and its load at rest, the tip's position and whether the pose is inside the
-//! strokes. Through the generated parametric module: a changed geometry needs no rebuild.
+//! the crane and its load at rest, the tip's position, the tilting moment and axial
+//! force on the slewing ring (section 5.6.1), and whether the pose is inside the strokes. Through the generated parametric module: a changed geometry needs no rebuild.
 //!
 //! The forces solve Gᵀ F = −τ_g (the generated gravity force τ_g, which holds the load
 //! `m0` at the tip, and the generated link-length gradients G = ∂ℓ/∂q), the virtual-work
@@ -35,6 +35,12 @@ pub struct StaticPoint {
     pub tip: [f64; 3],
     /// The tip's horizontal distance from the slew axis \[m\].
     pub reach: f64,
+    /// Tilting moment on the base \[N m\]: the moment of every mass's weight (load
+    /// included) about the horizontal axis through the slewing ring's centre (the world
+    /// origin), g·|Σ m r_xy| from the generated first mass moment.
+    pub tilting_moment: f64,
+    /// Axial force on the slewing ring \[N\]: the weight of everything it carries, g·Σ m.
+    pub axial_force: f64,
     /// Whether both actuators are within their strokes.
     pub within_strokes: bool,
 }
@@ -116,6 +122,8 @@ impl StaticModel {
             forces: [forces[0] / values[param::n_lower], forces[1]],
             tip: [tip.x, tip.y, tip.z],
             reach: tip.xy().norm(),
+            tilting_moment: values[param::g] * k.mass_moment.xy().norm(),
+            axial_force: values[param::g] * k.total_mass,
             within_strokes: within(0) && within(1),
         })
     }

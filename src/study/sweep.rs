@@ -55,6 +55,9 @@ pub struct SweepResult {
     pub peaks: Vec<(String, [f64; 2])>,
     /// Highest tip and its reach \[m\] over the points inside the strokes (NaN if none).
     pub highest_tip: [f64; 2],
+    /// Largest tilting moment inside the strokes of each curve \[N m\] (NaN if none), in
+    /// the order of `peaks`.
+    pub max_tilting: Vec<f64>,
 }
 
 /// Errors of a sweep.
@@ -101,7 +104,7 @@ pub fn header(study: &Study) -> String {
     h.push_str(
         "lower_actuator_elongation_m,upper_actuator_elongation_m,lower_actuator_force_N,upper_actuator_force_N,",
     );
-    h.push_str("tip_x_m,tip_y_m,tip_z_m,reach_m,within_strokes,status\n");
+    h.push_str("tip_x_m,tip_y_m,tip_z_m,reach_m,tilting_moment_Nm,axial_force_N,within_strokes,status\n");
     h
 }
 
@@ -118,6 +121,8 @@ struct Row {
     series: usize,
     forces: Option<[f64; 2]>,
     tip: Option<[f64; 2]>,
+    /// The tilting moment, inside the strokes.
+    tilting: Option<f64>,
     failed: bool,
     outside: bool,
 }
@@ -140,7 +145,7 @@ fn row(study: &Study, models: &[StaticModel], i: usize) -> Row {
             };
             let _ = writeln!(
                 t,
-                ",{},{},{},{},{},{},{},{},{},{},{},{}",
+                ",{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 s.lengths[0],
                 s.lengths[1],
                 s.elongations[0],
@@ -151,6 +156,8 @@ fn row(study: &Study, models: &[StaticModel], i: usize) -> Row {
                 s.tip[1],
                 s.tip[2],
                 s.reach,
+                s.tilting_moment,
+                s.axial_force,
                 u8::from(s.within_strokes),
                 quoted(&status)
             );
@@ -159,18 +166,20 @@ fn row(study: &Study, models: &[StaticModel], i: usize) -> Row {
                 series: p.series * study.protocols.len() + p.protocol,
                 forces: Some(s.forces),
                 tip: s.within_strokes.then_some([s.tip[2], s.reach]),
+                tilting: s.within_strokes.then_some(s.tilting_moment),
                 failed: false,
                 outside: !s.within_strokes,
             }
         }
         Err(why) => {
-            t.push_str(&",NaN".repeat(11));
+            t.push_str(&",NaN".repeat(13));
             let _ = writeln!(t, ",0,{}", quoted(&format!("failed: {why}")));
             Row {
                 text: t,
                 series: p.series * study.protocols.len() + p.protocol,
                 forces: None,
                 tip: None,
+                tilting: None,
                 failed: true,
                 outside: false,
             }
@@ -256,6 +265,7 @@ pub fn sweep(study: &Study, overrides: &[(String, f64)], options: SweepOptions) 
     let mut csv = header(study);
     let series = study.configurations.len() * study.grid_count() * study.protocols.len();
     let mut peaks = vec![[f64::NEG_INFINITY; 2]; series];
+    let mut tilting = vec![f64::NAN; series];
     let mut highest = [f64::NAN; 2];
     let (mut failed, mut outside) = (0, 0);
     for r in &rows {
@@ -267,6 +277,11 @@ pub fn sweep(study: &Study, overrides: &[(String, f64)], options: SweepOptions) 
                 peaks[r.series][j] = peaks[r.series][j].max(f[j]);
             }
         }
+        if let Some(m) = r.tilting {
+            if tilting[r.series].is_nan() || m > tilting[r.series] {
+                tilting[r.series] = m;
+            }
+        }
         if let Some(t) = r.tip {
             if highest[0].is_nan() || t[0] > highest[0] {
                 highest = t;
@@ -274,6 +289,7 @@ pub fn sweep(study: &Study, overrides: &[(String, f64)], options: SweepOptions) 
         }
     }
     let seen: std::collections::BTreeSet<usize> = rows.iter().map(|r| r.series).collect();
+    let max_tilting = seen.iter().map(|&s| tilting[s]).collect();
     let protocols = study.protocols.len();
     let peaks = seen
         .into_iter()
@@ -286,7 +302,7 @@ pub fn sweep(study: &Study, overrides: &[(String, f64)], options: SweepOptions) 
             (label, peaks[s])
         })
         .collect();
-    Ok(SweepResult { csv, points: total, failed, outside, wall_seconds, peaks, highest_tip: highest })
+    Ok(SweepResult { csv, points: total, failed, outside, wall_seconds, peaks, highest_tip: highest, max_tilting })
 }
 
 /// Reports `done` of `total` points on standard error every 100 ms until `done` is
@@ -355,6 +371,16 @@ impl SweepResult {
         let peaks: Vec<String> = self.peaks.iter().map(|(label, [l, u])| format!("{label}: {l:.0}/{u:.0} N")).collect();
         if !peaks.is_empty() {
             let _ = write!(s, "; peak lower/upper actuator force {}", peaks.join(", "));
+        }
+        let tilting: Vec<String> = self
+            .peaks
+            .iter()
+            .zip(&self.max_tilting)
+            .filter(|(_, m)| !m.is_nan())
+            .map(|((label, _), m)| format!("{label}: {m:.0} N m"))
+            .collect();
+        if !tilting.is_empty() {
+            let _ = write!(s, "; largest tilting moment inside the strokes {}", tilting.join(", "));
         }
         s
     }
