@@ -335,3 +335,42 @@ fn the_largest_tilting_moment_without_the_load_is_the_texts_821_n_m() {
     assert!(loaded > bare + 400.0 && loaded < bare + 600.0, "with 16 kg {loaded:.0} N m");
     eprintln!("tilting moment inside the strokes: {bare:.0} N m without the load, {loaded:.0} N m with 16 kg");
 }
+
+#[test]
+fn drive_sizing_runs_lab_test_1_per_point_as_simulate_does() {
+    use knuckle::io::summary::Summary;
+    use knuckle::scenario::run::run;
+    use knuckle::scenario::Scenario;
+    let study = Study::built_in("drive-sizing").unwrap();
+    let r = sweep(&study, &[], SweepOptions::default()).unwrap();
+    assert_eq!((r.points, r.failed), (20, 0));
+    let lab = Scenario::built_in("lab-test-1").unwrap();
+    for i in 0..study.point_count() {
+        let p = study.point(i);
+        let (lagr, limit) = (study.vary[0].values[p.values[0]], study.vary[1].values[p.values[1]]);
+        // The same run by hand: the scenario's model with the two values set.
+        let mut model = lab.model(None, &[]).unwrap();
+        model.set("LAGR", lagr).unwrap();
+        model.set("C_Limit", limit).unwrap();
+        let direct = run(&lab, &model).unwrap();
+        let mut summary = Summary::new(&lab);
+        direct.samples.iter().for_each(|s| summary.add(s));
+        let want = summary.figures();
+        let got = r.figures[i].unwrap();
+        assert_eq!(got, want, "LAGR = {lagr}, C_Limit = {limit}");
+        // The current limiter holds the peak near C_Limit (the limiter's overshoot).
+        assert!(got.peak_currents[0] < limit * 1.1 + 0.1, "{} A at C_Limit {limit}", got.peak_currents[0]);
+        if lagr == 26.0 && limit == 7.1 {
+            // Lab test 1 itself (the README's 6.739 s travel).
+            assert!((got.travel.unwrap() - 6.739).abs() < 1e-3, "{:?}", got.travel);
+        }
+    }
+    // More current moves the arm faster, at every gear that reaches the stop.
+    for g in 0..5 {
+        let travel: Vec<f64> = (0..4).filter_map(|c| r.figures[g * 4 + c].unwrap().travel).collect();
+        assert!(decreasing(&travel), "LAGR index {g}: {travel:?}");
+    }
+    // The sweep's CSV carries the same numbers.
+    let row = r.csv.lines().nth(1 + 2 * 4 + 2).unwrap();
+    assert!(row.starts_with("10,short,26,7.1,"), "{row}");
+}

@@ -39,6 +39,23 @@ struct HoistFigures {
     tracking: Option<LoadTracking>,
 }
 
+/// A run's key figures, as numbers (what the summary line prints).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Figures {
+    /// Simulated time \[s\].
+    pub simulated: f64,
+    /// Travel time to the scenario's stop switch \[s\] (`None`: no stop switch, or not
+    /// reached).
+    pub travel: Option<f64>,
+    /// Peak motor current of the lower, upper and slew motor \[A\] (magnitude).
+    pub peak_currents: [f64; 3],
+    /// RMS tracking error after the first period of the first position controller
+    /// (the winch's on the load's height if the crane has none) \[m\].
+    pub rms_tracking_error: Option<f64>,
+    /// Peak wire tension \[N\] (with the load on the wire).
+    pub peak_tension: Option<f64>,
+}
+
 /// The RMS of the winch's tracking error from `from` on (trapezoidal in time).
 struct LoadTracking {
     from: f64,
@@ -113,6 +130,23 @@ impl<'a> Summary<'a> {
         }
         self.samples += 1;
         self.span = Some((self.span.map_or(s.t, |(a, _)| a), s.t));
+    }
+
+    /// The key figures so far.
+    pub fn figures(&self) -> Figures {
+        let p = self.peaks.map(|(_, v)| v);
+        let crane_tracking = self.tracking.iter().find_map(|(_, t)| t.value());
+        let load_tracking = self
+            .hoist
+            .as_ref()
+            .and_then(|f| f.tracking.as_ref().filter(|k| k.span > 0.0).map(|k| (k.sum / k.span).sqrt()));
+        Figures {
+            simulated: self.span.map_or(0.0, |(a, b)| b - a),
+            travel: self.travel.as_ref().and_then(Travel::time),
+            peak_currents: [p[3], p[4], p[5]],
+            rms_tracking_error: crane_tracking.or(load_tracking),
+            peak_tension: self.hoist.as_ref().map(|f| f.peak_tension),
+        }
     }
 
     /// The summary line of a run that took `wall_seconds`.

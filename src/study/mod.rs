@@ -26,6 +26,10 @@
 //! theta3_deg = -45.0
 //! ```
 //!
+//! `kind = "scenario"` runs a scenario per point instead (`scenario = "lab-test-1"`, a
+//! built-in name or a file relative to the study; no `[poses]`: the scenario's own), over
+//! the `[[vary]]` grid of any spec or drive parameter, and records its key figures.
+//!
 //! Points are ordered configuration, then the `[[vary]]` values (the first table
 //! slowest), then protocol and pose: the same order whatever the thread count or shard.
 
@@ -58,6 +62,7 @@ pub const BUILT_IN: &[(&str, &str)] = &[
     ("lift-height.toml", include_str!("../../studies/lift-height.toml")),
     ("workspace.toml", include_str!("../../studies/workspace.toml")),
     ("tilting-moment.toml", include_str!("../../studies/tilting-moment.toml")),
+    ("drive-sizing.toml", include_str!("../../studies/drive-sizing.toml")),
 ];
 
 /// A study file that cannot be used: where and why.
@@ -77,6 +82,8 @@ pub struct StudyError {
 pub enum StudyKind {
     /// Statics at each pose ([`statics::StaticPoint`]).
     Static,
+    /// A scenario run per point ([`Study::scenario`]), its key figures.
+    Scenario,
 }
 
 /// One varied parameter: its values, and the parameters tied to it.
@@ -119,8 +126,10 @@ pub struct Study {
     pub parameters: Vec<(String, f64)>,
     /// The varied parameters.
     pub vary: Vec<Vary>,
-    /// The protocols.
+    /// The protocols (a scenario study: one, the scenario's initial pose).
     pub protocols: Vec<Protocol>,
+    /// The scenario a `kind = "scenario"` study runs, with the study's load.
+    pub scenario: Option<Box<crate::scenario::Scenario>>,
 }
 
 #[derive(Deserialize)]
@@ -135,7 +144,8 @@ struct FileStudy {
     parameters: std::collections::BTreeMap<Spanned<String>, Spanned<f64>>,
     #[serde(default)]
     vary: Vec<Spanned<FileVary>>,
-    poses: Spanned<FilePoses>,
+    poses: Option<Spanned<FilePoses>>,
+    scenario: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
@@ -215,7 +225,8 @@ fn line_of(text: &str, offset: usize) -> usize {
 }
 
 impl Study {
-    /// Parses and validates a study from `text`; `file` names it in errors.
+    /// Parses and validates a study from `text`; `file` names it in errors, and a
+    /// scenario file it names is looked up relative to `file`'s directory.
     pub fn parse(text: &str, file: &str) -> Result<Study, StudyError> {
         let err = |line: usize, message: String| StudyError { file: file.into(), line, message };
         let at = |span: std::ops::Range<usize>, message: String| err(line_of(text, span.start), message);
@@ -225,10 +236,8 @@ impl Study {
         })?;
         let kind = match raw.kind.get_ref().as_str() {
             "static" => StudyKind::Static,
-            "scenario" => {
-                return Err(at(raw.kind.span(), "kind = \"scenario\" studies are not implemented yet".into()))
-            }
-            other => return Err(at(raw.kind.span(), format!("unknown study kind `{other}`; known: static"))),
+            "scenario" => StudyKind::Scenario,
+            other => return Err(at(raw.kind.span(), format!("unknown study kind `{other}`; known: static, scenario"))),
         };
         let names = match raw.configuration.get_ref() {
             OneOrMany::One(n) => vec![n.clone()],
@@ -320,12 +329,49 @@ impl Study {
                 values,
             });
         }
-        let tables = match raw.poses.get_ref() {
-            FilePoses::One(p) => vec![p],
-            FilePoses::Many(v) => v.iter().collect(),
+        let mut scenario = None;
+        let tables = match (kind, &raw.poses, &raw.scenario) {
+            (StudyKind::Static, None, _) => return Err(err(1, "a static study needs a [poses] table".into())),
+            (StudyKind::Static, Some(_), Some(sc)) => {
+                return Err(at(sc.span(), "`scenario` does not apply to kind = \"static\"".into()))
+            }
+            (StudyKind::Scenario, Some(p), _) => {
+                return Err(at(
+                    p.span(),
+                    "[poses] does not apply to kind = \"scenario\" (the scenario has its pose)".into(),
+                ))
+            }
+            (StudyKind::Scenario, None, None) => {
+                return Err(at(
+                    raw.kind.span(),
+                    "kind = \"scenario\" needs `scenario` (a built-in name or a file)".into(),
+                ))
+            }
+            (StudyKind::Scenario, None, Some(sc)) => {
+                let given = sc.get_ref();
+                let found = if given.ends_with(".toml") {
+                    let dir = Path::new(file).parent().unwrap_or(Path::new("."));
+                    crate::scenario::Scenario::read(&dir.join(given))
+                        .map_err(|e| at(sc.span(), format!("scenario `{given}`: {e}")))?
+                } else {
+                    crate::scenario::Scenario::built_in(given).ok_or_else(|| {
+                        let known: Vec<String> =
+                            crate::scenario::Scenario::list().into_iter().map(|(n, _)| n).collect();
+                        at(sc.span(), format!("unknown scenario `{given}`; built in: {}", known.join(", ")))
+                    })?
+                };
+                let mut found = Box::new(found);
+                found.load = load;
+                scenario = Some(found);
+                Vec::new()
+            }
+            (StudyKind::Static, Some(p), None) => match p.get_ref() {
+                FilePoses::One(p) => vec![p],
+                FilePoses::Many(v) => v.iter().collect(),
+            },
         };
-        if tables.is_empty() {
-            return Err(at(raw.poses.span(), "[[poses]]: give at least one table".into()));
+        if kind == StudyKind::Static && tables.is_empty() {
+            return Err(at(raw.poses.as_ref().expect("static").span(), "[[poses]]: give at least one table".into()));
         }
         let mut protocols = Vec::new();
         for (i, p) in tables.iter().enumerate() {
@@ -382,11 +428,14 @@ impl Study {
             let label = p.label.clone().unwrap_or_default();
             if tables.len() > 1 && label.is_empty() {
                 return Err(at(
-                    raw.poses.span(),
+                    raw.poses.as_ref().expect("static").span(),
                     format!("[[poses]] table {}: several tables need a `label` each", i + 1),
                 ));
             }
             protocols.push(Protocol { label, poses });
+        }
+        if let Some(sc) = &scenario {
+            protocols.push(Protocol { label: String::new(), poses: vec![sc.initial_pose.map(f64::to_degrees)] });
         }
         let name = raw.name.get_ref().clone();
         if name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.') {
@@ -402,11 +451,22 @@ impl Study {
             parameters,
             vary,
             protocols,
+            scenario,
         };
         // Every configuration's values with the overrides and the grid's corners must be
         // admissible before anything runs.
         for c in 0..study.configurations.len() {
-            statics::StaticModel::new(&study, c, &[]).map_err(|m| err(1, m))?;
+            match study.kind {
+                StudyKind::Static => {
+                    statics::StaticModel::new(&study, c, &[]).map_err(|m| err(1, m))?;
+                }
+                StudyKind::Scenario => {
+                    for corner in [0, study.grid_count() - 1] {
+                        let p = study.point(corner * study.pose_count() + c * study.grid_count() * study.pose_count());
+                        study.scenario_model(&p, &[]).map_err(|m| err(1, m))?;
+                    }
+                }
+            }
         }
         Ok(study)
     }
@@ -438,6 +498,25 @@ impl Study {
                 (s.name, s.description)
             })
             .collect()
+    }
+
+    /// The overrides of `point` of a scenario study: the study's `[parameters]`, then
+    /// `overrides`, then the point's varied values (and their tied parameters).
+    pub fn point_overrides(&self, point: &Point, overrides: &[(String, f64)]) -> Vec<(String, f64)> {
+        let mut set: Vec<(String, f64)> = self.parameters.iter().chain(overrides).cloned().collect();
+        for (j, v) in self.vary.iter().enumerate() {
+            let value = v.values[point.values[j]];
+            set.extend(std::iter::once(&v.parameter).chain(&v.tied).map(|n| (n.clone(), value)));
+        }
+        set
+    }
+
+    /// The model of `point` of a scenario study; `Err` says why its values are not
+    /// admissible.
+    pub fn scenario_model(&self, point: &Point, overrides: &[(String, f64)]) -> Result<crate::sim::CraneModel, String> {
+        let scenario = self.scenario.as_ref().expect("a scenario study");
+        let configuration = self.configurations[point.configuration].info().name;
+        scenario.model(Some(configuration), &self.point_overrides(point, overrides)).map_err(|e| e.message)
     }
 
     /// Number of poses over all protocols.

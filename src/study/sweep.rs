@@ -12,7 +12,7 @@ use rayon::prelude::*;
 
 use crate::specs::knuckle_boom;
 use crate::study::statics::{stroke_violation, StaticModel};
-use crate::study::Study;
+use crate::study::{Study, StudyKind};
 
 /// How to run a sweep.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -58,6 +58,8 @@ pub struct SweepResult {
     /// Largest tilting moment inside the strokes of each curve \[N m\] (NaN if none), in
     /// the order of `peaks`.
     pub max_tilting: Vec<f64>,
+    /// A scenario study's figures per point, in order (`None`: the point failed).
+    pub figures: Vec<Option<crate::io::summary::Figures>>,
 }
 
 /// Errors of a sweep.
@@ -93,12 +95,17 @@ fn column(name: &str) -> String {
     format!("{name}_{unit}")
 }
 
-/// The columns of a static study's CSV.
+/// The columns of a study's CSV.
 pub fn header(study: &Study) -> String {
     let mut h = String::from("point,configuration");
     for v in &study.vary {
         h.push(',');
         h.push_str(&column(&v.parameter));
+    }
+    if study.kind == StudyKind::Scenario {
+        h.push_str(",simulated_s,travel_time_s,peak_lower_motor_current_A,peak_upper_motor_current_A,");
+        h.push_str("peak_slew_motor_current_A,rms_tracking_error_m,peak_wire_tension_N,status\n");
+        return h;
     }
     h.push_str(",protocol,theta1_deg,theta2_deg,theta3_deg,lower_actuator_length_m,upper_actuator_length_m,");
     h.push_str(
@@ -106,6 +113,22 @@ pub fn header(study: &Study) -> String {
     );
     h.push_str("tip_x_m,tip_y_m,tip_z_m,reach_m,tilting_moment_Nm,axial_force_N,within_strokes,status\n");
     h
+}
+
+/// A number as a CSV field: the shortest text that reads back to the same value,
+/// positional between 1e-4 and 1e15 (`0.1`, `-45`, `1833.2`), with an exponent outside
+/// (`9.87e-41`).
+struct Num(f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        let a = self.0.abs();
+        if a == 0.0 || !a.is_finite() || (1e-4..1e15).contains(&a) {
+            write!(f, "{}", self.0)
+        } else {
+            write!(f, "{:e}", self.0)
+        }
+    }
 }
 
 /// A CSV field in quotes, quotes doubled.
@@ -123,8 +146,52 @@ struct Row {
     tip: Option<[f64; 2]>,
     /// The tilting moment, inside the strokes.
     tilting: Option<f64>,
+    /// A scenario run's figures.
+    figures: Option<crate::io::summary::Figures>,
     failed: bool,
     outside: bool,
+}
+
+/// A scenario study's row: the scenario run at point `i`, its key figures.
+fn scenario_row(study: &Study, overrides: &[(String, f64)], i: usize) -> Row {
+    use crate::io::summary::Summary;
+    use crate::scenario::run::{run_streamed, RunOptions};
+    let p = study.point(i);
+    let mut t = format!("{},{}", i, study.configurations[p.configuration].info().name);
+    for (j, v) in study.vary.iter().enumerate() {
+        let _ = write!(t, ",{}", Num(v.values[p.values[j]]));
+    }
+    let series = p.series;
+    let failed = |mut t: String, why: String| {
+        t.push_str(&",NaN".repeat(7));
+        let _ = writeln!(t, ",{}", quoted(&format!("failed: {why}")));
+        Row { text: t, series, forces: None, tip: None, tilting: None, figures: None, failed: true, outside: false }
+    };
+    let scenario = study.scenario.as_ref().expect("a scenario study");
+    let model = match study.scenario_model(&p, overrides) {
+        Ok(m) => m,
+        Err(why) => return failed(t, why),
+    };
+    let mut summary = Summary::new(scenario);
+    let options = RunOptions { output_interval: None, progress: false };
+    if let Err(e) = run_streamed(scenario, &model, options, |s| {
+        summary.add(s);
+        Ok(())
+    }) {
+        return failed(t, e.to_string());
+    }
+    let f = summary.figures();
+    let opt = |v: Option<f64>| v.map_or("NaN".to_string(), |v| Num(v).to_string());
+    let [a, b, c] = f.peak_currents.map(Num);
+    let _ = writeln!(
+        t,
+        ",{},{},{a},{b},{c},{},{},\"ok\"",
+        Num(f.simulated),
+        opt(f.travel),
+        opt(f.rms_tracking_error),
+        opt(f.peak_tension)
+    );
+    Row { text: t, series, forces: None, tip: None, tilting: None, figures: Some(f), failed: false, outside: false }
 }
 
 fn row(study: &Study, models: &[StaticModel], i: usize) -> Row {
@@ -132,9 +199,9 @@ fn row(study: &Study, models: &[StaticModel], i: usize) -> Row {
     let model = &models[p.configuration];
     let mut t = format!("{},{}", i, study.configurations[p.configuration].info().name);
     for (j, v) in study.vary.iter().enumerate() {
-        let _ = write!(t, ",{}", v.values[p.values[j]]);
+        let _ = write!(t, ",{}", Num(v.values[p.values[j]]));
     }
-    let [a, b, c] = p.degrees;
+    let [a, b, c] = p.degrees.map(Num);
     let _ = write!(t, ",{},{a},{b},{c}", quoted(&study.protocols[p.protocol].label));
     match model.evaluate(study, &p) {
         Ok(s) => {
@@ -146,18 +213,18 @@ fn row(study: &Study, models: &[StaticModel], i: usize) -> Row {
             let _ = writeln!(
                 t,
                 ",{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                s.lengths[0],
-                s.lengths[1],
-                s.elongations[0],
-                s.elongations[1],
-                s.forces[0],
-                s.forces[1],
-                s.tip[0],
-                s.tip[1],
-                s.tip[2],
-                s.reach,
-                s.tilting_moment,
-                s.axial_force,
+                Num(s.lengths[0]),
+                Num(s.lengths[1]),
+                Num(s.elongations[0]),
+                Num(s.elongations[1]),
+                Num(s.forces[0]),
+                Num(s.forces[1]),
+                Num(s.tip[0]),
+                Num(s.tip[1]),
+                Num(s.tip[2]),
+                Num(s.reach),
+                Num(s.tilting_moment),
+                Num(s.axial_force),
                 u8::from(s.within_strokes),
                 quoted(&status)
             );
@@ -167,6 +234,7 @@ fn row(study: &Study, models: &[StaticModel], i: usize) -> Row {
                 forces: Some(s.forces),
                 tip: s.within_strokes.then_some([s.tip[2], s.reach]),
                 tilting: s.within_strokes.then_some(s.tilting_moment),
+                figures: None,
                 failed: false,
                 outside: !s.within_strokes,
             }
@@ -180,6 +248,7 @@ fn row(study: &Study, models: &[StaticModel], i: usize) -> Row {
                 forces: None,
                 tip: None,
                 tilting: None,
+                figures: None,
                 failed: true,
                 outside: false,
             }
@@ -213,10 +282,19 @@ pub fn series_label(study: &Study, series: usize) -> String {
 /// Runs the points of `study` (all, or the shard of `options`) with the command line's
 /// `overrides`.
 pub fn sweep(study: &Study, overrides: &[(String, f64)], options: SweepOptions) -> Result<SweepResult, SweepError> {
-    let models = (0..study.configurations.len())
-        .map(|c| StaticModel::new(study, c, overrides))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(SweepError::Model)?;
+    let models = match study.kind {
+        StudyKind::Static => (0..study.configurations.len())
+            .map(|c| StaticModel::new(study, c, overrides))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(SweepError::Model)?,
+        StudyKind::Scenario => {
+            for c in 0..study.configurations.len() {
+                let p = study.point(c * study.grid_count() * study.pose_count());
+                study.scenario_model(&p, overrides).map_err(SweepError::Model)?;
+            }
+            Vec::new()
+        }
+    };
     let range = match options.shard {
         None => 0..study.point_count(),
         Some((k, n)) => {
@@ -248,7 +326,10 @@ pub fn sweep(study: &Study, overrides: &[(String, f64)], options: SweepOptions) 
                 .clone()
                 .into_par_iter()
                 .map(|i| {
-                    let r = row(study, &models, i);
+                    let r = match study.kind {
+                        StudyKind::Static => row(study, &models, i),
+                        StudyKind::Scenario => scenario_row(study, overrides, i),
+                    };
                     done.fetch_add(1, Ordering::Relaxed);
                     r
                 })
@@ -302,7 +383,19 @@ pub fn sweep(study: &Study, overrides: &[(String, f64)], options: SweepOptions) 
             (label, peaks[s])
         })
         .collect();
-    Ok(SweepResult { csv, points: total, failed, outside, wall_seconds, peaks, highest_tip: highest, max_tilting })
+    let figures = if study.kind == StudyKind::Scenario { rows.iter().map(|r| r.figures).collect() } else { Vec::new() };
+    let peaks = if study.kind == StudyKind::Scenario { Vec::new() } else { peaks };
+    Ok(SweepResult {
+        csv,
+        points: total,
+        failed,
+        outside,
+        wall_seconds,
+        peaks,
+        highest_tip: highest,
+        max_tilting,
+        figures,
+    })
 }
 
 /// Reports `done` of `total` points on standard error every 100 ms until `done` is
@@ -360,6 +453,15 @@ impl SweepResult {
             self.wall_seconds,
             self.points as f64 / self.wall_seconds.max(1e-9)
         );
+        let travel: Vec<f64> = self.figures.iter().flatten().filter_map(|f| f.travel).collect();
+        if !travel.is_empty() {
+            let (lo, hi) = travel.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| (a.min(t), b.max(t)));
+            let _ = write!(s, "; travel time {lo:.3}-{hi:.3} s");
+        }
+        let currents = self.figures.iter().flatten().map(|f| f.peak_currents[0]).fold(f64::NAN, f64::max);
+        if !currents.is_nan() {
+            let _ = write!(s, "; peak lower motor current up to {currents:.2} A");
+        }
         if !self.highest_tip[0].is_nan() {
             let _ = write!(
                 s,
