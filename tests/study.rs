@@ -374,3 +374,46 @@ fn drive_sizing_runs_lab_test_1_per_point_as_simulate_does() {
     let row = r.csv.lines().nth(1 + 2 * 4 + 2).unwrap();
     assert!(row.starts_with("10,short,26,7.1,"), "{row}");
 }
+
+#[test]
+fn emit_sbatch_writes_an_array_and_a_merge_and_refuses_unquotable_paths() {
+    let dir = std::env::temp_dir().join(format!("knuckle-sbatch-{}", std::process::id()));
+    let script = dir.join("sweep.sbatch");
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |out: &std::path::Path| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_knuckle"))
+            .args(["sweep", "fig-5.4", "--shards", "3", "--set", "h=0.5", "--emit-sbatch"])
+            .arg(&script)
+            .arg("--out")
+            .arg(out)
+            .output()
+            .unwrap()
+    };
+    let ok = run(&dir.join("out"));
+    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
+    let text = std::fs::read_to_string(&script).unwrap();
+    let out = dir.join("out").display().to_string();
+    for want in [
+        "#SBATCH --array=1-3".to_string(),
+        format!("#SBATCH --output={out}/slurm/shard-%a.out"),
+        "--dependency=\"afterok:$SLURM_ARRAY_JOB_ID\"".to_string(),
+        format!("sweep merge {out} {out}/shards/1 {out}/shards/2 {out}/shards/3"),
+        "sweep fig-5.4 --set h=0.5 --shard \"$SLURM_ARRAY_TASK_ID/3\"".to_string(),
+    ] {
+        assert!(text.contains(&want), "no `{want}` in\n{text}");
+    }
+    assert!(dir.join("out/slurm").is_dir());
+    let syntax = std::process::Command::new("bash").arg("-n").arg(&script).status().unwrap();
+    assert!(syntax.success());
+    // An output directory with a space cannot stand in an #SBATCH line: refused, exit 2.
+    std::fs::remove_file(&script).unwrap();
+    let bad = run(&dir.join("with space"));
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&bad.stderr).contains("--emit-sbatch: --out"),
+        "{}",
+        String::from_utf8_lossy(&bad.stderr)
+    );
+    assert!(!script.exists() && !dir.join("with space").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

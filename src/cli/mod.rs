@@ -476,6 +476,14 @@ pub struct SweepArgs {
     /// No progress report on standard error.
     #[arg(long)]
     pub quiet: bool,
+    /// Write a Slurm batch script instead of sweeping: a job array of `--shards` tasks,
+    /// each running its shard, and a merge job that waits for them all and writes
+    /// OUT/NAME.csv. Submit it with `sbatch FILE`.
+    #[arg(long, value_name = "FILE", conflicts_with = "shard")]
+    pub emit_sbatch: Option<std::path::PathBuf>,
+    /// Number of shards (array tasks) of `--emit-sbatch`.
+    #[arg(long, value_name = "N", default_value_t = 4, requires = "emit_sbatch")]
+    pub shards: usize,
 }
 
 /// The subcommands of `knuckle sweep`.
@@ -556,6 +564,9 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
             return Err(CliError::UnknownParameter { name: name.clone(), suggestions: closest(name, known) });
         }
     }
+    if let Some(file) = &args.emit_sbatch {
+        return emit_sbatch(args, given, &study, file);
+    }
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
     let progress = if args.quiet {
         Progress::Quiet
@@ -574,4 +585,92 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
     }
     written.map_err(|e| CliError::Sweep(e.to_string()))?;
     Ok(format!("{}\nwrote {}\n", result.summary(&study), path.display()))
+}
+
+/// `s` if it can stand unquoted in a shell command and an `#SBATCH` line (which Slurm
+/// does not unquote): no white space, quotes, `$`, backslash or backtick.
+fn plain<'a>(s: &'a str, what: &str) -> Result<&'a str, CliError> {
+    if s.is_empty() || s.chars().any(|c| c.is_whitespace() || "'\"$\\`;&|<>(){}*?!#~".contains(c)) {
+        return Err(CliError::BadArgument(format!(
+            "--emit-sbatch: {what} `{s}` has a character a batch script cannot carry unquoted (white space, quotes, $, ...)"
+        )));
+    }
+    Ok(s)
+}
+
+/// Writes the Slurm script of `knuckle sweep --emit-sbatch`: the study `given` (a
+/// built-in name, or its file made absolute) with the same `--config` and `--set`, in
+/// `--shards` array tasks into `OUT/shards/K/`, and a merge job (submitted by task 1,
+/// dependent on the whole array) into `OUT/NAME.csv`. Creates `OUT/slurm/` for the
+/// jobs' logs (Slurm does not create an output file's directory).
+fn emit_sbatch(
+    args: &SweepArgs,
+    given: &str,
+    study: &crate::study::Study,
+    file: &std::path::Path,
+) -> Result<String, CliError> {
+    let n = args.shards;
+    if n == 0 {
+        return Err(CliError::BadArgument("--shards 0: at least one".into()));
+    }
+    let absolute = |p: &std::path::Path| -> Result<std::path::PathBuf, CliError> {
+        std::path::absolute(p).map_err(|e| CliError::BadArgument(format!("{}: {e}", p.display())))
+    };
+    let knuckle = std::env::current_exe().map_err(|e| CliError::Sweep(format!("cannot find this program: {e}")))?;
+    let path = std::path::Path::new(given);
+    let study_arg = if given.ends_with(".toml") || path.is_file() {
+        absolute(path)?.display().to_string()
+    } else {
+        given.to_string()
+    };
+    let out = absolute(&args.out)?;
+    let logs = out.join("slurm");
+    let mut options = String::new();
+    if let Some(c) = &args.config {
+        options.push_str(&format!(" --config {}", plain(c, "--config")?));
+    }
+    for s in &args.set {
+        options.push_str(&format!(" --set {}", plain(s, "--set")?));
+    }
+    let name = &study.name;
+    let (out_text, logs_text, knuckle_text) =
+        (out.display().to_string(), logs.display().to_string(), knuckle.display().to_string());
+    let (out_word, logs, knuckle) =
+        (plain(&out_text, "--out")?, plain(&logs_text, "--out")?, plain(&knuckle_text, "the program's path")?);
+    let study_word = plain(&study_arg, "the study")?;
+    let dirs: Vec<String> = (1..=n).map(|k| format!("{out_word}/shards/{k}")).collect();
+    std::fs::create_dir_all(logs).map_err(|e| CliError::BadArgument(format!("--out {out_word}: {e}")))?;
+    let script = format!(
+        r#"#!/bin/bash
+# knuckle sweep {name} on Slurm, written by `knuckle sweep --emit-sbatch`:
+# {points} points in {n} shards as a job array; task 1 submits the merge job, which runs
+# once every shard has succeeded and writes {out_word}/{name}.csv.
+# Submit with: sbatch {file}
+#SBATCH --job-name=knuckle-{name}
+#SBATCH --array=1-{n}
+#SBATCH --ntasks=1
+#SBATCH --cpus-per-task=1
+#SBATCH --output={logs}/shard-%a.out
+set -euo pipefail
+if [ "$SLURM_ARRAY_TASK_ID" = 1 ]; then
+    sbatch --parsable --job-name=knuckle-{name}-merge --dependency="afterok:$SLURM_ARRAY_JOB_ID" \
+        --output={logs}/merge.out \
+        --wrap "{knuckle} sweep merge {out_word} {dirs}" > {logs}/merge.jobid
+fi
+{knuckle} sweep {study_word}{options} --shard "$SLURM_ARRAY_TASK_ID/{n}" \
+    --out "{out_word}/shards/$SLURM_ARRAY_TASK_ID" --threads "${{SLURM_CPUS_PER_TASK:-1}}" --quiet
+"#,
+        points = study.point_count(),
+        file = file.display(),
+        dirs = dirs.join(" "),
+    );
+    crate::io::atomic::write_atomically(file, |w| w.write_all(script.as_bytes()))
+        .map_err(|e| CliError::Sweep(e.to_string()))?;
+    Ok(format!(
+        "{name}: {} points in {n} shards; submit with `sbatch {}`; the merged CSV will be {}\nwrote {}\n",
+        study.point_count(),
+        file.display(),
+        out.join(format!("{name}.csv")).display(),
+        file.display()
+    ))
 }
