@@ -307,9 +307,26 @@ fn knuckle_sweep_writes_the_csv_and_reports() {
     let stdout = String::from_utf8(out.stdout).unwrap();
     assert!(stdout.starts_with("fig-5.4: 1610 points (0 failed,"), "{stdout}");
     let csv = std::fs::read_to_string(dir.join("fig-5.4.csv")).unwrap();
+    // A single pose has nothing to draw: only the CSV.
+    let one = std::process::Command::new(env!("CARGO_BIN_EXE_knuckle"))
+        .args(["sweep", "lift-height", "--quiet", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(one.status.success() && dir.join("lift-height.csv").exists() && !dir.join("lift-height.svg").exists());
     assert_eq!(csv.lines().count(), 1611);
     assert!(csv.starts_with("point,configuration,b_m,protocol,theta1_deg,theta2_deg,theta3_deg,"));
     assert!(csv.lines().nth(1).unwrap().starts_with("0,long,0.1,\"\",0,5,-45,"));
+    // The figure: force, then length and elongation, one curve per b, light to dark.
+    assert!(stdout.contains("fig-5.4.csv and ") && stdout.contains("fig-5.4.svg"), "{stdout}");
+    let svg = std::fs::read_to_string(dir.join("fig-5.4.svg")).unwrap();
+    assert_eq!(svg.matches("<polyline").count(), 30);
+    assert!(
+        svg.contains("(a) lower actuator force holding the crane") && svg.contains(">b=0.1<") && svg.contains(">b=1<")
+    );
+    let first = svg.find("stroke=\"#9ecae1\"").unwrap();
+    let last = svg.find("stroke=\"#08306b\"").unwrap();
+    assert!(first < last, "the smallest b is drawn lightest, first");
     // An unknown study: exit 2, the built-in names, nothing written.
     let bad = std::process::Command::new(env!("CARGO_BIN_EXE_knuckle"))
         .args(["sweep", "fig-5.99", "--out"])

@@ -579,12 +579,32 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
         .map_err(|e| CliError::Sweep(e.to_string()))?;
     let created = output_directory(&args.out)?;
     let path = output_path(&args.out, &study, shard);
-    let written = crate::io::atomic::write_atomically(&path, |w| w.write_all(result.csv.as_bytes()));
+    // A whole run also draws its figure; a shard writes only its rows.
+    let figure = if shard.is_none() { result.figure(&study) } else { None };
+    let svg_path = args.out.join(format!("{}.svg", study.name));
+    let written = (|| -> Result<(), crate::io::atomic::WriteError> {
+        use crate::io::atomic::{publish, Pending};
+        let mut files = Vec::new();
+        let mut csv = Pending::create(&path)?;
+        csv.writer().write_all(result.csv.as_bytes()).map_err(|e| csv.error(e))?;
+        files.push(csv.finish()?);
+        if let Some(svg) = &figure {
+            let mut f = Pending::create(&svg_path)?;
+            f.writer().write_all(svg.as_bytes()).map_err(|e| f.error(e))?;
+            files.push(f.finish()?);
+        }
+        publish(files)
+    })();
     if written.is_err() && created {
         let _ = std::fs::remove_dir(&args.out);
     }
     written.map_err(|e| CliError::Sweep(e.to_string()))?;
-    Ok(format!("{}\nwrote {}\n", result.summary(&study), path.display()))
+    let wrote = if figure.is_some() {
+        format!("{} and {}", path.display(), svg_path.display())
+    } else {
+        path.display().to_string()
+    };
+    Ok(format!("{}\nwrote {wrote}\n", result.summary(&study)))
 }
 
 /// `s` if it can stand unquoted in a shell command and an `#SBATCH` line (which Slurm

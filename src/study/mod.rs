@@ -33,6 +33,7 @@
 //! Points are ordered configuration, then the `[[vary]]` values (the first table
 //! slowest), then protocol and pose: the same order whatever the thread count or shard.
 
+pub mod figure;
 pub mod statics;
 pub mod sweep;
 

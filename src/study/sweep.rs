@@ -60,6 +60,8 @@ pub struct SweepResult {
     pub max_tilting: Vec<f64>,
     /// A scenario study's figures per point, in order (`None`: the point failed).
     pub figures: Vec<Option<crate::io::summary::Figures>>,
+    /// A static study's statics per point, in order (`None`: the point failed).
+    pub statics: Vec<Option<crate::study::statics::StaticPoint>>,
 }
 
 /// Errors of a sweep.
@@ -148,6 +150,8 @@ struct Row {
     tilting: Option<f64>,
     /// A scenario run's figures.
     figures: Option<crate::io::summary::Figures>,
+    /// A static point's statics.
+    statics: Option<crate::study::statics::StaticPoint>,
     failed: bool,
     outside: bool,
 }
@@ -165,7 +169,17 @@ fn scenario_row(study: &Study, overrides: &[(String, f64)], i: usize) -> Row {
     let failed = |mut t: String, why: String| {
         t.push_str(&",NaN".repeat(7));
         let _ = writeln!(t, ",{}", quoted(&format!("failed: {why}")));
-        Row { text: t, series, forces: None, tip: None, tilting: None, figures: None, failed: true, outside: false }
+        Row {
+            text: t,
+            series,
+            forces: None,
+            tip: None,
+            tilting: None,
+            figures: None,
+            statics: None,
+            failed: true,
+            outside: false,
+        }
     };
     let scenario = study.scenario.as_ref().expect("a scenario study");
     let model = match study.scenario_model(&p, overrides) {
@@ -191,7 +205,17 @@ fn scenario_row(study: &Study, overrides: &[(String, f64)], i: usize) -> Row {
         opt(f.rms_tracking_error),
         opt(f.peak_tension)
     );
-    Row { text: t, series, forces: None, tip: None, tilting: None, figures: Some(f), failed: false, outside: false }
+    Row {
+        text: t,
+        series,
+        forces: None,
+        tip: None,
+        tilting: None,
+        figures: Some(f),
+        statics: None,
+        failed: false,
+        outside: false,
+    }
 }
 
 fn row(study: &Study, models: &[StaticModel], i: usize) -> Row {
@@ -235,6 +259,7 @@ fn row(study: &Study, models: &[StaticModel], i: usize) -> Row {
                 tip: s.within_strokes.then_some([s.tip[2], s.reach]),
                 tilting: s.within_strokes.then_some(s.tilting_moment),
                 figures: None,
+                statics: Some(s),
                 failed: false,
                 outside: !s.within_strokes,
             }
@@ -249,6 +274,7 @@ fn row(study: &Study, models: &[StaticModel], i: usize) -> Row {
                 tip: None,
                 tilting: None,
                 figures: None,
+                statics: None,
                 failed: true,
                 outside: false,
             }
@@ -384,6 +410,7 @@ pub fn sweep(study: &Study, overrides: &[(String, f64)], options: SweepOptions) 
         })
         .collect();
     let figures = if study.kind == StudyKind::Scenario { rows.iter().map(|r| r.figures).collect() } else { Vec::new() };
+    let statics = if study.kind == StudyKind::Static { rows.iter().map(|r| r.statics).collect() } else { Vec::new() };
     let peaks = if study.kind == StudyKind::Scenario { Vec::new() } else { peaks };
     Ok(SweepResult {
         csv,
@@ -395,6 +422,7 @@ pub fn sweep(study: &Study, overrides: &[(String, f64)], options: SweepOptions) 
         highest_tip: highest,
         max_tilting,
         figures,
+        statics,
     })
 }
 
@@ -442,6 +470,12 @@ fn report_progress(done: &AtomicUsize, total: usize, start: Instant, style: Prog
 }
 
 impl SweepResult {
+    /// The SVG figure of `study` (see [`crate::study::figure`]); `None` if there is
+    /// nothing to draw (a single pose).
+    pub fn figure(&self, study: &Study) -> Option<String> {
+        crate::study::figure::figure(study, &self.statics, &self.figures)
+    }
+
     /// The summary line of `study`.
     pub fn summary(&self, study: &Study) -> String {
         let mut s = format!(
