@@ -251,7 +251,7 @@ struct LinkVars {
     angle_rate_d: Vec<Vec<Atom>>,
 }
 
-fn zero() -> Atom {
+pub(crate) fn zero() -> Atom {
     Atom::num(0)
 }
 

@@ -9,7 +9,7 @@ use quote::{format_ident, quote};
 use symbolica::atom::{Atom, AtomCore};
 use symbolica::evaluate::{ExportedInstructions, Instruction, Slot};
 
-use crate::derive::{derive, Derivation, Input, Layout, Mode};
+use crate::derive::{derive, zero, Derivation, Input, Layout, Mode};
 use crate::error::CodegenError;
 use crate::forms::{cheapest_form, gravity_form, whole_block_form, MassForm, MassForms};
 use crate::model::Model;
@@ -274,6 +274,8 @@ enum Outputs {
     All,
     /// B and ∂B/∂q only, into two nalgebra matrices.
     MassMatrix,
+    /// The first mass moment Σ m r and the total mass only (the statics of the base).
+    MassMoment,
 }
 
 /// A section comment in the generated code: a marker statement or item that
@@ -433,15 +435,27 @@ fn variant_body(
     part: Outputs,
 ) -> Result<(TokenStream, OpCount, MassForms, MassForm), CodegenError> {
     let layout = Layout { n: model.coordinates.len(), links: model.links.len(), points: model.points.len() };
-    let wanted = match part {
-        Outputs::All => &der.outputs[..],
-        Outputs::MassMatrix => &der.outputs[..layout.gravity()],
+    // The fused evaluation leaves out the mass moment (the simulator's hot path does not
+    // need it); the mass moment's function computes nothing else.
+    let moment = layout.mass_moment()..layout.total_mass() + 1;
+    let wanted: Vec<Atom> = match part {
+        Outputs::All => {
+            der.outputs.iter().enumerate().map(|(i, o)| if moment.contains(&i) { zero() } else { o.clone() }).collect()
+        }
+        Outputs::MassMatrix => der.outputs[..layout.gravity()].to_vec(),
+        Outputs::MassMoment => {
+            der.outputs.iter().enumerate().map(|(i, o)| if moment.contains(&i) { o.clone() } else { zero() }).collect()
+        }
     };
+    let wanted = &wanted[..];
     let stages = Stages::new(model, der)?;
-    let (mut chosen, form) = choose_mass_forms(model, der, wanted, &stages, layout)?;
+    let (mut chosen, form) = match part {
+        Outputs::MassMoment => (wanted.to_vec(), MassForms(Vec::new())),
+        _ => choose_mass_forms(model, der, wanted, &stages, layout)?,
+    };
     let gravity = match part {
         Outputs::All => choose_gravity_form(model, der, wanted, &mut chosen, &stages, layout)?,
-        Outputs::MassMatrix => MassForm::Normal,
+        Outputs::MassMatrix | Outputs::MassMoment => MassForm::Normal,
     };
     let uses_links = form.0.iter().any(|(_, f)| f.is_link()) || gravity.is_link();
     if uses_links && part == Outputs::All {
@@ -540,9 +554,18 @@ fn store_tokens(part: Outputs, v: &[TokenStream], layout: Layout) -> Vec<TokenSt
     let n = layout.n;
     let (b, db) = match part {
         Outputs::All => (quote!(out.mass_matrix), quote!(out.dmass_dq)),
-        Outputs::MassMatrix => (quote!(mass_matrix), quote!(dmass_dq)),
+        Outputs::MassMatrix | Outputs::MassMoment => (quote!(mass_matrix), quote!(dmass_dq)),
     };
     let mut stores = Vec::new();
+    if part == Outputs::MassMoment {
+        for r in 0..3 {
+            let x = &v[layout.mass_moment() + r];
+            stores.push(quote!(mass_moment[#r] = #x;));
+        }
+        let m = &v[layout.total_mass()];
+        stores.push(quote!(*total_mass = #m;));
+        return stores;
+    }
     let symmetric = |stores: &mut Vec<TokenStream>, target: TokenStream, i: usize, j: usize, value: &TokenStream| {
         stores.push(quote!(#target[(#i, #j)] = #value;));
         if i != j {
@@ -583,12 +606,6 @@ fn store_tokens(part: Outputs, v: &[TokenStream], layout: Layout) -> Vec<TokenSt
     }
     let e = &v[layout.potential()];
     stores.push(quote!(out.potential_energy = #e;));
-    for r in 0..3 {
-        let x = &v[layout.mass_moment() + r];
-        stores.push(quote!(out.mass_moment[#r] = #x;));
-    }
-    let m = &v[layout.total_mass()];
-    stores.push(quote!(out.total_mass = #m;));
     for j in 0..layout.links {
         for i in 0..n {
             for k in i..n {
@@ -783,15 +800,22 @@ fn parametric_module(model: &Model) -> Result<(TokenStream, VariantSummary), Cod
     let der = derive(model, Mode::Parametric)?;
     let t1 = std::time::Instant::now();
     let (body, ops, form, gravity_form) = variant_body(model, &der, Outputs::All)?;
+    let (moment_body, moment_ops, _, _) = variant_body(model, &der, Outputs::MassMoment)?;
+    let moment_ops_tokens = moment_ops.tokens();
     let (derive_seconds, optimize_seconds) = ((t1 - t0).as_secs_f64(), t1.elapsed().as_secs_f64());
     let par_names: Vec<Ident> = model.parameters.iter().map(|p| format_ident!("par_{}", p.name)).collect();
-    let par_idx = 0..npar;
-    let derived = der.derived.iter().enumerate().map(|(k, d)| {
-        let id = format_ident!("derived_{}", k);
-        let src = d.expr.to_rust(&|n| format!("par_{n}"));
-        let e: syn::Expr = syn::parse_str(&src).expect("printed expression parses");
-        quote!(let #id: f64 = #e;)
-    });
+    let par_idx: Vec<usize> = (0..npar).collect();
+    let derived: Vec<TokenStream> = der
+        .derived
+        .iter()
+        .enumerate()
+        .map(|(k, d)| {
+            let id = format_ident!("derived_{}", k);
+            let src = d.expr.to_rust(&|n| format!("par_{n}"));
+            let e: syn::Expr = syn::parse_str(&src).expect("printed expression parses");
+            quote!(let #id: f64 = #e;)
+        })
+        .collect();
     let ops_tokens = ops.tokens();
     let doc = format!(
         "Every parameter an input at run time (the thesis DLL's 39-input form). Fused evaluation: {} operations \
@@ -829,6 +853,23 @@ fn parametric_module(model: &Model) -> Result<(TokenStream, VariantSummary), Cod
                 #(let #par_names: f64 = params[#par_idx];)*
                 #(#derived)*
                 #body
+            }
+            /// Operation count of [`mass_moment`] (derived quantities excluded).
+            pub const MASS_MOMENT_OPERATIONS: crate::specs::prelude::OperationCount = #moment_ops_tokens;
+            /// The first mass moment Σ m r of every body, link and point mass \[kg m\] (world
+            /// frame) into `mass_moment`, and their total mass Σ m \[kg\] into `total_mass`,
+            /// at `q` \[rad\] with parameter values `params`: the centre of mass times the
+            /// mass, for the moment the weight exerts on the base. Does not allocate.
+            pub fn mass_moment(
+                q: &nalgebra::SVector<f64, #n>,
+                params: &[f64; #npar],
+                mass_moment: &mut nalgebra::Vector3<f64>,
+                total_mass: &mut f64,
+            ) -> Result<(), crate::specs::prelude::KinematicsError> {
+                #inputs_section
+                #(let #par_names: f64 = params[#par_idx];)*
+                #(#derived)*
+                #moment_body
             }
         }
     };

@@ -519,7 +519,7 @@ fn parse_shard(text: &str) -> Result<(usize, usize), CliError> {
 /// Runs `knuckle sweep`: the study's points (or a shard of them) into `--out`, and the
 /// summary line; or `knuckle sweep merge`.
 pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
-    use crate::study::sweep::{merge, output_path, sweep, Progress, SweepOptions};
+    use crate::study::sweep::{merge, sweep, Progress, SweepOptions};
     use crate::study::Study;
     if let Some(SweepCommand::Merge { out, shard_dirs }) = &args.merge {
         let (name, csv) = merge(shard_dirs).map_err(CliError::Sweep)?;
@@ -578,32 +578,12 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
     let result = sweep(&study, &overrides, SweepOptions { threads: args.threads, shard, progress })
         .map_err(|e| CliError::Sweep(e.to_string()))?;
     let created = output_directory(&args.out)?;
-    let path = output_path(&args.out, &study, shard);
-    // A whole run also draws its figure; a shard writes only its rows.
-    let figure = if shard.is_none() { result.figure(&study) } else { None };
-    let svg_path = args.out.join(format!("{}.svg", study.name));
-    let written = (|| -> Result<(), crate::io::atomic::WriteError> {
-        use crate::io::atomic::{publish, Pending};
-        let mut files = Vec::new();
-        let mut csv = Pending::create(&path)?;
-        csv.writer().write_all(result.csv.as_bytes()).map_err(|e| csv.error(e))?;
-        files.push(csv.finish()?);
-        if let Some(svg) = &figure {
-            let mut f = Pending::create(&svg_path)?;
-            f.writer().write_all(svg.as_bytes()).map_err(|e| f.error(e))?;
-            files.push(f.finish()?);
-        }
-        publish(files)
-    })();
+    let written = crate::study::sweep::write_outputs(&study, &result, &args.out, shard);
     if written.is_err() && created {
         let _ = std::fs::remove_dir(&args.out);
     }
-    written.map_err(|e| CliError::Sweep(e.to_string()))?;
-    let wrote = if figure.is_some() {
-        format!("{} and {}", path.display(), svg_path.display())
-    } else {
-        path.display().to_string()
-    };
+    let paths = written.map_err(|e| CliError::Sweep(e.to_string()))?;
+    let wrote = paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(" and ");
     Ok(format!("{}\nwrote {wrote}\n", result.summary(&study)))
 }
 

@@ -211,13 +211,6 @@ pub struct Kinematics<const N: usize, const L: usize, const P: usize> {
     pub point_jacobians: [SMatrix<f64, 3, N>; P],
     /// Potential energy V = g Σ m z of the spec's own masses \[J\], zero at z = 0 of `world`.
     pub potential_energy: f64,
-    /// First mass moment Σ m r of the spec's masses [kg m] (world frame): the centre of
-    /// mass times [`Kinematics::total_mass`]; g times its horizontal part is the moment
-    /// the masses' weight exerts about the world origin.
-    pub mass_moment: Vector3<f64>,
-    /// Total mass Σ m of the spec's bodies, links and point masses \[kg\] (drive
-    /// inertias carry none).
-    pub total_mass: f64,
     /// ∂²ℓⱼ/∂q² of each link [m/rad²]: ℓ̈ⱼ = (∂ℓⱼ/∂q) q̈ + q̇ᵀ (∂²ℓⱼ/∂q²) q̇.
     pub link_length_hessians: [SMatrix<f64, N, N>; L],
 }
@@ -233,8 +226,6 @@ impl<const N: usize, const L: usize, const P: usize> Default for Kinematics<N, L
             point_positions: [Vector3::zeros(); P],
             point_jacobians: [SMatrix::zeros(); P],
             potential_energy: 0.0,
-            mass_moment: Vector3::zeros(),
-            total_mass: 0.0,
             link_length_hessians: [SMatrix::zeros(); L],
         }
     }

@@ -218,6 +218,9 @@ fn tidy(x: f64) -> f64 {
     }
 }
 
+/// Most `[[vary]]` tables a study may have.
+pub const MAX_VARY: usize = 8;
+
 /// Most values a `[[vary]]` table or an angle range may have.
 pub const MAX_VALUES: usize = 1_000_000;
 
@@ -288,6 +291,9 @@ impl Study {
                 return Err(at(v.span(), format!("{} = {}: not a finite number", k.get_ref(), v.get_ref())));
             }
             parameters.push((k.get_ref().clone(), *v.get_ref()));
+        }
+        if raw.vary.len() > MAX_VARY {
+            return Err(at(raw.vary[MAX_VARY].span(), format!("[[vary]]: at most {MAX_VARY} tables")));
         }
         let mut vary = Vec::new();
         for v in &raw.vary {
@@ -542,7 +548,7 @@ impl Study {
         let (mut rest, pose) = (i / poses, i % poses);
         let configuration = rest / grid;
         rest %= grid;
-        let mut values = vec![0; self.vary.len()];
+        let mut values = [0; MAX_VARY];
         for (j, v) in self.vary.iter().enumerate().rev() {
             values[j] = rest % v.values.len();
             rest /= v.values.len();
@@ -584,8 +590,8 @@ pub struct Point {
     pub index: usize,
     /// Index of its configuration in [`Study::configurations`].
     pub configuration: usize,
-    /// Index of each varied parameter's value.
-    pub values: Vec<usize>,
+    /// Index of each varied parameter's value (the first `vary.len()`; the rest 0).
+    pub values: [usize; MAX_VARY],
     /// Index of its protocol.
     pub protocol: usize,
     /// The pose [deg].

@@ -141,7 +141,6 @@ fn quoted(s: &str) -> String {
 /// One point's row and its numbers for the summary: (series, forces, tip z and reach
 /// when inside the strokes, failed, outside).
 struct Row {
-    text: String,
     /// Curve and protocol: series · protocols + protocol.
     series: usize,
     forces: Option<[f64; 2]>,
@@ -157,20 +156,20 @@ struct Row {
 }
 
 /// A scenario study's row: the scenario run at point `i`, its key figures.
-fn scenario_row(study: &Study, overrides: &[(String, f64)], i: usize) -> Row {
+fn scenario_row(study: &Study, overrides: &[(String, f64)], i: usize, out: &mut String) -> Row {
     use crate::io::summary::Summary;
     use crate::scenario::run::{run_streamed, RunOptions};
     let p = study.point(i);
-    let mut t = format!("{},{}", i, study.configurations[p.configuration].info().name);
+    let t = out;
+    let _ = write!(t, "{},{}", i, study.configurations[p.configuration].info().name);
     for (j, v) in study.vary.iter().enumerate() {
         let _ = write!(t, ",{}", Num(v.values[p.values[j]]));
     }
     let series = p.series;
-    let failed = |mut t: String, why: String| {
+    let failed = |t: &mut String, why: String| {
         t.push_str(&",NaN".repeat(7));
         let _ = writeln!(t, ",{}", quoted(&format!("failed: {why}")));
         Row {
-            text: t,
             series,
             forces: None,
             tip: None,
@@ -206,7 +205,6 @@ fn scenario_row(study: &Study, overrides: &[(String, f64)], i: usize) -> Row {
         opt(f.peak_tension)
     );
     Row {
-        text: t,
         series,
         forces: None,
         tip: None,
@@ -218,10 +216,11 @@ fn scenario_row(study: &Study, overrides: &[(String, f64)], i: usize) -> Row {
     }
 }
 
-fn row(study: &Study, models: &[StaticModel], i: usize) -> Row {
+fn row(study: &Study, models: &[StaticModel], i: usize, out: &mut String) -> Row {
     let p = study.point(i);
     let model = &models[p.configuration];
-    let mut t = format!("{},{}", i, study.configurations[p.configuration].info().name);
+    let t = out;
+    let _ = write!(t, "{},{}", i, study.configurations[p.configuration].info().name);
     for (j, v) in study.vary.iter().enumerate() {
         let _ = write!(t, ",{}", Num(v.values[p.values[j]]));
     }
@@ -253,7 +252,6 @@ fn row(study: &Study, models: &[StaticModel], i: usize) -> Row {
                 quoted(&status)
             );
             Row {
-                text: t,
                 series: p.series * study.protocols.len() + p.protocol,
                 forces: Some(s.forces),
                 tip: s.within_strokes.then_some([s.tip[2], s.reach]),
@@ -268,7 +266,6 @@ fn row(study: &Study, models: &[StaticModel], i: usize) -> Row {
             t.push_str(&",NaN".repeat(13));
             let _ = writeln!(t, ",0,{}", quoted(&format!("failed: {why}")));
             Row {
-                text: t,
                 series: p.series * study.protocols.len() + p.protocol,
                 forces: None,
                 tip: None,
@@ -330,36 +327,25 @@ pub fn sweep(study: &Study, overrides: &[(String, f64)], options: SweepOptions) 
             study.shard(k, n)
         }
     };
-    let threads = match options.threads {
-        Some(0) => return Err(SweepError::Argument("--threads 0: at least one".into())),
-        Some(t) => t,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| SweepError::Pool { threads, reason: e.to_string() })?;
+    let pool = thread_pool(options.threads)?;
     let start = Instant::now();
     let total = range.len();
     let done = AtomicUsize::new(0);
-    let rows: Vec<Row> = std::thread::scope(|scope| {
+    // Each block's rows as one text and their figures.
+    let blocks: Vec<(String, Vec<Row>)> = std::thread::scope(|scope| {
         let reporter = (options.progress != Progress::Quiet && total > 0).then(|| {
             let done = &done;
             scope.spawn(move || report_progress(done, total, start, options.progress))
         });
-        let rows = pool.install(|| {
-            range
-                .clone()
-                .into_par_iter()
-                .map(|i| {
-                    let r = match study.kind {
-                        StudyKind::Static => row(study, &models, i),
-                        StudyKind::Scenario => scenario_row(study, overrides, i),
-                    };
-                    done.fetch_add(1, Ordering::Relaxed);
-                    r
+        let rows = in_blocks(&pool, range.clone(), &done, |block| {
+            let mut text = String::with_capacity(256 * block.len());
+            let rows = block
+                .map(|i| match study.kind {
+                    StudyKind::Static => row(study, &models, i, &mut text),
+                    StudyKind::Scenario => scenario_row(study, overrides, i, &mut text),
                 })
-                .collect()
+                .collect();
+            (text, rows)
         });
         done.store(usize::MAX, Ordering::Relaxed);
         if let Some(r) = reporter {
@@ -370,13 +356,18 @@ pub fn sweep(study: &Study, overrides: &[(String, f64)], options: SweepOptions) 
     });
     let wall_seconds = start.elapsed().as_secs_f64();
     let mut csv = header(study);
+    csv.reserve(blocks.iter().map(|(t, _)| t.len()).sum());
+    let mut rows = Vec::with_capacity(total);
+    for (text, block) in blocks {
+        csv.push_str(&text);
+        rows.extend(block);
+    }
     let series = study.configurations.len() * study.grid_count() * study.protocols.len();
     let mut peaks = vec![[f64::NEG_INFINITY; 2]; series];
     let mut tilting = vec![f64::NAN; series];
     let mut highest = [f64::NAN; 2];
     let (mut failed, mut outside) = (0, 0);
     for r in &rows {
-        csv.push_str(&r.text);
         failed += usize::from(r.failed);
         outside += usize::from(r.outside);
         if let Some(f) = r.forces {
@@ -424,6 +415,74 @@ pub fn sweep(study: &Study, overrides: &[(String, f64)], options: SweepOptions) 
         figures,
         statics,
     })
+}
+
+/// A pool of `threads` workers (`None`: one per core).
+fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, SweepError> {
+    let threads = match threads {
+        Some(0) => return Err(SweepError::Argument("--threads 0: at least one".into())),
+        Some(t) => t,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| SweepError::Pool { threads, reason: e.to_string() })
+}
+
+/// Most points per work item: the workers share no counter per point.
+const BLOCK: usize = 256;
+
+/// `f` of the blocks of `range` on `pool`, in order: blocks of up to [`BLOCK`] indices
+/// (each adds its size to `done` once), small enough to give every worker 16 of them
+/// (a scenario study's few, long points go one by one).
+fn in_blocks<T: Send>(
+    pool: &rayon::ThreadPool,
+    range: std::ops::Range<usize>,
+    done: &AtomicUsize,
+    f: impl Fn(std::ops::Range<usize>) -> T + Sync,
+) -> Vec<T> {
+    let size = (range.len() / (16 * pool.current_num_threads())).clamp(1, BLOCK);
+    let blocks: Vec<std::ops::Range<usize>> =
+        range.clone().step_by(size).map(|b| b..(b + size).min(range.end)).collect();
+    pool.install(|| {
+        blocks
+            .into_par_iter()
+            .map(|b| {
+                let n = b.len();
+                let part = f(b);
+                done.fetch_add(n, Ordering::Relaxed);
+                part
+            })
+            .collect()
+    })
+}
+
+/// The statics of every point of the static `study` with `overrides` on `threads`
+/// workers, in order, without formatting anything (`Err`: the point's reason).
+pub fn static_points(
+    study: &Study,
+    overrides: &[(String, f64)],
+    threads: Option<usize>,
+) -> Result<Vec<Result<crate::study::statics::StaticPoint, String>>, SweepError> {
+    if study.kind != StudyKind::Static {
+        return Err(SweepError::Argument(format!("{} is not a static study", study.name)));
+    }
+    let models = (0..study.configurations.len())
+        .map(|c| StaticModel::new(study, c, overrides))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(SweepError::Model)?;
+    let pool = thread_pool(threads)?;
+    let done = AtomicUsize::new(0);
+    let blocks = in_blocks(&pool, 0..study.point_count(), &done, |block| {
+        block
+            .map(|i| {
+                let p = study.point(i);
+                models[p.configuration].evaluate(study, &p)
+            })
+            .collect::<Vec<_>>()
+    });
+    Ok(blocks.into_iter().flatten().collect())
 }
 
 /// Reports `done` of `total` points on standard error every 100 ms until `done` is
@@ -589,6 +648,32 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(String, String), String> {
         }
     }
     Ok((name, csv))
+}
+
+/// Writes a sweep's files into the existing directory `dir`, published together: the
+/// CSV (`NAME.csv`, or the shard's file) and, for a whole run with something to draw,
+/// the figure `NAME.svg`. Returns their paths.
+pub fn write_outputs(
+    study: &Study,
+    result: &SweepResult,
+    dir: &Path,
+    shard: Option<(usize, usize)>,
+) -> Result<Vec<PathBuf>, crate::io::atomic::WriteError> {
+    use crate::io::atomic::{publish, Pending};
+    let mut contents = vec![(output_path(dir, study, shard), result.csv.clone())];
+    if shard.is_none() {
+        if let Some(svg) = result.figure(study) {
+            contents.push((dir.join(format!("{}.svg", study.name)), svg));
+        }
+    }
+    let mut files = Vec::new();
+    for (path, text) in &contents {
+        let mut f = Pending::create(path)?;
+        f.writer().write_all(text.as_bytes()).map_err(|e| f.error(e))?;
+        files.push(f.finish()?);
+    }
+    publish(files)?;
+    Ok(contents.into_iter().map(|(p, _)| p).collect())
 }
 
 /// Where a sweep of `study` writes: `DIR/NAME.csv`, or the shard's file.

@@ -2,8 +2,8 @@
 // Do not edit: change the spec and rebuild.
 //
 // Operation counts of the fused evaluation (additions, multiplications, inversions, calls; total):
-//   lab             53    94    0   1;   148 total; 16 of 48 outputs exactly zero; B in link form; gravity in link form
-//   parametric     110   206    0   1;   317 total; 16 of 48 outputs exactly zero; B in B[0][0] structured link form, B[1][1] link form; gravity in link form
+//   lab             40    79    0   1;   120 total; 16 of 48 outputs exactly zero; B in link form; gravity in link form
+//   parametric      87   172    0   1;   260 total; 16 of 48 outputs exactly zero; B in B[0][0] structured link form, B[1][1] link form; gravity in link form
 //   lab             29    47    0   1;    77 total (mass_matrix_and_derivatives)
 
 // Names of the spec's parameters, coordinates, links, points and configurations.
@@ -339,13 +339,13 @@ pub const SPEC: crate::specs::prelude::SpecInfo = crate::specs::prelude::SpecInf
     ],
 };
 // Configuration `lab`: every parameter folded in as a constant.
-///Configuration `lab` (short-arm lab values of appendix E.1 with the upper arm removed): parameter values folded in. Fused evaluation: 148 operations (53 additions, 94 multiplications, 0 inversions, 1 square roots and calls).
+///Configuration `lab` (short-arm lab values of appendix E.1 with the upper arm removed): parameter values folded in. Fused evaluation: 120 operations (40 additions, 79 multiplications, 0 inversions, 1 square roots and calls).
 pub mod lab {
     use super::*;
     /// Operation count of [`evaluate`].
     pub const OPERATIONS: crate::specs::prelude::OperationCount = crate::specs::prelude::OperationCount {
-        additions: 53usize,
-        multiplications: 94usize,
+        additions: 40usize,
+        multiplications: 79usize,
         inversions: 0usize,
         function_calls: 1usize,
     };
@@ -436,13 +436,13 @@ pub mod lab {
         // Stage 2: the outputs, optimised together (Horner schemes, common subexpressions).
         let [mut t0, mut t1, mut t2, mut t3, mut t4, mut t5, mut t6, mut t7, mut t8,
         mut t9, mut t10, mut t11, mut t12, mut t13, mut t14, mut t15, mut t16, mut t17,
-        mut t18, mut t19, mut t20, mut t21, mut t22, mut t23, mut t24, mut t25, mut t26,
-        mut t27, mut t28, mut t29, mut o0, mut o1, mut o2, mut o3, mut o4, mut o5,
-        mut o6, mut o7, mut o8, mut o9, mut o10, mut o11, mut o12, mut o13, mut o14,
-        mut o15, mut o16, mut o17, mut o18, mut o19, mut o20, mut o21, mut o22, mut o23,
-        mut o24, mut o25, mut o26, mut o27, mut o28, mut o29, mut o30, mut o31, mut o32,
-        mut o33, mut o34, mut o35, mut o36, mut o37, mut o38, mut o39, mut o40, mut o41,
-        mut o42, mut o43, mut o44, mut o45, mut o46, mut o47]: [f64; 78usize] = [0.0; 78usize];
+        mut t18, mut t19, mut t20, mut t21, mut t22, mut t23, mut t24, mut t25, mut o0,
+        mut o1, mut o2, mut o3, mut o4, mut o5, mut o6, mut o7, mut o8, mut o9, mut o10,
+        mut o11, mut o12, mut o13, mut o14, mut o15, mut o16, mut o17, mut o18, mut o19,
+        mut o20, mut o21, mut o22, mut o23, mut o24, mut o25, mut o26, mut o27, mut o28,
+        mut o29, mut o30, mut o31, mut o32, mut o33, mut o34, mut o35, mut o36, mut o37,
+        mut o38, mut o39, mut o40, mut o41, mut o42, mut o43, mut o44, mut o45, mut o46,
+        mut o47]: [f64; 74usize] = [0.0; 74usize];
         o0 = sin_theta2 * 0.116172f64;
         o2 = cos_theta2 * 18.5404041f64;
         o0 = o0 + o2;
@@ -505,30 +505,8 @@ pub mod lab {
         o37 = sin_theta2 * cos_theta1 * (-1.251f64);
         o40 = sin_theta2 * 144.308043f64;
         t23 = cos_theta2 * (-1.23606f64);
-        o43 = lq_actuator_sin * 36.6894f64;
-        o40 = 124.797915f64 + o40 + t23 + o43;
-        t23 = inv_len_actuator * (-0.5236f64);
-        o43 = (-0.126f64) + t23;
-        t23 = sin_theta2 * o43;
-        o41 = inv_len_actuator * (-1.72414f64);
-        o41 = (-14.7103f64) + o41;
-        o41 = cos_theta2 * o41;
-        t26 = inv_len_actuator * 0.374f64;
-        t23 = 0.691f64 + t23 + o41 + t26;
-        o41 = sin_theta1 * t23;
-        t26 = inv_len_actuator * 0.5236f64;
-        t23 = 0.126f64 + t26;
-        t26 = sin_theta2 * t23;
-        t23 = inv_len_actuator * 1.72414f64;
-        t23 = 14.7103f64 + t23;
-        o42 = cos_theta2 * t23;
-        t28 = inv_len_actuator * (-0.374f64);
-        t26 = (-0.691f64) + t26 + o42 + t28;
-        o42 = cos_theta1 * t26;
-        t28 = sin_theta2 * t23;
-        t26 = cos_theta2 * o43;
-        t23 = inv_len_actuator * 1.8513f64;
-        o43 = 12.7215f64 + t28 + t26 + t23;
+        t24 = lq_actuator_sin * 36.6894f64;
+        o40 = 124.797915f64 + o40 + t23 + t24;
         o1 = 0f64;
         o3 = 0f64;
         o4 = 0f64;
@@ -547,7 +525,10 @@ pub mod lab {
         o29 = 0f64;
         o36 = o31;
         o38 = 0f64;
-        o44 = 101.2f64;
+        o41 = 0f64;
+        o42 = 0f64;
+        o43 = 0f64;
+        o44 = 0f64;
         o45 = 0f64;
         o46 = 0f64;
         o47 = lq_actuator_length_rate_theta2_theta2;
@@ -596,10 +577,6 @@ pub mod lab {
         out.point_jacobians[2usize][(2usize, 0usize)] = o38;
         out.point_jacobians[2usize][(2usize, 1usize)] = o39;
         out.potential_energy = o40;
-        out.mass_moment[0usize] = o41;
-        out.mass_moment[1usize] = o42;
-        out.mass_moment[2usize] = o43;
-        out.total_mass = o44;
         out.link_length_hessians[0usize][(0usize, 0usize)] = o45;
         out.link_length_hessians[0usize][(0usize, 1usize)] = o46;
         out.link_length_hessians[0usize][(1usize, 0usize)] = o46;
@@ -736,13 +713,13 @@ pub mod lab {
     }
 }
 // The parametric variant: every parameter an input at run time.
-///Every parameter an input at run time (the thesis DLL's 39-input form). Fused evaluation: 317 operations (110 additions, 206 multiplications, 0 inversions, 1 square roots and calls), plus 0 derived quantities.
+///Every parameter an input at run time (the thesis DLL's 39-input form). Fused evaluation: 260 operations (87 additions, 172 multiplications, 0 inversions, 1 square roots and calls), plus 0 derived quantities.
 pub mod parametric {
     use super::*;
     /// Operation count of [`evaluate`] (derived quantities excluded).
     pub const OPERATIONS: crate::specs::prelude::OperationCount = crate::specs::prelude::OperationCount {
-        additions: 110usize,
-        multiplications: 206usize,
+        additions: 87usize,
+        multiplications: 172usize,
         inversions: 0usize,
         function_calls: 1usize,
     };
@@ -944,111 +921,101 @@ pub mod parametric {
         let [mut t0, mut t1, mut t2, mut t3, mut t4, mut t5, mut t6, mut t7, mut t8,
         mut t9, mut t10, mut t11, mut t12, mut t13, mut t14, mut t15, mut t16, mut t17,
         mut t18, mut t19, mut t20, mut t21, mut t22, mut t23, mut t24, mut t25, mut t26,
-        mut t27, mut t28, mut t29, mut t30, mut t31, mut t32, mut t33, mut t34, mut t35,
-        mut t36, mut t37, mut t38, mut t39, mut o0, mut o1, mut o2, mut o3, mut o4,
-        mut o5, mut o6, mut o7, mut o8, mut o9, mut o10, mut o11, mut o12, mut o13,
-        mut o14, mut o15, mut o16, mut o17, mut o18, mut o19, mut o20, mut o21, mut o22,
-        mut o23, mut o24, mut o25, mut o26, mut o27, mut o28, mut o29, mut o30, mut o31,
-        mut o32, mut o33, mut o34, mut o35, mut o36, mut o37, mut o38, mut o39, mut o40,
-        mut o41, mut o42, mut o43, mut o44, mut o45, mut o46, mut o47]: [f64; 88usize] = [0.0; 88usize];
+        mut t27, mut t28, mut o0, mut o1, mut o2, mut o3, mut o4, mut o5, mut o6, mut o7,
+        mut o8, mut o9, mut o10, mut o11, mut o12, mut o13, mut o14, mut o15, mut o16,
+        mut o17, mut o18, mut o19, mut o20, mut o21, mut o22, mut o23, mut o24, mut o25,
+        mut o26, mut o27, mut o28, mut o29, mut o30, mut o31, mut o32, mut o33, mut o34,
+        mut o35, mut o36, mut o37, mut o38, mut o39, mut o40, mut o41, mut o42, mut o43,
+        mut o44, mut o45, mut o46, mut o47]: [f64; 77usize] = [0.0; 77usize];
         t0 = par_Xcm1 * par_Xcm1;
-        o2 = par_Ycm1 * par_Ycm1;
-        t0 = t0 + o2;
-        o2 = par_m1 * t0;
+        o0 = par_Ycm1 * par_Ycm1;
+        t0 = t0 + o0;
+        o0 = par_m1 * t0;
         t0 = par_p * lq_actuator_cos;
         t0 = par_a + t0;
-        o28 = t0 * t0;
-        o28 = par_m4 * o28;
-        t3 = sin_theta2 * par_u;
+        o2 = t0 * t0;
+        o2 = par_m4 * o2;
+        o34 = sin_theta2 * par_u;
         o23 = cos_theta2 * par_b;
-        o30 = t3 + o23;
-        t6 = o30 * o30;
-        t6 = par_MARN * t6;
-        o40 = lq_actuator_cos * lq_actuator_cos;
-        o40 = par_I_4z * o40;
-        t8 = cos_theta2 * cos_theta2;
-        o14 = par_L1 * par_L1;
-        t10 = par_m_sheave + par_m0;
-        t11 = o14 * t10;
-        o6 = par_k * par_k;
-        o6 = par_m2 * o6;
-        t11 = t11 + o6;
-        o0 = par_I_2z + t11;
-        t8 = t8 * o0;
-        o0 = par_I_1z + par_J_slew + o2 + o28 + t6 + o40 + t8;
+        o30 = o34 + o23;
+        o28 = o30 * o30;
+        o28 = par_MARN * o28;
+        o14 = lq_actuator_cos * lq_actuator_cos;
+        o14 = par_I_4z * o14;
+        o10 = cos_theta2 * cos_theta2;
+        o6 = par_L1 * par_L1;
+        o40 = par_m_sheave + par_m0;
+        o6 = o6 * o40;
+        t11 = par_k * par_k;
+        t11 = par_m2 * t11;
+        o6 = o6 + t11;
+        t11 = par_I_2z + o6;
+        o10 = o10 * t11;
+        o0 = par_I_1z + par_J_slew + o0 + o2 + o28 + o14 + o10;
+        o2 = par_b * par_b;
+        o28 = par_u * par_u;
+        o14 = o2 + o28;
+        o10 = par_MARN * o14;
         o2 = lq_actuator_angle_rate_theta2 * lq_actuator_angle_rate_theta2;
         o28 = par_I_4x * o2;
-        t6 = lq_actuator_length_rate_theta2 * lq_actuator_length_rate_theta2;
-        o40 = par_J_drive * t6;
-        t8 = par_b * par_b;
-        t6 = par_MARN * t8;
-        t8 = par_u * par_u;
-        t8 = par_MARN * t8;
+        o14 = lq_actuator_length_rate_theta2 * lq_actuator_length_rate_theta2;
+        o14 = par_J_drive * o14;
         o8 = par_p * par_p;
         o8 = par_m4 * o8;
         o2 = o2 * o8;
-        o2 = par_I_2x + t11 + o28 + o40 + t6 + t8 + o2;
+        o2 = par_I_2x + o6 + o10 + o28 + o14 + o2;
         o28 = cos_theta2 * par_u;
-        t6 = par_MARN * o30;
-        o40 = 2f64 * o28 * t6;
-        t8 = cos_theta2 * par_I_2z;
-        t11 = cos_theta2 * o6;
-        o6 = par_b * t6;
-        t6 = cos_theta2 * par_m_sheave;
-        o10 = cos_theta2 * par_m0;
-        t6 = t6 + o10;
-        o10 = o14 * t6;
-        t6 = t8 + t11 + o6 + o10;
-        o14 = sin_theta2 * t6;
-        t8 = par_p * par_m4;
-        t11 = t0 * t8;
-        o6 = par_I_4z * lq_actuator_cos;
-        o10 = t11 + o6;
-        t6 = lq_actuator_sin * lq_actuator_angle_rate_theta2 * o10;
-        t0 = o14 + t6;
-        t11 = (-2f64) * t0;
-        o6 = o40 + t11;
-        o10 = par_J_drive * lq_actuator_length_rate_theta2
+        o14 = par_MARN * o30;
+        o10 = 2f64 * o28 * o14;
+        o6 = cos_theta2 * t11;
+        t11 = par_b * o14;
+        o14 = o6 + t11;
+        o6 = sin_theta2 * o14;
+        t11 = par_p * par_m4;
+        o14 = t0 * t11;
+        t0 = par_I_4z * lq_actuator_cos;
+        t0 = o14 + t0;
+        o14 = lq_actuator_sin * lq_actuator_angle_rate_theta2 * t0;
+        t0 = o6 + o14;
+        o14 = (-2f64) * t0;
+        o6 = o10 + o14;
+        t0 = par_J_drive * lq_actuator_length_rate_theta2
             * lq_actuator_length_rate_theta2_theta2;
-        t6 = par_I_4x * lq_actuator_angle_rate_theta2;
-        o14 = lq_actuator_angle_rate_theta2 * o8;
-        t0 = t6 + o14;
-        o40 = lq_actuator_angle_rate_theta2_theta2 * t0;
-        t11 = o10 + o40;
-        o8 = 2f64 * t11;
-        t6 = par_g * par_MARN;
-        o14 = t3 * t6;
-        t0 = par_L1 * t10;
-        o40 = par_g * t0;
-        o10 = par_b * par_MARN;
-        t11 = par_k * par_m2;
-        t11 = o10 + t11;
-        o10 = par_g * t11;
-        o40 = o40 + o10;
-        o10 = cos_theta2 * o40;
-        o43 = par_g * t8;
-        o13 = lq_actuator_cos * lq_actuator_angle_rate_theta2 * o43;
-        o14 = o14 + o10 + o13;
+        o14 = par_I_4x * lq_actuator_angle_rate_theta2;
+        o10 = lq_actuator_angle_rate_theta2 * o8;
+        o8 = o14 + o10;
+        o14 = lq_actuator_angle_rate_theta2_theta2 * o8;
+        o10 = t0 + o14;
+        o8 = 2f64 * o10;
+        t0 = par_g * par_MARN;
+        o14 = o34 * t0;
+        o10 = par_L1 * o40;
+        t13 = par_b * par_MARN;
+        o13 = par_k * par_m2;
+        o10 = o10 + t13 + o13;
+        t13 = par_g * o10;
+        o13 = cos_theta2 * t13;
+        o10 = par_g * lq_actuator_cos * lq_actuator_angle_rate_theta2 * t11;
+        o14 = o14 + o13 + o10;
         o10 = (-1f64) * o14;
         o13 = sin_theta1 * par_a * (-1f64);
         o14 = cos_theta1 * par_a;
         o37 = cos_theta1 * (-1f64);
         o16 = par_a * o37;
-        o34 = sin_theta1 * t3;
+        o39 = sin_theta1 * o34;
         o22 = sin_theta1 * o23;
-        o34 = o34 + o22;
-        o22 = (-1f64) * o34;
-        o34 = cos_theta1 * t3;
-        o23 = cos_theta1 * o23;
-        o23 = o34 + o23;
+        o39 = o39 + o22;
+        o22 = (-1f64) * o39;
+        o39 = cos_theta1 * o34;
+        o34 = cos_theta1 * o23;
+        o23 = o39 + o34;
         o34 = sin_theta2 * par_b;
         o39 = cos_theta2 * (-1f64);
-        t23 = par_u * o39;
-        o24 = par_h + o34 + t23;
+        t19 = par_u * o39;
+        o24 = par_h + o34 + t19;
         o25 = (-1f64) * o23;
-        o35 = sin_theta1 * sin_theta2;
-        o26 = par_b * o35;
-        o31 = sin_theta1 * t23;
+        o26 = sin_theta1 * o34;
+        o31 = sin_theta1 * t19;
         o26 = o26 + o31;
         o31 = o37 * o34;
         o34 = cos_theta1 * o28;
@@ -1057,60 +1024,19 @@ pub mod parametric {
         o31 = sin_theta1 * o34;
         o39 = cos_theta2 * par_L1;
         o32 = cos_theta1 * o39;
-        t30 = sin_theta2 * par_L1;
-        o33 = par_h + t30;
+        t25 = sin_theta2 * par_L1;
+        o33 = par_h + t25;
         o34 = cos_theta1 * o34;
-        o35 = par_L1 * o35;
-        o37 = o37 * t30;
-        t30 = sin_theta2 * o40;
-        o40 = t6 * t23;
-        t6 = par_m2 + par_MARN;
-        t6 = t10 + t6;
-        t10 = par_g * par_h * t6;
-        o43 = lq_actuator_sin * o43;
-        o40 = t30 + o40 + t10 + o43;
-        t10 = par_p * inv_len_actuator;
-        o43 = (-1f64) + t10;
-        t30 = par_a * par_m4;
-        o43 = o43 * t30;
-        o42 = par_Ycm1 * par_m1;
-        o44 = (-1f64) * o42;
-        o43 = o43 + o44;
-        o44 = sin_theta1 * o43;
-        o43 = par_Xcm1 * par_m1;
-        t34 = cos_theta1 * o43;
-        t8 = inv_len_actuator * t8;
-        t35 = par_MARN + t8;
-        t3 = t3 * t35;
-        t36 = sin_theta1 * t3;
-        t37 = sin_theta1 * t0;
-        o41 = par_b * t8;
-        t11 = t11 + o41;
-        o41 = sin_theta1 * t11;
-        t37 = t37 + o41;
-        o41 = cos_theta2 * t37;
-        t37 = t36 + o41;
-        t36 = (-1f64) * t37;
-        o41 = o44 + t34 + t36;
-        t37 = sin_theta1 * o43;
-        o44 = cos_theta1 * t3;
-        t34 = (-1f64) * t10;
-        t36 = 1f64 + t34;
-        o43 = t30 * t36;
-        t3 = o42 + o43;
-        t10 = cos_theta1 * t3;
-        t34 = cos_theta1 * t0;
-        t30 = cos_theta1 * t11;
-        t36 = t34 + t30;
-        o43 = cos_theta2 * t36;
-        o42 = t37 + o44 + t10 + o43;
-        t3 = t0 + t11;
-        t30 = sin_theta2 * t3;
-        t34 = t23 * t35;
-        t36 = t6 + t8;
-        t10 = par_h * t36;
-        o43 = t30 + t34 + t10;
-        o44 = par_m1 + par_m4 + t6;
+        o35 = sin_theta1 * t25;
+        o37 = o37 * t25;
+        t25 = sin_theta2 * t13;
+        t13 = t0 * t19;
+        t0 = par_m2 + par_MARN + o40;
+        t19 = par_h * t0;
+        o40 = lq_actuator_sin * t11;
+        t0 = t19 + o40;
+        t11 = par_g * t0;
+        o40 = t25 + t13 + t11;
         o1 = 0f64;
         o3 = 0f64;
         o4 = 0f64;
@@ -1129,6 +1055,10 @@ pub mod parametric {
         o29 = 0f64;
         o36 = o31;
         o38 = 0f64;
+        o41 = 0f64;
+        o42 = 0f64;
+        o43 = 0f64;
+        o44 = 0f64;
         o45 = 0f64;
         o46 = 0f64;
         o47 = lq_actuator_length_rate_theta2_theta2;
@@ -1177,14 +1107,180 @@ pub mod parametric {
         out.point_jacobians[2usize][(2usize, 0usize)] = o38;
         out.point_jacobians[2usize][(2usize, 1usize)] = o39;
         out.potential_energy = o40;
-        out.mass_moment[0usize] = o41;
-        out.mass_moment[1usize] = o42;
-        out.mass_moment[2usize] = o43;
-        out.total_mass = o44;
         out.link_length_hessians[0usize][(0usize, 0usize)] = o45;
         out.link_length_hessians[0usize][(0usize, 1usize)] = o46;
         out.link_length_hessians[0usize][(1usize, 0usize)] = o46;
         out.link_length_hessians[0usize][(1usize, 1usize)] = o47;
+        Ok(())
+    }
+    /// Operation count of [`mass_moment`] (derived quantities excluded).
+    pub const MASS_MOMENT_OPERATIONS: crate::specs::prelude::OperationCount = crate::specs::prelude::OperationCount {
+        additions: 27usize,
+        multiplications: 35usize,
+        inversions: 0usize,
+        function_calls: 1usize,
+    };
+    /// The first mass moment Σ m r of every body, link and point mass \[kg m\] (world
+    /// frame) into `mass_moment`, and their total mass Σ m \[kg\] into `total_mass`,
+    /// at `q` \[rad\] with parameter values `params`: the centre of mass times the
+    /// mass, for the moment the weight exerts on the base. Does not allocate.
+    pub fn mass_moment(
+        q: &nalgebra::SVector<f64, 2usize>,
+        params: &[f64; 25usize],
+        mass_moment: &mut nalgebra::Vector3<f64>,
+        total_mass: &mut f64,
+    ) -> Result<(), crate::specs::prelude::KinematicsError> {
+        // The parameters, and the quantities derived from them before the symbolic part.
+        let par_g: f64 = params[0usize];
+        let par_L1: f64 = params[1usize];
+        let par_a: f64 = params[2usize];
+        let par_b: f64 = params[3usize];
+        let par_h: f64 = params[4usize];
+        let par_u: f64 = params[5usize];
+        let par_k: f64 = params[6usize];
+        let par_p: f64 = params[7usize];
+        let par_Xcm1: f64 = params[8usize];
+        let par_Ycm1: f64 = params[9usize];
+        let par_m1: f64 = params[10usize];
+        let par_m2: f64 = params[11usize];
+        let par_m4: f64 = params[12usize];
+        let par_m_sheave: f64 = params[13usize];
+        let par_MARN: f64 = params[14usize];
+        let par_m0: f64 = params[15usize];
+        let par_I_1z: f64 = params[16usize];
+        let par_I_2x: f64 = params[17usize];
+        let par_I_2z: f64 = params[18usize];
+        let par_I_4x: f64 = params[19usize];
+        let par_I_4z: f64 = params[20usize];
+        let par_J_drive: f64 = params[21usize];
+        let par_J_slew: f64 = params[22usize];
+        let par_A1Min: f64 = params[23usize];
+        let par_A1Max: f64 = params[24usize];
+        if !q.iter().all(|v| v.is_finite()) {
+            return Err(crate::specs::prelude::KinematicsError::NonFiniteCoordinate);
+        }
+        // Sines and cosines of the coordinates, one argument reduction each.
+        let (sin_theta1, cos_theta1) = crate::specs::prelude::sin_cos(q[0usize]);
+        let (sin_theta2, cos_theta2) = crate::specs::prelude::sin_cos(q[1usize]);
+        // Stage 1: squared link lengths; the lengths and their inverses.
+        let [mut at0, mut at1, mut at2, mut at3, mut at4, mut ao0]: [f64; 6usize] = [0.0; 6usize];
+        ao0 = cos_theta2 * par_a * (-2f64);
+        ao0 = par_b + ao0;
+        ao0 = par_b * ao0;
+        at1 = sin_theta2 * par_b * 2f64;
+        at1 = par_h + at1;
+        at1 = par_h * at1;
+        at2 = sin_theta2 * par_a;
+        at3 = cos_theta2 * par_h;
+        at2 = at2 + at3;
+        at3 = (-2f64) * at2;
+        at2 = par_u + at3;
+        at3 = par_u * at2;
+        at2 = par_a * par_a;
+        ao0 = ao0 + at1 + at3 + at2;
+        let len_actuator = (ao0).sqrt();
+        if !(len_actuator > crate::specs::prelude::MIN_LINK_LENGTH) {
+            return Err(crate::specs::prelude::KinematicsError::DegenerateLink {
+                link: "actuator",
+                length: len_actuator,
+            });
+        }
+        let inv_len_actuator = len_actuator * (1.0 / (ao0));
+        // Stage 2: the outputs, optimised together (Horner schemes, common subexpressions).
+        let [mut t0, mut t1, mut t2, mut t3, mut t4, mut t5, mut t6, mut t7, mut t8,
+        mut t9, mut t10, mut o0, mut o1, mut o2, mut o3, mut o4, mut o5, mut o6, mut o7,
+        mut o8, mut o9, mut o10, mut o11, mut o12, mut o13, mut o14, mut o15, mut o16,
+        mut o17, mut o18, mut o19, mut o20, mut o21, mut o22, mut o23, mut o24, mut o25,
+        mut o26, mut o27, mut o28, mut o29, mut o30, mut o31, mut o32, mut o33, mut o34,
+        mut o35, mut o36, mut o37, mut o38, mut o39, mut o40, mut o41, mut o42, mut o43,
+        mut o44, mut o45, mut o46, mut o47]: [f64; 59usize] = [0.0; 59usize];
+        t0 = par_p * inv_len_actuator;
+        t1 = par_m4 * t0;
+        o44 = par_m4 * (-1f64);
+        o42 = t1 + o44;
+        o42 = par_a * o42;
+        t1 = par_MARN + t1;
+        o43 = par_u * t1;
+        o41 = sin_theta2 * o43;
+        t6 = par_L1 * par_m_sheave;
+        t7 = par_L1 * par_m0;
+        t8 = par_b * t1;
+        t9 = par_k * par_m2;
+        t6 = t6 + t7 + t8 + t9;
+        t7 = cos_theta2 * t6;
+        t8 = par_Ycm1 * par_m1;
+        t9 = t7 + t8;
+        t7 = o41 + t9;
+        t8 = (-1f64) * t7;
+        o41 = o42 + t8;
+        t9 = sin_theta1 * o41;
+        o42 = par_Xcm1 * par_m1;
+        t8 = cos_theta1 * o42;
+        o41 = t9 + t8;
+        t8 = sin_theta1 * o42;
+        t9 = t0 * o44;
+        o42 = par_m4 + t9;
+        t0 = par_a * o42;
+        o44 = t7 + t0;
+        t9 = cos_theta1 * o44;
+        o42 = t8 + t9;
+        t0 = sin_theta2 * t6;
+        t7 = cos_theta2 * (-1f64) * o43;
+        o44 = par_m_sheave + par_m0;
+        t8 = par_m2 + o44;
+        t9 = t1 + t8;
+        t6 = par_h * t9;
+        o43 = t0 + t7 + t6;
+        o44 = par_m1 + par_m4 + par_MARN + t8;
+        o0 = 0f64;
+        o1 = 0f64;
+        o2 = 0f64;
+        o3 = 0f64;
+        o4 = 0f64;
+        o5 = 0f64;
+        o6 = 0f64;
+        o7 = 0f64;
+        o8 = 0f64;
+        o9 = 0f64;
+        o10 = 0f64;
+        o11 = 0f64;
+        o12 = 0f64;
+        o13 = 0f64;
+        o14 = 0f64;
+        o15 = 0f64;
+        o16 = 0f64;
+        o17 = 0f64;
+        o18 = 0f64;
+        o19 = 0f64;
+        o20 = 0f64;
+        o21 = 0f64;
+        o22 = 0f64;
+        o23 = 0f64;
+        o24 = 0f64;
+        o25 = 0f64;
+        o26 = 0f64;
+        o27 = 0f64;
+        o28 = 0f64;
+        o29 = 0f64;
+        o30 = 0f64;
+        o31 = 0f64;
+        o32 = 0f64;
+        o33 = 0f64;
+        o34 = 0f64;
+        o35 = 0f64;
+        o36 = 0f64;
+        o37 = 0f64;
+        o38 = 0f64;
+        o39 = 0f64;
+        o40 = 0f64;
+        o45 = 0f64;
+        o46 = 0f64;
+        o47 = 0f64;
+        // Stores into the output.
+        mass_moment[0usize] = o41;
+        mass_moment[1usize] = o42;
+        mass_moment[2usize] = o43;
+        *total_mass = o44;
         Ok(())
     }
 }

@@ -1,0 +1,55 @@
+//! Design studies: static points per second with and without the CSV on 1 and 2
+//! threads, `fig-5.4` end to end with its files written, and the `drive-sizing`
+//! scenario study on 1 and 2 threads.
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+
+use knuckle::study::sweep::{static_points, sweep, write_outputs, SweepOptions};
+use knuckle::study::Study;
+
+fn studies(c: &mut Criterion) {
+    let study = Study::built_in("tilting-moment").unwrap();
+    let mut group = c.benchmark_group("study");
+    group.sample_size(20);
+    group.throughput(Throughput::Elements(study.point_count() as u64));
+    for threads in [1, 2] {
+        group.bench_function(format!("static_points_tilting_moment_{threads}_threads"), |b| {
+            b.iter(|| black_box(static_points(&study, &[], Some(threads)).unwrap()))
+        });
+        group.bench_function(format!("static_sweep_csv_tilting_moment_{threads}_threads"), |b| {
+            b.iter(|| {
+                black_box(sweep(&study, &[], SweepOptions { threads: Some(threads), ..Default::default() }).unwrap())
+            })
+        });
+    }
+    group.finish();
+
+    // fig-5.4 as `knuckle sweep fig-5.4` runs it: points, CSV, figure, files published.
+    let fig = Study::built_in("fig-5.4").unwrap();
+    let dir = std::env::temp_dir().join(format!("knuckle-bench-study-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut group = c.benchmark_group("study");
+    group.sample_size(20);
+    group.bench_function("fig-5.4_end_to_end", |b| {
+        b.iter(|| {
+            let r = sweep(&fig, &[], SweepOptions::default()).unwrap();
+            black_box(write_outputs(&fig, &r, &dir, None).unwrap())
+        })
+    });
+    let drive = Study::built_in("drive-sizing").unwrap();
+    group.sample_size(10);
+    for threads in [1, 2] {
+        group.bench_function(format!("drive-sizing_{threads}_threads"), |b| {
+            b.iter(|| {
+                black_box(sweep(&drive, &[], SweepOptions { threads: Some(threads), ..Default::default() }).unwrap())
+            })
+        });
+    }
+    group.finish();
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+criterion_group!(benches, studies);
+criterion_main!(benches);
