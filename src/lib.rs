@@ -72,7 +72,7 @@ pub mod specs {
         pub use crate::kinematics::trig::sin_cos;
         pub use crate::kinematics::{
             ConfigurationInfo, KinematicModel, Kinematics, KinematicsError, OperationCount, ParameterInfo, SpecInfo,
-            MIN_LINK_LENGTH,
+            Statics, MIN_LINK_LENGTH,
         };
     }
     include!(concat!(env!("OUT_DIR"), "/specs.rs"));

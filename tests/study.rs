@@ -360,7 +360,7 @@ fn drive_sizing_runs_lab_test_1_per_point_as_simulate_does() {
     use knuckle::scenario::Scenario;
     let study = Study::built_in("drive-sizing").unwrap();
     let r = sweep(&study, &[], SweepOptions::default()).unwrap();
-    assert_eq!((r.points, r.failed), (20, 0));
+    assert_eq!((r.points, r.failed), (32, 0));
     let lab = Scenario::built_in("lab-test-1").unwrap();
     for i in 0..study.point_count() {
         let p = study.point(i);
@@ -383,13 +383,13 @@ fn drive_sizing_runs_lab_test_1_per_point_as_simulate_does() {
         }
     }
     // More current moves the arm faster, at every gear that reaches the stop.
-    for g in 0..5 {
+    for g in 0..8 {
         let travel: Vec<f64> = (0..4).filter_map(|c| r.figures[g * 4 + c].unwrap().travel).collect();
         assert!(decreasing(&travel), "LAGR index {g}: {travel:?}");
     }
     // The sweep's CSV carries the same numbers.
-    let row = r.csv.lines().nth(1 + 2 * 4 + 2).unwrap();
-    assert!(row.starts_with("10,short,26,7.1,"), "{row}");
+    let row = r.csv.lines().nth(1 + 4 * 4 + 2).unwrap();
+    assert!(row.starts_with("18,short,26,7.1,"), "{row}");
 }
 
 #[test]

@@ -274,8 +274,9 @@ enum Outputs {
     All,
     /// B and ∂B/∂q only, into two nalgebra matrices.
     MassMatrix,
-    /// The first mass moment Σ m r and the total mass only (the statics of the base).
-    MassMoment,
+    /// What statics need: gravity, link lengths and gradients, point positions, the
+    /// first mass moment Σ m r and the total mass.
+    Statics,
 }
 
 /// A section comment in the generated code: a marker statement or item that
@@ -436,26 +437,29 @@ fn variant_body(
 ) -> Result<(TokenStream, OpCount, MassForms, MassForm), CodegenError> {
     let layout = Layout { n: model.coordinates.len(), links: model.links.len(), points: model.points.len() };
     // The fused evaluation leaves out the mass moment (the simulator's hot path does not
-    // need it); the mass moment's function computes nothing else.
+    // need it); the statics function computes only gravity, the link gradients, the point
+    // positions and the mass moment.
     let moment = layout.mass_moment()..layout.total_mass() + 1;
+    let statics = |i: usize| {
+        (layout.gravity()..layout.length_gradients() + layout.links * layout.n).contains(&i)
+            || moment.contains(&i)
+            || (0..layout.points).any(|p| (layout.point(p)..layout.point(p) + 3).contains(&i))
+    };
+    let keep = |keep: bool, o: &Atom| if keep { o.clone() } else { zero() };
     let wanted: Vec<Atom> = match part {
-        Outputs::All => {
-            der.outputs.iter().enumerate().map(|(i, o)| if moment.contains(&i) { zero() } else { o.clone() }).collect()
-        }
+        Outputs::All => der.outputs.iter().enumerate().map(|(i, o)| keep(!moment.contains(&i), o)).collect(),
         Outputs::MassMatrix => der.outputs[..layout.gravity()].to_vec(),
-        Outputs::MassMoment => {
-            der.outputs.iter().enumerate().map(|(i, o)| if moment.contains(&i) { o.clone() } else { zero() }).collect()
-        }
+        Outputs::Statics => der.outputs.iter().enumerate().map(|(i, o)| keep(statics(i), o)).collect(),
     };
     let wanted = &wanted[..];
     let stages = Stages::new(model, der)?;
     let (mut chosen, form) = match part {
-        Outputs::MassMoment => (wanted.to_vec(), MassForms(Vec::new())),
+        Outputs::Statics => (wanted.to_vec(), MassForms(Vec::new())),
         _ => choose_mass_forms(model, der, wanted, &stages, layout)?,
     };
     let gravity = match part {
         Outputs::All => choose_gravity_form(model, der, wanted, &mut chosen, &stages, layout)?,
-        Outputs::MassMatrix | Outputs::MassMoment => MassForm::Normal,
+        Outputs::MassMatrix | Outputs::Statics => MassForm::Normal,
     };
     let uses_links = form.0.iter().any(|(_, f)| f.is_link()) || gravity.is_link();
     if uses_links && part == Outputs::All {
@@ -500,7 +504,7 @@ fn body_tokens(
         let inv = format_ident!("inv_len_{}", l.name);
         let sq = &s1.outputs[j];
         let name = &l.name;
-        let store = (part == Outputs::All).then(|| quote!(out.link_lengths[#j] = #id;));
+        let store = matches!(part, Outputs::All | Outputs::Statics).then(|| quote!(out.link_lengths[#j] = #id;));
         quote! {
             let #id = (#sq).sqrt();
             if !(#id > crate::specs::prelude::MIN_LINK_LENGTH) {
@@ -554,16 +558,30 @@ fn store_tokens(part: Outputs, v: &[TokenStream], layout: Layout) -> Vec<TokenSt
     let n = layout.n;
     let (b, db) = match part {
         Outputs::All => (quote!(out.mass_matrix), quote!(out.dmass_dq)),
-        Outputs::MassMatrix | Outputs::MassMoment => (quote!(mass_matrix), quote!(dmass_dq)),
+        Outputs::MassMatrix | Outputs::Statics => (quote!(mass_matrix), quote!(dmass_dq)),
     };
     let mut stores = Vec::new();
-    if part == Outputs::MassMoment {
+    if part == Outputs::Statics {
+        for i in 0..n {
+            let g = &v[layout.gravity() + i];
+            stores.push(quote!(out.gravity[#i] = #g;));
+            for j in 0..layout.links {
+                let g = &v[layout.length_gradients() + j * n + i];
+                stores.push(quote!(out.link_length_gradients[(#j, #i)] = #g;));
+            }
+        }
+        for p in 0..layout.points {
+            for r in 0..3 {
+                let x = &v[layout.point(p) + r];
+                stores.push(quote!(out.point_positions[#p][#r] = #x;));
+            }
+        }
         for r in 0..3 {
             let x = &v[layout.mass_moment() + r];
-            stores.push(quote!(mass_moment[#r] = #x;));
+            stores.push(quote!(out.mass_moment[#r] = #x;));
         }
         let m = &v[layout.total_mass()];
-        stores.push(quote!(*total_mass = #m;));
+        stores.push(quote!(out.total_mass = #m;));
         return stores;
     }
     let symmetric = |stores: &mut Vec<TokenStream>, target: TokenStream, i: usize, j: usize, value: &TokenStream| {
@@ -800,8 +818,8 @@ fn parametric_module(model: &Model) -> Result<(TokenStream, VariantSummary), Cod
     let der = derive(model, Mode::Parametric)?;
     let t1 = std::time::Instant::now();
     let (body, ops, form, gravity_form) = variant_body(model, &der, Outputs::All)?;
-    let (moment_body, moment_ops, _, _) = variant_body(model, &der, Outputs::MassMoment)?;
-    let moment_ops_tokens = moment_ops.tokens();
+    let (statics_body, statics_ops, _, _) = variant_body(model, &der, Outputs::Statics)?;
+    let statics_ops_tokens = statics_ops.tokens();
     let (derive_seconds, optimize_seconds) = ((t1 - t0).as_secs_f64(), t1.elapsed().as_secs_f64());
     let par_names: Vec<Ident> = model.parameters.iter().map(|p| format_ident!("par_{}", p.name)).collect();
     let par_idx: Vec<usize> = (0..npar).collect();
@@ -854,22 +872,22 @@ fn parametric_module(model: &Model) -> Result<(TokenStream, VariantSummary), Cod
                 #(#derived)*
                 #body
             }
-            /// Operation count of [`mass_moment`] (derived quantities excluded).
-            pub const MASS_MOMENT_OPERATIONS: crate::specs::prelude::OperationCount = #moment_ops_tokens;
-            /// The first mass moment Σ m r of every body, link and point mass \[kg m\] (world
-            /// frame) into `mass_moment`, and their total mass Σ m \[kg\] into `total_mass`,
-            /// at `q` \[rad\] with parameter values `params`: the centre of mass times the
-            /// mass, for the moment the weight exerts on the base. Does not allocate.
-            pub fn mass_moment(
+            /// Operation count of [`statics`] (derived quantities excluded).
+            pub const STATICS_OPERATIONS: crate::specs::prelude::OperationCount = #statics_ops_tokens;
+            /// What statics need, at `q` \[rad\] with parameter values `params`, written
+            /// into `out`: the gravity force, the link lengths and their gradients, the
+            /// point positions, and the first mass moment Σ m r \[kg m\] (world frame) and
+            /// total mass \[kg\] of every body, link and point mass (the weight's moment on
+            /// the base). Leaves `out`'s other fields as they were. Does not allocate.
+            pub fn statics(
                 q: &nalgebra::SVector<f64, #n>,
                 params: &[f64; #npar],
-                mass_moment: &mut nalgebra::Vector3<f64>,
-                total_mass: &mut f64,
+                out: &mut crate::specs::prelude::Statics<#dims>,
             ) -> Result<(), crate::specs::prelude::KinematicsError> {
                 #inputs_section
                 #(let #par_names: f64 = params[#par_idx];)*
                 #(#derived)*
-                #moment_body
+                #statics_body
             }
         }
     };

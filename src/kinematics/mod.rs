@@ -191,6 +191,39 @@ impl SpecInfo {
     }
 }
 
+/// What the generated `parametric::statics` computes: the part of [`Kinematics`] a static
+/// study needs, and the first mass moment and total mass that give the weight's moment
+/// on the base.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Statics<const N: usize, const L: usize, const P: usize> {
+    /// Gravity force τ_g = −∂V/∂q [N, N m].
+    pub gravity: SVector<f64, N>,
+    /// Link lengths ℓ \[m\].
+    pub link_lengths: SVector<f64, L>,
+    /// ∂ℓ/∂q [m/rad].
+    pub link_length_gradients: SMatrix<f64, L, N>,
+    /// World positions of the named points \[m\].
+    pub point_positions: [Vector3<f64>; P],
+    /// First mass moment Σ m r of the spec's bodies, links and point masses \[kg m\]
+    /// (world frame): the centre of mass times [`Statics::total_mass`].
+    pub mass_moment: Vector3<f64>,
+    /// Their total mass Σ m \[kg\] (drive inertias carry none).
+    pub total_mass: f64,
+}
+
+impl<const N: usize, const L: usize, const P: usize> Default for Statics<N, L, P> {
+    fn default() -> Self {
+        Statics {
+            gravity: SVector::zeros(),
+            link_lengths: SVector::zeros(),
+            link_length_gradients: SMatrix::zeros(),
+            point_positions: [Vector3::zeros(); P],
+            mass_moment: Vector3::zeros(),
+            total_mass: 0.0,
+        }
+    }
+}
+
 /// Everything one fused evaluation yields at a pose q, for N coordinates, L links
 /// and P named points. SI units, radians.
 #[derive(Debug, Clone, PartialEq)]

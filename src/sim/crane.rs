@@ -505,7 +505,7 @@ impl Crane {
             modes: None,
             brake_stuck: None,
             segment_start: None,
-            scratch: Vec::new(),
+            scratch: vec![0.0; model.state_len()],
         }
     }
 

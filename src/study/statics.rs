@@ -8,8 +8,7 @@
 //! balance of the arm coordinates; the lower link's force is shared by its `n_lower`
 //! actuators. Positive forces push (extend the actuator).
 
-use crate::kinematics::KinematicModel;
-use crate::specs::knuckle_boom::{self, param, parametric::Parametric, NPARAM};
+use crate::specs::knuckle_boom::{self, param, NPARAM};
 use crate::study::{Point, Study};
 
 /// The spec values of one configuration of a study, before the varied parameters.
@@ -37,8 +36,7 @@ pub struct StaticPoint {
     pub reach: f64,
     /// Tilting moment on the base \[N m\]: the moment of every mass's weight (load
     /// included) about the horizontal axis through the slewing ring's centre (the world
-    /// origin), g·|Σ m r_xy| from the generated first mass moment
-    /// (`parametric::mass_moment`).
+    /// origin), g·|Σ m r_xy| from the generated first mass moment.
     pub tilting_moment: f64,
     /// Axial force on the slewing ring \[N\]: the weight of everything it carries, g·Σ m.
     pub axial_force: f64,
@@ -109,9 +107,8 @@ impl StaticModel {
     pub fn evaluate(&self, study: &Study, point: &Point) -> Result<StaticPoint, String> {
         let values = self.values_at(study, point);
         let q = point.q();
-        let k = Parametric { values }.kinematics(&q).map_err(|e| e.to_string())?;
-        let (mut moment, mut mass) = (nalgebra::Vector3::zeros(), 0.0);
-        knuckle_boom::parametric::mass_moment(&q, &values, &mut moment, &mut mass).map_err(|e| e.to_string())?;
+        let mut k = crate::kinematics::Statics::default();
+        knuckle_boom::parametric::statics(&q, &values, &mut k).map_err(|e| e.to_string())?;
         let forces = crate::mechanics::static_link_forces(&k.link_length_gradients, &k.gravity)
             .ok_or("the actuators cannot hold this pose (singular link geometry)")?;
         let lengths = [k.link_lengths[0], k.link_lengths[1]];
@@ -126,8 +123,8 @@ impl StaticModel {
             forces: [forces[0] / values[param::n_lower], forces[1]],
             tip: [tip.x, tip.y, tip.z],
             reach: tip.xy().norm(),
-            tilting_moment: values[param::g] * moment.xy().norm(),
-            axial_force: values[param::g] * mass,
+            tilting_moment: values[param::g] * k.mass_moment.xy().norm(),
+            axial_force: values[param::g] * k.total_mass,
             within_strokes: within(0) && within(1),
         })
     }

@@ -3747,22 +3747,22 @@ pub mod parametric {
         out.link_length_hessians[1usize][(2usize, 2usize)] = o109;
         Ok(())
     }
-    /// Operation count of [`mass_moment`] (derived quantities excluded).
-    pub const MASS_MOMENT_OPERATIONS: crate::specs::prelude::OperationCount = crate::specs::prelude::OperationCount {
-        additions: 68usize,
-        multiplications: 87usize,
+    /// Operation count of [`statics`] (derived quantities excluded).
+    pub const STATICS_OPERATIONS: crate::specs::prelude::OperationCount = crate::specs::prelude::OperationCount {
+        additions: 171usize,
+        multiplications: 290usize,
         inversions: 0usize,
         function_calls: 2usize,
     };
-    /// The first mass moment Σ m r of every body, link and point mass \[kg m\] (world
-    /// frame) into `mass_moment`, and their total mass Σ m \[kg\] into `total_mass`,
-    /// at `q` \[rad\] with parameter values `params`: the centre of mass times the
-    /// mass, for the moment the weight exerts on the base. Does not allocate.
-    pub fn mass_moment(
+    /// What statics need, at `q` \[rad\] with parameter values `params`, written
+    /// into `out`: the gravity force, the link lengths and their gradients, the
+    /// point positions, and the first mass moment Σ m r \[kg m\] (world frame) and
+    /// total mass \[kg\] of every body, link and point mass (the weight's moment on
+    /// the base). Leaves `out`'s other fields as they were. Does not allocate.
+    pub fn statics(
         q: &nalgebra::SVector<f64, 3usize>,
         params: &[f64; 51usize],
-        mass_moment: &mut nalgebra::Vector3<f64>,
-        total_mass: &mut f64,
+        out: &mut crate::specs::prelude::Statics<3usize, 2usize, 5usize>,
     ) -> Result<(), crate::specs::prelude::KinematicsError> {
         // The parameters, and the quantities derived from them before the symbolic part.
         let par_g: f64 = params[0usize];
@@ -3868,6 +3868,7 @@ pub mod parametric {
             });
         }
         let inv_len_lower_actuator = len_lower_actuator * (1.0 / (ao0));
+        out.link_lengths[0usize] = len_lower_actuator;
         let len_upper_actuator = (ao1).sqrt();
         if !(len_upper_actuator > crate::specs::prelude::MIN_LINK_LENGTH) {
             return Err(crate::specs::prelude::KinematicsError::DegenerateLink {
@@ -3876,119 +3877,399 @@ pub mod parametric {
             });
         }
         let inv_len_upper_actuator = len_upper_actuator * (1.0 / (ao1));
+        out.link_lengths[1usize] = len_upper_actuator;
         // Stage 2: the outputs, optimised together (Horner schemes, common subexpressions).
         let [mut t0, mut t1, mut t2, mut t3, mut t4, mut t5, mut t6, mut t7, mut t8,
         mut t9, mut t10, mut t11, mut t12, mut t13, mut t14, mut t15, mut t16, mut t17,
-        mut t18, mut t19, mut t20, mut t21, mut o0, mut o1, mut o2, mut o3, mut o4,
-        mut o5, mut o6, mut o7, mut o8, mut o9, mut o10, mut o11, mut o12, mut o13,
-        mut o14, mut o15, mut o16, mut o17, mut o18, mut o19, mut o20, mut o21, mut o22,
-        mut o23, mut o24, mut o25, mut o26, mut o27, mut o28, mut o29, mut o30, mut o31,
-        mut o32, mut o33, mut o34, mut o35, mut o36, mut o37, mut o38, mut o39, mut o40,
-        mut o41, mut o42, mut o43, mut o44, mut o45, mut o46, mut o47, mut o48, mut o49,
-        mut o50, mut o51, mut o52, mut o53, mut o54, mut o55, mut o56, mut o57, mut o58,
-        mut o59, mut o60, mut o61, mut o62, mut o63, mut o64, mut o65, mut o66, mut o67,
-        mut o68, mut o69, mut o70, mut o71, mut o72, mut o73, mut o74, mut o75, mut o76,
-        mut o77, mut o78, mut o79, mut o80, mut o81, mut o82, mut o83, mut o84, mut o85,
-        mut o86, mut o87, mut o88, mut o89, mut o90, mut o91, mut o92, mut o93, mut o94,
-        mut o95, mut o96, mut o97, mut o98, mut o99, mut o100, mut o101, mut o102,
-        mut o103, mut o104, mut o105, mut o106, mut o107, mut o108, mut o109,
-        ]: [f64; 132usize] = [0.0; 132usize];
+        mut t18, mut t19, mut t20, mut t21, mut t22, mut t23, mut t24, mut t25, mut t26,
+        mut t27, mut t28, mut t29, mut t30, mut t31, mut t32, mut t33, mut t34, mut t35,
+        mut t36, mut t37, mut t38, mut t39, mut t40, mut t41, mut t42, mut t43, mut t44,
+        mut t45, mut t46, mut t47, mut t48, mut t49, mut t50, mut t51, mut o0, mut o1,
+        mut o2, mut o3, mut o4, mut o5, mut o6, mut o7, mut o8, mut o9, mut o10, mut o11,
+        mut o12, mut o13, mut o14, mut o15, mut o16, mut o17, mut o18, mut o19, mut o20,
+        mut o21, mut o22, mut o23, mut o24, mut o25, mut o26, mut o27, mut o28, mut o29,
+        mut o30, mut o31, mut o32, mut o33, mut o34, mut o35, mut o36, mut o37, mut o38,
+        mut o39, mut o40, mut o41, mut o42, mut o43, mut o44, mut o45, mut o46, mut o47,
+        mut o48, mut o49, mut o50, mut o51, mut o52, mut o53, mut o54, mut o55, mut o56,
+        mut o57, mut o58, mut o59, mut o60, mut o61, mut o62, mut o63, mut o64, mut o65,
+        mut o66, mut o67, mut o68, mut o69, mut o70, mut o71, mut o72, mut o73, mut o74,
+        mut o75, mut o76, mut o77, mut o78, mut o79, mut o80, mut o81, mut o82, mut o83,
+        mut o84, mut o85, mut o86, mut o87, mut o88, mut o89, mut o90, mut o91, mut o92,
+        mut o93, mut o94, mut o95, mut o96, mut o97, mut o98, mut o99, mut o100,
+        mut o101, mut o102, mut o103, mut o104, mut o105, mut o106, mut o107, mut o108,
+        mut o109]: [f64; 162usize] = [0.0; 162usize];
         t0 = par_L2 * par_m0;
         t1 = par_c * par_MARN;
-        t2 = par_n * par_m3;
-        t0 = t0 + t1 + t2;
-        t1 = sin_theta3 * t0;
-        t2 = sin_theta3 * par_c;
-        t3 = cos_theta3 * par_s;
-        t4 = (-1f64) * t3;
-        t2 = par_r + t2;
-        t4 = t4 + t2;
-        t5 = par_o * inv_len_upper_actuator;
-        t4 = t4 * t5;
-        t6 = par_r * (-1f64);
-        t4 = t4 + t6;
-        t6 = par_m5 * t4;
-        t4 = par_MARN * t3;
-        t7 = par_u * par_MassA1top;
-        t8 = par_m4 * inv_len_lower_actuator;
-        t9 = par_p * t8;
-        t10 = par_MARN * par_n_lower;
-        t9 = t9 + t10;
-        t11 = par_u * t9;
-        t7 = t7 + t11;
-        t11 = t4 + t7;
-        t4 = (-1f64) * t11;
-        t7 = t1 + t6 + t4;
-        t4 = sin_theta1 * sin_theta2 * t7;
-        t6 = sin_theta3 * par_s;
-        o95 = cos_theta3 * par_c;
-        o95 = t6 + o95;
-        o95 = par_L1 + o95;
-        t13 = (-1f64) * o95;
-        t13 = par_w + t13;
-        t13 = t5 * t13;
-        t14 = par_w * (-1f64);
-        t13 = t13 + t14;
-        t13 = par_m5 * t13;
-        t6 = par_MARN * t6;
-        t0 = cos_theta3 * t0;
-        t15 = par_L1 * par_m3;
-        o94 = par_L1 * par_MARN;
-        o96 = par_L1 * par_m0;
-        t18 = par_b * par_MassA1top;
-        o97 = par_b * t9;
-        t20 = par_k * par_m2;
-        o97 = o97 + t20;
-        t20 = o96 + t18;
-        o96 = t15 + o94;
-        t18 = t6 + t0;
-        t15 = o96 + t18;
-        o94 = o97 + t20;
-        t0 = t15 + o94;
-        t6 = (-1f64) * t0;
-        o96 = t13 + t6;
-        t18 = sin_theta1 * cos_theta2 * o96;
-        o97 = par_a * par_p;
-        t20 = t8 * o97;
-        t15 = par_a * par_m4;
-        o94 = par_Ycm1 * par_m1;
-        t6 = t15 + o94;
-        t13 = (-1f64) * t6;
-        o96 = t20 + t13;
-        t8 = sin_theta1 * o96;
-        o97 = par_Xcm1 * par_m1;
-        t15 = cos_theta1 * o97;
-        o94 = t4 + t18 + t8 + t15;
-        t13 = sin_theta1 * o97;
-        o96 = (-1f64) * t1;
-        t4 = (-1f64) * t2;
-        t8 = t3 + t4;
-        t15 = t5 * t8;
-        t18 = par_r + t15;
-        o97 = par_m5 * t18;
-        t1 = t11 + o96 + o97;
-        t2 = sin_theta2 * cos_theta1 * t1;
-        t3 = o95 + t14;
-        t4 = t5 * t3;
-        t8 = par_w + t4;
-        t15 = par_m5 * t8;
-        t18 = t0 + t15;
-        t11 = cos_theta1 * cos_theta2 * t18;
-        o96 = (-1f64) * t20;
-        o97 = t6 + o96;
-        t1 = cos_theta1 * o97;
-        o95 = t13 + t2 + t11 + t1;
-        t14 = sin_theta2 * t18;
-        t3 = cos_theta2 * t7;
-        t5 = par_h * par_m5;
-        t4 = par_h * par_MassA1top;
-        t8 = par_MARN + par_m0;
-        t0 = par_m2 + par_m3;
-        t15 = t8 + t0;
-        t20 = t9 + t15;
-        t6 = par_h * t20;
-        o96 = t14 + t3 + t5 + t4 + t6;
-        o97 = par_m1 + par_m4 + par_m5 + par_MassA1top + t10 + t15;
+        o95 = par_n * par_m3;
+        t0 = t0 + o95;
+        o95 = t1 + t0;
+        o33 = sin_theta3 * o95;
+        t4 = par_u * par_p;
+        o81 = (-1f64) * t4;
+        o34 = inv_len_lower_actuator * inv_len_lower_actuator;
+        t7 = par_a * par_p;
+        o69 = par_b * t7;
+        t9 = par_h * t4;
+        t9 = o69 + t9;
+        t10 = par_h * o34;
+        t9 = t9 * t10;
+        o81 = o81 + t9;
+        t9 = par_m4 * inv_len_lower_actuator;
+        o81 = o81 * t9;
+        t11 = sin_theta3 * par_c;
+        o96 = cos_theta3 * par_s;
+        o71 = (-1f64) * o96;
+        o71 = t11 + o71;
+        t14 = par_r + o71;
+        t15 = par_o * inv_len_upper_actuator;
+        t14 = t14 * t15;
+        o97 = par_r * (-1f64);
+        t14 = t14 + o97;
+        t14 = par_m5 * t14;
+        t17 = par_s * par_MARN;
+        t18 = cos_theta3 * t17;
+        t19 = par_u * par_MassA1top;
+        o45 = par_u * par_MARN * par_n_lower;
+        t19 = t19 + o45;
+        o45 = t18 + t19;
+        o45 = (-1f64) * o45;
+        t14 = o33 + t14;
+        o81 = o81 + o45 + t14;
+        o45 = sin_theta2 * par_g;
+        o81 = o81 * o45;
+        o34 = inv_len_lower_actuator * o34;
+        o69 = par_u * (-2f64) * o69;
+        t21 = par_b * par_b;
+        o58 = par_p * t21;
+        o59 = par_u * par_u;
+        t24 = par_p * (-1f64) * o59;
+        o58 = o58 + t24;
+        t24 = par_h * o58;
+        o58 = o69 + t24;
+        o69 = par_m4 * o34;
+        t24 = o45 * o58 * o69;
+        o34 = t7 * t21;
+        o58 = (-1f64) * o34;
+        t21 = t7 * o59;
+        o59 = par_b * par_h;
+        o26 = t4 * o59;
+        o57 = (-2f64) * o26;
+        t21 = o58 + t21 + o57;
+        o58 = cos_theta2 * par_g;
+        o57 = o69 * t21 * o58;
+        t21 = par_b * par_p;
+        t27 = (-1f64) * t21;
+        t28 = par_u * (-1f64);
+        t29 = t7 * t28;
+        t30 = par_h * t21;
+        t29 = t29 + t30;
+        t30 = t10 * t29;
+        t10 = t27 + t30;
+        t29 = t9 * t10;
+        t27 = sin_theta3 * par_s;
+        t30 = cos_theta3 * par_c;
+        t10 = t27 + t30;
+        t30 = par_L1 + t10;
+        t31 = (-1f64) * t30;
+        t31 = par_w + t31;
+        t31 = t15 * t31;
+        t32 = par_w * (-1f64);
+        t31 = t31 + t32;
+        t31 = par_m5 * t31;
+        t33 = sin_theta3 * t17;
+        o95 = cos_theta3 * o95;
+        t34 = par_m3 + par_m0;
+        t35 = par_L1 * t34;
+        o94 = par_b * par_MassA1top;
+        o25 = par_k * par_m2;
+        t38 = par_b * par_n_lower;
+        t38 = par_L1 + t38;
+        t38 = par_MARN * t38;
+        o25 = o25 + t38;
+        t38 = t35 + o94;
+        t35 = t33 + o95;
+        o94 = o25 + t38;
+        o95 = t35 + o94;
+        t33 = (-1f64) * o95;
+        o25 = t29 + t31 + t33;
+        t38 = par_g * o25;
+        o95 = t24 + o57 + t38;
+        t29 = cos_theta2 * o95;
+        t31 = o34 + o26;
+        t33 = par_g * o69 * t31;
+        o25 = o81 + t29 + t33;
+        t24 = (-1f64) * t18;
+        o57 = par_o * o71;
+        t38 = inv_len_upper_actuator * inv_len_upper_actuator;
+        o95 = par_L1 * (-1f64);
+        o34 = par_w * 2f64;
+        o26 = o95 + o34;
+        o69 = par_L1 * o26;
+        t31 = par_w * par_w;
+        o81 = (-1f64) * t31;
+        t29 = o69 + o81;
+        t33 = par_c * t29;
+        o34 = par_L1 * par_r;
+        o26 = par_w * o97;
+        o81 = o34 + o26;
+        o69 = par_s * o81;
+        t29 = t33 + o69;
+        o34 = sin_theta3 * t29;
+        o26 = par_r * par_s;
+        t33 = 2f64 * o26;
+        t29 = par_w + o95;
+        o95 = par_c * t29;
+        t33 = t33 + o95;
+        t33 = par_c * t33;
+        o47 = par_s * par_s;
+        t32 = par_L1 + t32;
+        o28 = o47 * t32;
+        t33 = t33 + o28;
+        o28 = sin_theta3 * t33;
+        t33 = o97 * o47;
+        o46 = par_r * par_c;
+        t42 = par_L1 * 2f64;
+        o32 = par_w * (-2f64);
+        t42 = t42 + o32;
+        t42 = par_s * t42;
+        t42 = o46 + t42;
+        t42 = par_c * t42;
+        t33 = t33 + t42;
+        t42 = cos_theta3 * t33;
+        o81 = par_c * o81;
+        o32 = par_L1 + o32;
+        o32 = par_L1 * o32;
+        t31 = t31 + o32;
+        o32 = par_s * t31;
+        t31 = o28 + t42 + o81 + o32;
+        o81 = cos_theta3 * t31;
+        o28 = par_r * o47;
+        t42 = par_s * o95;
+        o32 = o34 + o81 + o28 + t42;
+        t31 = par_o * t38;
+        o81 = o32 * t31;
+        o34 = o57 + o81;
+        o28 = par_m5 * inv_len_upper_actuator;
+        t42 = o34 * o28;
+        t38 = o33 + t24 + t42;
+        o32 = o45 * t38;
+        o81 = par_o * (-1f64) * t10;
+        o57 = par_L1 * o97;
+        o34 = par_w * par_r;
+        o33 = o57 + o34;
+        t24 = par_c * o33;
+        t42 = par_r * par_r;
+        o45 = par_s * t42;
+        t38 = t24 + o45;
+        o34 = sin_theta3 * t38;
+        o57 = sin_theta3 * t33;
+        o33 = (-2f64) * o26;
+        o45 = par_c * t32;
+        t24 = o33 + o45;
+        t38 = par_c * t24;
+        t33 = t29 * o47;
+        o33 = t38 + t33;
+        o45 = cos_theta3 * o33;
+        t24 = par_c * t42;
+        o47 = o69 + o57 + o45 + t24;
+        t33 = cos_theta3 * o47;
+        t38 = o26 + o95;
+        o33 = par_c * t38;
+        t42 = o34 + t33 + o33;
+        o69 = t31 * t42;
+        o45 = o81 + o69;
+        t24 = o28 * o45;
+        o57 = (-1f64) * t35;
+        o47 = t24 + o57;
+        o95 = o58 * o47;
+        o26 = o32 + o95;
+        o33 = par_a * par_b;
+        o34 = par_h * par_u;
+        t33 = o33 + o34;
+        t31 = sin_theta2 * inv_len_lower_actuator * t33;
+        t42 = par_a * (-1f64);
+        o81 = par_u * t42;
+        o69 = o59 + o81;
+        o45 = cos_theta2 * inv_len_lower_actuator * o69;
+        o28 = t31 + o45;
+        t24 = sin_theta3 * t38;
+        o57 = par_s * t32;
+        o58 = o46 + o57;
+        o47 = cos_theta3 * o58;
+        o95 = t24 + o47;
+        o32 = inv_len_upper_actuator * o95;
+        o33 = sin_theta1 * t42;
+        o34 = cos_theta1 * par_a;
+        t33 = sin_theta1 * sin_theta2 * par_u;
+        o81 = cos_theta2 * par_b;
+        o59 = sin_theta1 * o81;
+        o69 = t33 + o59;
+        o45 = (-1f64) * o69;
+        t31 = sin_theta2 * cos_theta1;
+        t38 = par_u * t31;
+        o57 = cos_theta1 * o81;
+        o46 = t38 + o57;
+        o58 = sin_theta2 * par_b;
+        t24 = cos_theta2 * t28;
+        o47 = par_h + o58 + t24;
+        o95 = sin_theta1 * par_r;
+        o59 = sin_theta2 * o95;
+        t33 = cos_theta2 * par_w;
+        o69 = sin_theta1 * t33;
+        o81 = o59 + o69;
+        o57 = (-1f64) * o81;
+        t38 = par_r * t31;
+        t28 = cos_theta1 * t33;
+        o58 = t38 + t28;
+        t24 = sin_theta2 * par_w;
+        o69 = cos_theta2 * o97;
+        o59 = par_h + t24 + o69;
+        o81 = sin_theta1 * t11;
+        t31 = sin_theta1 * (-1f64);
+        t33 = o96 * t31;
+        t28 = o81 + t33;
+        t38 = sin_theta2 * t28;
+        o69 = sin_theta1 * t27;
+        t24 = sin_theta1 * cos_theta3;
+        t11 = par_c * t24;
+        o81 = sin_theta1 * par_L1;
+        t33 = o69 + t11;
+        o69 = o81 + t33;
+        t11 = cos_theta2 * (-1f64);
+        o69 = o69 * t11;
+        o69 = t38 + o69;
+        t38 = sin_theta3 * cos_theta1;
+        t44 = (-1f64) * t38;
+        o70 = par_c * t44;
+        o96 = cos_theta1 * o96;
+        o70 = o70 + o96;
+        o70 = sin_theta2 * o70;
+        t27 = cos_theta1 * t27;
+        t46 = cos_theta1 * par_c;
+        t47 = cos_theta3 * t46;
+        o82 = cos_theta1 * par_L1;
+        t27 = t27 + t47;
+        t47 = o82 + t27;
+        t47 = cos_theta2 * t47;
+        o70 = o70 + t47;
+        t47 = sin_theta2 * t30;
+        t30 = cos_theta2 * o71;
+        o71 = par_h + t47 + t30;
+        t30 = sin_theta1 * sin_theta3;
+        t47 = sin_theta2 * par_L2;
+        t49 = t30 * t47;
+        o83 = par_L2 * t24;
+        o81 = o81 + o83;
+        o83 = t11 * o81;
+        o81 = t49 + o83;
+        t11 = t44 * t47;
+        t49 = cos_theta1 * cos_theta3;
+        o83 = par_L2 * t49;
+        t44 = o82 + o83;
+        t47 = cos_theta2 * t44;
+        o82 = t11 + t47;
+        o83 = cos_theta3 * par_L2;
+        t44 = par_L1 + o83;
+        t11 = sin_theta2 * t44;
+        t47 = sin_theta3 * cos_theta2 * par_L2;
+        o83 = par_h + t11 + t47;
+        t44 = par_Ycm1 * par_m1;
+        t11 = (-1f64) * t44;
+        t47 = inv_len_lower_actuator * t7;
+        t7 = t42 + t47;
+        t42 = par_m4 * t7;
+        t7 = t11 + t42;
+        t11 = sin_theta1 * t7;
+        t42 = sin_theta1 * t1;
+        t7 = sin_theta1 * t0;
+        t1 = t42 + t7;
+        t7 = sin_theta3 * t1;
+        t42 = sin_theta1 * o97;
+        o97 = o95 + t28;
+        o95 = t15 * o97;
+        t28 = t42 + o95;
+        o97 = par_m5 * t28;
+        o95 = t17 * t24;
+        t42 = t4 * t9;
+        t28 = t19 + t42;
+        t24 = sin_theta1 * t28;
+        t4 = o95 + t24;
+        t19 = (-1f64) * t4;
+        t42 = t7 + o97 + t19;
+        o95 = sin_theta2 * t42;
+        t24 = par_Xcm1 * par_m1;
+        t4 = cos_theta1 * t24;
+        t7 = par_w * t31;
+        o97 = sin_theta1 * t29;
+        t19 = (-1f64) * t33;
+        t42 = o97 + t19;
+        t31 = t15 * t42;
+        t29 = t7 + t31;
+        t33 = par_m5 * t29;
+        o97 = t17 * t30;
+        t19 = t9 * t21;
+        t42 = o94 + t19;
+        t7 = sin_theta1 * t42;
+        t31 = cos_theta3 * t1;
+        t29 = o97 + t7 + t31;
+        t30 = (-1f64) * t29;
+        t21 = t33 + t30;
+        t19 = cos_theta2 * t21;
+        o94 = t11 + o95 + t4 + t19;
+        t1 = sin_theta1 * t24;
+        t7 = par_MARN * t46;
+        o97 = cos_theta1 * t0;
+        t31 = t7 + o97;
+        t29 = sin_theta3 * (-1f64) * t31;
+        t30 = t17 * t49;
+        t33 = cos_theta1 * t28;
+        t21 = cos_theta1 * par_r;
+        o95 = par_c * t38;
+        t4 = t21 + o95;
+        t11 = (-1f64) * t4;
+        t19 = o96 + t11;
+        t24 = t15 * t19;
+        t46 = t21 + t24;
+        t0 = par_m5 * t46;
+        t7 = t29 + t30 + t33 + t0;
+        o97 = sin_theta2 * t7;
+        t49 = (-1f64) * t47;
+        o95 = par_a + t49;
+        t4 = par_m4 * o95;
+        t11 = t44 + t4;
+        o96 = cos_theta1 * t11;
+        t19 = t17 * t38;
+        t21 = cos_theta1 * t42;
+        t24 = cos_theta3 * t31;
+        t46 = cos_theta1 * par_w;
+        t0 = cos_theta1 * t32;
+        t29 = t27 + t0;
+        t30 = t15 * t29;
+        t33 = t46 + t30;
+        t7 = par_m5 * t33;
+        t47 = t19 + t21 + t24 + t7;
+        t49 = cos_theta2 * t47;
+        o95 = t1 + o97 + o96 + t49;
+        t4 = t10 + t32;
+        t44 = t15 * t4;
+        t11 = par_w + t44;
+        t17 = par_m5 * t11;
+        t38 = t35 + t42 + t17;
+        t31 = sin_theta2 * t38;
+        t0 = t18 + t28;
+        t27 = (-1f64) * t0;
+        t29 = t14 + t27;
+        t30 = cos_theta2 * t29;
+        t46 = par_h * par_p * t9;
+        t33 = par_h * par_m5;
+        t7 = par_n_lower + 1f64;
+        t19 = par_MARN * t7;
+        t21 = par_h * t19;
+        t24 = par_m2 + par_MassA1top;
+        t47 = t34 + t24;
+        t1 = par_h * t47;
+        o96 = t31 + t30 + t46 + t33 + t21 + t1;
+        o97 = par_m1 + par_m4 + par_m5 + t19 + t47;
         o0 = 0f64;
         o1 = 0f64;
         o2 = 0f64;
@@ -4014,16 +4295,10 @@ pub mod parametric {
         o22 = 0f64;
         o23 = 0f64;
         o24 = 0f64;
-        o25 = 0f64;
-        o26 = 0f64;
         o27 = 0f64;
-        o28 = 0f64;
         o29 = 0f64;
         o30 = 0f64;
         o31 = 0f64;
-        o32 = 0f64;
-        o33 = 0f64;
-        o34 = 0f64;
         o35 = 0f64;
         o36 = 0f64;
         o37 = 0f64;
@@ -4034,9 +4309,6 @@ pub mod parametric {
         o42 = 0f64;
         o43 = 0f64;
         o44 = 0f64;
-        o45 = 0f64;
-        o46 = 0f64;
-        o47 = 0f64;
         o48 = 0f64;
         o49 = 0f64;
         o50 = 0f64;
@@ -4046,9 +4318,6 @@ pub mod parametric {
         o54 = 0f64;
         o55 = 0f64;
         o56 = 0f64;
-        o57 = 0f64;
-        o58 = 0f64;
-        o59 = 0f64;
         o60 = 0f64;
         o61 = 0f64;
         o62 = 0f64;
@@ -4058,9 +4327,6 @@ pub mod parametric {
         o66 = 0f64;
         o67 = 0f64;
         o68 = 0f64;
-        o69 = 0f64;
-        o70 = 0f64;
-        o71 = 0f64;
         o72 = 0f64;
         o73 = 0f64;
         o74 = 0f64;
@@ -4070,9 +4336,6 @@ pub mod parametric {
         o78 = 0f64;
         o79 = 0f64;
         o80 = 0f64;
-        o81 = 0f64;
-        o82 = 0f64;
-        o83 = 0f64;
         o84 = 0f64;
         o85 = 0f64;
         o86 = 0f64;
@@ -4096,10 +4359,34 @@ pub mod parametric {
         o108 = 0f64;
         o109 = 0f64;
         // Stores into the output.
-        mass_moment[0usize] = o94;
-        mass_moment[1usize] = o95;
-        mass_moment[2usize] = o96;
-        *total_mass = o97;
+        out.gravity[0usize] = o24;
+        out.link_length_gradients[(0usize, 0usize)] = o27;
+        out.link_length_gradients[(1usize, 0usize)] = o30;
+        out.gravity[1usize] = o25;
+        out.link_length_gradients[(0usize, 1usize)] = o28;
+        out.link_length_gradients[(1usize, 1usize)] = o31;
+        out.gravity[2usize] = o26;
+        out.link_length_gradients[(0usize, 2usize)] = o29;
+        out.link_length_gradients[(1usize, 2usize)] = o32;
+        out.point_positions[0usize][0usize] = o33;
+        out.point_positions[0usize][1usize] = o34;
+        out.point_positions[0usize][2usize] = o35;
+        out.point_positions[1usize][0usize] = o45;
+        out.point_positions[1usize][1usize] = o46;
+        out.point_positions[1usize][2usize] = o47;
+        out.point_positions[2usize][0usize] = o57;
+        out.point_positions[2usize][1usize] = o58;
+        out.point_positions[2usize][2usize] = o59;
+        out.point_positions[3usize][0usize] = o69;
+        out.point_positions[3usize][1usize] = o70;
+        out.point_positions[3usize][2usize] = o71;
+        out.point_positions[4usize][0usize] = o81;
+        out.point_positions[4usize][1usize] = o82;
+        out.point_positions[4usize][2usize] = o83;
+        out.mass_moment[0usize] = o94;
+        out.mass_moment[1usize] = o95;
+        out.mass_moment[2usize] = o96;
+        out.total_mass = o97;
         Ok(())
     }
 }

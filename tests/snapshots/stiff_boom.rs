@@ -1113,22 +1113,22 @@ pub mod parametric {
         out.link_length_hessians[0usize][(1usize, 1usize)] = o47;
         Ok(())
     }
-    /// Operation count of [`mass_moment`] (derived quantities excluded).
-    pub const MASS_MOMENT_OPERATIONS: crate::specs::prelude::OperationCount = crate::specs::prelude::OperationCount {
-        additions: 27usize,
-        multiplications: 35usize,
+    /// Operation count of [`statics`] (derived quantities excluded).
+    pub const STATICS_OPERATIONS: crate::specs::prelude::OperationCount = crate::specs::prelude::OperationCount {
+        additions: 45usize,
+        multiplications: 84usize,
         inversions: 0usize,
         function_calls: 1usize,
     };
-    /// The first mass moment Σ m r of every body, link and point mass \[kg m\] (world
-    /// frame) into `mass_moment`, and their total mass Σ m \[kg\] into `total_mass`,
-    /// at `q` \[rad\] with parameter values `params`: the centre of mass times the
-    /// mass, for the moment the weight exerts on the base. Does not allocate.
-    pub fn mass_moment(
+    /// What statics need, at `q` \[rad\] with parameter values `params`, written
+    /// into `out`: the gravity force, the link lengths and their gradients, the
+    /// point positions, and the first mass moment Σ m r \[kg m\] (world frame) and
+    /// total mass \[kg\] of every body, link and point mass (the weight's moment on
+    /// the base). Leaves `out`'s other fields as they were. Does not allocate.
+    pub fn statics(
         q: &nalgebra::SVector<f64, 2usize>,
         params: &[f64; 25usize],
-        mass_moment: &mut nalgebra::Vector3<f64>,
-        total_mass: &mut f64,
+        out: &mut crate::specs::prelude::Statics<2usize, 1usize, 3usize>,
     ) -> Result<(), crate::specs::prelude::KinematicsError> {
         // The parameters, and the quantities derived from them before the symbolic part.
         let par_g: f64 = params[0usize];
@@ -1186,52 +1186,110 @@ pub mod parametric {
             });
         }
         let inv_len_actuator = len_actuator * (1.0 / (ao0));
+        out.link_lengths[0usize] = len_actuator;
         // Stage 2: the outputs, optimised together (Horner schemes, common subexpressions).
         let [mut t0, mut t1, mut t2, mut t3, mut t4, mut t5, mut t6, mut t7, mut t8,
-        mut t9, mut t10, mut o0, mut o1, mut o2, mut o3, mut o4, mut o5, mut o6, mut o7,
-        mut o8, mut o9, mut o10, mut o11, mut o12, mut o13, mut o14, mut o15, mut o16,
-        mut o17, mut o18, mut o19, mut o20, mut o21, mut o22, mut o23, mut o24, mut o25,
-        mut o26, mut o27, mut o28, mut o29, mut o30, mut o31, mut o32, mut o33, mut o34,
-        mut o35, mut o36, mut o37, mut o38, mut o39, mut o40, mut o41, mut o42, mut o43,
-        mut o44, mut o45, mut o46, mut o47]: [f64; 59usize] = [0.0; 59usize];
-        t0 = par_p * inv_len_actuator;
-        t1 = par_m4 * t0;
-        o44 = par_m4 * (-1f64);
-        o42 = t1 + o44;
-        o42 = par_a * o42;
-        t1 = par_MARN + t1;
-        o43 = par_u * t1;
-        o41 = sin_theta2 * o43;
-        t6 = par_L1 * par_m_sheave;
-        t7 = par_L1 * par_m0;
-        t8 = par_b * t1;
-        t9 = par_k * par_m2;
-        t6 = t6 + t7 + t8 + t9;
-        t7 = cos_theta2 * t6;
-        t8 = par_Ycm1 * par_m1;
-        t9 = t7 + t8;
-        t7 = o41 + t9;
-        t8 = (-1f64) * t7;
-        o41 = o42 + t8;
-        t9 = sin_theta1 * o41;
-        o42 = par_Xcm1 * par_m1;
-        t8 = cos_theta1 * o42;
-        o41 = t9 + t8;
-        t8 = sin_theta1 * o42;
-        t9 = t0 * o44;
-        o42 = par_m4 + t9;
-        t0 = par_a * o42;
-        o44 = t7 + t0;
-        t9 = cos_theta1 * o44;
-        o42 = t8 + t9;
-        t0 = sin_theta2 * t6;
-        t7 = cos_theta2 * (-1f64) * o43;
-        o44 = par_m_sheave + par_m0;
-        t8 = par_m2 + o44;
-        t9 = t1 + t8;
-        t6 = par_h * t9;
-        o43 = t0 + t7 + t6;
-        o44 = par_m1 + par_m4 + par_MARN + t8;
+        mut t9, mut t10, mut t11, mut t12, mut t13, mut t14, mut t15, mut t16, mut t17,
+        mut t18, mut t19, mut t20, mut t21, mut t22, mut t23, mut o0, mut o1, mut o2,
+        mut o3, mut o4, mut o5, mut o6, mut o7, mut o8, mut o9, mut o10, mut o11,
+        mut o12, mut o13, mut o14, mut o15, mut o16, mut o17, mut o18, mut o19, mut o20,
+        mut o21, mut o22, mut o23, mut o24, mut o25, mut o26, mut o27, mut o28, mut o29,
+        mut o30, mut o31, mut o32, mut o33, mut o34, mut o35, mut o36, mut o37, mut o38,
+        mut o39, mut o40, mut o41, mut o42, mut o43, mut o44, mut o45, mut o46, mut o47,
+        ]: [f64; 72usize] = [0.0; 72usize];
+        t0 = sin_theta2 * par_u;
+        t1 = cos_theta2 * par_b;
+        t1 = t0 + t1;
+        t2 = par_p * par_m4;
+        t3 = (-1f64) * t1;
+        o42 = par_g * t2 * t3;
+        o10 = inv_len_actuator * inv_len_actuator;
+        o13 = par_b * par_u;
+        o32 = (-2f64) * o13;
+        o22 = sin_theta2 * par_a * o32;
+        o44 = par_b * par_b;
+        o24 = (-1f64) * o44;
+        t11 = par_u * par_u;
+        o24 = o24 + t11;
+        o14 = cos_theta2 * par_a;
+        o24 = o24 * o14;
+        o22 = o22 + o24;
+        o24 = cos_theta2 * o22;
+        o22 = par_a * o44;
+        o22 = o24 + o22;
+        o24 = par_g * o22;
+        o22 = par_h * t1;
+        o12 = par_g * o22;
+        o31 = sin_theta2 * par_b;
+        o23 = par_a * o31;
+        t11 = (-1f64) * t11;
+        o44 = o44 + t11;
+        t11 = sin_theta2 * o44;
+        o44 = cos_theta2 * o32;
+        o32 = par_u * (-1f64);
+        t16 = par_a * o32;
+        o44 = t11 + o44 + t16;
+        t11 = cos_theta2 * o44;
+        t16 = o13 + o23 + t11;
+        o44 = par_g * t16;
+        o13 = o12 + o44;
+        t11 = par_h * o13;
+        t16 = o24 + t11;
+        o44 = t2 * o10 * t16;
+        o12 = o42 + o44;
+        o13 = inv_len_actuator * o12;
+        o24 = par_MARN * t0;
+        t11 = par_m_sheave + par_m0;
+        o10 = par_L1 * t11;
+        t16 = par_b * par_MARN;
+        o42 = par_k * par_m2;
+        o44 = o10 + t16 + o42;
+        o12 = cos_theta2 * o44;
+        t0 = o24 + o12;
+        o42 = par_g * (-1f64) * t0;
+        o10 = o13 + o42;
+        t16 = o14 * o32;
+        o24 = o22 + o23 + t16;
+        o12 = inv_len_actuator * o24;
+        o42 = par_a * (-1f64);
+        o13 = sin_theta1 * o42;
+        o14 = cos_theta1 * par_a;
+        o22 = sin_theta1 * t3;
+        o23 = cos_theta1 * t1;
+        t16 = cos_theta2 * o32;
+        o24 = par_h + o31 + t16;
+        o32 = cos_theta2 * par_L1;
+        o31 = sin_theta1 * (-1f64) * o32;
+        o32 = cos_theta1 * o32;
+        o33 = sin_theta2 * par_L1;
+        o33 = par_h + o33;
+        t3 = par_a + t3;
+        t2 = inv_len_actuator * t2;
+        t3 = sin_theta1 * t3 * t2;
+        t18 = par_Xcm1 * par_m1;
+        t19 = cos_theta1 * t18;
+        t20 = par_a * par_m4;
+        o41 = sin_theta1 * t20;
+        o43 = par_Ycm1 * par_m1;
+        t0 = t0 + o43;
+        o43 = sin_theta1 * t0;
+        o41 = o41 + o43;
+        o43 = (-1f64) * o41;
+        o41 = t3 + t19 + o43;
+        t3 = sin_theta1 * t18;
+        t19 = t1 + o42;
+        o43 = cos_theta1 * t2 * t19;
+        t18 = cos_theta1 * t20;
+        t1 = cos_theta1 * t0;
+        o42 = t3 + o43 + t18 + t1;
+        t19 = sin_theta2 * o44;
+        t20 = par_MARN * t16;
+        t0 = o24 * t2;
+        t1 = par_m2 + par_MARN;
+        t3 = t11 + t1;
+        t18 = par_h * t3;
+        o43 = t19 + t20 + t0 + t18;
+        o44 = par_m1 + par_m4 + t3;
         o0 = 0f64;
         o1 = 0f64;
         o2 = 0f64;
@@ -1242,11 +1300,7 @@ pub mod parametric {
         o7 = 0f64;
         o8 = 0f64;
         o9 = 0f64;
-        o10 = 0f64;
         o11 = 0f64;
-        o12 = 0f64;
-        o13 = 0f64;
-        o14 = 0f64;
         o15 = 0f64;
         o16 = 0f64;
         o17 = 0f64;
@@ -1254,18 +1308,12 @@ pub mod parametric {
         o19 = 0f64;
         o20 = 0f64;
         o21 = 0f64;
-        o22 = 0f64;
-        o23 = 0f64;
-        o24 = 0f64;
         o25 = 0f64;
         o26 = 0f64;
         o27 = 0f64;
         o28 = 0f64;
         o29 = 0f64;
         o30 = 0f64;
-        o31 = 0f64;
-        o32 = 0f64;
-        o33 = 0f64;
         o34 = 0f64;
         o35 = 0f64;
         o36 = 0f64;
@@ -1277,10 +1325,23 @@ pub mod parametric {
         o46 = 0f64;
         o47 = 0f64;
         // Stores into the output.
-        mass_moment[0usize] = o41;
-        mass_moment[1usize] = o42;
-        mass_moment[2usize] = o43;
-        *total_mass = o44;
+        out.gravity[0usize] = o9;
+        out.link_length_gradients[(0usize, 0usize)] = o11;
+        out.gravity[1usize] = o10;
+        out.link_length_gradients[(0usize, 1usize)] = o12;
+        out.point_positions[0usize][0usize] = o13;
+        out.point_positions[0usize][1usize] = o14;
+        out.point_positions[0usize][2usize] = o15;
+        out.point_positions[1usize][0usize] = o22;
+        out.point_positions[1usize][1usize] = o23;
+        out.point_positions[1usize][2usize] = o24;
+        out.point_positions[2usize][0usize] = o31;
+        out.point_positions[2usize][1usize] = o32;
+        out.point_positions[2usize][2usize] = o33;
+        out.mass_moment[0usize] = o41;
+        out.mass_moment[1usize] = o42;
+        out.mass_moment[2usize] = o43;
+        out.total_mass = o44;
         Ok(())
     }
 }
