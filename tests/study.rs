@@ -285,6 +285,9 @@ fn bad_study_files_are_errors_at_their_line() {
         ),
         ("kind = \"static\"", "kind = \"dynamic\"", "kind = ", "unknown study kind `dynamic`"),
         ("L1 = 2.9", "L1 = 2.9\nLl = 3.0", "Ll = 3.0", "unknown parameter `Ll`"),
+        // A value inside the list, not only the first or last, outside its range.
+        ("from = 0.1\nstep = 0.1\ncount = 10", "values = [0.1, 50.0, 0.3]", "[[vary]]", "parameter `h` = 50"),
+        ("L1 = 2.9", "L1 = -2.9", "L1 = -2.9", "parameter `L1` = -2.9"),
     ];
     for (from, to, at, message) in cases {
         let text = base.replacen(from, to, 1);

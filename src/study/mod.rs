@@ -465,7 +465,26 @@ impl Study {
         for c in 0..study.configurations.len() {
             match study.kind {
                 StudyKind::Static => {
-                    statics::StaticModel::new(&study, c, &[]).map_err(|m| err(1, m))?;
+                    statics::StaticModel::new(&study, c, &[]).map_err(|m| {
+                        // The line of the table or key that sets the parameter at fault.
+                        let named = |n: &str| m.contains(&format!("parameter `{n}` ="));
+                        let line = raw
+                            .vary
+                            .iter()
+                            .find(|v| {
+                                let v = v.get_ref();
+                                named(v.parameter.get_ref()) || v.tied.iter().any(|t| named(t.get_ref()))
+                            })
+                            .map(|v| line_of(text, v.span().start))
+                            .or_else(|| {
+                                raw.parameters
+                                    .keys()
+                                    .find(|k| named(k.get_ref()))
+                                    .map(|k| line_of(text, k.span().start))
+                            })
+                            .unwrap_or(1);
+                        err(line, m)
+                    })?;
                 }
                 StudyKind::Scenario => {
                     for corner in [0, study.grid_count() - 1] {

@@ -76,17 +76,24 @@ impl StaticModel {
             }
             varied.push(at);
         }
-        // The grid's first and last values must be admissible (the ranges are intervals).
+        // Every value of every varied parameter must be admissible (each checked with the
+        // other varied parameters at their first values; the ranges are per parameter).
         let model = StaticModel { values, varied };
-        for corner in [0, 1] {
-            let mut v = model.values;
-            for (j, vary) in study.vary.iter().enumerate() {
-                let value = if corner == 0 { vary.values[0] } else { *vary.values.last().expect("not empty") };
+        let mut first = model.values;
+        for (j, vary) in study.vary.iter().enumerate() {
+            for &i in &model.varied[j] {
+                first[i] = vary.values[0];
+            }
+        }
+        for (j, vary) in study.vary.iter().enumerate() {
+            for &value in &vary.values {
+                let mut v = first;
                 for &i in &model.varied[j] {
                     v[i] = value;
                 }
+                spec.check_values(&v)
+                    .map_err(|e| format!("configuration {}: {e}", study.configurations[c].info().name))?;
             }
-            spec.check_values(&v).map_err(|e| format!("configuration {}: {e}", study.configurations[c].info().name))?;
         }
         Ok(model)
     }
