@@ -111,13 +111,18 @@ fn parse_list(text: &str, what: &str, n: usize) -> Result<Vec<f64>, CliError> {
     Ok(values)
 }
 
+/// The error for a configuration `name` that `spec` does not have, listing its own.
+fn unknown_configuration(spec: &SpecInfo, name: &str) -> CliError {
+    CliError::UnknownConfiguration {
+        spec: spec.name.into(),
+        name: name.into(),
+        known: spec.configurations.iter().map(|c| c.name).collect::<Vec<_>>().join(", "),
+    }
+}
+
 /// Parameter values of `config` with the `--set` overrides applied.
 pub fn parameter_values(spec: &SpecInfo, config: &str, sets: &[String]) -> Result<Vec<f64>, CliError> {
-    let cfg = spec.configuration(config).ok_or_else(|| CliError::UnknownConfiguration {
-        spec: spec.name.into(),
-        name: config.into(),
-        known: spec.configurations.iter().map(|c| c.name).collect::<Vec<_>>().join(", "),
-    })?;
+    let cfg = spec.configuration(config).ok_or_else(|| unknown_configuration(spec, config))?;
     let mut values = cfg.values.to_vec();
     for (name, v) in parse_overrides(sets)? {
         let i = spec.parameter_index(&name).ok_or_else(|| CliError::UnknownParameter {
@@ -415,11 +420,7 @@ pub struct ParametersArgs {
 pub fn parameters_command(args: &ParametersArgs) -> Result<String, CliError> {
     use crate::specs::knuckle_boom;
     let spec = &knuckle_boom::SPEC;
-    let cfg = spec.configuration(&args.config).ok_or_else(|| CliError::UnknownConfiguration {
-        spec: spec.name.into(),
-        name: args.config.clone(),
-        known: spec.configurations.iter().map(|c| c.name).collect::<Vec<_>>().join(", "),
-    })?;
+    let cfg = spec.configuration(&args.config).ok_or_else(|| unknown_configuration(spec, &args.config))?;
     let mut out = format!("spec parameters (knuckle_boom, configuration {}):\n", args.config);
     let range = crate::kinematics::range_text;
     for (p, v) in spec.parameters.iter().zip(cfg.values) {
@@ -544,17 +545,8 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
         })?
     };
     if let Some(c) = &args.config {
-        let configuration =
-            crate::specs::knuckle_boom::Configuration::from_name(c).ok_or_else(|| CliError::UnknownConfiguration {
-                spec: "knuckle_boom".into(),
-                name: c.clone(),
-                known: crate::specs::knuckle_boom::SPEC
-                    .configurations
-                    .iter()
-                    .map(|c| c.name)
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            })?;
+        let configuration = crate::specs::knuckle_boom::Configuration::from_name(c)
+            .ok_or_else(|| unknown_configuration(&crate::specs::knuckle_boom::SPEC, c))?;
         study.configurations = vec![configuration];
     }
     let overrides = parse_overrides(&args.set)?;

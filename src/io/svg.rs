@@ -170,32 +170,7 @@ pub fn svg(scenario: &Scenario, run: &Run) -> String {
         let (lo, hi) = (lo - pad, hi + pad);
         let x = |t: f64| LEFT + (t - t0) / (t1 - t0) * plot_width;
         let y = |v: f64| y0 + PANEL_HEIGHT - (v - lo) / (hi - lo) * PANEL_HEIGHT;
-        let _ = writeln!(out, r#"<text x="{LEFT}" y="{:.1}" font-size="12">{}</text>"#, y0 - 5.0, escape(&panel.title));
-        let _ = writeln!(
-            out,
-            r##"<rect x="{LEFT}" y="{y0:.1}" width="{plot_width:.1}" height="{PANEL_HEIGHT}" fill="none" stroke="#444"/>"##
-        );
-        for v in ticks(lo, hi) {
-            let yy = y(v);
-            let _ = writeln!(
-                out,
-                r##"<line x1="{LEFT}" y1="{yy:.1}" x2="{:.1}" y2="{yy:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
-                LEFT + plot_width,
-                LEFT - 5.0,
-                yy + 4.0,
-                label(v)
-            );
-        }
-        for t in ticks(t0, t1) {
-            let xx = x(t);
-            let _ = writeln!(
-                out,
-                r##"<line x1="{xx:.1}" y1="{y0:.1}" x2="{xx:.1}" y2="{:.1}" stroke="#eee"/><text x="{xx:.1}" y="{:.1}" text-anchor="middle">{}</text>"##,
-                y0 + PANEL_HEIGHT,
-                y0 + PANEL_HEIGHT + 14.0,
-                label(t)
-            );
-        }
+        panel_frame(&mut out, &panel.title, [LEFT, y0, plot_width, PANEL_HEIGHT], [t0, t1], [lo, hi]);
         let _ = writeln!(
             out,
             r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">time [s]</text>"#,
@@ -230,6 +205,46 @@ pub fn svg(scenario: &Scenario, run: &Run) -> String {
     }
     out.push_str("</svg>\n");
     out
+}
+
+/// A panel's frame into `out`: its title above, the box at `[left, top]` of `width` ×
+/// `height`, and grid lines with tick labels over the ranges `x` and `y` (the one layout
+/// of every panel, the run figures' and the design studies').
+pub(crate) fn panel_frame(
+    out: &mut String,
+    title: &str,
+    [left, top, width, height]: [f64; 4],
+    x: [f64; 2],
+    y: [f64; 2],
+) {
+    let to_x = |v: f64| left + (v - x[0]) / (x[1] - x[0]) * width;
+    let to_y = |v: f64| top + height - (v - y[0]) / (y[1] - y[0]) * height;
+    let _ = writeln!(out, r#"<text x="{left}" y="{:.1}" font-size="12">{}</text>"#, top - 5.0, escape(title));
+    let _ = writeln!(
+        out,
+        r##"<rect x="{left}" y="{top:.1}" width="{width:.1}" height="{height}" fill="none" stroke="#444"/>"##
+    );
+    for v in ticks(y[0], y[1]) {
+        let yy = to_y(v);
+        let _ = writeln!(
+            out,
+            r##"<line x1="{left}" y1="{yy:.1}" x2="{:.1}" y2="{yy:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
+            left + width,
+            left - 5.0,
+            yy + 4.0,
+            label(v)
+        );
+    }
+    for v in ticks(x[0], x[1]) {
+        let xx = to_x(v);
+        let _ = writeln!(
+            out,
+            r##"<line x1="{xx:.1}" y1="{top:.1}" x2="{xx:.1}" y2="{:.1}" stroke="#eee"/><text x="{xx:.1}" y="{:.1}" text-anchor="middle">{}</text>"##,
+            top + height,
+            top + height + 14.0,
+            label(v)
+        );
+    }
 }
 
 pub(crate) fn escape(s: &str) -> String {

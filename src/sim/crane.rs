@@ -765,6 +765,16 @@ impl Crane {
 }
 
 impl Crane {
+    /// The hoist's observation at `(t, x)` (the model has a hoist), its state derivative
+    /// written into the crane's scratch buffer and dropped.
+    fn observe_hoist(&mut self, t: f64, x: &[f64]) -> Result<HoistObservation, SimulationError> {
+        let mut dx = std::mem::take(&mut self.scratch);
+        dx.resize(x.len(), 0.0);
+        let o = self.observe_full(t, x, &mut dx);
+        self.scratch = dx;
+        Ok(o?.hoist.expect("a hoist"))
+    }
+
     /// The crane's stiffest state at `(t, x)`: the one whose own rate reacts fastest to
     /// it, by the diagonal of the Jacobian (forward differences). Returns its index and
     /// time constant 1/|∂ẋᵢ/∂xᵢ| \[s\]; `None` if the right-hand side fails there.
@@ -811,11 +821,7 @@ impl DynHybrid for Crane {
     fn begin_segment(&mut self, t: f64, x: &[f64]) -> Result<(), SimulationError> {
         self.segment_start = Some(t);
         if self.brake_stuck.is_none() && self.model.hoist.is_some() {
-            let mut dx = std::mem::take(&mut self.scratch);
-            dx.resize(x.len(), 0.0);
-            let stuck = self.observe_full(t, x, &mut dx).map(|o| o.hoist.is_some_and(|h| h.brake_stuck));
-            self.scratch = dx;
-            self.brake_stuck = Some(stuck?);
+            self.brake_stuck = Some(self.observe_hoist(t, x)?.brake_stuck);
         }
         if self.modes.is_none() {
             self.kinematics_at(&x.q())?;
@@ -834,11 +840,7 @@ impl DynHybrid for Crane {
     /// positive while its switch keeps its current state.
     fn events(&mut self, t: f64, x: &[f64], out: &mut [f64]) -> Result<(), SimulationError> {
         if let Some(h) = self.model.hoist {
-            let mut dx = std::mem::take(&mut self.scratch);
-            dx.resize(x.len(), 0.0);
-            let o = self.observe_full(t, x, &mut dx);
-            self.scratch = dx;
-            let o = o?.hoist.expect("a hoist");
+            let o = self.observe_hoist(t, x)?;
             out[4] = h.brake_event(&o, HoistModel::reel_speed(&x[STATE_DIM..]));
         }
         self.kinematics_at(&x.q())?;

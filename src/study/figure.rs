@@ -9,7 +9,7 @@
 
 use std::fmt::Write as _;
 
-use crate::io::svg::{escape, label, ticks};
+use crate::io::svg::{escape, panel_frame};
 use crate::study::statics::StaticPoint;
 use crate::study::sweep::series_label;
 use crate::study::{Study, StudyKind};
@@ -266,32 +266,7 @@ pub fn figure(
         let (y_lo, y_hi) = (y_lo - pad, y_hi + pad);
         let x = |v: f64| LEFT + (v - x_lo) / (x_hi - x_lo) * plot_width;
         let y = |v: f64| y0 + HEIGHT - (v - y_lo) / (y_hi - y_lo) * HEIGHT;
-        let _ = writeln!(out, r#"<text x="{LEFT}" y="{:.1}" font-size="12">{}</text>"#, y0 - 5.0, escape(&panel.title));
-        let _ = writeln!(
-            out,
-            r##"<rect x="{LEFT}" y="{y0:.1}" width="{plot_width:.1}" height="{HEIGHT}" fill="none" stroke="#444"/>"##
-        );
-        for v in ticks(y_lo, y_hi) {
-            let yy = y(v);
-            let _ = writeln!(
-                out,
-                r##"<line x1="{LEFT}" y1="{yy:.1}" x2="{:.1}" y2="{yy:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
-                LEFT + plot_width,
-                LEFT - 5.0,
-                yy + 4.0,
-                label(v)
-            );
-        }
-        for v in ticks(x_lo, x_hi) {
-            let xx = x(v);
-            let _ = writeln!(
-                out,
-                r##"<line x1="{xx:.1}" y1="{y0:.1}" x2="{xx:.1}" y2="{:.1}" stroke="#eee"/><text x="{xx:.1}" y="{:.1}" text-anchor="middle">{}</text>"##,
-                y0 + HEIGHT,
-                y0 + HEIGHT + 14.0,
-                label(v)
-            );
-        }
+        panel_frame(&mut out, &panel.title, [LEFT, y0, plot_width, HEIGHT], [x_lo, x_hi], [y_lo, y_hi]);
         let _ = writeln!(
             out,
             r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text><text x="{:.1}" y="{:.1}" text-anchor="middle" transform="rotate(-90 {:.1} {:.1})">{}</text>"#,

@@ -40,6 +40,9 @@ pub struct StaticPoint {
     pub tilting_moment: f64,
     /// Axial force on the slewing ring \[N\]: the weight of everything it carries, g·Σ m.
     pub axial_force: f64,
+    /// The strokes `[min, max]` of the lower and upper actuator at this point \[m\]
+    /// (`A1Min`, `A1Max`, `A2Min`, `A2Max`).
+    pub strokes: [[f64; 2]; 2],
     /// Whether both actuators are within their strokes.
     pub within_strokes: bool,
 }
@@ -120,10 +123,7 @@ impl StaticModel {
             .ok_or("the actuators cannot hold this pose (singular link geometry)")?;
         let lengths = [k.link_lengths[0], k.link_lengths[1]];
         let tip = k.point_positions[knuckle_boom::point::tip];
-        let within = |j: usize| {
-            let [min, max] = STROKES[j].map(|i| values[i]);
-            (min..=max).contains(&lengths[j])
-        };
+        let strokes = STROKES.map(|limits| limits.map(|i| values[i]));
         Ok(StaticPoint {
             lengths,
             elongations: [lengths[0] - values[param::A1Min], lengths[1] - values[param::A2Min]],
@@ -132,23 +132,33 @@ impl StaticModel {
             reach: tip.xy().norm(),
             tilting_moment: values[param::g] * k.mass_moment.xy().norm(),
             axial_force: values[param::g] * k.total_mass,
-            within_strokes: within(0) && within(1),
+            strokes,
+            within_strokes: outside_stroke(lengths, strokes).is_none(),
         })
     }
 }
 
-/// Why a pose is outside the strokes, naming the actuator and its limit; `None` inside.
-pub fn stroke_violation(values: &[f64; NPARAM], lengths: [f64; 2]) -> Option<String> {
-    let names = ["lower", "upper"];
-    let limits = [["A1Min", "A1Max"], ["A2Min", "A2Max"]];
+/// The first actuator (0 lower, 1 upper) whose length is outside its stroke, and
+/// whether it is beyond the upper end; `None` inside both.
+fn outside_stroke(lengths: [f64; 2], strokes: [[f64; 2]; 2]) -> Option<(usize, bool)> {
     (0..2).find_map(|j| {
-        let [min, max] = STROKES[j].map(|i| values[i]);
+        let [min, max] = strokes[j];
         if lengths[j] < min {
-            Some(format!("{} actuator {:.4} m < {} {:.4} m", names[j], lengths[j], limits[j][0], min))
+            Some((j, false))
         } else if lengths[j] > max {
-            Some(format!("{} actuator {:.4} m > {} {:.4} m", names[j], lengths[j], limits[j][1], max))
+            Some((j, true))
         } else {
             None
         }
+    })
+}
+
+/// Why a point is outside the strokes, naming the actuator and its limit; `None` inside.
+pub fn stroke_violation(point: &StaticPoint) -> Option<String> {
+    let names = ["lower", "upper"];
+    let limits = [["A1Min", "A1Max"], ["A2Min", "A2Max"]];
+    outside_stroke(point.lengths, point.strokes).map(|(j, upper)| {
+        let (sign, k) = if upper { (">", 1) } else { ("<", 0) };
+        format!("{} actuator {:.4} m {sign} {} {:.4} m", names[j], point.lengths[j], limits[j][k], point.strokes[j][k])
     })
 }

@@ -155,6 +155,22 @@ struct Row {
     outside: bool,
 }
 
+impl Row {
+    /// The row of a point of curve `series` that failed: nothing to summarize.
+    fn failed(series: usize) -> Row {
+        Row {
+            series,
+            forces: None,
+            tip: None,
+            tilting: None,
+            figures: None,
+            statics: None,
+            failed: true,
+            outside: false,
+        }
+    }
+}
+
 /// A scenario study's row: the scenario run at point `i`, its key figures.
 fn scenario_row(study: &Study, overrides: &[(String, f64)], i: usize, out: &mut String) -> Row {
     use crate::io::summary::Summary;
@@ -169,16 +185,7 @@ fn scenario_row(study: &Study, overrides: &[(String, f64)], i: usize, out: &mut 
     let failed = |t: &mut String, why: String| {
         t.push_str(&",NaN".repeat(7));
         let _ = writeln!(t, ",{}", quoted(&format!("failed: {why}")));
-        Row {
-            series,
-            forces: None,
-            tip: None,
-            tilting: None,
-            figures: None,
-            statics: None,
-            failed: true,
-            outside: false,
-        }
+        Row::failed(series)
     };
     let scenario = study.scenario.as_ref().expect("a scenario study");
     let model = match study.scenario_model(&p, overrides) {
@@ -228,8 +235,7 @@ fn row(study: &Study, models: &[StaticModel], i: usize, out: &mut String) -> Row
     let _ = write!(t, ",{},{a},{b},{c}", quoted(&study.protocols[p.protocol].label));
     match model.evaluate(study, &p) {
         Ok(s) => {
-            let values = model.values_at(study, &p);
-            let status = match stroke_violation(&values, s.lengths) {
+            let status = match stroke_violation(&s) {
                 None => "ok".to_string(),
                 Some(why) => format!("outside the strokes: {why}"),
             };
@@ -265,16 +271,7 @@ fn row(study: &Study, models: &[StaticModel], i: usize, out: &mut String) -> Row
         Err(why) => {
             t.push_str(&",NaN".repeat(13));
             let _ = writeln!(t, ",0,{}", quoted(&format!("failed: {why}")));
-            Row {
-                series: p.series * study.protocols.len() + p.protocol,
-                forces: None,
-                tip: None,
-                tilting: None,
-                figures: None,
-                statics: None,
-                failed: true,
-                outside: false,
-            }
+            Row::failed(p.series * study.protocols.len() + p.protocol)
         }
     }
 }
