@@ -71,8 +71,8 @@ pub mod specs {
     pub mod prelude {
         pub use crate::kinematics::trig::sin_cos;
         pub use crate::kinematics::{
-            ConfigurationInfo, KinematicModel, Kinematics, KinematicsError, OperationCount, ParameterInfo, SpecInfo,
-            Statics, MIN_LINK_LENGTH,
+            ConfigurationInfo, KinematicModel, Kinematics, KinematicsError, Momentum, OperationCount, ParameterInfo,
+            SpecInfo, Statics, MIN_LINK_LENGTH,
         };
     }
     include!(concat!(env!("OUT_DIR"), "/specs.rs"));

@@ -471,3 +471,44 @@ fn degenerate_links_and_bad_poses_are_errors() {
     let err = knuckle_boom::long::Long.kinematics(&SVector::from([0.0, f64::NAN, 0.0])).unwrap_err();
     assert_eq!(err, KinematicsError::NonFiniteCoordinate);
 }
+
+/// The generated momentum matrix A (linear and angular momentum per unit rate) against
+/// the independent reference's Σ m J_v and Σ (m c × J_v + R I Rᵀ J_ω); ∂A/∂q against
+/// central differences of the generated A; the mass moment and total mass against the
+/// reference's masses.
+#[test]
+fn momentum_matrix_matches_the_independent_model_and_its_derivatives_finite_differences() {
+    for cfg in ["long", "short"] {
+        let params = Params::configuration(cfg);
+        let p = params.crane();
+        let values: [f64; knuckle_boom::NPARAM] = params.0.clone().try_into().unwrap();
+        let ranges = knuckle_boom::SPEC.configuration(cfg).unwrap().ranges;
+        let momentum = |q: &[f64; 3]| {
+            let mut m = knuckle::kinematics::Momentum::<3>::default();
+            knuckle_boom::parametric::momentum(&SVector::from(*q), &values, &mut m).unwrap();
+            m
+        };
+        let mut rng = Rng(11);
+        for _ in 0..100 {
+            let q: [f64; 3] = random_pose::<3>(&mut rng, ranges).into();
+            let m = momentum(&q);
+            let reference = common::momentum_matrix(&p, &q);
+            let err = common::rel_err(&m.matrix, &reference);
+            assert!(err <= 1e-6, "{cfg}: A off by {err:e} at {q:?}\n{}\n{reference}", m.matrix);
+            let h = 1e-6;
+            for k in 0..3 {
+                let (mut qp, mut qm) = (q, q);
+                qp[k] += h;
+                qm[k] -= h;
+                let fd = (momentum(&qp).matrix - momentum(&qm).matrix) / (2.0 * h);
+                let err = common::rel_err(&m.derivatives[k], &fd);
+                assert!(err <= 1e-6, "{cfg}: dA/dq{k} off by {err:e}");
+            }
+            let total: f64 = p.m.iter().sum::<f64>() + p.point_masses.iter().sum::<f64>();
+            assert!((m.total_mass - total).abs() <= 1e-12 * total, "{cfg}: total mass {} vs {total}", m.total_mass);
+            // The z part of the mass moment is V / g.
+            let v = common::potential(&p, &q) / p.g;
+            assert!((m.mass_moment.z - v).abs() <= 1e-9 * v.abs().max(1.0), "{cfg}: Σ m z");
+        }
+    }
+}

@@ -108,8 +108,10 @@ pub struct Derivation {
     pub stage1_atoms: Vec<Atom>,
     /// Derived quantities (parametric variant only).
     pub derived: Vec<DerivedQuantity>,
-    /// Number of outputs that are exactly zero.
+    /// Number of the fused evaluation's outputs that are exactly zero.
     pub zero_outputs: usize,
+    /// Number of the fused evaluation's outputs (the momentum block follows them).
+    pub fused_outputs: usize,
     /// Cumulative wall time after each derivation step \[s\].
     pub profile: Vec<(String, f64)>,
 }
@@ -171,9 +173,19 @@ impl Layout {
     pub fn length_hessian(&self, j: usize) -> usize {
         self.total_mass() + 1 + j * self.tri()
     }
+    /// Start of the momentum matrix A (6 × n, row-major): the crane's linear momentum
+    /// (rows 0-2, = ∂(Σ m r)/∂q) and its angular momentum about the world origin (rows
+    /// 3-5) per unit rate of each coordinate, both world frame.
+    pub fn momentum(&self) -> usize {
+        self.length_hessian(self.links)
+    }
+    /// Start of ∂A/∂qₖ (6 × n, row-major).
+    pub fn dmomentum(&self, k: usize) -> usize {
+        self.momentum() + (1 + k) * 6 * self.n
+    }
     /// Total number of outputs.
     pub fn len(&self) -> usize {
-        self.length_hessian(self.links)
+        self.dmomentum(self.n)
     }
     /// Whether there are no outputs.
     pub fn is_empty(&self) -> bool {
@@ -581,7 +593,10 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
     profile.mark("gravity");
     point_outputs(&dv, layout, &point_world, &mut outputs);
     profile.mark("points");
-    let zero_outputs = outputs.iter().filter(|o| o.is_zero()).count();
+    momentum_outputs(&dv, layout, &energy, &mut outputs);
+    profile.mark("momentum");
+    // The fused evaluation's outputs (the momentum function's are counted apart).
+    let zero_outputs = outputs[..layout.momentum()].iter().filter(|o| o.is_zero()).count();
     let stages = stage_inputs(&dv, layout);
 
     Ok(Derivation {
@@ -598,6 +613,7 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
         stage1_atoms: stages.stage1_atoms,
         derived: dv.derived.into_iter().map(|(_, d, _)| d).collect(),
         zero_outputs,
+        fused_outputs: layout.momentum(),
         profile: profile.marks,
     })
 }
@@ -812,6 +828,9 @@ struct Energies {
     moment: V3,
     /// Σ m.
     total_mass: Atom,
+    /// Angular momentum about the world origin per unit rate of each coordinate, Σ (m c ×
+    /// ∂c/∂qₖ + R I ωₖ) (normal form only, world frame); the drive inertias' spin left out.
+    angular: Vec<V3>,
 }
 
 impl Energies {
@@ -822,6 +841,22 @@ impl Energies {
         self.potential += m * &com[2];
         self.potential_link += m * &com[2];
         self.add_moment(m, com);
+    }
+
+    /// Adds a body's angular momentum columns: mass `m` at world `com`, rotation
+    /// `rotation` (body to world), inertia `inertia` about its centre in body axes, and
+    /// body-axes angular velocity columns `omega` (none for a point mass).
+    fn add_angular(&mut self, dv: &Deriver, m: &Atom, com: &V3, rotation: &M3, inertia: &M3, omega: &[V3]) {
+        for k in 0..self.angular.len() {
+            let v: V3 = std::array::from_fn(|i| dv.d(&com[i], k));
+            let mut column = cross(com, &v).map(|x| m * x);
+            if let Some(w) = omega.get(k) {
+                column = add(&column, &mat_vec(rotation, &mat_vec(inertia, w)));
+            }
+            for (a, c) in self.angular[k].iter_mut().zip(column) {
+                *a += c;
+            }
+        }
     }
 
     /// Adds a mass `m` at `com` to Σ m r and Σ m.
@@ -844,6 +879,7 @@ fn energies(dv: &mut Deriver, poses: &[Pose], link_d: &[V3], point_world: &[V3],
         potential_link: zero(),
         moment: [zero(), zero(), zero()],
         total_mass: zero(),
+        angular: vec![[zero(), zero(), zero()]; n],
     };
     for b in &model.bodies {
         let pose = &poses[b.frame];
@@ -853,6 +889,7 @@ fn energies(dv: &mut Deriver, poses: &[Pose], link_d: &[V3], point_world: &[V3],
         // A rigid body holds no link quantity: both forms take the same terms.
         let terms = body_mass(dv, reference, &m, &com, &omega, &inertia, false);
         e.add_both(&terms, &m, &com);
+        e.add_angular(dv, &m, &com, &pose.rotation, &inertia, &omega);
     }
     for j in 0..model.links.len() {
         link_energies(dv, &mut e, poses, link_d, reference, j);
@@ -862,6 +899,7 @@ fn energies(dv: &mut Deriver, poses: &[Pose], link_d: &[V3], point_world: &[V3],
         let com = point_world[pm.at].clone();
         let terms = body_mass(dv, reference, &m, &com, &[], &identity(), false);
         e.add_both(&terms, &m, &com);
+        e.add_angular(dv, &m, &com, &identity(), &identity(), &[]);
     }
     for di in &model.drive_inertias {
         let inertia = dv.quantity(&di.inertia);
@@ -941,6 +979,8 @@ fn link_energies(dv: &mut Deriver, e: &mut Energies, poses: &[Pose], link_d: &[V
             accumulate(&mut e.mass, &terms);
             e.potential += &m * &com[2];
             e.add_moment(&m, &com);
+            let rotation = mat_mul(&pose.rotation, &rel);
+            e.add_angular(dv, &m, &com, &rotation, &inertia, &omega);
         }
     }
 }
@@ -1025,6 +1065,26 @@ fn gravity_outputs(dv: &Deriver, layout: Layout, e: &Energies, g: &Atom, outputs
     }
     link_gravity[n] = potential_link;
     link_gravity
+}
+
+/// Phase: the momentum matrix A (linear rows ∂(Σ m r)/∂q, angular rows Σ m c × ∂c/∂q +
+/// R I ω) and its derivatives ∂A/∂qₖ into `outputs`. In the parametric mode the
+/// derivatives are left unexpanded, as for ∂B/∂q.
+fn momentum_outputs(dv: &Deriver, layout: Layout, e: &Energies, outputs: &mut [Atom]) {
+    let n = layout.n;
+    for k in 0..n {
+        for r in 0..6 {
+            let a = if r < 3 { dv.reduce(&dv.d(&e.moment[r], k)) } else { dv.reduce(&e.angular[k][r - 3]) };
+            for k2 in 0..n {
+                let da = dv.d(&a, k2);
+                outputs[layout.dmomentum(k2) + r * n + k] = match dv.mode {
+                    Mode::Folded(_) => dv.reduce(&da),
+                    Mode::Parametric => da,
+                };
+            }
+            outputs[layout.momentum() + r * n + k] = a;
+        }
+    }
 }
 
 /// Phase: each named point's position and Jacobian into `outputs`.

@@ -83,7 +83,7 @@ impl VariantSummary {
             mass_form,
             gravity_form,
             zero_outputs: der.zero_outputs,
-            outputs: der.outputs.len(),
+            outputs: der.fused_outputs,
             derive_seconds,
             optimize_seconds,
             profile: der.profile.clone(),
@@ -277,6 +277,8 @@ enum Outputs {
     /// What statics need: gravity, link lengths and gradients, point positions, the
     /// first mass moment Σ m r and the total mass.
     Statics,
+    /// The momentum matrix A and ∂A/∂q, the mass moment and the total mass.
+    Momentum,
 }
 
 /// A section comment in the generated code: a marker statement or item that
@@ -445,21 +447,27 @@ fn variant_body(
             || moment.contains(&i)
             || (0..layout.points).any(|p| (layout.point(p)..layout.point(p) + 3).contains(&i))
     };
+    let momentum = |i: usize| i >= layout.momentum() || moment.contains(&i);
     let keep = |keep: bool, o: &Atom| if keep { o.clone() } else { zero() };
-    let wanted: Vec<Atom> = match part {
-        Outputs::All => der.outputs.iter().enumerate().map(|(i, o)| keep(!moment.contains(&i), o)).collect(),
+    let mut wanted: Vec<Atom> = match part {
+        Outputs::All => der.outputs.iter().enumerate().map(|(i, o)| keep(!momentum(i), o)).collect(),
         Outputs::MassMatrix => der.outputs[..layout.gravity()].to_vec(),
         Outputs::Statics => der.outputs.iter().enumerate().map(|(i, o)| keep(statics(i), o)).collect(),
+        Outputs::Momentum => der.outputs.iter().enumerate().map(|(i, o)| keep(momentum(i), o)).collect(),
     };
+    if part != Outputs::Momentum {
+        // The momentum block is the momentum function's alone.
+        wanted.truncate(layout.momentum());
+    }
     let wanted = &wanted[..];
     let stages = Stages::new(model, der)?;
     let (mut chosen, form) = match part {
-        Outputs::Statics => (wanted.to_vec(), MassForms(Vec::new())),
+        Outputs::Statics | Outputs::Momentum => (wanted.to_vec(), MassForms(Vec::new())),
         _ => choose_mass_forms(model, der, wanted, &stages, layout)?,
     };
     let gravity = match part {
         Outputs::All => choose_gravity_form(model, der, wanted, &mut chosen, &stages, layout)?,
-        Outputs::MassMatrix | Outputs::Statics => MassForm::Normal,
+        Outputs::MassMatrix | Outputs::Statics | Outputs::Momentum => MassForm::Normal,
     };
     let uses_links = form.0.iter().any(|(_, f)| f.is_link()) || gravity.is_link();
     if uses_links && part == Outputs::All {
@@ -558,9 +566,28 @@ fn store_tokens(part: Outputs, v: &[TokenStream], layout: Layout) -> Vec<TokenSt
     let n = layout.n;
     let (b, db) = match part {
         Outputs::All => (quote!(out.mass_matrix), quote!(out.dmass_dq)),
-        Outputs::MassMatrix | Outputs::Statics => (quote!(mass_matrix), quote!(dmass_dq)),
+        Outputs::MassMatrix | Outputs::Statics | Outputs::Momentum => (quote!(mass_matrix), quote!(dmass_dq)),
     };
     let mut stores = Vec::new();
+    if part == Outputs::Momentum {
+        for r in 0..6 {
+            for k in 0..n {
+                let a = &v[layout.momentum() + r * n + k];
+                stores.push(quote!(out.matrix[(#r, #k)] = #a;));
+                for k2 in 0..n {
+                    let da = &v[layout.dmomentum(k2) + r * n + k];
+                    stores.push(quote!(out.derivatives[#k2][(#r, #k)] = #da;));
+                }
+            }
+        }
+        for r in 0..3 {
+            let x = &v[layout.mass_moment() + r];
+            stores.push(quote!(out.mass_moment[#r] = #x;));
+        }
+        let m = &v[layout.total_mass()];
+        stores.push(quote!(out.total_mass = #m;));
+        return stores;
+    }
     if part == Outputs::Statics {
         for i in 0..n {
             let g = &v[layout.gravity() + i];
@@ -820,6 +847,8 @@ fn parametric_module(model: &Model) -> Result<(TokenStream, VariantSummary), Cod
     let (body, ops, form, gravity_form) = variant_body(model, &der, Outputs::All)?;
     let (statics_body, statics_ops, _, _) = variant_body(model, &der, Outputs::Statics)?;
     let statics_ops_tokens = statics_ops.tokens();
+    let (momentum_body, momentum_ops, _, _) = variant_body(model, &der, Outputs::Momentum)?;
+    let momentum_ops_tokens = momentum_ops.tokens();
     let (derive_seconds, optimize_seconds) = ((t1 - t0).as_secs_f64(), t1.elapsed().as_secs_f64());
     let par_names: Vec<Ident> = model.parameters.iter().map(|p| format_ident!("par_{}", p.name)).collect();
     let par_idx: Vec<usize> = (0..npar).collect();
@@ -888,6 +917,24 @@ fn parametric_module(model: &Model) -> Result<(TokenStream, VariantSummary), Cod
                 #(let #par_names: f64 = params[#par_idx];)*
                 #(#derived)*
                 #statics_body
+            }
+            /// Operation count of [`momentum`] (derived quantities excluded).
+            pub const MOMENTUM_OPERATIONS: crate::specs::prelude::OperationCount = #momentum_ops_tokens;
+            /// The momentum matrix A(q) and its derivatives ∂A/∂qₖ at `q` \[rad\] with
+            /// parameter values `params`, with the first mass moment Σ m r \[kg m\] and the
+            /// total mass \[kg\], written into `out`: the linear momentum of every body,
+            /// link and point mass is A\[0..3\] q̇, their angular momentum about the world
+            /// origin A\[3..6\] q̇ (world frame; the drive inertias' spin left out). Does not
+            /// allocate.
+            pub fn momentum(
+                q: &nalgebra::SVector<f64, #n>,
+                params: &[f64; #npar],
+                out: &mut crate::specs::prelude::Momentum<#n>,
+            ) -> Result<(), crate::specs::prelude::KinematicsError> {
+                #inputs_section
+                #(let #par_names: f64 = params[#par_idx];)*
+                #(#derived)*
+                #momentum_body
             }
         }
     };

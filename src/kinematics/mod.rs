@@ -224,6 +224,52 @@ impl<const N: usize, const L: usize, const P: usize> Default for Statics<N, L, P
     }
 }
 
+/// What the generated `parametric::momentum` computes: the momentum matrix of the spec's
+/// bodies, links and point masses and its derivatives, the first mass moment and the total
+/// mass. With q̇ the rates, the linear momentum is `matrix.fixed_rows::<3>(0) q̇`
+/// \[kg m/s\] and the angular momentum about the world origin `matrix.fixed_rows::<3>(3) q̇`
+/// \[kg m²/s\], both in the world frame; their rates are `matrix q̈ + Σₖ derivatives[k] q̇ₖ
+/// q̇` ([`Momentum::rate`]). The drive inertias (motor rotors, screws) carry neither.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Momentum<const N: usize> {
+    /// A(q): rows 0-2 ∂(Σ m r)/∂q \[kg m\], rows 3-5 the angular momentum per unit rate
+    /// \[kg m²\].
+    pub matrix: SMatrix<f64, 6, N>,
+    /// ∂A/∂qₖ.
+    pub derivatives: [SMatrix<f64, 6, N>; N],
+    /// First mass moment Σ m r \[kg m\] (world frame).
+    pub mass_moment: Vector3<f64>,
+    /// Total mass Σ m \[kg\].
+    pub total_mass: f64,
+}
+
+impl<const N: usize> Default for Momentum<N> {
+    fn default() -> Self {
+        Momentum {
+            matrix: SMatrix::zeros(),
+            derivatives: [SMatrix::zeros(); N],
+            mass_moment: Vector3::zeros(),
+            total_mass: 0.0,
+        }
+    }
+}
+
+impl<const N: usize> Momentum<N> {
+    /// Linear and angular momentum (6) at rates `q_dot`.
+    pub fn momentum(&self, q_dot: &SVector<f64, N>) -> SVector<f64, 6> {
+        self.matrix * q_dot
+    }
+
+    /// Their rates (6) at rates `q_dot` and accelerations `q_ddot`: A q̈ + (dA/dt) q̇.
+    pub fn rate(&self, q_dot: &SVector<f64, N>, q_ddot: &SVector<f64, N>) -> SVector<f64, 6> {
+        let mut r = self.matrix * q_ddot;
+        for k in 0..N {
+            r += self.derivatives[k] * q_dot * q_dot[k];
+        }
+        r
+    }
+}
+
 /// Everything one fused evaluation yields at a pose q, for N coordinates, L links
 /// and P named points. SI units, radians.
 #[derive(Debug, Clone, PartialEq)]

@@ -398,3 +398,31 @@ impl Rng {
         lo + (hi - lo) * ((z >> 11) as f64 / (1u64 << 53) as f64)
     }
 }
+
+/// The momentum matrix of the reference (6 × 3, world frame): linear momentum Σ m J_v
+/// (rows 0-2) and angular momentum about the origin Σ (m c × J_v + R I Rᵀ J_ω) (rows 3-5)
+/// per unit rate, from the finite-difference Jacobians; the drive inertias carry none.
+pub fn momentum_matrix(p: &Crane, q: &[f64; 3]) -> SMatrix<f64, 6, 3> {
+    let (bs, pms) = bodies(p, q);
+    let (jac, pm_jac, _) = jacobians(p, q, Jacobians::FiniteDifference);
+    let mut a = SMatrix::<f64, 6, 3>::zeros();
+    let mut add = |m: f64, com: &Vector3<f64>, jv: &SMatrix<f64, 3, 3>, spin: SMatrix<f64, 3, 3>| {
+        for k in 0..3 {
+            let v = jv.column(k).into_owned();
+            let lin = m * v;
+            let ang = com.cross(&lin) + spin.column(k);
+            for r in 0..3 {
+                a[(r, k)] += lin[r];
+                a[(r + 3, k)] += ang[r];
+            }
+        }
+    };
+    for (body, (jv, jw)) in bs.iter().zip(&jac) {
+        let iw = body.rot * body.inertia * body.rot.transpose();
+        add(body.mass, &body.com, jv, iw * jw);
+    }
+    for ((m, r), jv) in pms.iter().zip(&pm_jac) {
+        add(*m, r, jv, SMatrix::zeros());
+    }
+    a
+}
