@@ -3,6 +3,7 @@
 //! table, the assembly and right-hand side ([`crane`]), the fixed-step reference
 //! [`integrator`], the adaptive [`solver`] and the steppable [`simulation`].
 
+pub mod base;
 pub mod crane;
 pub mod hoist;
 pub mod integrator;

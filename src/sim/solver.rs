@@ -240,6 +240,15 @@ pub struct HybridSolver<'s, S: DynHybrid + 's> {
     window: (u64, f64),
 }
 
+// SAFETY: the solver's only non-`Send` parts are the `Rc` of `shared` and the boxed
+// segment. Every clone of that `Rc` lives in the closures of the segment's problem, which
+// the solver owns and never hands out (`system` and `system_mut` lend the system itself
+// only, for the length of a borrow of the solver), and the segment holds nothing but
+// its BDF and that problem. Moving the solver moves every clone together, so no two
+// threads ever hold clones of one `Rc`, and `S` itself is `Send`. An FMU needs this:
+// importers such as libcosim step their instances from a thread pool.
+unsafe impl<S: DynHybrid + Send> Send for HybridSolver<'static, S> {}
+
 impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
     /// A solver of `system` from `(t0, x0)` (`x0` of the system's dimension); nothing is
     /// evaluated until the first [`HybridSolver::advance_to`].

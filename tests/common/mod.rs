@@ -426,3 +426,9 @@ pub fn momentum_matrix(p: &Crane, q: &[f64; 3]) -> SMatrix<f64, 6, 3> {
     }
     a
 }
+
+/// Every mass of the reference (bodies, then point masses) with its position.
+pub fn masses(p: &Crane, q: &[f64; 3]) -> (Vec<(f64, Vector3<f64>)>, Vec<(f64, Vector3<f64>)>) {
+    let (bs, pms) = bodies(p, q);
+    (bs.iter().map(|b| (b.mass, b.com)).collect(), pms.to_vec())
+}
