@@ -427,8 +427,11 @@ pub fn momentum_matrix(p: &Crane, q: &[f64; 3]) -> SMatrix<f64, 6, 3> {
     a
 }
 
+/// A mass \[kg\] and its world position \[m\].
+pub type Placed = (f64, Vector3<f64>);
+
 /// Every mass of the reference (bodies, then point masses) with its position.
-pub fn masses(p: &Crane, q: &[f64; 3]) -> (Vec<(f64, Vector3<f64>)>, Vec<(f64, Vector3<f64>)>) {
+pub fn masses(p: &Crane, q: &[f64; 3]) -> (Vec<Placed>, Vec<Placed>) {
     let (bs, pms) = bodies(p, q);
     (bs.iter().map(|b| (b.mass, b.com)).collect(), pms.to_vec())
 }
