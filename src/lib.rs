@@ -12,7 +12,9 @@
 //! - [`sim`]: the crane assembled from its parts (one state layout, one topology table,
 //!   one parameter table), the integrators and the steppable [`sim::Simulation`];
 //! - [`scenario`]: scenario files, their signals and their runs; [`io`]: the output table
-//!   that drives the CSV, the SVG figure and the summary; [`cli`]: the `knuckle` command.
+//!   that drives the CSV, the SVG figure and the summary; [`cli`]: the `knuckle` command;
+//! - [`study`]: design studies (`knuckle sweep`); [`fmi`]: knuckle as an FMI 2.0
+//!   co-simulation FMU (the C functions are the `knuckle-fmu` crate's).
 //!
 //! ```
 //! use knuckle::scenario::run::run;
@@ -42,6 +44,7 @@
 pub mod cli;
 pub mod control;
 pub mod drives;
+pub mod fmi;
 pub mod io;
 pub mod kinematics;
 pub mod mechanics;

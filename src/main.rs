@@ -5,8 +5,8 @@ use std::process::ExitCode;
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 use knuckle::cli::{
-    kinematics_command, parameters_command, scenarios_command, simulate_command, studies_command, sweep_command,
-    KinematicsArgs, ParametersArgs, SimulateArgs, SweepArgs,
+    fmu_command, kinematics_command, parameters_command, scenarios_command, simulate_command, studies_command,
+    sweep_command, FmuArgs, KinematicsArgs, ParametersArgs, SimulateArgs, SweepArgs,
 };
 
 /// knuckle: modelling, simulation and design of marine knuckle-boom cranes.
@@ -34,6 +34,8 @@ enum Command {
     Sweep(SweepArgs),
     /// List the built-in design studies.
     Studies,
+    /// Build the FMI 2.0 co-simulation FMU (knuckle.fmu) from the FMU library.
+    Fmu(FmuArgs),
 }
 
 fn main() -> ExitCode {
@@ -54,6 +56,7 @@ fn main() -> ExitCode {
         Command::Parameters(args) => parameters_command(&args),
         Command::Sweep(args) => sweep_command(&args),
         Command::Studies => Ok(studies_command()),
+        Command::Fmu(args) => fmu_command(&args),
     };
     match result {
         Ok(text) => {

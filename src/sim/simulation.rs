@@ -51,6 +51,27 @@ pub struct Snapshot {
     started: bool,
 }
 
+impl Snapshot {
+    /// A snapshot from its parts (one read back from storage): as [`Simulation::save`]
+    /// made it if every part is.
+    pub fn from_parts(
+        t: f64,
+        x: Vec<f64>,
+        discrete: DiscreteState,
+        commands: [MotorCommand; 3],
+        tip_force: Vector3<f64>,
+        hoist_command: HoistCommand,
+        started: bool,
+    ) -> Snapshot {
+        Snapshot { t, x, discrete, commands, tip_force, hoist_command, started }
+    }
+
+    /// Whether the solver had taken its first step (the first observation made).
+    pub fn started(&self) -> bool {
+        self.started
+    }
+}
+
 impl Simulation {
     /// A simulation of `model` from pose `q0` \[rad\] at rest at t = 0, its motors driven by
     /// `commands` (by [`Motor::index`]), with the run [`TOLERANCES`].
