@@ -61,6 +61,78 @@ fn lab_test_1_in_1_ms_chunks_equals_the_one_call_run() {
     assert!((sim.time() - stop_time).abs() < 1e-3, "stop at {} s vs {stop_time} s", sim.time());
 }
 
+/// `advance_beyond` (the FMU's stepping: the solver steps past each communication point
+/// and interpolates) against `advance_to` (landing on every point), on lab test 1 in
+/// 1 ms chunks through the start-up hold (a breakpoint) and the stop switch's trip (an
+/// event), and on the load swinging on the wire: the same states to the solver's
+/// tolerance, the same discrete modes at every point, and an input change taking effect
+/// from the point it is made.
+#[test]
+fn advancing_beyond_the_points_agrees_with_landing_on_them() {
+    let (_, mut landing) = lab_test_1();
+    let (_, mut beyond) = lab_test_1();
+    let mut max_diff: f64 = 0.0;
+    let mut tripped = None;
+    for k in 1..=8000 {
+        let t = k as f64 * 1e-3;
+        if k == 3000 {
+            // The upper actuator starts too, from this point on.
+            for sim in [&mut landing, &mut beyond] {
+                sim.set_command(Motor::Upper, MotorCommand::constant(0.5)).unwrap();
+            }
+        }
+        landing.advance_to(t).unwrap();
+        beyond.advance_beyond(t).unwrap();
+        assert_eq!(beyond.time(), t);
+        // The joint angles: the other states include stiff ones (currents, the current
+        // limiter's, the momenta when a stop cuts a motor) whose transients the two step
+        // sequences resolve differently.
+        let (a, b) = (landing.state().q(), beyond.state().q());
+        max_diff = max_diff.max((a - b).abs().max());
+        let modes = |s: &Simulation| s.crane().discrete_state().modes;
+        assert_eq!(modes(&landing), modes(&beyond), "stop modes at t = {t} s");
+        if tripped.is_none() && modes(&beyond).is_some_and(|m| m[0].at_upper_stop) {
+            tripped = Some(t);
+        }
+    }
+    eprintln!("beyond vs landing: max |dtheta| {max_diff:.2e} rad, steps {} vs {}", beyond.steps(), landing.steps());
+    // Two runs of a relative tolerance of 1e-6 with different steps, over 8 s of travel:
+    // 8e-6 rad measured; bound 2e-5 rad (0.001°, a tenth of the FMU's acceptance).
+    assert!(max_diff < 2e-5, "max |dtheta| {max_diff:e} rad");
+    assert!(tripped.is_some_and(|t| t > 5.0), "the stop tripped in both at the same point: {tripped:?}");
+    assert!(beyond.steps() < landing.steps(), "stepping past the points takes fewer steps");
+
+    // The load swinging on 1 m of wire (the winch held, the brake holding).
+    let mut model = CraneModel::thesis("short", 16.0).unwrap().with_wire().unwrap();
+    model.set("sigma", 10.0).unwrap();
+    let q0 = Vector3::new(0.0, 45f64.to_radians(), -60f64.to_radians());
+    let start =
+        knuckle::sim::hoist::HoistStart { wire_length: 1.0, wire_on_reel: 150.0, offset: Vector3::new(0.05, 0.0, 0.0) };
+    let make = || {
+        Simulation::hoisted(
+            model.clone(),
+            [0.0; 3].map(MotorCommand::constant),
+            knuckle::sim::hoist::HoistCommand::hold(),
+            q0,
+            &start,
+        )
+        .unwrap()
+    };
+    let (mut landing, mut beyond) = (make(), make());
+    let mut max_diff: f64 = 0.0;
+    for k in 1..=1000 {
+        let t = k as f64 * 1e-3;
+        landing.advance_to(t).unwrap();
+        beyond.advance_beyond(t).unwrap();
+        // The load's position [m] and the angles [rad].
+        let load = |s: &mut Simulation| s.observe().unwrap().hoist.unwrap().load_position;
+        let (a, b) = (load(&mut landing), load(&mut beyond));
+        max_diff = max_diff.max((a - b).abs().max()).max((landing.state().q() - beyond.state().q()).abs().max());
+    }
+    eprintln!("wire: max |d| {max_diff:.2e}");
+    assert!(max_diff < 1e-6, "wire: max difference {max_diff:e}");
+}
+
 #[test]
 fn a_restored_simulation_repeats_bit_for_bit() {
     let (_, mut sim) = lab_test_1();

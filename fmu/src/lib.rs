@@ -14,6 +14,8 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use knuckle::fmi::instance::{Instance, Outcome, Refusal, Status};
 use knuckle::fmi::state::SavedState;
 
+pub mod harness;
+
 /// `fmi2Component`.
 pub type Fmi2Component = *mut c_void;
 /// `fmi2FMUstate`.

@@ -231,10 +231,12 @@ impl Parameters {
     }
 }
 
-/// What is observed at the communication point.
+/// What is observed at the communication point, each part when first asked for.
 #[derive(Debug, Clone, Copy)]
 struct Observed {
     sample: Sample,
+    /// Whether `sample.tip_acceleration` is evaluated (it costs a second kinematics).
+    tip_acceleration: bool,
     base: Option<BaseLoad>,
 }
 
@@ -245,6 +247,19 @@ struct Running {
     /// The inputs the simulation's commands were last set from.
     applied: Inputs,
     observed: Option<Observed>,
+    /// Room for the state and its derivative when observing (no allocation per step).
+    scratch: [Vec<f64>; 2],
+}
+
+/// What an output needs evaluated beyond the state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Need {
+    /// The observation of the state (every output).
+    Observation,
+    /// And the tip's acceleration (`tip_a*`).
+    TipAcceleration,
+    /// And the base load (`craneForce`, `craneMoment`).
+    BaseLoad,
 }
 
 /// One FMU instance.
@@ -367,7 +382,8 @@ impl Instance {
         crane.hoist_command = self.inputs.hoist_command();
         crane.tip_force = Vector3::from(self.inputs.tip_force);
         let simulation = Simulation::from_state(crane, self.start_time, &x0, tolerances);
-        self.running = Some(Running { model, simulation, applied: self.inputs, observed: None });
+        let scratch = [vec![0.0; x0.len()], vec![0.0; x0.len()]];
+        self.running = Some(Running { model, simulation, applied: self.inputs, observed: None, scratch });
         Ok(())
     }
 
@@ -500,7 +516,7 @@ impl Instance {
         let r = self.running.as_mut().expect("stepping has a simulation");
         r.observed = None;
         let target = current + h;
-        let failure = match r.simulation.advance_to(target) {
+        let failure = match r.simulation.advance_beyond(target) {
             Err(e) => Some(format!(
                 "the step from t = {current} s to {target} s failed at t = {} s: {e}",
                 r.simulation.time()
@@ -519,7 +535,7 @@ impl Instance {
         }
     }
 
-    fn observed(&mut self, need_base: bool) -> Result<Observed, Refusal> {
+    fn observed(&mut self, need: Need) -> Result<Observed, Refusal> {
         if self.running.is_none() {
             if self.phase == Phase::Initialization {
                 // Initial unknowns: the simulation as it will start.
@@ -530,15 +546,27 @@ impl Instance {
         }
         self.apply_inputs()?;
         let r = self.running.as_mut().expect("built above");
+        let t = r.simulation.time();
+        let cannot = |e: crate::sim::crane::SimulationError| {
+            refuse(format!("the outputs at t = {t} s cannot be evaluated: {e}"))
+        };
+        let [x, dx] = &mut r.scratch;
+        let tip_acceleration = need == Need::TipAcceleration && !r.observed.is_some_and(|o| o.tip_acceleration);
+        if r.observed.is_none() || tip_acceleration {
+            x.copy_from_slice(r.simulation.state());
+        }
         if r.observed.is_none() {
-            let (t, x) = (r.simulation.time(), r.simulation.state().to_vec());
-            let sample = record(&mut r.simulation.crane_mut(), t, &x)
-                .map_err(|e| refuse(format!("the outputs at t = {t} s cannot be evaluated: {e}")))?;
-            r.observed = Some(Observed { sample, base: None });
+            let observation = r.simulation.crane_mut().observe_full(t, x, dx).map_err(cannot)?;
+            let sample = Sample { t, observation, tip_acceleration: Vector3::repeat(f64::NAN) };
+            r.observed = Some(Observed { sample, tip_acceleration: false, base: None });
         }
         let tip_force = Vector3::from(r.applied.tip_force);
         let o = r.observed.as_mut().expect("observed above");
-        if need_base && o.base.is_none() {
+        if tip_acceleration {
+            o.sample = record(&mut r.simulation.crane_mut(), t, x).map_err(cannot)?;
+            o.tip_acceleration = true;
+        }
+        if need == Need::BaseLoad && o.base.is_none() {
             o.base = Some(
                 base_load(&r.model, &o.sample.observation, tip_force)
                     .map_err(|e| refuse(format!("the base load cannot be evaluated: {e}")))?,
@@ -562,8 +590,12 @@ impl Instance {
                 _ => unreachable!("an input"),
             }),
             Causality::Output => {
-                let need_base = matches!(v.role, Role::CraneForce(_) | Role::CraneMoment(_));
-                let o = self.observed(need_base)?;
+                let need = match v.role {
+                    Role::CraneForce(_) | Role::CraneMoment(_) => Need::BaseLoad,
+                    Role::Column(c) if outputs()[c].name.starts_with("tip_a") => Need::TipAcceleration,
+                    _ => Need::Observation,
+                };
+                let o = self.observed(need)?;
                 let s = &o.sample;
                 Ok(match v.role {
                     Role::Column(c) => {
@@ -596,7 +628,7 @@ impl Instance {
             .filter(|v| v.kind == Type::Boolean)
             .ok_or_else(|| refuse(format!("no Boolean variable with value reference {vr}")))?;
         let Role::Stop(j, upper) = v.role else { unreachable!("the only booleans are stop flags") };
-        let stops = self.observed(false)?.sample.observation.stops[j];
+        let stops = self.observed(Need::Observation)?.sample.observation.stops[j];
         Ok(if upper { stops.at_upper_stop } else { stops.at_lower_stop })
     }
 

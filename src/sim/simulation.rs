@@ -151,6 +151,15 @@ impl Simulation {
         self.solver.advance_to(t, |_, _, _| true).map(|_| ())
     }
 
+    /// Advances to `t` \[s\] with the inputs held, without making the solver land at
+    /// `t`: it steps on past `t` and the state at `t` is its interpolant's (within the
+    /// tolerances), so that many short advances (an FMU's communication steps) cost
+    /// interpolations rather than solver steps. Events are handled up to `t`. Changing
+    /// an input afterwards restarts from the interpolated state.
+    pub fn advance_beyond(&mut self, t: f64) -> Result<(), AdvanceError> {
+        self.solver.advance_beyond(t)
+    }
+
     /// Advances to `t` \[s\], calling `observe(crane, t, x)` at the start (first call
     /// only), after every solver step, at every breakpoint and event, and at `t`; returns
     /// `false` if `observe` stopped it early.

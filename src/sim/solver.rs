@@ -182,7 +182,7 @@ trait Segment {
     fn set_stop_time(&mut self, t: f64) -> Result<(), DiffsolError>;
     fn time(&self) -> f64;
     fn state_into(&self, out: &mut [f64]);
-    fn interpolate_into(&self, t: f64, out: &mut [f64]) -> Result<(), DiffsolError>;
+    fn interpolate_into(&mut self, t: f64, out: &mut [f64]) -> Result<(), DiffsolError>;
 }
 
 /// A BDF with the problem it solves. The solver borrows the problem, which sits in a
@@ -190,6 +190,8 @@ trait Segment {
 /// is dropped first, and the borrow is never handed out.
 struct Live<P, B> {
     solver: B,
+    /// The last interpolated state, reused so that interpolating does not allocate.
+    interpolated: Option<DiffsolVector>,
     _problem: Box<P>,
 }
 
@@ -216,8 +218,12 @@ where
     fn state_into(&self, out: &mut [f64]) {
         read(self.solver.state().y, out)
     }
-    fn interpolate_into(&self, t: f64, out: &mut [f64]) -> Result<(), DiffsolError> {
-        read(&self.solver.interpolate(t)?, out);
+    fn interpolate_into(&mut self, t: f64, out: &mut [f64]) -> Result<(), DiffsolError> {
+        match self.interpolated.as_mut() {
+            Some(y) => self.solver.interpolate_inplace(t, y)?,
+            None => self.interpolated = Some(self.solver.interpolate(t)?),
+        }
+        read(self.interpolated.as_ref().expect("interpolated above"), out);
         Ok(())
     }
 }
@@ -234,6 +240,9 @@ pub struct HybridSolver<'s, S: DynHybrid + 's> {
     x: Vec<f64>,
     tolerances: Tolerances,
     started: bool,
+    /// An event the live segment located after the reported time (by
+    /// [`HybridSolver::advance_beyond`]): its time and index, handled when reached.
+    pending_event: Option<(f64, usize)>,
     budget: Budget,
     /// Steps taken, and (steps, time) at the start of the current budget window.
     steps: u64,
@@ -262,6 +271,7 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
             x: x0,
             tolerances,
             started: false,
+            pending_event: None,
             budget: Budget::default(),
             steps: 0,
             window: (0, t0),
@@ -304,7 +314,7 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
     /// begins a new segment there (if the run has started) and the next advance starts
     /// a fresh BDF.
     pub fn restart(&mut self) -> Result<(), SolverError<S::Error>> {
-        (self.segment, self.stop) = (None, f64::NAN);
+        (self.segment, self.stop, self.pending_event) = (None, f64::NAN, None);
         if self.started {
             let t = self.t;
             let wrap = move |source| SolverError::from(IntegrationError::System { t, source });
@@ -320,7 +330,7 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
     /// fresh BDF there.
     pub fn reset_to(&mut self, t: f64, x: &[f64], started: bool) {
         self.x.copy_from_slice(x);
-        (self.t, self.started, self.segment, self.stop) = (t, started, None, f64::NAN);
+        (self.t, self.started, self.segment, self.stop, self.pending_event) = (t, started, None, f64::NAN, None);
         self.window = (self.steps, t);
     }
 
@@ -394,7 +404,7 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
         // and drops after the solver (field order); the reference does not leave `Live`.
         let borrowed: &'s OdeSolverProblem<_> = unsafe { &*(problem.as_ref() as *const OdeSolverProblem<_>) };
         let solver = borrowed.bdf::<NalgebraLU<f64>>().map_err(failed)?;
-        self.segment = Some(Box::new(Live { solver, _problem: problem }));
+        self.segment = Some(Box::new(Live { solver, interpolated: None, _problem: problem }));
         self.stop = f64::NAN;
         Ok(())
     }
@@ -409,6 +419,10 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
         mut observe: impl FnMut(&mut S, f64, &[f64]) -> bool,
     ) -> Result<bool, SolverError<S::Error>> {
         let wrap = |t: f64| move |source| SolverError::from(IntegrationError::System { t, source });
+        if self.is_ahead() {
+            // After `advance_beyond`: a fresh segment from the reported state.
+            self.restart()?;
+        }
         if !self.started {
             let mut sys = self.shared.system.borrow_mut();
             sys.begin_segment(self.t, &self.x).map_err(wrap(self.t))?;
@@ -457,6 +471,123 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
         Ok(true)
     }
 
+    /// Whether the live segment's BDF is past the reported time (after
+    /// [`HybridSolver::advance_beyond`]).
+    fn is_ahead(&self) -> bool {
+        self.pending_event.is_some() || self.segment.as_ref().is_some_and(|s| s.time() > self.t)
+    }
+
+    /// Counts a step and checks the [`Budget`] at internal time `t`.
+    fn count_step(&mut self, t: f64) -> Result<(), SolverError<S::Error>> {
+        self.steps += 1;
+        let b = self.budget;
+        if self.steps - self.window.0 >= b.window || self.steps > b.max_steps {
+            let mean_step = (t - self.window.1) / (self.steps - self.window.0) as f64;
+            if mean_step < b.min_mean_step || self.steps > b.max_steps {
+                return Err(SolverError::Budget {
+                    t,
+                    steps: self.steps,
+                    window: self.steps - self.window.0,
+                    mean_step,
+                });
+            }
+            self.window = (self.steps, t);
+        }
+        Ok(())
+    }
+
+    /// Advances the reported time to `t_end` without making the BDF land there, for
+    /// callers that read the state at many close times with the inputs unchanged (an
+    /// FMU's communication points): the BDF steps on past `t_end`, stopping only at
+    /// breakpoints, and the state at `t_end` is its interpolant's (to the solver's
+    /// tolerance). Events are handled where they are located, up to `t_end`; one located
+    /// after `t_end` waits for the next call. A short chunk then costs an interpolation,
+    /// not a step. [`HybridSolver::restart`] (an input change) starts the next segment
+    /// from the reported state; [`HybridSolver::advance_to`] does so first.
+    pub fn advance_beyond(&mut self, t_end: f64) -> Result<(), SolverError<S::Error>> {
+        let wrap = |t: f64| move |source| SolverError::from(IntegrationError::System { t, source });
+        let solver_error = |t: f64| move |e: DiffsolError| SolverError::Solver { t, message: e.to_string() };
+        if !self.started {
+            let mut sys = self.shared.system.borrow_mut();
+            sys.begin_segment(self.t, &self.x).map_err(wrap(self.t))?;
+            settle_events(&mut *sys, self.t, &self.x).map_err(wrap(self.t))?;
+            self.started = true;
+        }
+        while self.t < t_end {
+            if let Some((t_event, index)) = self.pending_event {
+                let segment = self.segment.as_mut().expect("a pending event has its segment");
+                let t = t_event.min(t_end);
+                segment.interpolate_into(t, &mut self.x).map_err(solver_error(t))?;
+                self.t = t;
+                if t_event > t_end {
+                    break;
+                }
+                (self.pending_event, self.segment, self.stop) = (None, None, f64::NAN);
+                let mut sys = self.shared.system.borrow_mut();
+                sys.handle_event(index, t, &self.x);
+                settle_events(&mut *sys, t, &self.x).map_err(wrap(t))?;
+                continue;
+            }
+            // The BDF ahead of the reported time, or stopped at a breakpoint.
+            let stop = self.stop;
+            if let Some(segment) = self.segment.as_mut().filter(|s| s.time() > self.t || s.time() >= stop) {
+                let t_segment = segment.time();
+                if t_segment > t_end {
+                    segment.interpolate_into(t_end, &mut self.x).map_err(solver_error(t_end))?;
+                    self.t = t_end;
+                    break;
+                }
+                // Behind the BDF (or on it): catch up.
+                segment.state_into(&mut self.x);
+                self.t = t_segment;
+                if t_segment >= stop {
+                    // The breakpoint the segment stopped at starts the next one.
+                    (self.segment, self.stop) = (None, f64::NAN);
+                    let mut sys = self.shared.system.borrow_mut();
+                    sys.begin_segment(t_segment, &self.x).map_err(wrap(t_segment))?;
+                    settle_events(&mut *sys, t_segment, &self.x).map_err(wrap(t_segment))?;
+                }
+                continue;
+            }
+            let breakpoint = self.shared.system.borrow().next_breakpoint(self.t);
+            if let Some(b) = breakpoint.filter(|&b| b - self.t <= 1e-12 * (1.0 + self.t.abs())) {
+                // A breakpoint closer than a step can resolve: it is here.
+                self.t = b.min(t_end).max(self.t);
+                (self.segment, self.stop) = (None, f64::NAN);
+                let mut sys = self.shared.system.borrow_mut();
+                sys.begin_segment(self.t, &self.x).map_err(wrap(self.t))?;
+                settle_events(&mut *sys, self.t, &self.x).map_err(wrap(self.t))?;
+                continue;
+            }
+            if self.segment.is_none() {
+                self.start_segment()?;
+            }
+            let t_before = self.t;
+            let segment = self.segment.as_mut().expect("started above");
+            if let Some(b) = breakpoint.filter(|&b| self.stop != b) {
+                segment.set_stop_time(b).map_err(solver_error(t_before))?;
+                self.stop = b;
+            }
+            let reason = segment.step();
+            if let Some(e) = self.shared.failure.borrow_mut().take() {
+                return Err(e.into());
+            }
+            let reason = reason.map_err(solver_error(t_before))?;
+            let t_segment = segment.time();
+            if let OdeSolverStopReason::RootFound(t_root, index) = reason {
+                self.pending_event = Some((t_root, index));
+            }
+            self.count_step(t_segment)?;
+            if !t_segment.is_finite() {
+                return Err(SolverError::Solver { t: t_before, message: "the step's end time is not finite".into() });
+            }
+        }
+        if !self.x.iter().all(|v| v.is_finite()) {
+            return Err(IntegrationError::Diverged { t: self.t, state: self.x.clone() }.into());
+        }
+        Ok(())
+    }
+
     /// One internal step of the live segment towards `limit`; returns whether to go on
     /// and whether the segment ended (an event, or a breakpoint before `t_end`).
     fn step(
@@ -488,24 +619,11 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
             }
         };
         let t = self.t;
+        if !self.x.iter().all(|v| v.is_finite()) {
+            return Err(IntegrationError::Diverged { t, state: self.x.to_vec() }.into());
+        }
+        self.count_step(t)?;
         let x = &self.x;
-        if !x.iter().all(|v| v.is_finite()) {
-            return Err(IntegrationError::Diverged { t, state: x.to_vec() }.into());
-        }
-        self.steps += 1;
-        let b = self.budget;
-        if self.steps - self.window.0 >= b.window || self.steps > b.max_steps {
-            let mean_step = (t - self.window.1) / (self.steps - self.window.0) as f64;
-            if mean_step < b.min_mean_step || self.steps > b.max_steps {
-                return Err(SolverError::Budget {
-                    t,
-                    steps: self.steps,
-                    window: self.steps - self.window.0,
-                    mean_step,
-                });
-            }
-            self.window = (self.steps, t);
-        }
         let mut sys = self.shared.system.borrow_mut();
         if let Some(index) = event {
             sys.handle_event(index, t, x);

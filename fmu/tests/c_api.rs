@@ -1,0 +1,161 @@
+//! The C API as an importer calls it: instantiation refused for a wrong GUID, type or
+//! callbacks; the crane's force on its base at rest against the weight of its masses
+//! (rigid load, and load on the wire); the declared dependencies (an output declared
+//! `dependencies=""` does not move when an input is set without a step); instances on
+//! two threads against the same runs one after the other.
+
+use std::ffi::CString;
+
+use knuckle::fmi::instance::Instance;
+use knuckle::fmi::variables::{by_name, variables, Causality, Type};
+use knuckle::specs::knuckle_boom::{Configuration, SPEC};
+use knuckle_fmu::harness::{lab_test_1, Importer};
+use knuckle_fmu::*;
+
+fn callbacks() -> CallbackFunctions {
+    CallbackFunctions {
+        logger: None,
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: std::ptr::null_mut(),
+    }
+}
+
+#[test]
+fn instantiation_is_refused_for_a_wrong_guid_type_or_callbacks() {
+    let cb = callbacks();
+    let good = CString::new(knuckle::fmi::guid(Configuration::Short)).unwrap();
+    let bad = c"{00000000-0000-0000-0000-000000000000}";
+    // SAFETY: valid strings and callbacks.
+    unsafe {
+        let c = fmi2Instantiate(c"a".as_ptr(), FMI2_CO_SIMULATION, good.as_ptr(), std::ptr::null(), &cb, 0, 0);
+        assert!(!c.is_null());
+        fmi2FreeInstance(c);
+        assert!(fmi2Instantiate(c"a".as_ptr(), FMI2_CO_SIMULATION, bad.as_ptr(), std::ptr::null(), &cb, 0, 0).is_null());
+        assert!(fmi2Instantiate(c"a".as_ptr(), 0, good.as_ptr(), std::ptr::null(), &cb, 0, 0).is_null());
+        assert!(fmi2Instantiate(
+            c"a".as_ptr(),
+            FMI2_CO_SIMULATION,
+            good.as_ptr(),
+            std::ptr::null(),
+            std::ptr::null(),
+            0,
+            0
+        )
+        .is_null());
+        assert!(fmi2Instantiate(std::ptr::null(), FMI2_CO_SIMULATION, std::ptr::null(), std::ptr::null(), &cb, 0, 0)
+            .is_null());
+        // NULL components are errors, not crashes.
+        assert_eq!(fmi2DoStep(std::ptr::null_mut(), 0.0, 0.1, 1), FMI2_ERROR);
+    }
+}
+
+/// The spec's masses by name (appendix E.1): bodies m1-m5, the load m0 and the point
+/// masses at the actuators' top pins.
+fn spec_mass(configuration: Configuration, with_load: bool) -> f64 {
+    let v = |n: &str| configuration.info().value(&SPEC, n).unwrap();
+    let load = if with_load { 16.0 } else { 0.0 };
+    v("m1") + v("m2") + v("m3") + v("m4") + v("m5") + v("n_lower") * v("MARN") + v("MassA1top") + v("MARN") + load
+}
+
+#[test]
+fn at_rest_the_crane_force_is_the_weight_of_crane_and_load() {
+    let g = Configuration::Short.info().value(&SPEC, "g").unwrap();
+    let mut f = Importer::new(Configuration::Short);
+    f.initialize(&lab_test_1());
+    for i in 0..100 {
+        assert_eq!(f.step(i as f64 * 0.01, 0.01), FMI2_OK);
+    }
+    let force = f.get(&["craneForce[1]", "craneForce[2]", "craneForce[3]"]);
+    let weight = spec_mass(Configuration::Short, true) * g;
+    // Held by its motors the crane creeps (the screws' tanh friction): 1e-4 of the weight.
+    assert!((force[2] + weight).abs() <= 1e-4 * weight, "{force:?} vs the weight {weight} N");
+    assert!(force[0].abs() + force[1].abs() <= 1e-4 * weight, "{force:?}");
+    // The moment of the weight about the ring's centre: the tip at y > 0 tilts about -x.
+    let moment = f.get(&["craneMoment[1]", "craneMoment[2]", "craneMoment[3]"]);
+    assert!(moment[0] < -100.0 && moment[1].abs() < 1e-3 * moment[0].abs(), "{moment:?}");
+
+    // The load on 1 m of wire: the crane carries the load and the wire through the tip.
+    let mut f = Importer::new(Configuration::Short);
+    let mut values = lab_test_1().to_vec();
+    values.push(("wire_init", 1.0));
+    // SAFETY: a live component; `loadKind` is a String parameter.
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0), FMI2_OK);
+        assert_eq!(fmi2EnterInitializationMode(f.c), FMI2_OK);
+        let vr = by_name("loadKind").unwrap().value_reference;
+        let wire = c"wire";
+        assert_eq!(fmi2SetString(f.c, &vr, 1, &wire.as_ptr()), FMI2_OK);
+    }
+    assert_eq!(f.set(&values), FMI2_OK);
+    // SAFETY: a live component.
+    assert_eq!(unsafe { fmi2ExitInitializationMode(f.c) }, FMI2_OK);
+    for i in 0..100 {
+        assert_eq!(f.step(i as f64 * 0.01, 0.01), FMI2_OK);
+    }
+    let v = |n: &str| knuckle::sim::parameters::DRIVE_PARAMETERS.iter().find(|p| p.name == n).unwrap().default;
+    let wire_mass = v("RhoWire") * std::f64::consts::PI * v("Dw").powi(2) / 4.0 * 1.0;
+    let weight = (spec_mass(Configuration::Short, true) + wire_mass) * g;
+    let out = f.get(&["craneForce[3]", "wireTension", "loadPosition[3]", "tipPosition[3]"]);
+    assert!((out[0] + weight).abs() <= 1e-4 * weight, "{out:?} vs the weight {weight} N");
+    assert!((out[1] - (16.0 + wire_mass) * g).abs() <= 1e-3 * out[1], "tension {} N", out[1]);
+    assert!((out[3] - out[2] - 1.0).abs() < 0.01, "the load hangs about 1 m below the tip: {out:?}");
+}
+
+#[test]
+fn outputs_declared_without_dependencies_do_not_move_when_an_input_is_set() {
+    let mut f = Importer::new(Configuration::Short);
+    f.initialize(&lab_test_1());
+    // After the controllers' start-up hold (HoldTime, 0.99 s), when set-points act.
+    assert_eq!(f.step(0.0, 1.2), FMI2_OK);
+    let outputs: Vec<_> =
+        variables().iter().filter(|v| v.causality == Causality::Output && v.kind == Type::Real).collect();
+    let names: Vec<&str> = outputs.iter().map(|v| v.name.as_str()).collect();
+    let before = f.get(&names);
+    assert_eq!(f.set(&[("craneSetPoint1[2]", 1.0), ("craneSetPoint1[1]", -0.5), ("tipForce[3]", -500.0)]), FMI2_OK);
+    let after = f.get(&names);
+    let mut moved = Vec::new();
+    for ((v, b), a) in outputs.iter().zip(&before).zip(&after) {
+        let same = b.to_bits() == a.to_bits();
+        assert!(v.feedthrough || same, "`{}` is declared dependencies=\"\" but moved from {b} to {a}", v.name);
+        if !same {
+            moved.push(v.name.as_str());
+        }
+    }
+    for name in ["motorVoltage[2]", "motorVoltage[1]", "stateAcceleration[2]", "craneForce[3]"] {
+        assert!(moved.contains(&name), "`{name}` feeds through but did not move: {moved:?}");
+    }
+}
+
+/// Lab test 1 to 1.5 s on an [`Instance`] in 1 ms steps, the lower arm's angle per step.
+fn run(mut instance: Instance, set_point: &str) -> Vec<f64> {
+    let vr = |n: &str| by_name(n).unwrap().value_reference;
+    instance.enter_initialization().unwrap();
+    for (n, v) in lab_test_1() {
+        instance.set_real(vr(n), v).unwrap();
+    }
+    instance.exit_initialization().unwrap();
+    instance.set_real(vr(set_point), 1.0).unwrap();
+    (0..1500)
+        .map(|i| {
+            instance.do_step(i as f64 * 1e-3, 1e-3).unwrap();
+            instance.get_real(vr("state[2]")).unwrap() + instance.get_real(vr("state[3]")).unwrap()
+        })
+        .collect()
+}
+
+#[test]
+fn instances_on_two_threads_run_as_they_do_one_after_the_other() {
+    let alone = [
+        run(Instance::new("a", Configuration::Short), "craneSetPoint1[2]"),
+        run(Instance::new("b", Configuration::Short), "craneSetPoint1[3]"),
+    ];
+    // Instances are Send: made here, moved to and run on two threads at once.
+    let (a, b) = (Instance::new("a", Configuration::Short), Instance::new("b", Configuration::Short));
+    let ta = std::thread::spawn(move || run(a, "craneSetPoint1[2]"));
+    let tb = std::thread::spawn(move || run(b, "craneSetPoint1[3]"));
+    let together = [ta.join().unwrap(), tb.join().unwrap()];
+    assert_eq!(alone, together);
+    assert_ne!(alone[0], alone[1]);
+}
