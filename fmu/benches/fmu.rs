@@ -2,7 +2,8 @@
 //! short crane lifting 16 kg at full power on the lower actuator): one second of
 //! motion (1.0-2.0 s, the arm accelerating and travelling) in 1 ms and in 10 ms
 //! communication steps, each step followed by reading the joint angles as an importer
-//! would, and the whole test at 1 ms steps from instantiation to the stop's trip.
+//! would, and the whole test from instantiation to the stop's trip at 1 ms and 10 ms
+//! steps, reading the angles, or every output (the observation and the base load).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
@@ -30,12 +31,19 @@ fn steps(f: &mut Importer, from: f64, to: f64, h: f64) -> f64 {
 }
 
 /// Lab test 1 from instantiation until the lower actuator's upper stop trips, in steps
-/// of `h`, reading the joint angles and the stop flag after each; returns the time.
-fn end_to_end(h: f64) -> f64 {
+/// of `h`, reading the joint angles (or, with `every_output`, every Real output, as a
+/// last-value observer does) and the stop flag after each; returns the time.
+fn end_to_end(h: f64, every_output: bool) -> f64 {
     let mut f = lab_test();
     let high = knuckle::fmi::variables::by_name("stopHigh[1]").unwrap().value_reference;
-    let angles = value_references(&["state[1]", "state[2]", "state[3]"]);
-    let mut q = [0.0; 3];
+    let angles: Vec<_> = if every_output {
+        use knuckle::fmi::variables::{variables, Causality, Type};
+        let all = variables().iter().filter(|v| v.causality == Causality::Output && v.kind == Type::Real);
+        all.map(|v| v.value_reference).collect()
+    } else {
+        value_references(&["state[1]", "state[2]", "state[3]"])
+    };
+    let mut q = vec![0.0; angles.len()];
     let mut t = 0.0;
     for i in 0..(10.0 / h) as usize {
         assert_eq!(f.step(i as f64 * h, h), FMI2_OK);
@@ -70,8 +78,13 @@ fn bench(c: &mut Criterion) {
     }
     // SAFETY: freed once.
     unsafe { fmi2FreeFMUstate(f.c, &mut state) };
-    for (label, h) in [("lab-test-1 end to end in 1 ms steps", 1e-3), ("lab-test-1 end to end in 10 ms steps", 1e-2)] {
-        g.bench_function(label, |b| b.iter(|| end_to_end(h)));
+    for (label, h, every) in [
+        ("lab-test-1 end to end in 1 ms steps", 1e-3, false),
+        ("lab-test-1 end to end in 10 ms steps", 1e-2, false),
+        ("lab-test-1 end to end in 1 ms steps reading every output", 1e-3, true),
+        ("lab-test-1 end to end in 10 ms steps reading every output", 1e-2, true),
+    ] {
+        g.bench_function(label, |b| b.iter(|| end_to_end(h, every)));
     }
     g.finish();
 }

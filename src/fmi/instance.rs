@@ -8,7 +8,7 @@
 use nalgebra::Vector3;
 
 use crate::fmi::state::{SavedState, StateError};
-use crate::fmi::variables::{start, variable, variables, Causality, Role, Start, Type};
+use crate::fmi::variables::{start, variable, variables, Causality, RigidValue, Role, Start, Type};
 use crate::io::outputs::outputs;
 use crate::scenario::run::{record, Sample};
 use crate::scenario::signal::Signal;
@@ -232,7 +232,7 @@ impl Parameters {
 }
 
 /// What is observed at the communication point, each part when first asked for.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 struct Observed {
     sample: Sample,
     /// Whether `sample.tip_acceleration` is evaluated (it costs a second kinematics).
@@ -535,7 +535,7 @@ impl Instance {
         }
     }
 
-    fn observed(&mut self, need: Need) -> Result<Observed, Refusal> {
+    fn observed(&mut self, need: Need) -> Result<&Observed, Refusal> {
         if self.running.is_none() {
             if self.phase == Phase::Initialization {
                 // Initial unknowns: the simulation as it will start.
@@ -551,7 +551,8 @@ impl Instance {
             refuse(format!("the outputs at t = {t} s cannot be evaluated: {e}"))
         };
         let [x, dx] = &mut r.scratch;
-        let tip_acceleration = need == Need::TipAcceleration && !r.observed.is_some_and(|o| o.tip_acceleration);
+        let tip_acceleration =
+            need == Need::TipAcceleration && !r.observed.as_ref().is_some_and(|o| o.tip_acceleration);
         if r.observed.is_none() || tip_acceleration {
             x.copy_from_slice(r.simulation.state());
         }
@@ -572,7 +573,7 @@ impl Instance {
                     .map_err(|e| refuse(format!("the base load cannot be evaluated: {e}")))?,
             );
         }
-        Ok(*o)
+        Ok(o)
     }
 
     /// `fmi2GetReal` of one value.
@@ -589,30 +590,37 @@ impl Instance {
                 Role::TipForce(i) => self.inputs.tip_force[i],
                 _ => unreachable!("an input"),
             }),
+            Causality::Output if matches!(v.role, Role::Coordinate(_)) => {
+                // A state component: no observation needed.
+                let Role::Coordinate(i) = v.role else { unreachable!("matched above") };
+                match &self.running {
+                    Some(r) => Ok(r.simulation.state()[i]),
+                    None => Ok(self.observed(Need::Observation)?.sample.observation.q[i]),
+                }
+            }
             Causality::Output => {
                 let need = match v.role {
                     Role::CraneForce(_) | Role::CraneMoment(_) => Need::BaseLoad,
-                    Role::Column(c) if outputs()[c].name.starts_with("tip_a") => Need::TipAcceleration,
+                    _ if v.needs_tip_acceleration => Need::TipAcceleration,
                     _ => Need::Observation,
                 };
                 let o = self.observed(need)?;
                 let s = &o.sample;
                 Ok(match v.role {
-                    Role::Column(c) => {
-                        let value = outputs()[c].value(s);
-                        match (&s.observation.hoist, outputs()[c].name.as_str()) {
-                            (Some(_), _) => value,
-                            (None, "load_x_m") => s.observation.tip.x,
-                            (None, "load_y_m") => s.observation.tip.y,
-                            (None, "load_z_m") => s.observation.tip.z,
-                            (None, "load_vx_m_s") => s.observation.tip_velocity.x,
-                            (None, "load_vy_m_s") => s.observation.tip_velocity.y,
-                            (None, "load_vz_m_s") => s.observation.tip_velocity.z,
-                            // The hoist's quantities without a hoist.
-                            (None, _) if value.is_nan() => 0.0,
-                            (None, _) => value,
+                    Role::Column(c) => match (&s.observation.hoist, v.rigid) {
+                        (Some(_), _) => outputs()[c].value(s),
+                        (None, RigidValue::TipPosition(i)) => s.observation.tip[i],
+                        (None, RigidValue::TipVelocity(i)) => s.observation.tip_velocity[i],
+                        // The hoist's quantities without a hoist.
+                        (None, RigidValue::Own) => {
+                            let value = outputs()[c].value(s);
+                            if value.is_nan() {
+                                0.0
+                            } else {
+                                value
+                            }
                         }
-                    }
+                    },
                     Role::LoadPosition(i) => s.observation.hoist.map_or(s.observation.tip[i], |h| h.load_position[i]),
                     Role::CraneForce(i) => o.base.expect("asked for").force[i],
                     Role::CraneMoment(i) => o.base.expect("asked for").moment[i],
@@ -628,7 +636,13 @@ impl Instance {
             .filter(|v| v.kind == Type::Boolean)
             .ok_or_else(|| refuse(format!("no Boolean variable with value reference {vr}")))?;
         let Role::Stop(j, upper) = v.role else { unreachable!("the only booleans are stop flags") };
-        let stops = self.observed(Need::Observation)?.sample.observation.stops[j];
+        // The stop switches are discrete modes of the simulation: read them from there
+        // once it runs (no observation needed).
+        let modes = self.running.as_ref().and_then(|r| r.simulation.crane().discrete_state().modes);
+        let stops = match modes {
+            Some(m) => m[j],
+            None => self.observed(Need::Observation)?.sample.observation.stops[j],
+        };
         Ok(if upper { stops.at_upper_stop } else { stops.at_lower_stop })
     }
 

@@ -69,6 +69,8 @@ pub enum Role {
     TipForce(usize),
     /// A column of the output table, by index into [`outputs`].
     Column(usize),
+    /// Joint angle θ(i+1), a column of the output table read straight from the state.
+    Coordinate(usize),
     /// A stop flag: link j's lower (`false`) or upper (`true`) stop.
     Stop(usize, bool),
     /// The load's position, axis i: the last wire node, or the tip with a rigid load.
@@ -113,6 +115,21 @@ pub struct Variable {
     /// feedthrough: accelerations, forces, voltages); `false` for outputs that are
     /// functions of the state alone (`dependencies=""`).
     pub feedthrough: bool,
+    /// What a column reads with a rigid load, where the hoist's columns have no value.
+    pub rigid: RigidValue,
+    /// Whether the value needs the tip's acceleration (`tip_a*`: a second kinematics).
+    pub needs_tip_acceleration: bool,
+}
+
+/// What an output-table column of the hoist reads when the load is rigid at the tip.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RigidValue {
+    /// Its own value (NaN for the hoist's columns becomes 0).
+    Own,
+    /// The tip's position, axis i (the load's position).
+    TipPosition(usize),
+    /// The tip's velocity, axis i (the load's velocity).
+    TipVelocity(usize),
 }
 
 /// The index order of the Gunnerus arrays: slew, lower, upper (1-based in names), as
@@ -160,9 +177,33 @@ impl Builder {
             Role::CraneForce(_) | Role::CraneMoment(_) => true,
             _ => false,
         };
+        let column = match role {
+            Role::Column(c) => outputs()[c].name.as_str(),
+            _ => "",
+        };
+        let axis = |stem: &str| {
+            AXES.iter().position(|a| column == format!("{stem}{a}_m") || column == format!("{stem}{a}_m_s"))
+        };
+        let rigid = match (axis("load_"), axis("load_v")) {
+            (Some(i), _) => RigidValue::TipPosition(i),
+            (_, Some(i)) => RigidValue::TipVelocity(i),
+            _ => RigidValue::Own,
+        };
+        let needs_tip_acceleration = column.starts_with("tip_a");
         let value_reference = self.table.len() as u32;
         let unit = if unit == "1" { "" } else { unit };
-        self.table.push(Variable { name, value_reference, kind, causality, unit, description, role, feedthrough });
+        self.table.push(Variable {
+            name,
+            value_reference,
+            kind,
+            causality,
+            unit,
+            description,
+            role,
+            feedthrough,
+            rigid,
+            needs_tip_acceleration,
+        });
     }
 
     fn column(&mut self, name: String, column: &str, description: Option<String>) {
@@ -271,6 +312,7 @@ fn build() -> Vec<Variable> {
     let coords = knuckle_boom::SPEC.coordinates;
     for (n, c) in coords.iter().enumerate() {
         b.column(format!("state[{}]", n + 1), &format!("{c}_rad"), None);
+        b.table.last_mut().expect("just pushed").role = Role::Coordinate(n);
     }
     for (n, c) in coords.iter().enumerate() {
         b.column(format!("stateRate[{}]", n + 1), &format!("{c}_dot_rad_s"), None);
@@ -347,6 +389,7 @@ fn build() -> Vec<Variable> {
         .iter()
         .filter_map(|v| match v.role {
             Role::Column(c) => Some(c),
+            Role::Coordinate(i) => Some(column_index(&format!("{}_rad", coords[i]))),
             _ => None,
         })
         .collect();
@@ -399,8 +442,11 @@ pub fn start(v: &Variable, configuration: Configuration) -> Start {
         Role::SpecParameter(i) => Start::Real(spec[i]),
         Role::DriveParameter(i) => Start::Real(DRIVE_PARAMETERS[i].default),
         Role::SetPoint1(_) | Role::SetPoint2(_) | Role::WinchSetPoint | Role::TipForce(_) => Start::Real(0.0),
-        Role::Column(_) | Role::Stop(..) | Role::LoadPosition(_) | Role::CraneForce(_) | Role::CraneMoment(_) => {
-            Start::None
-        }
+        Role::Column(_)
+        | Role::Coordinate(_)
+        | Role::Stop(..)
+        | Role::LoadPosition(_)
+        | Role::CraneForce(_)
+        | Role::CraneMoment(_) => Start::None,
     }
 }
