@@ -1068,13 +1068,19 @@ fn gravity_outputs(dv: &Deriver, layout: Layout, e: &Energies, g: &Atom, outputs
 }
 
 /// Phase: the momentum matrix A (linear rows ∂(Σ m r)/∂q, angular rows Σ m c × ∂c/∂q +
-/// R I ω) and its derivatives ∂A/∂qₖ into `outputs`. In the parametric mode the
-/// derivatives are left unexpanded, as for ∂B/∂q.
+/// R I ω) and its derivatives ∂A/∂qₖ into `outputs`. In the parametric mode A and its
+/// derivatives are left as built (sums over the bodies, unexpanded): the normal form,
+/// expanded over every symbolic parameter, evaluates in 6000 operations, the built
+/// form in 4300.
 fn momentum_outputs(dv: &Deriver, layout: Layout, e: &Energies, outputs: &mut [Atom]) {
     let n = layout.n;
     for k in 0..n {
         for r in 0..6 {
-            let a = if r < 3 { dv.reduce(&dv.d(&e.moment[r], k)) } else { dv.reduce(&e.angular[k][r - 3]) };
+            let a = if r < 3 { dv.d(&e.moment[r], k) } else { e.angular[k][r - 3].clone() };
+            let a = match dv.mode {
+                Mode::Folded(_) => dv.reduce(&a),
+                Mode::Parametric => a,
+            };
             for k2 in 0..n {
                 let da = dv.d(&a, k2);
                 outputs[layout.dmomentum(k2) + r * n + k] = match dv.mode {

@@ -30,18 +30,40 @@ fn steps(f: &mut Importer, from: f64, to: f64, h: f64) -> f64 {
     q[1]
 }
 
+/// What an importer reads after each step.
+#[derive(Clone, Copy)]
+enum Read {
+    /// The joint angles.
+    Angles,
+    /// The angles and the load on the base (what a vessel model takes).
+    BaseLoad,
+    /// Every Real output (a last-value observer).
+    Every,
+}
+
 /// Lab test 1 from instantiation until the lower actuator's upper stop trips, in steps
-/// of `h`, reading the joint angles (or, with `every_output`, every Real output, as a
-/// last-value observer does) and the stop flag after each; returns the time.
-fn end_to_end(h: f64, every_output: bool) -> f64 {
+/// of `h`, reading what `read` says and the stop flag after each; returns the time.
+fn end_to_end(h: f64, read: Read) -> f64 {
     let mut f = lab_test();
     let high = knuckle::fmi::variables::by_name("stopHigh[1]").unwrap().value_reference;
-    let angles: Vec<_> = if every_output {
-        use knuckle::fmi::variables::{variables, Causality, Type};
-        let all = variables().iter().filter(|v| v.causality == Causality::Output && v.kind == Type::Real);
-        all.map(|v| v.value_reference).collect()
-    } else {
-        value_references(&["state[1]", "state[2]", "state[3]"])
+    let angles: Vec<_> = match read {
+        Read::Every => {
+            use knuckle::fmi::variables::{variables, Causality, Type};
+            let all = variables().iter().filter(|v| v.causality == Causality::Output && v.kind == Type::Real);
+            all.map(|v| v.value_reference).collect()
+        }
+        Read::Angles => value_references(&["state[1]", "state[2]", "state[3]"]),
+        Read::BaseLoad => value_references(&[
+            "state[1]",
+            "state[2]",
+            "state[3]",
+            "craneForce[1]",
+            "craneForce[2]",
+            "craneForce[3]",
+            "craneMoment[1]",
+            "craneMoment[2]",
+            "craneMoment[3]",
+        ]),
     };
     let mut q = vec![0.0; angles.len()];
     let mut t = 0.0;
@@ -78,13 +100,14 @@ fn bench(c: &mut Criterion) {
     }
     // SAFETY: freed once.
     unsafe { fmi2FreeFMUstate(f.c, &mut state) };
-    for (label, h, every) in [
-        ("lab-test-1 end to end in 1 ms steps", 1e-3, false),
-        ("lab-test-1 end to end in 10 ms steps", 1e-2, false),
-        ("lab-test-1 end to end in 1 ms steps reading every output", 1e-3, true),
-        ("lab-test-1 end to end in 10 ms steps reading every output", 1e-2, true),
+    for (label, h, read) in [
+        ("lab-test-1 end to end in 1 ms steps", 1e-3, Read::Angles),
+        ("lab-test-1 end to end in 10 ms steps", 1e-2, Read::Angles),
+        ("lab-test-1 end to end in 1 ms steps reading the base load", 1e-3, Read::BaseLoad),
+        ("lab-test-1 end to end in 1 ms steps reading every output", 1e-3, Read::Every),
+        ("lab-test-1 end to end in 10 ms steps reading every output", 1e-2, Read::Every),
     ] {
-        g.bench_function(label, |b| b.iter(|| end_to_end(h, every)));
+        g.bench_function(label, |b| b.iter(|| end_to_end(h, read)));
     }
     g.finish();
 }
