@@ -293,3 +293,52 @@ fn parameters_are_listed_with_units_and_values() {
     }
     assert!(stderr_of(&["parameters", "--config", "medium"]).contains("medium"));
 }
+
+/// `knuckle fmu`: the archive from a library (here a stand-in with the FMI names, so
+/// that the test does not depend on the cdylib's build), its entries and description;
+/// a missing or foreign library and an unknown configuration are errors with exit 2
+/// and no archive.
+#[test]
+fn fmu_writes_the_archive_and_refuses_bad_input_writing_nothing() {
+    let dir = std::env::temp_dir().join(format!("knuckle-cli-fmu-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let library = dir.join("libknuckle_fmu.so");
+    std::fs::write(&library, b"\x7fELF stand-in exporting fmi2DoStep and the rest").unwrap();
+    let out = dir.join("crane.fmu");
+    let lib = library.to_str().unwrap();
+    let o = knuckle(&["fmu", "--config", "long", "--out", out.to_str().unwrap(), "--library", lib]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report = String::from_utf8_lossy(&o.stdout);
+    assert!(report.contains("119 parameters, 10 inputs") && report.contains("`long`"), "{report}");
+    let bytes = std::fs::read(&out).unwrap();
+    assert_eq!(&bytes[..4], b"PK\x03\x04", "a zip");
+    let text = String::from_utf8_lossy(&bytes);
+    for entry in ["modelDescription.xml", "binaries/linux64/knuckle.so", "documentation/variables.md"] {
+        assert!(text.contains(entry), "the archive holds {entry}");
+    }
+    assert!(text.contains(&knuckle::fmi::guid(knuckle::specs::knuckle_boom::Configuration::Long)));
+    assert!(text.contains(r#"name="craneForce[3]""#) && text.contains(r#"name="LAGR""#));
+    // Bad input: nothing written.
+    let none = dir.join("none.fmu");
+    let (none_s, missing) = (none.to_str().unwrap(), dir.join("missing.so"));
+    let o = knuckle(&["fmu", "--out", none_s, "--library", missing.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("cargo build --release -p knuckle-fmu"));
+    let foreign = dir.join("foreign.so");
+    std::fs::write(&foreign, b"not a library").unwrap();
+    let o = knuckle(&["fmu", "--out", none_s, "--library", foreign.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not knuckle's FMU library"));
+    let o = knuckle(&["fmu", "--config", "medium", "--out", none_s, "--library", lib]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("medium"));
+    assert!(!none.exists(), "no archive after an error");
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "no temporaries left");
+    let _ = std::fs::remove_dir_all(&dir);
+}
