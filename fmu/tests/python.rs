@@ -15,10 +15,18 @@ use knuckle::scenario::run::{run_streamed, RunOptions};
 use knuckle::scenario::Scenario;
 use knuckle::specs::knuckle_boom::Configuration;
 
-fn target_dir() -> PathBuf {
-    // target/<profile>/deps/python-<hash>
+/// The FMU library cargo built for this test: the cdylib in `target/<profile>/deps/`
+/// (where `cargo test` leaves it; `cargo build` also copies it up a level).
+fn library() -> PathBuf {
+    // This test is target/<profile>/deps/python-<hash>.
     let exe = std::env::current_exe().expect("the test's path");
-    exe.parent().and_then(Path::parent).expect("target/<profile>").to_path_buf()
+    let deps = exe.parent().expect("target/<profile>/deps");
+    let built = deps.join("libknuckle_fmu.so");
+    if built.exists() {
+        built
+    } else {
+        deps.parent().expect("target/<profile>").join("libknuckle_fmu.so")
+    }
 }
 
 /// The venv with the pinned packages, made or refreshed when the pins changed.
@@ -83,7 +91,7 @@ fn the_python_suite_runs_the_fmu_in_fmpy_and_libcosim() {
     let work = root.join("target").join("fmu-test");
     let _ = std::fs::remove_dir_all(&work);
     std::fs::create_dir_all(&work).unwrap();
-    let library = target_dir().join("libknuckle_fmu.so");
+    let library = library();
     let fmu = work.join("knuckle.fmu");
     knuckle::fmi::archive::write_fmu(Configuration::Short, &library, &fmu).expect("the FMU builds");
     reference(&work.join("lab-test-1.txt"));

@@ -506,6 +506,11 @@ impl Instance {
             return Err(refuse(format!("fmi2DoStep at t = {current} s: the step {h} s is not positive")));
         }
         let reached = self.time();
+        if let Some(stop) = self.stop_time.filter(|&stop| current + h > stop + time_tolerance(stop)) {
+            return Err(refuse(format!(
+                "fmi2DoStep from t = {current} s by {h} s goes beyond the stop time {stop} s given to fmi2SetupExperiment"
+            )));
+        }
         if (current - reached).abs() > time_tolerance(reached) {
             return Err(refuse(format!(
                 "fmi2DoStep at t = {current} s, but the FMU is at t = {reached} s: communication points must be contiguous \

@@ -306,6 +306,20 @@ def test_bad_use_gives_clear_messages_and_status_codes():
     f.doStep(0.01, 0.01)
     f.terminate()
     f.freeInstance()
+    # A step beyond the stop time given to fmi2SetupExperiment.
+    s = Logged()
+    f = s.fmu
+    f.instantiate(callbacks=s.callbacks)
+    f.setupExperiment(startTime=0.0, stopTime=0.05)
+    f.enterInitializationMode()
+    set_values(f, START)
+    f.exitInitializationMode()
+    for i in range(5):
+        f.doStep(i * 0.01, 0.01)
+    with pytest.raises(FMICallException):
+        f.doStep(0.05, 0.01)
+    assert any("beyond the stop time 0.05 s" in m for _, m in s.messages), s.messages
+    f.freeInstance()
 
 
 def test_an_impossible_parameter_fails_initialization_naming_it():
