@@ -876,6 +876,12 @@ fn parametric_module(model: &Model) -> Result<(TokenStream, VariantSummary), Cod
     );
     let heading = section("The parametric variant: every parameter an input at run time.");
     let inputs_section = section("The parameters, and the quantities derived from them before the symbolic part.");
+    // The parameters from `params` and the derived quantities: every parametric function's start.
+    let prologue = quote! {
+        #inputs_section
+        #(let #par_names: f64 = params[#par_idx];)*
+        #(#derived)*
+    };
     let tokens = quote! {
         #heading
         #[doc = #doc]
@@ -896,9 +902,7 @@ fn parametric_module(model: &Model) -> Result<(TokenStream, VariantSummary), Cod
             }
             /// As the folded `evaluate`, with parameter values from `params` \[SI\], in [`PARAMETERS`] order.
             pub fn evaluate(q: &nalgebra::SVector<f64, #n>, params: &[f64; #npar], out: &mut Output) -> Result<(), crate::specs::prelude::KinematicsError> {
-                #inputs_section
-                #(let #par_names: f64 = params[#par_idx];)*
-                #(#derived)*
+                #prologue
                 #body
             }
             /// Operation count of [`statics`] (derived quantities excluded).
@@ -913,9 +917,7 @@ fn parametric_module(model: &Model) -> Result<(TokenStream, VariantSummary), Cod
                 params: &[f64; #npar],
                 out: &mut crate::specs::prelude::Statics<#dims>,
             ) -> Result<(), crate::specs::prelude::KinematicsError> {
-                #inputs_section
-                #(let #par_names: f64 = params[#par_idx];)*
-                #(#derived)*
+                #prologue
                 #statics_body
             }
             /// Operation count of [`momentum`] (derived quantities excluded).
@@ -931,9 +933,7 @@ fn parametric_module(model: &Model) -> Result<(TokenStream, VariantSummary), Cod
                 params: &[f64; #npar],
                 out: &mut crate::specs::prelude::Momentum<#n>,
             ) -> Result<(), crate::specs::prelude::KinematicsError> {
-                #inputs_section
-                #(let #par_names: f64 = params[#par_idx];)*
-                #(#derived)*
+                #prologue
                 #momentum_body
             }
         }

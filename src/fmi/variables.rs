@@ -395,7 +395,9 @@ fn build() -> Vec<Variable> {
         .collect();
     for (c, q) in outputs().iter().enumerate() {
         let flag = q.name.contains("_stop_low") || q.name.contains("_stop_high");
-        if taken.contains(&c) || flag || is_left_out(&q.name) {
+        // `loadPosition[1..3]` has the load's position, with a rigid load too.
+        let load_position = AXES.iter().any(|a| q.name == format!("load_{a}_m"));
+        if taken.contains(&c) || flag || load_position || is_left_out(&q.name) {
             continue;
         }
         let description = if q.description.contains("wire only") {
