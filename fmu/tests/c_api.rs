@@ -2,7 +2,8 @@
 //! callbacks; the crane's force on its base at rest against the weight of its masses
 //! (rigid load, and load on the wire); the declared dependencies (an output declared
 //! `dependencies=""` does not move when an input is set without a step); instances on
-//! two threads against the same runs one after the other.
+//! two threads against the same runs one after the other; the winch paying out through
+//! `winchSetPoint`.
 
 use std::ffi::CString;
 
@@ -158,4 +159,34 @@ fn instances_on_two_threads_run_as_they_do_one_after_the_other() {
     let together = [ta.join().unwrap(), tb.join().unwrap()];
     assert_eq!(alone, together);
     assert_ne!(alone[0], alone[1]);
+}
+
+#[test]
+fn the_winch_set_point_pays_wire_out_through_the_fmu() {
+    let mut f = Importer::new(Configuration::Short);
+    // SAFETY: a live component; `loadKind` is a String parameter.
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0), FMI2_OK);
+        assert_eq!(fmi2EnterInitializationMode(f.c), FMI2_OK);
+        let vr = by_name("loadKind").unwrap().value_reference;
+        assert_eq!(fmi2SetString(f.c, &vr, 1, &c"wire".as_ptr()), FMI2_OK);
+    }
+    let mut values = lab_test_1().to_vec();
+    values.push(("wire_init", 1.0));
+    assert_eq!(f.set(&values), FMI2_OK);
+    // SAFETY: a live component.
+    assert_eq!(unsafe { fmi2ExitInitializationMode(f.c) }, FMI2_OK);
+    let names = ["wire_length_m", "wire_on_reel_m", "winch_motor_current_A", "brake_signal_1"];
+    let start = f.get(&names);
+    assert_eq!(f.set(&[("winchSetPoint", 1.0)]), FMI2_OK);
+    for i in 0..300 {
+        assert_eq!(f.step(i as f64 * 0.01, 0.01), FMI2_OK, "step {i}");
+    }
+    let end = f.get(&names);
+    let paid = end[0] - start[0];
+    // The controllers hold until 0.99 s; then the winch runs out at up to its free line
+    // speed, about 0.23 m/s with 150 m on the reel (tests/hoist.rs computes it), for 2 s.
+    assert!(paid > 0.3 && paid < 0.25 * (3.0 - 0.99), "paid out {paid} m in 3 s: {start:?} -> {end:?}");
+    assert!((end[1] - start[1] + paid).abs() < 1e-6, "what leaves the reel arrives in the wire");
+    assert!(end[2] > 1.0 && end[2] <= 5.5 * 1.1, "the winch motor draws current within its limit: {} A", end[2]);
 }

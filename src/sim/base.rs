@@ -13,7 +13,9 @@
 //! (`knuckle_boom::parametric::momentum`): (Ṗ, L̇) = A q̈ + Σₖ (∂A/∂qₖ) q̇ₖ q̇. The slew
 //! drive's torque and the ring's friction act between the base and the crane, so they are
 //! in M_crane's z part. Left out: the spin of the motor rotors and screws (the drive
-//! inertias of B, whose axes the spec does not give; at most J ω̇ ≈ 10⁻³ N m).
+//! inertias of B, whose axes the spec does not give): at most J ω̇ ≈ 5.6·10⁻⁵ kg m² ·
+//! 5500 rad/s² ≈ 0.3 N m (the RE50 rotor at its fastest in lab test 1), against a
+//! weight moment of about 800 N m.
 
 use nalgebra::Vector3;
 
