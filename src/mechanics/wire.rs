@@ -146,7 +146,7 @@ impl Wire {
         6 * self.elements
     }
 
-    /// Cross-section A = π D_w²/4 [m²].
+    /// Cross-section A = π D_w²/4 \[m²\].
     pub fn area(&self) -> f64 {
         std::f64::consts::PI * self.diameter * self.diameter / 4.0
     }
@@ -355,7 +355,7 @@ impl Wire {
         state[3 * n..6 * n].fill(0.0);
     }
 
-    /// Energy of the wire and the load [J], by kind: (kinetic, gravitational potential
+    /// Energy of the wire and the load \[J\], by kind: (kinetic, gravitational potential
     /// with z = 0 as reference, elastic) at the state `state` hanging from `tip`.
     pub fn energy(&self, i: &WireInputs, state: &[f64]) -> (f64, f64, f64) {
         let (mut kinetic, mut gravity, mut elastic) = (0.0, 0.0, 0.0);

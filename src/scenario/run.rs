@@ -1,4 +1,4 @@
-//! Runs of a [`Scenario`]: a [`Simulation`] advanced to the scenario's end (or its stop
+//! Runs of a [`Scenario`]: a [`Simulation`](crate::sim::Simulation) advanced to the scenario's end (or its stop
 //! switch), each recorded state observed as it is reached and handed to a sink (the
 //! CSV streams rows to its file, so memory stays flat however long the run), an
 //! optional fixed output interval, a budget that stops a stalled run naming its

@@ -11,10 +11,10 @@
 //! ([`crate::sim::layout`]), computed from [`PARTS`].
 //!
 //! The stop switches are discrete modes of the right-hand side: between events they are
-//! constant, and the crane's [`Hybrid::events`] gives the signed distances whose zeros
+//! constant, and the crane's [`Hybrid::events`](crate::sim::integrator::Hybrid::events) gives the signed distances whose zeros
 //! switch them, so the solver locates each switching instant instead of stepping
 //! across it. Time discontinuities (set-point edges, the start-up hold, reference
-//! starts, joystick samples) are listed by its [`Hybrid::next_breakpoint`].
+//! starts, joystick samples) are listed by its [`Hybrid::next_breakpoint`](crate::sim::integrator::Hybrid::next_breakpoint).
 
 use nalgebra::{SMatrix, SVector, Vector3};
 

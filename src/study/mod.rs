@@ -596,7 +596,7 @@ impl Study {
 }
 
 impl Point {
-    /// The pose [rad].
+    /// The pose \[rad\].
     pub fn q(&self) -> nalgebra::Vector3<f64> {
         nalgebra::Vector3::from(self.degrees.map(f64::to_radians))
     }
@@ -613,7 +613,7 @@ pub struct Point {
     pub values: [usize; MAX_VARY],
     /// Index of its protocol.
     pub protocol: usize,
-    /// The pose [deg].
+    /// The pose \[deg\].
     pub degrees: [f64; 3],
     /// Its curve: configuration and grid point (one curve per value, as the figures draw).
     pub series: usize,
