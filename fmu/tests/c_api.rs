@@ -2,7 +2,7 @@
 //! callbacks; the crane's force on its base at rest against the weight of its masses
 //! (rigid load, and load on the wire); the declared dependencies (an output declared
 //! `dependencies=""` does not move when an input is set without a step); instances on
-//! two threads against the same runs one after the other; the winch paying out through
+//! two threads in mid-run against the same runs on one thread; the winch paying out through
 //! `winchSetPoint`.
 
 use std::ffi::CString;
@@ -129,16 +129,23 @@ fn outputs_declared_without_dependencies_do_not_move_when_an_input_is_set() {
     }
 }
 
-/// Lab test 1 to 1.5 s on an [`Instance`] in 1 ms steps, the lower arm's angle per step.
-fn run(mut instance: Instance, set_point: &str) -> Vec<f64> {
+/// Lab test 1 initialized on an [`Instance`], `set_point` at 1.
+fn start(set_point: &str) -> Instance {
     let vr = |n: &str| by_name(n).unwrap().value_reference;
+    let mut instance = Instance::new("i", Configuration::Short);
     instance.enter_initialization().unwrap();
     for (n, v) in lab_test_1() {
         instance.set_real(vr(n), v).unwrap();
     }
     instance.exit_initialization().unwrap();
     instance.set_real(vr(set_point), 1.0).unwrap();
-    (0..1500)
+    instance
+}
+
+/// Steps `from..to` of 1 ms, θ2 + θ3 after each.
+fn steps(instance: &mut Instance, from: usize, to: usize) -> Vec<f64> {
+    let vr = |n: &str| by_name(n).unwrap().value_reference;
+    (from..to)
         .map(|i| {
             instance.do_step(i as f64 * 1e-3, 1e-3).unwrap();
             instance.get_real(vr("state[2]")).unwrap() + instance.get_real(vr("state[3]")).unwrap()
@@ -146,18 +153,23 @@ fn run(mut instance: Instance, set_point: &str) -> Vec<f64> {
         .collect()
 }
 
+/// Lab test 1 to 1.5 s in 1 ms steps on one thread.
+fn run(set_point: &str) -> Vec<f64> {
+    steps(&mut start(set_point), 0, 1500)
+}
+
 #[test]
-fn instances_on_two_threads_run_as_they_do_one_after_the_other() {
-    let alone = [
-        run(Instance::new("a", Configuration::Short), "craneSetPoint1[2]"),
-        run(Instance::new("b", Configuration::Short), "craneSetPoint1[3]"),
-    ];
-    // Instances are Send: made here, moved to and run on two threads at once.
-    let (a, b) = (Instance::new("a", Configuration::Short), Instance::new("b", Configuration::Short));
-    let ta = std::thread::spawn(move || run(a, "craneSetPoint1[2]"));
-    let tb = std::thread::spawn(move || run(b, "craneSetPoint1[3]"));
-    let together = [ta.join().unwrap(), tb.join().unwrap()];
-    assert_eq!(alone, together);
+fn instances_moved_to_two_threads_mid_run_go_on_as_on_one() {
+    let alone = [run("craneSetPoint1[2]"), run("craneSetPoint1[3]")];
+    // Instances are Send: started and run half-way here (the solver's segment live),
+    // then moved to two threads that run on at once, as a thread pool does.
+    let (mut a, mut b) = (start("craneSetPoint1[2]"), start("craneSetPoint1[3]"));
+    let (mut first_a, mut first_b) = (steps(&mut a, 0, 750), steps(&mut b, 0, 750));
+    let ta = std::thread::spawn(move || steps(&mut a, 750, 1500));
+    let tb = std::thread::spawn(move || steps(&mut b, 750, 1500));
+    first_a.extend(ta.join().unwrap());
+    first_b.extend(tb.join().unwrap());
+    assert_eq!(alone, [first_a, first_b]);
     assert_ne!(alone[0], alone[1]);
 }
 
