@@ -580,6 +580,22 @@ pub unsafe extern "C" fn fmi2SetString(
 // ---------------------------------------------------------------------------------------
 // FMU states.
 
+/// Puts `saved` into `*state`: a new state if it is NULL, else the one it points to
+/// overwritten (as `fmi2GetFMUstate` and `fmi2DeSerializeFMUstate` do).
+///
+/// # Safety
+/// `state` is non-NULL and points to NULL or to a state of this FMU.
+unsafe fn store_state(state: *mut Fmi2FmuState, saved: SavedState) {
+    // SAFETY: by the caller's contract.
+    unsafe {
+        if (*state).is_null() {
+            *state = Box::into_raw(Box::new(saved)) as Fmi2FmuState;
+        } else {
+            *(*state as *mut SavedState) = saved;
+        }
+    }
+}
+
 /// `fmi2GetFMUstate`: a new state, or the one `*state` points to overwritten.
 ///
 /// # Safety
@@ -592,12 +608,7 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuSt
             if state.is_null() {
                 return Err(Refusal { status: Status::Error, message: "a NULL state pointer".into() });
             }
-            let saved = fmu.instance.save()?;
-            if (*state).is_null() {
-                *state = Box::into_raw(Box::new(saved)) as Fmi2FmuState;
-            } else {
-                *(*state as *mut SavedState) = saved;
-            }
+            store_state(state, fmu.instance.save()?);
             Ok(Status::Ok)
         })
     }
@@ -710,11 +721,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
             }
             let saved = SavedState::from_bytes(slice(bytes, size)?)
                 .map_err(|e| Refusal { status: Status::Error, message: e.to_string() })?;
-            if (*state).is_null() {
-                *state = Box::into_raw(Box::new(saved)) as Fmi2FmuState;
-            } else {
-                *(*state as *mut SavedState) = saved;
-            }
+            store_state(state, saved);
             Ok(Status::Ok)
         })
     }

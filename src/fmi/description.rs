@@ -74,6 +74,16 @@ fn real(v: f64) -> String {
     format!("{v:?}").trim_end_matches(".0").to_string()
 }
 
+/// The start value of `v` as text (none for a calculated output).
+fn start_text(v: &Variable, configuration: Configuration) -> Option<String> {
+    match start(v, configuration) {
+        Start::None => None,
+        Start::Real(r) => Some(real(r)),
+        Start::Boolean(b) => Some(b.to_string()),
+        Start::String(s) => Some(s),
+    }
+}
+
 fn units() -> Vec<&'static str> {
     let mut units: Vec<&'static str> = variables().iter().map(|v| v.unit).filter(|u| !u.is_empty()).collect();
     units.sort_unstable();
@@ -155,12 +165,7 @@ pub fn model_description(configuration: Configuration) -> String {
             let _ = write!(x, r#" initial="{i}""#);
         }
         let _ = write!(x, ">");
-        let start = match start(v, configuration) {
-            Start::None => String::new(),
-            Start::Real(r) => format!(r#" start="{}""#, real(r)),
-            Start::Boolean(b) => format!(r#" start="{b}""#),
-            Start::String(s) => format!(r#" start="{}""#, escape(&s)),
-        };
+        let start = start_text(v, configuration).map_or(String::new(), |t| format!(r#" start="{}""#, escape(&t)));
         let unit = if v.unit.is_empty() { String::new() } else { format!(r#" unit="{}""#, escape(v.unit)) };
         let element = match v.kind {
             Type::Real => format!("<Real{unit}{start}/>"),
@@ -216,12 +221,7 @@ pub fn documentation(configuration: Configuration) -> String {
             Type::Boolean => "Boolean",
             Type::String => "String",
         };
-        let start = match start(v, configuration) {
-            Start::None => String::new(),
-            Start::Real(r) => real(r),
-            Start::Boolean(b) => b.to_string(),
-            Start::String(s) => s,
-        };
+        let start = start_text(v, configuration).unwrap_or_default();
         let _ = writeln!(
             d,
             "| `{}` | {causality} | {kind} | {} | {start} | {} |",

@@ -315,7 +315,9 @@ impl Instance {
         self.running.as_ref().map(|r| &r.simulation)
     }
 
-    fn expect(&self, allowed: &[Phase], call: &str) -> Result<(), Refusal> {
+    /// Refuses `call` (named only when refused: no formatting on the way through) outside
+    /// the `allowed` phases.
+    fn expect(&self, allowed: &[Phase], call: impl std::fmt::Display) -> Result<(), Refusal> {
         let now = match self.phase {
             _ if allowed.contains(&self.phase) => return Ok(()),
             Phase::Instantiated => "before initialization (fmi2EnterInitializationMode)",
@@ -325,6 +327,12 @@ impl Instance {
             Phase::Failed => "after a failed step (fmi2Reset to start again)",
         };
         Err(refuse(format!("{call} is not allowed {now}")))
+    }
+
+    /// Refuses setting parameter `name` after initialization.
+    fn expect_parameter_settable(&self, name: &str) -> Result<(), Refusal> {
+        self.expect(&[Phase::Instantiated, Phase::Initialization], format_args!("setting parameter `{name}`"))
+            .map_err(|r| refuse(format!("{}: parameters are fixed after initialization", r.message)))
     }
 
     /// `fmi2SetupExperiment`.
@@ -409,8 +417,7 @@ impl Instance {
         match v.causality {
             Causality::Output => Err(refuse(format!("`{}` is an output: it cannot be set", v.name))),
             Causality::Parameter => {
-                self.expect(&[Phase::Instantiated, Phase::Initialization], &format!("setting parameter `{}`", v.name))
-                    .map_err(|r| refuse(format!("{}: parameters are fixed after initialization", r.message)))?;
+                self.expect_parameter_settable(&v.name)?;
                 if !value.is_finite() {
                     return Err(refuse(format!("`{}` = {value}: not a finite number", v.name)));
                 }
@@ -422,7 +429,7 @@ impl Instance {
             Causality::Input => {
                 self.expect(
                     &[Phase::Instantiated, Phase::Initialization, Phase::Stepping],
-                    &format!("setting `{}`", v.name),
+                    format_args!("setting `{}`", v.name),
                 )?;
                 if !value.is_finite() {
                     return Err(refuse(format!("`{}` = {value}: not a finite number", v.name)));
@@ -455,8 +462,7 @@ impl Instance {
         let v = variable(vr)
             .filter(|v| v.kind == Type::String)
             .ok_or_else(|| refuse(format!("no String variable with value reference {vr}")))?;
-        self.expect(&[Phase::Instantiated, Phase::Initialization], &format!("setting parameter `{}`", v.name))
-            .map_err(|r| refuse(format!("{}: parameters are fixed after initialization", r.message)))?;
+        self.expect_parameter_settable(&v.name)?;
         self.parameters.set_string(v.role, value.to_string());
         self.running = None;
         Ok(Status::Ok)

@@ -249,6 +249,14 @@ pub struct HybridSolver<'s, S: DynHybrid + 's> {
     window: (u64, f64),
 }
 
+/// Begins a segment of `sys` at `(t, x)` and settles its events there: at the start, a
+/// breakpoint or a restart.
+fn begin_segment<S: DynHybrid>(sys: &mut S, t: f64, x: &[f64]) -> Result<(), SolverError<S::Error>> {
+    let wrap = |source| SolverError::from(IntegrationError::System { t, source });
+    sys.begin_segment(t, x).map_err(wrap)?;
+    settle_events(sys, t, x).map_err(wrap)
+}
+
 // SAFETY: the solver's only non-`Send` parts are the `Rc` of `shared` and the boxed
 // segment. Every clone of that `Rc` lives in the closures of the segment's problem, which
 // the solver owns and never hands out (`system` and `system_mut` lend the system itself
@@ -317,10 +325,8 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
         (self.segment, self.stop, self.pending_event) = (None, f64::NAN, None);
         if self.started {
             let t = self.t;
-            let wrap = move |source| SolverError::from(IntegrationError::System { t, source });
             let mut sys = self.shared.system.borrow_mut();
-            sys.begin_segment(t, &self.x).map_err(wrap)?;
-            settle_events(&mut *sys, t, &self.x).map_err(wrap)?;
+            begin_segment(&mut *sys, t, &self.x)?;
         }
         Ok(())
     }
@@ -418,15 +424,13 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
         t_end: f64,
         mut observe: impl FnMut(&mut S, f64, &[f64]) -> bool,
     ) -> Result<bool, SolverError<S::Error>> {
-        let wrap = |t: f64| move |source| SolverError::from(IntegrationError::System { t, source });
         if self.is_ahead() {
             // After `advance_beyond`: a fresh segment from the reported state.
             self.restart()?;
         }
         if !self.started {
             let mut sys = self.shared.system.borrow_mut();
-            sys.begin_segment(self.t, &self.x).map_err(wrap(self.t))?;
-            settle_events(&mut *sys, self.t, &self.x).map_err(wrap(self.t))?;
+            begin_segment(&mut *sys, self.t, &self.x)?;
             self.started = true;
             if !observe(&mut sys, self.t, &self.x) {
                 return Ok(false);
@@ -442,8 +446,7 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
                 self.t = t;
                 let mut sys = self.shared.system.borrow_mut();
                 if breakpoint.is_some_and(|b| b <= t_end) {
-                    sys.begin_segment(t, &self.x).map_err(wrap(t))?;
-                    settle_events(&mut *sys, t, &self.x).map_err(wrap(t))?;
+                    begin_segment(&mut *sys, t, &self.x)?;
                     (self.segment, self.stop) = (None, f64::NAN);
                 }
                 if !observe(&mut sys, t, &self.x) {
@@ -509,8 +512,7 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
         let solver_error = |t: f64| move |e: DiffsolError| SolverError::Solver { t, message: e.to_string() };
         if !self.started {
             let mut sys = self.shared.system.borrow_mut();
-            sys.begin_segment(self.t, &self.x).map_err(wrap(self.t))?;
-            settle_events(&mut *sys, self.t, &self.x).map_err(wrap(self.t))?;
+            begin_segment(&mut *sys, self.t, &self.x)?;
             self.started = true;
         }
         while self.t < t_end {
@@ -544,8 +546,7 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
                     // The breakpoint the segment stopped at starts the next one.
                     (self.segment, self.stop) = (None, f64::NAN);
                     let mut sys = self.shared.system.borrow_mut();
-                    sys.begin_segment(t_segment, &self.x).map_err(wrap(t_segment))?;
-                    settle_events(&mut *sys, t_segment, &self.x).map_err(wrap(t_segment))?;
+                    begin_segment(&mut *sys, t_segment, &self.x)?;
                 }
                 continue;
             }
@@ -555,8 +556,7 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
                 self.t = b.min(t_end).max(self.t);
                 (self.segment, self.stop) = (None, f64::NAN);
                 let mut sys = self.shared.system.borrow_mut();
-                sys.begin_segment(self.t, &self.x).map_err(wrap(self.t))?;
-                settle_events(&mut *sys, self.t, &self.x).map_err(wrap(self.t))?;
+                begin_segment(&mut *sys, self.t, &self.x)?;
                 continue;
             }
             if self.segment.is_none() {
@@ -638,8 +638,7 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
             // A breakpoint: the next segment starts here. The end of a call is not one.
             let breakpoint = limit < t_end || sys.next_breakpoint(t_before).is_some_and(|b| b <= limit);
             if breakpoint {
-                sys.begin_segment(limit, x).map_err(wrap(limit))?;
-                settle_events(&mut *sys, limit, x).map_err(wrap(limit))?;
+                begin_segment(&mut *sys, limit, x)?;
                 ended = true;
             }
         }
