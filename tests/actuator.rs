@@ -6,7 +6,7 @@ use std::f64::consts::PI;
 
 use nalgebra::{SMatrix, SVector};
 
-use knuckle::drives::actuator::{thread_forces, Friction, ScrewActuator, ThreadForceError};
+use knuckle::drives::actuator::{thread_forces, thread_forces_held, Friction, ScrewActuator, ThreadForceError};
 use knuckle::drives::motor::DcMotor;
 use knuckle::kinematics::KinematicModel;
 use knuckle::specs::knuckle_boom;
@@ -147,7 +147,66 @@ fn thread_forces_satisfy_the_dynamics_of_the_crane() {
         let l_ddot = k.link_length_gradients * q_ddot + centripetal;
         let want = port - m_d.component_mul(&l_ddot);
         assert!((f - want).norm() <= 1e-6 * (1.0 + want.norm()), "F {f} vs {want}");
+
+        // Stuck threads: a held link has the grip's acceleration, whatever port force it
+        // takes; a sliding one still has F_port = A − C |F|; F = F_port − m_d ℓ̈ for all.
+        for held in [[true, false], [false, true], [true, true]] {
+            let grip = held.map(|h| h.then(|| uniform(-50.0, 50.0)));
+            let (f, port) = thread_forces_held(
+                &driving,
+                &friction,
+                &m_d,
+                &k.mass_matrix.cholesky().unwrap(),
+                &k.link_length_gradients,
+                &rest,
+                &centripetal,
+                &grip,
+            )
+            .unwrap_or_else(|e| panic!("held {held:?} at q {q:?}, q̇ {q_dot:?}, i {currents:?}: {e}"));
+            let q_ddot = k.mass_matrix.cholesky().unwrap().solve(&(rest + k.link_length_gradients.transpose() * port));
+            let l_ddot = k.link_length_gradients * q_ddot + centripetal;
+            for j in 0..2 {
+                match grip[j] {
+                    Some(a) => assert!((l_ddot[j] - a).abs() <= 1e-9 * (1.0 + a.abs()), "ℓ̈ {} vs {a}", l_ddot[j]),
+                    None => assert!(
+                        (port[j] - (driving[j] - friction[j] * f[j].abs())).abs() <= 1e-9 * driving[j].abs().max(1.0)
+                    ),
+                }
+            }
+            let want = port - m_d.component_mul(&l_ddot);
+            assert!((f - want).norm() <= 1e-6 * (1.0 + want.norm()), "held {held:?}: F {f} vs {want}");
+        }
     }
+}
+
+#[test]
+fn a_stuck_self_locking_thread_holds_its_load_and_breaks_away_under_drive() {
+    // One link, 50 kg on the upper actuator's thread: at rest and unpowered, the stuck
+    // thread holds the weight with the friction (2π/TSL) μ_s |F| ≈ 1.45 |F| in reserve;
+    // driven hard enough it needs more friction than it has and must break away.
+    let a = upper();
+    assert!((a.static_friction_factor() - 2.0 * PI / 0.01 * 0.0023).abs() < 1e-12);
+    // The stick speed: the screw at 1/s = 1/TS_s.
+    assert!((a.screw_speed(a.stick_speed()) - 1.0 / 100.0).abs() < 1e-15);
+    let (b, g) = (SMatrix::<f64, 1, 1>::new(5050.0), SMatrix::<f64, 1, 1>::new(1.0));
+    let gravity = SVector::<f64, 1>::new(-50.0 * 9.81);
+    let (none, m_d) = (SVector::<f64, 1>::zeros(), SVector::<f64, 1>::new(5000.0));
+    let margin = |current: f64| {
+        let driving = SVector::<f64, 1>::new(a.driving_force(current, 0.0));
+        let friction = SVector::<f64, 1>::new(a.friction_factor(0.0));
+        let (f, port) =
+            thread_forces_held(&driving, &friction, &m_d, &b.cholesky().unwrap(), &g, &gravity, &none, &[Some(0.0)])
+                .unwrap();
+        // Held still: the port carries the weight, and so does the thread.
+        assert!((port[0] - 50.0 * 9.81).abs() < 1e-9 && (f[0] - 50.0 * 9.81).abs() < 1e-9, "{port} {f}");
+        a.static_friction_factor() * f[0].abs() - (driving[0] - port[0]).abs()
+    };
+    let weight = 50.0 * 9.81;
+    assert!((margin(0.0) - (a.static_friction_factor() - 1.0) * weight).abs() < 1e-9);
+    // Break-away where the screw's force A exceeds the weight and the static friction.
+    let per_amp = a.driving_force(1.0, 0.0);
+    let breakaway = (1.0 + a.static_friction_factor()) * weight / per_amp;
+    assert!(margin(0.99 * breakaway) > 0.0 && margin(1.01 * breakaway) < 0.0, "break-away at {breakaway} A");
 }
 
 #[test]

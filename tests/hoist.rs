@@ -452,7 +452,7 @@ fn the_crane_carries_the_hanging_load_through_its_tip() {
 }
 
 #[test]
-fn hanging_load_stays_at_its_rest_under_the_tip_while_the_brake_sticks() {
+fn hanging_load_stays_at_its_rest_under_the_tip_while_brake_and_threads_stick() {
     let mut sim = hoisted(1.0, Vector3::zeros());
     let o = sim.observe().unwrap();
     let (h0, tip0) = (o.hoist.unwrap(), o.tip);
@@ -469,6 +469,7 @@ fn hanging_load_stays_at_its_rest_under_the_tip_while_the_brake_sticks() {
         // Paid-out and stored wire add up.
         assert!((h.wire_length + h.wire_on_reel - 151.0).abs() <= 1e-9);
         assert!(h.brake_stuck, "the brake slipped at {t} s");
+        assert_eq!(o.threads_stuck, [true; 2], "the threads slid at {t} s");
         last = (t, o.tip);
         true
     })
@@ -478,13 +479,13 @@ fn hanging_load_stays_at_its_rest_under_the_tip_while_the_brake_sticks() {
     // atanh(7.1/40)/1000 = 1.8e-4 rad/s, and the load sink 8 µm/s.
     assert!(fastest < 1e-6, "the reel turned at {fastest} rad/s");
     assert!(vertical <= 1e-6, "the load moved {vertical} m vertically from its rest under the tip");
-    // Sideways the load lags the tip, which creeps (the arms' screws have no stick
-    // mode: eq. 4.24's tanh lets them slide at the speed where friction carries the
-    // load): a pendulum whose suspension starts moving at v swings v/ω relative to it.
-    let creep = (last.1 - tip0).norm() / last.0;
-    let lag = creep / (G / rest.norm()).sqrt();
-    assert!(creep > 1e-4 && creep < 1e-3, "the tip creeps at {creep} m/s");
-    assert!((horizontal - lag).abs() <= 0.05 * lag, "the load lagged {horizontal} m, a pendulum {lag} m");
+    // Sideways too: the arms' threads stick (eq. 4.24's tanh alone would let the
+    // self-locking screws creep at s ω ≈ 0.85, the tip at about 0.3 mm/s, and the load
+    // lag it by v/ω ≈ 90 µm), so the tip stays and the load hangs still under it.
+    let tip_moved = (last.1 - tip0).norm();
+    println!("tip moved {tip_moved:e} m, load {horizontal:e} m sideways, {vertical:e} m vertically");
+    assert!(tip_moved <= 1e-6, "the tip moved {tip_moved} m");
+    assert!(horizontal <= 1e-6, "the load moved {horizontal} m sideways from its rest under the tip");
 }
 
 /// The energy of the crane (its Hamiltonian with the drives' reflected inertias in B),

@@ -79,14 +79,14 @@ fn the_simulator_right_hand_side_does_not_allocate() {
     x.set_p(&nalgebra::Vector3::new(2.0, 0.0, 0.0));
     x.set_motor_current(Motor::Lower, 3.0);
     crane.begin_segment(1.5, x.as_slice()).unwrap();
-    let mut events = [0.0; 4];
+    let mut events = vec![0.0; crane.event_count()];
     let mut dx = [0.0; knuckle::sim::STATE_DIM];
     let before = ALLOCATIONS.load(Ordering::SeqCst);
     for i in 0..100 {
         x.set_q(&(x.q() + nalgebra::Vector3::new(0.0, 1e-4, 0.0)));
         crane.derivative(1.5 + 1e-3 * i as f64, x.as_slice(), &mut dx).unwrap();
         crane.events(1.5, x.as_slice(), &mut events).unwrap();
-        std::hint::black_box((dx, events, crane.next_breakpoint(1.5)));
+        std::hint::black_box((dx, &events, crane.next_breakpoint(1.5)));
     }
     assert_eq!(ALLOCATIONS.load(Ordering::SeqCst) - before, 0, "the simulator allocated");
 }

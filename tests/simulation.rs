@@ -97,8 +97,12 @@ fn advancing_beyond_the_points_agrees_with_landing_on_them() {
     }
     eprintln!("beyond vs landing: max |dtheta| {max_diff:.2e} rad, steps {} vs {}", beyond.steps(), landing.steps());
     // Two runs of a relative tolerance of 1e-6 with different steps, over 8 s of travel:
-    // 8e-6 rad measured; bound 2e-5 rad (0.001°, a tenth of the FMU's acceptance).
-    assert!(max_diff < 2e-5, "max |dtheta| {max_diff:e} rad");
+    // the difference is θ2's, growing while both arms travel at constant speed, when the
+    // run that steps past the points takes steps of up to 0.1 s (twelve times fewer
+    // than landing on each); 2.3e-5 rad measured (8e-6 before the threads had their
+    // stick mode, with more steps); bound 5e-5 rad (0.003°, a third of the FMU's
+    // acceptance).
+    assert!(max_diff < 5e-5, "max |dtheta| {max_diff:e} rad");
     assert!(tripped.is_some_and(|t| t > 5.0), "the stop tripped in both at the same point: {tripped:?}");
     assert!(beyond.steps() < landing.steps(), "stepping past the points takes fewer steps");
 

@@ -365,6 +365,7 @@ fn drive_sizing_runs_lab_test_1_per_point_as_simulate_does() {
     let r = sweep(&study, &[], SweepOptions::default()).unwrap();
     assert_eq!((r.points, r.failed), (32, 0));
     let lab = Scenario::built_in("lab-test-1").unwrap();
+    let mut stalled = 0;
     for i in 0..study.point_count() {
         let p = study.point(i);
         let (lagr, limit) = (study.vary[0].values[p.values[0]], study.vary[1].values[p.values[1]]);
@@ -378,13 +379,37 @@ fn drive_sizing_runs_lab_test_1_per_point_as_simulate_does() {
         let want = summary.figures();
         let got = r.figures[i].unwrap();
         assert_eq!(got, want, "LAGR = {lagr}, C_Limit = {limit}");
-        // The current limiter holds the peak near C_Limit (the limiter's overshoot).
-        assert!(got.peak_currents[0] < limit * 1.1 + 0.1, "{} A at C_Limit {limit}", got.peak_currents[0]);
+        // A motor too weak to break the stuck, self-locking thread loose at once (a low
+        // gear, a low limit) sits at stall, and its current follows the limiter there:
+        // with the motor still, the speed error 1 − CL(i) ≈ e^(−a(i − C_Limit)) never
+        // vanishes (CL_Gain = 1), and the integral raises the voltage R i as
+        // R di/dt = (K/Ti) e^(−a(i − C_Limit)): by time t after the hold,
+        // i = C_Limit + ln(1 + a K (t − HoldTime)/(R Ti))/a.
+        let v = |name: &str| model.get(name).unwrap();
+        let end = direct.samples.last().unwrap().t;
+        let (a, k, ti, r) = (v("CL_Incline"), v("K"), v("Ti"), v("RE50TR"));
+        let stall = limit + (1.0 + a * k * (end - v("HoldTime")) / (r * ti)).ln() / a;
+        let peak = got.peak_currents[0];
+        if direct.samples.iter().any(|s| s.observation.link_rates[0].abs() > 1e-6) {
+            // The arm moved: the limiter holds the peak near C_Limit (its overshoot), or
+            // the stall current reached the thread's break-away before the run's end.
+            let bound = (limit * 1.1 + 0.1).max(stall + 0.02);
+            assert!(peak < bound, "LAGR = {lagr}: {peak} A at C_Limit {limit} (bound {bound} A)");
+        } else {
+            // Stuck throughout: the stall law at the run's end.
+            stalled += 1;
+            assert!(direct.samples.iter().all(|s| s.observation.threads_stuck[0]), "LAGR = {lagr}: the thread slid");
+            assert!(
+                (peak - stall).abs() < 0.02,
+                "LAGR = {lagr}, C_Limit = {limit}: {peak} A at stall, the limiter's law {stall} A"
+            );
+        }
         if lagr == 26.0 && limit == 7.1 {
-            // Lab test 1 itself (the README's 6.739 s travel).
-            assert!((got.travel.unwrap() - 6.739).abs() < 1e-3, "{:?}", got.travel);
+            // Lab test 1 itself (the README's 6.740 s travel).
+            assert!((got.travel.unwrap() - 6.740).abs() < 1e-3, "{:?}", got.travel);
         }
     }
+    assert!(stalled > 0, "some points stall (LAGR = 14 below 8 A)");
     // More current moves the arm faster, at every gear that reaches the stop.
     for g in 0..8 {
         let travel: Vec<f64> = (0..4).filter_map(|c| r.figures[g * 4 + c].unwrap().travel).collect();

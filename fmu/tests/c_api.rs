@@ -70,9 +70,9 @@ fn at_rest_the_crane_force_is_the_weight_of_crane_and_load() {
     }
     let force = f.get(&["craneForce[1]", "craneForce[2]", "craneForce[3]"]);
     let weight = spec_mass(Configuration::Short, true) * g;
-    // Held by its motors the crane creeps (the screws' tanh friction): 1e-4 of the weight.
-    assert!((force[2] + weight).abs() <= 1e-4 * weight, "{force:?} vs the weight {weight} N");
-    assert!(force[0].abs() + force[1].abs() <= 1e-4 * weight, "{force:?}");
+    // Held (the threads stick) the crane is at rest: the weight to the solver's tolerance.
+    assert!((force[2] + weight).abs() <= 1e-8 * weight, "{force:?} vs the weight {weight} N");
+    assert!(force[0].abs() + force[1].abs() <= 1e-8 * weight, "{force:?}");
     // The moment of the weight about the ring's centre: the tip at y > 0 tilts about -x.
     let moment = f.get(&["craneMoment[1]", "craneMoment[2]", "craneMoment[3]"]);
     assert!(moment[0] < -100.0 && moment[1].abs() < 1e-3 * moment[0].abs(), "{moment:?}");
@@ -99,7 +99,7 @@ fn at_rest_the_crane_force_is_the_weight_of_crane_and_load() {
     let wire_mass = v("RhoWire") * std::f64::consts::PI * v("Dw").powi(2) / 4.0 * 1.0;
     let weight = (spec_mass(Configuration::Short, true) + wire_mass) * g;
     let out = f.get(&["craneForce[3]", "wireTension", "loadPosition[3]", "tipPosition[3]"]);
-    assert!((out[0] + weight).abs() <= 1e-4 * weight, "{out:?} vs the weight {weight} N");
+    assert!((out[0] + weight).abs() <= 1e-8 * weight, "{out:?} vs the weight {weight} N");
     assert!((out[1] - (16.0 + wire_mass) * g).abs() <= 1e-3 * out[1], "tension {} N", out[1]);
     assert!((out[3] - out[2] - 1.0).abs() < 0.01, "the load hangs about 1 m below the tip: {out:?}");
 }

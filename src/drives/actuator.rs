@@ -18,6 +18,20 @@
 //! Because W carries only the load side's share of the inertia (the drive inertia
 //! dominates), the solution is unique where a massless screw's self-locking friction
 //! (2π/TSL·μ ≈ 1.45 > 1 with table 6.2) would give two or none.
+//!
+//! # Stick mode
+//!
+//! Eq. 4.24's tanh is zero at rest, so a loaded screw with its motor still creeps at the
+//! speed where the smoothed friction carries the load (s ω ≈ 0.85 for the self-locking
+//! screws of table 6.2: about 0.3 mm/s at the tip of the held crane). A self-locking
+//! thread at rest holds, so a screw has a stick mode ([`crate::sim::crane`] switches it by
+//! events, as the brake's): stuck, the thread exerts whatever port force brings the
+//! link to rest within [`THREAD_GRIP_TIME`] ([`thread_forces_held`]), as long as the
+//! friction that takes, |A − F_port|, stays within the static capacity
+//! (2π/TSL) μ_s |F| ([`ScrewActuator::static_friction_factor`]); it sticks again when the
+//! screw turns slower than 1/s ([`ScrewActuator::stick_speed`], where the tanh has not
+//! reached its static level) with the friction needed [`THREAD_STICK_HYSTERESIS`] inside
+//! the capacity.
 
 use nalgebra::{Cholesky, Const, SMatrix, SVector};
 
@@ -41,6 +55,17 @@ impl Friction {
     /// The final trapezoidal-screw friction of table 6.2 (Coulomb only, μ = 0.0023, s = 100).
     pub const SCREW_TABLE_6_2: Friction = Friction::from_table(defaults::<6>(PARAMETERS).split_at(param::TS_mu_s).1);
 }
+
+/// Time constant with which a stuck thread brings its link to rest \[s\]: ℓ̈ = −ℓ̇/T. As
+/// the brake's grip ([`crate::drives::brake::GRIP_TIME`]), short against the arms' motion
+/// (the slowest pendulum of the load, 2 s) and long against the solver's smallest steps.
+pub const THREAD_GRIP_TIME: f64 = 1e-3;
+
+/// Margin \[N\] by which the friction a stuck thread needs must stay inside its static
+/// capacity for a sliding thread to stick (the mode's hysteresis, so that breaking away
+/// and sticking cannot alternate at one instant): 1 N, against thread forces of
+/// hundreds of newtons.
+pub const THREAD_STICK_HYSTERESIS: f64 = 1.0;
 
 /// One link's screw drive: `count` identical actuators in parallel on the same link
 /// (the long arm's dual lower actuator), each with its own motor.
@@ -88,6 +113,18 @@ impl ScrewActuator {
     /// threads carries |F|/count and loses φ(ω)·|F|/count of torque.
     pub fn friction_factor(&self, link_rate: f64) -> f64 {
         2.0 * std::f64::consts::PI / self.lead * self.friction.normal_force_factor(self.screw_speed(link_rate))
+    }
+
+    /// Port force the threads can hold at rest per newton of total thread force |F| \[1\]:
+    /// (2π/TSL) μ_s, the static level of eq. 4.24 through the lead.
+    pub fn static_friction_factor(&self) -> f64 {
+        2.0 * std::f64::consts::PI / self.lead * self.friction.static_coefficient
+    }
+
+    /// Link rate below which a sliding thread may stick [m/s]: the screw at 1/s, where
+    /// eq. 4.24's tanh is at three quarters of its static level.
+    pub fn stick_speed(&self) -> f64 {
+        self.lead / (2.0 * std::f64::consts::PI * self.friction.slope)
     }
 
     /// Force at the link port \[N\] for a given total thread force `thread_force` \[N\].
@@ -180,6 +217,29 @@ pub fn thread_forces<const N: usize, const L: usize>(
     rest: &SVector<f64, N>,
     centripetal: &SVector<f64, L>,
 ) -> Result<(SVector<f64, L>, SVector<f64, L>), ThreadForceError> {
+    thread_forces_held(driving, friction, drive_mass, mass_factor, gradients, rest, centripetal, &[None; L])
+}
+
+/// [`thread_forces`] with some threads stuck: a link whose entry of `held` is
+/// `Some(a)` has the link acceleration ℓ̈ = a \[m/s²\] (a stuck thread's grip, see
+/// [`THREAD_GRIP_TIME`]), and its port force is whatever gives it; the other links
+/// slide with F_port = A − C |F|. With F_port = u unknown, ℓ̈ = a₀ + H u (H = G B⁻¹ Gᵀ,
+/// a₀ = G B⁻¹ r + Ġq̇) and F = u − M_d ℓ̈ = W u − b; a held row reads H_j u = a − a₀_j,
+/// a sliding one u_j + C_j σ_j (W u − b)_j = A_j. Returns (F, F_port).
+#[allow(clippy::too_many_arguments)]
+pub fn thread_forces_held<const N: usize, const L: usize>(
+    driving: &SVector<f64, L>,
+    friction: &SVector<f64, L>,
+    drive_mass: &SVector<f64, L>,
+    mass_factor: &Cholesky<f64, Const<N>>,
+    gradients: &SMatrix<f64, L, N>,
+    rest: &SVector<f64, N>,
+    centripetal: &SVector<f64, L>,
+    held: &[Option<f64>; L],
+) -> Result<(SVector<f64, L>, SVector<f64, L>), ThreadForceError> {
+    if held.iter().any(Option::is_some) {
+        return held_thread_forces(driving, friction, drive_mass, mass_factor, gradients, rest, centripetal, held);
+    }
     let binv_gt = mass_factor.solve(&gradients.transpose());
     let m_d = SMatrix::<f64, L, L>::from_diagonal(drive_mass);
     let w = SMatrix::<f64, L, L>::identity() - m_d * gradients * binv_gt;
@@ -206,6 +266,68 @@ pub fn thread_forces<const N: usize, const L: usize>(
     let f = found.ok_or_else(|| ThreadForceError::NoSolution { driving: driving.as_slice().to_vec() })?;
     let port = driving - friction.component_mul(&f.abs());
     Ok((f, port))
+}
+
+/// [`thread_forces_held`] with at least one link held (see there).
+#[allow(clippy::too_many_arguments)]
+fn held_thread_forces<const N: usize, const L: usize>(
+    driving: &SVector<f64, L>,
+    friction: &SVector<f64, L>,
+    drive_mass: &SVector<f64, L>,
+    mass_factor: &Cholesky<f64, Const<N>>,
+    gradients: &SMatrix<f64, L, N>,
+    rest: &SVector<f64, N>,
+    centripetal: &SVector<f64, L>,
+    held: &[Option<f64>; L],
+) -> Result<(SVector<f64, L>, SVector<f64, L>), ThreadForceError> {
+    let h = gradients * mass_factor.solve(&gradients.transpose());
+    let a0 = gradients * mass_factor.solve(rest) + centripetal;
+    let m_d = SMatrix::<f64, L, L>::from_diagonal(drive_mass);
+    let w = SMatrix::<f64, L, L>::identity() - m_d * h;
+    let b = m_d * a0;
+    let mut found: Option<SVector<f64, L>> = None;
+    for pattern in 0..(1usize << L) {
+        // Held links take no sign: only the patterns with their bits clear.
+        if (0..L).any(|j| held[j].is_some() && pattern >> j & 1 == 1) {
+            continue;
+        }
+        let sigma = SVector::<f64, L>::from_fn(|j, _| if pattern >> j & 1 == 1 { -1.0 } else { 1.0 });
+        let mut system = SMatrix::<f64, L, L>::zeros();
+        let mut rhs = SVector::<f64, L>::zeros();
+        for j in 0..L {
+            match held[j] {
+                Some(acceleration) => {
+                    system.set_row(j, &h.row(j));
+                    rhs[j] = acceleration - a0[j];
+                }
+                None => {
+                    let c = friction[j] * sigma[j];
+                    system.set_row(j, &(w.row(j) * c));
+                    system[(j, j)] += 1.0;
+                    rhs[j] = driving[j] + c * b[j];
+                }
+            }
+        }
+        let Some(u) = solve(system, rhs) else { continue };
+        let f = w * u - b;
+        let consistent =
+            (0..L).all(|j| held[j].is_some() || sigma[j] * f[j] >= -1e-9 * (1.0 + driving[j].abs() + b[j].abs()));
+        if !consistent {
+            continue;
+        }
+        match &found {
+            None => found = Some(u),
+            Some(g) if (g - u).norm() <= 1e-9 * (1.0 + u.norm()) => {}
+            Some(g) => {
+                return Err(ThreadForceError::NotUnique {
+                    first: (w * g - b).as_slice().to_vec(),
+                    second: f.as_slice().to_vec(),
+                })
+            }
+        }
+    }
+    let u = found.ok_or_else(|| ThreadForceError::NoSolution { driving: driving.as_slice().to_vec() })?;
+    Ok((w * u - b, u))
 }
 
 /// Gaussian elimination with partial pivoting for a small dense system; `None` if singular.

@@ -12,7 +12,7 @@ use crate::sim::crane::{CraneModel, DiscreteState};
 use crate::sim::simulation::Snapshot;
 
 const MAGIC: &[u8; 17] = b"KNUCKLE-FMU-STATE";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 
 /// Why a saved state does not fit.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -113,6 +113,13 @@ impl SavedState {
             Some(false) => 1,
             Some(true) => 2,
         });
+        match self.discrete.threads_stuck {
+            None => b.push(0),
+            Some(stuck) => {
+                b.push(1);
+                b.extend(stuck.map(u8::from));
+            }
+        }
         match self.discrete.segment_start {
             None => b.push(0),
             Some(t) => {
@@ -161,6 +168,10 @@ impl SavedState {
             1 => Some(false),
             _ => Some(true),
         };
+        let threads_stuck = match r.byte()? {
+            0 => None,
+            _ => Some([r.byte()? != 0, r.byte()? != 0]),
+        };
         let segment_start = match r.byte()? {
             0 => None,
             _ => Some(r.real()?),
@@ -183,7 +194,7 @@ impl SavedState {
             fingerprint,
             t,
             x,
-            discrete: DiscreteState { modes, brake_stuck, segment_start },
+            discrete: DiscreteState { modes, brake_stuck, threads_stuck, segment_start },
             started,
             inputs,
         })

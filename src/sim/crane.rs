@@ -22,7 +22,9 @@ use crate::control::joystick::Channel;
 use crate::control::limit_switches::{stop_signals, StopSignals};
 use crate::control::position::{PositionController, PositionInputs};
 use crate::control::speed::{corrected_set_point, SpeedController, SpeedControllerParameters, SpeedInputs};
-use crate::drives::actuator::{thread_forces, ScrewActuator, ScrewInputs, ThreadForceError};
+use crate::drives::actuator::{
+    thread_forces_held, ScrewActuator, ScrewInputs, ThreadForceError, THREAD_GRIP_TIME, THREAD_STICK_HYSTERESIS,
+};
 use crate::drives::motor::DcMotor;
 use crate::drives::slew_drive::{SlewDrive, SlewInputs};
 use crate::kinematics::{check_value, KinematicsError, ParameterError};
@@ -414,6 +416,13 @@ pub struct Observation {
     pub link_forces: [f64; 2],
     /// Thread forces \[N\].
     pub thread_forces: [f64; 2],
+    /// Whether each link's threads stick (their stick mode, see
+    /// [`crate::drives::actuator`]).
+    pub threads_stuck: [bool; 2],
+    /// Each link's stick margin \[N\]: the threads' static capacity less the friction
+    /// they need to hold the link, stuck or (sliding slower than the stick speed) were
+    /// they stuck; `-1e9` for a thread that slides faster or could not be held.
+    pub thread_stick_margins: [f64; 2],
     /// Slew torque on θ1 [N m].
     pub slew_torque: f64,
     /// Motor voltages: lower, upper, slew \[V\].
@@ -451,6 +460,9 @@ pub struct DiscreteState {
     /// Whether the hoist's brake sticks; `None` before the first segment or without a
     /// hoist (then it sticks if the reel is slow enough and the brake can hold it).
     pub brake_stuck: Option<bool>,
+    /// Whether each link's threads stick; `None` before the first segment (then a
+    /// thread sticks if it is slow enough and can hold its link).
+    pub threads_stuck: Option<[bool; 2]>,
     /// Start of the current segment \[s\]; `None` before the first (then piecewise-constant
     /// signals are evaluated at t).
     pub segment_start: Option<f64>,
@@ -481,6 +493,11 @@ pub struct Crane {
     modes: Option<[StopSignals; 2]>,
     /// The brake's stick mode; `None` decides it from the state.
     brake_stuck: Option<bool>,
+    /// The threads' stick modes; `None` decides them from the state.
+    threads_stuck: Option<[bool; 2]>,
+    /// The time, the crane part of the state, and the link speeds (in stick speeds) and
+    /// stick margins \[N\] [`Crane::observe`] last found there, for the event functions.
+    last_sticking: Option<(f64, StateVector, [f64; 2], [f64; 2])>,
     /// Start of the current segment; `None` evaluates piecewise-constant signals at t.
     segment_start: Option<f64>,
     /// Room for a state derivative the event functions do not need.
@@ -504,6 +521,8 @@ impl Crane {
             k_pose: Vector3::repeat(f64::NAN),
             modes: None,
             brake_stuck: None,
+            threads_stuck: None,
+            last_sticking: None,
             segment_start: None,
             scratch: vec![0.0; model.state_len()],
         }
@@ -511,13 +530,19 @@ impl Crane {
 
     /// The discrete state of the current segment.
     pub fn discrete_state(&self) -> DiscreteState {
-        DiscreteState { modes: self.modes, brake_stuck: self.brake_stuck, segment_start: self.segment_start }
+        DiscreteState {
+            modes: self.modes,
+            brake_stuck: self.brake_stuck,
+            threads_stuck: self.threads_stuck,
+            segment_start: self.segment_start,
+        }
     }
 
     /// Restores a discrete state from [`Crane::discrete_state`], to observe a recorded
     /// state as the solver saw it.
     pub fn set_discrete_state(&mut self, state: DiscreteState) {
-        (self.modes, self.brake_stuck, self.segment_start) = (state.modes, state.brake_stuck, state.segment_start);
+        (self.modes, self.brake_stuck, self.threads_stuck, self.segment_start) =
+            (state.modes, state.brake_stuck, state.threads_stuck, state.segment_start);
     }
 
     /// Puts the kinematics of pose `q` in the workspace, unless it holds them already
@@ -589,6 +614,8 @@ impl Crane {
         let mut driving = SVector::<f64, 2>::zeros();
         let mut friction = SVector::<f64, 2>::zeros();
         let mut slew_torque = 0.0;
+        let mut capacity = SVector::<f64, 2>::zeros();
+        let mut stick_speed = [0.0; 2];
         for row in &TOPOLOGY {
             let d = row.motor.index();
             let stop = row.link().map(|l| stops[l]);
@@ -634,6 +661,7 @@ impl Crane {
                     let ports =
                         screw.evaluate(&ScrewInputs { voltage: voltages[d], link_rate: rates[c.link] }, state, rate);
                     (driving[c.link], friction[c.link]) = (ports.driving_force, ports.friction_factor);
+                    (capacity[c.link], stick_speed[c.link]) = (screw.static_friction_factor(), screw.stick_speed());
                 }
                 DriveConnection::Slew => {
                     let ports = m.slew.evaluate(
@@ -664,42 +692,73 @@ impl Crane {
             b_dot += k.dmass_dq[i] * q_dot[i];
         }
         let centripetal = SVector::<f64, 2>::from_fn(|j, _| q_dot.dot(&(k.link_length_hessians[j] * q_dot)));
-        let (threads, ports) = thread_forces(
-            &driving,
-            &friction,
-            &SVector::from(m.link_drive_masses),
-            &chol,
-            &g,
-            &(rest - b_dot * q_dot),
-            &centripetal,
-        )?;
+        let drive_masses = SVector::from(m.link_drive_masses);
+        let passive = rest - b_dot * q_dot;
+        // The thread forces with the links in `stuck` held (brought to rest within the
+        // grip time), and each link's stick margin (see `Observation`).
+        let solve = |stuck: [bool; 2]| {
+            let held = [0, 1].map(|j| stuck[j].then(|| -rates[j] / THREAD_GRIP_TIME));
+            thread_forces_held(&driving, &friction, &drive_masses, &chol, &g, &passive, &centripetal, &held)
+        };
+        let margin = |(threads, ports): &(SVector<f64, 2>, SVector<f64, 2>), j: usize| {
+            capacity[j] * threads[j].abs() - (driving[j] - ports[j]).abs()
+        };
+        let slow = [0, 1].map(|j| rates[j].abs() < stick_speed[j]);
+        let margins_of = |stuck: [bool; 2], solution: &(SVector<f64, 2>, SVector<f64, 2>)| {
+            [0, 1].map(|j| {
+                if stuck[j] {
+                    margin(solution, j)
+                } else if slow[j] {
+                    let mut s = stuck;
+                    s[j] = true;
+                    solve(s).map_or(-1e9, |held| margin(&held, j))
+                } else {
+                    -1e9
+                }
+            })
+        };
+        let mut threads_stuck = self.threads_stuck.unwrap_or([false; 2]);
+        let mut solution = solve(threads_stuck)?;
+        let mut margins = margins_of(threads_stuck, &solution);
+        if self.threads_stuck.is_none() {
+            // Before the first segment: a slow thread that can hold its link sticks.
+            let start = [0, 1].map(|j| slow[j] && margins[j] > 0.0);
+            if start != threads_stuck {
+                threads_stuck = start;
+                solution = solve(threads_stuck)?;
+                margins = margins_of(threads_stuck, &solution);
+            }
+        }
+        let (threads, ports) = solution;
         let p_dot = rest + g.transpose() * ports;
         let q_ddot = chol.solve(&(p_dot - b_dot * q_dot));
         dx.set_q(&q_dot);
         dx.set_p(&p_dot);
-        Ok((
-            Observation {
-                q,
-                q_dot,
-                q_ddot,
-                link_lengths: lengths,
-                link_rates: [rates[0], rates[1]],
-                link_forces: [ports[0], ports[1]],
-                thread_forces: [threads[0], threads[1]],
-                slew_torque,
-                voltages,
-                currents,
-                motor_speeds,
-                set_points,
-                stops,
-                tip: k.point_positions[TIP],
-                tip_velocity: k.point_jacobians[TIP] * q_dot,
-                references,
-                tracking_errors,
-                hoist: None,
-            },
-            dx,
-        ))
+        let o = Observation {
+            q,
+            q_dot,
+            q_ddot,
+            link_lengths: lengths,
+            link_rates: [rates[0], rates[1]],
+            link_forces: [ports[0], ports[1]],
+            thread_forces: [threads[0], threads[1]],
+            threads_stuck,
+            thread_stick_margins: margins,
+            slew_torque,
+            voltages,
+            currents,
+            motor_speeds,
+            set_points,
+            stops,
+            tip: k.point_positions[TIP],
+            tip_velocity: k.point_jacobians[TIP] * q_dot,
+            references,
+            tracking_errors,
+            hoist: None,
+        };
+        let speeds = [0, 1].map(|j| rates[j].abs() / stick_speed[j]);
+        self.last_sticking = Some((t, *x, speeds, margins));
+        Ok((o, dx))
     }
 
     /// Evaluates everything at `(t, x)` for the crane and its hoist (`x` of
@@ -798,6 +857,19 @@ impl Crane {
     }
 }
 
+/// The event function of a link's threads at link speed `speed` (in stick speeds,
+/// [`ScrewActuator::stick_speed`]) and stick margin `margin` \[N\]: stuck, the margin in
+/// hystereses (they break away where it falls below zero); sliding, positive until the
+/// link is slower than the stick speed with the margin above the hysteresis.
+fn thread_event(stuck: bool, speed: f64, margin: f64) -> f64 {
+    let h = THREAD_STICK_HYSTERESIS;
+    if stuck {
+        margin / h
+    } else {
+        (speed - 1.0).max((h - margin) / h)
+    }
+}
+
 /// The crane's part of a state (its first [`STATE_DIM`] values).
 fn crane_part(x: &[f64]) -> StateVector {
     StateVector::from_column_slice(&x[..STATE_DIM])
@@ -815,13 +887,20 @@ impl DynSystem for Crane {
 
 impl DynHybrid for Crane {
     fn event_count(&self) -> usize {
-        4 + usize::from(self.model.hoist.is_some())
+        6 + usize::from(self.model.hoist.is_some())
     }
 
     fn begin_segment(&mut self, t: f64, x: &[f64]) -> Result<(), SimulationError> {
         self.segment_start = Some(t);
         if self.brake_stuck.is_none() && self.model.hoist.is_some() {
             self.brake_stuck = Some(self.observe_hoist(t, x)?.brake_stuck);
+        }
+        if self.threads_stuck.is_none() {
+            let mut dx = std::mem::take(&mut self.scratch);
+            dx.resize(x.len(), 0.0);
+            let o = self.observe_full(t, x, &mut dx);
+            self.scratch = dx;
+            self.threads_stuck = Some(o?.threads_stuck);
         }
         if self.modes.is_none() {
             self.kinematics_at(&x.q())?;
@@ -836,12 +915,22 @@ impl DynHybrid for Crane {
 
     /// The signed distances whose zeros switch the stop modes, in the order lower
     /// link's lower switch, its upper switch, upper link's lower switch, its upper
-    /// switch, then (with a hoist) the brake's ([`HoistModel::brake_event`]): each
-    /// positive while its switch keeps its current state.
+    /// switch, then the lower and the upper link's threads ([`thread_event`]), then
+    /// (with a hoist) the brake's ([`HoistModel::brake_event`]): each positive while its
+    /// switch or mode keeps its current state.
     fn events(&mut self, t: f64, x: &[f64], out: &mut [f64]) -> Result<(), SimulationError> {
         if let Some(h) = self.model.hoist {
             let o = self.observe_hoist(t, x)?;
-            out[4] = h.brake_event(&o, HoistModel::reel_speed(&x[STATE_DIM..]));
+            out[6] = h.brake_event(&o, HoistModel::reel_speed(&x[STATE_DIM..]));
+        }
+        let base = crane_part(x);
+        if !matches!(self.last_sticking, Some((t_last, x_last, ..)) if t_last == t && x_last == base) {
+            self.observe(t, &base)?;
+        }
+        let (_, _, speeds, margins) = self.last_sticking.expect("`observe` records it");
+        let stuck = self.threads_stuck.unwrap_or_default();
+        for j in 0..2 {
+            out[4 + j] = thread_event(stuck[j], speeds[j], margins[j]);
         }
         self.kinematics_at(&x.q())?;
         let modes = self.modes.unwrap_or_default();
@@ -855,8 +944,14 @@ impl DynHybrid for Crane {
     }
 
     fn handle_event(&mut self, index: usize, _t: f64, _x: &[f64]) {
-        if index == 4 {
+        if index == 6 {
             self.brake_stuck = self.brake_stuck.map(|s| !s);
+            return;
+        }
+        if index >= 4 {
+            let mut stuck = self.threads_stuck.unwrap_or_default();
+            stuck[index - 4] = !stuck[index - 4];
+            self.threads_stuck = Some(stuck);
             return;
         }
         let mut modes = self.modes.unwrap_or_default();
