@@ -498,6 +498,9 @@ pub struct Crane {
     /// The time, the crane part of the state, and the link speeds (in stick speeds) and
     /// stick margins \[N\] [`Crane::observe`] last found there, for the event functions.
     last_sticking: Option<(f64, StateVector, [f64; 2], [f64; 2])>,
+    /// Set while the solver asks for the rates alone: the stick margins of sliding
+    /// threads are left out.
+    rates_only: bool,
     /// Start of the current segment; `None` evaluates piecewise-constant signals at t.
     segment_start: Option<f64>,
     /// Room for a state derivative the event functions do not need.
@@ -523,6 +526,7 @@ impl Crane {
             brake_stuck: None,
             threads_stuck: None,
             last_sticking: None,
+            rates_only: false,
             segment_start: None,
             scratch: vec![0.0; model.state_len()],
         }
@@ -704,11 +708,14 @@ impl Crane {
             capacity[j] * threads[j].abs() - (driving[j] - ports[j]).abs()
         };
         let slow = [0, 1].map(|j| rates[j].abs() < stick_speed[j]);
+        // The margins a sliding thread would have stuck serve the event functions and
+        // the first segment's modes, not the rates.
+        let hypothetical = !self.rates_only || self.threads_stuck.is_none();
         let margins_of = |stuck: [bool; 2], solution: &(SVector<f64, 2>, SVector<f64, 2>)| {
             [0, 1].map(|j| {
                 if stuck[j] {
                     margin(solution, j)
-                } else if slow[j] {
+                } else if slow[j] && hypothetical {
                     let mut s = stuck;
                     s[j] = true;
                     solve(s).map_or(-1e9, |held| margin(&held, j))
@@ -756,8 +763,10 @@ impl Crane {
             tracking_errors,
             hoist: None,
         };
-        let speeds = [0, 1].map(|j| rates[j].abs() / stick_speed[j]);
-        self.last_sticking = Some((t, *x, speeds, margins));
+        if hypothetical {
+            let speeds = [0, 1].map(|j| rates[j].abs() / stick_speed[j]);
+            self.last_sticking = Some((t, *x, speeds, margins));
+        }
         Ok((o, dx))
     }
 
@@ -881,7 +890,10 @@ impl DynSystem for Crane {
         self.model.state_len()
     }
     fn derivative(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), SimulationError> {
-        self.observe_full(t, x, dx).map(|_| ())
+        self.rates_only = true;
+        let result = self.observe_full(t, x, dx).map(|_| ());
+        self.rates_only = false;
+        result
     }
 }
 
