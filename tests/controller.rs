@@ -148,3 +148,58 @@ fn motor_accelerates_at_the_current_limit_and_settles_on_the_set_point() {
     assert!(peak > 6.5, "peak current {peak} A: the limiter never came into play");
     assert!(over_limit_time < 0.05, "{over_limit_time} s above 7.1 A + 10 %");
 }
+
+#[test]
+fn reference_rates_are_the_derivatives_of_the_references() {
+    use knuckle::scenario::signal::Reference;
+    let references = [
+        Reference::Wave { amplitude: 0.1, period: 2.8, start: 1.0 },
+        Reference::Pendulum { length: 1.0, max_angle: 0.2, gravity: 9.81, start: 0.5 },
+    ];
+    for r in references {
+        assert_eq!(r.rate(0.4), 0.0, "{r:?}: at rest before the start");
+        for k in 0..40 {
+            let t = 1.05 + 0.137 * k as f64;
+            let h = 1e-5;
+            let numeric = (r.offset(t + h) - r.offset(t - h)) / (2.0 * h);
+            assert!((r.rate(t) - numeric).abs() < 1e-8, "{r:?} at {t} s: {} vs {numeric}", r.rate(t));
+        }
+    }
+}
+
+#[test]
+fn feedforward_adds_the_set_point_of_the_reference_rate_and_the_sum_is_limited() {
+    use knuckle::control::position::{PositionController, PositionGains, TrackedQuantity};
+    use knuckle::control::speed::PidState;
+    use knuckle::scenario::signal::Reference;
+    let reference = Reference::Wave { amplitude: 0.1, period: 2.8, start: 0.0 };
+    let mut pc = PositionController {
+        quantity: TrackedQuantity::LoadZ,
+        reference,
+        gains: PositionGains::WINCH,
+        origin: 3.0,
+        direction: -1.0,
+        feedforward: true,
+    };
+    let state = PidState { integral: 0.0, derivative_state: 0.0 };
+    // On the reference, with the PID at rest, the set-point is the reference's rate over
+    // the line speed per set-point, paying out (positive) as the load goes down.
+    let (t, per_set_point) = (0.7, 0.234);
+    let measured = pc.reference_at(t);
+    let out = pc.evaluate(t, measured, per_set_point, &state);
+    let want = 0.1 * 2.0 * std::f64::consts::PI / 2.8 * (2.0 * std::f64::consts::PI * t / 2.8).sin() / per_set_point;
+    assert!((out.set_point - want).abs() < 1e-12, "{} vs {want}", out.set_point);
+    assert!(out.set_point > 0.9);
+    // 1 cm behind (the load too high): the PID adds K·e on top, the sum limited to 1.
+    let out = pc.evaluate(t, measured + 0.01, per_set_point, &state);
+    assert_eq!(out.set_point, 1.0);
+    assert!((out.rates.integral - 15.0 * 0.01 / 0.2).abs() < 1e-12, "the PID's integral rises at K e / Ti");
+    // Without feedforward the PID alone.
+    pc.feedforward = false;
+    let out = pc.evaluate(t, measured + 0.001, per_set_point, &state);
+    assert!(
+        (out.set_point - 15.0 * 0.001 * 2.0).abs() < 1e-9,
+        "P and the unfiltered D at the start: {}",
+        out.set_point
+    );
+}

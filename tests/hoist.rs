@@ -334,7 +334,7 @@ fn released_load_swings_with_the_pendulum_period() {
     let tip = sys.inputs.tip;
     let mut xs = Vec::new();
     let mut lengths = Vec::new();
-    let tol = Tolerances { relative: 1e-8, absolute: 1e-10 };
+    let tol = Tolerances { relative: 1e-8, absolute: 1e-10, method: knuckle::sim::solver::Method::Bdf };
     integrate_adaptive(&mut sys, 0.0, x0, 6.0, tol, |t, x| {
         xs.push((t, load(x).x - tip.x));
         lengths.push((load(x) - tip).norm());
@@ -351,7 +351,7 @@ fn released_load_swings_with_the_pendulum_period() {
 fn load_bounces_at_the_wires_spring_mass_frequency() {
     let (mut sys, x0) = fixed_tip(10.0, Vector3::new(0.0, 0.0, -0.2e-3));
     let mut zs = Vec::new();
-    let tol = Tolerances { relative: 1e-9, absolute: 1e-12 };
+    let tol = Tolerances { relative: 1e-9, absolute: 1e-12, method: knuckle::sim::solver::Method::Bdf };
     integrate_adaptive(&mut sys, 0.0, x0, 0.3, tol, |t, x| {
         zs.push((t, load(x).z));
         true
@@ -370,7 +370,7 @@ fn load_released_above_its_rest_falls_freely_until_the_wire_catches_it() {
     // above snap taut one by one before, and tug at it a little).
     let mut caught = None;
     let mut rebound = false;
-    let tol = Tolerances { relative: 1e-8, absolute: 1e-10 };
+    let tol = Tolerances { relative: 1e-8, absolute: 1e-10, method: knuckle::sim::solver::Method::Bdf };
     integrate_adaptive(&mut sys, 0.0, x0, 0.3, tol, |t, x| {
         let v = wire.velocity(x.as_slice(), N5 - 1).z;
         if caught.is_none() && (v + G * t).abs() > 0.01 * G * t {
@@ -398,7 +398,7 @@ fn swinging_load_conserves_energy_without_damping() {
     // The scale: the swing's energy, m0 g ℓ (1 − cos θ) with θ ≈ 0.1 rad.
     let swing = LOAD * G * 1.0 * (1.0 - (0.1f64).cos());
     let mut worst = 0.0f64;
-    let tol = Tolerances { relative: 1e-10, absolute: 1e-12 };
+    let tol = Tolerances { relative: 1e-10, absolute: 1e-12, method: knuckle::sim::solver::Method::Bdf };
     integrate_adaptive(&mut sys, 0.0, x0, 5.0, tol, |_, x| {
         worst = worst.max((energy(x) - e0).abs());
         true
@@ -740,36 +740,80 @@ fn rms_winch_error(samples: &[Sample], from: f64) -> f64 {
     (sum / span).sqrt()
 }
 
+/// RMS error over `t ≥ from` of the best follower of the wave z = A(cos ω(t − start) − 1)
+/// whose speed is limited to `up` [m/s] raising the load and `down` lowering it: it runs
+/// with the wave wherever the wave is slower than that and at full speed towards it
+/// wherever it has fallen behind. No winch limited to those speeds can do better.
+fn best_follower_rms(amplitude: f64, period: f64, start: f64, end: f64, up: f64, down: f64, from: f64) -> f64 {
+    let w = 2.0 * std::f64::consts::PI / period;
+    let dt = 1e-5;
+    let (mut z, mut sum, mut span) = (0.0f64, 0.0, 0.0);
+    let mut t = start;
+    while t < end {
+        let reference = amplitude * ((w * (t - start)).cos() - 1.0);
+        let rate = -amplitude * w * (w * (t - start)).sin();
+        let error = reference - z;
+        let speed = if error.abs() < 1e-9 {
+            rate.clamp(-down, up)
+        } else if error > 0.0 {
+            up
+        } else {
+            -down
+        };
+        if t >= from {
+            sum += error * error * dt;
+            span += dt;
+        }
+        z += speed * dt;
+        t += dt;
+    }
+    (sum / span).sqrt()
+}
+
 #[test]
 fn load_follows_the_wave_with_150_m_on_the_reel_and_not_with_100_m() {
     let s = Scenario::built_in("load-follow-wave").unwrap();
     let winch = e1_winch();
     let weight = (LOAD + 7200.0 * std::f64::consts::PI * 1e-6) * G;
     // The wave's peak speed against the winch's free line speed hauling in the load.
-    let peak = 0.1 * 2.0 * std::f64::consts::PI / 2.8;
+    let (amplitude, period, start) = (0.1, 2.8, 1.0);
+    let peak = amplitude * 2.0 * std::f64::consts::PI / period;
     let free = |stored: f64| -winch.steady_line_speed(-24.0, weight, stored);
     assert!(free(150.0) > peak && free(100.0) < peak, "free {} / {} m/s, wave {peak}", free(150.0), free(100.0));
-    // The bound: a proportional loop commands full speed at 1/K of error; the winch
-    // also runs into its current limit at the wave's crests (0.5 m/s² asked, about as
-    // much available), which adds about half of that: 1.5/K.
-    let bound = 1.5 / knuckle::control::position::PositionGains::DEFAULT.gain;
-    let from = 1.0 + 2.8;
+    // The bound: the best any winch could do with 100 m on the reel, raising the load
+    // no faster than its free line speed and lowering it no faster than its no-load
+    // speed (the speed loop's MaxRpm). With 150 m the winch must follow more closely
+    // than that; with 100 m it cannot meet it.
+    let no_load = winch.steady_line_speed(24.0, 0.0, 100.0);
+    let from = start + period;
+    let bound = best_follower_rms(amplitude, period, start, s.duration, free(100.0), no_load, from);
     let model = s.model(None, &[]).unwrap();
-    let rms = rms_winch_error(&run(&s, &model).unwrap().samples, from);
-    assert!(rms < bound, "150 m: RMS {rms} m against {bound} m");
+    let result = run(&s, &model).unwrap();
+    let rms = rms_winch_error(&result.samples, from);
     let mut short = s.clone();
     short.hoist.as_mut().unwrap().wire_on_reel = Some(100.0);
     let rms_short = rms_winch_error(&run(&short, &model).unwrap().samples, from);
+    eprintln!(
+        "load-follow-wave: free line speed {:.4} / {:.4} m/s (150 / 100 m), wave {peak:.4} m/s; RMS {:.2} mm (150 m), {:.2} mm (100 m), bound {:.2} mm",
+        free(150.0),
+        free(100.0),
+        rms * 1e3,
+        rms_short * 1e3,
+        bound * 1e3
+    );
+    assert!(rms < bound, "150 m: RMS {rms} m against {bound} m");
     assert!(rms_short > bound, "100 m on the reel cannot follow, yet RMS {rms_short} m is within {bound} m");
+    // The wire stays taut and the tension near the load's weight: the loop does not
+    // ring on the wire's bounce.
+    let tension = result.samples.iter().map(|x| x.observation.hoist.unwrap().tension).fold(0.0, f64::max);
+    assert!(result.samples.iter().all(|x| !x.observation.hoist.unwrap().slack), "the wire went slack");
+    assert!(tension < 1.2 * weight, "peak tension {tension} N against the weight {weight} N");
 }
 
 #[test]
-fn load_follow_wave_agrees_with_rk4_until_the_wire_first_goes_slack() {
-    // With table 4.2's speed-loop gains the winch limit-cycles on the wire's 31 Hz
-    // bounce once the wave starts: the current swings between its limits, the wire goes
-    // slack and snaps taut (README, "The hoisting system"). From the first slack on two
-    // correct integrators part ways (each snap depends on the instant the element goes
-    // taut); before it they must agree.
+fn load_follow_wave_agrees_with_rk4_over_its_first_3_s() {
+    // The check of the adaptive solver on the wire: the load's height against a
+    // 1 µs RK4 over the first 3 s (the start-up hold, the wave's first period).
     let s = Scenario::built_in("load-follow-wave").unwrap();
     let model = s.model(None, &[]).unwrap();
     let sim = s.simulation(&model).unwrap();
@@ -779,32 +823,26 @@ fn load_follow_wave_agrees_with_rk4_until_the_wire_first_goes_slack() {
     let mut reference: Vec<(f64, f64)> = Vec::new();
     let tail = knuckle::sim::STATE_DIM;
     let hoist = model.hoist.unwrap();
-    let mut slack_at = None;
     Rk4 { step: 1e-6 }
-        .integrate_hybrid_dyn(&mut crane, 0.0, &x0, 3.0, |c, t, x| {
+        .integrate_hybrid_dyn(&mut crane, 0.0, &x0, 3.0, |_, t, x| {
             if reference.last().is_none_or(|(last, _)| t - last >= 1e-3) {
                 reference.push((t, hoist.load_height(&x[tail..])));
-                let mut dx = vec![0.0; x.len()];
-                if c.observe_full(t, x, &mut dx).unwrap().hoist.unwrap().slack {
-                    slack_at = Some(t);
-                }
             }
-            slack_at.is_none()
+            true
         })
         .unwrap();
-    let slack_at = slack_at.expect("the limit cycle slackens the wire within 3 s");
-    assert!(slack_at > 1.0, "the wave has started before the wire first goes slack ({slack_at} s)");
+    assert!(reference.last().unwrap().0 > 2.99);
+    let moved = reference.iter().map(|r| (r.1 - reference[0].1).abs()).fold(0.0, f64::max);
+    assert!(moved > 0.15, "the load follows the wave down by 0.2 m, yet moved {moved} m");
     let mut worst = 0.0f64;
-    for &(t, z) in reference.iter().filter(|r| r.0 < slack_at) {
+    for &(t, z) in &reference {
         let i = adaptive.partition_point(|s| s.t < t).clamp(1, adaptive.len() - 1);
         let (a, b) = (&adaptive[i - 1], &adaptive[i]);
         let (za, zb) = (a.observation.hoist.unwrap().load_position.z, b.observation.hoist.unwrap().load_position.z);
         let z_adaptive = if b.t > a.t { za + (zb - za) * (t - a.t) / (b.t - a.t) } else { zb };
         worst = worst.max((z_adaptive - z).abs());
     }
-    eprintln!(
-        "load-follow-wave: the wire first goes slack at {slack_at:.3} s; adaptive and RK4 within {worst:e} m before"
-    );
+    eprintln!("load-follow-wave: adaptive and RK4 within {worst:e} m over 3 s");
     assert!(worst < 0.5e-3, "adaptive and RK4 differ by {worst} m in the load's z");
 }
 

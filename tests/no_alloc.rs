@@ -65,6 +65,7 @@ fn the_simulator_right_hand_side_does_not_allocate() {
         gains: knuckle::control::position::PositionGains::DEFAULT,
         origin: 3.7,
         direction: 1.0,
+        feedforward: false,
     };
     let joystick = Signal::Samples(std::sync::Arc::from(vec![(0.0, 17000.0), (1.0, 30000.0)]));
     let mut crane = Crane::new(

@@ -226,7 +226,10 @@ fn the_fourth_joystick_channel_drives_the_winch() {
         csv.push_str(&format!("{t:.1},17200,17180,17200,{b2}\n"));
     }
     std::fs::write(dir.join("session.csv"), &csv).unwrap();
-    let hoist = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/hoist.toml")).unwrap();
+    // Both runs recorded at the same instants (every 10 ms), so that they compare there.
+    let hoist = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/hoist.toml"))
+        .unwrap()
+        .replace("name = \"hoist\"", "name = \"hoist\"\noutput_interval_s = 0.01");
     let scenario = hoist
         .replace("name = \"hoist\"", "name = \"winch-joystick\"\njoystick_file = \"session.csv\"")
         .replace("kind = \"pulse\"\nvalue = -1.0\nstart_s = 1.0\nend_s = 5.3", "kind = \"joystick\"");
@@ -247,8 +250,20 @@ fn the_fourth_joystick_channel_drives_the_winch() {
     std::fs::write(dir.join("pulse.toml"), pulse).unwrap();
     let p = Scenario::read(&dir.join("pulse.toml")).unwrap();
     let reference = run(&p, &p.model(None, &[]).unwrap()).unwrap();
-    let pulse_at = |t: f64| reference.samples.iter().find(|x| x.t >= t).unwrap().observation.hoist.unwrap();
-    assert!((at(4.0).motor_speed - pulse_at(4.0).motor_speed).abs() <= 1e-4 * want.abs());
+    // Compared as means over 3.8-4.2 s (the 10 ms samples), across the reel's ripple at
+    // the load's bounce (about ±0.04 rad/s at 28 Hz), whose phase the two runs' solver
+    // steps (the recording's rows are breakpoints every 0.1 s) need not share.
+    let mean = |r: &knuckle::scenario::run::Run| {
+        let v: Vec<f64> = r
+            .samples
+            .iter()
+            .filter(|x| (3.8..4.2).contains(&x.t))
+            .map(|x| x.observation.hoist.unwrap().motor_speed)
+            .collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    let (m, r) = (mean(&result), mean(&reference));
+    assert!((m - r).abs() <= 1e-4 * want.abs(), "{m} vs {r} rad/s");
     let (a, b) = (at(8.0), reference.samples.last().unwrap().observation.hoist.unwrap());
     // About 0.745 · 0.23 m/s for 4.3 s hauled in from 2 m.
     assert!((1.2..1.4).contains(&a.wire_length), "{} m out", a.wire_length);

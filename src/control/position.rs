@@ -60,6 +60,18 @@ impl PositionGains {
     /// speed loop's few milliseconds; K = 200 /m already limit-cycles on the speed loop.
     pub const DEFAULT: PositionGains =
         PositionGains { gain: 100.0, integral_time: 0.5, derivative_time: 0.05, derivative_filter: 1.0 };
+
+    /// The winch's position loop on the load's height, with the reference's rate fed
+    /// forward ([`PositionController::feedforward`]): K = 15 /m, Ti = 0.2 s, Td = 1 ms,
+    /// N = 1, chosen here (the thesis gives none). The load hangs on an elastic wire
+    /// that bounces at about 31 Hz with 0.2 % damping, measured at the far end of it, so
+    /// the loop's crossover K·v (v ≈ 0.23 m/s of line per unit set-point) is kept near
+    /// 3.5 rad/s, far below the bounce, and the derivative, which would pass the bounce
+    /// at up to twice K, is kept out of its band (Td = 1 ms); the feedforward does the
+    /// following, the loop only corrects. K = 100 /m without feedforward limit-cycles
+    /// on the bounce (README, "The winch's position loop").
+    pub const WINCH: PositionGains =
+        PositionGains { gain: 15.0, integral_time: 0.2, derivative_time: 1e-3, derivative_filter: 1.0 };
 }
 
 /// A position controller on one motor.
@@ -76,6 +88,12 @@ pub struct PositionController {
     /// +1 if a positive set-point increases the quantity, −1 if it decreases it (from the
     /// kinematics at the initial pose).
     pub direction: f64,
+    /// Whether the reference's rate is fed forward: the set-point that would move the
+    /// quantity at that rate ([`PositionInputs::rate_per_set_point`]) is added to the
+    /// PID's output and the sum limited to [−1, 1]. The PID keeps its own limits
+    /// (limits that moved with the feedforward made its limited integral chatter
+    /// against a moving bound, and the solver stalled on it).
+    pub feedforward: bool,
 }
 
 /// What one evaluation gives.
@@ -97,10 +115,23 @@ impl PositionController {
         self.origin + self.reference.offset(t)
     }
 
-    /// The controller at `t` \[s\] for the measured quantity `measured` \[m\].
-    pub fn evaluate(&self, t: f64, measured: f64, state: &PidState) -> PositionControllerOutput {
+    /// The controller at `t` \[s\] for the measured quantity `measured` \[m\], which
+    /// moves at `rate_per_set_point` [m/s] per unit set-point (used only with
+    /// [`PositionController::feedforward`]).
+    pub fn evaluate(
+        &self,
+        t: f64,
+        measured: f64,
+        rate_per_set_point: f64,
+        state: &PidState,
+    ) -> PositionControllerOutput {
         let reference = self.reference_at(t);
         let error = reference - measured;
+        let feedforward = if self.feedforward {
+            (self.direction * self.reference.rate(t) / rate_per_set_point).clamp(-1.0, 1.0)
+        } else {
+            0.0
+        };
         let g = &self.gains;
         let pid = Pid {
             gain: g.gain,
@@ -111,7 +142,7 @@ impl PositionController {
             max: 1.0,
         };
         let (output, rates) = pid.evaluate(self.direction * error, state);
-        PositionControllerOutput { set_point: output, reference, error, rates }
+        PositionControllerOutput { set_point: (output + feedforward).clamp(-1.0, 1.0), reference, error, rates }
     }
 }
 
@@ -122,6 +153,9 @@ pub struct PositionInputs {
     pub t: f64,
     /// The measured quantity \[m\].
     pub measured: f64,
+    /// How fast the quantity moves per unit set-point at no load [m/s] (for the
+    /// feedforward; any value without it).
+    pub rate_per_set_point: f64,
 }
 
 impl Part for PositionController {
@@ -133,7 +167,7 @@ impl Part for PositionController {
 
     fn evaluate(&self, i: &PositionInputs, state: &[f64], rates: &mut [f64]) -> PositionControllerOutput {
         let state = PidState { integral: state[0], derivative_state: state[1] };
-        let out = PositionController::evaluate(self, i.t, i.measured, &state);
+        let out = PositionController::evaluate(self, i.t, i.measured, i.rate_per_set_point, &state);
         (rates[0], rates[1]) = (out.rates.integral, out.rates.derivative_state);
         out
     }

@@ -221,6 +221,7 @@ impl Parameters {
         let tolerances = Tolerances {
             relative: pick(self.tolerances[0], default.relative, "relativeTolerance")?,
             absolute: pick(self.tolerances[1], default.absolute, "absoluteTolerance")?,
+            method: default.method,
         };
         let hoist = wire.then(|| HoistStart {
             wire_length: model.get("wire_init").expect("a drive parameter"),

@@ -260,7 +260,7 @@ fn build() -> Vec<Variable> {
         Type::Real,
         Parameter,
         "",
-        "relative tolerance of the adaptive BDF solver (0: knuckle's default for the load kind, 1e-6 rigid, 1e-8 wire)"
+        "relative tolerance of the adaptive solver (0: knuckle's default for the load kind, 1e-6 rigid on BDF, 1e-8 on the wire on ESDIRK34)"
             .into(),
         Role::RelativeTolerance,
     );

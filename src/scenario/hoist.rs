@@ -15,7 +15,8 @@
 //! start_s = 1.0
 //! # end_s = 3.0                 # pulse
 //! # quantity = "load-z", reference = "wave", amplitude_m = 0.1, period_s = 2.8
-//! # gain_per_m, ti_s, td_s, n   # track: position PID gains (defaults as for the motors)
+//! # gain_per_m, ti_s, td_s, n   # track: position PID gains (default PositionGains::WINCH)
+//! # feedforward = true          # track: the reference's rate fed forward (default true)
 //! # motor_failure_s = 1.0       # the winch motor's circuit opens then
 //!
 //! [brake]                       # wire only: overrides the brake controller
@@ -60,6 +61,7 @@ pub(super) struct FileWinch {
     ti_s: Option<Spanned<f64>>,
     td_s: Option<Spanned<f64>>,
     n: Option<Spanned<f64>>,
+    feedforward: Option<Spanned<bool>>,
 }
 
 #[derive(Deserialize)]
@@ -199,6 +201,7 @@ pub(super) fn parse(
             ("ti_s", w.ti_s.as_ref().map(Spanned::span)),
             ("td_s", w.td_s.as_ref().map(Spanned::span)),
             ("n", w.n.as_ref().map(Spanned::span)),
+            ("feedforward", w.feedforward.as_ref().map(Spanned::span)),
         ];
         if kind != "track" {
             if let Some((key, Some(span))) = track_keys.into_iter().find(|(_, s)| s.is_some()) {
@@ -318,7 +321,7 @@ fn track(w: &FileWinch, start: f64, at: &At, number: &Number) -> Result<Position
             ))
         }
     };
-    let g = PositionGains::DEFAULT;
+    let g = PositionGains::WINCH;
     Ok(PositionController {
         quantity: TrackedQuantity::LoadZ,
         reference: Reference::Wave {
@@ -335,6 +338,7 @@ fn track(w: &FileWinch, start: f64, at: &At, number: &Number) -> Result<Position
         origin: f64::NAN,
         // A positive set-point pays out: the load goes down.
         direction: -1.0,
+        feedforward: w.feedforward.as_ref().is_none_or(|f| *f.get_ref()),
     })
 }
 

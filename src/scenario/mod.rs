@@ -528,6 +528,7 @@ impl Scenario {
                         gains: *gains,
                         origin: k.point_positions[tip][axis],
                         direction: sensitivity.signum(),
+                        feedforward: false,
                     })
                 }
             };

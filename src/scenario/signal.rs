@@ -127,6 +127,30 @@ impl Reference {
         }
     }
 
+    /// Rate of the offset at `t` \[s\] [m/s]: the derivative of [`Reference::offset`],
+    /// zero before the start.
+    pub fn rate(&self, t: f64) -> f64 {
+        match *self {
+            Reference::Wave { amplitude, period, start } => {
+                let w = 2.0 * std::f64::consts::PI / period;
+                if t <= start {
+                    0.0
+                } else {
+                    -amplitude * w * (w * (t - start)).sin()
+                }
+            }
+            Reference::Pendulum { length, max_angle, gravity, start } => {
+                let w = (gravity / length).sqrt();
+                if t <= start {
+                    0.0
+                } else {
+                    let phase = w * (t - start);
+                    length * (max_angle * phase.sin()).cos() * max_angle * w * phase.cos()
+                }
+            }
+        }
+    }
+
     /// The reference with gravitational acceleration `g` [m/s²] (a pendulum's; a wave
     /// has none).
     pub fn with_gravity(self, g: f64) -> Reference {

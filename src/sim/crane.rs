@@ -579,7 +579,7 @@ impl Crane {
                 let measured = self.k.point_positions[TIP][pc.quantity.axis()];
                 let out = Part::evaluate(
                     pc,
-                    &PositionInputs { t, measured },
+                    &PositionInputs { t, measured, rate_per_set_point: f64::NAN },
                     &x.as_slice()[s.range()],
                     &mut dx.as_mut_slice()[s.range()],
                 );

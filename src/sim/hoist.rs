@@ -230,7 +230,12 @@ impl HoistModel {
             Some(pc) => {
                 let out = Part::evaluate(
                     pc,
-                    &PositionInputs { t: i.t, measured: load_position.z },
+                    &PositionInputs {
+                        t: i.t,
+                        measured: load_position.z,
+                        rate_per_set_point: w
+                            .line_speed(w.max_rpm() * std::f64::consts::PI / 30.0 / w.total_ratio(), stored),
+                    },
                     &state[POSITION..POSITION + 2],
                     &mut rates[POSITION..POSITION + 2],
                 );

@@ -9,21 +9,22 @@ use nalgebra::Vector3;
 
 use crate::sim::crane::{Crane, CraneModel, DiscreteState, ModelError, MotorCommand, Observation, SimulationError};
 use crate::sim::hoist::{HoistCommand, HoistStart};
-use crate::sim::solver::{HybridSolver, SolverError, Tolerances};
+use crate::sim::solver::{HybridSolver, Method, SolverError, Tolerances};
 use crate::sim::topology::Motor;
 
 /// The tolerances of every crane run: relative 1e-6, absolute 1e-6 (SI units: rad,
-/// kg m²/s, A, V).
-pub const TOLERANCES: Tolerances = Tolerances { relative: 1e-6, absolute: 1e-6 };
+/// kg m²/s, A, V), on BDF.
+pub const TOLERANCES: Tolerances = Tolerances { relative: 1e-6, absolute: 1e-6, method: Method::Bdf };
 
-/// The tolerances of runs with the load on the wire: relative 1e-8, absolute 1e-6. The
-/// load bounces on the wire at about 31 Hz with a damping ratio of 0.2 %; at a relative
-/// 1e-6 the solver's error in that lightly damped mode grows to millimetres over seconds
-/// (against a 1 µs RK4 reference on `load-follow-wave`), at 1e-8 it stays below 0.5 mm.
+/// The tolerances of runs with the load on the wire: relative 1e-8, absolute 1e-6, on
+/// ESDIRK34 ([`Method::Esdirk34`]). The wire's inner nodes add stiff axial modes at
+/// kilohertz that oscillate with a damping ratio of about 0.3, outside the sector where
+/// BDF of order 3-5 is stable; BDF then crawled at 2 000-3 000 steps per simulated
+/// second whatever the tolerance (with `sigma` = 1 N·s/m, 345 000 steps for the 6 s of
+/// `pendulum-release`), ESDIRK34 takes about 250, and hardly more at 1e-8 than at 1e-6.
 /// The absolute part is 1 µm on the nodes' positions (and µm/s, µA, … on the other
-/// states): at 1e-8 (10 nm) the solver resolved the wire's bounce down to nanometres
-/// and took five times as many steps in `pendulum-release`.
-pub const HOIST_TOLERANCES: Tolerances = Tolerances { relative: 1e-8, absolute: 1e-6 };
+/// states).
+pub const HOIST_TOLERANCES: Tolerances = Tolerances { relative: 1e-8, absolute: 1e-6, method: Method::Esdirk34 };
 
 /// Why a simulation could not advance.
 pub type AdvanceError = SolverError<SimulationError>;

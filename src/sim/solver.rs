@@ -79,18 +79,38 @@ impl Default for Budget {
     }
 }
 
-/// Tolerances of the adaptive solver.
+/// The implicit method of the adaptive solver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Method {
+    /// diffsol's variable-order BDF (orders 1-5): few right-hand sides per step and
+    /// excellent on stiffness along the negative real axis (the motors' electrical time
+    /// constants, the current limiter, the friction slopes), but beyond order 2 it is
+    /// stable only in a sector around that axis (BDF5: 51.8°), so stiff modes that
+    /// oscillate with little damping force its steps down.
+    #[default]
+    Bdf,
+    /// diffsol's ESDIRK34 (Kværnø's four-stage singly diagonally implicit Runge-Kutta,
+    /// order 3 with an embedded order 4): A- and L-stable, so the lightly damped,
+    /// kilohertz axial modes of the lumped wire's inner nodes (damping ratio about 0.3
+    /// at `sigma` = 10 N·s/m) do not limit its step; `pendulum-release` takes 1 521 steps
+    /// with it against 19 724 with BDF at the same tolerances.
+    Esdirk34,
+}
+
+/// Tolerances and method of the adaptive solver.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tolerances {
     /// Relative tolerance.
     pub relative: f64,
     /// Absolute tolerance, for every state.
     pub absolute: f64,
+    /// The implicit method.
+    pub method: Method,
 }
 
 impl Default for Tolerances {
     fn default() -> Self {
-        Tolerances { relative: 1e-6, absolute: 1e-8 }
+        Tolerances { relative: 1e-6, absolute: 1e-8, method: Method::Bdf }
     }
 }
 
@@ -409,8 +429,16 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
         // SAFETY: the problem lives in its own box, which `Live` keeps, never moves out of
         // and drops after the solver (field order); the reference does not leave `Live`.
         let borrowed: &'s OdeSolverProblem<_> = unsafe { &*(problem.as_ref() as *const OdeSolverProblem<_>) };
-        let solver = borrowed.bdf::<NalgebraLU<f64>>().map_err(failed)?;
-        self.segment = Some(Box::new(Live { solver, interpolated: None, _problem: problem }));
+        self.segment = Some(match self.tolerances.method {
+            Method::Bdf => {
+                let solver = borrowed.bdf::<NalgebraLU<f64>>().map_err(failed)?;
+                Box::new(Live { solver, interpolated: None, _problem: problem })
+            }
+            Method::Esdirk34 => {
+                let solver = borrowed.esdirk34::<NalgebraLU<f64>>().map_err(failed)?;
+                Box::new(Live { solver, interpolated: None, _problem: problem })
+            }
+        });
         self.stop = f64::NAN;
         Ok(())
     }
