@@ -269,7 +269,7 @@ fn build() -> Vec<Variable> {
         Type::Real,
         Parameter,
         "",
-        "absolute tolerance of the adaptive BDF solver, every state in SI units (0: knuckle's default, 1e-6)".into(),
+        "absolute tolerance of the adaptive solver, every state in SI units (0: knuckle's default, 1e-6)".into(),
         Role::AbsoluteTolerance,
     );
     for (i, p) in knuckle_boom::PARAMETERS.iter().enumerate() {

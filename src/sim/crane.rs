@@ -927,7 +927,7 @@ impl DynHybrid for Crane {
 
     /// The signed distances whose zeros switch the stop modes, in the order lower
     /// link's lower switch, its upper switch, upper link's lower switch, its upper
-    /// switch, then the lower and the upper link's threads ([`thread_event`]), then
+    /// switch, then the lower and the upper link's threads (`thread_event`), then
     /// (with a hoist) the brake's ([`HoistModel::brake_event`]): each positive while its
     /// switch or mode keeps its current state.
     fn events(&mut self, t: f64, x: &[f64], out: &mut [f64]) -> Result<(), SimulationError> {

@@ -1,8 +1,11 @@
 //! The default integrator: diffsol's variable-order BDF, adaptive and error-controlled,
 //! for the stiff crane (motor electrical time constants of 0.8 ms, a current limiter
-//! that acts within a microsecond, friction slopes s = 100-1000). Any [`System`] runs on
-//! it; the Jacobian-vector products it needs come from directional finite differences
-//! of the right-hand side. Errors of the right-hand side stop the run with their time.
+//! that acts within a microsecond, friction slopes s = 100-1000), or diffsol's ESDIRK34
+//! ([`Method`]) for the crane with the lumped wire, whose lightly damped stiff modes BDF
+//! of high order cannot step over. Any [`System`] runs on either; the Jacobian-vector
+//! products they need come from directional finite differences of the right-hand
+//! side. Errors of the right-hand side stop the run with their time. (The segments
+//! below are named after BDF, the default; they are the chosen method's.)
 //!
 //! Systems with discrete modes ([`Hybrid`]) run segment by segment: each segment ends
 //! at the next time breakpoint (the solver stops exactly there) or at an event, which
