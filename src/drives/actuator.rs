@@ -245,27 +245,37 @@ pub fn thread_forces_held<const N: usize, const L: usize>(
     let w = SMatrix::<f64, L, L>::identity() - m_d * gradients * binv_gt;
     let b = m_d * (gradients * mass_factor.solve(rest) + centripetal);
     let rhs = w * driving - b;
-    let mut found: Option<SVector<f64, L>> = None;
-    for pattern in 0..(1usize << L) {
-        let sigma = SVector::<f64, L>::from_fn(|j, _| if pattern >> j & 1 == 1 { -1.0 } else { 1.0 });
+    let (f, _) = unique_over_sign_patterns(0..(1usize << L), driving, |sigma| {
         // F = W (A − C Σ F) − b  ⇒  (I + W C Σ) F = W A − b.
-        let system = SMatrix::<f64, L, L>::identity() + w * SMatrix::from_diagonal(&friction.component_mul(&sigma));
-        let Some(f) = solve(system, rhs) else { continue };
-        let consistent = (0..L).all(|j| sigma[j] * f[j] >= -1e-9 * (1.0 + rhs[j].abs()));
-        if !consistent {
-            continue;
-        }
+        let system = SMatrix::<f64, L, L>::identity() + w * SMatrix::from_diagonal(&friction.component_mul(sigma));
+        let f = solve(system, rhs)?;
+        (0..L).all(|j| sigma[j] * f[j] >= -1e-9 * (1.0 + rhs[j].abs())).then_some((f, f))
+    })?;
+    let port = driving - friction.component_mul(&f.abs());
+    Ok((f, port))
+}
+
+/// The one consistent solution over the sign patterns `patterns` (bit j set: link j's
+/// thread force negative): `candidate(σ)` gives a pattern's (solution, thread forces)
+/// if the solution's signs agree with σ. None is an error, as are two that differ.
+fn unique_over_sign_patterns<const L: usize>(
+    patterns: impl Iterator<Item = usize>,
+    driving: &SVector<f64, L>,
+    mut candidate: impl FnMut(&SVector<f64, L>) -> Option<(SVector<f64, L>, SVector<f64, L>)>,
+) -> Result<(SVector<f64, L>, SVector<f64, L>), ThreadForceError> {
+    let mut found: Option<(SVector<f64, L>, SVector<f64, L>)> = None;
+    for pattern in patterns {
+        let sigma = SVector::<f64, L>::from_fn(|j, _| if pattern >> j & 1 == 1 { -1.0 } else { 1.0 });
+        let Some((x, f)) = candidate(&sigma) else { continue };
         match &found {
-            None => found = Some(f),
-            Some(g) if (g - f).norm() <= 1e-9 * (1.0 + f.norm()) => {}
-            Some(g) => {
+            None => found = Some((x, f)),
+            Some((y, _)) if (y - x).norm() <= 1e-9 * (1.0 + x.norm()) => {}
+            Some((_, g)) => {
                 return Err(ThreadForceError::NotUnique { first: g.as_slice().to_vec(), second: f.as_slice().to_vec() })
             }
         }
     }
-    let f = found.ok_or_else(|| ThreadForceError::NoSolution { driving: driving.as_slice().to_vec() })?;
-    let port = driving - friction.component_mul(&f.abs());
-    Ok((f, port))
+    found.ok_or_else(|| ThreadForceError::NoSolution { driving: driving.as_slice().to_vec() })
 }
 
 /// [`thread_forces_held`] with at least one link held (see there).
@@ -285,13 +295,9 @@ fn held_thread_forces<const N: usize, const L: usize>(
     let m_d = SMatrix::<f64, L, L>::from_diagonal(drive_mass);
     let w = SMatrix::<f64, L, L>::identity() - m_d * h;
     let b = m_d * a0;
-    let mut found: Option<SVector<f64, L>> = None;
-    for pattern in 0..(1usize << L) {
-        // Held links take no sign: only the patterns with their bits clear.
-        if (0..L).any(|j| held[j].is_some() && pattern >> j & 1 == 1) {
-            continue;
-        }
-        let sigma = SVector::<f64, L>::from_fn(|j, _| if pattern >> j & 1 == 1 { -1.0 } else { 1.0 });
+    // Held links take no sign: only the patterns with their bits clear.
+    let patterns = (0..(1usize << L)).filter(|pattern| (0..L).all(|j| held[j].is_none() || pattern >> j & 1 == 0));
+    let (u, f) = unique_over_sign_patterns(patterns, driving, |sigma| {
         let mut system = SMatrix::<f64, L, L>::zeros();
         let mut rhs = SVector::<f64, L>::zeros();
         for j in 0..L {
@@ -308,26 +314,13 @@ fn held_thread_forces<const N: usize, const L: usize>(
                 }
             }
         }
-        let Some(u) = solve(system, rhs) else { continue };
+        let u = solve(system, rhs)?;
         let f = w * u - b;
-        let consistent =
-            (0..L).all(|j| held[j].is_some() || sigma[j] * f[j] >= -1e-9 * (1.0 + driving[j].abs() + b[j].abs()));
-        if !consistent {
-            continue;
-        }
-        match &found {
-            None => found = Some(u),
-            Some(g) if (g - u).norm() <= 1e-9 * (1.0 + u.norm()) => {}
-            Some(g) => {
-                return Err(ThreadForceError::NotUnique {
-                    first: (w * g - b).as_slice().to_vec(),
-                    second: f.as_slice().to_vec(),
-                })
-            }
-        }
-    }
-    let u = found.ok_or_else(|| ThreadForceError::NoSolution { driving: driving.as_slice().to_vec() })?;
-    Ok((w * u - b, u))
+        (0..L)
+            .all(|j| held[j].is_some() || sigma[j] * f[j] >= -1e-9 * (1.0 + driving[j].abs() + b[j].abs()))
+            .then_some((u, f))
+    })?;
+    Ok((f, u))
 }
 
 /// Gaussian elimination with partial pivoting for a small dense system; `None` if singular.
