@@ -99,7 +99,7 @@ fn both_integrators_locate_the_switches_and_stop_on_the_breakpoint() {
         0.0,
         SVector::from([0.0]),
         t_end,
-        Tolerances { relative: 1e-8, absolute: 1e-10, method: knuckle::sim::solver::Method::Bdf },
+        Tolerances { relative: 1e-8, absolute: 1e-10, ..Default::default() },
         |_, t, x| {
             worst = worst.max((x[0] - exact(t)).abs());
             true

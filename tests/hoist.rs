@@ -334,7 +334,7 @@ fn released_load_swings_with_the_pendulum_period() {
     let tip = sys.inputs.tip;
     let mut xs = Vec::new();
     let mut lengths = Vec::new();
-    let tol = Tolerances { relative: 1e-8, absolute: 1e-10, method: knuckle::sim::solver::Method::Bdf };
+    let tol = Tolerances { relative: 1e-8, absolute: 1e-10, ..Default::default() };
     integrate_adaptive(&mut sys, 0.0, x0, 6.0, tol, |t, x| {
         xs.push((t, load(x).x - tip.x));
         lengths.push((load(x) - tip).norm());
@@ -351,7 +351,7 @@ fn released_load_swings_with_the_pendulum_period() {
 fn load_bounces_at_the_wires_spring_mass_frequency() {
     let (mut sys, x0) = fixed_tip(10.0, Vector3::new(0.0, 0.0, -0.2e-3));
     let mut zs = Vec::new();
-    let tol = Tolerances { relative: 1e-9, absolute: 1e-12, method: knuckle::sim::solver::Method::Bdf };
+    let tol = Tolerances { relative: 1e-9, absolute: 1e-12, ..Default::default() };
     integrate_adaptive(&mut sys, 0.0, x0, 0.3, tol, |t, x| {
         zs.push((t, load(x).z));
         true
@@ -370,7 +370,7 @@ fn load_released_above_its_rest_falls_freely_until_the_wire_catches_it() {
     // above snap taut one by one before, and tug at it a little).
     let mut caught = None;
     let mut rebound = false;
-    let tol = Tolerances { relative: 1e-8, absolute: 1e-10, method: knuckle::sim::solver::Method::Bdf };
+    let tol = Tolerances { relative: 1e-8, absolute: 1e-10, ..Default::default() };
     integrate_adaptive(&mut sys, 0.0, x0, 0.3, tol, |t, x| {
         let v = wire.velocity(x.as_slice(), N5 - 1).z;
         if caught.is_none() && (v + G * t).abs() > 0.01 * G * t {
@@ -398,7 +398,7 @@ fn swinging_load_conserves_energy_without_damping() {
     // The scale: the swing's energy, m0 g ℓ (1 − cos θ) with θ ≈ 0.1 rad.
     let swing = LOAD * G * 1.0 * (1.0 - (0.1f64).cos());
     let mut worst = 0.0f64;
-    let tol = Tolerances { relative: 1e-10, absolute: 1e-12, method: knuckle::sim::solver::Method::Bdf };
+    let tol = Tolerances { relative: 1e-10, absolute: 1e-12, ..Default::default() };
     integrate_adaptive(&mut sys, 0.0, x0, 5.0, tol, |_, x| {
         worst = worst.max((energy(x) - e0).abs());
         true

@@ -140,8 +140,7 @@ impl System<2> for Oscillator {
 
 #[test]
 fn adaptive_solver_follows_a_harmonic_oscillator() {
-    let tol =
-        knuckle::sim::solver::Tolerances { relative: 1e-8, absolute: 1e-10, method: knuckle::sim::solver::Method::Bdf };
+    let tol = knuckle::sim::solver::Tolerances { relative: 1e-8, absolute: 1e-10, ..Default::default() };
     let (t, x) =
         knuckle::sim::solver::integrate_adaptive(&mut Oscillator, 0.0, SVector::from([1.0, 0.0]), 3.0, tol, |_, _| {
             true

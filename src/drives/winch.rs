@@ -200,6 +200,13 @@ impl Winch {
         self.motor.no_load_rpm(self.supply)
     }
 
+    /// Line speed [m/s] per unit speed set-point with `stored` metres on the reel: the
+    /// motor at [`Winch::max_rpm`] through the train and the reel's present diameter
+    /// (what the winch's position loop feeds its reference's rate forward by).
+    pub fn line_speed_per_set_point(&self, stored: f64) -> f64 {
+        self.line_speed(self.max_rpm() * std::f64::consts::PI / 30.0 / self.total_ratio(), stored)
+    }
+
     /// Steady line speed [m/s] at motor voltage `voltage` \[V\] with wire tension
     /// `tension` \[N\] and `stored` metres on the reel, without brake: where the motor's
     /// torque through the train balances the tension's torque on the reel and the

@@ -233,8 +233,7 @@ impl HoistModel {
                     &PositionInputs {
                         t: i.t,
                         measured: load_position.z,
-                        rate_per_set_point: w
-                            .line_speed(w.max_rpm() * std::f64::consts::PI / 30.0 / w.total_ratio(), stored),
+                        rate_per_set_point: w.line_speed_per_set_point(stored),
                     },
                     &state[POSITION..POSITION + 2],
                     &mut rates[POSITION..POSITION + 2],
