@@ -134,7 +134,11 @@ fn advancing_beyond_the_points_agrees_with_landing_on_them() {
         max_diff = max_diff.max((a - b).abs().max()).max((landing.state().q() - beyond.state().q()).abs().max());
     }
     eprintln!("wire: max |d| {max_diff:.2e}");
-    assert!(max_diff < 1e-6, "wire: max difference {max_diff:e}");
+    // The two take different steps, so they differ by the integration error: 4.3e-6
+    // measured with the wire runs' tolerances (1e-6 on the positions, 1e-5 on the
+    // rates), below 1e-6 (this test's bound then) with 1e-6 on every state; bound 1e-5
+    // (m, rad).
+    assert!(max_diff < 1e-5, "wire: max difference {max_diff:e}");
 }
 
 #[test]

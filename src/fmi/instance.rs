@@ -218,9 +218,12 @@ impl Parameters {
                 Err(format!("{name} = {given}: a tolerance is in (0, 1), or 0 for knuckle's default"))
             }
         };
+        let absolute = pick(self.tolerances[1], default.absolute, "absoluteTolerance")?;
         let tolerances = Tolerances {
             relative: pick(self.tolerances[0], default.relative, "relativeTolerance")?,
-            absolute: pick(self.tolerances[1], default.absolute, "absoluteTolerance")?,
+            absolute,
+            // The default's ratio of the rates' tolerance to the positions' is kept.
+            absolute_rates: default.absolute_rates.map(|rates| rates * absolute / default.absolute),
             method: default.method,
         };
         let hoist = wire.then(|| HoistStart {

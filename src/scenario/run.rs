@@ -105,10 +105,12 @@ pub fn initial_state(scenario: &Scenario, model: &CraneModel) -> Vec<f64> {
     }
 }
 
-/// Runs `scenario` on `model` (from [`Scenario::model`]), every sample in memory.
+/// Runs `scenario` on `model` (from [`Scenario::model`]), every sample in memory: at
+/// the scenario's `output_interval_s` if it sets one, else at every solver step.
 pub fn run(scenario: &Scenario, model: &CraneModel) -> Result<Run, RunError> {
     let mut samples = Vec::new();
-    let stats = run_streamed(scenario, model, RunOptions::default(), |s| {
+    let options = RunOptions { output_interval: scenario.output_interval, ..RunOptions::default() };
+    let stats = run_streamed(scenario, model, options, |s| {
         samples.push(*s);
         Ok(())
     })?;

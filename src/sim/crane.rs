@@ -32,7 +32,7 @@ use crate::mechanics::{momentum_rate, Efforts};
 use crate::scenario::signal::Signal;
 use crate::sim::hoist::{HoistCommand, HoistInputs, HoistModel, HoistObservation, HoistStart};
 use crate::sim::integrator::{DynHybrid, DynSystem};
-use crate::sim::layout::{dimension, layout, slot, CraneState, PartId, Slot, StateVector};
+use crate::sim::layout::{dimension, layout, slot, state_names, CraneState, PartId, Slot, StateVector};
 use crate::sim::parameters::{drive_parameter_index, DriveValues, Group, DRIVE_PARAMETERS};
 use crate::sim::parts::Part;
 use crate::sim::topology::{DriveConnection, Motor, ScrewConnection, TOPOLOGY};
@@ -263,6 +263,13 @@ impl CraneModel {
     /// Number of state values: the crane's [`STATE_DIM`] and the hoist's.
     pub fn state_len(&self) -> usize {
         STATE_DIM + self.hoist.map_or(0, |h| h.state_len())
+    }
+
+    /// The unit of every state, in order: the crane's ([`state_names`]), then the
+    /// hoist's ([`HoistModel::state_names`]).
+    pub fn state_units(&self) -> Vec<&'static str> {
+        let hoist = self.hoist.map(|h| h.state_names()).unwrap_or_default();
+        state_names().into_iter().chain(hoist).map(|(_, unit)| unit).collect()
     }
 
     /// The screw drive of `motor` (`None` for the slew motor).
@@ -505,6 +512,9 @@ pub struct Crane {
     segment_start: Option<f64>,
     /// Room for a state derivative the event functions do not need.
     scratch: Vec<f64>,
+    /// Whether each state is a position or an angle (unit m or rad), for the solver's
+    /// absolute tolerances ([`DynSystem::is_position`]).
+    positions: Vec<bool>,
 }
 
 const TIP: usize = knuckle_boom::point::tip;
@@ -529,6 +539,7 @@ impl Crane {
             rates_only: false,
             segment_start: None,
             scratch: vec![0.0; model.state_len()],
+            positions: model.state_units().iter().map(|&u| u == "m" || u == "rad").collect(),
         }
     }
 
@@ -894,6 +905,9 @@ impl DynSystem for Crane {
         let result = self.observe_full(t, x, dx).map(|_| ());
         self.rates_only = false;
         result
+    }
+    fn is_position(&self, i: usize) -> bool {
+        self.positions[i]
     }
 }
 

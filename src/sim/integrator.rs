@@ -45,6 +45,13 @@ pub trait DynSystem {
     fn dimension(&self) -> usize;
     /// ẋ at `(t, x)` into `dx`.
     fn derivative(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), Self::Error>;
+    /// Whether state `i` is a position (a length or an angle), which the adaptive solver
+    /// holds to [`crate::sim::solver::Tolerances::absolute`]; the other states (rates,
+    /// momenta, currents, controller states) take its `absolute_rates`. Every state by
+    /// default.
+    fn is_position(&self, _i: usize) -> bool {
+        true
+    }
 }
 
 /// A [`DynSystem`] with discrete modes (see [`Hybrid`]).
@@ -107,6 +114,9 @@ impl<S: DynSystem> DynSystem for Smooth<'_, S> {
     fn derivative(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), S::Error> {
         self.0.derivative(t, x, dx)
     }
+    fn is_position(&self, i: usize) -> bool {
+        self.0.is_position(i)
+    }
 }
 
 impl<S: DynSystem> DynHybrid for Smooth<'_, S> {
@@ -137,6 +147,9 @@ impl<S: DynSystem> DynSystem for Borrowed<'_, S> {
     }
     fn derivative(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), S::Error> {
         self.0.derivative(t, x, dx)
+    }
+    fn is_position(&self, i: usize) -> bool {
+        self.0.is_position(i)
     }
 }
 

@@ -1,13 +1,15 @@
 //! The crane assembled from its parts and how it is integrated: the [`parts`] shape,
 //! the [`topology`] table, the state [`layout`], the drive and controller [`parameters`]
 //! table, the assembly and right-hand side ([`crane`]), the fixed-step reference
-//! [`integrator`], the adaptive [`solver`] and the steppable [`simulation`].
+//! [`integrator`], the adaptive [`solver`] with its [`linear_solver`], and the steppable
+//! [`simulation`].
 
 pub mod base;
 pub mod crane;
 pub mod hoist;
 pub mod integrator;
 pub mod layout;
+pub mod linear_solver;
 pub mod parameters;
 pub mod parts;
 pub mod simulation;

@@ -14,17 +14,24 @@ use crate::sim::topology::Motor;
 
 /// The tolerances of every crane run: relative 1e-6, absolute 1e-6 (SI units: rad,
 /// kg m²/s, A, V), on BDF.
-pub const TOLERANCES: Tolerances = Tolerances { relative: 1e-6, absolute: 1e-6, method: Method::Bdf };
+pub const TOLERANCES: Tolerances =
+    Tolerances { relative: 1e-6, absolute: 1e-6, absolute_rates: None, method: Method::Bdf };
 
-/// The tolerances of runs with the load on the wire: relative 1e-8, absolute 1e-6, on
-/// ESDIRK34 ([`Method::Esdirk34`]). The wire's inner nodes add stiff axial modes at
+/// The tolerances of runs with the load on the wire: relative 1e-8, absolute 1e-6 on
+/// the positions and angles and 1e-5 on the other states, on ESDIRK34
+/// ([`Method::Esdirk34`]). The wire's inner nodes add stiff axial modes at
 /// kilohertz that oscillate with a damping ratio of about 0.3, outside the sector where
 /// BDF of order 3-5 is stable; BDF then crawled at 2 000-3 000 steps per simulated
 /// second whatever the tolerance (with `sigma` = 1 N·s/m, 345 000 steps for the 6 s of
 /// `pendulum-release`), ESDIRK34 takes about 250, and hardly more at 1e-8 than at 1e-6.
-/// The absolute part is 1 µm on the nodes' positions (and µm/s, µA, … on the other
-/// states).
-pub const HOIST_TOLERANCES: Tolerances = Tolerances { relative: 1e-8, absolute: 1e-6, method: Method::Esdirk34 };
+/// The absolute part is 1 µm on the nodes' positions (1 µrad on the angles, 1 µm on the
+/// wire's amounts) and 10 µm/s, 10 µA, 1e-5 kg·m²/s, 1e-5 of full scale on the
+/// controllers' states: a velocity 10 µm/s off for a step of a few milliseconds moves a
+/// node by well under the 1 µm. With 1e-6 on every state the solver resolved the
+/// inner nodes' velocities to µm/s and took 2-3 times the steps (README, "The solver on
+/// the wire").
+pub const HOIST_TOLERANCES: Tolerances =
+    Tolerances { relative: 1e-8, absolute: 1e-6, absolute_rates: Some(1e-5), method: Method::Esdirk34 };
 
 /// Why a simulation could not advance.
 pub type AdvanceError = SolverError<SimulationError>;

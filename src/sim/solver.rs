@@ -21,14 +21,15 @@ use std::cell::RefCell;
 use std::rc::Rc;
 
 use diffsol::{
-    DiffsolError, NalgebraLU, NalgebraMat, OdeBuilder, OdeEquations, OdeSolverMethod, OdeSolverProblem,
-    OdeSolverStopReason, Op, Vector,
+    DiffsolError, NalgebraMat, OdeBuilder, OdeEquations, OdeSolverMethod, OdeSolverProblem, OdeSolverStopReason, Op,
+    Vector,
 };
 use nalgebra::SVector;
 
 use crate::sim::integrator::{
     settle_events, Borrowed, DynHybrid, DynSystem, Fixed, Hybrid, IntegrationError, Smooth, System,
 };
+use crate::sim::linear_solver::SparseAwareLu;
 
 /// Why an adaptive run stopped early.
 #[derive(Debug, thiserror::Error)]
@@ -105,15 +106,19 @@ pub enum Method {
 pub struct Tolerances {
     /// Relative tolerance.
     pub relative: f64,
-    /// Absolute tolerance, for every state.
+    /// Absolute tolerance of the positions and angles (m, rad; see
+    /// [`DynSystem::is_position`]), and of every state when `absolute_rates` is `None`.
     pub absolute: f64,
+    /// Absolute tolerance of the other states (velocities, momenta, currents, controller
+    /// states), in their own units; `None` for `absolute`.
+    pub absolute_rates: Option<f64>,
     /// The implicit method.
     pub method: Method,
 }
 
 impl Default for Tolerances {
     fn default() -> Self {
-        Tolerances { relative: 1e-6, absolute: 1e-8, method: Method::Bdf }
+        Tolerances { relative: 1e-6, absolute: 1e-8, absolute_rates: None, method: Method::Bdf }
     }
 }
 
@@ -383,10 +388,15 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
             shifted: vec![0.0; n],
         });
         let x_start = self.x.clone();
+        let absolute: Vec<f64> = {
+            let system = self.shared.system.borrow();
+            let Tolerances { absolute, absolute_rates, .. } = self.tolerances;
+            (0..n).map(|i| if system.is_position(i) { absolute } else { absolute_rates.unwrap_or(absolute) }).collect()
+        };
         let problem = OdeBuilder::<NalgebraMat<f64>>::new()
             .t0(self.t)
             .rtol(self.tolerances.relative)
-            .atol([self.tolerances.absolute])
+            .atol(absolute)
             .rhs_implicit(
                 move |x, _p, t, y| rhs.eval(x, t, y),
                 move |x, _p, t, v, y| {
@@ -434,11 +444,11 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
         let borrowed: &'s OdeSolverProblem<_> = unsafe { &*(problem.as_ref() as *const OdeSolverProblem<_>) };
         self.segment = Some(match self.tolerances.method {
             Method::Bdf => {
-                let solver = borrowed.bdf::<NalgebraLU<f64>>().map_err(failed)?;
+                let solver = borrowed.bdf::<SparseAwareLu>().map_err(failed)?;
                 Box::new(Live { solver, interpolated: None, _problem: problem })
             }
             Method::Esdirk34 => {
-                let solver = borrowed.esdirk34::<NalgebraLU<f64>>().map_err(failed)?;
+                let solver = borrowed.esdirk34::<SparseAwareLu>().map_err(failed)?;
                 Box::new(Live { solver, interpolated: None, _problem: problem })
             }
         });

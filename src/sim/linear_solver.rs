@@ -1,0 +1,413 @@
+//! The LU factorization of the adaptive solver's Newton iterations ([`SparseAwareLu`]).
+//!
+//! The iteration matrices of the crane are sparse: with the load on the wire (61 states
+//! for 5 elements) about 12 % of the entries are non-zero, since each wire node couples
+//! to its neighbours only and each drive to its own coordinate. diffsol's `NalgebraLU`
+//! factorizes and solves them densely through nalgebra's generic triangular solves,
+//! which took 62 % of the instructions of `lab-test-3-wire` (callgrind). This solver
+//! orders the unknowns by minimum degree on the matrix's pattern (once per solver
+//! segment, from its first matrix), factorizes densely with partial pivoting, skipping
+//! zero multipliers, and keeps the factors' non-zeros by column, so that the many
+//! solves of the Newton iterations cost their non-zeros only. The result is the same
+//! solution to rounding; what it changes is the cost.
+
+use std::cell::RefCell;
+
+use diffsol::{LaError, NalgebraContext, NalgebraMat};
+use diffsol_la::{Context, LinearOp, LinearSolver, Matrix, Vector};
+
+/// diffsol's vector type for the nalgebra back end.
+type NalgebraVector = <NalgebraMat<f64> as diffsol::matrix::MatrixCommon>::V;
+
+/// An LU factorization P·(Q·A·Qᵀ) = L·U for diffsol's nalgebra matrices (one batch): Q a
+/// fill-reducing symmetric permutation (minimum degree), P the row pivoting, L with a
+/// unit diagonal.
+#[derive(Debug, Clone, Default)]
+pub struct SparseAwareLu {
+    /// Order of the matrix.
+    n: usize,
+    /// diffsol's matrix, which the operator writes into.
+    matrix: Option<NalgebraMat<f64>>,
+    /// The ordering: unknown `k` of the factorized matrix is unknown `order[k]` of A;
+    /// empty until the first matrix arrives.
+    order: Vec<usize>,
+    /// The permuted matrix, then its factors (L below the diagonal, U on and above it),
+    /// dense and column-major, as LAPACK's `dgetrf` stores them.
+    dense: Vec<f64>,
+    /// Row `k` was swapped with row `pivots[k]` at step `k`.
+    pivots: Vec<usize>,
+    /// L's column `j` is zero below row `lower_end[j]` (exclusive).
+    lower_end: Vec<usize>,
+    /// U's column `j` is zero above row `upper_start[j]`.
+    upper_start: Vec<usize>,
+    /// Whether this processor has AVX2, for the solves' loops.
+    avx2: bool,
+    /// Whether a pivot was exactly zero (the matrix is singular).
+    singular: bool,
+    /// The permuted right-hand side of a solve.
+    scratch: RefCell<Vec<f64>>,
+}
+
+/// A minimum-degree ordering of the graph of the symmetric pattern `pattern(i, j)`
+/// (order `n`): repeatedly eliminates the node with the fewest remaining neighbours (the
+/// lowest index among equals) and joins its neighbours, as the fill of Gaussian
+/// elimination does.
+fn minimum_degree_order(n: usize, pattern: impl Fn(usize, usize) -> bool) -> Vec<usize> {
+    let words = n.div_ceil(64);
+    let mut adjacent = vec![0u64; n * words];
+    for i in 0..n {
+        for j in 0..n {
+            if i != j && (pattern(i, j) || pattern(j, i)) {
+                adjacent[i * words + j / 64] |= 1 << (j % 64);
+            }
+        }
+    }
+    let mut remaining = vec![0u64; words];
+    for j in 0..n {
+        remaining[j / 64] |= 1 << (j % 64);
+    }
+    let degree = |adjacent: &[u64], remaining: &[u64], i: usize| -> u32 {
+        (0..words).map(|w| (adjacent[i * words + w] & remaining[w]).count_ones()).sum()
+    };
+    let mut order = Vec::with_capacity(n);
+    for _ in 0..n {
+        let pick = (0..n)
+            .filter(|&i| remaining[i / 64] & (1 << (i % 64)) != 0)
+            .min_by_key(|&i| degree(&adjacent, &remaining, i))
+            .expect("a node remains");
+        remaining[pick / 64] &= !(1 << (pick % 64));
+        let neighbours: Vec<u64> = (0..words).map(|w| adjacent[pick * words + w] & remaining[w]).collect();
+        for i in 0..n {
+            if neighbours[i / 64] & (1 << (i % 64)) != 0 {
+                for w in 0..words {
+                    adjacent[i * words + w] |= neighbours[w];
+                }
+                adjacent[i * words + i / 64] &= !(1 << (i % 64));
+            }
+        }
+        order.push(pick);
+    }
+    order
+}
+
+impl SparseAwareLu {
+    /// An empty factorization of order `n`.
+    fn of_order(n: usize) -> SparseAwareLu {
+        SparseAwareLu {
+            n,
+            dense: vec![0.0; n * n],
+            pivots: vec![0; n],
+            lower_end: vec![0; n],
+            upper_start: vec![0; n],
+            #[cfg(target_arch = "x86_64")]
+            avx2: std::arch::is_x86_feature_detected!("avx2"),
+            scratch: RefCell::new(vec![0.0; n]),
+            ..SparseAwareLu::default()
+        }
+    }
+
+    /// Factorizes the matrix with entries `entry(i, j)`, in the ordering found on the
+    /// first matrix's pattern.
+    fn factorize(&mut self, entry: impl Fn(usize, usize) -> f64) {
+        let n = self.n;
+        if self.order.is_empty() {
+            self.order = minimum_degree_order(n, |i, j| entry(i, j) != 0.0);
+        }
+        for (l, &j) in self.order.iter().enumerate() {
+            for (k, &i) in self.order.iter().enumerate() {
+                self.dense[l * n + k] = entry(i, j);
+            }
+        }
+        self.factor();
+    }
+
+    /// Factorizes the column-major matrix in `dense` in place, then gathers the factors'
+    /// non-zeros.
+    fn factor(&mut self) {
+        let n = self.n;
+        self.singular = false;
+        for k in 0..n {
+            let column = &self.dense[k * n..(k + 1) * n];
+            let mut p = k;
+            for i in k + 1..n {
+                if column[i].abs() > column[p].abs() {
+                    p = i;
+                }
+            }
+            self.pivots[k] = p;
+            if column[p] == 0.0 {
+                self.singular = true;
+                continue;
+            }
+            if p != k {
+                for j in 0..n {
+                    self.dense.swap(j * n + k, j * n + p);
+                }
+            }
+            let (left, right) = self.dense.split_at_mut((k + 1) * n);
+            let column = &mut left[k * n..];
+            let inverse = 1.0 / column[k];
+            column[k + 1..].iter_mut().for_each(|l| *l *= inverse);
+            let multipliers = &column[k + 1..];
+            for target in right.chunks_exact_mut(n) {
+                let u = target[k];
+                if u != 0.0 {
+                    for (a, l) in target[k + 1..].iter_mut().zip(multipliers) {
+                        *a -= u * l;
+                    }
+                }
+            }
+        }
+        for j in 0..n {
+            let column = &self.dense[j * n..(j + 1) * n];
+            self.lower_end[j] = column[j + 1..].iter().rposition(|&v| v != 0.0).map_or(j + 1, |i| j + 2 + i);
+            self.upper_start[j] = column[..j].iter().position(|&v| v != 0.0).unwrap_or(j);
+        }
+    }
+
+    /// Solves P·B·y = b for the permuted matrix B, in place, on each factor column's
+    /// envelope (from the diagonal to its last non-zero), which the ordering keeps
+    /// short. Skipping the zeros outside it changes no rounding.
+    #[inline(always)]
+    fn solve_permuted_envelope(&self, y: &mut [f64]) {
+        let n = self.n;
+        for (k, &p) in self.pivots.iter().enumerate() {
+            y.swap(k, p);
+        }
+        for j in 0..n {
+            let yj = y[j];
+            let end = self.lower_end[j];
+            if yj != 0.0 && end > j + 1 {
+                let column = &self.dense[j * n + j + 1..j * n + end];
+                for (yi, l) in y[j + 1..end].iter_mut().zip(column) {
+                    *yi -= yj * l;
+                }
+            }
+        }
+        for j in (0..n).rev() {
+            y[j] /= self.dense[j * n + j];
+            let yj = y[j];
+            let start = self.upper_start[j];
+            if yj != 0.0 && start < j {
+                let column = &self.dense[j * n + start..j * n + j];
+                for (yi, u) in y[start..j].iter_mut().zip(column) {
+                    *yi -= yj * u;
+                }
+            }
+        }
+    }
+
+    /// [`Self::solve_permuted_envelope`] compiled for AVX2 (four values per operation;
+    /// separate multiply and subtract, so the rounding is the scalar loop's).
+    ///
+    /// # Safety
+    /// The processor has AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn solve_permuted_avx2(&self, y: &mut [f64]) {
+        self.solve_permuted_envelope(y)
+    }
+
+    /// Solves P·B·y = b for the permuted matrix B, in place.
+    fn solve_permuted(&self, y: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is set from `is_x86_feature_detected!("avx2")`.
+            return unsafe { self.solve_permuted_avx2(y) };
+        }
+        self.solve_permuted_envelope(y)
+    }
+
+    /// Solves (P·B)ᵀ·y = b for the permuted matrix B, in place: Uᵀ·z = b, Lᵀ·w = z,
+    /// y = Pᵀ·w.
+    fn solve_permuted_transpose(&self, y: &mut [f64]) {
+        let n = self.n;
+        for j in 0..n {
+            let start = self.upper_start[j];
+            let column = &self.dense[j * n + start..j * n + j];
+            let dot: f64 = y[start..j].iter().zip(column).map(|(a, u)| a * u).sum();
+            y[j] = (y[j] - dot) / self.dense[j * n + j];
+        }
+        for j in (0..n).rev() {
+            let end = self.lower_end[j];
+            let column = &self.dense[j * n + j + 1..j * n + end];
+            let dot: f64 = y[j + 1..end].iter().zip(column).map(|(a, l)| a * l).sum();
+            y[j] -= dot;
+        }
+        for (k, &p) in self.pivots.iter().enumerate().rev() {
+            y.swap(k, p);
+        }
+    }
+
+    /// Solves A·x = b (or Aᵀ·x = b) in place through the permuted matrix: with
+    /// B = Q·A·Qᵀ, A·x = b is B·(Q·x) = Q·b.
+    fn solve_slice(&self, x: &mut [f64], transpose: bool) {
+        let mut y = self.scratch.borrow_mut();
+        for (yk, &i) in y.iter_mut().zip(&self.order) {
+            *yk = x[i];
+        }
+        if transpose {
+            self.solve_permuted_transpose(&mut y);
+        } else {
+            self.solve_permuted(&mut y);
+        }
+        for (yk, &i) in y.iter().zip(&self.order) {
+            x[i] = *yk;
+        }
+    }
+
+    fn solve(&self, b: &mut NalgebraVector, transpose: bool) -> Result<(), LaError> {
+        if self.order.is_empty() && self.n > 0 {
+            return Err(LaError::Other("the LU is used before its matrix is set".into()));
+        }
+        if self.singular {
+            return Err(LaError::Other("the Newton iteration matrix is singular".into()));
+        }
+        if b.len() != self.n || b.context().nbatch() != 1 {
+            return Err(LaError::Other(format!("a vector of {} values for an LU of order {}", b.len(), self.n)));
+        }
+        b.for_each_batch_host([], |x, [], _| self.solve_slice(x, transpose));
+        Ok(())
+    }
+}
+
+impl LinearSolver<NalgebraMat<f64>> for SparseAwareLu {
+    fn set_sparsity<C: LinearOp<V = NalgebraVector, T = f64, M = NalgebraMat<f64>, C = NalgebraContext>>(
+        &mut self,
+        op: &C,
+    ) {
+        assert_eq!(op.nrows(), op.ncols(), "the Newton iteration matrix is square");
+        assert_eq!(op.context().nbatch(), 1, "one batch");
+        let n = op.ncols();
+        *self = SparseAwareLu::of_order(n);
+        self.matrix = Some(NalgebraMat::new_from_sparsity(n, n, op.sparsity(), *op.context()));
+    }
+
+    fn set_linearisation<C: LinearOp<V = NalgebraVector, T = f64, M = NalgebraMat<f64>, C = NalgebraContext>>(
+        &mut self,
+        op: &C,
+    ) {
+        let mut matrix = self.matrix.take().expect("set_sparsity comes first");
+        op.matrix_inplace(&mut matrix);
+        self.factorize(|i, j| matrix[(i, j)]);
+        self.matrix = Some(matrix);
+    }
+
+    fn solve_in_place(&self, b: &mut NalgebraVector) -> Result<(), LaError> {
+        self.solve(b, false)
+    }
+
+    fn solve_transpose_in_place(&self, b: &mut NalgebraVector) -> Result<(), LaError> {
+        self.solve(b, true)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{DMatrix, DVector};
+
+    /// A reproducible matrix of order `n` with about `density` of its off-diagonal
+    /// entries non-zero (a linear congruential generator), diagonally weighted by
+    /// `diagonal`, so that it is regular but needs pivoting when `diagonal` is small.
+    fn sparse_matrix(n: usize, density: f64, diagonal: f64, seed: u64) -> DMatrix<f64> {
+        let mut state = seed;
+        let mut uniform = move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                diagonal * (1.0 + uniform())
+            } else if uniform() < density {
+                2.0 * uniform() - 1.0
+            } else {
+                0.0
+            }
+        })
+    }
+
+    fn factorized(a: &DMatrix<f64>) -> SparseAwareLu {
+        let mut lu = SparseAwareLu::of_order(a.nrows());
+        lu.factorize(|i, j| a[(i, j)]);
+        lu
+    }
+
+    /// Solves of A·x = b and Aᵀ·x = b agree with nalgebra's LU (a second
+    /// implementation) to 1e-12 relative, on sparse matrices with and without pivoting,
+    /// on a dense one and on one with a zero diagonal.
+    #[test]
+    fn solves_agree_with_nalgebras_lu() {
+        for (seed, (n, density, diagonal)) in
+            [(61, 0.12, 10.0), (61, 0.12, 1e-3), (40, 1.0, 1.0), (7, 1.0, 0.0), (1, 0.0, 2.0)].into_iter().enumerate()
+        {
+            let a = sparse_matrix(n, density, diagonal, seed as u64 + 1);
+            let b = DVector::from_fn(n, |i, _| (i as f64 * 0.7).sin() + 0.1);
+            let lu = factorized(&a);
+            assert!(!lu.singular, "matrix {seed} is regular");
+            for transpose in [false, true] {
+                let oracle = if transpose { a.transpose() } else { a.clone() }.lu().solve(&b).expect("regular");
+                let mut x = b.as_slice().to_vec();
+                lu.solve_slice(&mut x, transpose);
+                let error = (DVector::from_vec(x) - &oracle).norm() / oracle.norm();
+                assert!(error < 1e-12, "matrix {seed} (n = {n}), transpose {transpose}: relative error {error:e}");
+            }
+        }
+    }
+
+    /// The AVX2 loops give the scalar loops' result bit for bit.
+    #[test]
+    fn avx2_solve_is_the_scalar_solve() {
+        let a = sparse_matrix(61, 0.12, 1e-2, 9);
+        let mut lu = factorized(&a);
+        let b: Vec<f64> = (0..61).map(|i| (i as f64).cos()).collect();
+        let mut fast = b.clone();
+        lu.solve_slice(&mut fast, false);
+        lu.avx2 = false;
+        let mut scalar = b;
+        lu.solve_slice(&mut scalar, false);
+        assert_eq!(fast, scalar);
+    }
+
+    /// The ordering is a permutation, and on an arrow matrix (a dense first row and
+    /// column) it keeps the hub for the end, so the factors have no fill: as many
+    /// non-zeros as the matrix.
+    #[test]
+    fn minimum_degree_factors_an_arrow_without_fill() {
+        let n = 70;
+        let order = minimum_degree_order(n, |i, j| i == 0 || j == 0 || i == j);
+        let mut sorted = order.clone();
+        sorted.sort();
+        assert_eq!(sorted, (0..n).collect::<Vec<_>>());
+        let a = DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                4.0
+            } else if i == 0 || j == 0 {
+                1.0
+            } else {
+                0.0
+            }
+        });
+        let lu = factorized(&a);
+        let factor_non_zeros = lu.dense.iter().filter(|&&v| v != 0.0).count();
+        assert_eq!(factor_non_zeros, 3 * n - 2);
+        let natural_fill = {
+            let mut natural = SparseAwareLu::of_order(n);
+            natural.order = (0..n).collect();
+            natural.factorize(|i, j| a[(i, j)]);
+            natural.dense.iter().filter(|&&v| v != 0.0).count()
+        };
+        assert!(natural_fill > n * n / 2, "in the natural order the hub fills the factors: {natural_fill}");
+    }
+
+    /// A singular matrix gives an error, not a solution.
+    #[test]
+    fn a_singular_matrix_is_an_error() {
+        let a = DMatrix::from_row_slice(3, 3, &[1.0, 2.0, 0.0, 2.0, 4.0, 0.0, 0.0, 0.0, 1.0]);
+        let lu = factorized(&a);
+        assert!(lu.singular);
+        let mut b = NalgebraVector::from_vec(vec![1.0, 2.0, 3.0], NalgebraContext::default());
+        let error = lu.solve(&mut b, false).expect_err("singular");
+        assert!(error.to_string().contains("singular"), "{error}");
+    }
+}
