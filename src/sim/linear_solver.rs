@@ -1,4 +1,5 @@
-//! The LU factorization of the adaptive solver's Newton iterations ([`SparseAwareLu`]).
+//! The LU factorization of the Newton iterations of the adaptive solver's ESDIRK34
+//! ([`SparseAwareLu`]), which runs the crane with its wire.
 //!
 //! The iteration matrices of the crane are sparse: with the load on the wire (61 states
 //! for 5 elements) about 12 % of the entries are non-zero, since each wire node couples

@@ -21,8 +21,8 @@ use std::cell::RefCell;
 use std::rc::Rc;
 
 use diffsol::{
-    DiffsolError, NalgebraMat, OdeBuilder, OdeEquations, OdeSolverMethod, OdeSolverProblem, OdeSolverStopReason, Op,
-    Vector,
+    DiffsolError, NalgebraLU, NalgebraMat, OdeBuilder, OdeEquations, OdeSolverMethod, OdeSolverProblem,
+    OdeSolverStopReason, Op, Vector,
 };
 use nalgebra::SVector;
 
@@ -442,9 +442,13 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
         // SAFETY: the problem lives in its own box, which `Live` keeps, never moves out of
         // and drops after the solver (field order); the reference does not leave `Live`.
         let borrowed: &'s OdeSolverProblem<_> = unsafe { &*(problem.as_ref() as *const OdeSolverProblem<_>) };
+        // BDF (the rigid crane's 21 states) factorizes with diffsol's dense LU, ESDIRK34
+        // (the crane with its wire, 61 states and more) with the LU that uses the
+        // iteration matrix's sparsity (pendulum-follow on BDF: 494 M instructions with
+        // diffsol's, 509 M with the sparse-aware one).
         self.segment = Some(match self.tolerances.method {
             Method::Bdf => {
-                let solver = borrowed.bdf::<SparseAwareLu>().map_err(failed)?;
+                let solver = borrowed.bdf::<NalgebraLU<f64>>().map_err(failed)?;
                 Box::new(Live { solver, interpolated: None, _problem: problem })
             }
             Method::Esdirk34 => {
