@@ -12,8 +12,8 @@ use crate::sim::hoist::{HoistCommand, HoistStart};
 use crate::sim::solver::{HybridSolver, Method, SolverError, Tolerances};
 use crate::sim::topology::Motor;
 
-/// The tolerances of every crane run: relative 1e-6, absolute 1e-6 (SI units: rad,
-/// kg m²/s, A, V), on BDF.
+/// The tolerances of every crane run with its load rigid: relative 1e-6, absolute 1e-6
+/// on every state (SI units: rad, kg m²/s, A, V), on BDF.
 pub const TOLERANCES: Tolerances =
     Tolerances { relative: 1e-6, absolute: 1e-6, absolute_rates: None, method: Method::Bdf };
 
