@@ -422,6 +422,48 @@ fn hoisted(wire_length: f64, offset: Vector3<f64>) -> Simulation {
     Simulation::hoisted(model, [0.0; 3].map(MotorCommand::constant), HoistCommand::hold(), q0, &start).unwrap()
 }
 
+/// The wire runs hold the positions and angles to 1e-6 and the other states to 1e-5
+/// (`HOIST_TOLERANCES`): the positions are, by name, the three joint angles, the
+/// wire's two amounts and the nodes' 3·NWE coordinates, whatever NWE; and the solver
+/// uses them: the same 2 s of swing take fewer steps than at 1e-6 on every state
+/// (the run against which the tolerance was chosen, README).
+#[test]
+fn wire_runs_hold_positions_and_rates_to_their_own_absolute_tolerances() {
+    use knuckle::sim::integrator::DynSystem;
+    use knuckle::sim::simulation::HOIST_TOLERANCES;
+    assert_eq!((HOIST_TOLERANCES.absolute, HOIST_TOLERANCES.absolute_rates), (1e-6, Some(1e-5)));
+    for elements in [1usize, 5, 8] {
+        let mut model = CraneModel::thesis("long", LOAD).unwrap();
+        model.set("NWE", elements as f64).unwrap();
+        let model = model.with_wire().unwrap();
+        let crane = knuckle::sim::Crane::new(&model, [0.0; 3].map(MotorCommand::constant));
+        let mut names: Vec<String> = knuckle::sim::layout::state_names().into_iter().map(|(n, _)| n).collect();
+        names.extend(model.hoist.unwrap().state_names().into_iter().map(|(n, _)| n));
+        let positions: Vec<&String> =
+            names.iter().enumerate().filter(|&(i, _)| crane.is_position(i)).map(|(_, n)| n).collect();
+        assert_eq!(positions.len(), 3 + 2 + 3 * elements, "NWE = {elements}: {positions:?}");
+        for n in positions {
+            let joint = ["mechanics.theta1", "mechanics.theta2", "mechanics.theta3"].contains(&n.as_str());
+            let amount = n == "winch.stored" || n == "winch.paid_out";
+            assert!(joint || amount || (n.starts_with("wire.node") && n.contains("_position_")), "{n}");
+        }
+    }
+    let steps = |tolerances: Tolerances| {
+        let model = CraneModel::thesis("long", LOAD).unwrap().with_wire().unwrap();
+        let start = HoistStart { wire_length: 1.0, wire_on_reel: 150.0, offset: Vector3::new(0.1, 0.0, 0.0) };
+        let q0 = Vector3::new(0.0, 86.7f64.to_radians(), -30.6f64.to_radians());
+        let x0 = model.initial_full_state(q0, &start).unwrap();
+        let crane = knuckle::sim::Crane::new(&model, [0.0; 3].map(MotorCommand::constant));
+        let mut sim = Simulation::from_state(crane, 0.0, &x0, tolerances);
+        sim.advance_to(2.0).unwrap();
+        sim.steps()
+    };
+    let (per_state, uniform) =
+        (steps(HOIST_TOLERANCES), steps(Tolerances { absolute_rates: None, ..HOIST_TOLERANCES }));
+    eprintln!("2 s of swing: {per_state} steps with the per-state tolerances, {uniform} with 1e-6 on every state");
+    assert!(2 * per_state < uniform, "{per_state} against {uniform} steps");
+}
+
 #[test]
 fn the_crane_carries_the_hanging_load_through_its_tip() {
     let mut sim = hoisted(1.0, Vector3::zeros());

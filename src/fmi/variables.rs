@@ -269,7 +269,7 @@ fn build() -> Vec<Variable> {
         Type::Real,
         Parameter,
         "",
-        "absolute tolerance of the adaptive solver on the positions and angles, in SI units (0: knuckle's default, 1e-6); with the load on the wire the other states take 100 times it".into(),
+        "absolute tolerance of the adaptive solver on the positions and angles, in SI units (0: knuckle's default, 1e-6); with the load on the wire the other states take 10 times it".into(),
         Role::AbsoluteTolerance,
     );
     for (i, p) in knuckle_boom::PARAMETERS.iter().enumerate() {
