@@ -8,9 +8,12 @@
 //! which took 62 % of the instructions of `lab-test-3-wire` (callgrind). This solver
 //! orders the unknowns by minimum degree on the matrix's pattern (once per solver
 //! segment, from its first matrix), factorizes densely with partial pivoting, skipping
-//! zero multipliers, and keeps the factors' non-zeros by column, so that the many
-//! solves of the Newton iterations cost their non-zeros only. The result is the same
-//! solution to rounding; what it changes is the cost.
+//! zero multipliers, and solves on each factor column's envelope (from the diagonal to
+//! its last non-zero: contiguous loops, four values at a time where the processor has
+//! AVX2), so that the many solves of the Newton iterations cost little more than the
+//! factors' non-zeros (about 950 in the minimum-degree order, 1 200 in the natural
+//! one). The result is the same solution to rounding; what it changes is the cost
+//! (`lab-test-3-wire` at a uniform 1e-6: 1.95·10⁹ instructions against 2.29·10⁹).
 
 use std::cell::RefCell;
 
