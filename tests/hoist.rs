@@ -437,10 +437,9 @@ fn wire_runs_hold_positions_and_rates_to_their_own_absolute_tolerances() {
         model.set("NWE", elements as f64).unwrap();
         let model = model.with_wire().unwrap();
         let crane = knuckle::sim::Crane::new(&model, [0.0; 3].map(MotorCommand::constant));
-        let mut names: Vec<String> = knuckle::sim::layout::state_names().into_iter().map(|(n, _)| n).collect();
-        names.extend(model.hoist.unwrap().state_names().into_iter().map(|(n, _)| n));
+        let names = model.state_names();
         let positions: Vec<&String> =
-            names.iter().enumerate().filter(|&(i, _)| crane.is_position(i)).map(|(_, n)| n).collect();
+            names.iter().enumerate().filter(|&(i, _)| crane.is_position(i)).map(|(_, (n, _))| n).collect();
         assert_eq!(positions.len(), 3 + 2 + 3 * elements, "NWE = {elements}: {positions:?}");
         for n in positions {
             let joint = ["mechanics.theta1", "mechanics.theta2", "mechanics.theta3"].contains(&n.as_str());

@@ -12,7 +12,6 @@ use nalgebra::Vector3;
 use crate::io::atomic::WriteError;
 use crate::scenario::{Scenario, ScenarioError, StopAt};
 use crate::sim::crane::{Crane, CraneModel, Observation, SimulationError};
-use crate::sim::layout::state_names;
 use crate::sim::simulation::AdvanceError;
 use crate::sim::solver::SolverError;
 
@@ -202,8 +201,7 @@ pub fn run_streamed(
         Err(source @ SolverError::Budget { .. }) => {
             let (t, x) = (sim.time(), sim.state().to_vec());
             let stiffest = sim.crane_mut().stiffest_state(t, &x);
-            let mut names = state_names();
-            names.extend(model.hoist.map(|h| h.state_names()).unwrap_or_default());
+            let names = model.state_names();
             let (state, time_constant) = match stiffest {
                 Some((i, tau)) => (names[i].0.clone(), tau),
                 None => ("unknown".into(), f64::NAN),

@@ -265,11 +265,11 @@ impl CraneModel {
         STATE_DIM + self.hoist.map_or(0, |h| h.state_len())
     }
 
-    /// The unit of every state, in order: the crane's ([`state_names`]), then the
-    /// hoist's ([`HoistModel::state_names`]).
-    pub fn state_units(&self) -> Vec<&'static str> {
+    /// Name (`part.state`) and unit of every state, in order: the crane's
+    /// ([`state_names`]), then the hoist's ([`HoistModel::state_names`]).
+    pub fn state_names(&self) -> Vec<(String, &'static str)> {
         let hoist = self.hoist.map(|h| h.state_names()).unwrap_or_default();
-        state_names().into_iter().chain(hoist).map(|(_, unit)| unit).collect()
+        state_names().into_iter().chain(hoist).collect()
     }
 
     /// The screw drive of `motor` (`None` for the slew motor).
@@ -539,7 +539,7 @@ impl Crane {
             rates_only: false,
             segment_start: None,
             scratch: vec![0.0; model.state_len()],
-            positions: model.state_units().iter().map(|&u| u == "m" || u == "rad").collect(),
+            positions: model.state_names().iter().map(|&(_, unit)| unit == "m" || unit == "rad").collect(),
         }
     }
 

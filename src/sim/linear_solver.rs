@@ -125,8 +125,8 @@ impl SparseAwareLu {
         self.factor();
     }
 
-    /// Factorizes the column-major matrix in `dense` in place, then gathers the factors'
-    /// non-zeros.
+    /// Factorizes the column-major matrix in `dense` in place, then finds each factor
+    /// column's envelope (`lower_end`, `upper_start`).
     fn factor(&mut self) {
         let n = self.n;
         self.singular = false;
