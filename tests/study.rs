@@ -7,7 +7,7 @@ use nalgebra::{Rotation3, Vector3};
 
 use knuckle::specs::knuckle_boom::{param, NPARAM};
 use knuckle::study::statics::StaticModel;
-use knuckle::study::sweep::{merge, shard_file, sweep, SweepOptions};
+use knuckle::study::sweep::{merge, shard_file, static_points, sweep, SweepOptions};
 use knuckle::study::Study;
 
 /// An independent model of `kinematics-spec/knuckle_boom.toml`, written from the spec's
@@ -461,4 +461,67 @@ fn emit_sbatch_writes_an_array_and_a_merge_and_refuses_unquotable_paths() {
     );
     assert!(!script.exists() && !dir.join("with space").exists());
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn stepping_through_the_points_finds_each_points_own_values() {
+    // Two configurations, a 3 × 2 grid and two protocols of different lengths: every
+    // wrap of the stepping (pose, protocol, the last and the first varied parameter,
+    // configuration) against `point(i)`, which divides the index.
+    let text = r#"
+name = "steps"
+description = "a grid"
+kind = "static"
+configuration = ["long", "short"]
+load_kg = 16.0
+
+[[vary]]
+parameter = "h"
+values = [0.3, 0.35, 0.4]
+
+[[vary]]
+parameter = "u"
+values = [0.05, 0.06]
+
+[[poses]]
+label = "a"
+theta1_deg = 0.0
+theta2_deg = { from = 10.0, to = 12.0, step = 1.0 }
+theta3_deg = -45.0
+
+[[poses]]
+label = "b"
+theta1_deg = 0.0
+theta2_deg = 45.0
+theta3_deg = { from = -90.0, to = -80.0, step = 5.0 }
+"#;
+    let file = Study::parse(text, "steps.toml").unwrap();
+    let mut studies = vec![file];
+    studies.extend(Study::list().iter().map(|(name, _)| Study::built_in(name).unwrap()));
+    for study in &studies {
+        let n = study.point_count();
+        let by_index: Vec<_> = (0..n).map(|i| study.point(i)).collect();
+        assert_eq!(study.points(0..n).collect::<Vec<_>>(), by_index, "{}", study.name);
+        for (a, b) in [(1, 7), (n / 3, n / 2), (n - 1, n), (n, n), (n - 2, n + 5)] {
+            let want: Vec<_> = (a..b.min(n)).map(|i| study.point(i)).collect();
+            assert_eq!(study.points(a..b).collect::<Vec<_>>(), want, "{} {a}..{b}", study.name);
+        }
+    }
+    let s = &studies[0];
+    assert_eq!(s.point_count(), 2 * 6 * (3 + 3));
+    // The points computed in parallel, each curve's values kept from point to point, are
+    // those of each point evaluated on its own.
+    for study in [s, &Study::built_in("fig-5.28").unwrap()] {
+        let models: Vec<_> =
+            (0..study.configurations.len()).map(|c| StaticModel::new(study, c, &[]).unwrap()).collect();
+        let alone: Vec<_> = (0..study.point_count())
+            .map(|i| {
+                let p = study.point(i);
+                models[p.configuration].evaluate(study, &p)
+            })
+            .collect();
+        assert_eq!(static_points(study, &[], Some(2)).unwrap(), alone, "{}", study.name);
+    }
+    let last = s.points(0..s.point_count()).last().unwrap();
+    assert_eq!((last.configuration, &last.values[..2], last.protocol, last.pose), (1, &[2, 1][..], 1, 2));
 }

@@ -582,9 +582,43 @@ impl Study {
             configuration,
             values,
             protocol,
+            pose: p,
             degrees: self.protocols[protocol].poses[p],
             series: configuration * grid + i / poses % grid,
         }
+    }
+
+    /// The points of the indices `range`, in order: [`Study::point`] of each, found by
+    /// stepping from the first (no divisions after it).
+    pub fn points(&self, range: std::ops::Range<usize>) -> Points<'_> {
+        let next = (range.start < range.end.min(self.point_count())).then(|| self.point(range.start));
+        Points { study: self, next, end: range.end.min(self.point_count()) }
+    }
+
+    /// The point after `p` in the study's order (`p.index + 1 < point_count`).
+    fn step(&self, p: &mut Point) {
+        p.index += 1;
+        p.pose += 1;
+        while p.pose == self.protocols[p.protocol].poses.len() {
+            p.pose = 0;
+            p.protocol += 1;
+            if p.protocol == self.protocols.len() {
+                // The next grid point: the last varied parameter changes fastest.
+                p.protocol = 0;
+                p.series += 1;
+                for (j, v) in self.vary.iter().enumerate().rev() {
+                    p.values[j] += 1;
+                    if p.values[j] < v.values.len() {
+                        break;
+                    }
+                    p.values[j] = 0;
+                }
+                if p.series.is_multiple_of(self.grid_count()) {
+                    p.configuration += 1;
+                }
+            }
+        }
+        p.degrees = self.protocols[p.protocol].poses[p.pose];
     }
 
     /// The range of point indices of shard `k` of `n` (1-based `k`): contiguous, in
@@ -592,6 +626,28 @@ impl Study {
     pub fn shard(&self, k: usize, n: usize) -> std::ops::Range<usize> {
         let total = self.point_count();
         (k - 1) * total / n..k * total / n
+    }
+}
+
+/// The points of a range of indices of a study, in order: [`Study::points`].
+#[derive(Debug, Clone)]
+pub struct Points<'a> {
+    study: &'a Study,
+    next: Option<Point>,
+    end: usize,
+}
+
+impl Iterator for Points<'_> {
+    type Item = Point;
+
+    fn next(&mut self) -> Option<Point> {
+        let p = self.next.take()?;
+        if p.index + 1 < self.end {
+            let mut n = p.clone();
+            self.study.step(&mut n);
+            self.next = Some(n);
+        }
+        Some(p)
     }
 }
 
@@ -613,6 +669,8 @@ pub struct Point {
     pub values: [usize; MAX_VARY],
     /// Index of its protocol.
     pub protocol: usize,
+    /// Index of its pose in its protocol's poses.
+    pub pose: usize,
     /// The pose \[deg\].
     pub degrees: [f64; 3],
     /// Its curve: configuration and grid point (one curve per value, as the figures draw).

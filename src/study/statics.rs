@@ -115,27 +115,33 @@ impl StaticModel {
     /// The statics at `point` of `study`; `Err` if the pose cannot be evaluated (an
     /// impossible geometry) or the arms cannot be held there.
     pub fn evaluate(&self, study: &Study, point: &Point) -> Result<StaticPoint, String> {
-        let values = self.values_at(study, point);
-        let q = point.q();
-        let mut k = crate::kinematics::Statics::default();
-        knuckle_boom::parametric::statics(&q, &values, &mut k).map_err(|e| e.to_string())?;
-        let forces = crate::mechanics::static_link_forces(&k.link_length_gradients, &k.gravity)
-            .ok_or("the actuators cannot hold this pose (singular link geometry)")?;
-        let lengths = [k.link_lengths[0], k.link_lengths[1]];
-        let tip = k.point_positions[knuckle_boom::point::tip];
-        let strokes = STROKES.map(|limits| limits.map(|i| values[i]));
-        Ok(StaticPoint {
-            lengths,
-            elongations: [lengths[0] - values[param::A1Min], lengths[1] - values[param::A2Min]],
-            forces: [forces[0] / values[param::n_lower], forces[1]],
-            tip: [tip.x, tip.y, tip.z],
-            reach: tip.xy().norm(),
-            tilting_moment: values[param::g] * k.mass_moment.xy().norm(),
-            axial_force: values[param::g] * k.total_mass,
-            strokes,
-            within_strokes: outside_stroke(lengths, strokes).is_none(),
-        })
+        evaluate(&self.values_at(study, point), point)
     }
+}
+
+/// The statics at `point` with the spec `values` (those of its configuration and grid
+/// point, [`StaticModel::values_at`]): [`StaticModel::evaluate`] for a caller that keeps
+/// the values from one point to the next of the same curve.
+pub fn evaluate(values: &[f64; NPARAM], point: &Point) -> Result<StaticPoint, String> {
+    let q = point.q();
+    let mut k = crate::kinematics::Statics::default();
+    knuckle_boom::parametric::statics(&q, values, &mut k).map_err(|e| e.to_string())?;
+    let forces = crate::mechanics::static_link_forces(&k.link_length_gradients, &k.gravity)
+        .ok_or("the actuators cannot hold this pose (singular link geometry)")?;
+    let lengths = [k.link_lengths[0], k.link_lengths[1]];
+    let tip = k.point_positions[knuckle_boom::point::tip];
+    let strokes = STROKES.map(|limits| limits.map(|i| values[i]));
+    Ok(StaticPoint {
+        lengths,
+        elongations: [lengths[0] - values[param::A1Min], lengths[1] - values[param::A2Min]],
+        forces: [forces[0] / values[param::n_lower], forces[1]],
+        tip: [tip.x, tip.y, tip.z],
+        reach: tip.xy().norm(),
+        tilting_moment: values[param::g] * k.mass_moment.xy().norm(),
+        axial_force: values[param::g] * k.total_mass,
+        strokes,
+        within_strokes: outside_stroke(lengths, strokes).is_none(),
+    })
 }
 
 /// The first actuator (0 lower, 1 upper) whose length is outside its stroke, and

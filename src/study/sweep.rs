@@ -10,9 +10,9 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::specs::knuckle_boom;
-use crate::study::statics::{stroke_violation, StaticModel};
-use crate::study::{Study, StudyKind};
+use crate::specs::knuckle_boom::{self, NPARAM};
+use crate::study::statics::{stroke_violation, StaticModel, StaticPoint};
+use crate::study::{Point, Study, StudyKind};
 
 /// How to run a sweep.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -223,9 +223,9 @@ fn scenario_row(study: &Study, overrides: &[(String, f64)], i: usize, out: &mut 
     }
 }
 
-fn row(study: &Study, models: &[StaticModel], i: usize, out: &mut String) -> Row {
-    let p = study.point(i);
-    let model = &models[p.configuration];
+/// A static study's row: the statics at `p` (`curve` keeps its values).
+fn row(study: &Study, curve: &mut CurveValues, p: &Point, out: &mut String) -> Row {
+    let i = p.index;
     let t = out;
     let _ = write!(t, "{},{}", i, study.configurations[p.configuration].info().name);
     for (j, v) in study.vary.iter().enumerate() {
@@ -233,7 +233,7 @@ fn row(study: &Study, models: &[StaticModel], i: usize, out: &mut String) -> Row
     }
     let [a, b, c] = p.degrees.map(Num);
     let _ = write!(t, ",{},{a},{b},{c}", quoted(&study.protocols[p.protocol].label));
-    match model.evaluate(study, &p) {
+    match curve.evaluate(study, p) {
         Ok(s) => {
             let status = match stroke_violation(&s) {
                 None => "ok".to_string(),
@@ -336,12 +336,13 @@ pub fn sweep(study: &Study, overrides: &[(String, f64)], options: SweepOptions) 
         });
         let rows = in_blocks(&pool, range.clone(), &done, |block| {
             let mut text = String::with_capacity(256 * block.len());
-            let rows = block
-                .map(|i| match study.kind {
-                    StudyKind::Static => row(study, &models, i, &mut text),
-                    StudyKind::Scenario => scenario_row(study, overrides, i, &mut text),
-                })
-                .collect();
+            let rows = match study.kind {
+                StudyKind::Static => {
+                    let mut curve = CurveValues::new(&models);
+                    study.points(block).map(|p| row(study, &mut curve, &p, &mut text)).collect()
+                }
+                StudyKind::Scenario => block.map(|i| scenario_row(study, overrides, i, &mut text)).collect(),
+            };
             (text, rows)
         });
         done.store(usize::MAX, Ordering::Relaxed);
@@ -430,6 +431,12 @@ fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, SweepError> 
 /// Most points per work item: the workers share no counter per point.
 const BLOCK: usize = 256;
 
+/// The size of the blocks of `n` points on `threads` workers: up to [`BLOCK`], small
+/// enough to give every worker 16 of them.
+fn block_size(n: usize, threads: usize) -> usize {
+    (n / (16 * threads)).clamp(1, BLOCK)
+}
+
 /// `f` of the blocks of `range` on `pool`, in order: blocks of up to [`BLOCK`] indices
 /// (each adds its size to `done` once), small enough to give every worker 16 of them
 /// (a scenario study's few, long points go one by one).
@@ -439,7 +446,7 @@ fn in_blocks<T: Send>(
     done: &AtomicUsize,
     f: impl Fn(std::ops::Range<usize>) -> T + Sync,
 ) -> Vec<T> {
-    let size = (range.len() / (16 * pool.current_num_threads())).clamp(1, BLOCK);
+    let size = block_size(range.len(), pool.current_num_threads());
     let blocks: Vec<std::ops::Range<usize>> =
         range.clone().step_by(size).map(|b| b..(b + size).min(range.end)).collect();
     pool.install(|| {
@@ -461,7 +468,7 @@ pub fn static_points(
     study: &Study,
     overrides: &[(String, f64)],
     threads: Option<usize>,
-) -> Result<Vec<Result<crate::study::statics::StaticPoint, String>>, SweepError> {
+) -> Result<Vec<Result<StaticPoint, String>>, SweepError> {
     if study.kind != StudyKind::Static {
         return Err(SweepError::Argument(format!("{} is not a static study", study.name)));
     }
@@ -470,16 +477,53 @@ pub fn static_points(
         .collect::<Result<Vec<_>, _>>()
         .map_err(SweepError::Model)?;
     let pool = thread_pool(threads)?;
-    let done = AtomicUsize::new(0);
-    let blocks = in_blocks(&pool, 0..study.point_count(), &done, |block| {
-        block
-            .map(|i| {
-                let p = study.point(i);
-                models[p.configuration].evaluate(study, &p)
-            })
-            .collect::<Vec<_>>()
+    let n = study.point_count();
+    let mut points = Vec::with_capacity(n);
+    pool.install(|| {
+        (0..n)
+            .into_par_iter()
+            .with_min_len(block_size(n, pool.current_num_threads()))
+            .map_init(
+                || (None::<Point>, CurveValues::new(&models)),
+                |(last, curve), i| {
+                    let p = match last.take() {
+                        Some(mut p) if p.index + 1 == i => {
+                            study.step(&mut p);
+                            p
+                        }
+                        _ => study.point(i),
+                    };
+                    let statics = curve.evaluate(study, &p);
+                    *last = Some(p);
+                    statics
+                },
+            )
+            .collect_into_vec(&mut points)
     });
-    Ok(blocks.into_iter().flatten().collect())
+    Ok(points)
+}
+
+/// The spec values of the curve being evaluated, set again only when a point is on
+/// another curve (the points of a curve are consecutive).
+struct CurveValues<'a> {
+    models: &'a [StaticModel],
+    series: usize,
+    values: [f64; NPARAM],
+}
+
+impl<'a> CurveValues<'a> {
+    fn new(models: &'a [StaticModel]) -> CurveValues<'a> {
+        CurveValues { models, series: usize::MAX, values: [0.0; NPARAM] }
+    }
+
+    /// The statics at `p`.
+    fn evaluate(&mut self, study: &Study, p: &Point) -> Result<StaticPoint, String> {
+        if p.series != self.series {
+            self.values = self.models[p.configuration].values_at(study, p);
+            self.series = p.series;
+        }
+        crate::study::statics::evaluate(&self.values, p)
+    }
 }
 
 /// Reports `done` of `total` points on standard error every 100 ms until `done` is
