@@ -1,6 +1,6 @@
 //! Design studies: static points per second with and without the CSV on 1 and 2
 //! threads, `fig-5.4` end to end with its files written, and the `drive-sizing`
-//! scenario study on 1 and 2 threads.
+//! scenario study on 1 and 2 threads, alone and in pairs (the scaling).
 
 use std::hint::black_box;
 
@@ -47,6 +47,37 @@ fn studies(c: &mut Criterion) {
             })
         });
     }
+    // The scaling from 1 to 2 threads, measured in pairs: each iteration runs the study
+    // on 1 thread and on 2 (in turn first), so that the machine's speed, which drifts
+    // from minute to minute on this VM, is alike for both runs of a pair. Criterion
+    // times the 2-thread runs; the pairs' ratios are printed.
+    let ratios = std::cell::RefCell::new(Vec::new());
+    group.bench_function("drive-sizing_2_threads_paired", |b| {
+        b.iter_custom(|iters| {
+            let mut total = std::time::Duration::ZERO;
+            for i in 0..iters {
+                let mut times = [std::time::Duration::ZERO; 2];
+                for k in [i as usize % 2, 1 - i as usize % 2] {
+                    let start = std::time::Instant::now();
+                    black_box(sweep(&drive, &[], SweepOptions { threads: Some(k + 1), ..Default::default() }).unwrap());
+                    times[k] = start.elapsed();
+                }
+                ratios.borrow_mut().push(times[0].as_secs_f64() / times[1].as_secs_f64());
+                total += times[1];
+            }
+            total
+        })
+    });
+    let mut r = ratios.into_inner();
+    r.sort_by(f64::total_cmp);
+    let at = |f: f64| r[((r.len() - 1) as f64 * f).round() as usize];
+    println!(
+        "study/drive-sizing paired scaling 1 -> 2 threads: median {:.2}x, quartiles {:.2}x-{:.2}x, over {} pairs",
+        at(0.5),
+        at(0.25),
+        at(0.75),
+        r.len()
+    );
     group.finish();
     std::fs::remove_dir_all(&dir).unwrap();
 }

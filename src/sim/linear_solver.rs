@@ -8,7 +8,8 @@
 //! which took 62 % of the instructions of `lab-test-3-wire` (callgrind). This solver
 //! orders the unknowns by minimum degree on the matrix's pattern (once per solver
 //! segment, from its first matrix), factorizes densely with partial pivoting, skipping
-//! zero multipliers, and solves on each factor column's envelope (from the diagonal to
+//! zero multipliers and stopping each column's updates at its last non-zero one, and
+//! solves on each factor column's envelope (from the diagonal to
 //! its last non-zero: contiguous loops, four values at a time where the processor has
 //! AVX2), so that the many solves of the Newton iterations cost little more than the
 //! factors' non-zeros (about 950 in the minimum-degree order, 1 200 in the natural
@@ -152,11 +153,17 @@ impl SparseAwareLu {
             let column = &mut left[k * n..];
             let inverse = 1.0 / column[k];
             column[k + 1..].iter_mut().for_each(|l| *l *= inverse);
-            let multipliers = &column[k + 1..];
+            // The updates stop at the last non-zero multiplier (skipping only exact
+            // zeros, so the rounding is the dense update's).
+            let end = column[k + 1..].iter().rposition(|&v| v != 0.0).map_or(k + 1, |i| k + 2 + i);
+            let multipliers = &column[k + 1..end];
+            if multipliers.is_empty() {
+                continue;
+            }
             for target in right.chunks_exact_mut(n) {
                 let u = target[k];
                 if u != 0.0 {
-                    for (a, l) in target[k + 1..].iter_mut().zip(multipliers) {
+                    for (a, l) in target[k + 1..end].iter_mut().zip(multipliers) {
                         *a -= u * l;
                     }
                 }
