@@ -18,6 +18,7 @@
 
 use std::cell::RefCell;
 
+use diffsol::matrix::MatrixCommon;
 use diffsol::{LaError, NalgebraContext, NalgebraMat};
 use diffsol_la::{Context, LinearOp, LinearSolver, Matrix, Vector};
 
@@ -300,7 +301,10 @@ impl LinearSolver<NalgebraMat<f64>> for SparseAwareLu {
     ) {
         let mut matrix = self.matrix.take().expect("set_sparsity comes first");
         op.matrix_inplace(&mut matrix);
-        self.factorize(|i, j| matrix[(i, j)]);
+        // One batch (`set_sparsity`): the matrix's storage is n × n, column-major, read
+        // as a slice rather than entry by entry through diffsol's batched indexing.
+        let (n, entries) = (self.n, matrix.inner().as_slice());
+        self.factorize(|i, j| entries[j * n + i]);
         self.matrix = Some(matrix);
     }
 
