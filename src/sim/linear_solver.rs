@@ -112,25 +112,9 @@ impl SparseAwareLu {
         }
     }
 
-    /// An empty factorization of order `n`, for callers that factorize matrices of
-    /// their own ([`crate::sim::rosenbrock`]).
-    pub(crate) fn with_order(n: usize) -> SparseAwareLu {
-        SparseAwareLu::of_order(n)
-    }
-
-    /// Whether the last factorized matrix had an exactly zero pivot.
-    pub(crate) fn is_singular(&self) -> bool {
-        self.singular
-    }
-
-    /// Solves A·x = b in place for the last factorized A.
-    pub(crate) fn solve_in(&self, x: &mut [f64]) {
-        self.solve_slice(x, false)
-    }
-
     /// Factorizes the matrix with entries `entry(i, j)`, in the ordering found on the
     /// first matrix's pattern.
-    pub(crate) fn factorize(&mut self, entry: impl Fn(usize, usize) -> f64) {
+    fn factorize(&mut self, entry: impl Fn(usize, usize) -> f64) {
         let n = self.n;
         if self.order.is_empty() {
             self.order = minimum_degree_order(n, |i, j| entry(i, j) != 0.0);

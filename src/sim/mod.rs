@@ -12,7 +12,6 @@ pub mod layout;
 pub mod linear_solver;
 pub mod parameters;
 pub mod parts;
-pub(crate) mod rosenbrock;
 pub mod simulation;
 pub mod solver;
 pub mod topology;

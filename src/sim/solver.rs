@@ -30,7 +30,6 @@ use crate::sim::integrator::{
     settle_events, Borrowed, DynHybrid, DynSystem, Fixed, Hybrid, IntegrationError, Smooth, System,
 };
 use crate::sim::linear_solver::SparseAwareLu;
-use crate::sim::rosenbrock::RosenbrockSegment;
 
 /// Why an adaptive run stopped early.
 #[derive(Debug, thiserror::Error)]
@@ -100,11 +99,6 @@ pub enum Method {
     /// at `sigma` = 10 N·s/m) do not limit its step; `pendulum-release` takes 1 521 steps
     /// with it against 19 724 with BDF at the same tolerances.
     Esdirk34,
-    /// The Rosenbrock-W method ROS34PW2 (Rang & Angermann 2005; `sim::rosenbrock`):
-    /// order 3 with an embedded order 2, L-stable, four linear solves a step with one
-    /// matrix and no Newton iteration, its finite-difference Jacobian kept over many
-    /// steps (a W-method keeps its order with any matrix).
-    Ros34pw2,
 }
 
 /// Tolerances and method of the adaptive solver.
@@ -181,15 +175,15 @@ type DiffsolVector = <NalgebraMat<f64> as diffsol::matrix::MatrixCommon>::V;
 
 /// What the solver's closures share with the [`HybridSolver`]: the system and the first
 /// failure of its right-hand side or event functions.
-pub(crate) struct Shared<S: DynSystem> {
-    pub(crate) system: RefCell<S>,
-    pub(crate) failure: RefCell<Option<IntegrationError<S::Error>>>,
+struct Shared<S: DynSystem> {
+    system: RefCell<S>,
+    failure: RefCell<Option<IntegrationError<S::Error>>>,
 }
 
 impl<S: DynSystem> Shared<S> {
     /// f(t, x) into `y`; a failure is recorded and gives NaN, which makes diffsol reject
     /// the step, and the failure is reported after it.
-    pub(crate) fn eval(&self, x: &[f64], t: f64, y: &mut [f64]) {
+    fn eval(&self, x: &[f64], t: f64, y: &mut [f64]) {
         let result = self.system.borrow_mut().derivative(t, x, y);
         if let Err(source) = result {
             self.failure.borrow_mut().get_or_insert(IntegrationError::System { t, source });
@@ -211,7 +205,7 @@ struct DifferenceQuotient {
 }
 
 /// One segment's BDF, behind an object so that the closures' types need no name.
-pub(crate) trait Segment {
+trait Segment {
     fn step(&mut self) -> Result<OdeSolverStopReason<f64>, DiffsolError>;
     fn set_stop_time(&mut self, t: f64) -> Result<(), DiffsolError>;
     fn time(&self) -> f64;
@@ -399,7 +393,6 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
             let Tolerances { absolute, absolute_rates, .. } = self.tolerances;
             (0..n).map(|i| if system.is_position(i) { absolute } else { absolute_rates.unwrap_or(absolute) }).collect()
         };
-        let absolute_copy = absolute.clone();
         let problem = OdeBuilder::<NalgebraMat<f64>>::new()
             .t0(self.t)
             .rtol(self.tolerances.relative)
@@ -461,10 +454,6 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
             Method::Esdirk34 => {
                 let solver = borrowed.esdirk34::<SparseAwareLu>().map_err(failed)?;
                 Box::new(Live { solver, interpolated: None, _problem: problem })
-            }
-            Method::Ros34pw2 => {
-                let (t, relative) = (self.t, self.tolerances.relative);
-                Box::new(RosenbrockSegment::new(self.shared.clone(), t, &self.x, relative, absolute_copy))
             }
         });
         self.stop = f64::NAN;
