@@ -142,18 +142,7 @@ pub fn svg(scenario: &Scenario, run: &Run) -> String {
     let plot_width = WIDTH - LEFT - RIGHT;
     let (t0, t1) = (run.samples.first().map_or(0.0, |s| s.t), run.samples.last().map_or(1.0, |s| s.t));
     let t1 = if t1 > t0 { t1 } else { t0 + 1.0 };
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{height}" viewBox="0 0 {WIDTH} {height}" font-family="sans-serif" font-size="11">"#
-    );
-    let _ = writeln!(out, r#"<rect width="100%" height="100%" fill="white"/>"#);
-    let _ = writeln!(
-        out,
-        r#"<text x="{LEFT}" y="20" font-size="14">{}: {}</text>"#,
-        escape(&scenario.name),
-        escape(&scenario.description)
-    );
+    let mut out = begin_document([WIDTH, height], LEFT, &scenario.name, &scenario.description);
     for (p, panel) in panels.iter().enumerate() {
         let y0 = TOP + p as f64 * (PANEL_HEIGHT + GAP) + 15.0;
         let values: Vec<Vec<f64>> =
@@ -190,21 +179,40 @@ pub fn svg(scenario: &Scenario, run: &Run) -> String {
                 r#"<polyline fill="none" stroke="{colour}" stroke-width="1.3" points="{}"/>"#,
                 points.trim_end()
             );
-            let ly = y0 + 15.0 + 16.0 * i as f64;
-            let lx = LEFT + plot_width + 10.0;
-            let _ = writeln!(
-                out,
-                r#"<line x1="{lx:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{colour}" stroke-width="2"/><text x="{:.1}" y="{ly:.1}">{}</text>"#,
-                ly - 4.0,
-                lx + 18.0,
-                ly - 4.0,
-                lx + 22.0,
-                escape(&s.label)
-            );
+            let at = [LEFT + plot_width + 10.0, y0 + 15.0 + 16.0 * i as f64];
+            legend_entry(&mut out, at, colour, 2, &s.label);
         }
     }
     out.push_str("</svg>\n");
     out
+}
+
+/// The start of an SVG document of `[width, height]` on white, with the title
+/// "`name`: `description`" at `left` (the one heading of every figure, the runs' and
+/// the design studies').
+pub(crate) fn begin_document([width, height]: [f64; 2], left: f64, name: &str, description: &str) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" viewBox="0 0 {width} {height}" font-family="sans-serif" font-size="11">"#
+    );
+    let _ = writeln!(out, r#"<rect width="100%" height="100%" fill="white"/>"#);
+    let _ = writeln!(out, r#"<text x="{left}" y="20" font-size="14">{}: {}</text>"#, escape(name), escape(description));
+    out
+}
+
+/// A legend entry into `out`: a short line of `colour`, `stroke_width` wide, with its
+/// baseline at `[x, y]`, and `label` after it.
+pub(crate) fn legend_entry(out: &mut String, [x, y]: [f64; 2], colour: &str, stroke_width: u32, label: &str) {
+    let _ = writeln!(
+        out,
+        r#"<line x1="{x:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{colour}" stroke-width="{stroke_width}"/><text x="{:.1}" y="{y:.1}">{}</text>"#,
+        y - 4.0,
+        x + 18.0,
+        y - 4.0,
+        x + 22.0,
+        escape(label)
+    );
 }
 
 /// A panel's frame into `out`: its title above, the box at `[left, top]` of `width` ×

@@ -9,7 +9,7 @@
 
 use std::fmt::Write as _;
 
-use crate::io::svg::{escape, panel_frame};
+use crate::io::svg::{begin_document, escape, legend_entry, panel_frame};
 use crate::study::statics::StaticPoint;
 use crate::study::sweep::series_label;
 use crate::study::{Study, StudyKind};
@@ -237,18 +237,7 @@ pub fn figure(
     }
     let height = TOP + panels.len() as f64 * (HEIGHT + GAP);
     let plot_width = WIDTH - LEFT - RIGHT;
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{height}" viewBox="0 0 {WIDTH} {height}" font-family="sans-serif" font-size="11">"#
-    );
-    let _ = writeln!(out, r#"<rect width="100%" height="100%" fill="white"/>"#);
-    let _ = writeln!(
-        out,
-        r#"<text x="{LEFT}" y="20" font-size="14">{}: {}</text>"#,
-        escape(&study.name),
-        escape(&study.description)
-    );
+    let mut out = begin_document([WIDTH, height], LEFT, &study.name, &study.description);
     for (k, panel) in panels.iter().enumerate() {
         let y0 = TOP + k as f64 * (HEIGHT + GAP) + 15.0;
         let all = panel.curves.iter().flat_map(|c| c.points.iter()).filter(|(x, y)| x.is_finite() && y.is_finite());
@@ -302,17 +291,8 @@ pub fn figure(
             if curve.dashed || legend >= 16 {
                 continue;
             }
-            let ly = y0 + 12.0 + 15.0 * legend as f64;
-            let lx = LEFT + plot_width + 10.0;
-            let _ = writeln!(
-                out,
-                r#"<line x1="{lx:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{c}" stroke-width="3"/><text x="{:.1}" y="{ly:.1}">{}</text>"#,
-                ly - 4.0,
-                lx + 18.0,
-                ly - 4.0,
-                lx + 22.0,
-                escape(curve.label.trim_end_matches(" length"))
-            );
+            let at = [LEFT + plot_width + 10.0, y0 + 12.0 + 15.0 * legend as f64];
+            legend_entry(&mut out, at, &c, 3, curve.label.trim_end_matches(" length"));
             legend += 1;
         }
     }
