@@ -5,8 +5,8 @@
 
 use nalgebra::SVector;
 
-use knuckle::sim::integrator::{Hybrid, Rk4, System};
-use knuckle::sim::solver::{integrate_hybrid, Tolerances};
+use knuckle::sim::integrator::{Fixed, Hybrid, Rk4, System};
+use knuckle::sim::solver::{integrate_hybrid, HybridSolver, Method, Tolerances};
 
 #[derive(Default)]
 struct Thermostat {
@@ -15,6 +15,8 @@ struct Thermostat {
     switches: Vec<f64>,
     shadow_switches: Vec<f64>,
     segment_start: f64,
+    /// Right-hand sides evaluated (the oracle of the solver's statistics).
+    evaluations: u64,
 }
 
 impl Thermostat {
@@ -35,6 +37,7 @@ struct Never;
 impl System<1> for Thermostat {
     type Error = Never;
     fn derivative(&mut self, _t: f64, _x: &SVector<f64, 1>) -> Result<SVector<f64, 1>, Never> {
+        self.evaluations += 1;
         Ok(SVector::from([if self.cooling { -self.speed() } else { self.speed() }]))
     }
 }
@@ -167,4 +170,36 @@ fn a_diverging_run_stops_with_an_error_naming_the_time() {
         matches!(err, knuckle::sim::integrator::IntegrationError::Diverged { t, .. } if (0.99..=1.01).contains(&t)),
         "{err}"
     );
+}
+
+/// The solver's statistics add up over the segments of a run with events and a
+/// breakpoint, on both methods: the right-hand sides it counts are those the system
+/// saw, one segment starts at the start and at each of the seven switches (and one
+/// more where the switch at 3 s is located a hair before the breakpoint there, as
+/// ESDIRK34 locates it), and every step makes at least one Newton iteration per
+/// implicit stage (BDF one, ESDIRK34 three), which the last segment's counts alone
+/// would not reach.
+#[test]
+fn solver_statistics_add_up_over_the_segments() {
+    for (method, stages) in [(Method::Bdf, 1), (Method::Esdirk34, 3)] {
+        let mut thermostat = Thermostat::default();
+        let tolerances = Tolerances { relative: 1e-8, absolute: 1e-10, method, ..Default::default() };
+        let mut solver = HybridSolver::new(Fixed::<Thermostat, 1>(&mut thermostat), 0.0, vec![0.0], tolerances);
+        solver.advance_to(5.3, |_, _, _| true).unwrap();
+        let stats = solver.statistics();
+        assert_eq!(solver.method(), method);
+        assert_eq!(stats.steps, solver.steps());
+        drop(solver);
+        assert_eq!(thermostat.switches.len(), 7, "{method:?}: {:?}", thermostat.switches);
+        assert_eq!(stats.right_hand_sides, thermostat.evaluations, "{method:?}: {stats:?}");
+        assert!((1 + 7..=1 + 7 + 1).contains(&stats.segments), "{method:?}: {stats:?}");
+        assert!(stats.newton_iterations >= stages * stats.steps, "{method:?}: {stats:?}");
+        assert!(stats.factorizations >= stats.segments, "{method:?}: {stats:?}");
+        assert!(
+            stats.jacobian_evaluations > 0 && stats.jacobian_evaluations < stats.right_hand_sides,
+            "{method:?}: {stats:?}"
+        );
+        let line = stats.to_string();
+        assert!(line.starts_with(&format!("{} steps (", stats.steps)), "{line}");
+    }
 }

@@ -386,7 +386,14 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
         let csv = csv.finish().map_err(RunError::from)?;
         let svg = svg::svg_file(&scenario, &figure.into_run(stats.wall_seconds), &svg_path).map_err(RunError::from)?;
         atomic::publish(vec![csv, svg]).map_err(RunError::from)?;
-        Ok(format!("{}\nwrote {} and {}\n", summary.line(stats.wall_seconds), csv_path.display(), svg_path.display()))
+        Ok(format!(
+            "{}\nsolver: {}, {}\nwrote {} and {}\n",
+            summary.line(stats.wall_seconds),
+            stats.method.name(),
+            stats.solver,
+            csv_path.display(),
+            svg_path.display()
+        ))
     })();
     if result.is_err() && created {
         // Nothing was published: leave no empty directory behind either.

@@ -13,7 +13,7 @@ use crate::io::atomic::WriteError;
 use crate::scenario::{Scenario, ScenarioError, StopAt};
 use crate::sim::crane::{Crane, CraneModel, Observation, SimulationError};
 use crate::sim::simulation::AdvanceError;
-use crate::sim::solver::SolverError;
+use crate::sim::solver::{Method, SolverError, SolverStatistics};
 
 /// Why a run failed.
 #[derive(Debug, thiserror::Error)]
@@ -92,6 +92,10 @@ pub struct RunStats {
     pub wall_seconds: f64,
     /// Solver steps.
     pub steps: u64,
+    /// The solver's implicit method.
+    pub method: Method,
+    /// What the solver did.
+    pub solver: SolverStatistics,
 }
 
 /// The initial state of `scenario` on `model` (from [`Scenario::model`], which has
@@ -211,7 +215,14 @@ pub fn run_streamed(
         Err(e) => return Err(e.into()),
     }
     let wall_seconds = clock.elapsed().as_secs_f64();
-    Ok(RunStats { samples: count, simulated_seconds: sim.time(), wall_seconds, steps: sim.steps() })
+    Ok(RunStats {
+        samples: count,
+        simulated_seconds: sim.time(),
+        wall_seconds,
+        steps: sim.steps(),
+        method: sim.method(),
+        solver: sim.statistics(),
+    })
 }
 
 /// Progress on stderr: simulated time and rate, every half second of wall time, from

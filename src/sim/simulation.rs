@@ -9,7 +9,7 @@ use nalgebra::Vector3;
 
 use crate::sim::crane::{Crane, CraneModel, DiscreteState, ModelError, MotorCommand, Observation, SimulationError};
 use crate::sim::hoist::{HoistCommand, HoistStart};
-use crate::sim::solver::{HybridSolver, Method, SolverError, Tolerances};
+use crate::sim::solver::{HybridSolver, Method, SolverError, SolverStatistics, Tolerances};
 use crate::sim::topology::Motor;
 
 /// The tolerances of every crane run with its load rigid: relative 1e-6, absolute 1e-6
@@ -123,6 +123,17 @@ impl Simulation {
     /// Solver steps taken so far.
     pub fn steps(&self) -> u64 {
         self.solver.steps()
+    }
+
+    /// What the solver did so far: steps, rejections, right-hand sides, Jacobians,
+    /// factorizations, Newton iterations.
+    pub fn statistics(&self) -> SolverStatistics {
+        self.solver.statistics()
+    }
+
+    /// The solver's implicit method: BDF with the load rigid, ESDIRK34 with the wire.
+    pub fn method(&self) -> Method {
+        self.solver.method()
     }
 
     /// The crane (model, commands, discrete state).

@@ -17,9 +17,10 @@
 //! does, only landing on every chunk's end; [`HybridSolver::restart`] starts a new
 //! segment where inputs changed. [`integrate_hybrid`] is one call of it.
 
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::rc::Rc;
 
+use diffsol::ode_solver::OdeSolverStatistics;
 use diffsol::{
     DiffsolError, NalgebraLU, NalgebraMat, OdeBuilder, OdeEquations, OdeSolverMethod, OdeSolverProblem,
     OdeSolverStopReason, Op, Vector,
@@ -83,6 +84,58 @@ impl Default for Budget {
     }
 }
 
+/// What an adaptive run's solver did, summed over its segments: where its time goes.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SolverStatistics {
+    /// Segments: fresh starts of the method (the run's start, each breakpoint, event and
+    /// restart).
+    pub segments: u64,
+    /// Accepted steps.
+    pub steps: u64,
+    /// Steps rejected by the local error test.
+    pub rejected_steps: u64,
+    /// Newton iterations.
+    pub newton_iterations: u64,
+    /// Newton solves that did not converge (the step is tried again, with a fresh
+    /// Jacobian and then a shorter step).
+    pub newton_failures: u64,
+    /// Set-ups of the Newton iteration matrix (a factorization each).
+    pub factorizations: u64,
+    /// Evaluations of the right-hand side, those of the Jacobians included.
+    pub right_hand_sides: u64,
+    /// Of them, those of the finite-difference Jacobians (a directional difference per
+    /// column, and the point's own value once).
+    pub jacobian_evaluations: u64,
+}
+
+impl SolverStatistics {
+    /// Adds the counts diffsol kept for one segment.
+    fn add_segment(&mut self, s: &OdeSolverStatistics) {
+        self.rejected_steps += s.number_of_error_test_failures as u64;
+        self.newton_iterations += s.number_of_nonlinear_solver_iterations as u64;
+        self.newton_failures += s.number_of_nonlinear_solver_fails as u64;
+        self.factorizations += s.number_of_linear_solver_setups as u64;
+    }
+}
+
+impl std::fmt::Display for SolverStatistics {
+    /// One line: `2784 steps (58 rejected by the error test) in 3 segments, ...`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} steps ({} rejected by the error test) in {} segments, {} right-hand sides ({} for Jacobians), {} factorizations, {} Newton iterations ({} failed to converge)",
+            self.steps,
+            self.rejected_steps,
+            self.segments,
+            self.right_hand_sides,
+            self.jacobian_evaluations,
+            self.factorizations,
+            self.newton_iterations,
+            self.newton_failures
+        )
+    }
+}
+
 /// The implicit method of the adaptive solver.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Method {
@@ -99,6 +152,16 @@ pub enum Method {
     /// at `sigma` = 10 N·s/m) do not limit its step; `pendulum-release` takes 1 521 steps
     /// with it against 19 724 with BDF at the same tolerances.
     Esdirk34,
+}
+
+impl Method {
+    /// The method's name: `BDF` or `ESDIRK34`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Bdf => "BDF",
+            Method::Esdirk34 => "ESDIRK34",
+        }
+    }
 }
 
 /// Tolerances and method of the adaptive solver.
@@ -178,12 +241,17 @@ type DiffsolVector = <NalgebraMat<f64> as diffsol::matrix::MatrixCommon>::V;
 struct Shared<S: DynSystem> {
     system: RefCell<S>,
     failure: RefCell<Option<IntegrationError<S::Error>>>,
+    /// Right-hand sides evaluated, and those of them evaluated for Jacobian-vector
+    /// products.
+    evaluations: Cell<u64>,
+    jacobian_evaluations: Cell<u64>,
 }
 
 impl<S: DynSystem> Shared<S> {
     /// f(t, x) into `y`; a failure is recorded and gives NaN, which makes diffsol reject
     /// the step, and the failure is reported after it.
     fn eval(&self, x: &[f64], t: f64, y: &mut [f64]) {
+        self.evaluations.set(self.evaluations.get() + 1);
         let result = self.system.borrow_mut().derivative(t, x, y);
         if let Err(source) = result {
             self.failure.borrow_mut().get_or_insert(IntegrationError::System { t, source });
@@ -211,6 +279,7 @@ trait Segment {
     fn time(&self) -> f64;
     fn state_into(&self, out: &mut [f64]);
     fn interpolate_into(&mut self, t: f64, out: &mut [f64]) -> Result<(), DiffsolError>;
+    fn statistics(&self) -> OdeSolverStatistics;
 }
 
 /// A BDF with the problem it solves. The solver borrows the problem, which sits in a
@@ -254,6 +323,9 @@ where
         read(self.interpolated.as_ref().expect("interpolated above"), out);
         Ok(())
     }
+    fn statistics(&self) -> OdeSolverStatistics {
+        self.solver.get_statistics().clone()
+    }
 }
 
 /// A BDF for the hybrid system `S` that can be advanced in calls (see the module
@@ -275,6 +347,15 @@ pub struct HybridSolver<'s, S: DynHybrid + 's> {
     /// Steps taken, and (steps, time) at the start of the current budget window.
     steps: u64,
     window: (u64, f64),
+    /// The counts of the ended segments (see [`HybridSolver::statistics`]).
+    ended: SolverStatistics,
+}
+
+/// Ends the live segment of `segment`, if any, adding its counts to `ended`.
+fn end_segment(segment: &mut Option<Box<dyn Segment + '_>>, ended: &mut SolverStatistics) {
+    if let Some(live) = segment.take() {
+        ended.add_segment(&live.statistics());
+    }
 }
 
 /// Begins a segment of `sys` at `(t, x)` and settles its events there: at the start, a
@@ -300,7 +381,12 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
     pub fn new(system: S, t0: f64, x0: Vec<f64>, tolerances: Tolerances) -> Self {
         assert_eq!(x0.len(), system.dimension(), "the initial state has the system's dimension");
         HybridSolver {
-            shared: Rc::new(Shared { system: RefCell::new(system), failure: RefCell::new(None) }),
+            shared: Rc::new(Shared {
+                system: RefCell::new(system),
+                failure: RefCell::new(None),
+                evaluations: Cell::new(0),
+                jacobian_evaluations: Cell::new(0),
+            }),
             segment: None,
             stop: f64::NAN,
             t: t0,
@@ -311,6 +397,7 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
             budget: Budget::default(),
             steps: 0,
             window: (0, t0),
+            ended: SolverStatistics::default(),
         }
     }
 
@@ -323,6 +410,23 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
     /// Steps taken so far.
     pub fn steps(&self) -> u64 {
         self.steps
+    }
+
+    /// What the solver did so far, over every segment (the live one included).
+    pub fn statistics(&self) -> SolverStatistics {
+        let mut s = self.ended;
+        if let Some(live) = &self.segment {
+            s.add_segment(&live.statistics());
+        }
+        s.steps = self.steps;
+        s.right_hand_sides = self.shared.evaluations.get();
+        s.jacobian_evaluations = self.shared.jacobian_evaluations.get();
+        s
+    }
+
+    /// The implicit method.
+    pub fn method(&self) -> Method {
+        self.tolerances.method
     }
 
     /// The time reached \[s\].
@@ -350,7 +454,8 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
     /// begins a new segment there (if the run has started) and the next advance starts
     /// a fresh BDF.
     pub fn restart(&mut self) -> Result<(), SolverError<S::Error>> {
-        (self.segment, self.stop, self.pending_event) = (None, f64::NAN, None);
+        end_segment(&mut self.segment, &mut self.ended);
+        (self.stop, self.pending_event) = (f64::NAN, None);
         if self.started {
             let t = self.t;
             let mut sys = self.shared.system.borrow_mut();
@@ -364,7 +469,8 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
     /// fresh BDF there.
     pub fn reset_to(&mut self, t: f64, x: &[f64], started: bool) {
         self.x.copy_from_slice(x);
-        (self.t, self.started, self.segment, self.stop, self.pending_event) = (t, started, None, f64::NAN, None);
+        end_segment(&mut self.segment, &mut self.ended);
+        (self.t, self.started, self.stop, self.pending_event) = (t, started, f64::NAN, None);
         self.window = (self.steps, t);
     }
 
@@ -400,6 +506,7 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
             .rhs_implicit(
                 move |x, _p, t, y| rhs.eval(x, t, y),
                 move |x, _p, t, v, y| {
+                    let before = jac.evaluations.get();
                     let norm_v = v.iter().map(|a| a * a).sum::<f64>().sqrt();
                     if norm_v == 0.0 {
                         y.iter_mut().for_each(|a| *a = 0.0);
@@ -421,6 +528,7 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
                     for (a, b) in y.iter_mut().zip(&q.f) {
                         *a = (*a - b) / eps;
                     }
+                    jac.jacobian_evaluations.set(jac.jacobian_evaluations.get() + jac.evaluations.get() - before);
                 },
             )
             .root(
@@ -446,6 +554,7 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
         // (the crane with its wire, 61 states and more) with the LU that uses the
         // iteration matrix's sparsity (pendulum-follow on BDF: 494 M instructions with
         // diffsol's, 509 M with the sparse-aware one).
+        self.ended.segments += 1;
         self.segment = Some(match self.tolerances.method {
             Method::Bdf => {
                 let solver = borrowed.bdf::<NalgebraLU<f64>>().map_err(failed)?;
@@ -492,7 +601,8 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
                 let mut sys = self.shared.system.borrow_mut();
                 if breakpoint.is_some_and(|b| b <= t_end) {
                     begin_segment(&mut *sys, t, &self.x)?;
-                    (self.segment, self.stop) = (None, f64::NAN);
+                    end_segment(&mut self.segment, &mut self.ended);
+                    self.stop = f64::NAN;
                 }
                 if !observe(&mut sys, t, &self.x) {
                     return Ok(false);
@@ -513,7 +623,7 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
                 return Ok(false);
             }
             if segment_ended {
-                self.segment = None;
+                end_segment(&mut self.segment, &mut self.ended);
             }
         }
         Ok(true)
@@ -569,7 +679,8 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
                 if t_event > t_end {
                     break;
                 }
-                (self.pending_event, self.segment, self.stop) = (None, None, f64::NAN);
+                end_segment(&mut self.segment, &mut self.ended);
+                (self.pending_event, self.stop) = (None, f64::NAN);
                 let mut sys = self.shared.system.borrow_mut();
                 sys.handle_event(index, t, &self.x);
                 settle_events(&mut *sys, t, &self.x).map_err(wrap(t))?;
@@ -589,7 +700,8 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
                 self.t = t_segment;
                 if t_segment >= stop {
                     // The breakpoint the segment stopped at starts the next one.
-                    (self.segment, self.stop) = (None, f64::NAN);
+                    end_segment(&mut self.segment, &mut self.ended);
+                    self.stop = f64::NAN;
                     let mut sys = self.shared.system.borrow_mut();
                     begin_segment(&mut *sys, t_segment, &self.x)?;
                 }
@@ -599,7 +711,8 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
             if let Some(b) = breakpoint.filter(|&b| b - self.t <= 1e-12 * (1.0 + self.t.abs())) {
                 // A breakpoint closer than a step can resolve: it is here.
                 self.t = b.min(t_end).max(self.t);
-                (self.segment, self.stop) = (None, f64::NAN);
+                end_segment(&mut self.segment, &mut self.ended);
+                self.stop = f64::NAN;
                 let mut sys = self.shared.system.borrow_mut();
                 begin_segment(&mut *sys, self.t, &self.x)?;
                 continue;
