@@ -347,7 +347,8 @@ pub struct HybridSolver<'s, S: DynHybrid + 's> {
     /// Steps taken, and (steps, time) at the start of the current budget window.
     steps: u64,
     window: (u64, f64),
-    /// The counts of the ended segments (see [`HybridSolver::statistics`]).
+    /// The counts of the ended segments, and how many segments have begun (see
+    /// [`HybridSolver::statistics`]).
     ended: SolverStatistics,
 }
 
