@@ -1,6 +1,7 @@
 //! Per-step cost of the mechanics (kinematics, Cholesky, port efforts) and of the whole
 //! simulator (with thread forces, drives and controllers): one right-hand side and one
-//! RK4 step, for the loaded short crane.
+//! RK4 step, for the loaded short crane; every built-in scenario end to end, those with
+//! the wire also at looser tolerances.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::{SVector, Vector6};
@@ -124,6 +125,27 @@ fn bench(c: &mut Criterion) {
         group.bench_function(name.as_str(), |b| {
             b.iter(|| black_box(knuckle::scenario::run::run(&scenario, &model).unwrap()))
         });
+    }
+    group.finish();
+
+    // The scenarios with the wire at looser tolerances (`--rtol 1e-6 --atol 1e-5`,
+    // `--rtol 1e-5 --atol 1e-4`), the trade users can make for speed.
+    let mut group = c.benchmark_group("scenario_loose");
+    group.sample_size(10);
+    for (name, _) in knuckle::scenario::Scenario::list() {
+        let scenario = knuckle::scenario::Scenario::built_in(&name).unwrap();
+        if scenario.hoist.is_none() {
+            continue;
+        }
+        let model = scenario.model(None, &[]).unwrap();
+        for (rtol, atol) in [(1e-6, 1e-5), (1e-5, 1e-4)] {
+            let mut loose = scenario.clone();
+            loose.solver.relative_tolerance = Some(rtol);
+            loose.solver.absolute_tolerance = Some(atol);
+            group.bench_function(format!("{name}_rtol_{rtol:e}"), |b| {
+                b.iter(|| black_box(knuckle::scenario::run::run(&loose, &model).unwrap()))
+            });
+        }
     }
     group.finish();
 

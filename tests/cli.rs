@@ -259,6 +259,97 @@ fn bad_scenario_files_name_file_line_and_reason_and_write_nothing() {
 }
 
 #[test]
+fn the_solver_is_chosen_in_the_file_or_on_the_command_line() {
+    let dir = std::env::temp_dir().join(format!("knuckle-cli-solver-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = dir.join("out");
+    let simulate = |path: &std::path::Path, extra: &[&str]| {
+        let mut args = vec!["simulate", path.to_str().unwrap(), "--out", out.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        knuckle(&args)
+    };
+    let solver_line = |o: &Output| {
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let text = String::from_utf8(o.stdout.clone()).unwrap();
+        text.lines().find(|l| l.starts_with("solver: ")).expect("a solver line").to_string()
+    };
+    // The defaults of a rigid load, then the file's `[solver]`, then the command line's.
+    let plain = scenario_file(&dir, "plain.toml", &|t| t);
+    let line = solver_line(&simulate(&plain, &[]));
+    assert!(line.starts_with("solver: BDF, relative 1e-6, absolute 1e-6 on every state; "), "{line}");
+    let tuned = scenario_file(&dir, "tuned.toml", &|t| {
+        t + "\n[solver]\nmethod = \"ESDIRK34\"\nrelative_tolerance = 1e-7\nabsolute_tolerance_rates = 1e-4\n"
+    });
+    let line = solver_line(&simulate(&tuned, &[]));
+    assert!(
+        line.starts_with(
+            "solver: ESDIRK34, relative 1e-7, absolute 1e-6 on positions and angles, 1e-4 on the other states; "
+        ),
+        "{line}"
+    );
+    let line = solver_line(&simulate(&tuned, &["--method", "bdf", "--rtol", "1e-5", "--atol", "2e-6"]));
+    assert!(
+        line.starts_with(
+            "solver: BDF, relative 1e-5, absolute 2e-6 on positions and angles, 1e-4 on the other states; "
+        ),
+        "{line}"
+    );
+    // The wire's default keeps its ratio of 10 between the rates' and the positions'
+    // tolerances when only --atol is given.
+    let line = solver_line(&knuckle(&["simulate", "brake-test", "--out", out.to_str().unwrap(), "--atol", "1e-5"]));
+    assert!(
+        line.starts_with(
+            "solver: ESDIRK34, relative 1e-8, absolute 1e-5 on positions and angles, 1e-4 on the other states; "
+        ),
+        "{line}"
+    );
+    std::fs::remove_dir_all(&out).unwrap();
+    // Bad settings: at their line in the file, by their option on the command line;
+    // exit 2, nothing written.
+    type Edit<'a> = &'a dyn Fn(String) -> String;
+    let cases: [(&str, Edit, &str); 4] = [
+        (
+            "method.toml",
+            &|t| t + "\n[solver]\nmethod = \"rk45\"\n",
+            ":28: [solver] method `rk45`: unknown method; known: bdf, esdirk34",
+        ),
+        (
+            "relative.toml",
+            &|t| t + "\n[solver]\nrelative_tolerance = 0.0\n",
+            ":28: [solver] relative_tolerance = 0: a relative tolerance is at least 1e-12 and below 1",
+        ),
+        (
+            "absolute.toml",
+            &|t| t + "\n[solver]\nabsolute_tolerance_rates = -1e-6\n",
+            ":28: [solver] absolute_tolerance_rates = -1e-6: an absolute tolerance is positive and finite",
+        ),
+        ("key.toml", &|t| t + "\n[solver]\nrtol = 1e-6\n", ":28: unknown field `rtol`"),
+    ];
+    for (name, edit, expected) in cases {
+        let path = scenario_file(&dir, name, edit);
+        let output = simulate(&path, &[]);
+        let err = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{name}: {err}");
+        assert!(err.contains(&format!("{}{expected}", path.display())), "{name}: {err}");
+        assert!(!out.exists(), "{name}: no output on failure");
+    }
+    for (args, expected) in [
+        (["--method", "euler"], "--method `euler`: unknown method; known: bdf, esdirk34"),
+        (["--rtol", "1"], "--rtol = 1: a relative tolerance is at least 1e-12 and below 1"),
+        (["--rtol", "1e-13"], "--rtol = 1e-13: a relative tolerance is at least 1e-12"),
+        (["--atol", "0"], "--atol = 0: an absolute tolerance is positive and finite"),
+        (["--atol-rates", "inf"], "--atol-rates = inf: an absolute tolerance is positive and finite"),
+    ] {
+        let output = simulate(&plain, &args);
+        let err = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(expected), "{args:?}: {err}");
+        assert!(!out.exists(), "{args:?}: no output on failure");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn every_file_in_scenarios_is_built_in() {
     let mut files: Vec<String> = std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios"))
         .unwrap()

@@ -861,6 +861,18 @@ fn load_follow_wave_agrees_with_rk4_over_its_first_3_s() {
     let x0 = sim.state().to_vec();
     let mut crane = sim.crane().clone();
     let adaptive = run(&s, &model).unwrap().samples;
+    // And at looser tolerances, as users may trade accuracy for speed: `--rtol 1e-6
+    // --atol 1e-5` and `--rtol 1e-5 --atol 1e-4` (0.1 mm on the positions, 1 mm/s on
+    // the velocities).
+    let loose_runs: Vec<(f64, f64, Vec<Sample>)> = [(1e-6, 1e-5), (1e-5, 1e-4)]
+        .into_iter()
+        .map(|(rtol, atol)| {
+            let mut loose = s.clone();
+            loose.solver.relative_tolerance = Some(rtol);
+            loose.solver.absolute_tolerance = Some(atol);
+            (rtol, atol, run(&loose, &model).unwrap().samples)
+        })
+        .collect();
     let mut reference: Vec<(f64, f64)> = Vec::new();
     let tail = knuckle::sim::STATE_DIM;
     let hoist = model.hoist.unwrap();
@@ -875,16 +887,29 @@ fn load_follow_wave_agrees_with_rk4_over_its_first_3_s() {
     assert!(reference.last().unwrap().0 > 2.99);
     let moved = reference.iter().map(|r| (r.1 - reference[0].1).abs()).fold(0.0, f64::max);
     assert!(moved > 0.15, "the load follows the wave down by 0.2 m, yet moved {moved} m");
-    let mut worst = 0.0f64;
-    for &(t, z) in &reference {
-        let i = adaptive.partition_point(|s| s.t < t).clamp(1, adaptive.len() - 1);
-        let (a, b) = (&adaptive[i - 1], &adaptive[i]);
-        let (za, zb) = (a.observation.hoist.unwrap().load_position.z, b.observation.hoist.unwrap().load_position.z);
-        let z_adaptive = if b.t > a.t { za + (zb - za) * (t - a.t) / (b.t - a.t) } else { zb };
-        worst = worst.max((z_adaptive - z).abs());
-    }
-    eprintln!("load-follow-wave: adaptive and RK4 within {worst:e} m over 3 s");
+    let worst_of = |adaptive: &[Sample]| {
+        let mut worst = 0.0f64;
+        for &(t, z) in &reference {
+            let i = adaptive.partition_point(|s| s.t < t).clamp(1, adaptive.len() - 1);
+            let (a, b) = (&adaptive[i - 1], &adaptive[i]);
+            let (za, zb) = (a.observation.hoist.unwrap().load_position.z, b.observation.hoist.unwrap().load_position.z);
+            let z_adaptive = if b.t > a.t { za + (zb - za) * (t - a.t) / (b.t - a.t) } else { zb };
+            worst = worst.max((z_adaptive - z).abs());
+        }
+        worst
+    };
+    let worst = worst_of(&adaptive);
+    let steps = |samples: &[Sample]| samples.iter().filter(|s| s.t <= 3.0).count();
+    eprintln!("load-follow-wave: adaptive and RK4 within {worst:e} m over 3 s ({} samples)", steps(&adaptive));
     assert!(worst < 0.5e-3, "adaptive and RK4 differ by {worst} m in the load's z");
+    let mut fewer = steps(&adaptive);
+    for (rtol, atol, samples) in &loose_runs {
+        let worst = worst_of(samples);
+        eprintln!("  at rtol {rtol:e}, atol {atol:e}: within {worst:e} m ({} samples)", steps(samples));
+        assert!(worst < 0.5e-3, "at rtol {rtol:e} adaptive and RK4 differ by {worst} m in the load's z");
+        assert!(steps(samples) < fewer, "at rtol {rtol:e}: {} samples, no fewer than at a tighter one", steps(samples));
+        fewer = steps(samples);
+    }
 }
 
 #[test]

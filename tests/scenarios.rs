@@ -7,6 +7,7 @@ use knuckle::control::joystick::{parse_recording, Channel};
 use knuckle::scenario::run::{rms_tracking_error, run, travel_time};
 use knuckle::scenario::{Scenario, StopAt};
 use knuckle::sim::integrator::Rk4;
+use knuckle::sim::solver::Method;
 use knuckle::sim::{Crane, CraneState};
 use knuckle::specs::knuckle_boom;
 
@@ -15,6 +16,11 @@ fn adaptive_and_fixed_step_solutions_of_lab_test_1_agree() {
     let s = Scenario::built_in("lab-test-1").unwrap();
     let model = s.model(None, &[]).unwrap();
     let adaptive = run(&s, &model).unwrap();
+    // The same on the other implicit method (`[solver] method = "esdirk34"`).
+    let mut on_esdirk = s.clone();
+    on_esdirk.solver.method = Some(Method::Esdirk34);
+    assert_eq!(on_esdirk.tolerances().method, Method::Esdirk34);
+    let esdirk = run(&on_esdirk, &model).unwrap();
     // RK4 at 1 µs: inside its stability limit for the current limiter's loop.
     let mut crane = Crane::new(&model, s.commands(&model).unwrap());
     let x0 = knuckle::scenario::run::initial_state(&s, &model);
@@ -33,26 +39,28 @@ fn adaptive_and_fixed_step_solutions_of_lab_test_1_agree() {
         })
         .unwrap();
     let stop_rk4 = stopped_at.expect("RK4 reached the upper stop");
-    let stop_adaptive = adaptive.samples.last().unwrap().t;
-    // θ2 of the adaptive run, linearly interpolated at the reference's times.
-    let mut max_diff: f64 = 0.0;
-    let samples = &adaptive.samples;
-    for &(t, theta2) in &reference {
-        let i = samples.partition_point(|s| s.t < t).clamp(1, samples.len() - 1);
-        let (a, b) = (&samples[i - 1], &samples[i]);
-        if t > b.t {
-            continue;
+    for (method, result) in [("BDF", &adaptive), ("ESDIRK34", &esdirk)] {
+        let stop_adaptive = result.samples.last().unwrap().t;
+        // θ2 of the adaptive run, linearly interpolated at the reference's times.
+        let mut max_diff: f64 = 0.0;
+        let samples = &result.samples;
+        for &(t, theta2) in &reference {
+            let i = samples.partition_point(|s| s.t < t).clamp(1, samples.len() - 1);
+            let (a, b) = (&samples[i - 1], &samples[i]);
+            if t > b.t {
+                continue;
+            }
+            let w = if b.t > a.t { (t - a.t) / (b.t - a.t) } else { 0.0 };
+            let interpolated = a.observation.q[1] * (1.0 - w) + b.observation.q[1] * w;
+            max_diff = max_diff.max((interpolated - theta2).abs());
         }
-        let w = if b.t > a.t { (t - a.t) / (b.t - a.t) } else { 0.0 };
-        let interpolated = a.observation.q[1] * (1.0 - w) + b.observation.q[1] * w;
-        max_diff = max_diff.max((interpolated - theta2).abs());
+        eprintln!(
+            "lab test 1 on {method}: max |dtheta2| {:.2e} deg; upper stop at {stop_adaptive:.6} s (adaptive) and {stop_rk4:.6} s (RK4)",
+            max_diff.to_degrees()
+        );
+        assert!(max_diff.to_degrees() < 0.05, "{method}: max |dtheta2| = {} deg", max_diff.to_degrees());
+        assert!((stop_adaptive - stop_rk4).abs() < 1e-3, "{method}: {stop_adaptive} s vs {stop_rk4} s");
     }
-    eprintln!(
-        "lab test 1: max |dtheta2| {:.2e} deg; upper stop at {stop_adaptive:.6} s (adaptive) and {stop_rk4:.6} s (RK4)",
-        max_diff.to_degrees()
-    );
-    assert!(max_diff.to_degrees() < 0.05, "max |dtheta2| = {} deg", max_diff.to_degrees());
-    assert!((stop_adaptive - stop_rk4).abs() < 1e-3, "{stop_adaptive} s vs {stop_rk4} s");
 }
 
 #[test]

@@ -318,6 +318,24 @@ pub struct SimulateArgs {
     /// at every solver step; overrides the scenario's `output_interval_s`.
     #[arg(long, value_name = "SECONDS")]
     pub output_interval: Option<f64>,
+    /// The adaptive solver's implicit method, bdf or esdirk34; overrides the scenario's
+    /// `[solver] method` (default: bdf with the load rigid, esdirk34 on the wire).
+    #[arg(long, value_name = "METHOD")]
+    pub method: Option<String>,
+    /// Relative tolerance of the adaptive solver, in [1e-12, 1); overrides
+    /// `[solver] relative_tolerance` (default: 1e-6 with the load rigid, 1e-8 on the wire).
+    #[arg(long, value_name = "RTOL")]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance on the positions and angles, in m and rad; overrides
+    /// `[solver] absolute_tolerance` (default 1e-6). With the load on the wire the other
+    /// states' tolerance follows it (10 times it) unless --atol-rates is given.
+    #[arg(long, value_name = "ATOL")]
+    pub atol: Option<f64>,
+    /// Absolute tolerance on the other states (velocities, momenta, currents, controller
+    /// states), in their SI units; overrides `[solver] absolute_tolerance_rates` (default:
+    /// --atol with the load rigid, 1e-5 on the wire).
+    #[arg(long, value_name = "ATOL")]
+    pub atol_rates: Option<f64>,
 }
 
 /// Lists the built-in scenarios, a line each.
@@ -359,6 +377,8 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
             known: crate::scenario::Scenario::list().into_iter().map(|(n, _)| n).collect::<Vec<_>>().join(", "),
         })?
     };
+    let mut scenario = scenario;
+    scenario.solver = solver_settings(scenario.solver, args)?;
     let overrides = parse_overrides(&args.set)?;
     // Every override is validated with the initial pose before anything runs or is written.
     let model = scenario.model(args.config.as_deref(), &overrides).map_err(RunError::from)?;
@@ -387,9 +407,9 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
         let svg = svg::svg_file(&scenario, &figure.into_run(stats.wall_seconds), &svg_path).map_err(RunError::from)?;
         atomic::publish(vec![csv, svg]).map_err(RunError::from)?;
         Ok(format!(
-            "{}\nsolver: {}, {}\nwrote {} and {}\n",
+            "{}\nsolver: {}; {}\nwrote {} and {}\n",
             summary.line(stats.wall_seconds),
-            stats.method.name(),
+            stats.tolerances,
             stats.solver,
             csv_path.display(),
             svg_path.display()
@@ -400,6 +420,29 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
         let _ = std::fs::remove_dir(&args.out);
     }
     result
+}
+
+/// `settings` (a scenario's `[solver]`) with `simulate`'s `--method`, `--rtol`, `--atol`
+/// and `--atol-rates` put over it.
+fn solver_settings(
+    mut settings: crate::scenario::SolverSettings,
+    args: &SimulateArgs,
+) -> Result<crate::scenario::SolverSettings, CliError> {
+    use crate::scenario::SolverSettings;
+    if let Some(m) = &args.method {
+        settings.method = Some(SolverSettings::method_named(m, "--method").map_err(CliError::BadArgument)?);
+    }
+    if let Some(v) = args.rtol {
+        settings.relative_tolerance = Some(SolverSettings::relative(v, "--rtol").map_err(CliError::BadArgument)?);
+    }
+    if let Some(v) = args.atol {
+        settings.absolute_tolerance = Some(SolverSettings::absolute(v, "--atol").map_err(CliError::BadArgument)?);
+    }
+    if let Some(v) = args.atol_rates {
+        settings.absolute_tolerance_rates =
+            Some(SolverSettings::absolute(v, "--atol-rates").map_err(CliError::BadArgument)?);
+    }
+    Ok(settings)
 }
 
 /// Makes sure `out` is a directory to write into; whether it was created here.

@@ -12,6 +12,7 @@ use crate::fmi::variables::{start, variable, variables, Causality, RigidValue, R
 use crate::io::outputs::outputs;
 use crate::scenario::run::{record, Sample};
 use crate::scenario::signal::Signal;
+use crate::scenario::SolverSettings;
 use crate::sim::base::{base_load, BaseLoad};
 use crate::sim::crane::{CraneModel, MotorCommand};
 use crate::sim::hoist::{HoistCommand, HoistStart};
@@ -218,14 +219,13 @@ impl Parameters {
                 Err(format!("{name} = {given}: a tolerance is in (0, 1), or 0 for knuckle's default"))
             }
         };
-        let absolute = pick(self.tolerances[1], default.absolute, "absoluteTolerance")?;
-        let tolerances = Tolerances {
-            relative: pick(self.tolerances[0], default.relative, "relativeTolerance")?,
-            absolute,
-            // The default's ratio of the rates' tolerance to the positions' is kept.
-            absolute_rates: default.absolute_rates.map(|rates| rates * absolute / default.absolute),
-            method: default.method,
-        };
+        // The default's ratio of the rates' tolerance to the positions' is kept.
+        let tolerances = SolverSettings {
+            relative_tolerance: Some(pick(self.tolerances[0], default.relative, "relativeTolerance")?),
+            absolute_tolerance: Some(pick(self.tolerances[1], default.absolute, "absoluteTolerance")?),
+            ..SolverSettings::default()
+        }
+        .resolve(default);
         let hoist = wire.then(|| HoistStart {
             wire_length: model.get("wire_init").expect("a drive parameter"),
             wire_on_reel: model.get("WireOnReel").expect("a drive parameter"),

@@ -36,6 +36,13 @@
 //!
 //! [parameters]                          # any spec or drive parameter by name, SI units
 //! LAGR = 26
+//!
+//! [solver]                              # optional; each key's default depends on the load:
+//! method = "esdirk34"                   # "bdf" (rigid) or "esdirk34" (wire)
+//! relative_tolerance = 1e-6             # 1e-6 (rigid), 1e-8 (wire); in [1e-12, 1)
+//! absolute_tolerance = 1e-6             # positions and angles [m, rad]: 1e-6
+//! absolute_tolerance_rates = 1e-5       # the other states, SI units: as absolute_tolerance
+//!                                       # (rigid), 1e-5 (wire); see [`SolverSettings`]
 //! ```
 //!
 //! The load may hang on the hoisting wire instead (`[load]`, `[winch]`, `[brake]`: see
@@ -57,7 +64,8 @@ use crate::control::position::{PositionController, PositionGains, TrackedQuantit
 pub use crate::scenario::hoist::ScenarioHoist;
 use crate::scenario::signal::{Reference, Signal};
 use crate::sim::crane::{CraneModel, ModelError, MotorCommand};
-use crate::sim::simulation::Simulation;
+use crate::sim::simulation::{Simulation, HOIST_TOLERANCES, TOLERANCES};
+use crate::sim::solver::{Method, Tolerances};
 use crate::sim::topology::{DriveConnection, Motor};
 use crate::specs::knuckle_boom;
 use crate::specs::knuckle_boom::{param, Configuration};
@@ -179,7 +187,80 @@ pub struct Scenario {
     pub hoist: Option<ScenarioHoist>,
     /// When each motor's circuit opens (`motor_failure_s`), by [`Motor::index`].
     pub motor_failures: [Option<f64>; 3],
+    /// The adaptive solver's method and tolerances (`[solver]`; the command line may
+    /// change them).
+    pub solver: SolverSettings,
     lines: Lines,
+}
+
+/// The adaptive solver's settings of a scenario (its `[solver]` table, or the command
+/// line's `--method`, `--rtol`, `--atol`, `--atol-rates`). Each `None` is knuckle's
+/// default for the load: [`TOLERANCES`] with the load rigid, [`HOIST_TOLERANCES`] on the
+/// wire.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SolverSettings {
+    /// The implicit method.
+    pub method: Option<Method>,
+    /// Relative tolerance, in [[`SolverSettings::MIN_RELATIVE`], 1).
+    pub relative_tolerance: Option<f64>,
+    /// Absolute tolerance of the positions and angles \[m, rad\] (and of every state
+    /// where the default has one tolerance for all, unless `absolute_tolerance_rates`
+    /// is set).
+    pub absolute_tolerance: Option<f64>,
+    /// Absolute tolerance of the other states (velocities, momenta, currents, controller
+    /// states) in their SI units. Unset with `absolute_tolerance` set, it keeps the
+    /// default's ratio to the positions' tolerance (10 on the wire).
+    pub absolute_tolerance_rates: Option<f64>,
+}
+
+impl SolverSettings {
+    /// The smallest relative tolerance: below it the solver's error test asks for less
+    /// than a few hundred ulps of a state and cannot pass in double precision.
+    pub const MIN_RELATIVE: f64 = 1e-12;
+
+    /// `value` as a relative tolerance, or why it is not one (`name` says whose).
+    pub fn relative(value: f64, name: &str) -> Result<f64, String> {
+        if value.is_finite() && (Self::MIN_RELATIVE..1.0).contains(&value) {
+            Ok(value)
+        } else {
+            Err(format!(
+                "{name} = {}: a relative tolerance is at least {:e} and below 1",
+                crate::naming::number(value),
+                Self::MIN_RELATIVE
+            ))
+        }
+    }
+
+    /// `value` as an absolute tolerance (positive and finite), or why it is not one.
+    pub fn absolute(value: f64, name: &str) -> Result<f64, String> {
+        if value.is_finite() && value > 0.0 {
+            Ok(value)
+        } else {
+            Err(format!("{name} = {}: an absolute tolerance is positive and finite", crate::naming::number(value)))
+        }
+    }
+
+    /// The method named `name`, or why there is none (the known names).
+    pub fn method_named(name: &str, what: &str) -> Result<Method, String> {
+        Method::from_name(name).ok_or_else(|| {
+            let known: Vec<String> = Method::ALL.iter().map(|m| m.name().to_ascii_lowercase()).collect();
+            format!("{what} `{name}`: unknown method; known: {}", known.join(", "))
+        })
+    }
+
+    /// These settings over `default`.
+    pub fn resolve(&self, default: Tolerances) -> Tolerances {
+        let absolute = self.absolute_tolerance.unwrap_or(default.absolute);
+        Tolerances {
+            relative: self.relative_tolerance.unwrap_or(default.relative),
+            absolute,
+            absolute_rates: match self.absolute_tolerance_rates {
+                Some(rates) => Some(rates),
+                None => default.absolute_rates.map(|rates| rates * absolute / default.absolute),
+            },
+            method: self.method.unwrap_or(default.method),
+        }
+    }
 }
 
 /// Lines of the entries that validation against the model refers to.
@@ -190,6 +271,7 @@ struct Lines {
     pose: [usize; 3],
     motors: [usize; 3],
     joystick_file: usize,
+    solver: usize,
 }
 
 #[derive(Deserialize)]
@@ -212,6 +294,16 @@ struct FileScenario {
     brake: Option<Spanned<hoist::FileBrake>>,
     #[serde(default)]
     parameters: BTreeMap<Spanned<String>, Spanned<f64>>,
+    solver: Option<Spanned<FileSolver>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileSolver {
+    method: Option<Spanned<String>>,
+    relative_tolerance: Option<Spanned<f64>>,
+    absolute_tolerance: Option<Spanned<f64>>,
+    absolute_tolerance_rates: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -326,6 +418,7 @@ impl Scenario {
             pose: pose.map(|v| line_of(text, v.span().start)),
             motors: [1; 3],
             joystick_file: 1,
+            solver: 1,
         };
         let mut motors =
             [MotorPlan::Speed(Signal::Zero), MotorPlan::Speed(Signal::Zero), MotorPlan::Speed(Signal::Zero)];
@@ -394,6 +487,29 @@ impl Scenario {
             parameters.push((name.clone(), number(v, name)?, line_of(text, v.span().start)));
         }
         parameters.sort_by_key(|p| p.2);
+        let mut solver = SolverSettings::default();
+        if let Some(table) = &raw.solver {
+            lines.solver = line_of(text, table.span().start);
+            let f = table.get_ref();
+            if let Some(m) = &f.method {
+                solver.method =
+                    Some(SolverSettings::method_named(m.get_ref(), "[solver] method").map_err(|e| at(m.span(), e))?);
+            }
+            let tolerance = |v: &Option<Spanned<f64>>,
+                             key: &str,
+                             check: fn(f64, &str) -> Result<f64, String>|
+             -> Result<Option<f64>, ScenarioError> {
+                v.as_ref()
+                    .map(|v| check(*v.get_ref(), &format!("[solver] {key}")).map_err(|e| at(v.span(), e)))
+                    .transpose()
+            };
+            solver.relative_tolerance =
+                tolerance(&f.relative_tolerance, "relative_tolerance", SolverSettings::relative)?;
+            solver.absolute_tolerance =
+                tolerance(&f.absolute_tolerance, "absolute_tolerance", SolverSettings::absolute)?;
+            solver.absolute_tolerance_rates =
+                tolerance(&f.absolute_tolerance_rates, "absolute_tolerance_rates", SolverSettings::absolute)?;
+        }
         let scenario = Scenario {
             name: raw.name.get_ref().clone(),
             description: raw.description,
@@ -409,6 +525,7 @@ impl Scenario {
             output_interval,
             hoist,
             motor_failures,
+            solver,
             lines,
         };
         // Validate against the model now, so that a bad file fails before anything runs.
@@ -576,7 +693,15 @@ impl Scenario {
             }
         };
         sim.crane_mut().motor_failures = self.motor_failures;
+        sim.set_tolerances(self.tolerances()).map_err(|e| self.error(self.lines.solver, e.to_string()))?;
         Ok(sim)
+    }
+
+    /// The adaptive solver's method and tolerances for this scenario: its
+    /// [`SolverSettings`] over the default for its load ([`TOLERANCES`] rigid,
+    /// [`HOIST_TOLERANCES`] on the wire).
+    pub fn tolerances(&self) -> Tolerances {
+        self.solver.resolve(if self.hoist.is_some() { HOIST_TOLERANCES } else { TOLERANCES })
     }
 }
 

@@ -13,7 +13,7 @@ use crate::io::atomic::WriteError;
 use crate::scenario::{Scenario, ScenarioError, StopAt};
 use crate::sim::crane::{Crane, CraneModel, Observation, SimulationError};
 use crate::sim::simulation::AdvanceError;
-use crate::sim::solver::{Method, SolverError, SolverStatistics};
+use crate::sim::solver::{Method, SolverError, SolverStatistics, Tolerances};
 
 /// Why a run failed.
 #[derive(Debug, thiserror::Error)]
@@ -94,6 +94,8 @@ pub struct RunStats {
     pub steps: u64,
     /// The solver's implicit method.
     pub method: Method,
+    /// The solver's tolerances (and method).
+    pub tolerances: Tolerances,
     /// What the solver did.
     pub solver: SolverStatistics,
 }
@@ -221,6 +223,7 @@ pub fn run_streamed(
         wall_seconds,
         steps: sim.steps(),
         method: sim.method(),
+        tolerances: sim.tolerances(),
         solver: sim.statistics(),
     })
 }

@@ -131,9 +131,22 @@ impl Simulation {
         self.solver.statistics()
     }
 
-    /// The solver's implicit method: BDF with the load rigid, ESDIRK34 with the wire.
+    /// The solver's implicit method: by default BDF with the load rigid, ESDIRK34 with
+    /// the wire.
     pub fn method(&self) -> Method {
         self.solver.method()
+    }
+
+    /// The solver's tolerances and method ([`TOLERANCES`] or [`HOIST_TOLERANCES`] unless
+    /// set).
+    pub fn tolerances(&self) -> Tolerances {
+        self.solver.tolerances()
+    }
+
+    /// Replaces the solver's tolerances and method; they apply from the time reached on
+    /// (the solver begins a new segment there, as at a breakpoint).
+    pub fn set_tolerances(&mut self, tolerances: Tolerances) -> Result<(), AdvanceError> {
+        self.solver.set_tolerances(tolerances)
     }
 
     /// The crane (model, commands, discrete state).

@@ -155,12 +155,20 @@ pub enum Method {
 }
 
 impl Method {
+    /// Every method.
+    pub const ALL: [Method; 2] = [Method::Bdf, Method::Esdirk34];
+
     /// The method's name: `BDF` or `ESDIRK34`.
     pub fn name(self) -> &'static str {
         match self {
             Method::Bdf => "BDF",
             Method::Esdirk34 => "ESDIRK34",
         }
+    }
+
+    /// The method named `name` in any case (`bdf`, `esdirk34`).
+    pub fn from_name(name: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.name().eq_ignore_ascii_case(name))
     }
 }
 
@@ -177,6 +185,19 @@ pub struct Tolerances {
     pub absolute_rates: Option<f64>,
     /// The implicit method.
     pub method: Method,
+}
+
+impl std::fmt::Display for Tolerances {
+    /// `ESDIRK34, relative 1e-8, absolute 1e-6 on positions and angles, 1e-5 on the other states`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        // To 12 digits, so that a tolerance derived from another (1e-5 · 10) reads 1e-4.
+        let short = |v: f64| format!("{v:.11e}").parse::<f64>().unwrap_or(v);
+        write!(f, "{}, relative {:e}, absolute {:e}", self.method.name(), short(self.relative), short(self.absolute))?;
+        match self.absolute_rates {
+            Some(rates) => write!(f, " on positions and angles, {:e} on the other states", short(rates)),
+            None => write!(f, " on every state"),
+        }
+    }
 }
 
 impl Default for Tolerances {
@@ -428,6 +449,18 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
     /// The implicit method.
     pub fn method(&self) -> Method {
         self.tolerances.method
+    }
+
+    /// The tolerances and method.
+    pub fn tolerances(&self) -> Tolerances {
+        self.tolerances
+    }
+
+    /// Replaces the tolerances and method. The current segment ends at the time reached,
+    /// as at [`HybridSolver::restart`], and the next advance starts a fresh one with them.
+    pub fn set_tolerances(&mut self, tolerances: Tolerances) -> Result<(), SolverError<S::Error>> {
+        self.tolerances = tolerances;
+        self.restart()
     }
 
     /// The time reached \[s\].

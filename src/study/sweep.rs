@@ -449,9 +449,13 @@ fn in_blocks<T: Send>(
     let size = block_size(range.len(), pool.current_num_threads());
     let blocks: Vec<std::ops::Range<usize>> =
         range.clone().step_by(size).map(|b| b..(b + size).min(range.end)).collect();
+    // Every block a task of its own: rayon's adaptive splitting would otherwise run
+    // several blocks (a quarter of them on 2 threads) as one piece that an idle worker
+    // cannot take from.
     pool.install(|| {
         blocks
             .into_par_iter()
+            .with_max_len(1)
             .map(|b| {
                 let n = b.len();
                 let part = f(b);
