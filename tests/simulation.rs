@@ -217,3 +217,34 @@ fn a_failing_run_is_a_typed_error_with_its_time() {
         other => panic!("expected a mass-matrix failure, got {:?}", other.err()),
     }
 }
+
+#[test]
+fn tolerances_changed_mid_run_apply_from_then_on() {
+    use knuckle::sim::simulation::TOLERANCES;
+    use knuckle::sim::solver::{Method, Tolerances};
+    let (_, mut reference) = lab_test_1();
+    let (_, mut sim) = lab_test_1();
+    assert_eq!(sim.tolerances(), TOLERANCES);
+    reference.advance_to(4.0).unwrap();
+    sim.advance_to(2.0).unwrap();
+    let before = sim.statistics();
+    // From 2 s on: ESDIRK34 at a 100 times tighter tolerance.
+    let tight = Tolerances { relative: 1e-8, absolute: 1e-8, absolute_rates: None, method: Method::Esdirk34 };
+    sim.set_tolerances(tight).unwrap();
+    assert_eq!((sim.tolerances(), sim.method(), sim.time()), (tight, Method::Esdirk34, 2.0));
+    sim.advance_to(4.0).unwrap();
+    let after = sim.statistics();
+    // A new segment began at 2 s, on the other method: BDF solves one implicit system
+    // a step (about two Newton iterations), ESDIRK34 three, one a stage.
+    assert_eq!(after.segments, before.segments + 1, "{before:?} then {after:?}");
+    let per_step = |iterations: u64, steps: u64| iterations as f64 / steps as f64;
+    let bdf = per_step(before.newton_iterations, before.steps);
+    let esdirk = per_step(after.newton_iterations - before.newton_iterations, after.steps - before.steps);
+    assert!(bdf < 3.0 && esdirk >= 3.0, "Newton iterations a step: {bdf} before, {esdirk} after");
+    // Both runs are solutions of the same problem: the angles agree within the looser
+    // run's accuracy (lab test 1 against RK4: 0.008°).
+    let (a, b) = (sim.state().q(), reference.state().q());
+    for k in 0..3 {
+        assert!((a[k] - b[k]).abs().to_degrees() < 0.01, "theta{}: {} vs {} rad", k + 1, a[k], b[k]);
+    }
+}
