@@ -525,3 +525,71 @@ theta3_deg = { from = -90.0, to = -80.0, step = 5.0 }
     let last = s.points(0..s.point_count()).last().unwrap();
     assert_eq!((last.configuration, &last.values[..2], last.protocol, last.pose), (1, &[2, 1][..], 1, 2));
 }
+
+#[test]
+fn solver_options_reach_a_scenario_studys_runs() {
+    use knuckle::io::summary::Summary;
+    use knuckle::scenario::run::run;
+    use knuckle::scenario::Scenario;
+    use knuckle::sim::solver::Method;
+    let dir = std::env::temp_dir().join(format!("knuckle-sweep-solver-{}", std::process::id()));
+    let knuckle =
+        |args: &[&str]| std::process::Command::new(env!("CARGO_BIN_EXE_knuckle")).args(args).output().unwrap();
+    let out = dir.join("out");
+    let sweep = knuckle(&[
+        "sweep",
+        "drive-sizing",
+        "--method",
+        "esdirk34",
+        "--rtol",
+        "1e-7",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(sweep.status.success(), "{}", String::from_utf8_lossy(&sweep.stderr));
+    let csv = std::fs::read_to_string(out.join("drive-sizing.csv")).unwrap();
+    let row: Vec<&str> = csv.lines().nth(1 + 18).unwrap().split(',').collect();
+    assert_eq!(row[..4], ["18", "short", "26", "7.1"]);
+    // Lab test 1 itself run by hand on the same solver gives the row's travel time to
+    // the digit; on the default BDF it differs (by some microseconds).
+    let mut lab = Scenario::built_in("lab-test-1").unwrap();
+    let model = lab.model(None, &[]).unwrap();
+    let travel = |lab: &Scenario| {
+        let mut summary = Summary::new(lab);
+        run(lab, &model).unwrap().samples.iter().for_each(|s| summary.add(s));
+        summary.figures().travel.unwrap()
+    };
+    let on_bdf = travel(&lab);
+    lab.solver.method = Some(Method::Esdirk34);
+    lab.solver.relative_tolerance = Some(1e-7);
+    let on_esdirk = travel(&lab);
+    let got: f64 = row[5].parse().unwrap();
+    assert_eq!(got, on_esdirk, "row {row:?}");
+    assert!(got != on_bdf && (got - on_bdf).abs() < 1e-3, "{got} s on ESDIRK34, {on_bdf} s on BDF");
+    // A batch script carries them to every shard.
+    let script = dir.join("sweep.sbatch");
+    let emitted = knuckle(&[
+        "sweep",
+        "drive-sizing",
+        "--method",
+        "bdf",
+        "--rtol",
+        "1e-5",
+        "--emit-sbatch",
+        script.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(emitted.status.success(), "{}", String::from_utf8_lossy(&emitted.stderr));
+    let text = std::fs::read_to_string(&script).unwrap();
+    assert!(text.contains("sweep drive-sizing --method bdf --rtol 1e-5 --shard"), "{text}");
+    // A static study runs no solver: the options are refused, nothing written.
+    let static_out = dir.join("static");
+    let refused = knuckle(&["sweep", "fig-5.4", "--rtol", "1e-5", "--out", static_out.to_str().unwrap()]);
+    assert_eq!(refused.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(err.contains("fig-5.4 is a static study"), "{err}");
+    assert!(!static_out.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -318,6 +318,14 @@ pub struct SimulateArgs {
     /// at every solver step; overrides the scenario's `output_interval_s`.
     #[arg(long, value_name = "SECONDS")]
     pub output_interval: Option<f64>,
+    /// The adaptive solver.
+    #[command(flatten)]
+    pub solver: SolverArgs,
+}
+
+/// The adaptive solver's options of `simulate` and of scenario studies' `sweep`.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct SolverArgs {
     /// The adaptive solver's implicit method, bdf or esdirk34; overrides the scenario's
     /// `[solver] method` (default: bdf with the load rigid, esdirk34 on the wire).
     #[arg(long, value_name = "METHOD")]
@@ -336,6 +344,46 @@ pub struct SimulateArgs {
     /// --atol with the load rigid, 1e-5 on the wire).
     #[arg(long, value_name = "ATOL")]
     pub atol_rates: Option<f64>,
+}
+
+impl SolverArgs {
+    /// Whether any option is given.
+    fn any(&self) -> bool {
+        self.method.is_some() || self.rtol.is_some() || self.atol.is_some() || self.atol_rates.is_some()
+    }
+
+    /// `settings` (a scenario's `[solver]`) with these options put over it.
+    fn over(&self, mut settings: crate::scenario::SolverSettings) -> Result<crate::scenario::SolverSettings, CliError> {
+        use crate::scenario::SolverSettings;
+        if let Some(m) = &self.method {
+            settings.method = Some(SolverSettings::method_named(m, "--method").map_err(CliError::BadArgument)?);
+        }
+        if let Some(v) = self.rtol {
+            settings.relative_tolerance = Some(SolverSettings::relative(v, "--rtol").map_err(CliError::BadArgument)?);
+        }
+        if let Some(v) = self.atol {
+            settings.absolute_tolerance = Some(SolverSettings::absolute(v, "--atol").map_err(CliError::BadArgument)?);
+        }
+        if let Some(v) = self.atol_rates {
+            settings.absolute_tolerance_rates =
+                Some(SolverSettings::absolute(v, "--atol-rates").map_err(CliError::BadArgument)?);
+        }
+        Ok(settings)
+    }
+
+    /// The options as a command line's words (after ` `), for a batch script.
+    fn words(&self) -> String {
+        let mut w = String::new();
+        if let Some(m) = &self.method {
+            w.push_str(&format!(" --method {m}"));
+        }
+        for (name, v) in [("--rtol", self.rtol), ("--atol", self.atol), ("--atol-rates", self.atol_rates)] {
+            if let Some(v) = v {
+                w.push_str(&format!(" {name} {v:e}"));
+            }
+        }
+        w
+    }
 }
 
 /// Lists the built-in scenarios, a line each.
@@ -378,7 +426,7 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
         })?
     };
     let mut scenario = scenario;
-    scenario.solver = solver_settings(scenario.solver, args)?;
+    scenario.solver = args.solver.over(scenario.solver)?;
     let overrides = parse_overrides(&args.set)?;
     // Every override is validated with the initial pose before anything runs or is written.
     let model = scenario.model(args.config.as_deref(), &overrides).map_err(RunError::from)?;
@@ -420,29 +468,6 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
         let _ = std::fs::remove_dir(&args.out);
     }
     result
-}
-
-/// `settings` (a scenario's `[solver]`) with `simulate`'s `--method`, `--rtol`, `--atol`
-/// and `--atol-rates` put over it.
-fn solver_settings(
-    mut settings: crate::scenario::SolverSettings,
-    args: &SimulateArgs,
-) -> Result<crate::scenario::SolverSettings, CliError> {
-    use crate::scenario::SolverSettings;
-    if let Some(m) = &args.method {
-        settings.method = Some(SolverSettings::method_named(m, "--method").map_err(CliError::BadArgument)?);
-    }
-    if let Some(v) = args.rtol {
-        settings.relative_tolerance = Some(SolverSettings::relative(v, "--rtol").map_err(CliError::BadArgument)?);
-    }
-    if let Some(v) = args.atol {
-        settings.absolute_tolerance = Some(SolverSettings::absolute(v, "--atol").map_err(CliError::BadArgument)?);
-    }
-    if let Some(v) = args.atol_rates {
-        settings.absolute_tolerance_rates =
-            Some(SolverSettings::absolute(v, "--atol-rates").map_err(CliError::BadArgument)?);
-    }
-    Ok(settings)
 }
 
 /// Makes sure `out` is a directory to write into; whether it was created here.
@@ -538,6 +563,9 @@ pub struct SweepArgs {
     /// Number of shards (array tasks) of `--emit-sbatch`.
     #[arg(long, value_name = "N", default_value_t = 4, requires = "emit_sbatch")]
     pub shards: usize,
+    /// The adaptive solver of a scenario study's runs.
+    #[command(flatten)]
+    pub solver: SolverArgs,
 }
 
 /// The subcommands of `knuckle sweep`.
@@ -609,6 +637,15 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
             return Err(CliError::UnknownParameter { name: name.clone(), suggestions: closest(name, known) });
         }
     }
+    if args.solver.any() {
+        let Some(scenario) = study.scenario.as_mut() else {
+            return Err(CliError::BadArgument(format!(
+                "--method, --rtol, --atol and --atol-rates set the solver of a scenario study's runs; {} is a static study",
+                study.name
+            )));
+        };
+        scenario.solver = args.solver.over(scenario.solver)?;
+    }
     if let Some(file) = &args.emit_sbatch {
         return emit_sbatch(args, given, &study, file);
     }
@@ -677,6 +714,8 @@ fn emit_sbatch(
     for s in &args.set {
         options.push_str(&format!(" --set {}", plain(s, "--set")?));
     }
+    // Checked by `SolverArgs::over` already: a method's name and numbers.
+    options.push_str(&args.solver.words());
     let name = &study.name;
     let (out_text, logs_text, knuckle_text) =
         (out.display().to_string(), logs.display().to_string(), knuckle.display().to_string());
