@@ -214,8 +214,8 @@ pub struct SolverSettings {
 }
 
 impl SolverSettings {
-    /// The smallest relative tolerance: below it the solver's error test asks for less
-    /// than a few hundred ulps of a state and cannot pass in double precision.
+    /// The smallest relative tolerance: 1e-12 is already about 4 500 ulps of a state,
+    /// and a tighter error test could fail on the rounding of the stages alone.
     pub const MIN_RELATIVE: f64 = 1e-12;
 
     /// `value` as a relative tolerance, or why it is not one (`name` says whose).
