@@ -533,20 +533,17 @@ fn solver_options_reach_a_scenario_studys_runs() {
     use knuckle::scenario::Scenario;
     use knuckle::sim::solver::Method;
     let dir = std::env::temp_dir().join(format!("knuckle-sweep-solver-{}", std::process::id()));
-    let knuckle =
-        |args: &[&str]| std::process::Command::new(env!("CARGO_BIN_EXE_knuckle")).args(args).output().unwrap();
+    // `words` (split at spaces), then each option with its path.
+    let knuckle = |words: &str, paths: &[(&str, &std::path::Path)]| {
+        let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_knuckle"));
+        command.args(words.split(' '));
+        for (option, path) in paths {
+            command.arg(option).arg(path);
+        }
+        command.output().unwrap()
+    };
     let out = dir.join("out");
-    let sweep = knuckle(&[
-        "sweep",
-        "drive-sizing",
-        "--method",
-        "esdirk34",
-        "--rtol",
-        "1e-7",
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let sweep = knuckle("sweep drive-sizing --method esdirk34 --rtol 1e-7 --quiet", &[("--out", &out)]);
     assert!(sweep.status.success(), "{}", String::from_utf8_lossy(&sweep.stderr));
     let csv = std::fs::read_to_string(out.join("drive-sizing.csv")).unwrap();
     let row: Vec<&str> = csv.lines().nth(1 + 18).unwrap().split(',').collect();
@@ -569,24 +566,14 @@ fn solver_options_reach_a_scenario_studys_runs() {
     assert!(got != on_bdf && (got - on_bdf).abs() < 1e-3, "{got} s on ESDIRK34, {on_bdf} s on BDF");
     // A batch script carries them to every shard.
     let script = dir.join("sweep.sbatch");
-    let emitted = knuckle(&[
-        "sweep",
-        "drive-sizing",
-        "--method",
-        "bdf",
-        "--rtol",
-        "1e-5",
-        "--emit-sbatch",
-        script.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let emitted =
+        knuckle("sweep drive-sizing --method bdf --rtol 1e-5", &[("--emit-sbatch", &script), ("--out", &out)]);
     assert!(emitted.status.success(), "{}", String::from_utf8_lossy(&emitted.stderr));
     let text = std::fs::read_to_string(&script).unwrap();
     assert!(text.contains("sweep drive-sizing --method bdf --rtol 1e-5 --shard"), "{text}");
     // A static study runs no solver: the options are refused, nothing written.
     let static_out = dir.join("static");
-    let refused = knuckle(&["sweep", "fig-5.4", "--rtol", "1e-5", "--out", static_out.to_str().unwrap()]);
+    let refused = knuckle("sweep fig-5.4 --rtol 1e-5", &[("--out", &static_out)]);
     assert_eq!(refused.status.code(), Some(2));
     let err = String::from_utf8_lossy(&refused.stderr);
     assert!(err.contains("fig-5.4 is a static study"), "{err}");
