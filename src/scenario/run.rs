@@ -13,7 +13,7 @@ use crate::io::atomic::WriteError;
 use crate::scenario::{Scenario, ScenarioError, StopAt};
 use crate::sim::crane::{Crane, CraneModel, Observation, SimulationError};
 use crate::sim::simulation::AdvanceError;
-use crate::sim::solver::{Method, SolverError, SolverStatistics, Tolerances};
+use crate::sim::solver::{SolverError, SolverStatistics, Tolerances};
 
 /// Why a run failed.
 #[derive(Debug, thiserror::Error)]
@@ -92,9 +92,7 @@ pub struct RunStats {
     pub wall_seconds: f64,
     /// Solver steps.
     pub steps: u64,
-    /// The solver's implicit method.
-    pub method: Method,
-    /// The solver's tolerances (and method).
+    /// The solver's method and tolerances.
     pub tolerances: Tolerances,
     /// What the solver did.
     pub solver: SolverStatistics,
@@ -222,7 +220,6 @@ pub fn run_streamed(
         simulated_seconds: sim.time(),
         wall_seconds,
         steps: sim.steps(),
-        method: sim.method(),
         tolerances: sim.tolerances(),
         solver: sim.statistics(),
     })
