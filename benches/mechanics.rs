@@ -1,7 +1,7 @@
 //! Per-step cost of the mechanics (kinematics, Cholesky, port efforts) and of the whole
 //! simulator (with thread forces, drives and controllers): one right-hand side and one
-//! RK4 step, for the loaded short crane; every built-in scenario end to end, those with
-//! the wire also at looser tolerances.
+//! RK4 step, for the loaded short crane and for the crane with its load on the wire;
+//! every built-in scenario end to end, those with the wire also at looser tolerances.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::{SVector, Vector6};
@@ -95,6 +95,15 @@ fn bench(c: &mut Criterion) {
     group.bench_function("right_hand_side_crane_and_5_wire_elements", |b| {
         b.iter(|| {
             DynSystem::derivative(&mut hoisted, 1.5, black_box(&x), &mut dx).unwrap();
+            black_box(&dx);
+        })
+    });
+    // One step of the 1 µs RK4 the tests take as their reference on the wire (four
+    // right-hand sides).
+    let mut work = Rk4Workspace::new(x.len());
+    group.bench_function("rk4_step_crane_and_5_wire_elements", |b| {
+        b.iter(|| {
+            Rk4::step_into(&mut hoisted, 1.5, black_box(&x), 1e-6, &mut dx, &mut work).unwrap();
             black_box(&dx);
         })
     });

@@ -3,7 +3,7 @@
 //! (rigid load, and load on the wire); the declared dependencies (an output declared
 //! `dependencies=""` does not move when an input is set without a step); instances on
 //! two threads in mid-run against the same runs on one thread; the winch paying out through
-//! `winchSetPoint`.
+//! `winchSetPoint`; the tolerances checked as a scenario file's are.
 
 use std::ffi::CString;
 
@@ -201,4 +201,39 @@ fn the_winch_set_point_pays_wire_out_through_the_fmu() {
     assert!(paid > 0.3 && paid < 0.25 * (3.0 - 0.99), "paid out {paid} m in 3 s: {start:?} -> {end:?}");
     assert!((end[1] - start[1] + paid).abs() < 1e-6, "what leaves the reel arrives in the wire");
     assert!(end[2] > 1.0 && end[2] <= 5.5 * 1.1, "the winch motor draws current within its limit: {} A", end[2]);
+}
+
+/// The tolerances an importer gives are checked as a scenario file's `[solver]` table
+/// checks them (a relative tolerance in [1e-12, 1), an absolute one positive and
+/// finite; 0 is knuckle's default): a bad one refuses the call that brings it, naming
+/// it, and the least relative tolerance itself is taken.
+#[test]
+fn tolerances_are_checked_as_in_a_scenario_file() {
+    let vr = |n: &str| by_name(n).unwrap().value_reference;
+    let refused = |outcome: knuckle::fmi::instance::Outcome| outcome.expect_err("refused").message;
+    // fmi2SetupExperiment's tolerance.
+    for bad in [1e-13, 0.0, -1e-6, 1.0, f64::NAN] {
+        let mut instance = Instance::new("i", Configuration::Short);
+        let message = refused(instance.default_tolerance(bad));
+        assert!(message.contains("fmi2SetupExperiment: tolerance") && message.contains("at least 1e-12"), "{message}");
+    }
+    // The parameters, checked when the model is built.
+    for (name, bad, reason) in [
+        ("relativeTolerance", 1e-13, "at least 1e-12"),
+        ("relativeTolerance", 2.0, "below 1"),
+        ("absoluteTolerance", -1e-6, "positive and finite"),
+    ] {
+        let mut instance = Instance::new("i", Configuration::Short);
+        instance.enter_initialization().unwrap();
+        instance.set_real(vr(name), bad).unwrap();
+        let message = refused(instance.exit_initialization());
+        assert!(message.contains(name) && message.contains(reason), "{name} = {bad}: {message}");
+    }
+    let mut instance = Instance::new("i", Configuration::Short);
+    instance.default_tolerance(1e-12).expect("the least relative tolerance is one");
+    instance.enter_initialization().unwrap();
+    for (n, v) in lab_test_1() {
+        instance.set_real(vr(n), v).unwrap();
+    }
+    instance.exit_initialization().expect("1e-12 is a relative tolerance");
 }

@@ -210,19 +210,15 @@ impl Parameters {
             )
         })?;
         let default = if wire { HOIST_TOLERANCES } else { TOLERANCES };
-        let pick = |given: f64, default: f64, name: &str| {
-            if given == 0.0 {
-                Ok(default)
-            } else if given.is_finite() && given > 0.0 && given < 1.0 {
-                Ok(given)
-            } else {
-                Err(format!("{name} = {given}: a tolerance is in (0, 1), or 0 for knuckle's default"))
-            }
-        };
+        // 0 is knuckle's default; any other value is checked as a scenario file's
+        // `[solver]` table checks it.
+        let given = |value: f64| (value != 0.0).then_some(value);
+        let relative = given(self.tolerances[0]).map(|v| SolverSettings::relative(v, "relativeTolerance"));
+        let absolute = given(self.tolerances[1]).map(|v| SolverSettings::absolute(v, "absoluteTolerance"));
         // The default's ratio of the rates' tolerance to the positions' is kept.
         let tolerances = SolverSettings {
-            relative_tolerance: Some(pick(self.tolerances[0], default.relative, "relativeTolerance")?),
-            absolute_tolerance: Some(pick(self.tolerances[1], default.absolute, "absoluteTolerance")?),
+            relative_tolerance: relative.transpose()?,
+            absolute_tolerance: absolute.transpose()?,
             ..SolverSettings::default()
         }
         .resolve(default);
@@ -356,9 +352,7 @@ impl Instance {
         self.expect(&[Phase::Instantiated], "fmi2SetupExperiment")?;
         let vr = crate::fmi::variables::by_name("relativeTolerance").expect("in the table").value_reference;
         if !self.parameters.set[vr as usize] {
-            if !(tolerance.is_finite() && tolerance > 0.0 && tolerance < 1.0) {
-                return Err(refuse(format!("fmi2SetupExperiment: tolerance {tolerance} is not in (0, 1)")));
-            }
+            let tolerance = SolverSettings::relative(tolerance, "fmi2SetupExperiment: tolerance").map_err(refuse)?;
             self.parameters.tolerances[0] = tolerance;
         }
         Ok(Status::Ok)
