@@ -1,6 +1,7 @@
 //! Design studies: static points per second with and without the CSV on 1 and 2
 //! threads, `fig-5.4` end to end with its files written, and the `drive-sizing`
-//! scenario study on 1 and 2 threads, alone and in pairs (the scaling).
+//! scenario study on 1 and 2 threads, alone and in pairs (the scaling, with the time the
+//! host stole from the vCPUs meanwhile).
 
 use std::hint::black_box;
 
@@ -51,35 +52,57 @@ fn studies(c: &mut Criterion) {
     // on 1 thread and on 2 (in turn first), so that the machine's speed, which drifts
     // from minute to minute on this VM, is alike for both runs of a pair. Criterion
     // times the 2-thread runs; the pairs' ratios are printed.
-    let ratios = std::cell::RefCell::new(Vec::new());
+    // Each pair's ratio is kept with the time the host stole from the guest's vCPUs
+    // meanwhile (`/proc/stat`, in clock ticks), which slows the runs unevenly.
+    let pairs = std::cell::RefCell::new(Vec::new());
     group.bench_function("drive-sizing_2_threads_paired", |b| {
         b.iter_custom(|iters| {
             let mut total = std::time::Duration::ZERO;
             for i in 0..iters {
                 let mut times = [std::time::Duration::ZERO; 2];
+                let stolen = stolen_ticks();
                 for k in [i as usize % 2, 1 - i as usize % 2] {
                     let start = std::time::Instant::now();
                     black_box(sweep(&drive, &[], SweepOptions { threads: Some(k + 1), ..Default::default() }).unwrap());
                     times[k] = start.elapsed();
                 }
-                ratios.borrow_mut().push(times[0].as_secs_f64() / times[1].as_secs_f64());
+                let stolen = stolen.zip(stolen_ticks()).map(|(a, b)| b - a);
+                pairs.borrow_mut().push((times[0].as_secs_f64() / times[1].as_secs_f64(), stolen));
                 total += times[1];
             }
             total
         })
     });
-    let mut r = ratios.into_inner();
-    r.sort_by(f64::total_cmp);
-    let at = |f: f64| r[((r.len() - 1) as f64 * f).round() as usize];
-    println!(
-        "study/drive-sizing paired scaling 1 -> 2 threads: median {:.2}x, quartiles {:.2}x-{:.2}x, over {} pairs",
-        at(0.5),
-        at(0.25),
-        at(0.75),
-        r.len()
-    );
+    let pairs = pairs.into_inner();
+    let summary = |label: &str, mut r: Vec<f64>| {
+        if r.is_empty() {
+            return println!("study/drive-sizing paired scaling 1 -> 2 threads, {label}: no pairs");
+        }
+        r.sort_by(f64::total_cmp);
+        let at = |f: f64| r[((r.len() - 1) as f64 * f).round() as usize];
+        println!(
+            "study/drive-sizing paired scaling 1 -> 2 threads, {label}: median {:.2}x, quartiles {:.2}x-{:.2}x, over {} pairs",
+            at(0.5),
+            at(0.25),
+            at(0.75),
+            r.len()
+        );
+    };
+    summary("all pairs", pairs.iter().map(|p| p.0).collect());
+    if pairs.iter().all(|p| p.1.is_some()) {
+        let stolen: u64 = pairs.iter().filter_map(|p| p.1).sum();
+        println!("study/drive-sizing pairs: {stolen} clock ticks stolen by the host in all");
+        summary("pairs with no tick stolen", pairs.iter().filter(|p| p.1 == Some(0)).map(|p| p.0).collect());
+    }
     group.finish();
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The clock ticks the host has stolen from this guest's vCPUs since boot (the `steal`
+/// column of `/proc/stat`), where the kernel counts them.
+fn stolen_ticks() -> Option<u64> {
+    let stat = std::fs::read_to_string("/proc/stat").ok()?;
+    stat.lines().find(|l| l.starts_with("cpu "))?.split_whitespace().nth(8)?.parse().ok()
 }
 
 criterion_group!(benches, studies);
