@@ -6,15 +6,31 @@
 //! to its neighbours only and each drive to its own coordinate. diffsol's `NalgebraLU`
 //! factorizes and solves them densely through nalgebra's generic triangular solves,
 //! which took 62 % of the instructions of `lab-test-3-wire` (callgrind). This solver
-//! orders the unknowns by minimum degree on the matrix's pattern (once per solver
-//! segment, from its first matrix), factorizes densely with partial pivoting, skipping
-//! zero multipliers and stopping each column's updates at its last non-zero one, and
+//! orders the unknowns by minimum degree on the pattern of the segment's matrices so
+//! far, factorizes densely with partial pivoting, skipping zero multipliers and
+//! stopping each column's updates at its last non-zero one (an analysis, below), and
 //! solves on each factor column's envelope (from the diagonal to
 //! its last non-zero: contiguous loops, four values at a time where the processor has
 //! AVX2), so that the many solves of the Newton iterations cost little more than the
 //! factors' non-zeros (about 950 in the minimum-degree order, 1 200 in the natural
 //! one). The result is the same solution to rounding; what it changes is the cost
 //! (`lab-test-3-wire` at a uniform 1e-6: 1.95·10⁹ instructions against 2.29·10⁹).
+//!
+//! The matrices of one segment share their pattern and change little in value, so the
+//! later ones are refactorized as circuit simulators' sparse LUs do (KLU's
+//! `refactor`): with the ordering and the row pivots of the last full factorization
+//! (the analysis) and only on the factors' symbolic pattern, the fill included. A
+//! refactorization falls back to a new analysis, which pivots again, when the matrix
+//! has a non-zero outside the analysed pattern (a coupling that was exactly zero at the
+//! analysis, as at a symmetric pose) or when a pivot has become small: less than
+//! [`PIVOT_THRESHOLD`] of the largest entry below it in its column, so that no
+//! multiplier exceeds 1/[`PIVOT_THRESHOLD`] (partial pivoting keeps them at most 1).
+//! A refactorization gives the analysis's factors bit for bit when its pivots are the
+//! ones partial pivoting would choose, and costs about three fifths of one: about
+//! 95 000 against 157 000 instructions on `lab-test-3-wire`'s matrices (6 100
+//! multiply-adds on the factors' 1 000 entries, over each column's span; callgrind).
+//! The solves use the envelopes of the symbolic factors, which hold for every
+//! refactorization.
 
 use std::cell::RefCell;
 
@@ -52,6 +68,50 @@ pub struct SparseAwareLu {
     singular: bool,
     /// The permuted right-hand side of a solve.
     scratch: RefCell<Vec<f64>>,
+    /// The pattern analysed so far (`pattern[j * n + i]`: entry (i, j) of A has been
+    /// non-zero in a matrix of this segment), the union of every analysed matrix's.
+    pattern: Vec<bool>,
+    /// Row `k` of the factorized matrix is row `row_map[k]` of A (the ordering and the
+    /// row pivots composed); empty until an analysis succeeds.
+    row_map: Vec<usize>,
+    /// The factors' symbolic pattern in the factorized matrix's indices (column-major):
+    /// the analysed pattern with its fill.
+    symbolic: Vec<bool>,
+    /// The rows below the diagonal in L's column `k`:
+    /// `lower_rows[lower_offsets[k]..lower_offsets[k + 1]]`, ascending.
+    lower_rows: Vec<usize>,
+    /// Offsets into `lower_rows`, `n + 1` of them.
+    lower_offsets: Vec<usize>,
+    /// The columns right of the diagonal in U's row `k`:
+    /// `upper_columns[upper_offsets[k]..upper_offsets[k + 1]]`, ascending.
+    upper_columns: Vec<usize>,
+    /// Offsets into `upper_columns`, `n + 1` of them.
+    upper_offsets: Vec<usize>,
+    /// The entries a refactorization copies: (index in `dense`, index in A), both
+    /// column-major, for each entry of the analysed pattern.
+    copies: Vec<(usize, usize)>,
+    /// The factors' fill (symbolic entries outside the analysed pattern), which a
+    /// refactorization clears.
+    fill: Vec<usize>,
+    /// Per entry of A (column-major): the bits of a value's magnitude where the analysed
+    /// pattern has no entry, none where it has one.
+    outside: Vec<u64>,
+    /// Factorizations by analysis (ordering and pivoting) and by refactorization.
+    counts: FactorizationCounts,
+}
+
+/// The smallest pivot a refactorization accepts, relative to the largest entry below it
+/// in its column; a smaller one makes it analyse (pivot) again. UMFPACK's default
+/// threshold for its pivots' choice.
+pub const PIVOT_THRESHOLD: f64 = 0.1;
+
+/// How the factorizations of a [`SparseAwareLu`] went.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FactorizationCounts {
+    /// Full factorizations with ordering and partial pivoting.
+    pub analyses: usize,
+    /// Refactorizations on the last analysis's pivots and pattern.
+    pub refactorizations: usize,
 }
 
 /// A minimum-degree ordering of the graph of the symmetric pattern `pattern(i, j)`
@@ -108,27 +168,181 @@ impl SparseAwareLu {
             #[cfg(target_arch = "x86_64")]
             avx2: std::arch::is_x86_feature_detected!("avx2"),
             scratch: RefCell::new(vec![0.0; n]),
+            pattern: vec![false; n * n],
+            symbolic: vec![false; n * n],
             ..SparseAwareLu::default()
         }
     }
 
-    /// Factorizes the matrix with entries `entry(i, j)`, in the ordering found on the
-    /// first matrix's pattern.
-    fn factorize(&mut self, entry: impl Fn(usize, usize) -> f64) {
+    /// How the factorizations went so far.
+    pub fn counts(&self) -> FactorizationCounts {
+        self.counts
+    }
+
+    /// Factorizes the column-major matrix `a` (n × n): by refactorization on the last
+    /// analysis if it holds for this matrix, else by a new analysis.
+    fn factorize(&mut self, a: &[f64]) {
+        assert_eq!(a.len(), self.n * self.n, "an n × n matrix");
+        if !self.row_map.is_empty() && self.refactor(a) {
+            self.counts.refactorizations += 1;
+        } else {
+            self.analyse(a);
+            self.counts.analyses += 1;
+        }
+    }
+
+    /// The full factorization: adds the matrix's non-zeros to the analysed pattern,
+    /// orders the unknowns by minimum degree on it, factorizes with partial pivoting and
+    /// derives the factors' symbolic pattern for the refactorizations that follow.
+    fn analyse(&mut self, a: &[f64]) {
         let n = self.n;
-        if self.order.is_empty() {
-            self.order = minimum_degree_order(n, |i, j| entry(i, j) != 0.0);
+        for (structural, &value) in self.pattern.iter_mut().zip(a) {
+            *structural |= value != 0.0;
+        }
+        let pattern = &self.pattern;
+        self.order = minimum_degree_order(n, |i, j| pattern[j * n + i]);
+        self.analyse_in_order(a);
+    }
+
+    /// [`Self::analyse`] in the ordering `order` (the analysed pattern set).
+    fn analyse_in_order(&mut self, a: &[f64]) {
+        let n = self.n;
+        for (structural, &value) in self.pattern.iter_mut().zip(a) {
+            *structural |= value != 0.0;
         }
         for (l, &j) in self.order.iter().enumerate() {
             for (k, &i) in self.order.iter().enumerate() {
-                self.dense[l * n + k] = entry(i, j);
+                self.dense[l * n + k] = a[j * n + i];
             }
         }
         self.factor();
+        self.row_map.clear();
+        if self.singular {
+            self.find_envelopes();
+            return;
+        }
+        let mut row_map = self.order.clone();
+        for (k, &p) in self.pivots.iter().enumerate() {
+            row_map.swap(k, p);
+        }
+        // The symbolic elimination: L's column k and U's row k, then their product's fill.
+        self.symbolic.iter_mut().for_each(|s| *s = false);
+        for (l, &j) in self.order.iter().enumerate() {
+            for (k, &i) in row_map.iter().enumerate() {
+                self.symbolic[l * n + k] = self.pattern[j * n + i];
+            }
+        }
+        self.lower_rows.clear();
+        self.upper_columns.clear();
+        self.lower_offsets.clear();
+        self.upper_offsets.clear();
+        self.lower_offsets.push(0);
+        self.upper_offsets.push(0);
+        for k in 0..n {
+            let rows_start = self.lower_rows.len();
+            self.lower_rows.extend((k + 1..n).filter(|&i| self.symbolic[k * n + i]));
+            let columns_start = self.upper_columns.len();
+            self.upper_columns.extend((k + 1..n).filter(|&j| self.symbolic[j * n + k]));
+            for &j in &self.upper_columns[columns_start..] {
+                for &i in &self.lower_rows[rows_start..] {
+                    self.symbolic[j * n + i] = true;
+                }
+            }
+            self.lower_offsets.push(self.lower_rows.len());
+            self.upper_offsets.push(self.upper_columns.len());
+        }
+        self.outside.clear();
+        self.outside.extend(self.pattern.iter().map(|&structural| if structural { 0 } else { !(1u64 << 63) }));
+        // What a refactorization copies from A, and the fill it clears.
+        self.copies.clear();
+        self.fill.clear();
+        for (l, &j) in self.order.iter().enumerate() {
+            for (k, &i) in row_map.iter().enumerate() {
+                if self.pattern[j * n + i] {
+                    self.copies.push((l * n + k, j * n + i));
+                } else if self.symbolic[l * n + k] {
+                    self.fill.push(l * n + k);
+                }
+            }
+        }
+        // The envelopes of the symbolic factors, which hold for every refactorization.
+        for j in 0..n {
+            let column = &self.symbolic[j * n..(j + 1) * n];
+            self.lower_end[j] = column[j + 1..].iter().rposition(|&v| v).map_or(j + 1, |i| j + 2 + i);
+            self.upper_start[j] = column[..j].iter().position(|&v| v).unwrap_or(j);
+        }
+        self.row_map = row_map;
     }
 
-    /// Factorizes the column-major matrix in `dense` in place, then finds each factor
-    /// column's envelope (`lower_end`, `upper_start`).
+    /// Refactorizes on the last analysis's ordering, pivots and symbolic pattern.
+    /// Returns `false`, leaving `dense` to a new analysis, if the matrix has a non-zero
+    /// outside that pattern or a pivot below [`PIVOT_THRESHOLD`] of its column.
+    fn refactor(&mut self, a: &[f64]) -> bool {
+        // A non-zero outside the pattern (a −0.0 is a zero, a NaN is not), branch-free.
+        let outside = a.iter().zip(&self.outside).fold(0u64, |any, (v, mask)| any | (v.to_bits() & mask));
+        if outside != 0 {
+            return false;
+        }
+        for &(to, from) in &self.copies {
+            self.dense[to] = a[from];
+        }
+        for &to in &self.fill {
+            self.dense[to] = 0.0;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is set from `is_x86_feature_detected!("avx2")`.
+            return unsafe { self.eliminate_avx2() };
+        }
+        self.eliminate()
+    }
+
+    /// The refactorization's elimination on the symbolic pattern, each update over L's
+    /// column's span (its first to its last row: contiguous loops, in which the zeros
+    /// between its rows change nothing, so the rounding is the sparse update's).
+    #[inline(always)]
+    fn eliminate(&mut self) -> bool {
+        let n = self.n;
+        for k in 0..n {
+            let rows = &self.lower_rows[self.lower_offsets[k]..self.lower_offsets[k + 1]];
+            let (left, right) = self.dense.split_at_mut((k + 1) * n);
+            let column = &mut left[k * n..];
+            let pivot = column[k];
+            let largest = rows.iter().fold(0.0f64, |m, &i| m.max(column[i].abs()));
+            if pivot == 0.0 || pivot.abs() < PIVOT_THRESHOLD * largest {
+                return false;
+            }
+            let (Some(&first), Some(&last)) = (rows.first(), rows.last()) else { continue };
+            let inverse = 1.0 / pivot;
+            let multipliers = &mut column[first..=last];
+            multipliers.iter_mut().for_each(|l| *l *= inverse);
+            let multipliers = &*multipliers;
+            for &j in &self.upper_columns[self.upper_offsets[k]..self.upper_offsets[k + 1]] {
+                let target = &mut right[(j - k - 1) * n..(j - k) * n];
+                let u = target[k];
+                if u != 0.0 {
+                    for (t, l) in target[first..=last].iter_mut().zip(multipliers) {
+                        *t -= u * l;
+                    }
+                }
+            }
+        }
+        self.singular = false;
+        true
+    }
+
+    /// [`Self::eliminate`] compiled for AVX2 (separate multiply and subtract, so the
+    /// rounding is the scalar loop's).
+    ///
+    /// # Safety
+    /// The processor has AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn eliminate_avx2(&mut self) -> bool {
+        self.eliminate()
+    }
+
+    /// Factorizes the column-major matrix in `dense` in place with partial pivoting.
     fn factor(&mut self) {
         let n = self.n;
         self.singular = false;
@@ -170,6 +384,11 @@ impl SparseAwareLu {
                 }
             }
         }
+    }
+
+    /// Finds each factor column's envelope (`lower_end`, `upper_start`) in `dense`.
+    fn find_envelopes(&mut self) {
+        let n = self.n;
         for j in 0..n {
             let column = &self.dense[j * n..(j + 1) * n];
             self.lower_end[j] = column[j + 1..].iter().rposition(|&v| v != 0.0).map_or(j + 1, |i| j + 2 + i);
@@ -303,8 +522,7 @@ impl LinearSolver<NalgebraMat<f64>> for SparseAwareLu {
         op.matrix_inplace(&mut matrix);
         // One batch (`set_sparsity`): the matrix's storage is n × n, column-major, read
         // as a slice rather than entry by entry through diffsol's batched indexing.
-        let (n, entries) = (self.n, matrix.inner().as_slice());
-        self.factorize(|i, j| entries[j * n + i]);
+        self.factorize(matrix.inner().as_slice());
         self.matrix = Some(matrix);
     }
 
@@ -344,7 +562,7 @@ mod tests {
 
     fn factorized(a: &DMatrix<f64>) -> SparseAwareLu {
         let mut lu = SparseAwareLu::of_order(a.nrows());
-        lu.factorize(|i, j| a[(i, j)]);
+        lu.factorize(a.as_slice());
         lu
     }
 
@@ -409,10 +627,83 @@ mod tests {
         let natural_fill = {
             let mut natural = SparseAwareLu::of_order(n);
             natural.order = (0..n).collect();
-            natural.factorize(|i, j| a[(i, j)]);
+            natural.analyse_in_order(a.as_slice());
             natural.dense.iter().filter(|&&v| v != 0.0).count()
         };
         assert!(natural_fill > n * n / 2, "in the natural order the hub fills the factors: {natural_fill}");
+    }
+
+    /// Solves with `lu` agree with nalgebra's LU of `a` to 1e-12 relative.
+    fn assert_solves(lu: &SparseAwareLu, a: &DMatrix<f64>, what: &str) {
+        let n = a.nrows();
+        let b = DVector::from_fn(n, |i, _| (i as f64 * 0.3).cos() - 0.2);
+        let oracle = a.clone().lu().solve(&b).expect("regular");
+        let mut x = b.as_slice().to_vec();
+        lu.solve_slice(&mut x, false);
+        let error = (DVector::from_vec(x) - &oracle).norm() / oracle.norm();
+        assert!(error < 1e-12, "{what}: relative error {error:e}");
+    }
+
+    /// Refactorizing the analysed matrix itself takes the analysis's pivots and gives
+    /// its factors bit for bit.
+    #[test]
+    fn refactorization_reproduces_the_analysis() {
+        let a = sparse_matrix(61, 0.12, 1e-2, 21);
+        let mut lu = factorized(&a);
+        let analysed = lu.dense.clone();
+        lu.factorize(a.as_slice());
+        assert_eq!(lu.counts(), FactorizationCounts { analyses: 1, refactorizations: 1 });
+        assert_eq!(lu.dense, analysed);
+        // The same without AVX2.
+        lu.avx2 = false;
+        lu.factorize(a.as_slice());
+        assert_eq!(lu.counts(), FactorizationCounts { analyses: 1, refactorizations: 2 });
+        assert_eq!(lu.dense, analysed);
+    }
+
+    /// Matrices of one pattern whose values drift by up to ±20 % are refactorized, not
+    /// analysed, and solve as nalgebra's LU does.
+    #[test]
+    fn refactorizations_follow_changing_values() {
+        let a = sparse_matrix(61, 0.12, 10.0, 5);
+        let mut lu = factorized(&a);
+        let mut state = 17u64;
+        for step in 0..20 {
+            let b = a.map(|v| {
+                state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                v * (0.8 + 0.4 * (state >> 11) as f64 / (1u64 << 53) as f64)
+            });
+            lu.factorize(b.as_slice());
+            assert_solves(&lu, &b, &format!("drifted matrix {step}"));
+        }
+        assert_eq!(lu.counts(), FactorizationCounts { analyses: 1, refactorizations: 20 });
+    }
+
+    /// A non-zero outside the analysed pattern, or a pivot that has become small, makes
+    /// the factorization analyse (order and pivot) again, and the solves stay right.
+    #[test]
+    fn a_new_non_zero_or_a_small_pivot_is_analysed_again() {
+        let a = sparse_matrix(61, 0.12, 10.0, 8);
+        let n = a.nrows();
+        let mut lu = factorized(&a);
+        // An entry where neither the matrix nor the factors' fill has one.
+        let (l, k) = (0..n)
+            .flat_map(|l| (0..n).map(move |k| (l, k)))
+            .find(|&(l, k)| !lu.symbolic[l * n + k])
+            .expect("the factors are not full");
+        let mut b = a.clone();
+        b[(lu.row_map[k], lu.order[l])] = 0.5;
+        lu.factorize(b.as_slice());
+        assert_eq!(lu.counts().analyses, 2, "a new non-zero");
+        assert_solves(&lu, &b, "the new non-zero");
+        // The first pivot with entries below it, made a thousandth of the largest.
+        let k = (0..n).find(|&k| lu.lower_offsets[k + 1] > lu.lower_offsets[k]).expect("L has entries");
+        let (row, column) = (lu.row_map[k], lu.order[k]);
+        let largest = (0..n).filter(|&i| i != row).map(|i| b[(i, column)].abs()).fold(0.0, f64::max);
+        b[(row, column)] = 1e-3 * largest;
+        lu.factorize(b.as_slice());
+        assert_eq!(lu.counts(), FactorizationCounts { analyses: 3, refactorizations: 0 }, "a small pivot");
+        assert_solves(&lu, &b, "the small pivot");
     }
 
     /// A singular matrix gives an error, not a solution.
