@@ -30,7 +30,7 @@
 //! The wire's state is the nodes' positions then their velocities (6N values, world
 //! frame, z up); [`Wire::evaluate`] gives their rates and the force on the tip.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 use crate::sim::parts::{parameter_table, ParameterDef};
 
@@ -303,6 +303,98 @@ impl Wire {
         WireOutputs { top, line_pull, tip_force: top.tension * top.direction, slack }
     }
 
+    /// The derivatives of an element's force on its top node, F = T·u, with respect to
+    /// the bottom node's position relative to the top node's, d = x_b − x_t, and to the
+    /// relative velocity Δv = v_b − v_t: (∂F/∂d, ∂F/∂Δv), at paid-out length `paid_out`
+    /// and pay-out rate `payout_rate` (both held). With s = |d| − l, ṡ = u·Δv − L̇/N and
+    /// P = I − uuᵀ: ∂F/∂d = u(∂T/∂s uᵀ + ∂T/∂ṡ (PΔv)ᵀ/|d|) + T·P/|d|, ∂F/∂Δv = ∂T/∂ṡ uuᵀ.
+    /// Zero where the element is slack or its tension is clamped at zero; the bottom
+    /// node feels −F.
+    pub fn element_force_jacobian(
+        &self,
+        d: &Vector3<f64>,
+        relative_velocity: &Vector3<f64>,
+        paid_out: f64,
+        payout_rate: f64,
+    ) -> (Matrix3<f64>, Matrix3<f64>) {
+        let length = d.norm();
+        let stretch = length - self.element_rest_length(paid_out);
+        if stretch <= 0.0 || length == 0.0 {
+            return (Matrix3::zeros(), Matrix3::zeros());
+        }
+        let u = d / length;
+        let stretch_rate = u.dot(relative_velocity) - payout_rate / self.elements as f64;
+        let (k, c) = (self.element_stiffness(paid_out), self.element_damping());
+        let engaged = stretch < DAMPER_ENGAGEMENT;
+        let engagement = if engaged { stretch / DAMPER_ENGAGEMENT } else { 1.0 };
+        let tension = k * stretch + engagement * c * stretch_rate;
+        if tension <= 0.0 {
+            return (Matrix3::zeros(), Matrix3::zeros());
+        }
+        let d_tension_d_stretch = k + if engaged { c * stretch_rate / DAMPER_ENGAGEMENT } else { 0.0 };
+        let d_tension_d_rate = engagement * c;
+        let transverse = Matrix3::identity() - u * u.transpose();
+        let w = transverse * relative_velocity / length;
+        let by_position =
+            u * (d_tension_d_stretch * u + d_tension_d_rate * w).transpose() + transverse * (tension / length);
+        let by_velocity = u * u.transpose() * d_tension_d_rate;
+        (by_position, by_velocity)
+    }
+
+    /// Adds to the column-major `size` × `size` matrix `jacobian` the derivatives of the
+    /// nodes' accelerations with respect to the nodes' positions and velocities through
+    /// the elements' forces (the part of the wire's Jacobian that turns with its
+    /// elements), for the wire's state `state` at offset `offset` of the system's state.
+    /// What acts through the tip, the paid-out length and the pay-out rate is left out.
+    pub fn add_element_jacobian(
+        &self,
+        i: &WireInputs,
+        state: &[f64],
+        jacobian: &mut [f64],
+        size: usize,
+        offset: usize,
+    ) {
+        let n = self.elements;
+        let position_column = |j: usize| offset + 3 * j;
+        let velocity_column = |j: usize| offset + 3 * n + 3 * j;
+        let acceleration_row = |j: usize| offset + 3 * n + 3 * j;
+        let mut add = |row: usize, column: usize, block: &Matrix3<f64>, scale: f64| {
+            for c in 0..3 {
+                for r in 0..3 {
+                    jacobian[(column + c) * size + row + r] += scale * block[(r, c)];
+                }
+            }
+        };
+        for e in 0..n {
+            // Element e joins node e − 1 (the tip for e = 0) to node e.
+            let (bottom, bottom_velocity) = (self.position(state, e), self.velocity(state, e));
+            let (top, top_velocity) = if e == 0 {
+                (i.tip, i.tip_velocity)
+            } else {
+                (self.position(state, e - 1), self.velocity(state, e - 1))
+            };
+            let (by_position, by_velocity) = self.element_force_jacobian(
+                &(bottom - top),
+                &(bottom_velocity - top_velocity),
+                i.paid_out,
+                i.payout_rate,
+            );
+            // The bottom node feels −F(d, Δv), the top node +F.
+            let bottom_mass = self.node_mass(e, i.paid_out, i.load);
+            add(acceleration_row(e), position_column(e), &by_position, -1.0 / bottom_mass);
+            add(acceleration_row(e), velocity_column(e), &by_velocity, -1.0 / bottom_mass);
+            if e > 0 {
+                let top_mass = self.node_mass(e - 1, i.paid_out, i.load);
+                add(acceleration_row(e), position_column(e - 1), &by_position, 1.0 / bottom_mass);
+                add(acceleration_row(e), velocity_column(e - 1), &by_velocity, 1.0 / bottom_mass);
+                add(acceleration_row(e - 1), position_column(e), &by_position, 1.0 / top_mass);
+                add(acceleration_row(e - 1), velocity_column(e), &by_velocity, 1.0 / top_mass);
+                add(acceleration_row(e - 1), position_column(e - 1), &by_position, -1.0 / top_mass);
+                add(acceleration_row(e - 1), velocity_column(e - 1), &by_velocity, -1.0 / top_mass);
+            }
+        }
+    }
+
     /// Tension \[N\] of element `j` (0-based) when the wire hangs at rest: the weight of
     /// the nodes below it, g Σ_{i ≥ j} m_i.
     pub fn hanging_tension(&self, j: usize, paid_out: f64, load: f64, gravity: f64) -> f64 {
@@ -373,5 +465,124 @@ impl Wire {
             top = p;
         }
         (kinetic, gravity, elastic)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn wire(elements: usize) -> Wire {
+        Wire { elements, diameter: 0.002, modulus: 2e11, density: 7200.0, damping: 10.0 }
+    }
+
+    /// A wire of three elements, bent and moving, every element taut (one within the
+    /// damper's engagement), hanging from a moving tip.
+    fn moving_wire() -> (Wire, WireInputs, Vec<f64>) {
+        let w = wire(3);
+        let inputs = WireInputs {
+            tip: Vector3::new(0.1, 0.7, 1.2),
+            tip_velocity: Vector3::new(0.05, -0.02, 0.01),
+            paid_out: 0.9,
+            payout_rate: 0.03,
+            load: 16.0,
+            gravity: 9.81,
+        };
+        let l = w.element_rest_length(inputs.paid_out);
+        let mut state = vec![0.0; w.state_len()];
+        let directions = [Vector3::new(0.1, 0.05, -1.0), Vector3::new(-0.2, 0.1, -1.0), Vector3::new(0.3, -0.1, -1.0)];
+        let stretches = [2e-4, 5e-7, 1e-4];
+        let mut top = inputs.tip;
+        for (j, (d, s)) in directions.iter().zip(stretches).enumerate() {
+            let p = top + d.normalize() * (l + s);
+            state[3 * j..3 * j + 3].copy_from_slice(p.as_slice());
+            let v = Vector3::new(0.01 * j as f64, -0.03, 0.02 + 0.01 * j as f64);
+            state[9 + 3 * j..9 + 3 * j + 3].copy_from_slice(v.as_slice());
+            top = p;
+        }
+        (w, inputs, state)
+    }
+
+    /// The element force's analytic derivatives agree with central differences of
+    /// [`Wire::element`]'s force, taut and within the damper's engagement.
+    #[test]
+    fn element_force_jacobian_is_its_finite_difference_twin() {
+        let w = wire(5);
+        let (paid_out, payout_rate) = (1.0, 0.02);
+        let l = w.element_rest_length(paid_out);
+        for (stretch, rate) in [(1e-4, 0.01), (4e-7, -0.003), (3e-5, 0.0)] {
+            let d = Vector3::new(0.02, -0.01, -1.0).normalize() * (l + stretch);
+            let dv = Vector3::new(0.03, 0.01, rate);
+            let force = |d: &Vector3<f64>, dv: &Vector3<f64>| {
+                let e = w.element(&Vector3::zeros(), &Vector3::zeros(), d, dv, paid_out, payout_rate);
+                e.tension * e.direction
+            };
+            let (by_position, by_velocity) = w.element_force_jacobian(&d, &dv, paid_out, payout_rate);
+            for c in 0..3 {
+                let (hd, hv) = (1e-10, 1e-7);
+                let mut e = Vector3::zeros();
+                e[c] = hd;
+                let fd_position = (force(&(d + e), &dv) - force(&(d - e), &dv)) / (2.0 * hd);
+                e[c] = hv;
+                let fd_velocity = (force(&d, &(dv + e)) - force(&d, &(dv - e))) / (2.0 * hv);
+                let (scale_p, scale_v) = (by_position.norm(), by_velocity.norm().max(1e-12));
+                assert!(
+                    (by_position.column(c) - fd_position).norm() < 1e-5 * scale_p,
+                    "stretch {stretch}: ∂F/∂d column {c}: {} against {}",
+                    by_position.column(c),
+                    fd_position
+                );
+                assert!(
+                    (by_velocity.column(c) - fd_velocity).norm() < 1e-6 * scale_v,
+                    "stretch {stretch}: ∂F/∂Δv column {c}: {} against {}",
+                    by_velocity.column(c),
+                    fd_velocity
+                );
+            }
+        }
+        // Slack: nothing.
+        let d = Vector3::new(0.0, 0.0, -0.9 * l);
+        let (p, v) = w.element_force_jacobian(&d, &Vector3::new(0.0, 0.0, -1.0), paid_out, 0.0);
+        assert_eq!((p, v), (Matrix3::zeros(), Matrix3::zeros()));
+    }
+
+    /// The nodes' accelerations' derivatives that [`Wire::add_element_jacobian`] adds
+    /// agree with central differences of [`Wire::evaluate`] in the nodes' positions and
+    /// velocities, except the ṁ·v term of the pay-out, which it leaves out.
+    #[test]
+    fn element_jacobian_is_the_finite_difference_of_the_rates() {
+        let (w, inputs, state) = moving_wire();
+        let (m, offset) = (w.state_len(), 4);
+        let size = m + offset + 2;
+        let mut jacobian = vec![0.0; size * size];
+        w.add_element_jacobian(&inputs, &state, &mut jacobian, size, offset);
+        let rates = |x: &[f64]| {
+            let mut r = vec![0.0; m];
+            w.evaluate(&inputs, x, &mut r);
+            r
+        };
+        let mass_rate = w.mass_per_length() / w.elements as f64 * inputs.payout_rate;
+        for column in 0..m {
+            let h = if column < m / 2 { 1e-9 } else { 1e-7 };
+            let (mut plus, mut minus) = (state.clone(), state.clone());
+            plus[column] += h;
+            minus[column] -= h;
+            let (rp, rm) = (rates(&plus), rates(&minus));
+            for row in m / 2..m {
+                let mut fd = (rp[row] - rm[row]) / (2.0 * h);
+                if column == row {
+                    // −ṁ v / m on a node's own velocity: not an element's.
+                    fd += mass_rate / w.node_mass((row - m / 2) / 3, inputs.paid_out, inputs.load);
+                }
+                let analytic = jacobian[(offset + column) * size + offset + row];
+                let scale = 1e-6 * (fd.abs() + analytic.abs()) + 1e-3;
+                assert!((analytic - fd).abs() < scale, "row {row}, column {column}: {analytic} against {fd}");
+            }
+            for row in 0..size {
+                if !(offset + m / 2..offset + m).contains(&row) {
+                    assert_eq!(jacobian[(offset + column) * size + row], 0.0, "only acceleration rows");
+                }
+            }
+        }
     }
 }
