@@ -69,10 +69,6 @@ const _: () = {
     }
 };
 
-/// Indices of q and p in the crane's state (the mechanics' slot: q, then p).
-const MECHANICS_Q: usize = slot(PartId::Mechanics).offset;
-const MECHANICS_P: usize = MECHANICS_Q + 3;
-
 /// The slots the right-hand side writes, per motor.
 const DRIVE_SLOTS: [Slot; 3] =
     [slot(PartId::Drive(Motor::Lower)), slot(PartId::Drive(Motor::Upper)), slot(PartId::Drive(Motor::Slew))];
@@ -912,60 +908,6 @@ impl DynSystem for Crane {
     }
     fn is_position(&self, i: usize) -> bool {
         self.positions[i]
-    }
-    /// With the wire: its elements' forces ([`HoistModel::add_element_jacobian`]) and
-    /// the first element's at the tip port, where it acts on the first node and, through
-    /// J_tipᵀF, on the slew's momentum: F(x₁ − x_tip(q), v₁ − J_tip B⁻¹p) with J_tip and
-    /// B⁻¹ held (their own change with q is left to the finite differences). The arms'
-    /// momenta are left out too: their threads may hold them, which the finite
-    /// differences see.
-    fn add_analytic_jacobian(&mut self, t: f64, x: &[f64], jacobian: &mut [f64]) -> Result<bool, SimulationError> {
-        let Some(h) = self.model.hoist else { return Ok(false) };
-        let base = crane_part(x);
-        let q = base.q();
-        self.kinematics_at(&q)?;
-        let chol = self.k.mass_matrix.cholesky().ok_or_else(|| SimulationError::MassMatrix(q.as_slice().to_vec()))?;
-        let tip_jacobian = self.k.point_jacobians[TIP];
-        let inputs = HoistInputs {
-            t,
-            held_t: self.segment_start.unwrap_or(t),
-            tip: self.k.point_positions[TIP],
-            tip_velocity: tip_jacobian * chol.solve(&base.p()),
-            brake_stuck: self.brake_stuck.unwrap_or(false),
-        };
-        let (size, tail) = (x.len(), &x[STATE_DIM..]);
-        h.add_element_jacobian(&inputs, tail, jacobian, size, STATE_DIM);
-        let (by_position, by_velocity, mass, node) = h.top_element_jacobian(&inputs, tail);
-        let node_position = STATE_DIM + node;
-        let node_velocity = node_position + 3 * h.wire.elements;
-        // ∂v_tip/∂p = J_tip B⁻¹ (B symmetric: the transpose of B⁻¹ J_tipᵀ).
-        let velocity_by_momentum = chol.solve(&tip_jacobian.transpose()).transpose();
-        let mut add = |row: usize, column: usize, value: f64| jacobian[column * size + row] += value;
-        // The first node's acceleration, −F/m, through the tip's position and velocity.
-        let node_by_q = by_position * tip_jacobian / mass;
-        let node_by_p = by_velocity * velocity_by_momentum / mass;
-        for r in 0..3 {
-            for c in 0..3 {
-                add(node_velocity + r, MECHANICS_Q + c, node_by_q[(r, c)]);
-                add(node_velocity + r, MECHANICS_P + c, node_by_p[(r, c)]);
-            }
-        }
-        // The momenta, J_tipᵀF: the slew's always, the arms' while neither thread sticks
-        // (a stuck thread's force holds its link against whatever the tip pulls).
-        let slew = Motor::Slew.topology().coordinate;
-        let arms_free = self.threads_stuck.is_some_and(|stuck| !stuck[0] && !stuck[1]);
-        for coordinate in (0..3).filter(|&c| c == slew || arms_free) {
-            let lever = tip_jacobian.column(coordinate).transpose();
-            let (by_node, by_node_velocity) = (lever * by_position, lever * by_velocity);
-            let (by_q, by_p) = (-(by_node * tip_jacobian), -(by_node_velocity * velocity_by_momentum));
-            for c in 0..3 {
-                add(MECHANICS_P + coordinate, node_position + c, by_node[c]);
-                add(MECHANICS_P + coordinate, node_velocity + c, by_node_velocity[c]);
-                add(MECHANICS_P + coordinate, MECHANICS_Q + c, by_q[c]);
-                add(MECHANICS_P + coordinate, MECHANICS_P + c, by_p[c]);
-            }
-        }
-        Ok(true)
     }
 }
 

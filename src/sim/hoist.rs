@@ -11,7 +11,7 @@
 //! controller on the load's height (2, zero when idle), then the wire's node positions
 //! and velocities (6·`NWE`).
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 
 use crate::control::position::{PositionController, PositionInputs};
 use crate::control::speed::{PidState, SpeedController, SpeedControllerParameters, SpeedInputs};
@@ -195,53 +195,6 @@ impl HoistModel {
         self.wire.hanging_state(tip, start.wire_length, self.load, self.gravity, &start.offset, &mut tail[WIRE..]);
     }
 
-    /// What arrives at the wire's ports from the tip's motion `i` and the tail `state`.
-    fn wire_inputs(&self, i: &HoistInputs, state: &[f64]) -> WireInputs {
-        let (reel_speed, stored, paid_out) = (state[WINCH + 1], state[WINCH + 2], state[WINCH + 3]);
-        WireInputs {
-            tip: i.tip,
-            tip_velocity: i.tip_velocity,
-            paid_out,
-            payout_rate: self.winch.line_speed(reel_speed, stored),
-            load: self.load,
-            gravity: self.gravity,
-        }
-    }
-
-    /// Adds the wire elements' part of the Jacobian ([`Wire::add_element_jacobian`]) at
-    /// the tail `state`, which starts at index `offset` of the system's state, to the
-    /// column-major `size` × `size` matrix `jacobian`.
-    pub fn add_element_jacobian(
-        &self,
-        i: &HoistInputs,
-        state: &[f64],
-        jacobian: &mut [f64],
-        size: usize,
-        offset: usize,
-    ) {
-        let inputs = self.wire_inputs(i, state);
-        self.wire.add_element_jacobian(&inputs, &state[WIRE..], jacobian, size, offset + WIRE);
-    }
-
-    /// The wire's first element where it hangs from the tip, for the tip's share of the
-    /// Jacobian: its force on the tip's derivatives (∂F/∂d, ∂F/∂Δv) with respect to the
-    /// first node's position and velocity relative to the tip's
-    /// ([`Wire::element_force_jacobian`]), the first node's mass \[kg\], and the index of
-    /// its position in the tail (its velocity, and the rows of its acceleration, are
-    /// `3·NWE` further).
-    pub fn top_element_jacobian(&self, i: &HoistInputs, state: &[f64]) -> (Matrix3<f64>, Matrix3<f64>, f64, usize) {
-        let inputs = self.wire_inputs(i, state);
-        let wire = &state[WIRE..];
-        let (node, velocity) = (self.wire.position(wire, 0), self.wire.velocity(wire, 0));
-        let (by_position, by_velocity) = self.wire.element_force_jacobian(
-            &(node - i.tip),
-            &(velocity - i.tip_velocity),
-            inputs.paid_out,
-            inputs.payout_rate,
-        );
-        (by_position, by_velocity, self.wire.node_mass(0, inputs.paid_out, inputs.load), WIRE)
-    }
-
     /// Rates of the tail `state` into `rates`, and what is observable, for `command` and
     /// the tip's motion `i`.
     pub fn evaluate(
@@ -254,7 +207,15 @@ impl HoistModel {
         let w = &self.winch;
         let (current, reel_speed, stored, paid_out) =
             (state[WINCH], state[WINCH + 1], state[WINCH + 2], state[WINCH + 3]);
-        let wire_inputs = self.wire_inputs(i, state);
+        let line_speed = w.line_speed(reel_speed, stored);
+        let wire_inputs = WireInputs {
+            tip: i.tip,
+            tip_velocity: i.tip_velocity,
+            paid_out,
+            payout_rate: line_speed,
+            load: self.load,
+            gravity: self.gravity,
+        };
         let wire = self.wire.evaluate(&wire_inputs, &state[WIRE..], &mut rates[WIRE..]);
         let diameter = w.reel_diameter(stored);
         let n = self.wire.elements;

@@ -52,15 +52,6 @@ pub trait DynSystem {
     fn is_position(&self, _i: usize) -> bool {
         true
     }
-    /// Adds to `jacobian` (column-major, [`DynSystem::dimension`] squared) the part of
-    /// ∂f/∂x at `(t, x)` that the system evaluates analytically because it changes
-    /// fastest along a solution (the wire's element forces, which turn with the
-    /// elements), and returns whether it has such a part. The adaptive solver then keeps
-    /// the rest of a finite-difference Jacobian over steps and renews this part at every
-    /// step. None by default.
-    fn add_analytic_jacobian(&mut self, _t: f64, _x: &[f64], _jacobian: &mut [f64]) -> Result<bool, Self::Error> {
-        Ok(false)
-    }
 }
 
 /// A [`DynSystem`] with discrete modes (see [`Hybrid`]).
@@ -126,9 +117,6 @@ impl<S: DynSystem> DynSystem for Smooth<'_, S> {
     fn is_position(&self, i: usize) -> bool {
         self.0.is_position(i)
     }
-    fn add_analytic_jacobian(&mut self, t: f64, x: &[f64], jacobian: &mut [f64]) -> Result<bool, S::Error> {
-        self.0.add_analytic_jacobian(t, x, jacobian)
-    }
 }
 
 impl<S: DynSystem> DynHybrid for Smooth<'_, S> {
@@ -162,9 +150,6 @@ impl<S: DynSystem> DynSystem for Borrowed<'_, S> {
     }
     fn is_position(&self, i: usize) -> bool {
         self.0.is_position(i)
-    }
-    fn add_analytic_jacobian(&mut self, t: f64, x: &[f64], jacobian: &mut [f64]) -> Result<bool, S::Error> {
-        self.0.add_analytic_jacobian(t, x, jacobian)
     }
 }
 

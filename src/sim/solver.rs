@@ -293,96 +293,6 @@ struct DifferenceQuotient {
     shifted: Vec<f64>,
 }
 
-/// How many steps a Jacobian's finite-difference rest is kept while its analytic part
-/// is renewed at every step ([`FollowingJacobian`]), at most: diffsol's own default for
-/// keeping a right-hand side's Jacobian.
-const RENEWALS_PER_DIFFERENCE_JACOBIAN: usize = 50;
-
-/// The Jacobian of a system with an analytic part ([`DynSystem::add_analytic_jacobian`]):
-/// a finite-difference Jacobian J(x₀) is split into its analytic part A(x₀) and the rest,
-/// R = J(x₀) − A(x₀), which changes slowly and is kept; at every later request, at x,
-/// the Jacobian is R + A(x), so that what turns with the wire's elements follows them
-/// from step to step without a finite difference. A request at the point of the last
-/// one (diffsol's answer to a Newton iteration that failed with it) and every
-/// [`RENEWALS_PER_DIFFERENCE_JACOBIAN`]th take finite differences again.
-///
-/// diffsol builds a dense Jacobian column by column, from Jacobian-vector products with
-/// the unit vectors in order (its `_default_jacobian_inplace`): a product with e₀ starts
-/// a request, and any other vector is differenced as before.
-struct FollowingJacobian {
-    /// Whether the system has an analytic part (probed at the segment's start).
-    enabled: bool,
-    /// R, column-major; valid once `has_rest`.
-    rest: Vec<f64>,
-    /// The Jacobian of the current request, column-major.
-    matrix: Vec<f64>,
-    /// The point of the current request.
-    t: f64,
-    x: Vec<f64>,
-    /// Whether `rest` holds a finite-difference Jacobian's rest.
-    has_rest: bool,
-    /// Whether the current request takes finite differences.
-    differencing: bool,
-    /// Requests answered from `rest` since the last finite-difference one.
-    renewals: usize,
-}
-
-impl FollowingJacobian {
-    fn new(n: usize, enabled: bool) -> FollowingJacobian {
-        let size = if enabled { n * n } else { 0 };
-        FollowingJacobian {
-            enabled,
-            rest: vec![0.0; size],
-            matrix: vec![0.0; size],
-            t: f64::NAN,
-            x: vec![f64::NAN; n],
-            has_rest: false,
-            differencing: true,
-            renewals: 0,
-        }
-    }
-
-    /// Adds the analytic part at `(t, x)` to `matrix`; a failure is recorded and gives
-    /// NaN, as a failed right-hand side does.
-    fn add_analytic<S: DynSystem>(shared: &Shared<S>, t: f64, x: &[f64], matrix: &mut [f64]) {
-        let result = shared.system.borrow_mut().add_analytic_jacobian(t, x, matrix);
-        if let Err(source) = result {
-            shared.failure.borrow_mut().get_or_insert(IntegrationError::System { t, source });
-            matrix.fill(f64::NAN);
-        }
-    }
-
-    /// Starts a request at `(t, x)`: finite differences, or R + A(x) into `matrix`.
-    fn begin<S: DynSystem>(&mut self, shared: &Shared<S>, t: f64, x: &[f64]) {
-        let repeated = self.t == t && self.x.as_slice() == x;
-        self.differencing = !self.has_rest || repeated || self.renewals >= RENEWALS_PER_DIFFERENCE_JACOBIAN;
-        self.t = t;
-        self.x.copy_from_slice(x);
-        if self.differencing {
-            self.renewals = 0;
-        } else {
-            self.matrix.copy_from_slice(&self.rest);
-            FollowingJacobian::add_analytic(shared, t, x, &mut self.matrix);
-            self.renewals += 1;
-        }
-    }
-
-    /// Ends a finite-difference request, whose Jacobian is in `matrix`: R = J − A(x).
-    fn keep_rest<S: DynSystem>(&mut self, shared: &Shared<S>, t: f64, x: &[f64]) {
-        // −(−J + A) = J − A, with the analytic part added in place.
-        self.rest.iter_mut().zip(&self.matrix).for_each(|(r, m)| *r = -m);
-        FollowingJacobian::add_analytic(shared, t, x, &mut self.rest);
-        self.rest.iter_mut().for_each(|r| *r = -*r);
-        self.has_rest = true;
-    }
-}
-
-/// The index of the unit vector `v`, if it is one.
-fn unit_index(v: &[f64]) -> Option<usize> {
-    let j = v.iter().position(|&a| a != 0.0)?;
-    (v[j] == 1.0 && v[j + 1..].iter().all(|&a| a == 0.0)).then_some(j)
-}
-
 /// One segment's BDF, behind an object so that the closures' types need no name.
 trait Segment {
     fn step(&mut self) -> Result<OdeSolverStopReason<f64>, DiffsolError>;
@@ -618,12 +528,6 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
             shifted: vec![0.0; n],
         });
         let x_start = self.x.clone();
-        // The wire's Jacobian follows its elements on ESDIRK34 (see `FollowingJacobian`).
-        let analytic = self.tolerances.method == Method::Esdirk34 && {
-            let mut probe = vec![0.0; n * n];
-            self.shared.system.borrow_mut().add_analytic_jacobian(self.t, &self.x, &mut probe).unwrap_or(false)
-        };
-        let following = RefCell::new(FollowingJacobian::new(n, analytic));
         let absolute: Vec<f64> = {
             let system = self.shared.system.borrow();
             let Tolerances { absolute, absolute_rates, .. } = self.tolerances;
@@ -636,18 +540,6 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
             .rhs_implicit(
                 move |x, _p, t, y| rhs.eval(x, t, y),
                 move |x, _p, t, v, y| {
-                    let following = &mut *following.borrow_mut();
-                    let column = if following.enabled { unit_index(v) } else { None };
-                    if let Some(j) = column {
-                        let x: &[f64] = x;
-                        if j == 0 {
-                            following.begin(&jac, t, x);
-                        }
-                        if !following.differencing {
-                            y.copy_from_slice(&following.matrix[j * n..(j + 1) * n]);
-                            return;
-                        }
-                    }
                     let before = jac.evaluations.get();
                     let norm_v = v.iter().map(|a| a * a).sum::<f64>().sqrt();
                     if norm_v == 0.0 {
@@ -671,13 +563,6 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
                         *a = (*a - b) / eps;
                     }
                     jac.jacobian_evaluations.set(jac.jacobian_evaluations.get() + jac.evaluations.get() - before);
-                    if let Some(j) = column {
-                        following.matrix[j * n..(j + 1) * n].copy_from_slice(y);
-                        if j + 1 == n {
-                            // The request's finite differences are complete: keep their rest.
-                            following.keep_rest(&jac, t, x);
-                        }
-                    }
                 },
             )
             .root(
@@ -696,10 +581,6 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
         let mut problem = Box::new(problem);
         // The run's length is bounded by its end time, not by a step count.
         problem.ode_options.max_number_timesteps = usize::MAX;
-        if analytic {
-            // A Jacobian at every step: its analytic part renewed, the rest kept.
-            problem.ode_options.update_rhs_jacobian_after_steps = 1;
-        }
         // SAFETY: the problem lives in its own box, which `Live` keeps, never moves out of
         // and drops after the solver (field order); the reference does not leave `Live`.
         let borrowed: &'s OdeSolverProblem<_> = unsafe { &*(problem.as_ref() as *const OdeSolverProblem<_>) };
