@@ -98,6 +98,9 @@ pub struct SparseAwareLu {
     outside: Vec<u64>,
     /// Factorizations by analysis (ordering and pivoting) and by refactorization.
     counts: FactorizationCounts,
+    /// 1/U's diagonal, which the solves multiply by: on the back substitution's chain of
+    /// dependent columns a division costs several times a multiplication's latency.
+    inverse_diagonal: Vec<f64>,
 }
 
 /// The smallest pivot a refactorization accepts, relative to the largest entry below it
@@ -188,6 +191,11 @@ impl SparseAwareLu {
         } else {
             self.analyse(a);
             self.counts.analyses += 1;
+        }
+        let n = self.n;
+        self.inverse_diagonal.resize(n, 0.0);
+        for (j, inverse) in self.inverse_diagonal.iter_mut().enumerate() {
+            *inverse = 1.0 / self.dense[j * n + j];
         }
     }
 
@@ -416,7 +424,7 @@ impl SparseAwareLu {
             }
         }
         for j in (0..n).rev() {
-            y[j] /= self.dense[j * n + j];
+            y[j] *= self.inverse_diagonal[j];
             let yj = y[j];
             let start = self.upper_start[j];
             if yj != 0.0 && start < j {
@@ -457,7 +465,7 @@ impl SparseAwareLu {
             let start = self.upper_start[j];
             let column = &self.dense[j * n + start..j * n + j];
             let dot: f64 = y[start..j].iter().zip(column).map(|(a, u)| a * u).sum();
-            y[j] = (y[j] - dot) / self.dense[j * n + j];
+            y[j] = (y[j] - dot) * self.inverse_diagonal[j];
         }
         for j in (0..n).rev() {
             let end = self.lower_end[j];
