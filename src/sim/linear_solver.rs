@@ -404,15 +404,13 @@ impl SparseAwareLu {
         }
     }
 
-    /// Solves P·B·y = b for the permuted matrix B, in place, on each factor column's
-    /// envelope (from the diagonal to its last non-zero), which the ordering keeps
-    /// short. Skipping the zeros outside it changes no rounding.
+    /// Solves L·U·y = b (b already row-pivoted: P·B·y = P·b for the permuted matrix B),
+    /// in place, on each factor column's envelope (from the diagonal to its last
+    /// non-zero), which the ordering keeps short. Skipping the zeros outside it changes
+    /// no rounding.
     #[inline(always)]
     fn solve_permuted_envelope(&self, y: &mut [f64]) {
         let n = self.n;
-        for (k, &p) in self.pivots.iter().enumerate() {
-            y.swap(k, p);
-        }
         for j in 0..n {
             let yj = y[j];
             let end = self.lower_end[j];
@@ -447,7 +445,7 @@ impl SparseAwareLu {
         self.solve_permuted_envelope(y)
     }
 
-    /// Solves P·B·y = b for the permuted matrix B, in place.
+    /// Solves L·U·y = b in place (b already row-pivoted).
     fn solve_permuted(&self, y: &mut [f64]) {
         #[cfg(target_arch = "x86_64")]
         if self.avx2 {
@@ -457,8 +455,8 @@ impl SparseAwareLu {
         self.solve_permuted_envelope(y)
     }
 
-    /// Solves (P·B)ᵀ·y = b for the permuted matrix B, in place: Uᵀ·z = b, Lᵀ·w = z,
-    /// y = Pᵀ·w.
+    /// Solves (L·U)ᵀ·w = b in place: Uᵀ·z = b, then Lᵀ·w = z (the caller applies Pᵀ,
+    /// y = Pᵀ·w, as it scatters).
     fn solve_permuted_transpose(&self, y: &mut [f64]) {
         let n = self.n;
         for j in 0..n {
@@ -473,16 +471,17 @@ impl SparseAwareLu {
             let dot: f64 = y[j + 1..end].iter().zip(column).map(|(a, l)| a * l).sum();
             y[j] -= dot;
         }
-        for (k, &p) in self.pivots.iter().enumerate().rev() {
-            y.swap(k, p);
-        }
     }
 
     /// Solves A·x = b (or Aᵀ·x = b) in place through the permuted matrix: with
     /// B = Q·A·Qᵀ, A·x = b is B·(Q·x) = Q·b.
     fn solve_slice(&self, x: &mut [f64], transpose: bool) {
         let mut y = self.scratch.borrow_mut();
-        for (yk, &i) in y.iter_mut().zip(&self.order) {
+        // A·x = b: the right-hand side gathered in the factors' row order (the ordering
+        // and the pivots composed, `row_map`), the unknowns scattered from their column
+        // order; Aᵀ·x = b the other way round.
+        let (gather, scatter) = if transpose { (&self.order, &self.row_map) } else { (&self.row_map, &self.order) };
+        for (yk, &i) in y.iter_mut().zip(gather) {
             *yk = x[i];
         }
         if transpose {
@@ -490,7 +489,7 @@ impl SparseAwareLu {
         } else {
             self.solve_permuted(&mut y);
         }
-        for (yk, &i) in y.iter().zip(&self.order) {
+        for (yk, &i) in y.iter().zip(scatter) {
             x[i] = *yk;
         }
     }
