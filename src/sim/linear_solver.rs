@@ -58,7 +58,9 @@ pub struct SparseAwareLu {
     dense: Vec<f64>,
     /// Row `k` was swapped with row `pivots[k]` at step `k`.
     pivots: Vec<usize>,
-    /// L's column `j` is zero below row `lower_end[j]` (exclusive).
+    /// L's column `j` is zero above row `lower_start[j]` (below the diagonal)...
+    lower_start: Vec<usize>,
+    /// ... and below row `lower_end[j]` (exclusive).
     lower_end: Vec<usize>,
     /// U's column `j` is zero above row `upper_start[j]`.
     upper_start: Vec<usize>,
@@ -166,6 +168,7 @@ impl SparseAwareLu {
             n,
             dense: vec![0.0; n * n],
             pivots: vec![0; n],
+            lower_start: vec![0; n],
             lower_end: vec![0; n],
             upper_start: vec![0; n],
             #[cfg(target_arch = "x86_64")]
@@ -277,6 +280,7 @@ impl SparseAwareLu {
         for j in 0..n {
             let column = &self.symbolic[j * n..(j + 1) * n];
             self.lower_end[j] = column[j + 1..].iter().rposition(|&v| v).map_or(j + 1, |i| j + 2 + i);
+            self.lower_start[j] = column[j + 1..].iter().position(|&v| v).map_or(j + 1, |i| j + 1 + i);
             self.upper_start[j] = column[..j].iter().position(|&v| v).unwrap_or(j);
         }
         self.row_map = row_map;
@@ -400,23 +404,24 @@ impl SparseAwareLu {
         for j in 0..n {
             let column = &self.dense[j * n..(j + 1) * n];
             self.lower_end[j] = column[j + 1..].iter().rposition(|&v| v != 0.0).map_or(j + 1, |i| j + 2 + i);
+            self.lower_start[j] = column[j + 1..].iter().position(|&v| v != 0.0).map_or(j + 1, |i| j + 1 + i);
             self.upper_start[j] = column[..j].iter().position(|&v| v != 0.0).unwrap_or(j);
         }
     }
 
     /// Solves L·U·y = b (b already row-pivoted: P·B·y = P·b for the permuted matrix B),
-    /// in place, on each factor column's envelope (from the diagonal to its last
-    /// non-zero), which the ordering keeps short. Skipping the zeros outside it changes
-    /// no rounding.
+    /// in place, on each factor column's envelope (L's from its first to its last
+    /// non-zero below the diagonal, U's from its first non-zero to the diagonal), which
+    /// the ordering keeps short. Skipping the zeros outside it changes no rounding.
     #[inline(always)]
     fn solve_permuted_envelope(&self, y: &mut [f64]) {
         let n = self.n;
         for j in 0..n {
             let yj = y[j];
-            let end = self.lower_end[j];
-            if yj != 0.0 && end > j + 1 {
-                let column = &self.dense[j * n + j + 1..j * n + end];
-                for (yi, l) in y[j + 1..end].iter_mut().zip(column) {
+            let (start, end) = (self.lower_start[j], self.lower_end[j]);
+            if yj != 0.0 && end > start {
+                let column = &self.dense[j * n + start..j * n + end];
+                for (yi, l) in y[start..end].iter_mut().zip(column) {
                     *yi -= yj * l;
                 }
             }
@@ -466,9 +471,9 @@ impl SparseAwareLu {
             y[j] = (y[j] - dot) * self.inverse_diagonal[j];
         }
         for j in (0..n).rev() {
-            let end = self.lower_end[j];
-            let column = &self.dense[j * n + j + 1..j * n + end];
-            let dot: f64 = y[j + 1..end].iter().zip(column).map(|(a, l)| a * l).sum();
+            let (start, end) = (self.lower_start[j], self.lower_end[j]);
+            let column = &self.dense[j * n + start..j * n + end];
+            let dot: f64 = y[start..end].iter().zip(column).map(|(a, l)| a * l).sum();
             y[j] -= dot;
         }
     }
