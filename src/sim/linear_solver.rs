@@ -572,6 +572,17 @@ mod tests {
         })
     }
 
+    /// Solves of A·x = b (or Aᵀ·x = b) with `lu` agree with nalgebra's LU of `a` (a
+    /// second implementation) to 1e-12 relative.
+    fn assert_solves(lu: &SparseAwareLu, a: &DMatrix<f64>, transpose: bool, what: &str) {
+        let b = DVector::from_fn(a.nrows(), |i, _| (i as f64 * 0.7).sin() + 0.1);
+        let oracle = if transpose { a.transpose() } else { a.clone() }.lu().solve(&b).expect("regular");
+        let mut x = b.as_slice().to_vec();
+        lu.solve_slice(&mut x, transpose);
+        let error = (DVector::from_vec(x) - &oracle).norm() / oracle.norm();
+        assert!(error < 1e-12, "{what}: relative error {error:e}");
+    }
+
     fn factorized(a: &DMatrix<f64>) -> SparseAwareLu {
         let mut lu = SparseAwareLu::of_order(a.nrows());
         lu.factorize(a.as_slice());
@@ -587,15 +598,10 @@ mod tests {
             [(61, 0.12, 10.0), (61, 0.12, 1e-3), (40, 1.0, 1.0), (7, 1.0, 0.0), (1, 0.0, 2.0)].into_iter().enumerate()
         {
             let a = sparse_matrix(n, density, diagonal, seed as u64 + 1);
-            let b = DVector::from_fn(n, |i, _| (i as f64 * 0.7).sin() + 0.1);
             let lu = factorized(&a);
             assert!(!lu.singular, "matrix {seed} is regular");
             for transpose in [false, true] {
-                let oracle = if transpose { a.transpose() } else { a.clone() }.lu().solve(&b).expect("regular");
-                let mut x = b.as_slice().to_vec();
-                lu.solve_slice(&mut x, transpose);
-                let error = (DVector::from_vec(x) - &oracle).norm() / oracle.norm();
-                assert!(error < 1e-12, "matrix {seed} (n = {n}), transpose {transpose}: relative error {error:e}");
+                assert_solves(&lu, &a, transpose, &format!("matrix {seed} (n = {n}), transpose {transpose}"));
             }
         }
     }
@@ -645,17 +651,6 @@ mod tests {
         assert!(natural_fill > n * n / 2, "in the natural order the hub fills the factors: {natural_fill}");
     }
 
-    /// Solves with `lu` agree with nalgebra's LU of `a` to 1e-12 relative.
-    fn assert_solves(lu: &SparseAwareLu, a: &DMatrix<f64>, what: &str) {
-        let n = a.nrows();
-        let b = DVector::from_fn(n, |i, _| (i as f64 * 0.3).cos() - 0.2);
-        let oracle = a.clone().lu().solve(&b).expect("regular");
-        let mut x = b.as_slice().to_vec();
-        lu.solve_slice(&mut x, false);
-        let error = (DVector::from_vec(x) - &oracle).norm() / oracle.norm();
-        assert!(error < 1e-12, "{what}: relative error {error:e}");
-    }
-
     /// Refactorizing the analysed matrix itself takes the analysis's pivots and gives
     /// its factors bit for bit.
     #[test]
@@ -686,7 +681,7 @@ mod tests {
                 v * (0.8 + 0.4 * (state >> 11) as f64 / (1u64 << 53) as f64)
             });
             lu.factorize(b.as_slice());
-            assert_solves(&lu, &b, &format!("drifted matrix {step}"));
+            assert_solves(&lu, &b, step % 2 == 1, &format!("drifted matrix {step}"));
         }
         assert_eq!(lu.counts(), FactorizationCounts { analyses: 1, refactorizations: 20 });
     }
@@ -707,7 +702,7 @@ mod tests {
         b[(lu.row_map[k], lu.order[l])] = 0.5;
         lu.factorize(b.as_slice());
         assert_eq!(lu.counts().analyses, 2, "a new non-zero");
-        assert_solves(&lu, &b, "the new non-zero");
+        assert_solves(&lu, &b, false, "the new non-zero");
         // The first pivot with entries below it, made a thousandth of the largest.
         let k = (0..n).find(|&k| lu.lower_offsets[k + 1] > lu.lower_offsets[k]).expect("L has entries");
         let (row, column) = (lu.row_map[k], lu.order[k]);
@@ -715,7 +710,7 @@ mod tests {
         b[(row, column)] = 1e-3 * largest;
         lu.factorize(b.as_slice());
         assert_eq!(lu.counts(), FactorizationCounts { analyses: 3, refactorizations: 0 }, "a small pivot");
-        assert_solves(&lu, &b, "the small pivot");
+        assert_solves(&lu, &b, true, "the small pivot");
     }
 
     /// A singular matrix gives an error, not a solution.
