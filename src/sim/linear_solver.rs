@@ -112,11 +112,11 @@ pub const PIVOT_THRESHOLD: f64 = 0.1;
 
 /// How the factorizations of a [`SparseAwareLu`] went.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct FactorizationCounts {
+struct FactorizationCounts {
     /// Full factorizations with ordering and partial pivoting.
-    pub analyses: usize,
+    analyses: usize,
     /// Refactorizations on the last analysis's pivots and pattern.
-    pub refactorizations: usize,
+    refactorizations: usize,
 }
 
 /// A minimum-degree ordering of the graph of the symmetric pattern `pattern(i, j)`
@@ -181,7 +181,8 @@ impl SparseAwareLu {
     }
 
     /// How the factorizations went so far.
-    pub fn counts(&self) -> FactorizationCounts {
+    #[cfg(test)]
+    fn counts(&self) -> FactorizationCounts {
         self.counts
     }
 
@@ -398,7 +399,9 @@ impl SparseAwareLu {
         }
     }
 
-    /// Finds each factor column's envelope (`lower_end`, `upper_start`) in `dense`.
+    /// Finds each factor column's envelope (`lower_start`, `lower_end`, `upper_start`) in
+    /// the numeric factors in `dense` (for a singular matrix, which has no symbolic
+    /// factors).
     fn find_envelopes(&mut self) {
         let n = self.n;
         for j in 0..n {
