@@ -208,15 +208,12 @@ impl SparseAwareLu {
     /// derives the factors' symbolic pattern for the refactorizations that follow.
     fn analyse(&mut self, a: &[f64]) {
         let n = self.n;
-        for (structural, &value) in self.pattern.iter_mut().zip(a) {
-            *structural |= value != 0.0;
-        }
         let pattern = &self.pattern;
-        self.order = minimum_degree_order(n, |i, j| pattern[j * n + i]);
+        self.order = minimum_degree_order(n, |i, j| pattern[j * n + i] || a[j * n + i] != 0.0);
         self.analyse_in_order(a);
     }
 
-    /// [`Self::analyse`] in the ordering `order` (the analysed pattern set).
+    /// [`Self::analyse`] in the ordering `order`.
     fn analyse_in_order(&mut self, a: &[f64]) {
         let n = self.n;
         for (structural, &value) in self.pattern.iter_mut().zip(a) {
@@ -278,12 +275,9 @@ impl SparseAwareLu {
             }
         }
         // The envelopes of the symbolic factors, which hold for every refactorization.
-        for j in 0..n {
-            let column = &self.symbolic[j * n..(j + 1) * n];
-            self.lower_end[j] = column[j + 1..].iter().rposition(|&v| v).map_or(j + 1, |i| j + 2 + i);
-            self.lower_start[j] = column[j + 1..].iter().position(|&v| v).map_or(j + 1, |i| j + 1 + i);
-            self.upper_start[j] = column[..j].iter().position(|&v| v).unwrap_or(j);
-        }
+        let symbolic = std::mem::take(&mut self.symbolic);
+        self.set_envelopes(|index| symbolic[index]);
+        self.symbolic = symbolic;
         self.row_map = row_map;
     }
 
@@ -403,12 +397,21 @@ impl SparseAwareLu {
     /// the numeric factors in `dense` (for a singular matrix, which has no symbolic
     /// factors).
     fn find_envelopes(&mut self) {
+        let dense = std::mem::take(&mut self.dense);
+        self.set_envelopes(|index| dense[index] != 0.0);
+        self.dense = dense;
+    }
+
+    /// Sets each factor column's envelope from where the factors may be non-zero
+    /// (`non_zero(index)`, column-major): L's from its first to its last non-zero below
+    /// the diagonal, U's from its first non-zero to the diagonal.
+    fn set_envelopes(&mut self, non_zero: impl Fn(usize) -> bool) {
         let n = self.n;
         for j in 0..n {
-            let column = &self.dense[j * n..(j + 1) * n];
-            self.lower_end[j] = column[j + 1..].iter().rposition(|&v| v != 0.0).map_or(j + 1, |i| j + 2 + i);
-            self.lower_start[j] = column[j + 1..].iter().position(|&v| v != 0.0).map_or(j + 1, |i| j + 1 + i);
-            self.upper_start[j] = column[..j].iter().position(|&v| v != 0.0).unwrap_or(j);
+            let below = j + 1..n;
+            self.lower_start[j] = below.clone().find(|&i| non_zero(j * n + i)).unwrap_or(j + 1);
+            self.lower_end[j] = below.rev().find(|&i| non_zero(j * n + i)).map_or(j + 1, |i| i + 1);
+            self.upper_start[j] = (0..j).find(|&i| non_zero(j * n + i)).unwrap_or(j);
         }
     }
 
