@@ -54,8 +54,15 @@ pub struct SparseAwareLu {
     /// empty until the first matrix arrives.
     order: Vec<usize>,
     /// The permuted matrix, then its factors (L below the diagonal, U on and above it),
-    /// dense and column-major, as LAPACK's `dgetrf` stores them.
+    /// dense and column-major, as LAPACK's `dgetrf` stores them, with leading dimension
+    /// `ld`.
     dense: Vec<f64>,
+    /// The column stride of `dense` and of the padded factors: the order rounded up to
+    /// a multiple of four, so that every column holds whole groups of four rows.
+    ld: usize,
+    /// L's column of the current elimination step, zero outside its rows, for the
+    /// refactorization's updates in whole groups of four rows.
+    multipliers: Vec<f64>,
     /// Row `k` was swapped with row `pivots[k]` at step `k`.
     pivots: Vec<usize>,
     /// L's column `j` is zero above row `lower_start[j]` (below the diagonal)...
@@ -68,7 +75,8 @@ pub struct SparseAwareLu {
     avx2: bool,
     /// Whether a pivot was exactly zero (the matrix is singular).
     singular: bool,
-    /// The permuted right-hand side of a solve.
+    /// The permuted right-hand side of a solve (the order rounded up to a multiple of
+    /// four, as the padded factors' columns; the values past the order stay zero).
     scratch: RefCell<Vec<f64>>,
     /// The pattern analysed so far (`pattern[j * n + i]`: entry (i, j) of A has been
     /// non-zero in a matrix of this segment), the union of every analysed matrix's.
@@ -103,12 +111,51 @@ pub struct SparseAwareLu {
     /// 1/U's diagonal, which the solves multiply by: on the back substitution's chain of
     /// dependent columns a division costs several times a multiplication's latency.
     inverse_diagonal: Vec<f64>,
+    /// The AVX2 solves' copy of the factors ([`PaddedFactors`]).
+    padded: PaddedFactors,
+}
+
+/// The factors as the AVX2 solves read them: L below and U above the diagonal in two
+/// column-major arrays of column stride `stride` (the order rounded up to a multiple of
+/// four), zero outside each column's envelope, and each envelope widened to whole
+/// aligned groups of four rows. The solves then run on groups of four values without a
+/// remainder loop; the zeros they add change no value (y − y_j·0 = y).
+#[derive(Debug, Clone, Default)]
+struct PaddedFactors {
+    /// The order rounded up to a multiple of four.
+    stride: usize,
+    /// L's entries below the diagonal, column `j` at `lower[j * stride..]`.
+    lower: Vec<f64>,
+    /// U's entries above the diagonal, column `j` at `upper[j * stride..]`.
+    upper: Vec<f64>,
+    /// L's column `j` in groups of four rows: rows `lower_groups[j].0..lower_groups[j].1`.
+    lower_groups: Vec<(usize, usize)>,
+    /// U's column `j` in groups of four rows, as `lower_groups`.
+    upper_groups: Vec<(usize, usize)>,
 }
 
 /// The smallest pivot a refactorization accepts, relative to the largest entry below it
 /// in its column; a smaller one makes it analyse (pivot) again. UMFPACK's default
 /// threshold for its pivots' choice.
 pub const PIVOT_THRESHOLD: f64 = 0.1;
+
+/// Whether `a` has a non-zero where `outside` (per entry, the bits of a value's
+/// magnitude where the analysed pattern has no entry) says the pattern has none: a −0.0
+/// is a zero, a NaN is not. Branch-free over the whole matrix.
+#[inline(always)]
+fn any_outside(a: &[f64], outside: &[u64]) -> bool {
+    a.iter().zip(outside).fold(0u64, |any, (v, mask)| any | (v.to_bits() & mask)) != 0
+}
+
+/// [`any_outside`] compiled for AVX2 (four entries per operation).
+///
+/// # Safety
+/// The processor has AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn any_outside_avx2(a: &[f64], outside: &[u64]) -> bool {
+    any_outside(a, outside)
+}
 
 /// How the factorizations of a [`SparseAwareLu`] went.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -166,14 +213,16 @@ impl SparseAwareLu {
     fn of_order(n: usize) -> SparseAwareLu {
         SparseAwareLu {
             n,
-            dense: vec![0.0; n * n],
+            ld: n.div_ceil(4) * 4,
+            dense: vec![0.0; n.div_ceil(4) * 4 * n],
+            multipliers: vec![0.0; n.div_ceil(4) * 4],
             pivots: vec![0; n],
             lower_start: vec![0; n],
             lower_end: vec![0; n],
             upper_start: vec![0; n],
             #[cfg(target_arch = "x86_64")]
             avx2: std::arch::is_x86_feature_detected!("avx2"),
-            scratch: RefCell::new(vec![0.0; n]),
+            scratch: RefCell::new(vec![0.0; n.div_ceil(4) * 4]),
             pattern: vec![false; n * n],
             symbolic: vec![false; n * n],
             ..SparseAwareLu::default()
@@ -196,10 +245,25 @@ impl SparseAwareLu {
             self.analyse(a);
             self.counts.analyses += 1;
         }
-        let n = self.n;
+        let (n, ld) = (self.n, self.ld);
         self.inverse_diagonal.resize(n, 0.0);
         for (j, inverse) in self.inverse_diagonal.iter_mut().enumerate() {
-            *inverse = 1.0 / self.dense[j * n + j];
+            *inverse = 1.0 / self.dense[j * ld + j];
+        }
+        if self.avx2 {
+            self.copy_padded_factors();
+        }
+    }
+
+    /// Copies the factors' envelopes from `dense` into [`PaddedFactors`], whose entries
+    /// outside them stay zero (set by [`Self::set_envelopes`]).
+    fn copy_padded_factors(&mut self) {
+        let (n, ld) = (self.n, self.ld);
+        for j in 0..n {
+            let (start, end) = (self.lower_start[j], self.lower_end[j]);
+            self.padded.lower[j * ld + start..j * ld + end].copy_from_slice(&self.dense[j * ld + start..j * ld + end]);
+            let start = self.upper_start[j];
+            self.padded.upper[j * ld + start..j * ld + j].copy_from_slice(&self.dense[j * ld + start..j * ld + j]);
         }
     }
 
@@ -215,13 +279,13 @@ impl SparseAwareLu {
 
     /// [`Self::analyse`] in the ordering `order`.
     fn analyse_in_order(&mut self, a: &[f64]) {
-        let n = self.n;
+        let (n, ld) = (self.n, self.ld);
         for (structural, &value) in self.pattern.iter_mut().zip(a) {
             *structural |= value != 0.0;
         }
         for (l, &j) in self.order.iter().enumerate() {
             for (k, &i) in self.order.iter().enumerate() {
-                self.dense[l * n + k] = a[j * n + i];
+                self.dense[l * ld + k] = a[j * n + i];
             }
         }
         self.factor();
@@ -268,15 +332,15 @@ impl SparseAwareLu {
         for (l, &j) in self.order.iter().enumerate() {
             for (k, &i) in row_map.iter().enumerate() {
                 if self.pattern[j * n + i] {
-                    self.copies.push((l * n + k, j * n + i));
+                    self.copies.push((l * ld + k, j * n + i));
                 } else if self.symbolic[l * n + k] {
-                    self.fill.push(l * n + k);
+                    self.fill.push(l * ld + k);
                 }
             }
         }
         // The envelopes of the symbolic factors, which hold for every refactorization.
         let symbolic = std::mem::take(&mut self.symbolic);
-        self.set_envelopes(|index| symbolic[index]);
+        self.set_envelopes(|i, j| symbolic[j * n + i]);
         self.symbolic = symbolic;
         self.row_map = row_map;
     }
@@ -285,9 +349,16 @@ impl SparseAwareLu {
     /// Returns `false`, leaving `dense` to a new analysis, if the matrix has a non-zero
     /// outside that pattern or a pivot below [`PIVOT_THRESHOLD`] of its column.
     fn refactor(&mut self, a: &[f64]) -> bool {
-        // A non-zero outside the pattern (a −0.0 is a zero, a NaN is not), branch-free.
-        let outside = a.iter().zip(&self.outside).fold(0u64, |any, (v, mask)| any | (v.to_bits() & mask));
-        if outside != 0 {
+        #[cfg(target_arch = "x86_64")]
+        let outside = if self.avx2 {
+            // SAFETY: `avx2` is set from `is_x86_feature_detected!("avx2")`.
+            unsafe { any_outside_avx2(a, &self.outside) }
+        } else {
+            any_outside(a, &self.outside)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let outside = any_outside(a, &self.outside);
+        if outside {
             return false;
         }
         for &(to, from) in &self.copies {
@@ -309,11 +380,11 @@ impl SparseAwareLu {
     /// between its rows change nothing, so the rounding is the sparse update's).
     #[inline(always)]
     fn eliminate(&mut self) -> bool {
-        let n = self.n;
+        let (n, ld) = (self.n, self.ld);
         for k in 0..n {
             let rows = &self.lower_rows[self.lower_offsets[k]..self.lower_offsets[k + 1]];
-            let (left, right) = self.dense.split_at_mut((k + 1) * n);
-            let column = &mut left[k * n..];
+            let (left, right) = self.dense.split_at_mut((k + 1) * ld);
+            let column = &mut left[k * ld..];
             let pivot = column[k];
             let largest = rows.iter().fold(0.0f64, |m, &i| m.max(column[i].abs()));
             if pivot == 0.0 || pivot.abs() < PIVOT_THRESHOLD * largest {
@@ -325,7 +396,7 @@ impl SparseAwareLu {
             multipliers.iter_mut().for_each(|l| *l *= inverse);
             let multipliers = &*multipliers;
             for &j in &self.upper_columns[self.upper_offsets[k]..self.upper_offsets[k + 1]] {
-                let target = &mut right[(j - k - 1) * n..(j - k) * n];
+                let target = &mut right[(j - k - 1) * ld..(j - k) * ld];
                 let u = target[k];
                 if u != 0.0 {
                     for (t, l) in target[first..=last].iter_mut().zip(multipliers) {
@@ -338,23 +409,66 @@ impl SparseAwareLu {
         true
     }
 
-    /// [`Self::eliminate`] compiled for AVX2 (separate multiply and subtract, so the
-    /// rounding is the scalar loop's).
+    /// [`Self::eliminate`] with AVX2: each update over L's column's span widened to
+    /// whole groups of four rows, four values per operation, with the multipliers taken
+    /// from a copy that is zero outside the column's rows (so the rows added change
+    /// nothing: t − u·0 = t), and separate multiply and subtract, so the rounding is
+    /// the scalar loop's.
     ///
     /// # Safety
     /// The processor has AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn eliminate_avx2(&mut self) -> bool {
-        self.eliminate()
+        use std::arch::x86_64::{_mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_storeu_pd, _mm256_sub_pd};
+        let (n, ld) = (self.n, self.ld);
+        let multipliers = &mut self.multipliers;
+        assert!(multipliers.len() == ld && self.dense.len() == ld * n);
+        for k in 0..n {
+            let rows = &self.lower_rows[self.lower_offsets[k]..self.lower_offsets[k + 1]];
+            let (left, right) = self.dense.split_at_mut((k + 1) * ld);
+            let column = &mut left[k * ld..];
+            let pivot = column[k];
+            let largest = rows.iter().fold(0.0f64, |m, &i| m.max(column[i].abs()));
+            if pivot == 0.0 || pivot.abs() < PIVOT_THRESHOLD * largest {
+                return false;
+            }
+            let (Some(&first), Some(&last)) = (rows.first(), rows.last()) else { continue };
+            let inverse = 1.0 / pivot;
+            column[first..=last].iter_mut().for_each(|l| *l *= inverse);
+            multipliers[first..=last].copy_from_slice(&column[first..=last]);
+            let (start, end) = (first / 4 * 4, (last + 1).div_ceil(4) * 4);
+            let m = multipliers.as_ptr();
+            for &j in &self.upper_columns[self.upper_offsets[k]..self.upper_offsets[k + 1]] {
+                let target = &mut right[(j - k - 1) * ld..(j - k) * ld];
+                let u = target[k];
+                if u != 0.0 {
+                    let factor = _mm256_set1_pd(u);
+                    let t = target.as_mut_ptr();
+                    let mut i = start;
+                    while i < end {
+                        // SAFETY: `i + 4 <= end <= ld`, the length of `target` and of
+                        // `multipliers`.
+                        unsafe {
+                            let product = _mm256_mul_pd(factor, _mm256_loadu_pd(m.add(i)));
+                            _mm256_storeu_pd(t.add(i), _mm256_sub_pd(_mm256_loadu_pd(t.add(i)), product));
+                        }
+                        i += 4;
+                    }
+                }
+            }
+            multipliers[first..=last].fill(0.0);
+        }
+        self.singular = false;
+        true
     }
 
     /// Factorizes the column-major matrix in `dense` in place with partial pivoting.
     fn factor(&mut self) {
-        let n = self.n;
+        let (n, ld) = (self.n, self.ld);
         self.singular = false;
         for k in 0..n {
-            let column = &self.dense[k * n..(k + 1) * n];
+            let column = &self.dense[k * ld..(k + 1) * ld];
             let mut p = k;
             for i in k + 1..n {
                 if column[i].abs() > column[p].abs() {
@@ -368,11 +482,11 @@ impl SparseAwareLu {
             }
             if p != k {
                 for j in 0..n {
-                    self.dense.swap(j * n + k, j * n + p);
+                    self.dense.swap(j * ld + k, j * ld + p);
                 }
             }
-            let (left, right) = self.dense.split_at_mut((k + 1) * n);
-            let column = &mut left[k * n..];
+            let (left, right) = self.dense.split_at_mut((k + 1) * ld);
+            let column = &mut left[k * ld..];
             let inverse = 1.0 / column[k];
             column[k + 1..].iter_mut().for_each(|l| *l *= inverse);
             // The updates stop at the last non-zero multiplier (skipping only exact
@@ -382,7 +496,7 @@ impl SparseAwareLu {
             if multipliers.is_empty() {
                 continue;
             }
-            for target in right.chunks_exact_mut(n) {
+            for target in right.chunks_exact_mut(ld) {
                 let u = target[k];
                 if u != 0.0 {
                     for (a, l) in target[k + 1..end].iter_mut().zip(multipliers) {
@@ -397,22 +511,33 @@ impl SparseAwareLu {
     /// the numeric factors in `dense` (for a singular matrix, which has no symbolic
     /// factors).
     fn find_envelopes(&mut self) {
-        let dense = std::mem::take(&mut self.dense);
-        self.set_envelopes(|index| dense[index] != 0.0);
+        let (dense, ld) = (std::mem::take(&mut self.dense), self.ld);
+        self.set_envelopes(|i, j| dense[j * ld + i] != 0.0);
         self.dense = dense;
     }
 
     /// Sets each factor column's envelope from where the factors may be non-zero
-    /// (`non_zero(index)`, column-major): L's from its first to its last non-zero below
-    /// the diagonal, U's from its first non-zero to the diagonal.
-    fn set_envelopes(&mut self, non_zero: impl Fn(usize) -> bool) {
+    /// (`non_zero(i, j)` for row `i` and column `j`): L's from its first to its last
+    /// non-zero below the diagonal, U's from its first non-zero to the diagonal.
+    fn set_envelopes(&mut self, non_zero: impl Fn(usize, usize) -> bool) {
         let n = self.n;
         for j in 0..n {
             let below = j + 1..n;
-            self.lower_start[j] = below.clone().find(|&i| non_zero(j * n + i)).unwrap_or(j + 1);
-            self.lower_end[j] = below.rev().find(|&i| non_zero(j * n + i)).map_or(j + 1, |i| i + 1);
-            self.upper_start[j] = (0..j).find(|&i| non_zero(j * n + i)).unwrap_or(j);
+            self.lower_start[j] = below.clone().find(|&i| non_zero(i, j)).unwrap_or(j + 1);
+            self.lower_end[j] = below.rev().find(|&i| non_zero(i, j)).map_or(j + 1, |i| i + 1);
+            self.upper_start[j] = (0..j).find(|&i| non_zero(i, j)).unwrap_or(j);
         }
+        // The padded factors' envelopes in whole groups of four, their values zero until
+        // the factorization copies them.
+        let stride = self.ld;
+        let groups = |start: usize, end: usize| if end > start { (start / 4 * 4, end.div_ceil(4) * 4) } else { (0, 0) };
+        self.padded = PaddedFactors {
+            stride,
+            lower: vec![0.0; stride * n],
+            upper: vec![0.0; stride * n],
+            lower_groups: (0..n).map(|j| groups(self.lower_start[j], self.lower_end[j])).collect(),
+            upper_groups: (0..n).map(|j| groups(self.upper_start[j], j)).collect(),
+        };
     }
 
     /// Solves L·U·y = b (b already row-pivoted: P·B·y = P·b for the permuted matrix B),
@@ -421,12 +546,12 @@ impl SparseAwareLu {
     /// the ordering keeps short. Skipping the zeros outside it changes no rounding.
     #[inline(always)]
     fn solve_permuted_envelope(&self, y: &mut [f64]) {
-        let n = self.n;
+        let (n, ld) = (self.n, self.ld);
         for j in 0..n {
             let yj = y[j];
             let (start, end) = (self.lower_start[j], self.lower_end[j]);
             if yj != 0.0 && end > start {
-                let column = &self.dense[j * n + start..j * n + end];
+                let column = &self.dense[j * ld + start..j * ld + end];
                 for (yi, l) in y[start..end].iter_mut().zip(column) {
                     *yi -= yj * l;
                 }
@@ -437,7 +562,7 @@ impl SparseAwareLu {
             let yj = y[j];
             let start = self.upper_start[j];
             if yj != 0.0 && start < j {
-                let column = &self.dense[j * n + start..j * n + j];
+                let column = &self.dense[j * ld + start..j * ld + j];
                 for (yi, u) in y[start..j].iter_mut().zip(column) {
                     *yi -= yj * u;
                 }
@@ -445,15 +570,47 @@ impl SparseAwareLu {
         }
     }
 
-    /// [`Self::solve_permuted_envelope`] compiled for AVX2 (four values per operation;
-    /// separate multiply and subtract, so the rounding is the scalar loop's).
+    /// [`Self::solve_permuted_envelope`] on the padded factors with AVX2: four values per
+    /// operation in whole groups of four (separate multiply and subtract, so the
+    /// rounding is the scalar loop's; the padding's zeros change no value). `y` holds
+    /// `padded.stride` values, those past the order zero.
     ///
     /// # Safety
     /// The processor has AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn solve_permuted_avx2(&self, y: &mut [f64]) {
-        self.solve_permuted_envelope(y)
+        use std::arch::x86_64::{_mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_storeu_pd, _mm256_sub_pd};
+        let PaddedFactors { stride, lower, upper, lower_groups, upper_groups } = &self.padded;
+        let stride = *stride;
+        assert!(y.len() == stride && lower.len() == stride * self.n && upper.len() == stride * self.n);
+        // y −= y_j · column over rows `start..end` (multiples of four within the stride).
+        let update = |y: &mut [f64], yj: f64, column: &[f64], (start, end): (usize, usize)| {
+            let factor = _mm256_set1_pd(yj);
+            let (y, column) = (y.as_mut_ptr(), column.as_ptr());
+            let mut i = start;
+            while i < end {
+                // SAFETY: `i + 4 <= end <= stride`, the length of `y` and of `column`.
+                unsafe {
+                    let product = _mm256_mul_pd(factor, _mm256_loadu_pd(column.add(i)));
+                    _mm256_storeu_pd(y.add(i), _mm256_sub_pd(_mm256_loadu_pd(y.add(i)), product));
+                }
+                i += 4;
+            }
+        };
+        for (j, &groups) in lower_groups.iter().enumerate() {
+            let yj = y[j];
+            if yj != 0.0 && groups.1 > groups.0 {
+                update(y, yj, &lower[j * stride..(j + 1) * stride], groups);
+            }
+        }
+        for (j, &groups) in upper_groups.iter().enumerate().rev() {
+            y[j] *= self.inverse_diagonal[j];
+            let yj = y[j];
+            if yj != 0.0 && groups.1 > groups.0 {
+                update(y, yj, &upper[j * stride..(j + 1) * stride], groups);
+            }
+        }
     }
 
     /// Solves L·U·y = b in place (b already row-pivoted).
@@ -469,16 +626,16 @@ impl SparseAwareLu {
     /// Solves (L·U)ᵀ·w = b in place: Uᵀ·z = b, then Lᵀ·w = z (the caller applies Pᵀ,
     /// y = Pᵀ·w, as it scatters).
     fn solve_permuted_transpose(&self, y: &mut [f64]) {
-        let n = self.n;
+        let (n, ld) = (self.n, self.ld);
         for j in 0..n {
             let start = self.upper_start[j];
-            let column = &self.dense[j * n + start..j * n + j];
+            let column = &self.dense[j * ld + start..j * ld + j];
             let dot: f64 = y[start..j].iter().zip(column).map(|(a, u)| a * u).sum();
             y[j] = (y[j] - dot) * self.inverse_diagonal[j];
         }
         for j in (0..n).rev() {
             let (start, end) = (self.lower_start[j], self.lower_end[j]);
-            let column = &self.dense[j * n + start..j * n + end];
+            let column = &self.dense[j * ld + start..j * ld + end];
             let dot: f64 = y[start..end].iter().zip(column).map(|(a, l)| a * l).sum();
             y[j] -= dot;
         }
@@ -492,8 +649,13 @@ impl SparseAwareLu {
         // and the pivots composed, `row_map`), the unknowns scattered from their column
         // order; Aᵀ·x = b the other way round.
         let (gather, scatter) = if transpose { (&self.order, &self.row_map) } else { (&self.row_map, &self.order) };
+        assert!(x.len() >= self.n && y.len() >= self.n && gather.len() == self.n && scatter.len() == self.n);
+        // The orderings are permutations of 0..n (`analyse`), which the bounds checks of
+        // these 2n moves would test again on every solve.
         for (yk, &i) in y.iter_mut().zip(gather) {
-            *yk = x[i];
+            debug_assert!(i < self.n);
+            // SAFETY: `i < n <= x.len()`: `gather` is a permutation of 0..n.
+            *yk = unsafe { *x.get_unchecked(i) };
         }
         if transpose {
             self.solve_permuted_transpose(&mut y);
@@ -501,7 +663,9 @@ impl SparseAwareLu {
             self.solve_permuted(&mut y);
         }
         for (yk, &i) in y.iter().zip(scatter) {
-            x[i] = *yk;
+            debug_assert!(i < self.n);
+            // SAFETY: as above, `scatter` is a permutation of 0..n.
+            unsafe { *x.get_unchecked_mut(i) = *yk };
         }
     }
 

@@ -289,6 +289,8 @@ struct DifferenceQuotient {
     valid: bool,
     t: f64,
     x: Vec<f64>,
+    /// |x|, which sets the difference's step.
+    norm_x: f64,
     f: Vec<f64>,
     shifted: Vec<f64>,
 }
@@ -524,6 +526,7 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
             valid: false,
             t: 0.0,
             x: vec![0.0; n],
+            norm_x: 0.0,
             f: vec![0.0; n],
             shifted: vec![0.0; n],
         });
@@ -546,15 +549,15 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
                         y.iter_mut().for_each(|a| *a = 0.0);
                         return;
                     }
-                    let norm_x = x.iter().map(|a| a * a).sum::<f64>().sqrt();
-                    let eps = f64::EPSILON.sqrt() * (1.0 + norm_x) / norm_v;
                     let q = &mut *quotient.borrow_mut();
                     let x: &[f64] = x;
                     if !(q.valid && q.t == t && q.x.as_slice() == x) {
                         jac.eval(x, t, &mut q.f);
                         q.x.copy_from_slice(x);
+                        q.norm_x = x.iter().map(|a| a * a).sum::<f64>().sqrt();
                         (q.t, q.valid) = (t, true);
                     }
+                    let eps = f64::EPSILON.sqrt() * (1.0 + q.norm_x) / norm_v;
                     for (s, (a, b)) in q.shifted.iter_mut().zip(x.iter().zip(v.iter())) {
                         *s = a + eps * b;
                     }
