@@ -16,7 +16,7 @@
 //! across it. Time discontinuities (set-point edges, the start-up hold, reference
 //! starts, joystick samples) are listed by its [`Hybrid::next_breakpoint`](crate::sim::integrator::Hybrid::next_breakpoint).
 
-use nalgebra::{SMatrix, SVector, Vector3};
+use nalgebra::{Cholesky, Const, SMatrix, SVector, Vector3};
 
 use crate::control::joystick::Channel;
 use crate::control::limit_switches::{stop_signals, StopSignals};
@@ -605,12 +605,32 @@ impl Crane {
     }
 
     /// Evaluates every quantity at `(t, x)`; the state derivative is its second part.
+    #[inline(always)]
     pub fn observe(&mut self, t: f64, x: &StateVector) -> Result<(Observation, StateVector), SimulationError> {
+        let chol = self.mass_matrix_factor(&x.q())?;
+        self.observe_factored(t, x, chol)
+    }
+
+    /// The kinematics of pose `q` in the workspace and the Cholesky factor of its mass
+    /// matrix B(q).
+    #[inline(always)]
+    fn mass_matrix_factor(&mut self, q: &Vector3<f64>) -> Result<Cholesky<f64, Const<3>>, SimulationError> {
+        self.kinematics_at(q)?;
+        self.k.mass_matrix.cholesky().ok_or_else(|| SimulationError::MassMatrix(q.as_slice().to_vec()))
+    }
+
+    /// [`Crane::observe`] with the workspace at `x`'s pose and `chol` the Cholesky
+    /// factor of its mass matrix ([`Crane::mass_matrix_factor`]).
+    #[inline(always)]
+    fn observe_factored(
+        &mut self,
+        t: f64,
+        x: &StateVector,
+        chol: Cholesky<f64, Const<3>>,
+    ) -> Result<(Observation, StateVector), SimulationError> {
         let (q, p) = (x.q(), x.p());
-        self.kinematics_at(&q)?;
         let m = &self.model;
         let k = &self.k;
-        let chol = k.mass_matrix.cholesky().ok_or_else(|| SimulationError::MassMatrix(q.as_slice().to_vec()))?;
         let q_dot = chol.solve(&p);
         let g = k.link_length_gradients;
         let rates = g * q_dot;
@@ -784,14 +804,12 @@ impl Crane {
     /// Evaluates everything at `(t, x)` for the crane and its hoist (`x` of
     /// [`CraneModel::state_len`] values): the hoist first, from the tip's motion, then
     /// the crane with the wire's force on its tip. Writes the state derivative into `dx`.
+    #[inline(always)]
     pub fn observe_full(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<Observation, SimulationError> {
         let base = crane_part(x);
+        let chol = self.mass_matrix_factor(&base.q())?;
         let mut hoisted = None;
         if let Some(h) = self.model.hoist {
-            let q = base.q();
-            self.kinematics_at(&q)?;
-            let chol =
-                self.k.mass_matrix.cholesky().ok_or_else(|| SimulationError::MassMatrix(q.as_slice().to_vec()))?;
             let tip_velocity = self.k.point_jacobians[TIP] * chol.solve(&base.p());
             let mut inputs = HoistInputs {
                 t,
@@ -809,7 +827,7 @@ impl Crane {
             self.wire_force = o.tip_force;
             hoisted = Some(o);
         }
-        let (mut o, rates) = self.observe(t, &base)?;
+        let (mut o, rates) = self.observe_factored(t, &base, chol)?;
         o.hoist = hoisted;
         dx[..STATE_DIM].copy_from_slice(rates.as_slice());
         Ok(o)
