@@ -551,7 +551,10 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
                     }
                     let q = &mut *quotient.borrow_mut();
                     let x: &[f64] = x;
-                    if !(q.valid && q.t == t && q.x.as_slice() == x) {
+                    // The same point, bit for bit (branch-free: the compare runs on
+                    // every column).
+                    let same = q.x.iter().zip(x).fold(0u64, |d, (a, b)| d | (a.to_bits() ^ b.to_bits())) == 0;
+                    if !(q.valid && q.t == t && same) {
                         jac.eval(x, t, &mut q.f);
                         q.x.copy_from_slice(x);
                         q.norm_x = x.iter().map(|a| a * a).sum::<f64>().sqrt();
