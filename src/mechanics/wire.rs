@@ -303,6 +303,45 @@ impl Wire {
         WireOutputs { top, line_pull, tip_force: top.tension * top.direction, slack }
     }
 
+    /// Enters the wire's couplings into `structure`, its state starting at `offset`:
+    /// each node's position and velocity as blocks of three, the positions' rates the
+    /// velocities, each node's acceleration from its own and its neighbours' positions
+    /// and velocities and from the states in `pay_out` (paid-out length and rate), the
+    /// first node's also from the blocks in `tip` (the crane's coordinates and momenta),
+    /// which the first node's position and velocity and the pay-out act on in turn (the
+    /// tip force).
+    pub fn jacobian_structure(
+        &self,
+        offset: usize,
+        tip: &[usize],
+        pay_out: &[usize],
+        structure: &mut crate::sim::jacobian::JacobianStructure,
+    ) {
+        let n = self.elements;
+        let position = |j: usize| offset + 3 * j;
+        let velocity = |j: usize| offset + 3 * n + 3 * j;
+        for j in 0..n {
+            for c in 0..3 {
+                structure.blocks[position(j) + c] = position(j);
+                structure.blocks[velocity(j) + c] = velocity(j);
+            }
+            structure.couplings.push((position(j), velocity(j)));
+            for k in j.saturating_sub(1)..(j + 2).min(n) {
+                structure.couplings.push((velocity(j), position(k)));
+                structure.couplings.push((velocity(j), velocity(k)));
+            }
+            for &state in pay_out {
+                structure.couplings.push((velocity(j), structure.blocks[state]));
+            }
+        }
+        for &block in tip {
+            structure.couplings.extend([(velocity(0), block), (block, position(0)), (block, velocity(0))]);
+            for &state in pay_out {
+                structure.couplings.push((block, structure.blocks[state]));
+            }
+        }
+    }
+
     /// Tension \[N\] of element `j` (0-based) when the wire hangs at rest: the weight of
     /// the nodes below it, g Σ_{i ≥ j} m_i.
     pub fn hanging_tension(&self, j: usize, paid_out: f64, load: f64, gravity: f64) -> f64 {

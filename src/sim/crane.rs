@@ -32,6 +32,7 @@ use crate::mechanics::{momentum_rate, Efforts};
 use crate::scenario::signal::Signal;
 use crate::sim::hoist::{HoistCommand, HoistInputs, HoistModel, HoistObservation, HoistStart};
 use crate::sim::integrator::{DynHybrid, DynSystem};
+use crate::sim::jacobian::JacobianStructure;
 use crate::sim::layout::{dimension, layout, slot, state_names, CraneState, PartId, Slot, StateVector};
 use crate::sim::parameters::{drive_parameter_index, DriveValues, Group, DRIVE_PARAMETERS};
 use crate::sim::parts::Part;
@@ -926,6 +927,40 @@ impl DynSystem for Crane {
     }
     fn is_position(&self, i: usize) -> bool {
         self.positions[i]
+    }
+    /// The coordinates and the momenta as blocks of three (q̇ = B(q)⁻¹p and ṗ depend on
+    /// both, even where p = 0 makes ∂q̇/∂q vanish); each drive's currents and its
+    /// controllers' states as two blocks coupled both ways (a saturated controller
+    /// passes nothing on, an unsaturated one does), which the coordinates and momenta
+    /// drive (speeds, the tip's position), the currents driving the momenta; and the
+    /// hoist's structure ([`HoistModel::jacobian_structure`]), in the current modes (the
+    /// brake stuck or not).
+    fn jacobian_structure(&self) -> JacobianStructure {
+        let mut structure = JacobianStructure::none(self.dimension());
+        let (q, p) = (0, 3);
+        for i in 0..3 {
+            (structure.blocks[q + i], structure.blocks[p + i]) = (q, p);
+        }
+        structure.couplings.extend([(q, q), (q, p), (p, q), (p, p)]);
+        for d in 0..3 {
+            // The drive's currents, and its controllers' states as one block.
+            let current = DRIVE_SLOTS[d].offset;
+            let controllers = SPEED_SLOTS[d].offset;
+            for i in DRIVE_SLOTS[d].range() {
+                structure.blocks[i] = current;
+            }
+            for i in SPEED_SLOTS[d].range().chain(POSITION_SLOTS[d].map_or(0..0, |s| s.range())) {
+                structure.blocks[i] = controllers;
+            }
+            for block in [current, controllers] {
+                structure.couplings.extend([(block, current), (block, controllers), (block, q), (block, p)]);
+            }
+            structure.couplings.push((p, current));
+        }
+        if let Some(h) = &self.model.hoist {
+            h.jacobian_structure(STATE_DIM, &[q, p], self.brake_stuck != Some(true), &mut structure);
+        }
+        structure
     }
 }
 

@@ -183,6 +183,50 @@ impl HoistModel {
         WIRE + self.wire.state_len()
     }
 
+    /// Enters the hoist's couplings into `structure`, its tail starting at `offset`: the
+    /// winch's current and its controllers' states (speed, brake and position) as two
+    /// blocks coupled both ways, driven by the reel's speed, the controllers also by the
+    /// stored wire (the reel's diameter) and the load's position (the position
+    /// controller), both driving the reel (torque, brake signal); the reel's speed
+    /// driving the stored and paid-out wire; and the wire's structure
+    /// ([`Wire::jacobian_structure`]) hanging from the tip, whose motion the blocks in
+    /// `tip` set. With `reel_free` (the brake not stuck) the reel also depends on every
+    /// node of the wire (the line pull); with the brake stuck the reel's row is zero.
+    pub fn jacobian_structure(
+        &self,
+        offset: usize,
+        tip: &[usize],
+        reel_free: bool,
+        structure: &mut crate::sim::jacobian::JacobianStructure,
+    ) {
+        let (current, controllers) = (offset + WINCH, offset + SPEED);
+        for i in offset + SPEED..offset + WIRE {
+            structure.blocks[i] = controllers;
+        }
+        let (reel, stored, paid_out) = (offset + WINCH + 1, offset + WINCH + 2, offset + WINCH + 3);
+        let load = offset + WIRE + 3 * (self.wire.elements - 1);
+        self.wire.jacobian_structure(offset + WIRE, tip, &[reel, stored, paid_out], structure);
+        let load = structure.blocks[load];
+        for block in [current, controllers] {
+            structure.couplings.extend([(block, current), (block, controllers), (block, reel), (reel, block)]);
+        }
+        if reel_free {
+            for i in (offset + WIRE..offset + self.state_len()).step_by(3) {
+                structure.couplings.push((reel, structure.blocks[i]));
+            }
+        }
+        structure.couplings.extend([
+            (controllers, stored),
+            (controllers, load),
+            (reel, reel),
+            (reel, stored),
+            (stored, reel),
+            (stored, stored),
+            (paid_out, reel),
+            (paid_out, stored),
+        ]);
+    }
+
     /// The tail at rest from `start` under the tip at `tip` \[m\]: the wire hanging in
     /// static equilibrium (its elements stretched by the weight below them), the load
     /// displaced by `start.offset`, the winch still, the brake on (its controller's

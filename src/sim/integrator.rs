@@ -9,6 +9,7 @@
 //! elements), and the fixed-size [`System`] and [`Hybrid`] on `SVector`s (small test
 //! systems), which every integrator takes through the [`Fixed`] view.
 
+use crate::sim::jacobian::JacobianStructure;
 use nalgebra::SVector;
 
 /// A first-order system ẋ = f(t, x) of dimension `D`, on fixed-size vectors.
@@ -51,6 +52,11 @@ pub trait DynSystem {
     /// default.
     fn is_position(&self, _i: usize) -> bool {
         true
+    }
+    /// The couplings its Jacobian may have whatever the state, for the adaptive solver's
+    /// grouped difference Jacobians ([`crate::sim::jacobian`]); none known by default.
+    fn jacobian_structure(&self) -> JacobianStructure {
+        JacobianStructure::none(self.dimension())
     }
 }
 
@@ -117,6 +123,9 @@ impl<S: DynSystem> DynSystem for Smooth<'_, S> {
     fn is_position(&self, i: usize) -> bool {
         self.0.is_position(i)
     }
+    fn jacobian_structure(&self) -> JacobianStructure {
+        self.0.jacobian_structure()
+    }
 }
 
 impl<S: DynSystem> DynHybrid for Smooth<'_, S> {
@@ -150,6 +159,9 @@ impl<S: DynSystem> DynSystem for Borrowed<'_, S> {
     }
     fn is_position(&self, i: usize) -> bool {
         self.0.is_position(i)
+    }
+    fn jacobian_structure(&self) -> JacobianStructure {
+        self.0.jacobian_structure()
     }
 }
 

@@ -1,13 +1,14 @@
 //! The crane assembled from its parts and how it is integrated: the [`parts`] shape,
 //! the [`topology`] table, the state [`layout`], the drive and controller [`parameters`]
 //! table, the assembly and right-hand side ([`crane`]), the fixed-step reference
-//! [`integrator`], the adaptive [`solver`] with its [`linear_solver`], and the steppable
-//! [`simulation`].
+//! [`integrator`], the adaptive [`solver`] with its difference [`jacobian`] and its
+//! [`linear_solver`], and the steppable [`simulation`].
 
 pub mod base;
 pub mod crane;
 pub mod hoist;
 pub mod integrator;
+pub mod jacobian;
 pub mod layout;
 pub mod linear_solver;
 pub mod parameters;

@@ -30,6 +30,7 @@ use nalgebra::SVector;
 use crate::sim::integrator::{
     settle_events, Borrowed, DynHybrid, DynSystem, Fixed, Hybrid, IntegrationError, Smooth, System,
 };
+use crate::sim::jacobian::{DifferenceJacobian, JacobianStructure};
 use crate::sim::linear_solver::SparseAwareLu;
 
 /// Why an adaptive run stopped early.
@@ -266,6 +267,8 @@ struct Shared<S: DynSystem> {
     /// products.
     evaluations: Cell<u64>,
     jacobian_evaluations: Cell<u64>,
+    /// The difference Jacobian, its pattern kept over the segments.
+    jacobian: RefCell<DifferenceJacobian>,
 }
 
 impl<S: DynSystem> Shared<S> {
@@ -279,20 +282,6 @@ impl<S: DynSystem> Shared<S> {
             y.iter_mut().for_each(|v| *v = f64::NAN);
         }
     }
-}
-
-/// The right-hand side at the point of the last Jacobian-vector product, and the
-/// buffer of the shifted state: diffsol asks for one column per state at the same x,
-/// and the difference quotient needs f(x) only once.
-struct DifferenceQuotient {
-    /// Whether `t`, `x` and `f` hold an evaluation.
-    valid: bool,
-    t: f64,
-    x: Vec<f64>,
-    /// |x|, which sets the difference's step.
-    norm_x: f64,
-    f: Vec<f64>,
-    shifted: Vec<f64>,
 }
 
 /// One segment's BDF, behind an object so that the closures' types need no name.
@@ -406,6 +395,11 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
         assert_eq!(x0.len(), system.dimension(), "the initial state has the system's dimension");
         HybridSolver {
             shared: Rc::new(Shared {
+                // The blocks now; the couplings of each segment's modes as it begins.
+                jacobian: RefCell::new(DifferenceJacobian::new(
+                    JacobianStructure { couplings: Vec::new(), ..system.jacobian_structure() },
+                    false,
+                )),
                 system: RefCell::new(system),
                 failure: RefCell::new(None),
                 evaluations: Cell::new(0),
@@ -522,14 +516,13 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
         let (rhs, jac, root) = (self.shared.clone(), self.shared.clone(), self.shared.clone());
         let n = self.x.len();
         let events = self.shared.system.borrow().event_count();
-        let quotient = RefCell::new(DifferenceQuotient {
-            valid: false,
-            t: 0.0,
-            x: vec![0.0; n],
-            norm_x: 0.0,
-            f: vec![0.0; n],
-            shifted: vec![0.0; n],
-        });
+        // ESDIRK34 (the crane with its wire) differences groups of columns at once, BDF
+        // (the rigid crane's 21 states) every column on its own.
+        {
+            let mut jacobian = self.shared.jacobian.borrow_mut();
+            jacobian.set_grouping(self.tolerances.method == Method::Esdirk34);
+            jacobian.begin_segment(&self.shared.system.borrow().jacobian_structure());
+        }
         let x_start = self.x.clone();
         let absolute: Vec<f64> = {
             let system = self.shared.system.borrow();
@@ -544,30 +537,7 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
                 move |x, _p, t, y| rhs.eval(x, t, y),
                 move |x, _p, t, v, y| {
                     let before = jac.evaluations.get();
-                    let norm_v = v.iter().map(|a| a * a).sum::<f64>().sqrt();
-                    if norm_v == 0.0 {
-                        y.iter_mut().for_each(|a| *a = 0.0);
-                        return;
-                    }
-                    let q = &mut *quotient.borrow_mut();
-                    let x: &[f64] = x;
-                    // The same point, bit for bit (branch-free: the compare runs on
-                    // every column).
-                    let same = q.x.iter().zip(x).fold(0u64, |d, (a, b)| d | (a.to_bits() ^ b.to_bits())) == 0;
-                    if !(q.valid && q.t == t && same) {
-                        jac.eval(x, t, &mut q.f);
-                        q.x.copy_from_slice(x);
-                        q.norm_x = x.iter().map(|a| a * a).sum::<f64>().sqrt();
-                        (q.t, q.valid) = (t, true);
-                    }
-                    let eps = f64::EPSILON.sqrt() * (1.0 + q.norm_x) / norm_v;
-                    for (s, (a, b)) in q.shifted.iter_mut().zip(x.iter().zip(v.iter())) {
-                        *s = a + eps * b;
-                    }
-                    jac.eval(&q.shifted, t, y);
-                    for (a, b) in y.iter_mut().zip(&q.f) {
-                        *a = (*a - b) / eps;
-                    }
+                    jac.jacobian.borrow_mut().product(x, t, v, y, |x, t, y| jac.eval(x, t, y));
                     jac.jacobian_evaluations.set(jac.jacobian_evaluations.get() + jac.evaluations.get() - before);
                 },
             )
