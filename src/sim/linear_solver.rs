@@ -24,7 +24,8 @@
 //! has a non-zero outside the analysed pattern (a coupling that was exactly zero at the
 //! analysis, as at a symmetric pose) or when a pivot has become small: less than
 //! [`PIVOT_THRESHOLD`] of the largest entry below it in its column, so that no
-//! multiplier exceeds 1/[`PIVOT_THRESHOLD`] (partial pivoting keeps them at most 1).
+//! multiplier exceeds 1/[`PIVOT_THRESHOLD`] = 100 (partial pivoting keeps them at most
+//! 1).
 //! A refactorization gives the analysis's factors bit for bit when its pivots are the
 //! ones partial pivoting would choose, and costs about three fifths of one: about
 //! 95 000 against 157 000 instructions on `lab-test-3-wire`'s matrices (6 100
@@ -135,9 +136,14 @@ struct PaddedFactors {
 }
 
 /// The smallest pivot a refactorization accepts, relative to the largest entry below it
-/// in its column; a smaller one makes it analyse (pivot) again. UMFPACK's default
-/// threshold for its pivots' choice.
-pub const PIVOT_THRESHOLD: f64 = 0.1;
+/// in its column; a smaller one makes it analyse (pivot) again. Multipliers stay at most
+/// 100. The factors only serve the Newton iterations as their matrix, whose residual
+/// sets the solution: a less exact factorization could slow them, not change what they
+/// converge to. With UMFPACK's 0.1 (its threshold for choosing pivots) small pivots
+/// made 7-67 of the wire runs' analyses (67 of 75 in `load-follow-wave`); with 0.01 the
+/// runs take as many steps and Newton iterations within 2 % and 1.3-6 % fewer
+/// instructions (callgrind, 2026-12-22).
+pub const PIVOT_THRESHOLD: f64 = 0.01;
 
 /// Whether `a` has a non-zero where `outside` (per entry, the bits of a value's
 /// magnitude where the analysed pattern has no entry) says the pattern has none: a −0.0
