@@ -180,9 +180,10 @@ fn minimum_degree_order(n: usize, pattern: impl Fn(usize, usize) -> bool) -> Vec
     let words = n.div_ceil(64);
     let mut adjacent = vec![0u64; n * words];
     for i in 0..n {
-        for j in 0..n {
-            if i != j && (pattern(i, j) || pattern(j, i)) {
+        for j in i + 1..n {
+            if pattern(i, j) || pattern(j, i) {
                 adjacent[i * words + j / 64] |= 1 << (j % 64);
+                adjacent[j * words + i / 64] |= 1 << (i % 64);
             }
         }
     }
@@ -190,23 +191,34 @@ fn minimum_degree_order(n: usize, pattern: impl Fn(usize, usize) -> bool) -> Vec
     for j in 0..n {
         remaining[j / 64] |= 1 << (j % 64);
     }
-    let degree = |adjacent: &[u64], remaining: &[u64], i: usize| -> u32 {
-        (0..words).map(|w| (adjacent[i * words + w] & remaining[w]).count_ones()).sum()
+    let degree_of = |adjacent: &[u64], remaining: &[u64], i: usize| -> u32 {
+        adjacent[i * words..(i + 1) * words].iter().zip(remaining).map(|(a, r)| (a & r).count_ones()).sum()
     };
+    // The remaining nodes' degrees, kept as the graph changes: eliminating a node
+    // changes the degrees of its neighbours only.
+    let mut degree: Vec<u32> = (0..n).map(|i| degree_of(&adjacent, &remaining, i)).collect();
+    let mut eliminated = vec![false; n];
     let mut order = Vec::with_capacity(n);
+    let mut neighbours = vec![0u64; words];
     for _ in 0..n {
-        let pick = (0..n)
-            .filter(|&i| remaining[i / 64] & (1 << (i % 64)) != 0)
-            .min_by_key(|&i| degree(&adjacent, &remaining, i))
-            .expect("a node remains");
+        let mut pick = usize::MAX;
+        for i in 0..n {
+            if !eliminated[i] && (pick == usize::MAX || degree[i] < degree[pick]) {
+                pick = i;
+            }
+        }
+        eliminated[pick] = true;
         remaining[pick / 64] &= !(1 << (pick % 64));
-        let neighbours: Vec<u64> = (0..words).map(|w| adjacent[pick * words + w] & remaining[w]).collect();
+        for (w, neighbour) in neighbours.iter_mut().enumerate() {
+            *neighbour = adjacent[pick * words + w] & remaining[w];
+        }
         for i in 0..n {
             if neighbours[i / 64] & (1 << (i % 64)) != 0 {
                 for w in 0..words {
                     adjacent[i * words + w] |= neighbours[w];
                 }
                 adjacent[i * words + i / 64] &= !(1 << (i % 64));
+                degree[i] = degree_of(&adjacent, &remaining, i);
             }
         }
         order.push(pick);
@@ -289,9 +301,10 @@ impl SparseAwareLu {
         for (structural, &value) in self.pattern.iter_mut().zip(a) {
             *structural |= value != 0.0;
         }
-        for (l, &j) in self.order.iter().enumerate() {
-            for (k, &i) in self.order.iter().enumerate() {
-                self.dense[l * ld + k] = a[j * n + i];
+        for (&j, column) in self.order.iter().zip(self.dense.chunks_exact_mut(ld)) {
+            let source = &a[j * n..(j + 1) * n];
+            for (value, &i) in column.iter_mut().zip(&self.order) {
+                *value = source[i];
             }
         }
         self.factor();
@@ -304,11 +317,17 @@ impl SparseAwareLu {
         for (k, &p) in self.pivots.iter().enumerate() {
             row_map.swap(k, p);
         }
-        // The symbolic elimination: L's column k and U's row k, then their product's fill.
-        self.symbolic.iter_mut().for_each(|s| *s = false);
-        for (l, &j) in self.order.iter().enumerate() {
-            for (k, &i) in row_map.iter().enumerate() {
-                self.symbolic[l * n + k] = self.pattern[j * n + i];
+        // The symbolic elimination on the columns as bit sets: L's column k (its rows
+        // below k) joins every column j > k that U's row k reaches (its fill).
+        let words = n.div_ceil(64);
+        let mut columns = vec![0u64; n * words];
+        for ((&j, column), bits) in
+            self.order.iter().zip(self.symbolic.chunks_exact_mut(n)).zip(columns.chunks_exact_mut(words))
+        {
+            let structural = &self.pattern[j * n..(j + 1) * n];
+            for (k, (s, &i)) in column.iter_mut().zip(&row_map).enumerate() {
+                *s = structural[i];
+                bits[k / 64] |= u64::from(*s) << (k % 64);
             }
         }
         self.lower_rows.clear();
@@ -317,29 +336,46 @@ impl SparseAwareLu {
         self.upper_offsets.clear();
         self.lower_offsets.push(0);
         self.upper_offsets.push(0);
+        let mut lower = vec![0u64; words];
         for k in 0..n {
-            let rows_start = self.lower_rows.len();
-            self.lower_rows.extend((k + 1..n).filter(|&i| self.symbolic[k * n + i]));
-            let columns_start = self.upper_columns.len();
-            self.upper_columns.extend((k + 1..n).filter(|&j| self.symbolic[j * n + k]));
-            for &j in &self.upper_columns[columns_start..] {
-                for &i in &self.lower_rows[rows_start..] {
-                    self.symbolic[j * n + i] = true;
+            // L's column k: its rows below k.
+            for (w, (l, &c)) in lower.iter_mut().zip(&columns[k * words..(k + 1) * words]).enumerate() {
+                let below = if (w + 1) * 64 <= k + 1 {
+                    0
+                } else if w * 64 > k {
+                    u64::MAX
+                } else {
+                    !0u64 << ((k + 1) % 64)
+                };
+                *l = c & below;
+            }
+            self.lower_rows.extend((k + 1..n).filter(|&i| lower[i / 64] >> (i % 64) & 1 == 1));
+            for j in k + 1..n {
+                let column = &mut columns[j * words..(j + 1) * words];
+                if column[k / 64] >> (k % 64) & 1 == 1 {
+                    self.upper_columns.push(j);
+                    column.iter_mut().zip(&lower).for_each(|(c, l)| *c |= l);
                 }
             }
             self.lower_offsets.push(self.lower_rows.len());
             self.upper_offsets.push(self.upper_columns.len());
+        }
+        for (column, bits) in self.symbolic.chunks_exact_mut(n).zip(columns.chunks_exact(words)) {
+            for (k, s) in column.iter_mut().enumerate() {
+                *s = bits[k / 64] >> (k % 64) & 1 == 1;
+            }
         }
         self.outside.clear();
         self.outside.extend(self.pattern.iter().map(|&structural| if structural { 0 } else { !(1u64 << 63) }));
         // What a refactorization copies from A, and the fill it clears.
         self.copies.clear();
         self.fill.clear();
-        for (l, &j) in self.order.iter().enumerate() {
-            for (k, &i) in row_map.iter().enumerate() {
-                if self.pattern[j * n + i] {
+        for (l, (&j, symbolic)) in self.order.iter().zip(self.symbolic.chunks_exact(n)).enumerate() {
+            let structural = &self.pattern[j * n..(j + 1) * n];
+            for (k, (&i, &s)) in row_map.iter().zip(symbolic).enumerate() {
+                if structural[i] {
                     self.copies.push((l * ld + k, j * n + i));
-                } else if self.symbolic[l * n + k] {
+                } else if s {
                     self.fill.push(l * ld + k);
                 }
             }
