@@ -129,10 +129,13 @@ struct PaddedFactors {
     lower: Vec<f64>,
     /// U's entries above the diagonal, column `j` at `upper[j * stride..]`.
     upper: Vec<f64>,
-    /// L's column `j` in groups of four rows: rows `lower_groups[j].0..lower_groups[j].1`.
-    lower_groups: Vec<(usize, usize)>,
-    /// U's column `j` in groups of four rows, as `lower_groups`.
-    upper_groups: Vec<(usize, usize)>,
+    /// The forward substitution's updates, in order: (j, first row, end row) for each
+    /// of L's columns with entries, in whole groups of four rows.
+    lower_updates: Vec<(usize, usize, usize)>,
+    /// The back substitution's updates, column `j` at `upper_updates[j]`: U's rows
+    /// (first, end) in whole groups of four, empty where the column has no entry above
+    /// the diagonal.
+    upper_updates: Vec<(usize, usize)>,
 }
 
 /// The smallest pivot a refactorization accepts, relative to the largest entry below it
@@ -577,8 +580,12 @@ impl SparseAwareLu {
             stride,
             lower: vec![0.0; stride * n],
             upper: vec![0.0; stride * n],
-            lower_groups: (0..n).map(|j| groups(self.lower_start[j], self.lower_end[j])).collect(),
-            upper_groups: (0..n).map(|j| groups(self.upper_start[j], j)).collect(),
+            lower_updates: (0..n)
+                .map(|j| (j, groups(self.lower_start[j], self.lower_end[j])))
+                .filter(|(_, (start, end))| end > start)
+                .map(|(j, (start, end))| (j, start, end))
+                .collect(),
+            upper_updates: (0..n).map(|j| groups(self.upper_start[j], j)).collect(),
         };
     }
 
@@ -623,16 +630,19 @@ impl SparseAwareLu {
     #[target_feature(enable = "avx2")]
     unsafe fn solve_permuted_avx2(&self, y: &mut [f64]) {
         use std::arch::x86_64::{_mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_storeu_pd, _mm256_sub_pd};
-        let PaddedFactors { stride, lower, upper, lower_groups, upper_groups } = &self.padded;
-        let stride = *stride;
-        assert!(y.len() == stride && lower.len() == stride * self.n && upper.len() == stride * self.n);
-        // y −= y_j · column over rows `start..end` (multiples of four within the stride).
-        let update = |y: &mut [f64], yj: f64, column: &[f64], (start, end): (usize, usize)| {
+        let PaddedFactors { stride, lower, upper, lower_updates, upper_updates } = &self.padded;
+        let (n, stride) = (self.n, *stride);
+        assert!(y.len() == stride && lower.len() == stride * n && upper.len() == stride * n);
+        assert!(upper_updates.len() == n && self.inverse_diagonal.len() == n);
+        let y = y.as_mut_ptr();
+        // y[start..end] −= y_j · column[start..end] (`end − start` a multiple of four,
+        // `end <= stride`).
+        let update = |yj: f64, column: *const f64, start: usize, end: usize| {
             let factor = _mm256_set1_pd(yj);
-            let (y, column) = (y.as_mut_ptr(), column.as_ptr());
             let mut i = start;
             while i < end {
-                // SAFETY: `i + 4 <= end <= stride`, the length of `y` and of `column`.
+                // SAFETY: `i + 4 <= end <= stride`, the length of `y` and of the column
+                // (`set_envelopes` builds the updates so).
                 unsafe {
                     let product = _mm256_mul_pd(factor, _mm256_loadu_pd(column.add(i)));
                     _mm256_storeu_pd(y.add(i), _mm256_sub_pd(_mm256_loadu_pd(y.add(i)), product));
@@ -640,17 +650,24 @@ impl SparseAwareLu {
                 i += 4;
             }
         };
-        for (j, &groups) in lower_groups.iter().enumerate() {
-            let yj = y[j];
-            if yj != 0.0 && groups.1 > groups.0 {
-                update(y, yj, &lower[j * stride..(j + 1) * stride], groups);
+        for &(j, start, end) in lower_updates {
+            debug_assert!(j < n && start < end && end <= stride && (end - start) % 4 == 0);
+            // SAFETY: `j < n <= stride`.
+            let yj = unsafe { *y.add(j) };
+            if yj != 0.0 {
+                update(yj, lower[j * stride..].as_ptr(), start, end);
             }
         }
-        for (j, &groups) in upper_groups.iter().enumerate().rev() {
-            y[j] *= self.inverse_diagonal[j];
-            let yj = y[j];
-            if yj != 0.0 && groups.1 > groups.0 {
-                update(y, yj, &upper[j * stride..(j + 1) * stride], groups);
+        for (j, &(start, end)) in upper_updates.iter().enumerate().rev() {
+            debug_assert!(end <= stride && (end - start) % 4 == 0);
+            // SAFETY: `j < n <= stride`.
+            let yj = unsafe {
+                let yj = y.add(j);
+                *yj *= self.inverse_diagonal[j];
+                *yj
+            };
+            if yj != 0.0 && end > start {
+                update(yj, upper[j * stride..].as_ptr(), start, end);
             }
         }
     }
