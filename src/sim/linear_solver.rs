@@ -199,18 +199,19 @@ fn minimum_degree_order(n: usize, pattern: impl Fn(usize, usize) -> bool) -> Vec
     };
     // The remaining nodes' degrees, kept as the graph changes: eliminating a node
     // changes the degrees of its neighbours only.
+    // An eliminated node's degree is u32::MAX, above every remaining one's.
     let mut degree: Vec<u32> = (0..n).map(|i| degree_of(&adjacent, &remaining, i)).collect();
-    let mut eliminated = vec![false; n];
     let mut order = Vec::with_capacity(n);
     let mut neighbours = vec![0u64; words];
     for _ in 0..n {
-        let mut pick = usize::MAX;
-        for i in 0..n {
-            if !eliminated[i] && (pick == usize::MAX || degree[i] < degree[pick]) {
-                pick = i;
+        // The first node of the least degree.
+        let (mut pick, mut least) = (0, u32::MAX);
+        for (i, &d) in degree.iter().enumerate() {
+            if d < least {
+                (pick, least) = (i, d);
             }
         }
-        eliminated[pick] = true;
+        degree[pick] = u32::MAX;
         remaining[pick / 64] &= !(1 << (pick % 64));
         for (w, neighbour) in neighbours.iter_mut().enumerate() {
             *neighbour = adjacent[pick * words + w] & remaining[w];
@@ -324,13 +325,10 @@ impl SparseAwareLu {
         // below k) joins every column j > k that U's row k reaches (its fill).
         let words = n.div_ceil(64);
         let mut columns = vec![0u64; n * words];
-        for ((&j, column), bits) in
-            self.order.iter().zip(self.symbolic.chunks_exact_mut(n)).zip(columns.chunks_exact_mut(words))
-        {
+        for (&j, bits) in self.order.iter().zip(columns.chunks_exact_mut(words)) {
             let structural = &self.pattern[j * n..(j + 1) * n];
-            for (k, (s, &i)) in column.iter_mut().zip(&row_map).enumerate() {
-                *s = structural[i];
-                bits[k / 64] |= u64::from(*s) << (k % 64);
+            for (k, &i) in row_map.iter().enumerate() {
+                bits[k / 64] |= u64::from(structural[i]) << (k % 64);
             }
         }
         self.lower_rows.clear();
@@ -353,9 +351,9 @@ impl SparseAwareLu {
                 *l = c & below;
             }
             self.lower_rows.extend((k + 1..n).filter(|&i| lower[i / 64] >> (i % 64) & 1 == 1));
-            for j in k + 1..n {
-                let column = &mut columns[j * words..(j + 1) * words];
-                if column[k / 64] >> (k % 64) & 1 == 1 {
+            let (word, bit) = (k / 64, k % 64);
+            for (j, column) in columns.chunks_exact_mut(words).enumerate().skip(k + 1) {
+                if column[word] >> bit & 1 == 1 {
                     self.upper_columns.push(j);
                     column.iter_mut().zip(&lower).for_each(|(c, l)| *c |= l);
                 }
