@@ -28,6 +28,11 @@ impl Friction {
     /// The factor of F_N in eq. 4.24 at speed `v` [rad/s].
     pub fn normal_force_factor(&self, v: f64) -> f64 {
         let (s, mu_s, mu_c) = (self.slope, self.static_coefficient, self.coulomb_coefficient);
+        if mu_s == mu_c {
+            // No Stribeck term (tables 6.2, 6.3): the same value as below, whose second
+            // term is then a zero (+ 0.0 gives its sign of zero), without its tanh.
+            return mu_s * (s * v).tanh() + 0.0;
+        }
         mu_s * (s * v).tanh() - 0.5 * (mu_s - mu_c) * (s * (v - 6.5 / s)).tanh()
     }
 
@@ -51,5 +56,31 @@ impl Friction {
     /// normal force `normal_force` \[N\] and speed `v` [rad/s].
     pub fn odd_torque(&self, normal_force: f64, v: f64) -> f64 {
         normal_force * self.odd_normal_force_factor(v) + self.viscous_coefficient * v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// With μ_s = μ_c (the screws' table 6.2, the ring's 6.3) the factor is eq. 4.24 as
+    /// written, bit for bit (its Stribeck term a zero), at speeds across the law's
+    /// range, ±0 included.
+    #[test]
+    fn without_a_stribeck_term_the_factor_is_eq_4_24_bit_for_bit() {
+        for friction in [
+            Friction::SCREW_TABLE_6_2,
+            Friction::SLEWING_RING_TABLE_6_3,
+            Friction { static_coefficient: 0.0, coulomb_coefficient: 0.0, viscous_coefficient: 0.0, slope: 1000.0 },
+        ] {
+            assert_eq!(friction.static_coefficient, friction.coulomb_coefficient);
+            let (s, mu_s, mu_c) = (friction.slope, friction.static_coefficient, friction.coulomb_coefficient);
+            let speeds =
+                (-400..=400).map(|k| k as f64 * 0.05 / s).chain([0.0, -0.0, 1e-300, -1e-300, 6.5 / s, 1.0, -1.0]);
+            for v in speeds {
+                let eq_4_24 = mu_s * (s * v).tanh() - 0.5 * (mu_s - mu_c) * (s * (v - 6.5 / s)).tanh();
+                assert_eq!(friction.normal_force_factor(v).to_bits(), eq_4_24.to_bits(), "v = {v:e}");
+            }
+        }
     }
 }
