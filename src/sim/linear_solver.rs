@@ -26,6 +26,9 @@
 //! [`PIVOT_THRESHOLD`] of the largest entry below it in its column, so that no
 //! multiplier exceeds 1/[`PIVOT_THRESHOLD`] = 100 (partial pivoting keeps them at most
 //! 1).
+//! A new analysis keeps the ordering of the segment's first (as KLU keeps its symbolic
+//! analysis for its factorizations): it pivots again and extends the symbolic pattern
+//! by the matrix's new non-zeros (the minimum-degree order cost a third of an analysis).
 //! A refactorization gives the analysis's factors bit for bit when its pivots are the
 //! ones partial pivoting would choose, and costs about three fifths of one: about
 //! 95 000 against 157 000 instructions on `lab-test-3-wire`'s matrices (6 100
@@ -258,11 +261,17 @@ impl SparseAwareLu {
     }
 
     /// Factorizes the column-major matrix `a` (n × n): by refactorization on the last
-    /// analysis if it holds for this matrix, else by a new analysis.
+    /// analysis if it holds for this matrix, else by a new analysis, in the ordering of
+    /// the first one (found by minimum degree on its matrix) once there is one.
     fn factorize(&mut self, a: &[f64]) {
         assert_eq!(a.len(), self.n * self.n, "an n × n matrix");
         if !self.row_map.is_empty() && self.refactor(a) {
             self.counts.refactorizations += 1;
+        } else if !self.row_map.is_empty() {
+            // Pivoting again in the segment's ordering, on the pattern with the matrix's
+            // new non-zeros (as KLU factorizes on its one symbolic analysis).
+            self.analyse_in_order(a);
+            self.counts.analyses += 1;
         } else {
             self.analyse(a);
             self.counts.analyses += 1;
@@ -914,7 +923,8 @@ mod tests {
     }
 
     /// A non-zero outside the analysed pattern, or a pivot that has become small, makes
-    /// the factorization analyse (order and pivot) again, and the solves stay right.
+    /// the factorization analyse (pivot) again in the first analysis's ordering, its
+    /// symbolic pattern holding the new entry, and the solves stay right.
     #[test]
     fn a_new_non_zero_or_a_small_pivot_is_analysed_again() {
         let a = sparse_matrix(61, 0.12, 10.0, 8);
@@ -926,9 +936,14 @@ mod tests {
             .find(|&(l, k)| !lu.symbolic[l * n + k])
             .expect("the factors are not full");
         let mut b = a.clone();
-        b[(lu.row_map[k], lu.order[l])] = 0.5;
+        let row = lu.row_map[k];
+        b[(row, lu.order[l])] = 0.5;
+        let order = lu.order.clone();
         lu.factorize(b.as_slice());
         assert_eq!(lu.counts().analyses, 2, "a new non-zero");
+        assert_eq!(lu.order, order, "the analysis keeps the ordering");
+        let k = lu.row_map.iter().position(|&r| r == row).expect("a permutation");
+        assert!(lu.symbolic[l * n + k], "and its symbolic pattern has the new entry");
         assert_solves(&lu, &b, false, "the new non-zero");
         // The first pivot with entries below it, made a thousandth of the largest.
         let k = (0..n).find(|&k| lu.lower_offsets[k + 1] > lu.lower_offsets[k]).expect("L has entries");
