@@ -434,19 +434,10 @@ impl SparseAwareLu {
     fn eliminate(&mut self) -> bool {
         let (n, ld) = (self.n, self.ld);
         for k in 0..n {
-            let rows = &self.lower_rows[self.lower_offsets[k]..self.lower_offsets[k + 1]];
+            let Ok(span) = self.pivot_column(k) else { return false };
+            let Some((first, last)) = span else { continue };
             let (left, right) = self.dense.split_at_mut((k + 1) * ld);
-            let column = &mut left[k * ld..];
-            let pivot = column[k];
-            let largest = rows.iter().fold(0.0f64, |m, &i| m.max(column[i].abs()));
-            if pivot == 0.0 || pivot.abs() < PIVOT_THRESHOLD * largest {
-                return false;
-            }
-            let (Some(&first), Some(&last)) = (rows.first(), rows.last()) else { continue };
-            let inverse = 1.0 / pivot;
-            let multipliers = &mut column[first..=last];
-            multipliers.iter_mut().for_each(|l| *l *= inverse);
-            let multipliers = &*multipliers;
+            let multipliers = &left[k * ld + first..=k * ld + last];
             for &j in &self.upper_columns[self.upper_offsets[k]..self.upper_offsets[k + 1]] {
                 let target = &mut right[(j - k - 1) * ld..(j - k) * ld];
                 let u = target[k];
@@ -459,6 +450,24 @@ impl SparseAwareLu {
         }
         self.singular = false;
         true
+    }
+
+    /// Step `k` of a refactorization: `Err` if its pivot is zero or below
+    /// [`PIVOT_THRESHOLD`] of the largest entry under it, else L's column `k` divided by
+    /// the pivot and its first and last row below the diagonal (`None` without any).
+    #[inline(always)]
+    fn pivot_column(&mut self, k: usize) -> Result<Option<(usize, usize)>, ()> {
+        let rows = &self.lower_rows[self.lower_offsets[k]..self.lower_offsets[k + 1]];
+        let column = &mut self.dense[k * self.ld..(k + 1) * self.ld];
+        let pivot = column[k];
+        let largest = rows.iter().fold(0.0f64, |m, &i| m.max(column[i].abs()));
+        if pivot == 0.0 || pivot.abs() < PIVOT_THRESHOLD * largest {
+            return Err(());
+        }
+        let (Some(&first), Some(&last)) = (rows.first(), rows.last()) else { return Ok(None) };
+        let inverse = 1.0 / pivot;
+        column[first..=last].iter_mut().for_each(|l| *l *= inverse);
+        Ok(Some((first, last)))
     }
 
     /// [`Self::eliminate`] with AVX2: each update over L's column's span widened to
@@ -474,21 +483,13 @@ impl SparseAwareLu {
     unsafe fn eliminate_avx2(&mut self) -> bool {
         use std::arch::x86_64::{_mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_storeu_pd, _mm256_sub_pd};
         let (n, ld) = (self.n, self.ld);
-        let multipliers = &mut self.multipliers;
-        assert!(multipliers.len() == ld && self.dense.len() == ld * n);
+        assert!(self.multipliers.len() == ld && self.dense.len() == ld * n);
         for k in 0..n {
-            let rows = &self.lower_rows[self.lower_offsets[k]..self.lower_offsets[k + 1]];
+            let Ok(span) = self.pivot_column(k) else { return false };
+            let Some((first, last)) = span else { continue };
             let (left, right) = self.dense.split_at_mut((k + 1) * ld);
-            let column = &mut left[k * ld..];
-            let pivot = column[k];
-            let largest = rows.iter().fold(0.0f64, |m, &i| m.max(column[i].abs()));
-            if pivot == 0.0 || pivot.abs() < PIVOT_THRESHOLD * largest {
-                return false;
-            }
-            let (Some(&first), Some(&last)) = (rows.first(), rows.last()) else { continue };
-            let inverse = 1.0 / pivot;
-            column[first..=last].iter_mut().for_each(|l| *l *= inverse);
-            multipliers[first..=last].copy_from_slice(&column[first..=last]);
+            let multipliers = &mut self.multipliers;
+            multipliers[first..=last].copy_from_slice(&left[k * ld + first..=k * ld + last]);
             let (start, end) = (first / 4 * 4, (last + 1).div_ceil(4) * 4);
             let m = multipliers.as_ptr();
             for &j in &self.upper_columns[self.upper_offsets[k]..self.upper_offsets[k + 1]] {
