@@ -169,6 +169,29 @@ unsafe fn any_outside_avx2(a: &[f64], outside: &[u64]) -> bool {
     any_outside(a, outside)
 }
 
+/// y[start..end] −= factor · x[start..end], four values per operation (separate multiply
+/// and subtract, so the rounding is the scalar loop's).
+///
+/// # Safety
+/// The processor has AVX2; `end − start` is a multiple of four and `y` and `x` hold `end`
+/// values.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn subtract_scaled_avx2(y: *mut f64, factor: f64, x: *const f64, start: usize, end: usize) {
+    use std::arch::x86_64::{_mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_storeu_pd, _mm256_sub_pd};
+    let factor = _mm256_set1_pd(factor);
+    let mut i = start;
+    while i < end {
+        // SAFETY: `i + 4 <= end`, within `y` and `x` (the caller's contract).
+        unsafe {
+            let product = _mm256_mul_pd(factor, _mm256_loadu_pd(x.add(i)));
+            _mm256_storeu_pd(y.add(i), _mm256_sub_pd(_mm256_loadu_pd(y.add(i)), product));
+        }
+        i += 4;
+    }
+}
+
 /// How the factorizations of a [`SparseAwareLu`] went.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 struct FactorizationCounts {
@@ -481,7 +504,6 @@ impl SparseAwareLu {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn eliminate_avx2(&mut self) -> bool {
-        use std::arch::x86_64::{_mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_storeu_pd, _mm256_sub_pd};
         let (n, ld) = (self.n, self.ld);
         assert!(self.multipliers.len() == ld && self.dense.len() == ld * n);
         for k in 0..n {
@@ -496,18 +518,9 @@ impl SparseAwareLu {
                 let target = &mut right[(j - k - 1) * ld..(j - k) * ld];
                 let u = target[k];
                 if u != 0.0 {
-                    let factor = _mm256_set1_pd(u);
-                    let t = target.as_mut_ptr();
-                    let mut i = start;
-                    while i < end {
-                        // SAFETY: `i + 4 <= end <= ld`, the length of `target` and of
-                        // `multipliers`.
-                        unsafe {
-                            let product = _mm256_mul_pd(factor, _mm256_loadu_pd(m.add(i)));
-                            _mm256_storeu_pd(t.add(i), _mm256_sub_pd(_mm256_loadu_pd(t.add(i)), product));
-                        }
-                        i += 4;
-                    }
+                    // SAFETY: `end <= ld`, the length of `target` and of `multipliers`;
+                    // AVX2 as this function's.
+                    unsafe { subtract_scaled_avx2(target.as_mut_ptr(), u, m, start, end) };
                 }
             }
             multipliers[first..=last].fill(0.0);
@@ -637,26 +650,15 @@ impl SparseAwareLu {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn solve_permuted_avx2(&self, y: &mut [f64]) {
-        use std::arch::x86_64::{_mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_storeu_pd, _mm256_sub_pd};
         let PaddedFactors { stride, lower, upper, lower_updates, upper_updates } = &self.padded;
         let (n, stride) = (self.n, *stride);
         assert!(y.len() == stride && lower.len() == stride * n && upper.len() == stride * n);
         assert!(upper_updates.len() == n && self.inverse_diagonal.len() == n);
         let y = y.as_mut_ptr();
-        // y[start..end] −= y_j · column[start..end] (`end − start` a multiple of four,
-        // `end <= stride`).
-        let update = |yj: f64, column: *const f64, start: usize, end: usize| {
-            let factor = _mm256_set1_pd(yj);
-            let mut i = start;
-            while i < end {
-                // SAFETY: `i + 4 <= end <= stride`, the length of `y` and of the column
-                // (`set_envelopes` builds the updates so).
-                unsafe {
-                    let product = _mm256_mul_pd(factor, _mm256_loadu_pd(column.add(i)));
-                    _mm256_storeu_pd(y.add(i), _mm256_sub_pd(_mm256_loadu_pd(y.add(i)), product));
-                }
-                i += 4;
-            }
+        // SAFETY: `end <= stride`, the length of `y` and of the column (`set_envelopes`
+        // builds the updates so); AVX2 as this function's.
+        let update = |yj: f64, column: *const f64, start: usize, end: usize| unsafe {
+            subtract_scaled_avx2(y, yj, column, start, end)
         };
         for &(j, start, end) in lower_updates {
             debug_assert!(j < n && start < end && end <= stride && (end - start) % 4 == 0);
