@@ -145,6 +145,7 @@ impl DifferenceJacobian {
     /// Jacobian is taken column by column.
     pub fn begin_segment(&mut self, structure: &JacobianStructure) {
         assert_eq!(structure.blocks, self.structure.blocks, "a system's blocks stay");
+        assert!(structure.couplings.iter().all(|&(r, c)| r < self.n && c < self.n), "couplings between blocks");
         for coupling in &structure.couplings {
             if !self.structure.couplings.contains(coupling) {
                 self.structure.couplings.push(*coupling);
@@ -159,8 +160,9 @@ impl DifferenceJacobian {
         self.counts
     }
 
-    /// The number of column groups of the current pattern (n before the first dense
-    /// Jacobian).
+    /// The number of column groups of the current pattern (n while none are formed:
+    /// before the first Jacobian, and after the pattern or the couplings grew until the
+    /// next one).
     pub fn group_count(&self) -> usize {
         if self.grouped_pattern {
             self.groups.len()
