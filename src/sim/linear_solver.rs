@@ -30,11 +30,14 @@
 //! analysis for its factorizations): it pivots again and extends the symbolic pattern
 //! by the matrix's new non-zeros (the minimum-degree order cost a third of an analysis).
 //! A refactorization gives the analysis's factors bit for bit when its pivots are the
-//! ones partial pivoting would choose, and costs about three fifths of one: about
-//! 95 000 against 157 000 instructions on `lab-test-3-wire`'s matrices (6 100
-//! multiply-adds on the factors' 1 000 entries, over each column's span; callgrind).
-//! The solves use the envelopes of the symbolic factors, which hold for every
-//! refactorization.
+//! ones partial pivoting would choose, and costs a tenth of one or less: about 65 000
+//! instructions on the wire runs' matrices (6 100 multiply-adds on the factors' 1 000
+//! entries, over each column's span), against 500 000-700 000 for an analysis with its
+//! symbolic pattern and padded factors (callgrind, 2026-12-22). The solves use the
+//! envelopes of the symbolic factors, which hold for every refactorization; with AVX2
+//! they and the refactorizations run on whole groups of four rows (`PaddedFactors`): a
+//! solve of `pendulum-release` costs about 5 300 instructions, against 8 400 on the
+//! envelopes alone (callgrind, 2026-12-22).
 
 use std::cell::RefCell;
 
