@@ -72,7 +72,6 @@ pub struct DifferenceJacobian {
     norm_x: f64,
     f: Vec<f64>,
     shifted: Vec<f64>,
-    difference: Vec<f64>,
     /// The pattern (column-major, `pattern[j * n + i]` for row i of column j): every
     /// non-zero a dense Jacobian has shown, closed over the structure.
     pattern: Vec<bool>,
@@ -114,7 +113,6 @@ impl DifferenceJacobian {
             norm_x: 0.0,
             f: vec![0.0; n],
             shifted: vec![0.0; n],
-            difference: vec![0.0; n],
             pattern: vec![false; n * n],
             masks: Vec::new(),
             grouped_pattern: false,
@@ -190,10 +188,7 @@ impl DifferenceJacobian {
         });
         if !same {
             f(x, t, &mut self.f);
-            let mut stored = self.point.take().map_or_else(Vec::new, |(_, xp)| xp);
-            stored.clear();
-            stored.extend_from_slice(x);
-            self.point = Some((t, stored));
+            store_point(&mut self.point, t, x);
             self.norm_x = x.iter().map(|a| a * a).sum::<f64>().sqrt();
         }
         let eps = f64::EPSILON.sqrt() * (1.0 + self.norm_x) / norm_v;
@@ -204,7 +199,8 @@ impl DifferenceJacobian {
             Some(j) if j == self.next_column => {
                 self.next_column = j + 1;
                 if self.dense || !self.grouped_column(j, eps, x, t, y, &mut f) {
-                    self.dense_column(j, eps, x, t, v, y, &mut f);
+                    self.directional(eps, x, t, v, y, &mut f);
+                    self.record_column(j, y);
                 }
                 if j + 1 == n {
                     self.end_jacobian(x, t);
@@ -218,8 +214,8 @@ impl DifferenceJacobian {
         }
     }
 
-    /// Starts a Jacobian at `(t, x)`: column by column if there is no pattern yet, or
-    /// if the last Jacobian was taken at this very point.
+    /// Starts a Jacobian at `(t, x)`: column by column without grouping or groups yet,
+    /// at a segment's start, or if the last Jacobian was taken at this very point.
     fn begin_jacobian(&mut self, x: &[f64], t: f64) {
         if self.grouping && !self.grouped_pattern && self.counts.dense > 0 {
             self.form_groups();
@@ -239,10 +235,7 @@ impl DifferenceJacobian {
         } else {
             self.counts.grouped += 1;
         }
-        let mut stored = self.last_jacobian.take().map_or_else(Vec::new, |(_, xl)| xl);
-        stored.clear();
-        stored.extend_from_slice(x);
-        self.last_jacobian = Some((t, stored));
+        store_point(&mut self.last_jacobian, t, x);
         self.next_column = usize::MAX;
     }
 
@@ -265,19 +258,8 @@ impl DifferenceJacobian {
         }
     }
 
-    /// Column `j` as its own difference; its non-zeros join the pattern.
-    #[allow(clippy::too_many_arguments)]
-    fn dense_column(
-        &mut self,
-        j: usize,
-        eps: f64,
-        x: &[f64],
-        t: f64,
-        v: &[f64],
-        y: &mut [f64],
-        f: &mut impl FnMut(&[f64], f64, &mut [f64]),
-    ) {
-        self.directional(eps, x, t, v, y, f);
+    /// The non-zeros of column `j`, differenced on its own into `y`, join the pattern.
+    fn record_column(&mut self, j: usize, y: &[f64]) {
         if self.grouping {
             let n = self.n;
             for (i, &value) in y.iter().enumerate() {
@@ -311,10 +293,11 @@ impl DifferenceJacobian {
             for &k in &self.groups[g] {
                 self.shifted[k] = x[k] + eps * 1.0;
             }
-            f(&self.shifted, t, &mut self.difference);
+            let difference = &mut self.group_differences[g];
+            f(&self.shifted, t, difference);
             let rows = &self.group_rows[g];
             let mut outside = false;
-            for (i, (d, b)) in self.difference.iter_mut().zip(&self.f).enumerate() {
+            for (i, (d, b)) in difference.iter_mut().zip(&self.f).enumerate() {
                 *d = (*d - b) / eps;
                 outside |= *d != 0.0 && !rows[i];
             }
@@ -322,7 +305,6 @@ impl DifferenceJacobian {
                 self.dense = true;
                 return false;
             }
-            self.group_differences[g].copy_from_slice(&self.difference);
             self.evaluated[g] = true;
         }
         let difference = &self.group_differences[g];
@@ -381,6 +363,14 @@ impl DifferenceJacobian {
         self.masks.extend(self.pattern.iter().map(|&p| if p { u64::MAX } else { 0 }));
         self.grouped_pattern = true;
     }
+}
+
+/// Keeps `(t, x)` in `slot`, reusing its buffer.
+fn store_point(slot: &mut Option<(f64, Vec<f64>)>, t: f64, x: &[f64]) {
+    let mut stored = slot.take().map_or_else(Vec::new, |(_, xs)| xs);
+    stored.clear();
+    stored.extend_from_slice(x);
+    *slot = Some((t, stored));
 }
 
 /// The index of the one entry of `v` that is 1, the others 0 (a unit vector e_j),
