@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Instructions each built-in scenario executes in `knuckle::scenario::run::run`, as
+# `cargo bench --bench mechanics -- scenario/` runs it (the model built first; the
+# integration and the observations, no files), counted by valgrind's callgrind. This
+# shared machine's speed drifts by a quarter within minutes; the instruction count of a
+# run does not, so A/B comparisons of the code use it (README, "Performance").
+#
+#   scripts/instructions.sh [SCENARIO ...]    default: the seven runs with the wire
+#
+# Needs valgrind (Debian: `apt-get install valgrind`). Builds the example in release
+# mode first; do not run it while another build of knuckle runs (Symbolica, README).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+command -v valgrind >/dev/null || { echo "error: valgrind not found (Debian: apt-get install valgrind)" >&2; exit 2; }
+cargo build --release --example run_scenario
+runs=("$@")
+[ ${#runs[@]} -gt 0 ] || runs=(pendulum-release hoist brake-test load-follow-wave lab-test-1-wire lab-test-2-wire lab-test-3-wire)
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+printf '%-20s %18s\n' scenario instructions
+for s in "${runs[@]}"; do
+    valgrind --tool=callgrind --callgrind-out-file="$out/$s.out" \
+        --toggle-collect='knuckle::scenario::run::run' \
+        target/release/examples/run_scenario "$s" >"$out/$s.log" 2>&1 ||
+        { grep -v '^==' "$out/$s.log" >&2; exit 2; }
+    total=$(sed -n 's/^\(summary\|totals\): //p' "$out/$s.out" | head -n 1)
+    [ -n "$total" ] || { echo "error: $s: no instruction total in callgrind's output" >&2; exit 2; }
+    printf '%-20s %18s\n' "$s" "$total"
+done
