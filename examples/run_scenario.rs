@@ -5,29 +5,32 @@
 //! `scripts/instructions.sh` runs it under callgrind with the collection switched on
 //! inside `run` only.
 //!
-//! `cargo run --release --example run_scenario -- [SCENARIO ...]` (default: the seven
-//! runs with the wire) prints each run's simulated time and samples; `knuckle simulate`
-//! prints what its solver did.
+//! `cargo run --release --example run_scenario -- [SCENARIO ...]` (default: every
+//! built-in scenario with the load on the wire) prints each run's simulated time and
+//! samples; `knuckle simulate` prints what its solver did. `--wire-runs` only lists
+//! the names of those with the wire, one a line.
 
+use knuckle::scenario::Scenario;
 use std::process::ExitCode;
 
-/// The built-in scenarios with the load on the wire, in the README's order.
-const WIRE_RUNS: [&str; 7] = [
-    "pendulum-release",
-    "hoist",
-    "brake-test",
-    "load-follow-wave",
-    "lab-test-1-wire",
-    "lab-test-2-wire",
-    "lab-test-3-wire",
-];
-
 fn main() -> ExitCode {
-    let names: Vec<String> = std::env::args().skip(1).collect();
-    let names: Vec<&str> =
-        if names.is_empty() { WIRE_RUNS.to_vec() } else { names.iter().map(String::as_str).collect() };
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let wire_runs = || -> Vec<String> {
+        Scenario::list()
+            .into_iter()
+            .map(|(name, _)| name)
+            .filter(|name| Scenario::built_in(name).is_some_and(|s| s.hoist.is_some()))
+            .collect()
+    };
+    if args.iter().any(|a| a == "--wire-runs") {
+        for name in wire_runs() {
+            println!("{name}");
+        }
+        return ExitCode::SUCCESS;
+    }
+    let names = if args.is_empty() { wire_runs() } else { args };
     for name in names {
-        let Some(scenario) = knuckle::scenario::Scenario::built_in(name) else {
+        let Some(scenario) = Scenario::built_in(&name) else {
             eprintln!("error: unknown scenario `{name}`; `knuckle scenarios` lists the built-in ones");
             return ExitCode::from(2);
         };

@@ -5,7 +5,7 @@
 # shared machine's speed drifts by a quarter within minutes; the instruction count of a
 # run does not, so A/B comparisons of the code use it (README, "Performance").
 #
-#   scripts/instructions.sh [SCENARIO ...]    default: the seven runs with the wire
+#   scripts/instructions.sh [SCENARIO ...]    default: every built-in run with the wire
 #
 # Needs valgrind (Debian: `apt-get install valgrind`). Builds the example in release
 # mode first; do not run it while another build of knuckle runs (Symbolica, README).
@@ -14,7 +14,7 @@ cd "$(dirname "$0")/.."
 command -v valgrind >/dev/null || { echo "error: valgrind not found (Debian: apt-get install valgrind)" >&2; exit 2; }
 cargo build --release --example run_scenario
 runs=("$@")
-[ ${#runs[@]} -gt 0 ] || runs=(pendulum-release hoist brake-test load-follow-wave lab-test-1-wire lab-test-2-wire lab-test-3-wire)
+[ ${#runs[@]} -gt 0 ] || mapfile -t runs < <(target/release/examples/run_scenario --wire-runs)
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 printf '%-20s %18s\n' scenario instructions
