@@ -39,11 +39,9 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    // SIGINT, SIGTERM, SIGHUP: remove the temporaries being written, then end (status 130).
-    let _ = ctrlc::set_handler(|| {
-        knuckle::io::atomic::remove_pending();
-        std::process::exit(130);
-    });
+    // SIGINT, SIGTERM, SIGHUP: let a publish under way finish, remove the temporaries
+    // being written, then end (status 130).
+    let _ = ctrlc::set_handler(|| knuckle::io::atomic::end_on_signal());
     // `simulate --help` lists the CSV columns from the output table.
     let matches = Cli::command()
         .mut_subcommand("simulate", |c| c.after_long_help(knuckle::io::outputs::help_text()))
@@ -68,14 +66,21 @@ fn main() -> ExitCode {
                 // the status a Unix tool killed by SIGPIPE reports.
                 Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::from(141),
                 Err(e) => {
-                    eprintln!("error: cannot write to standard output: {e}");
+                    error_line(&format!("cannot write to standard output: {e}"));
                     ExitCode::from(2)
                 }
             }
         }
         Err(e) => {
-            eprintln!("error: {e}");
+            error_line(&e.to_string());
             ExitCode::from(2)
         }
     }
+}
+
+/// Writes `error: MESSAGE` to standard error; a standard error that cannot be written
+/// (full, closed) is ignored, so that the exit status stays 2 (`eprintln!` would panic).
+fn error_line(message: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr().lock(), "error: {message}");
 }

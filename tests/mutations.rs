@@ -1,7 +1,9 @@
-//! Property test: mutated built-in scenario files (through the `knuckle` command) and
-//! mutated spec files (through the generator's parser and validator) never panic. A
-//! scenario run ends with status 0 or 2, and on 2 with a `file:line:` message and
-//! nothing written; a spec is compiled or rejected with a `file:line:` message.
+//! Property test: mutated built-in scenario and study files and mutated shards
+//! (through the `knuckle` command) and mutated spec files (through the generator's
+//! parser and validator) never panic. A scenario run or a sweep ends with status 0 or
+//! 2, and on 2 with a `file:line:` message and nothing written (on 0 a sweep's figure
+//! is a whole SVG); a merge of mutated shards is refused or gives the very CSV of the
+//! unmutated sweep; a spec is compiled or rejected with a `file:line:` message.
 //! The mutations come from a fixed-seed generator, so a failure repeats.
 
 use std::process::Command;
@@ -153,4 +155,120 @@ fn mutated_spec_files_compile_or_are_rejected_at_a_line() {
     }
     eprintln!("mutated specs: {ok} compiled, {rejected} rejected");
     assert!(rejected > 50, "{rejected} rejected");
+}
+
+#[test]
+fn mutated_study_files_end_in_0_or_a_located_error() {
+    let dir = std::env::temp_dir().join(format!("knuckle-study-mutations-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut rng = Rng(0x2545_F491_4F6C_DD1D);
+    let (mut ok, mut rejected) = (0, 0);
+    for case in 0..100 {
+        let (file, text) = knuckle::study::BUILT_IN[case % knuckle::study::BUILT_IN.len()];
+        let mut mutated = mutate(text, &mut rng);
+        if rng.below(3) == 0 {
+            mutated = mutate(&mutated, &mut rng);
+        }
+        let path = dir.join(format!("case-{case}.toml"));
+        std::fs::write(&path, &mutated).unwrap();
+        let out = dir.join(format!("out-{case}"));
+        // A bound on the points keeps each case short; its refusal is a located error too.
+        let o = Command::new(env!("CARGO_BIN_EXE_knuckle"))
+            .args(["sweep", path.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--max-points", "50000"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!err.contains("panicked"), "case {case} ({file}) panicked:\n{mutated}\n{err}");
+        match o.status.code() {
+            Some(0) => {
+                ok += 1;
+                for e in std::fs::read_dir(&out).unwrap() {
+                    let p = e.unwrap().path();
+                    if p.extension().is_some_and(|x| x == "svg") {
+                        let svg = std::fs::read_to_string(&p).unwrap();
+                        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"), "case {case}: {p:?}");
+                        assert!(
+                            !svg.contains("NaN") && !svg.contains("inf"),
+                            "case {case}: a non-finite coordinate in {p:?}"
+                        );
+                    }
+                }
+            }
+            Some(2) => {
+                rejected += 1;
+                let located = err.starts_with(&format!("error: {}:", path.display()));
+                assert!(located || err.starts_with("error: "), "case {case}: {err}\n{mutated}");
+                if located {
+                    let line: Option<usize> = err[format!("error: {}:", path.display()).len()..]
+                        .split(':')
+                        .next()
+                        .and_then(|l| l.parse().ok());
+                    assert!(line.is_some_and(|l| l >= 1), "case {case}: no line in {err}");
+                }
+                assert!(!out.exists(), "case {case}: wrote {out:?}");
+            }
+            other => panic!("case {case} ({file}): status {other:?}\n{err}\n{mutated}"),
+        }
+    }
+    eprintln!("mutated studies: {ok} ran, {rejected} rejected");
+    assert!(ok > 10 && rejected > 10, "both outcomes occur: {ok} ran, {rejected} rejected");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn mutated_shards_are_refused_or_merge_to_the_unmutated_csv() {
+    let knuckle = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_knuckle")).args(args).output().unwrap();
+    let dir = std::env::temp_dir().join(format!("knuckle-merge-mutations-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (good, single) = (dir.join("good"), dir.join("single"));
+    for k in 1..=3 {
+        let o =
+            knuckle(&["sweep", "fig-5.28", "--shard", &format!("{k}/3"), "--out", good.to_str().unwrap(), "--quiet"]);
+        assert!(o.status.success());
+    }
+    assert!(knuckle(&["sweep", "fig-5.28", "--out", single.to_str().unwrap(), "--quiet"]).status.success());
+    let expected = std::fs::read(single.join("fig-5.28.csv")).unwrap();
+    let mut files: Vec<_> = std::fs::read_dir(&good).unwrap().map(|e| e.unwrap().file_name()).collect();
+    files.sort();
+    let mut rng = Rng(0x9E37_79B9_7F4A_7C15 ^ 0xFFFF);
+    let (mut merged, mut rejected) = (0, 0);
+    for case in 0..60 {
+        let shards = dir.join(format!("case-{case}"));
+        std::fs::create_dir_all(&shards).unwrap();
+        for f in &files {
+            std::fs::copy(good.join(f), shards.join(f)).unwrap();
+        }
+        let victim = shards.join(&files[rng.below(files.len())]);
+        let text = std::fs::read_to_string(&victim).unwrap();
+        let damaged = match rng.below(3) {
+            0 => String::from_utf8_lossy(&text.as_bytes()[..rng.below(text.len())]).into_owned(),
+            1 => mutate(&text, &mut rng),
+            _ => {
+                let mut bytes = text.into_bytes();
+                let i = rng.below(bytes.len());
+                bytes[i] = b",0.5x\n\"{"[rng.below(7)];
+                String::from_utf8_lossy(&bytes).into_owned()
+            }
+        };
+        std::fs::write(&victim, &damaged).unwrap();
+        let out = dir.join(format!("out-{case}"));
+        let o = knuckle(&["sweep", "merge", out.to_str().unwrap(), shards.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!err.contains("panicked"), "case {case} panicked: {err}");
+        match o.status.code() {
+            Some(0) => {
+                merged += 1;
+                assert_eq!(std::fs::read(out.join("fig-5.28.csv")).unwrap(), expected, "case {case}: {victim:?}");
+            }
+            Some(2) => {
+                rejected += 1;
+                assert!(err.starts_with("error: ") && !out.exists(), "case {case}: {err}");
+            }
+            other => panic!("case {case}: status {other:?}: {err}"),
+        }
+    }
+    eprintln!("mutated shards: {merged} merged, {rejected} refused");
+    assert!(rejected > 40, "{rejected} refused");
+    std::fs::remove_dir_all(&dir).unwrap();
 }

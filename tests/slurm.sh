@@ -115,7 +115,8 @@ state=$(scontrol show job "$merge" 2>/dev/null | grep -o 'JobState=[A-Z]*' || ec
 echo "slurm test: merge job $merge $state"
 [ "$state" = JobState=COMPLETED ]
 for k in 1 2 3 4; do
-    [ -s "$scratch/out/shards/$k/$study.shard-$k-of-4.csv" ]
+    [ -s "$scratch/out/shards/$study.shard-$k-of-4.csv" ]
+    [ -s "$scratch/out/shards/$study.shard-$k-of-4.json" ]
 done
 cmp "$scratch/single/$study.csv" "$scratch/out/$study.csv"
 echo "slurm test: the merged CSV of 4 shards equals the single run ($(wc -l < "$scratch/out/$study.csv") lines)"

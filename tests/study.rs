@@ -7,7 +7,7 @@ use nalgebra::{Rotation3, Vector3};
 
 use knuckle::specs::knuckle_boom::{param, NPARAM};
 use knuckle::study::statics::StaticModel;
-use knuckle::study::sweep::{merge, shard_file, static_points, sweep, SweepOptions};
+use knuckle::study::sweep::{merge, shard_file, static_points, sweep, write_outputs, SweepOptions};
 use knuckle::study::Study;
 
 /// An independent model of `kinematics-spec/knuckle_boom.toml`, written from the spec's
@@ -255,8 +255,9 @@ fn shards_merge_into_the_single_runs_file_and_threads_do_not_change_it() {
         let dirs: Vec<_> = (1..=n).map(|k| dir.join(format!("part{k}"))).collect();
         for (k, d) in dirs.iter().enumerate() {
             std::fs::create_dir_all(d).unwrap();
-            let r = sweep(&study, &[], SweepOptions { shard: Some((k + 1, n)), ..Default::default() }).unwrap();
-            std::fs::write(d.join(shard_file(&study.name, k + 1, n)), r.csv).unwrap();
+            let shard = Some((k + 1, n));
+            let r = sweep(&study, &[], SweepOptions { shard, ..Default::default() }).unwrap();
+            write_outputs(&study, &r, d, shard, &[]).unwrap();
         }
         let (name, merged) = merge(&dirs).unwrap();
         assert_eq!(name, "fig-5.28");
@@ -442,8 +443,9 @@ fn emit_sbatch_writes_an_array_and_a_merge_and_refuses_unquotable_paths() {
         "#SBATCH --array=1-3".to_string(),
         format!("#SBATCH --output={out}/slurm/shard-%a.out"),
         "--dependency=\"afterok:$SLURM_ARRAY_JOB_ID\"".to_string(),
-        format!("sweep merge {out} {out}/shards/1 {out}/shards/2 {out}/shards/3"),
-        "sweep fig-5.4 --set h=0.5 --shard \"$SLURM_ARRAY_TASK_ID/3\"".to_string(),
+        format!("--wrap '{} sweep merge {out} {out}/shards'", env!("CARGO_BIN_EXE_knuckle")),
+        "sweep fig-5.4 --set 'h=0.5' --max-points 1000000 --shard \"$SLURM_ARRAY_TASK_ID/3\"".to_string(),
+        format!("--out {out}/shards --threads"),
     ] {
         assert!(text.contains(&want), "no `{want}` in\n{text}");
     }
@@ -455,7 +457,7 @@ fn emit_sbatch_writes_an_array_and_a_merge_and_refuses_unquotable_paths() {
     let bad = run(&dir.join("with space"));
     assert_eq!(bad.status.code(), Some(2));
     assert!(
-        String::from_utf8_lossy(&bad.stderr).contains("--emit-sbatch: --out"),
+        String::from_utf8_lossy(&bad.stderr).contains("--emit-sbatch: the log directory (--out)"),
         "{}",
         String::from_utf8_lossy(&bad.stderr)
     );
@@ -570,7 +572,7 @@ fn solver_options_reach_a_scenario_studys_runs() {
         knuckle("sweep drive-sizing --method bdf --rtol 1e-5", &[("--emit-sbatch", &script), ("--out", &out)]);
     assert!(emitted.status.success(), "{}", String::from_utf8_lossy(&emitted.stderr));
     let text = std::fs::read_to_string(&script).unwrap();
-    assert!(text.contains("sweep drive-sizing --method bdf --rtol 1e-5 --shard"), "{text}");
+    assert!(text.contains("sweep drive-sizing --method bdf --rtol 1e-5 --max-points 1000000 --shard"), "{text}");
     // A static study runs no solver: the options are refused, nothing written.
     let static_out = dir.join("static");
     let refused = knuckle("sweep fig-5.4 --rtol 1e-5", &[("--out", &static_out)]);

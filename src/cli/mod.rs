@@ -318,6 +318,12 @@ pub struct SimulateArgs {
     /// at every solver step; overrides the scenario's `output_interval_s`.
     #[arg(long, value_name = "SECONDS")]
     pub output_interval: Option<f64>,
+    /// Stop the run with an error before its CSV holds more rows than this.
+    #[arg(long, value_name = "ROWS", default_value_t = crate::io::csv::OutputBudget::DEFAULT_MAX_ROWS)]
+    pub max_rows: u64,
+    /// Stop the run with an error before its CSV holds more megabytes (10^6 bytes) than this.
+    #[arg(long, value_name = "MB", default_value_t = crate::io::csv::OutputBudget::DEFAULT_MAX_MB)]
+    pub max_output_mb: u64,
     /// The adaptive solver.
     #[command(flatten)]
     pub solver: SolverArgs,
@@ -371,15 +377,15 @@ impl SolverArgs {
         Ok(settings)
     }
 
-    /// The options as a command line's words (after ` `), for a batch script.
-    fn words(&self) -> String {
-        let mut w = String::new();
+    /// The options as a command line's words, for a batch script and a shard's manifest.
+    pub fn words(&self) -> Vec<String> {
+        let mut w = Vec::new();
         if let Some(m) = &self.method {
-            w.push_str(&format!(" --method {m}"));
+            w.extend(["--method".to_string(), m.clone()]);
         }
         for (name, v) in [("--rtol", self.rtol), ("--atol", self.atol), ("--atol-rates", self.atol_rates)] {
             if let Some(v) = v {
-                w.push_str(&format!(" {name} {v:e}"));
+                w.extend([name.to_string(), format!("{v:e}")]);
             }
         }
         w
@@ -408,6 +414,14 @@ pub fn parse_overrides(sets: &[String]) -> Result<Vec<(String, f64)>, CliError> 
         .collect()
 }
 
+/// Whether the argument `given` names a file rather than a built-in scenario or study:
+/// it ends in `.toml` or has a `/`, or it is no built-in name (`built_in`) and a file
+/// of that name exists. A built-in name without `.toml` and `/` is the built-in, even
+/// where a file or directory of that name exists (`./NAME` reads the file).
+fn names_a_file(given: &str, built_in: impl Fn(&str) -> bool) -> bool {
+    given.ends_with(".toml") || given.contains('/') || (!built_in(given) && std::path::Path::new(given).is_file())
+}
+
 /// Runs `knuckle simulate`: the scenario, its CSV (streamed) and plot in `--out`,
 /// published together, and the summary line.
 pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
@@ -415,9 +429,8 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
     use crate::scenario::run::{run_streamed, RunError, RunOptions};
     use crate::scenario::Scenario;
     let path = std::path::Path::new(&args.scenario);
-    // A path that is a file (or names a .toml) is a scenario file; anything else is a
-    // built-in name, even where a directory of that name exists.
-    let scenario = if args.scenario.ends_with(".toml") || path.is_file() {
+    let from_file = names_a_file(&args.scenario, |n| Scenario::built_in(n).is_some());
+    let scenario = if from_file {
         Scenario::read(path).map_err(RunError::from)?
     } else {
         Scenario::built_in(&args.scenario).ok_or_else(|| CliError::UnknownScenario {
@@ -437,11 +450,21 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
         Some(dt) => Some(dt),
         None => scenario.output_interval,
     };
+    let budget = crate::io::csv::OutputBudget {
+        max_rows: args.max_rows,
+        max_bytes: args.max_output_mb.saturating_mul(1_000_000),
+    };
+    if let Some(dt) = interval {
+        let what = if args.output_interval.is_some() { "--output-interval" } else { "output_interval_s" };
+        check_output_interval(dt, scenario.duration, budget, what)?;
+    }
     let created = output_directory(&args.out)?;
     let csv_path = args.out.join(format!("{}.csv", scenario.name));
     let svg_path = args.out.join(format!("{}.svg", scenario.name));
     let result = (|| -> Result<String, CliError> {
-        let mut csv = CsvWriter::create(&csv_path).map_err(RunError::from)?;
+        // Both files' paths are checked before the run, not only when each is written.
+        atomic::check_target(&svg_path).map_err(RunError::from)?;
+        let mut csv = CsvWriter::with_budget(&csv_path, budget).map_err(RunError::from)?;
         let mut figure = svg::FigureSamples::new(scenario.duration);
         let mut summary = Summary::new(&scenario);
         let options =
@@ -450,12 +473,14 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
             figure.add(s);
             summary.add(s);
             csv.write(s)
-        })?;
+        })
+        .map_err(|e| naming_the_parameters(e, &scenario, &overrides))?;
         let csv = csv.finish().map_err(RunError::from)?;
         let svg = svg::svg_file(&scenario, &figure.into_run(stats.wall_seconds), &svg_path).map_err(RunError::from)?;
         atomic::publish(vec![csv, svg]).map_err(RunError::from)?;
         Ok(format!(
-            "{}\nsolver: {}; {}\nwrote {} and {}\n",
+            "{}{}\nsolver: {}; {}\nwrote {} and {}\n",
+            if from_file { format!("read {}\n", path.display()) } else { String::new() },
             summary.line(stats.wall_seconds),
             stats.tolerances,
             stats.solver,
@@ -468,6 +493,63 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
         let _ = std::fs::remove_dir(&args.out);
     }
     result
+}
+
+/// A run's failure `e`; where the solver or the model failed, with the parameters the
+/// scenario's `[parameters]` and `--set` changed, since a value far from its default
+/// is the likeliest cause.
+fn naming_the_parameters(
+    e: crate::scenario::run::RunError,
+    scenario: &crate::scenario::Scenario,
+    overrides: &[(String, f64)],
+) -> CliError {
+    use crate::scenario::run::RunError;
+    if !matches!(e, RunError::Solver(_) | RunError::Stalled { .. } | RunError::Simulation(_)) {
+        return e.into();
+    }
+    let number = crate::naming::number;
+    let set: Vec<String> = scenario
+        .parameters
+        .iter()
+        .map(|(name, value, line)| format!("{name} = {} (line {line})", number(*value)))
+        .chain(overrides.iter().map(|(name, value)| format!("{name} = {} (--set)", number(*value))))
+        .collect();
+    if set.is_empty() {
+        e.into()
+    } else {
+        CliError::Sweep(format!("{e}; the parameters changed from their defaults: {}", set.join(", ")))
+    }
+}
+
+/// Whether a run of `duration` recorded every `dt` fits: `dt` no shorter than the
+/// solver's smallest useful mean step (each output time is a step's end, so a shorter
+/// interval stalls the run), and no more rows than `budget` allows.
+fn check_output_interval(
+    dt: f64,
+    duration: f64,
+    budget: crate::io::csv::OutputBudget,
+    what: &str,
+) -> Result<(), CliError> {
+    let shown = crate::naming::number;
+    let min = crate::sim::solver::Budget::default().min_mean_step;
+    if dt < min {
+        return Err(CliError::BadArgument(format!(
+            "{what} {}: shorter than the solver's smallest useful step, {} s (every output time ends a step)",
+            shown(dt),
+            shown(min)
+        )));
+    }
+    let rows = (duration / dt).ceil() + 1.0;
+    if rows > budget.max_rows as f64 {
+        return Err(CliError::BadArgument(format!(
+            "{what} {} over {} s makes {} rows, more than --max-rows {}; raise it or record less often",
+            shown(dt),
+            shown(duration),
+            shown(rows),
+            budget.max_rows
+        )));
+    }
+    Ok(())
 }
 
 /// Makes sure `out` is a directory to write into; whether it was created here.
@@ -560,9 +642,13 @@ pub struct SweepArgs {
     /// OUT/NAME.csv. Submit it with `sbatch FILE`.
     #[arg(long, value_name = "FILE", conflicts_with = "shard")]
     pub emit_sbatch: Option<std::path::PathBuf>,
-    /// Number of shards (array tasks) of `--emit-sbatch`.
+    /// Number of shards (array tasks) of `--emit-sbatch`, at most the study's points.
     #[arg(long, value_name = "N", default_value_t = 4, requires = "emit_sbatch")]
     pub shards: usize,
+    /// Refuse a study of more points than this, before anything is made (its CSV and
+    /// figures are held in memory: about 300 bytes a point).
+    #[arg(long, value_name = "N", default_value_t = crate::study::DEFAULT_MAX_POINTS)]
+    pub max_points: usize,
     /// The adaptive solver of a scenario study's runs.
     #[command(flatten)]
     pub solver: SolverArgs,
@@ -607,6 +693,12 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
         let (name, csv) = merge(shard_dirs).map_err(CliError::Sweep)?;
         let created = output_directory(out)?;
         let path = out.join(format!("{name}.csv"));
+        if let Err(e) = crate::io::atomic::check_target(&path) {
+            if created {
+                let _ = std::fs::remove_dir(out);
+            }
+            return Err(CliError::Sweep(e.to_string()));
+        }
         let written = crate::io::atomic::write_atomically(&path, |w| w.write_all(csv.as_bytes()));
         if written.is_err() && created {
             let _ = std::fs::remove_dir(out);
@@ -617,8 +709,8 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
     }
     let given = args.study.as_deref().expect("clap requires a study without a subcommand");
     let path = std::path::Path::new(given);
-    let mut study = if given.ends_with(".toml") || path.is_file() {
-        Study::read(path)?
+    let mut study = if names_a_file(given, |n| Study::built_in(n).is_some()) {
+        Study::read_limited(path, args.max_points)?
     } else {
         Study::built_in(given).ok_or_else(|| CliError::UnknownStudy {
             name: given.into(),
@@ -630,13 +722,15 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
             .ok_or_else(|| unknown_configuration(&crate::specs::knuckle_boom::SPEC, c))?;
         study.configurations = vec![configuration];
     }
-    let overrides = parse_overrides(&args.set)?;
-    for (name, _) in &overrides {
-        if crate::specs::knuckle_boom::SPEC.parameter_index(name).is_none() {
-            let known = crate::specs::knuckle_boom::SPEC.parameters.iter().map(|p| p.name);
-            return Err(CliError::UnknownParameter { name: name.clone(), suggestions: closest(name, known) });
-        }
+    if study.point_count() > args.max_points {
+        return Err(CliError::BadArgument(format!(
+            "{}: {} points, more than --max-points {}",
+            study.name,
+            study.point_count(),
+            args.max_points
+        )));
     }
+    let overrides = study_overrides(&mut study, &args.set)?;
     if args.solver.any() {
         let Some(scenario) = study.scenario.as_mut() else {
             return Err(CliError::BadArgument(format!(
@@ -646,10 +740,21 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
         };
         scenario.solver = args.solver.over(scenario.solver)?;
     }
+    // Every point admissible with the overrides and the solver's options, before
+    // anything runs or is written.
+    study.check(&overrides).map_err(CliError::Sweep)?;
     if let Some(file) = &args.emit_sbatch {
         return emit_sbatch(args, given, &study, file);
     }
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+    if let Some((k, n)) = shard {
+        if n > study.point_count() {
+            return Err(CliError::BadArgument(format!(
+                "--shard {k}/{n}: more shards than the study's {} points",
+                study.point_count()
+            )));
+        }
+    }
     let progress = if args.quiet {
         Progress::Quiet
     } else if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
@@ -657,10 +762,24 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
     } else {
         Progress::Lines
     };
-    let result = sweep(&study, &overrides, SweepOptions { threads: args.threads, shard, progress })
-        .map_err(|e| CliError::Sweep(e.to_string()))?;
     let created = output_directory(&args.out)?;
-    let written = crate::study::sweep::write_outputs(&study, &result, &args.out, shard);
+    let targets = crate::study::sweep::output_paths(&study, &args.out, shard);
+    if let Err(e) = targets.iter().try_for_each(|p| crate::io::atomic::check_target(p)) {
+        if created {
+            let _ = std::fs::remove_dir(&args.out);
+        }
+        return Err(CliError::Sweep(e.to_string()));
+    }
+    let result = match sweep(&study, &overrides, SweepOptions { threads: args.threads, shard, progress }) {
+        Ok(r) => r,
+        Err(e) => {
+            if created {
+                let _ = std::fs::remove_dir(&args.out);
+            }
+            return Err(CliError::Sweep(e.to_string()));
+        }
+    };
+    let written = crate::study::sweep::write_outputs(&study, &result, &args.out, shard, &sweep_words(args, &overrides));
     if written.is_err() && created {
         let _ = std::fs::remove_dir(&args.out);
     }
@@ -669,22 +788,98 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
     Ok(format!("{}\nwrote {wrote}\n", result.summary(&study)))
 }
 
-/// `s` if it can stand unquoted in a shell command and an `#SBATCH` line (which Slurm
-/// does not unquote): no white space, quotes, `$`, backslash or backtick.
-fn plain<'a>(s: &'a str, what: &str) -> Result<&'a str, CliError> {
-    if s.is_empty() || s.chars().any(|c| c.is_whitespace() || "'\"$\\`;&|<>(){}*?!#~".contains(c)) {
+/// The `--set` overrides of a sweep of `study`, checked: a spec parameter (or, for a
+/// scenario study, a drive parameter); `m0` sets the study's load (`load_kg`) and its
+/// scenario's; a varied parameter is refused (the study gives its values). Nothing is
+/// ignored.
+fn study_overrides(study: &mut crate::study::Study, sets: &[String]) -> Result<Vec<(String, f64)>, CliError> {
+    use crate::study::StudyKind;
+    let spec = &crate::specs::knuckle_boom::SPEC;
+    let mut overrides = Vec::new();
+    for (name, value) in parse_overrides(sets)? {
+        let drive = crate::sim::parameters::drive_parameter_index(&name).is_some();
+        if spec.parameter_index(&name).is_none() && !drive {
+            let known = crate::sim::crane::parameter_names();
+            return Err(CliError::UnknownParameter { suggestions: closest(&name, known), name });
+        }
+        if drive && study.kind == StudyKind::Static {
+            return Err(CliError::BadArgument(format!(
+                "--set {name}: a drive parameter does not enter the static study {}",
+                study.name
+            )));
+        }
+        if let Some(v) = study.vary.iter().find(|v| v.parameter == name || v.tied.contains(&name)) {
+            return Err(CliError::BadArgument(format!(
+                "--set {name}: {} varies it (with [[vary]] parameter = \"{}\"); it cannot also be fixed",
+                study.name, v.parameter
+            )));
+        }
+        if name == "m0" {
+            if !(value >= 0.0) {
+                return Err(CliError::BadArgument(format!(
+                    "--set m0={}: the load must be ≥ 0 kg",
+                    crate::naming::number(value)
+                )));
+            }
+            study.load = value;
+            if let Some(scenario) = study.scenario.as_mut() {
+                scenario.load = value;
+            }
+            continue;
+        }
+        overrides.push((name, value));
+    }
+    Ok(overrides)
+}
+
+/// The options of a sweep that change its points, as words: the shards' manifests
+/// carry them, and `sweep merge` joins only shards made with the same.
+fn sweep_words(args: &SweepArgs, overrides: &[(String, f64)]) -> Vec<String> {
+    let mut words = Vec::new();
+    if let Some(c) = &args.config {
+        words.extend(["--config".to_string(), c.clone()]);
+    }
+    for (name, value) in parse_overrides(&args.set).unwrap_or_default() {
+        if name == "m0" || overrides.iter().any(|(n, _)| *n == name) {
+            words.extend(["--set".to_string(), format!("{name}={value:e}")]);
+        }
+    }
+    words.extend(args.solver.words());
+    words
+}
+
+/// `s` if it can stand in an `#SBATCH` line, which Slurm reads without the shell's
+/// quoting: letters, digits and `/ . _ - + , = @ :` only (no white space, quote, `$`,
+/// `%`, which Slurm expands in file names, or control character).
+fn sbatch_word<'a>(s: &'a str, what: &str) -> Result<&'a str, CliError> {
+    let safe = |c: char| c.is_ascii_alphanumeric() || "/._-+,=@:".contains(c);
+    if s.is_empty() || !s.chars().all(safe) {
         return Err(CliError::BadArgument(format!(
-            "--emit-sbatch: {what} `{s}` has a character a batch script cannot carry unquoted (white space, quotes, $, ...)"
+            "--emit-sbatch: {what} {s:?} has a character an #SBATCH line cannot carry (only letters, digits and \
+             / . _ - + , = @ : are allowed there)"
         )));
     }
     Ok(s)
 }
 
+/// `s` quoted as one word of a shell command (the shlex crate); a control character
+/// (a newline would start a new line of the script) is refused.
+fn shell_word(s: &str, what: &str) -> Result<String, CliError> {
+    let bad = || CliError::BadArgument(format!("--emit-sbatch: {what} {s:?} has a control character"));
+    if s.chars().any(char::is_control) {
+        return Err(bad());
+    }
+    shlex::try_quote(s).map(|q| q.into_owned()).map_err(|_| bad())
+}
+
 /// Writes the Slurm script of `knuckle sweep --emit-sbatch`: the study `given` (a
-/// built-in name, or its file made absolute) with the same `--config` and `--set`, in
-/// `--shards` array tasks into `OUT/shards/K/`, and a merge job (submitted by task 1,
-/// dependent on the whole array) into `OUT/NAME.csv`. Creates `OUT/slurm/` for the
-/// jobs' logs (Slurm does not create an output file's directory).
+/// built-in name, or its file made absolute) with the same `--config`, `--set`,
+/// solver options and `--max-points`, in `--shards` array tasks into `OUT/shards/`,
+/// and a merge job (submitted by task 1, dependent on the whole array) into
+/// `OUT/NAME.csv`. Every word of a shell line is quoted ([`shell_word`]); what an
+/// `#SBATCH` line carries is checked ([`sbatch_word`]). Creates `OUT/slurm/` for the
+/// jobs' logs (Slurm does not create an output file's directory), and removes what it
+/// created if the script cannot be written.
 fn emit_sbatch(
     args: &SweepArgs,
     given: &str,
@@ -692,71 +887,90 @@ fn emit_sbatch(
     file: &std::path::Path,
 ) -> Result<String, CliError> {
     let n = args.shards;
-    if n == 0 {
-        return Err(CliError::BadArgument("--shards 0: at least one".into()));
+    let points = study.point_count();
+    if n == 0 || n > points {
+        return Err(CliError::BadArgument(format!(
+            "--shards {n}: must be 1 to the study's {points} points (Slurm's MaxArraySize, 1001 by default, may \
+             bound it further)"
+        )));
     }
     let absolute = |p: &std::path::Path| -> Result<std::path::PathBuf, CliError> {
         std::path::absolute(p).map_err(|e| CliError::BadArgument(format!("{}: {e}", p.display())))
     };
     let knuckle = std::env::current_exe().map_err(|e| CliError::Sweep(format!("cannot find this program: {e}")))?;
     let path = std::path::Path::new(given);
-    let study_arg = if given.ends_with(".toml") || path.is_file() {
+    let study_arg = if names_a_file(given, |n| crate::study::Study::built_in(n).is_some()) {
         absolute(path)?.display().to_string()
     } else {
         given.to_string()
     };
     let out = absolute(&args.out)?;
     let logs = out.join("slurm");
-    let mut options = String::new();
+    let mut options = Vec::new();
     if let Some(c) = &args.config {
-        options.push_str(&format!(" --config {}", plain(c, "--config")?));
+        options.extend(["--config".to_string(), c.clone()]);
     }
     for s in &args.set {
-        options.push_str(&format!(" --set {}", plain(s, "--set")?));
+        options.extend(["--set".to_string(), s.clone()]);
     }
-    // Checked by `SolverArgs::over` already: a method's name and numbers.
-    options.push_str(&args.solver.words());
-    let name = &study.name;
-    let (out_text, logs_text, knuckle_text) =
-        (out.display().to_string(), logs.display().to_string(), knuckle.display().to_string());
-    let (out_word, logs, knuckle) =
-        (plain(&out_text, "--out")?, plain(&logs_text, "--out")?, plain(&knuckle_text, "the program's path")?);
-    let study_word = plain(&study_arg, "the study")?;
-    let dirs: Vec<String> = (1..=n).map(|k| format!("{out_word}/shards/{k}")).collect();
-    std::fs::create_dir_all(logs).map_err(|e| CliError::BadArgument(format!("--out {out_word}: {e}")))?;
+    options.extend(args.solver.words());
+    options.extend(["--max-points".to_string(), args.max_points.to_string()]);
+    let name = sbatch_word(&study.name, "the study's name")?;
+    let (out_text, logs_text) = (out.display().to_string(), logs.display().to_string());
+    let logs_word = sbatch_word(&logs_text, "the log directory (--out)")?;
+    let q_knuckle = shell_word(&knuckle.display().to_string(), "the program's path")?;
+    let q_out = shell_word(&out_text, "--out")?;
+    let q_shards = shell_word(&format!("{out_text}/shards"), "--out")?;
+    let q_logs = shell_word(logs_word, "--out")?;
+    let q_study = shell_word(&study_arg, "the study")?;
+    let q_file = shell_word(&file.display().to_string(), "the script's path")?;
+    let q_options: String =
+        options.iter().map(|o| shell_word(o, "an option").map(|w| format!(" {w}"))).collect::<Result<_, _>>()?;
+    // The merge job's command: a string that `sbatch --wrap` hands to sh, quoted again.
+    let wrap = shell_word(&format!("{q_knuckle} sweep merge {q_out} {q_shards}"), "the merge command")?;
     let script = format!(
         r#"#!/bin/bash
 # knuckle sweep {name} on Slurm, written by `knuckle sweep --emit-sbatch`:
 # {points} points in {n} shards as a job array; task 1 submits the merge job, which runs
-# once every shard has succeeded and writes {out_word}/{name}.csv.
-# Submit with: sbatch {file}
+# once every shard has succeeded and writes {name}.csv into the output directory.
+# Submit with: sbatch {q_file}
 #SBATCH --job-name=knuckle-{name}
 #SBATCH --array=1-{n}
 #SBATCH --ntasks=1
 #SBATCH --cpus-per-task=1
-#SBATCH --output={logs}/shard-%a.out
+#SBATCH --output={logs_word}/shard-%a.out
 set -euo pipefail
 if [ "$SLURM_ARRAY_TASK_ID" = 1 ]; then
     sbatch --parsable --job-name=knuckle-{name}-merge --dependency="afterok:$SLURM_ARRAY_JOB_ID" \
-        --output={logs}/merge.out \
-        --wrap "{knuckle} sweep merge {out_word} {dirs}" > {logs}/merge.jobid
+        --output={q_logs}/merge.out --wrap {wrap} > {q_logs}/merge.jobid
 fi
-{knuckle} sweep {study_word}{options} --shard "$SLURM_ARRAY_TASK_ID/{n}" \
-    --out "{out_word}/shards/$SLURM_ARRAY_TASK_ID" --threads "${{SLURM_CPUS_PER_TASK:-1}}" --quiet
+{q_knuckle} sweep {q_study}{q_options} --shard "$SLURM_ARRAY_TASK_ID/{n}" \
+    --out {q_shards} --threads "${{SLURM_CPUS_PER_TASK:-1}}" --quiet
 "#,
-        points = study.point_count(),
-        file = file.display(),
-        dirs = dirs.join(" "),
     );
-    crate::io::atomic::write_atomically(file, |w| w.write_all(script.as_bytes()))
-        .map_err(|e| CliError::Sweep(e.to_string()))?;
+    crate::io::atomic::check_target(file).map_err(|e| CliError::Sweep(e.to_string()))?;
+    let created = create_directories(&logs)?;
+    let written = crate::io::atomic::write_atomically(file, |w| w.write_all(script.as_bytes()));
+    if let Err(e) = written {
+        for dir in created.iter().rev() {
+            let _ = std::fs::remove_dir(dir);
+        }
+        return Err(CliError::Sweep(e.to_string()));
+    }
     Ok(format!(
-        "{name}: {} points in {n} shards; submit with `sbatch {}`; the merged CSV will be {}\nwrote {}\n",
-        study.point_count(),
-        file.display(),
+        "{name}: {points} points in {n} shards; submit with `sbatch {q_file}`; the merged CSV will be {}\nwrote {}\n",
         out.join(format!("{name}.csv")).display(),
         file.display()
     ))
+}
+
+/// Creates `dir` and its missing parents; returns those it created, outermost first,
+/// so that a failure later can remove them again.
+fn create_directories(dir: &std::path::Path) -> Result<Vec<std::path::PathBuf>, CliError> {
+    let missing: Vec<std::path::PathBuf> =
+        dir.ancestors().take_while(|d| !d.as_os_str().is_empty() && !d.exists()).map(|d| d.to_path_buf()).collect();
+    std::fs::create_dir_all(dir).map_err(|e| CliError::BadArgument(format!("--out {}: {e}", dir.display())))?;
+    Ok(missing.into_iter().rev().collect())
 }
 
 /// Arguments of `knuckle fmu`.
@@ -780,6 +994,8 @@ pub fn fmu_command(args: &FmuArgs) -> Result<String, CliError> {
     let spec = &crate::specs::knuckle_boom::SPEC;
     let configuration = crate::specs::knuckle_boom::Configuration::from_name(&args.config)
         .ok_or_else(|| unknown_configuration(spec, &args.config))?;
+    // The archive's path is checked before the library is read and zipped.
+    crate::io::atomic::check_target(&args.out).map_err(|e| CliError::Fmu(e.into()))?;
     let library = args.library.clone().unwrap_or_else(crate::fmi::archive::default_library);
     let size = crate::fmi::archive::write_fmu(configuration, &library, &args.out)?;
     let variables = crate::fmi::variables::variables();

@@ -7,6 +7,14 @@
 //! run leaves are removed when it fails, and by [`remove_pending`], which the CLI calls
 //! on SIGINT and SIGTERM; those of dead runs (after SIGKILL) are removed by the next
 //! publish into the directory.
+//!
+//! Every file knuckle writes goes through here, and so through one check of its path
+//! ([`check_target`]): a path that does not exist yet, in an existing directory, or a
+//! regular file, which is replaced. A device, a FIFO, a socket, a directory or a
+//! symbolic link (wherever it points, a loop included) is refused with the reason,
+//! before anything is written and again just before the rename. A signal that arrives
+//! while a run's files are being renamed into place waits until they all are
+//! ([`end_on_signal`]), so that a CSV is never published without its figure.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -24,6 +32,9 @@ pub struct WriteError {
     pub source: std::io::Error,
 }
 
+/// Held while a run's files are renamed into place: [`end_on_signal`] waits for it.
+static PUBLISHING: Mutex<()> = Mutex::new(());
+
 /// Temporaries being written by this process.
 static PENDING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 static COUNTER: AtomicU64 = AtomicU64::new(0);
@@ -34,6 +45,62 @@ pub fn remove_pending() {
     let pending = PENDING.lock().unwrap_or_else(|e| e.into_inner());
     for p in pending.iter() {
         let _ = std::fs::remove_file(p);
+    }
+}
+
+/// Ends the process for a signal (SIGINT, SIGTERM, SIGHUP; the CLI's handler): waits
+/// for a publish under way to finish, so that a run's files are all in place or none
+/// is, removes the temporaries being written, and exits with status 130.
+pub fn end_on_signal() -> ! {
+    let _publishing = PUBLISHING.lock().unwrap_or_else(|e| e.into_inner());
+    remove_pending();
+    std::process::exit(130)
+}
+
+/// Whether knuckle may write `target`: `Ok` for a path that does not exist in an
+/// existing directory, or for a regular file (replaced); an error naming the path and
+/// saying what it is otherwise (a device, a FIFO, a socket, a directory, a symbolic
+/// link). The one check of every output path (see the module documentation).
+pub fn check_target(target: &Path) -> Result<(), WriteError> {
+    let refuse = |why: String| WriteError {
+        path: target.to_path_buf(),
+        source: std::io::Error::new(std::io::ErrorKind::InvalidInput, why),
+    };
+    if target.file_name().is_none() {
+        return Err(refuse("not a file name".into()));
+    }
+    match std::fs::symlink_metadata(target) {
+        Ok(m) => {
+            use std::os::unix::fs::FileTypeExt;
+            let t = m.file_type();
+            let what = if t.is_file() {
+                return Ok(());
+            } else if t.is_symlink() {
+                "a symbolic link"
+            } else if t.is_dir() {
+                "a directory"
+            } else if t.is_char_device() {
+                "a character device"
+            } else if t.is_block_device() {
+                "a block device"
+            } else if t.is_fifo() {
+                "a FIFO"
+            } else if t.is_socket() {
+                "a socket"
+            } else {
+                "not a regular file"
+            };
+            Err(refuse(format!("it is {what}; knuckle writes only regular files or new paths")))
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            let dir = target.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+            match std::fs::metadata(dir) {
+                Ok(m) if m.is_dir() => Ok(()),
+                Ok(_) => Err(refuse(format!("{} is not a directory", dir.display()))),
+                Err(e) => Err(refuse(format!("its directory {}: {e}", dir.display()))),
+            }
+        }
+        Err(e) => Err(WriteError { path: target.to_path_buf(), source: e }),
     }
 }
 
@@ -50,13 +117,16 @@ pub struct Pending {
 }
 
 impl Pending {
-    /// Starts writing `target` (a path in an existing directory).
+    /// Starts writing `target` (a path in an existing directory that
+    /// [`check_target`] accepts).
     pub fn create(target: &Path) -> Result<Pending, WriteError> {
+        check_target(target)?;
         let name = target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
         let tmp = target.with_file_name(format!(".{name}.{}.{n}.tmp", std::process::id()));
         PENDING.lock().unwrap_or_else(|e| e.into_inner()).push(tmp.clone());
-        let file = File::create(&tmp).map_err(|source| {
+        // A new file: never one that someone placed at the temporary's name.
+        let file = File::options().write(true).create_new(true).open(&tmp).map_err(|source| {
             forget(&tmp);
             WriteError { path: target.to_path_buf(), source }
         })?;
@@ -97,17 +167,33 @@ pub fn publish(files: Vec<Pending>) -> Result<(), WriteError> {
     let lock = File::open(dir).map_err(|e| first.error(e))?;
     lock.lock().map_err(|e| first.error(e))?;
     remove_stale(dir, &files);
+    // Checked again under the lock: nothing put in a target's place since it was created.
+    for f in &files {
+        check_target(&f.target)?;
+    }
+    let _publishing = PUBLISHING.lock().unwrap_or_else(|e| e.into_inner());
     for f in &files[1..] {
         match std::fs::remove_file(&f.target) {
             Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(f.error(e)),
             _ => {}
         }
     }
-    for f in &files {
+    for (i, f) in files.iter().enumerate() {
+        if i > 0 {
+            test_pause();
+        }
         std::fs::rename(&f.tmp, &f.target).map_err(|e| f.error(e))?;
         forget(&f.tmp);
     }
     Ok(())
+}
+
+/// For the tests only: `KNUCKLE_TEST_PUBLISH_PAUSE_MS` holds a publish this long between
+/// two renames, so that a test can send a signal into that window (tests/hardening.rs).
+fn test_pause() {
+    if let Some(ms) = std::env::var("KNUCKLE_TEST_PUBLISH_PAUSE_MS").ok().and_then(|v| v.parse::<u64>().ok()) {
+        std::thread::sleep(std::time::Duration::from_millis(ms.min(10_000)));
+    }
 }
 
 /// Removes temporaries of these files' names left by processes that no longer run.

@@ -7,3 +7,9 @@ pub mod csv;
 pub mod outputs;
 pub mod summary;
 pub mod svg;
+
+/// The SHA-256 of `bytes` in lower-case hexadecimal (the sha2 crate).
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+}

@@ -120,9 +120,12 @@ pub(crate) fn ticks(lo: f64, hi: f64) -> Vec<f64> {
     let raw = (hi - lo) / 5.0;
     let magnitude = 10f64.powf(raw.log10().floor());
     let step = [1.0, 2.0, 5.0, 10.0].into_iter().map(|m| m * magnitude).find(|s| *s >= raw).unwrap_or(raw);
-    let first = (lo / step).ceil() as i64;
-    let last = (hi / step).floor() as i64;
-    (first..=last).map(|i| i as f64 * step).collect()
+    let (first, last) = ((lo / step).ceil(), (hi / step).floor());
+    // A span too small (or too large) for a step of its own: its ends only.
+    if !(step.is_normal() && first.is_finite() && last.is_finite() && (0.0..=20.0).contains(&(last - first))) {
+        return if hi > lo { vec![lo, hi] } else { vec![lo] };
+    }
+    (first as i64..=last as i64).map(|i| i as f64 * step).collect()
 }
 
 pub(crate) fn label(v: f64) -> String {

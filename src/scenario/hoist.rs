@@ -42,7 +42,7 @@ pub(super) struct FileLoad {
     wire_length_m: Option<Spanned<f64>>,
     wire_on_reel_m: Option<Spanned<f64>>,
     elements: Option<Spanned<i64>>,
-    initial_offset_m: Option<Spanned<[f64; 3]>>,
+    initial_offset_m: Option<Spanned<Vec<f64>>>,
 }
 
 #[derive(Deserialize)]
@@ -142,7 +142,7 @@ pub(super) fn parse(
             None => Ok(None),
             Some(v) => match number(v, key)? {
                 x if x >= 0.0 => Ok(Some(x)),
-                x => Err(at(v.span(), format!("{key} = {x}: must not be negative"))),
+                x => Err(at(v.span(), format!("{key} = {}: must not be negative", crate::naming::number(x)))),
             },
         }
     };
@@ -151,7 +151,10 @@ pub(super) fn parse(
         if length < MIN_WIRE_LENGTH {
             return Err(at(
                 v.span(),
-                format!("[load] wire_length_m = {length}: the winch keeps at least {MIN_WIRE_LENGTH} m of wire out"),
+                format!(
+                    "[load] wire_length_m = {}: the winch keeps at least {MIN_WIRE_LENGTH} m of wire out",
+                    crate::naming::number(length)
+                ),
             ));
         }
     }
@@ -166,11 +169,18 @@ pub(super) fn parse(
     let offset = match &l.initial_offset_m {
         None => Vector3::zeros(),
         Some(o) => {
-            let v = Vector3::from(*o.get_ref());
-            if !v.iter().all(|c| c.is_finite() && c.abs() <= 100.0) {
-                return Err(at(o.span(), "[load] initial_offset_m: three finite numbers within ±100 m".into()));
+            let given = o.get_ref();
+            if given.len() != 3 || !given.iter().all(|c| c.is_finite() && c.abs() <= 100.0) {
+                return Err(at(
+                    o.span(),
+                    format!(
+                        "[load] initial_offset_m: three finite numbers within ±100 m (x, y, z), not {} numbers{}",
+                        given.len(),
+                        if given.len() == 3 { " of that size" } else { "" }
+                    ),
+                ));
             }
-            v
+            Vector3::new(given[0], given[1], given[2])
         }
     };
     let mut command = HoistCommand::hold();
@@ -182,7 +192,13 @@ pub(super) fn parse(
             let v = v.as_ref().ok_or_else(|| at(w.kind.span(), format!("[winch] kind = \"{kind}\" needs `value`")))?;
             match number(v, "[winch] value")? {
                 x if (-1.0..=1.0).contains(&x) => Ok(x),
-                x => Err(at(v.span(), format!("[winch] value = {x}: a set-point is a normalized speed in [-1, 1]"))),
+                x => Err(at(
+                    v.span(),
+                    format!(
+                        "[winch] value = {}: a set-point is a normalized speed in [-1, 1]",
+                        crate::naming::number(x)
+                    ),
+                )),
             }
         };
         let start = match &w.start_s {
@@ -354,6 +370,20 @@ impl ScenarioHoist {
         if let Some(n) = self.elements {
             model.set("NWE", n as f64).map_err(|e| error(self.lines[2], e.to_string()))?;
         }
+        // The file's lengths are checked as the drive table's `wire_init` and
+        // `WireOnReel` (on a copy of the model, which keeps its own): the one validation
+        // of parameters, as `--set` has.
+        for (value, name, key, line) in [
+            (self.wire_length, "wire_init", "wire_length_m", self.lines[0]),
+            (self.wire_on_reel, "WireOnReel", "wire_on_reel_m", self.lines[1]),
+        ] {
+            if let Some(v) = value {
+                model
+                    .clone()
+                    .set(name, v)
+                    .map_err(|e| error(line, format!("[load] {key} = {}: {e}", crate::naming::number(v))))?;
+            }
+        }
         let model = model.with_wire().map_err(|e| error(self.lines[2], e.to_string()))?;
         let start = self.start(&model);
         let swing = self.offset.xy().norm();
@@ -363,6 +393,21 @@ impl ScenarioHoist {
                 format!(
                     "[load] initial_offset_m swings the load {swing} m sideways on {} m of wire: it must be shorter",
                     start.wire_length
+                ),
+            ));
+        }
+        // Sideways the load swings on the wire's length; down it would stretch the wire
+        // (10 m down on 1 m of wire pulls with meganewtons); up it slackens the wire,
+        // as long as it stays below the tip.
+        let depth = (start.wire_length * start.wire_length - swing * swing).sqrt();
+        if !(0.0..depth).contains(&self.offset.z) {
+            return Err(error(
+                self.lines[3],
+                format!(
+                    "[load] initial_offset_m z = {} m: must be from 0 (a load displaced down stretches the wire) to \
+                     less than the {} m the load hangs below the tip",
+                    crate::naming::number(self.offset.z),
+                    crate::naming::number(depth)
                 ),
             ));
         }

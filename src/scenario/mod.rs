@@ -103,6 +103,10 @@ pub struct ScenarioError {
     pub message: String,
 }
 
+/// The shortest run a scenario may ask for \[s\]: ten of the solver's smallest useful
+/// mean steps ([`crate::sim::solver::Budget`]'s `min_mean_step`).
+pub const MIN_DURATION: f64 = 1e-6;
+
 /// How a run ends early: when a link's stop switch trips.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct StopAt {
@@ -373,18 +377,29 @@ impl Scenario {
         }
         let load = number(&raw.load_kg, "load_kg")?;
         if load < 0.0 {
-            return Err(at(raw.load_kg.span(), format!("load_kg = {load}: a mass cannot be negative")));
+            return Err(at(
+                raw.load_kg.span(),
+                format!("load_kg = {}: a mass cannot be negative", crate::naming::number(load)),
+            ));
         }
         let output_interval = match &raw.output_interval_s {
             None => None,
             Some(v) => match number(v, "output_interval_s")? {
                 dt if dt > 0.0 => Some(dt),
-                dt => return Err(at(v.span(), format!("output_interval_s = {dt}: must be positive"))),
+                dt => {
+                    return Err(at(
+                        v.span(),
+                        format!("output_interval_s = {}: must be positive", crate::naming::number(dt)),
+                    ))
+                }
             },
         };
         let duration = number(&raw.duration_s, "duration_s")?;
-        if duration <= 0.0 {
-            return Err(at(raw.duration_s.span(), format!("duration_s = {duration}: must be positive")));
+        if duration < MIN_DURATION {
+            return Err(at(
+                raw.duration_s.span(),
+                format!("duration_s = {}: must be at least {MIN_DURATION:e} s", crate::naming::number(duration)),
+            ));
         }
         let stop_at = match &raw.stop_at {
             None => None,
@@ -408,7 +423,10 @@ impl Scenario {
         for (i, v) in pose.iter().enumerate() {
             let deg = number(v, &format!("theta{}_deg", i + 1))?;
             if deg.abs() > 360.0 {
-                return Err(at(v.span(), format!("theta{}_deg = {deg}: an initial angle is within ±360 deg", i + 1)));
+                return Err(at(
+                    v.span(),
+                    format!("theta{}_deg = {}: an initial angle is within ±360 deg", i + 1, crate::naming::number(deg)),
+                ));
             }
             initial_pose[i] = deg.to_radians();
         }
@@ -571,10 +589,32 @@ impl Scenario {
     /// its parameters, then `overrides` (name, value; from the command line), validated
     /// together with the initial pose (inside both strokes, B positive definite).
     pub fn model(&self, configuration: Option<&str>, overrides: &[(String, f64)]) -> Result<CraneModel, ScenarioError> {
+        self.model_with(configuration, overrides, "--set ")
+    }
+
+    /// [`Scenario::model`] for a design study's point, whose overrides (the study's
+    /// `[parameters]`, the command line's, the point's values) are named as such.
+    pub fn model_of_point(
+        &self,
+        configuration: Option<&str>,
+        overrides: &[(String, f64)],
+    ) -> Result<CraneModel, ScenarioError> {
+        self.model_with(configuration, overrides, "")
+    }
+
+    /// [`Scenario::model`], an override's error starting with `label`.
+    fn model_with(
+        &self,
+        configuration: Option<&str>,
+        overrides: &[(String, f64)],
+        label: &str,
+    ) -> Result<CraneModel, ScenarioError> {
         let configuration = configuration.unwrap_or(&self.configuration);
         let argument = |message: String| ScenarioError { file: "command line".into(), line: 0, message };
         let mut model = CraneModel::thesis(configuration, self.load).map_err(|e| {
-            if configuration == self.configuration {
+            if matches!(&e, ModelError::InvalidParameter { name, .. } if name == "m0") {
+                self.error(self.lines.load, format!("load_kg: {e}"))
+            } else if configuration == self.configuration {
                 self.error(self.lines.configuration, e.to_string())
             } else {
                 argument(format!("--config {configuration}: {e}"))
@@ -584,9 +624,13 @@ impl Scenario {
             model.set(name, *value).map_err(|e| self.error(*line, e.to_string()))?;
         }
         for (name, value) in overrides {
-            model
-                .set(name, *value)
-                .map_err(|e| argument(format!("--set {name}={}: {e}", crate::naming::number(*value))))?;
+            model.set(name, *value).map_err(|e| {
+                if label.is_empty() {
+                    argument(e.to_string())
+                } else {
+                    argument(format!("{label}{name}={}: {e}", crate::naming::number(*value)))
+                }
+            })?;
         }
         if let Some(h) = &self.hoist {
             model = h.apply(model, &|line, message| self.error(line, message))?;
@@ -792,7 +836,10 @@ fn motor_plan(which: Motor, m: &FileMotor, gravity: f64, at: &At, number: &Numbe
         } else {
             Err(at(
                 v.as_ref().expect("given").span(),
-                format!("[{motor}] value = {value}: a set-point is a normalized speed in [-1, 1]"),
+                format!(
+                    "[{motor}] value = {}: a set-point is a normalized speed in [-1, 1]",
+                    crate::naming::number(value)
+                ),
             ))
         }
     };

@@ -5,6 +5,7 @@
 //! stiffest state, and the key figures (travel time, RMS tracking error). What a run
 //! writes is [`crate::io`]'s.
 
+use std::io::Write as _;
 use std::time::Instant;
 
 use nalgebra::Vector3;
@@ -249,7 +250,9 @@ impl<'a> Progress<'a> {
         if wall >= 2.0 && wall - self.last >= 0.5 {
             self.last = wall;
             self.printed = true;
-            eprint!(
+            // A standard error that cannot be written is no reason to stop the run.
+            let _ = write!(
+                std::io::stderr().lock(),
                 "\r{}: t = {t:.1} s of {:.1} s ({:.0}x real time)   ",
                 self.name,
                 self.duration,
@@ -260,7 +263,7 @@ impl<'a> Progress<'a> {
 
     fn finish(&self) {
         if self.printed {
-            eprintln!();
+            let _ = writeln!(std::io::stderr().lock());
         }
     }
 }

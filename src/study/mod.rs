@@ -131,6 +131,8 @@ pub struct Study {
     pub protocols: Vec<Protocol>,
     /// The scenario a `kind = "scenario"` study runs, with the study's load.
     pub scenario: Option<Box<crate::scenario::Scenario>>,
+    /// The SHA-256 of the study's text (hexadecimal): shards of one study carry it.
+    pub sha256: String,
 }
 
 #[derive(Deserialize)]
@@ -224,14 +226,40 @@ pub const MAX_VARY: usize = 8;
 /// Most values a `[[vary]]` table or an angle range may have.
 pub const MAX_VALUES: usize = 1_000_000;
 
+/// Most points a study may have unless `--max-points` raises it: a static study's
+/// million points take about 0.3 GB of memory for their CSV and statics and a few
+/// seconds; a scenario study's a run each.
+pub const DEFAULT_MAX_POINTS: usize = 1_000_000;
+
+/// A `{ from, to, step }` range of angles (or one angle), before its values are made.
+#[derive(Debug, Clone, Copy)]
+struct AngleRange {
+    from: f64,
+    step: f64,
+    count: usize,
+}
+
+impl AngleRange {
+    fn values(&self) -> impl Iterator<Item = f64> + '_ {
+        (0..self.count).map(|k| tidy(self.from + self.step * k as f64))
+    }
+}
+
 fn line_of(text: &str, offset: usize) -> usize {
     text[..offset.min(text.len())].matches('\n').count() + 1
 }
 
 impl Study {
-    /// Parses and validates a study from `text`; `file` names it in errors, and a
-    /// scenario file it names is looked up relative to `file`'s directory.
+    /// Parses and validates a study from `text` with at most [`DEFAULT_MAX_POINTS`]
+    /// points; `file` names it in errors, and a scenario file it names is looked up
+    /// relative to `file`'s directory.
     pub fn parse(text: &str, file: &str) -> Result<Study, StudyError> {
+        Study::parse_limited(text, file, DEFAULT_MAX_POINTS)
+    }
+
+    /// [`Study::parse`] with at most `max_points` points: the count is computed with
+    /// checked arithmetic from the tables' sizes before any value or pose is made.
+    pub fn parse_limited(text: &str, file: &str, max_points: usize) -> Result<Study, StudyError> {
         let err = |line: usize, message: String| StudyError { file: file.into(), line, message };
         let at = |span: std::ops::Range<usize>, message: String| err(line_of(text, span.start), message);
         let raw: FileStudy = toml::from_str(text).map_err(|e| {
@@ -260,7 +288,10 @@ impl Study {
         }
         let load = *raw.load_kg.get_ref();
         if !(load.is_finite() && load >= 0.0) {
-            return Err(at(raw.load_kg.span(), format!("load_kg = {load}: must be a finite mass ≥ 0")));
+            return Err(at(
+                raw.load_kg.span(),
+                format!("load_kg = {}: must be a finite mass ≥ 0", crate::naming::number(load)),
+            ));
         }
         // `m0` may be varied (with and without the load) but is fixed by load_kg.
         let known = |name: &Spanned<String>, what: &str| -> Result<(), StudyError> {
@@ -288,14 +319,18 @@ impl Study {
         for (k, v) in fixed {
             known(k, "[parameters]")?;
             if !v.get_ref().is_finite() {
-                return Err(at(v.span(), format!("{} = {}: not a finite number", k.get_ref(), v.get_ref())));
+                return Err(at(
+                    v.span(),
+                    format!("{} = {}: not a finite number", k.get_ref(), crate::naming::number(*v.get_ref())),
+                ));
             }
             parameters.push((k.get_ref().clone(), *v.get_ref()));
         }
         if raw.vary.len() > MAX_VARY {
             return Err(at(raw.vary[MAX_VARY].span(), format!("[[vary]]: at most {MAX_VARY} tables")));
         }
-        let mut vary = Vec::new();
+        // Each table's values as (from, step, count) or a list, counted before made.
+        let mut vary_tables = Vec::new();
         for v in &raw.vary {
             let table = v.get_ref();
             known(&table.parameter, "[[vary]] parameter")?;
@@ -307,21 +342,30 @@ impl Study {
                     if values.get_ref().is_empty() {
                         return Err(at(values.span(), "[[vary]] values: the list is empty".into()));
                     }
+                    if values.get_ref().len() > MAX_VALUES {
+                        return Err(at(values.span(), format!("[[vary]] values: more than {MAX_VALUES}")));
+                    }
                     if let Some(x) = values.get_ref().iter().find(|x| !x.is_finite()) {
                         return Err(at(values.span(), format!("[[vary]] values: {x} is not a finite number")));
                     }
-                    values.get_ref().clone()
+                    Err(values.get_ref())
                 }
                 (None, Some(from), Some(step), Some(count)) => {
                     let n = *count.get_ref();
-                    if n < 1 || n as usize > MAX_VALUES {
+                    if n < 1 || n as u64 > MAX_VALUES as u64 {
                         return Err(at(count.span(), format!("[[vary]] count = {n}: must be 1 to {MAX_VALUES}")));
                     }
                     let (f, s) = (*from.get_ref(), *step.get_ref());
                     if !(f.is_finite() && s.is_finite()) || (s == 0.0 && n > 1) {
-                        return Err(at(step.span(), format!("[[vary]] step = {s}: must be a finite non-zero number")));
+                        return Err(at(
+                            step.span(),
+                            format!("[[vary]] step = {}: must be a finite non-zero number", crate::naming::number(s)),
+                        ));
                     }
-                    (0..n).map(|i| tidy(f + s * i as f64)).collect()
+                    if !(f + s * (n - 1) as f64).is_finite() {
+                        return Err(at(step.span(), "[[vary]]: the last value is not a finite number".into()));
+                    }
+                    Ok(AngleRange { from: f, step: s, count: n as usize })
                 }
                 _ => {
                     return Err(at(
@@ -330,11 +374,7 @@ impl Study {
                     ))
                 }
             };
-            vary.push(Vary {
-                parameter: table.parameter.get_ref().clone(),
-                tied: table.tied.iter().map(|t| t.get_ref().clone()).collect(),
-                values,
-            });
+            vary_tables.push((table, values));
         }
         let mut scenario = None;
         let tables = match (kind, &raw.poses, &raw.scenario) {
@@ -380,10 +420,11 @@ impl Study {
         if kind == StudyKind::Static && tables.is_empty() {
             return Err(at(raw.poses.as_ref().expect("static").span(), "[[poses]]: give at least one table".into()));
         }
-        let mut protocols = Vec::new();
+        let mut ranges = Vec::new();
         for (i, p) in tables.iter().enumerate() {
-            let angles = |a: &Spanned<toml::Value>, key: &str| -> Result<Vec<f64>, StudyError> {
+            let angles = |a: &Spanned<toml::Value>, key: &str| -> Result<AngleRange, StudyError> {
                 let number = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
+                let shown = crate::naming::number;
                 match a.get_ref() {
                     toml::Value::Table(t) => {
                         if let Some(k) = t.keys().find(|k| !["from", "to", "step"].contains(&k.as_str())) {
@@ -399,39 +440,31 @@ impl Study {
                             return Err(at(a.span(), format!("{key}: from, to and step must be finite")));
                         }
                         if t == f {
-                            return Ok(vec![f]);
+                            return Ok(AngleRange { from: f, step: 0.0, count: 1 });
                         }
                         if s == 0.0 || (t - f).signum() != s.signum() {
                             return Err(at(
                                 a.span(),
-                                format!("{key}: step {s} does not lead from {f} to {t} (it must be non-zero, of the sign of to − from)"),
+                                format!(
+                                    "{key}: step {} does not lead from {} to {} (it must be non-zero, of the sign of to − from)",
+                                    shown(s),
+                                    shown(f),
+                                    shown(t)
+                                ),
                             ));
                         }
-                        let n = ((t - f) / s + 1e-9).floor() as usize + 1;
-                        if n > MAX_VALUES {
-                            return Err(at(a.span(), format!("{key}: {n} angles, more than {MAX_VALUES}")));
+                        let n = ((t - f) / s + 1e-9).floor() + 1.0;
+                        if !(n <= MAX_VALUES as f64) {
+                            return Err(at(a.span(), format!("{key}: {} angles, more than {MAX_VALUES}", shown(n))));
                         }
-                        Ok((0..n).map(|k| tidy(f + s * k as f64)).collect())
+                        Ok(AngleRange { from: f, step: s, count: n as usize })
                     }
                     v => match number(v) {
-                        Some(x) if x.is_finite() => Ok(vec![x]),
+                        Some(x) if x.is_finite() => Ok(AngleRange { from: x, step: 0.0, count: 1 }),
                         _ => Err(at(a.span(), format!("{key}: a finite angle in degrees or {{ from, to, step }}"))),
                     },
                 }
             };
-            let (a1, a2, a3) = (
-                angles(&p.theta1_deg, "theta1_deg")?,
-                angles(&p.theta2_deg, "theta2_deg")?,
-                angles(&p.theta3_deg, "theta3_deg")?,
-            );
-            let mut poses = Vec::with_capacity(a1.len() * a2.len() * a3.len());
-            for &t1 in &a1 {
-                for &t2 in &a2 {
-                    for &t3 in &a3 {
-                        poses.push([t1, t2, t3]);
-                    }
-                }
-            }
             let label = p.label.clone().unwrap_or_default();
             if tables.len() > 1 && label.is_empty() {
                 return Err(at(
@@ -439,13 +472,71 @@ impl Study {
                     format!("[[poses]] table {}: several tables need a `label` each", i + 1),
                 ));
             }
+            ranges.push((
+                label,
+                [
+                    angles(&p.theta1_deg, "theta1_deg")?,
+                    angles(&p.theta2_deg, "theta2_deg")?,
+                    angles(&p.theta3_deg, "theta3_deg")?,
+                ],
+            ));
+        }
+        // The point count, checked, before any value or pose is made.
+        let vary_counts: Vec<usize> =
+            vary_tables.iter().map(|(_, v)| v.as_ref().map_or_else(|l| l.len(), |r| r.count)).collect();
+        let grid = vary_counts.iter().try_fold(1usize, |a, &n| a.checked_mul(n));
+        let poses = match &scenario {
+            Some(_) => Some(1),
+            None => ranges.iter().try_fold(0usize, |a, (_, r)| {
+                a.checked_add(r[0].count.checked_mul(r[1].count)?.checked_mul(r[2].count)?)
+            }),
+        };
+        let total = grid.zip(poses).and_then(|(g, p)| g.checked_mul(p)?.checked_mul(configurations.len()));
+        if total.is_none_or(|t| t > max_points) {
+            let line = raw
+                .vary
+                .first()
+                .map(|v| line_of(text, v.span().start))
+                .or_else(|| raw.poses.as_ref().map(|p| line_of(text, p.span().start)))
+                .unwrap_or(1);
+            let size = |n: Option<usize>| n.map_or("more than 2^64".to_string(), |n| n.to_string());
+            return Err(err(
+                line,
+                format!(
+                    "the study has {} points ({} configurations × {} grid points × {} poses), more than the limit of \
+                     {max_points}; raise it with --max-points",
+                    size(total),
+                    configurations.len(),
+                    size(grid),
+                    size(poses)
+                ),
+            ));
+        }
+        let vary: Vec<Vary> = vary_tables
+            .into_iter()
+            .map(|(table, values)| Vary {
+                parameter: table.parameter.get_ref().clone(),
+                tied: table.tied.iter().map(|t| t.get_ref().clone()).collect(),
+                values: values.map_or_else(|l| l.clone(), |r| r.values().collect()),
+            })
+            .collect();
+        let mut protocols = Vec::new();
+        for (label, [a1, a2, a3]) in ranges {
+            let mut poses = Vec::with_capacity(a1.count * a2.count * a3.count);
+            for t1 in a1.values() {
+                for t2 in a2.values() {
+                    for t3 in a3.values() {
+                        poses.push([t1, t2, t3]);
+                    }
+                }
+            }
             protocols.push(Protocol { label, poses });
         }
         if let Some(sc) = &scenario {
             protocols.push(Protocol { label: String::new(), poses: vec![sc.initial_pose.map(f64::to_degrees)] });
         }
         let name = raw.name.get_ref().clone();
-        if name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.') {
+        if name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.') || name.contains(char::is_control) {
             return Err(at(raw.name.span(), format!("name `{name}`: must be a plain file name")));
         }
         let study = Study {
@@ -459,53 +550,76 @@ impl Study {
             vary,
             protocols,
             scenario,
+            sha256: crate::io::sha256_hex(text.as_bytes()),
         };
-        // Every configuration's values with the overrides and the grid's corners must be
-        // admissible before anything runs.
-        for c in 0..study.configurations.len() {
-            match study.kind {
+        // Every point's values must be admissible before anything runs; a fault names
+        // the line of the table or key that sets the parameter at fault.
+        study.check(&[]).map_err(|m| {
+            let named = |n: &str| m.contains(&format!("parameter `{n}` =")) || m.contains(&format!("{n} = "));
+            let line = raw
+                .vary
+                .iter()
+                .find(|v| {
+                    let v = v.get_ref();
+                    named(v.parameter.get_ref()) || v.tied.iter().any(|t| named(t.get_ref()))
+                })
+                .map(|v| line_of(text, v.span().start))
+                .or_else(|| raw.parameters.keys().find(|k| named(k.get_ref())).map(|k| line_of(text, k.span().start)))
+                .unwrap_or(1);
+            err(line, m)
+        })?;
+        Ok(study)
+    }
+
+    /// Whether every point of the study is admissible with the command line's
+    /// `overrides`: a static study's values (each varied value, with the others at
+    /// their first), a scenario study's model at every grid point of every
+    /// configuration. `Err` says why not.
+    pub fn check(&self, overrides: &[(String, f64)]) -> Result<(), String> {
+        for c in 0..self.configurations.len() {
+            match self.kind {
                 StudyKind::Static => {
-                    statics::StaticModel::new(&study, c, &[]).map_err(|m| {
-                        // The line of the table or key that sets the parameter at fault.
-                        let named = |n: &str| m.contains(&format!("parameter `{n}` ="));
-                        let line = raw
-                            .vary
-                            .iter()
-                            .find(|v| {
-                                let v = v.get_ref();
-                                named(v.parameter.get_ref()) || v.tied.iter().any(|t| named(t.get_ref()))
-                            })
-                            .map(|v| line_of(text, v.span().start))
-                            .or_else(|| {
-                                raw.parameters
-                                    .keys()
-                                    .find(|k| named(k.get_ref()))
-                                    .map(|k| line_of(text, k.span().start))
-                            })
-                            .unwrap_or(1);
-                        err(line, m)
-                    })?;
+                    statics::StaticModel::new(self, c, overrides)?;
                 }
                 StudyKind::Scenario => {
-                    for corner in [0, study.grid_count() - 1] {
-                        let p = study.point(corner * study.pose_count() + c * study.grid_count() * study.pose_count());
-                        study.scenario_model(&p, &[]).map_err(|m| err(1, m))?;
+                    let first = c * self.grid_count() * self.pose_count();
+                    for p in self.points(first..first + self.grid_count() * self.pose_count()) {
+                        self.scenario_model(&p, overrides).map_err(|m| {
+                            let values: Vec<String> = self
+                                .vary
+                                .iter()
+                                .enumerate()
+                                .map(|(j, v)| {
+                                    format!("{} = {}", v.parameter, crate::naming::number(v.values[p.values[j]]))
+                                })
+                                .collect();
+                            if values.is_empty() {
+                                m
+                            } else {
+                                format!("point {} ({}): {m}", p.index, values.join(", "))
+                            }
+                        })?;
                     }
                 }
             }
         }
-        Ok(study)
+        Ok(())
     }
 
-    /// Reads and validates a study file.
+    /// Reads and validates a study file ([`Study::parse`]).
     pub fn read(path: &Path) -> Result<Study, StudyError> {
+        Study::read_limited(path, DEFAULT_MAX_POINTS)
+    }
+
+    /// Reads and validates a study file of at most `max_points` points.
+    pub fn read_limited(path: &Path, max_points: usize) -> Result<Study, StudyError> {
         let file = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| StudyError {
             file: file.clone(),
             line: 1,
             message: format!("cannot read: {e}"),
         })?;
-        Study::parse(text.strip_prefix('\u{feff}').unwrap_or(&text), &file)
+        Study::parse_limited(text.strip_prefix('\u{feff}').unwrap_or(&text), &file, max_points)
     }
 
     /// A built-in study by name.
@@ -542,7 +656,7 @@ impl Study {
     pub fn scenario_model(&self, point: &Point, overrides: &[(String, f64)]) -> Result<crate::sim::CraneModel, String> {
         let scenario = self.scenario.as_ref().expect("a scenario study");
         let configuration = self.configurations[point.configuration].info().name;
-        scenario.model(Some(configuration), &self.point_overrides(point, overrides)).map_err(|e| e.message)
+        scenario.model_of_point(Some(configuration), &self.point_overrides(point, overrides)).map_err(|e| e.message)
     }
 
     /// Number of poses over all protocols.
@@ -624,8 +738,9 @@ impl Study {
     /// The range of point indices of shard `k` of `n` (1-based `k`): contiguous, in
     /// order, sizes differing by at most one.
     pub fn shard(&self, k: usize, n: usize) -> std::ops::Range<usize> {
-        let total = self.point_count();
-        (k - 1) * total / n..k * total / n
+        let total = self.point_count() as u128;
+        let at = |k: usize| (k as u128 * total / n.max(1) as u128) as usize;
+        at(k - 1)..at(k)
     }
 }
 
