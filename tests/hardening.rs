@@ -551,3 +551,30 @@ fn a_signal_while_publishing_leaves_both_files_or_neither() {
     assert!(leftovers.is_empty(), "{leftovers:?}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+// 5, the work estimate: a run that will take minutes says so before it starts.
+
+#[test]
+fn a_run_on_a_long_wire_is_warned_of_before_it_starts() {
+    use std::io::BufRead;
+    let dir = temp_dir("estimate");
+    let mut child = knuckle()
+        .args(["simulate", "pendulum-release", "--set", "NWE=200", "--out", s(&dir.join("out"))])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    std::io::BufReader::new(child.stderr.take().unwrap()).read_line(&mut first).unwrap();
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(
+        first.starts_with("warning: pendulum-release: a wire of 200 elements over 6 s may take about")
+            && first.contains("progress follows"),
+        "{first}"
+    );
+    // The 5-element run of the built-in scenario is not warned of.
+    let o = run(&["simulate", "pendulum-release", "--out", s(&dir.join("out"))]);
+    assert!(o.status.success() && !stderr(&o).contains("warning"), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -426,7 +426,7 @@ fn names_a_file(given: &str, built_in: impl Fn(&str) -> bool) -> bool {
 /// published together, and the summary line.
 pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
     use crate::io::{atomic, csv::CsvWriter, summary::Summary, svg};
-    use crate::scenario::run::{run_streamed, RunError, RunOptions};
+    use crate::scenario::run::{run_streamed, ProgressReport, RunError, RunOptions};
     use crate::scenario::Scenario;
     let path = std::path::Path::new(&args.scenario);
     let from_file = names_a_file(&args.scenario, |n| Scenario::built_in(n).is_some());
@@ -458,6 +458,25 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
         let what = if args.output_interval.is_some() { "--output-interval" } else { "output_interval_s" };
         check_output_interval(dt, scenario.duration, budget, what)?;
     }
+    // A run that may take minutes is said so before it starts, and shows its progress.
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let mut progress = if terminal { ProgressReport::Terminal } else { ProgressReport::Quiet };
+    if let Some(wall) = crate::scenario::run::estimated_wall_seconds(&scenario, &model).filter(|w| *w > 60.0) {
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr().lock(),
+            "warning: {}: a wire of {} elements over {} s may take about {} of wall time (an estimate \
+             from pendulum-release, 6 s: 0.3 s with 20 elements, 16 s with 80, over 10 min with 160); progress \
+             follows",
+            scenario.name,
+            model.get("NWE").unwrap_or(f64::NAN),
+            crate::naming::number(scenario.duration),
+            duration_text(wall)
+        );
+        if !terminal {
+            progress = ProgressReport::Lines;
+        }
+    }
     let created = output_directory(&args.out)?;
     let csv_path = args.out.join(format!("{}.csv", scenario.name));
     let svg_path = args.out.join(format!("{}.svg", scenario.name));
@@ -467,8 +486,7 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
         let mut csv = CsvWriter::with_budget(&csv_path, budget).map_err(RunError::from)?;
         let mut figure = svg::FigureSamples::new(scenario.duration);
         let mut summary = Summary::new(&scenario);
-        let options =
-            RunOptions { output_interval: interval, progress: std::io::IsTerminal::is_terminal(&std::io::stderr()) };
+        let options = RunOptions { output_interval: interval, progress };
         let stats = run_streamed(&scenario, &model, options, |s| {
             figure.add(s);
             summary.add(s);
@@ -518,6 +536,16 @@ fn naming_the_parameters(
         e.into()
     } else {
         CliError::Sweep(format!("{e}; the parameters changed from their defaults: {}", set.join(", ")))
+    }
+}
+
+/// A wall time for a person: `40 s`, `12 min`, `3.5 h`, `2.0 days`.
+fn duration_text(seconds: f64) -> String {
+    match seconds {
+        s if s < 120.0 => format!("{s:.0} s"),
+        s if s < 7200.0 => format!("{:.0} min", s / 60.0),
+        s if s < 172_800.0 => format!("{:.1} h", s / 3600.0),
+        s => format!("{:.1} days", s / 86_400.0),
     }
 }
 
@@ -815,7 +843,7 @@ fn study_overrides(study: &mut crate::study::Study, sets: &[String]) -> Result<V
             )));
         }
         if name == "m0" {
-            if !(value >= 0.0) {
+            if value < 0.0 {
                 return Err(CliError::BadArgument(format!(
                     "--set m0={}: the load must be ≥ 0 kg",
                     crate::naming::number(value)

@@ -78,8 +78,43 @@ pub struct RunOptions {
     /// Record at this fixed interval \[s\] (and at every event) instead of at every
     /// solver step.
     pub output_interval: Option<f64>,
-    /// Report progress on stderr (simulated time, rate) every half second.
-    pub progress: bool,
+    /// Report progress on stderr (simulated time, rate).
+    pub progress: ProgressReport,
+}
+
+/// How a run reports its progress on standard error.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ProgressReport {
+    /// Nothing.
+    #[default]
+    Quiet,
+    /// A line rewritten in place every half second, from two seconds on (a terminal).
+    Terminal,
+    /// A line every ten seconds (a pipe or a file, for a run warned of as long).
+    Lines,
+}
+
+/// The measured cost of runs on the wire: (elements `NWE`, wall seconds per simulated
+/// second) of `pendulum-release` (6 s) on this project's 2-core machine, which took
+/// 0.30, 2.5 and 15.7 s with 20, 40 and 80 elements and did not end within 600 s with
+/// 160 (more steps, and Newton matrices that grow with the wire). An estimate of the
+/// order only, and a lower bound from 160 elements on.
+const WIRE_COST: [(f64, f64); 4] = [(20.0, 0.05), (40.0, 0.42), (80.0, 2.6), (160.0, 100.0)];
+
+/// A rough estimate of the wall time of `scenario` on `model` \[s\] where it could be
+/// long: a load on a wire of more than 20 elements, interpolated in `WIRE_COST` (pendulum-release measured) on
+/// logarithmic scales (beyond 160 elements along its last segment); `None` for the rigid
+/// load and short wires, whose runs take well under a second per simulated second.
+pub fn estimated_wall_seconds(scenario: &Scenario, model: &CraneModel) -> Option<f64> {
+    scenario.hoist.as_ref()?;
+    let elements = model.get("NWE")?;
+    if elements <= WIRE_COST[0].0 {
+        return None;
+    }
+    let segment = WIRE_COST.windows(2).find(|w| elements <= w[1].0).unwrap_or(&WIRE_COST[2..]);
+    let ((n0, c0), (n1, c1)) = (segment[0], segment[1]);
+    let exponent = (c1 / c0).ln() / (n1 / n0).ln();
+    Some(scenario.duration * c0 * (elements / n0).powf(exponent))
 }
 
 /// What a streamed run reports.
@@ -231,38 +266,42 @@ pub fn run_streamed(
 struct Progress<'a> {
     name: &'a str,
     duration: f64,
-    on: bool,
+    report: ProgressReport,
     clock: Instant,
     last: f64,
     printed: bool,
 }
 
 impl<'a> Progress<'a> {
-    fn new(name: &'a str, duration: f64, on: bool) -> Self {
-        Progress { name, duration, on, clock: Instant::now(), last: 0.0, printed: false }
+    fn new(name: &'a str, duration: f64, report: ProgressReport) -> Self {
+        Progress { name, duration, report, clock: Instant::now(), last: 0.0, printed: false }
     }
 
     fn update(&mut self, t: f64) {
-        if !self.on {
-            return;
-        }
+        let (first, every, start) = match self.report {
+            ProgressReport::Quiet => return,
+            ProgressReport::Terminal => (2.0, 0.5, "\r"),
+            ProgressReport::Lines => (10.0, 10.0, ""),
+        };
         let wall = self.clock.elapsed().as_secs_f64();
-        if wall >= 2.0 && wall - self.last >= 0.5 {
+        if wall >= first && wall - self.last >= every {
             self.last = wall;
             self.printed = true;
             // A standard error that cannot be written is no reason to stop the run.
             let _ = write!(
                 std::io::stderr().lock(),
-                "\r{}: t = {t:.1} s of {:.1} s ({:.0}x real time)   ",
+                "{start}{}: t = {t:.3} s of {:.1} s ({:.3}x real time, {:.0} s so far){}",
                 self.name,
                 self.duration,
-                t / wall.max(1e-9)
+                t / wall.max(1e-9),
+                wall,
+                if self.report == ProgressReport::Lines { "\n" } else { "   " }
             );
         }
     }
 
     fn finish(&self) {
-        if self.printed {
+        if self.printed && self.report == ProgressReport::Terminal {
             let _ = writeln!(std::io::stderr().lock());
         }
     }

@@ -454,7 +454,7 @@ impl Study {
                             ));
                         }
                         let n = ((t - f) / s + 1e-9).floor() + 1.0;
-                        if !(n <= MAX_VALUES as f64) {
+                        if n.is_nan() || n > MAX_VALUES as f64 {
                             return Err(at(a.span(), format!("{key}: {} angles, more than {MAX_VALUES}", shown(n))));
                         }
                         Ok(AngleRange { from: f, step: s, count: n as usize })

@@ -193,7 +193,7 @@ fn scenario_row(study: &Study, overrides: &[(String, f64)], i: usize, out: &mut 
         Err(why) => return failed(t, why),
     };
     let mut summary = Summary::new(scenario);
-    let options = RunOptions { output_interval: None, progress: false };
+    let options = RunOptions { output_interval: None, ..RunOptions::default() };
     if let Err(e) = run_streamed(scenario, &model, options, |s| {
         summary.add(s);
         Ok(())
