@@ -129,6 +129,25 @@ fn the_slurm_script_carries_no_injected_command_and_runs_under_a_stand_in_sbatch
     let o =
         run(&["sweep", "fig-5.28", "--emit-sbatch", s(&dir.join("x.sbatch")), "--shards", "5000", "--out", s(&out)]);
     refused(&o, &["--shards 5000", "624 points"]);
+    // 5000 shards of a study of 22 022 points: the merge job's command names one
+    // directory, whatever the count (it named every shard's before, past the kernel's
+    // limit on an argument list).
+    let big = dir.join("big.sbatch");
+    let out = dir.join("big");
+    let o = run(&["sweep", "workspace", "--emit-sbatch", s(&big), "--shards", "5000", "--out", s(&out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&big).unwrap();
+    assert!(text.len() < 2000 && text.contains("#SBATCH --array=1-5000"), "{text}");
+    let o = Command::new("bash")
+        .arg(&big)
+        .env("PATH", &path)
+        .env("SLURM_ARRAY_TASK_ID", "5000")
+        .env("SLURM_ARRAY_JOB_ID", "78")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.join("shards/workspace.shard-5000-of-5000.csv").is_file());
+    assert!(out.join("shards/workspace.shard-5000-of-5000.json").is_file());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
