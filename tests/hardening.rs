@@ -526,11 +526,10 @@ fn a_tiny_duration_a_full_stderr_and_unclear_messages() {
     let o = knuckle().args(["simulate", "./lab-test-1", "--out", "o"]).current_dir(&here).output().unwrap();
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success() && text.starts_with("read ./lab-test-1\n"), "{text}{}", stderr(&o));
-    // A run that fails names the parameters that were changed.
-    let o = run(&["simulate", "lab-test-1", "--set", "TSL=1e-9", "--out", s(&out)]);
-    if o.status.code() == Some(2) && stderr(&o).contains("stalled") {
-        refused(&o, &["TSL = 1e-9 (--set)"]);
-    }
+    // A run that fails names the parameters that were changed: a winch current limit
+    // of 1 mA (in its range) cannot hold the load.
+    let o = run(&["simulate", "hoist", "--set", "W_C_Limit=0.001", "--out", s(&out)]);
+    refused(&o, &["the adaptive solver failed", "the parameters changed from their defaults: W_C_Limit = 0.001 (--set)"]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
