@@ -529,7 +529,10 @@ fn a_tiny_duration_a_full_stderr_and_unclear_messages() {
     // A run that fails names the parameters that were changed: a winch current limit
     // of 1 mA (in its range) cannot hold the load.
     let o = run(&["simulate", "hoist", "--set", "W_C_Limit=0.001", "--out", s(&out)]);
-    refused(&o, &["the adaptive solver failed", "the parameters changed from their defaults: W_C_Limit = 0.001 (--set)"]);
+    refused(
+        &o,
+        &["the adaptive solver failed", "the parameters changed from their defaults: W_C_Limit = 0.001 (--set)"],
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

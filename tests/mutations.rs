@@ -80,6 +80,27 @@ fn mutate(text: &str, rng: &mut Rng) -> String {
     lines.join("\n") + "\n"
 }
 
+/// Case `case`: `text` mutated once or twice, written to `dir/case-N.toml`.
+fn mutated_case(dir: &std::path::Path, text: &str, rng: &mut Rng, case: usize) -> (std::path::PathBuf, String) {
+    let mut mutated = mutate(text, rng);
+    if rng.below(3) == 0 {
+        mutated = mutate(&mutated, rng);
+    }
+    let path = dir.join(format!("case-{case}.toml"));
+    std::fs::write(&path, &mutated).unwrap();
+    (path, mutated)
+}
+
+/// Whether `err` is `error: PATH:LINE: ...` with a line of at least 1 (asserted when it
+/// names the path at all).
+fn located_at_a_line(err: &str, path: &std::path::Path, case: usize) -> bool {
+    let prefix = format!("error: {}:", path.display());
+    let Some(rest) = err.strip_prefix(&prefix) else { return false };
+    let line: Option<usize> = rest.split(':').next().and_then(|l| l.parse().ok());
+    assert!(line.is_some_and(|l| l >= 1), "case {case}: no line in {err}");
+    true
+}
+
 #[test]
 fn mutated_scenario_files_end_in_0_or_a_located_error() {
     let dir = std::env::temp_dir().join(format!("knuckle-mutations-{}", std::process::id()));
@@ -89,12 +110,7 @@ fn mutated_scenario_files_end_in_0_or_a_located_error() {
     let (mut ok, mut rejected) = (0, 0);
     for case in 0..120 {
         let (file, text) = knuckle::scenario::BUILT_IN[case % knuckle::scenario::BUILT_IN.len()];
-        let mut mutated = mutate(text, &mut rng);
-        if rng.below(3) == 0 {
-            mutated = mutate(&mutated, &mut rng);
-        }
-        let path = dir.join(format!("case-{case}.toml"));
-        std::fs::write(&path, &mutated).unwrap();
+        let (path, mutated) = mutated_case(&dir, text, &mut rng, case);
         let out = dir.join(format!("out-{case}"));
         let o = Command::new(env!("CARGO_BIN_EXE_knuckle"))
             .args(["simulate", path.to_str().unwrap(), "--out", out.to_str().unwrap(), "--output-interval", "0.05"])
@@ -106,19 +122,12 @@ fn mutated_scenario_files_end_in_0_or_a_located_error() {
             Some(0) => ok += 1,
             Some(2) => {
                 rejected += 1;
-                let located = err.starts_with(&format!("error: {}:", path.display()));
+                let located = located_at_a_line(&err, &path, case);
                 let argument = err.starts_with("error: command line:");
                 assert!(
                     located || argument || err.contains("stalled") || err.contains("diverged"),
                     "case {case}: {err}\n{mutated}"
                 );
-                if located {
-                    let line: Option<usize> = err[format!("error: {}:", path.display()).len()..]
-                        .split(':')
-                        .next()
-                        .and_then(|l| l.parse().ok());
-                    assert!(line.is_some_and(|l| l >= 1), "case {case}: no line in {err}");
-                }
                 assert!(
                     !out.exists() || std::fs::read_dir(&out).unwrap().next().is_none(),
                     "case {case}: wrote {out:?}"
@@ -166,12 +175,7 @@ fn mutated_study_files_end_in_0_or_a_located_error() {
     let (mut ok, mut rejected) = (0, 0);
     for case in 0..100 {
         let (file, text) = knuckle::study::BUILT_IN[case % knuckle::study::BUILT_IN.len()];
-        let mut mutated = mutate(text, &mut rng);
-        if rng.below(3) == 0 {
-            mutated = mutate(&mutated, &mut rng);
-        }
-        let path = dir.join(format!("case-{case}.toml"));
-        std::fs::write(&path, &mutated).unwrap();
+        let (path, mutated) = mutated_case(&dir, text, &mut rng, case);
         let out = dir.join(format!("out-{case}"));
         // A bound on the points keeps each case short; its refusal is a located error too.
         let o = Command::new(env!("CARGO_BIN_EXE_knuckle"))
@@ -197,15 +201,7 @@ fn mutated_study_files_end_in_0_or_a_located_error() {
             }
             Some(2) => {
                 rejected += 1;
-                let located = err.starts_with(&format!("error: {}:", path.display()));
-                assert!(located || err.starts_with("error: "), "case {case}: {err}\n{mutated}");
-                if located {
-                    let line: Option<usize> = err[format!("error: {}:", path.display()).len()..]
-                        .split(':')
-                        .next()
-                        .and_then(|l| l.parse().ok());
-                    assert!(line.is_some_and(|l| l >= 1), "case {case}: no line in {err}");
-                }
+                assert!(located_at_a_line(&err, &path, case), "case {case}: {err}\n{mutated}");
                 assert!(!out.exists(), "case {case}: wrote {out:?}");
             }
             other => panic!("case {case} ({file}): status {other:?}\n{err}\n{mutated}"),
