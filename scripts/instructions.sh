@@ -3,12 +3,12 @@
 # `cargo bench --bench mechanics -- scenario/` runs it (the model built first; the
 # integration and the observations, no files), counted by valgrind's callgrind. This
 # shared machine's speed drifts by a quarter within minutes; the instruction count of a
-# run does not, so A/B comparisons of the code use it (README, "Performance").
+# run does not, so A/B comparisons of the code use it (docs/performance.md).
 #
 #   scripts/instructions.sh [SCENARIO ...]    default: every built-in run with the wire
 #
 # Needs valgrind (Debian: `apt-get install valgrind`). Builds the example in release
-# mode first; do not run it while another build of knuckle runs (Symbolica, README).
+# mode first; do not run it while another build of knuckle runs (Symbolica, README licence note).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 command -v valgrind >/dev/null || { echo "error: valgrind not found (Debian: apt-get install valgrind)" >&2; exit 2; }

@@ -102,7 +102,7 @@ fn winch_hoists_16_kg_at_the_line_speed_of_its_constants() {
     let want = motor_speed / n * d / 2.0;
     assert!((line_speed - want).abs() <= 1e-4 * want.abs(), "{line_speed} vs {want} m/s");
     assert!((line_speed - winch.steady_line_speed(-24.0, tension, stored)).abs() <= 1e-4 * want.abs());
-    // About 0.23 m/s hauling in (the README's derivation), current about 2.3 A.
+    // About 0.23 m/s hauling in (docs/physics.md's derivation), current about 2.3 A.
     assert!((line_speed + 0.230).abs() <= 0.03 * 0.230, "{line_speed} m/s");
     assert!((x[0] - current).abs() <= 1e-3 * current.abs() && (current + 2.29).abs() < 0.05, "{} A", x[0]);
     // What left the reel arrived in the wire.
@@ -426,7 +426,7 @@ fn hoisted(wire_length: f64, offset: Vector3<f64>) -> Simulation {
 /// (`HOIST_TOLERANCES`): the positions are, by name, the three joint angles, the
 /// wire's two amounts and the nodes' 3·NWE coordinates, whatever NWE; and the solver
 /// uses them: the same 2 s of swing take fewer steps than at 1e-6 on every state
-/// (the run against which the tolerance was chosen, README).
+/// (the run against which the tolerance was chosen, docs/physics.md).
 #[test]
 fn wire_runs_hold_positions_and_rates_to_their_own_absolute_tolerances() {
     use knuckle::sim::integrator::DynSystem;

@@ -249,7 +249,7 @@ fn the_fourth_joystick_channel_drives_the_winch() {
     let set_point = (2.0 * 5000.0 - 34405.0) / 32767.0;
     assert!((at(4.0).set_point - set_point).abs() < 1e-12 && at(0.5).set_point == 0.0);
     // The speed loop runs the EC60 towards the set-point times MaxRpm (179 rpm/V · 24 V);
-    // the brake controller's derivative term drags while it accelerates (README), so
+    // the brake controller's derivative term drags while it accelerates (docs/physics.md), so
     // it is still 1.5 % short at 4 s.
     let want = set_point * 179.0 * 24.0 * std::f64::consts::PI / 30.0;
     assert!((at(4.0).motor_speed - want).abs() <= 0.03 * want.abs(), "{} vs {want} rad/s", at(4.0).motor_speed);

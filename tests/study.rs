@@ -139,7 +139,7 @@ fn fig_5_28_needs_about_1750_n_per_lower_actuator() {
     let lower = peak(&study, "long", "lower", 1, [10.0, 85.0], 0);
     assert!((lower - 1750.0).abs() <= 175.0, "peak per lower actuator {lower:.0} N, thesis 1750 N");
     // The upper actuator's peak over theta3 in [-90, -10] at theta2 = 45 deg, against the
-    // text's 700 N (the README explains the difference).
+    // text's 700 N (docs/studies.md explains the difference).
     let upper = peak(&study, "long", "upper", 2, [-90.0, -10.0], 1);
     eprintln!("fig-5.28: peak lower {lower:.0} N (thesis 1750), peak upper {upper:.0} N (thesis 700)");
     assert!(upper > 0.0 && upper < 1390.0, "the upper screw's 1.39 kN capacity holds it: {upper:.0} N");
@@ -406,7 +406,7 @@ fn drive_sizing_runs_lab_test_1_per_point_as_simulate_does() {
             );
         }
         if lagr == 26.0 && limit == 7.1 {
-            // Lab test 1 itself (the README's 6.740 s travel).
+            // Lab test 1 itself (the README's and docs/studies.md's 6.740 s travel).
             assert!((got.travel.unwrap() - 6.740).abs() < 1e-3, "{:?}", got.travel);
         }
     }

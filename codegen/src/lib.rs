@@ -1,6 +1,6 @@
 //! knuckle-codegen: the build-time compiler of knuckle's kinematics specs.
 //!
-//! A spec (TOML, see the README) goes through named phases, like a compiler:
+//! A spec (TOML, see docs/generator.md) goes through named phases, like a compiler:
 //! 1. **parse** ([`spec`]): TOML to a human-shaped spec with source spans;
 //! 2. **resolve and validate** ([`resolve`]): names to indices, expressions parsed,
 //!    frames ordered, masses, inertias and configurations checked in every configuration;

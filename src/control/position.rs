@@ -69,7 +69,7 @@ impl PositionGains {
     /// 3.5 rad/s, far below the bounce, and the derivative, which would pass the bounce
     /// at up to twice K, is kept out of its band (Td = 1 ms); the feedforward does the
     /// following, the loop only corrects. K = 100 /m without feedforward limit-cycles
-    /// on the bounce (README, "The winch's position loop").
+    /// on the bounce (docs/physics.md, "The winch's position loop").
     pub const WINCH: PositionGains =
         PositionGains { gain: 15.0, integral_time: 0.2, derivative_time: 1e-3, derivative_filter: 1.0 };
 }

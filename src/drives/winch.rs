@@ -4,7 +4,7 @@
 //! following the stored wire (eq. 4.28) and the line speed ω·D/2 (the MTF of fig.
 //! 4.17). The brake ([`crate::drives::brake`]) acts on the reel shaft.
 //!
-//! Choices where the thesis leaves one (README, physics choices):
+//! Choices where the thesis leaves one (docs/physics.md):
 //! - the drive train is rigid (one speed state, the reel's): the motor turns at
 //!   `WGR·BDR` times the reel's speed;
 //! - inertias are reflected losslessly (ratio²), as the spec does for the other

@@ -3,7 +3,7 @@
 //! j (1…N) is a 3-D point mass; element j joins node j−1 (node 0 is the crane tip) to
 //! node j along the exact unit vector between them; the load hangs at node N.
 //!
-//! Choices where the thesis leaves one (Skjong (2014)'s formulas are not printed; README,
+//! Choices where the thesis leaves one (Skjong (2014)'s formulas are not printed; docs/physics.md,
 //! physics choices):
 //! - every element has the rest length l = L_w/N of the paid-out length L_w: pay-out is
 //!   shared equally, so the elements stay alike; stiffness `Ew`·A/l and mass

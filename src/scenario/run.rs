@@ -288,14 +288,19 @@ impl<'a> Progress<'a> {
             self.last = wall;
             self.printed = true;
             // A standard error that cannot be written is no reason to stop the run.
+            // A slow run's rate and time with the digits that still move.
+            let rate = t / wall.max(1e-9);
+            let (digits, rate_digits) = (if rate < 1.0 { 4 } else { 1 }, if rate < 10.0 { 3 } else { 0 });
+            let tail = if self.report == ProgressReport::Lines {
+                format!(", {wall:.0} s of wall time\n")
+            } else {
+                "   ".into()
+            };
             let _ = write!(
                 std::io::stderr().lock(),
-                "{start}{}: t = {t:.3} s of {:.1} s ({:.3}x real time, {:.0} s so far){}",
+                "{start}{}: t = {t:.digits$} s of {:.1} s ({rate:.rate_digits$}x real time){tail}",
                 self.name,
                 self.duration,
-                t / wall.max(1e-9),
-                wall,
-                if self.report == ProgressReport::Lines { "\n" } else { "   " }
             );
         }
     }

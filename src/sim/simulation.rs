@@ -28,7 +28,7 @@ pub const TOLERANCES: Tolerances =
 /// wire's amounts) and 10 µm/s, 10 µA, 1e-5 kg·m²/s, 1e-5 of full scale on the
 /// controllers' states: a velocity 10 µm/s off for a step of a few milliseconds moves a
 /// node by well under the 1 µm. With 1e-6 on every state the solver resolved the
-/// inner nodes' velocities to µm/s and took 2-3 times the steps (README, "The solver on
+/// inner nodes' velocities to µm/s and took 2-3 times the steps (docs/physics.md, "The solver on
 /// the wire").
 pub const HOIST_TOLERANCES: Tolerances =
     Tolerances { relative: 1e-8, absolute: 1e-6, absolute_rates: Some(1e-5), method: Method::Esdirk34 };

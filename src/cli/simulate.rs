@@ -1,0 +1,192 @@
+//! `knuckle simulate`: a scenario run streamed to its CSV within the output budget, its
+//! figure and summary published together, with a warning and progress for a long run.
+
+use super::{names_a_file, output_directory, parse_overrides, CliError, SolverArgs};
+
+/// Arguments of `knuckle simulate`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SimulateArgs {
+    /// A built-in scenario (`knuckle scenarios` lists them) or a scenario file (.toml).
+    pub scenario: String,
+    /// Arm configuration, overriding the scenario's (long or short).
+    #[arg(long)]
+    pub config: Option<String>,
+    /// Override any spec, drive or controller parameter (SI units), for example
+    /// --set LAGR=30; repeatable; applied after the scenario's `[parameters]`.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// Directory for the CSV and the SVG plot (created if missing).
+    #[arg(long, default_value = "out")]
+    pub out: std::path::PathBuf,
+    /// Record the CSV at this fixed interval, in seconds (events are recorded too), instead of
+    /// at every solver step; overrides the scenario's `output_interval_s`.
+    #[arg(long, value_name = "SECONDS")]
+    pub output_interval: Option<f64>,
+    /// Stop the run with an error before its CSV holds more rows than this.
+    #[arg(long, value_name = "ROWS", default_value_t = crate::io::csv::OutputBudget::DEFAULT_MAX_ROWS)]
+    pub max_rows: u64,
+    /// Stop the run with an error before its CSV holds more megabytes (10^6 bytes) than this.
+    #[arg(long, value_name = "MB", default_value_t = crate::io::csv::OutputBudget::DEFAULT_MAX_MB)]
+    pub max_output_mb: u64,
+    /// The adaptive solver.
+    #[command(flatten)]
+    pub solver: SolverArgs,
+}
+
+/// Runs `knuckle simulate`: the scenario, its CSV (streamed) and plot in `--out`,
+/// published together, and the summary line.
+pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
+    use crate::io::{atomic, csv::CsvWriter, summary::Summary, svg};
+    use crate::scenario::run::{run_streamed, ProgressReport, RunError, RunOptions};
+    use crate::scenario::Scenario;
+    let path = std::path::Path::new(&args.scenario);
+    let from_file = names_a_file(&args.scenario, |n| Scenario::built_in(n).is_some());
+    let scenario = if from_file {
+        Scenario::read(path).map_err(RunError::from)?
+    } else {
+        Scenario::built_in(&args.scenario).ok_or_else(|| CliError::UnknownScenario {
+            name: args.scenario.clone(),
+            known: crate::scenario::Scenario::list().into_iter().map(|(n, _)| n).collect::<Vec<_>>().join(", "),
+        })?
+    };
+    let mut scenario = scenario;
+    scenario.solver = args.solver.over(scenario.solver)?;
+    let overrides = parse_overrides(&args.set)?;
+    // Every override is validated with the initial pose before anything runs or is written.
+    let model = scenario.model(args.config.as_deref(), &overrides).map_err(RunError::from)?;
+    let interval = match args.output_interval {
+        Some(dt) if !(dt > 0.0 && dt.is_finite()) => {
+            return Err(CliError::BadArgument(format!("--output-interval {dt}: must be a positive number of seconds")))
+        }
+        Some(dt) => Some(dt),
+        None => scenario.output_interval,
+    };
+    let budget = crate::io::csv::OutputBudget {
+        max_rows: args.max_rows,
+        max_bytes: args.max_output_mb.saturating_mul(1_000_000),
+    };
+    if let Some(dt) = interval {
+        let what = if args.output_interval.is_some() { "--output-interval" } else { "output_interval_s" };
+        check_output_interval(dt, scenario.duration, budget, what)?;
+    }
+    // A run that may take minutes is said so before it starts, and shows its progress.
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let mut progress = if terminal { ProgressReport::Terminal } else { ProgressReport::Quiet };
+    if let Some(wall) = crate::scenario::run::estimated_wall_seconds(&scenario, &model).filter(|w| *w > 60.0) {
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr().lock(),
+            "warning: {}: a wire of {} elements over {} s may take about {} of wall time (an estimate \
+             from pendulum-release, 6 s: 0.3 s with 20 elements, 16 s with 80, over 10 min with 160); progress \
+             follows",
+            scenario.name,
+            model.get("NWE").unwrap_or(f64::NAN),
+            crate::naming::number(scenario.duration),
+            duration_text(wall)
+        );
+        if !terminal {
+            progress = ProgressReport::Lines;
+        }
+    }
+    let created = output_directory(&args.out)?;
+    let csv_path = args.out.join(format!("{}.csv", scenario.name));
+    let svg_path = args.out.join(format!("{}.svg", scenario.name));
+    let result = (|| -> Result<String, CliError> {
+        // Both files' paths are checked before the run, not only when each is written.
+        atomic::check_target(&svg_path).map_err(RunError::from)?;
+        let mut csv = CsvWriter::with_budget(&csv_path, budget).map_err(RunError::from)?;
+        let mut figure = svg::FigureSamples::new(scenario.duration);
+        let mut summary = Summary::new(&scenario);
+        let options = RunOptions { output_interval: interval, progress };
+        let stats = run_streamed(&scenario, &model, options, |s| {
+            figure.add(s);
+            summary.add(s);
+            csv.write(s)
+        })
+        .map_err(|e| naming_the_parameters(e, &scenario, &overrides))?;
+        let csv = csv.finish().map_err(RunError::from)?;
+        let svg = svg::svg_file(&scenario, &figure.into_run(stats.wall_seconds), &svg_path).map_err(RunError::from)?;
+        atomic::publish(vec![csv, svg]).map_err(RunError::from)?;
+        Ok(format!(
+            "{}{}\nsolver: {}; {}\nwrote {} and {}\n",
+            if from_file { format!("read {}\n", path.display()) } else { String::new() },
+            summary.line(stats.wall_seconds),
+            stats.tolerances,
+            stats.solver,
+            csv_path.display(),
+            svg_path.display()
+        ))
+    })();
+    if result.is_err() && created {
+        // Nothing was published: leave no empty directory behind either.
+        let _ = std::fs::remove_dir(&args.out);
+    }
+    result
+}
+
+/// A run's failure `e`; where the solver or the model failed, with the parameters the
+/// scenario's `[parameters]` and `--set` changed, since a value far from its default
+/// is the likeliest cause.
+fn naming_the_parameters(
+    e: crate::scenario::run::RunError,
+    scenario: &crate::scenario::Scenario,
+    overrides: &[(String, f64)],
+) -> CliError {
+    use crate::scenario::run::RunError;
+    if !matches!(e, RunError::Solver(_) | RunError::Stalled { .. } | RunError::Simulation(_)) {
+        return e.into();
+    }
+    let number = crate::naming::number;
+    let set: Vec<String> = scenario
+        .parameters
+        .iter()
+        .map(|(name, value, line)| format!("{name} = {} (line {line})", number(*value)))
+        .chain(overrides.iter().map(|(name, value)| format!("{name} = {} (--set)", number(*value))))
+        .collect();
+    if set.is_empty() {
+        e.into()
+    } else {
+        CliError::Sweep(format!("{e}; the parameters changed from their defaults: {}", set.join(", ")))
+    }
+}
+
+/// A wall time for a person: `40 s`, `12 min`, `3.5 h`, `2.0 days`.
+fn duration_text(seconds: f64) -> String {
+    match seconds {
+        s if s < 120.0 => format!("{s:.0} s"),
+        s if s < 7200.0 => format!("{:.0} min", s / 60.0),
+        s if s < 172_800.0 => format!("{:.1} h", s / 3600.0),
+        s => format!("{:.1} days", s / 86_400.0),
+    }
+}
+
+/// Whether a run of `duration` recorded every `dt` fits: `dt` no shorter than the
+/// solver's smallest useful mean step (each output time is a step's end, so a shorter
+/// interval stalls the run), and no more rows than `budget` allows.
+fn check_output_interval(
+    dt: f64,
+    duration: f64,
+    budget: crate::io::csv::OutputBudget,
+    what: &str,
+) -> Result<(), CliError> {
+    let shown = crate::naming::number;
+    let min = crate::sim::solver::Budget::default().min_mean_step;
+    if dt < min {
+        return Err(CliError::BadArgument(format!(
+            "{what} {}: shorter than the solver's smallest useful step, {} s (every output time ends a step)",
+            shown(dt),
+            shown(min)
+        )));
+    }
+    let rows = (duration / dt).ceil() + 1.0;
+    if rows > budget.max_rows as f64 {
+        return Err(CliError::BadArgument(format!(
+            "{what} {} over {} s makes {} rows, more than --max-rows {}; raise it or record less often",
+            shown(dt),
+            shown(duration),
+            shown(rows),
+            budget.max_rows
+        )));
+    }
+    Ok(())
+}
