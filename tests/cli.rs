@@ -141,8 +141,8 @@ fn scenarios_are_listed_and_simulated_into_a_csv() {
     for name in ["lab-test-1", "lab-test-2", "lab-test-3", "lower-arm-lift", "wave-follow-upper", "pendulum-follow"] {
         assert!(list.contains(name), "{list}");
     }
-    let dir = std::env::temp_dir().join(format!("knuckle-cli-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let tmp = tempfile::Builder::new().prefix("knuckle-cli").tempdir().unwrap();
+    let dir = tmp.path().to_path_buf();
     let out = knuckle(&["simulate", "lab-test-1", "--out", dir.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let summary = String::from_utf8(out.stdout).unwrap();
@@ -166,13 +166,12 @@ fn scenarios_are_listed_and_simulated_into_a_csv() {
     assert!(!dir.join("lab-test-1.csv.tmp").exists());
     let svg = std::fs::read_to_string(dir.join("lab-test-1.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("motor currents [A]") && svg.contains("<polyline"));
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn bad_simulations_are_errors_without_output() {
-    let dir = std::env::temp_dir().join(format!("knuckle-cli-bad-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let tmp = tempfile::Builder::new().prefix("knuckle-cli-bad").tempdir().unwrap();
+    let dir = tmp.path().join("out");
     let err = stderr_of(&["simulate", "lab-test-9", "--out", dir.to_str().unwrap()]);
     assert!(err.contains("lab-test-1"), "{err}");
     let err = stderr_of(&["simulate", "lab-test-1", "--set", "LAGRR=3", "--out", dir.to_str().unwrap()]);
@@ -192,8 +191,8 @@ fn scenario_file(dir: &std::path::Path, name: &str, edit: &dyn Fn(String) -> Str
 
 #[test]
 fn bad_scenario_files_name_file_line_and_reason_and_write_nothing() {
-    let dir = std::env::temp_dir().join(format!("knuckle-cli-files-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let tmp = tempfile::Builder::new().prefix("knuckle-cli-files").tempdir().unwrap();
+    let dir = tmp.path().to_path_buf();
     let out = dir.join("out");
     type Edit<'a> = &'a dyn Fn(String) -> String;
     let cases: [(&str, Edit, &str); 8] = [
@@ -255,13 +254,12 @@ fn bad_scenario_files_name_file_line_and_reason_and_write_nothing() {
     let err = stderr_of(&["simulate", path.to_str().unwrap(), "--config", "medium", "--out", out.to_str().unwrap()]);
     assert!(err.contains("no configuration `medium`"), "{err}");
     assert!(!out.exists());
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn the_solver_is_chosen_in_the_file_or_on_the_command_line() {
-    let dir = std::env::temp_dir().join(format!("knuckle-cli-solver-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let tmp = tempfile::Builder::new().prefix("knuckle-cli-solver").tempdir().unwrap();
+    let dir = tmp.path().to_path_buf();
     let out = dir.join("out");
     let simulate = |path: &std::path::Path, extra: &[&str]| {
         let mut args = vec!["simulate", path.to_str().unwrap(), "--out", out.to_str().unwrap()];
@@ -346,7 +344,6 @@ fn the_solver_is_chosen_in_the_file_or_on_the_command_line() {
         assert!(err.contains(expected), "{args:?}: {err}");
         assert!(!out.exists(), "{args:?}: no output on failure");
     }
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -391,8 +388,8 @@ fn parameters_are_listed_with_units_and_values() {
 /// and no archive.
 #[test]
 fn fmu_writes_the_archive_and_refuses_bad_input_writing_nothing() {
-    let dir = std::env::temp_dir().join(format!("knuckle-cli-fmu-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let tmp = tempfile::Builder::new().prefix("knuckle-cli-fmu").tempdir().unwrap();
+    let dir = tmp.path().to_path_buf();
     std::fs::create_dir_all(&dir).unwrap();
     let library = dir.join("libknuckle_fmu.so");
     std::fs::write(&library, b"\x7fELF stand-in exporting fmi2DoStep and the rest").unwrap();
@@ -431,5 +428,4 @@ fn fmu_writes_the_archive_and_refuses_bad_input_writing_nothing() {
         .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
         .collect();
     assert!(leftovers.is_empty(), "no temporaries left");
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -13,11 +13,8 @@ fn knuckle() -> Command {
     Command::new(env!("CARGO_BIN_EXE_knuckle"))
 }
 
-fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("knuckle-hardening-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+fn temp_dir(tag: &str) -> tempfile::TempDir {
+    tempfile::Builder::new().prefix(&format!("knuckle-{tag}-")).tempdir().unwrap()
 }
 
 fn run(args: &[&str]) -> Output {
@@ -70,7 +67,8 @@ fn stand_in_sbatch(dir: &Path) -> PathBuf {
 
 #[test]
 fn the_slurm_script_carries_no_injected_command_and_runs_under_a_stand_in_sbatch() {
-    let dir = temp_dir("sbatch");
+    let tmp = temp_dir("sbatch");
+    let dir = tmp.path().to_path_buf();
     let base = built_in_text("studies", "fig-5.28");
     // A name that would run `touch` if it reached the shell unquoted: refused, and the
     // refusal leaves no OUT/slurm behind.
@@ -148,7 +146,6 @@ fn the_slurm_script_carries_no_injected_command_and_runs_under_a_stand_in_sbatch
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(out.join("shards/workspace.shard-5000-of-5000.csv").is_file());
     assert!(out.join("shards/workspace.shard-5000-of-5000.json").is_file());
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 // 2: output paths.
@@ -160,7 +157,8 @@ fn is_fifo(p: &Path) -> bool {
 
 #[test]
 fn only_regular_files_and_new_paths_are_written() {
-    let dir = temp_dir("paths");
+    let tmp = temp_dir("paths");
+    let dir = tmp.path().to_path_buf();
     let fifo = dir.join("fifo");
     assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
     let o = run(&["fmu", "--out", s(&fifo)]);
@@ -211,7 +209,6 @@ fn only_regular_files_and_new_paths_are_written() {
     let o = run(&["sweep", "merge", s(&out), s(&shards)]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(std::fs::read_to_string(out.join("fig-5.28.csv")).unwrap().starts_with("point,"));
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 // 3: study sizes.
@@ -231,7 +228,8 @@ fn vary_tables(parameters: &[&str], count: u64) -> String {
 
 #[test]
 fn study_sizes_are_counted_without_overflow_and_bounded() {
-    let dir = temp_dir("size");
+    let tmp = temp_dir("size");
+    let dir = tmp.path().to_path_buf();
     let static_base = built_in_text("studies", "fig-5.28");
     // Four tables of 65 536 values: 2^64 grid points, which wrapped to 0.
     let four = vary_tables(&["h", "w", "L1", "L2"], 65_536);
@@ -264,7 +262,6 @@ fn study_sizes_are_counted_without_overflow_and_bounded() {
         assert!(!stderr(&o).contains("panicked"));
     }
     assert!(!dir.join("o").exists());
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 // 4: merges.
@@ -303,7 +300,8 @@ fn fresh(from: &Path, to: &Path) {
 
 #[test]
 fn merge_refuses_damaged_and_foreign_shards() {
-    let dir = temp_dir("merge");
+    let tmp = temp_dir("merge");
+    let dir = tmp.path().to_path_buf();
     let good = dir.join("good");
     make_shards(&good, &[]);
     let single = dir.join("single");
@@ -366,14 +364,14 @@ fn merge_refuses_damaged_and_foreign_shards() {
     fresh(&good, &bad);
     std::fs::remove_file(bad.join("fig-5.28.shard-1-of-4.json")).unwrap();
     merged("no manifest", &["shard-1-of-4.csv", "manifest"]);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 // 5: output volume.
 
 #[test]
 fn output_is_budgeted_and_an_interval_below_a_useful_step_refused() {
-    let dir = temp_dir("budget");
+    let tmp = temp_dir("budget");
+    let dir = tmp.path().to_path_buf();
     let out = dir.join("out");
     // Lab test 1 lasts 9.4 s: every µs is 9.4 million rows.
     let o = run(&["simulate", "lab-test-1", "--output-interval", "1e-6", "--out", s(&out)]);
@@ -397,7 +395,6 @@ fn output_is_budgeted_and_an_interval_below_a_useful_step_refused() {
     // Raised, the same run goes through.
     let o = run(&["simulate", "lab-test-1", "--max-rows", "1000000", "--out", s(&out)]);
     assert!(o.status.success(), "{}", stderr(&o));
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 // 6: one validation path.
@@ -419,7 +416,8 @@ fn line_of(path: &Path, needle: &str) -> usize {
 
 #[test]
 fn every_number_takes_one_validation_path() {
-    let dir = temp_dir("validation");
+    let tmp = temp_dir("validation");
+    let dir = tmp.path().to_path_buf();
     let out = dir.join("out");
     let base = built_in_text("scenarios", "pendulum-release");
     // wire_length_m takes wire_init's range, as --set wire_init does.
@@ -481,14 +479,14 @@ fn every_number_takes_one_validation_path() {
     let o =
         run(&["sweep", "drive-sizing", "--set", "K=80", "--out", s(&out), "--emit-sbatch", s(&dir.join("k.sbatch"))]);
     assert!(o.status.success(), "a drive parameter of a scenario study: {}", stderr(&o));
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 // 7, 8, 9: a panic, a full stderr, messages.
 
 #[test]
 fn a_tiny_duration_a_full_stderr_and_unclear_messages() {
-    let dir = temp_dir("messages");
+    let tmp = temp_dir("messages");
+    let dir = tmp.path().to_path_buf();
     let out = dir.join("out");
     let base = built_in_text("scenarios", "lab-test-1");
     let duration_line = base.lines().find(|l| l.starts_with("duration_s")).unwrap();
@@ -533,14 +531,14 @@ fn a_tiny_duration_a_full_stderr_and_unclear_messages() {
         &o,
         &["the adaptive solver failed", "the parameters changed from their defaults: W_C_Limit = 0.001 (--set)"],
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 // 10: a signal while the files are published.
 
 #[test]
 fn a_signal_while_publishing_leaves_both_files_or_neither() {
-    let dir = temp_dir("signal");
+    let tmp = temp_dir("signal");
+    let dir = tmp.path().to_path_buf();
     let out = dir.join("out");
     std::fs::create_dir_all(&out).unwrap();
     let mut child = knuckle()
@@ -570,7 +568,6 @@ fn a_signal_while_publishing_leaves_both_files_or_neither() {
         .filter(|n| n.to_string_lossy().ends_with(".tmp"))
         .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 // 5, the work estimate: a run that will take minutes says so before it starts.
@@ -578,7 +575,8 @@ fn a_signal_while_publishing_leaves_both_files_or_neither() {
 #[test]
 fn a_run_on_a_long_wire_is_warned_of_before_it_starts() {
     use std::io::BufRead;
-    let dir = temp_dir("estimate");
+    let tmp = temp_dir("estimate");
+    let dir = tmp.path().to_path_buf();
     let mut child = knuckle()
         .args(["simulate", "pendulum-release", "--set", "NWE=200", "--out", s(&dir.join("out"))])
         .stdout(std::process::Stdio::null())
@@ -597,5 +595,4 @@ fn a_run_on_a_long_wire_is_warned_of_before_it_starts() {
     // The 5-element run of the built-in scenario is not warned of.
     let o = run(&["simulate", "pendulum-release", "--out", s(&dir.join("out"))]);
     assert!(o.status.success() && !stderr(&o).contains("warning"), "{}", stderr(&o));
-    std::fs::remove_dir_all(&dir).unwrap();
 }

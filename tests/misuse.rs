@@ -9,11 +9,8 @@ fn knuckle() -> Command {
     Command::new(env!("CARGO_BIN_EXE_knuckle"))
 }
 
-fn temp_dir(tag: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("knuckle-misuse-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+fn temp_dir(tag: &str) -> tempfile::TempDir {
+    tempfile::Builder::new().prefix(&format!("knuckle-{tag}-")).tempdir().unwrap()
 }
 
 #[test]
@@ -39,7 +36,8 @@ fn a_closed_pipe_ends_quietly_and_a_full_disk_is_one_line() {
 
 #[test]
 fn scenario_names_are_file_stems() {
-    let dir = temp_dir("names");
+    let tmp = temp_dir("names");
+    let dir = tmp.path().to_path_buf();
     let base = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/lab-test-1.toml")).unwrap();
     let line = base.lines().position(|l| l.starts_with("name =")).unwrap() + 1;
     let out = dir.join("out");
@@ -52,24 +50,24 @@ fn scenario_names_are_file_stems() {
         assert!(err.contains(&format!("{}:{line}: name", path.display())), "{name:?}: {err}");
         assert!(!out.exists() && !dir.join("x.csv").exists(), "{name:?}: nothing written");
     }
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn a_directory_named_like_a_built_in_does_not_shadow_it() {
-    let dir = temp_dir("shadow");
+    let tmp = temp_dir("shadow");
+    let dir = tmp.path().to_path_buf();
     for _ in 0..2 {
         let o = knuckle().args(["simulate", "lab-test-1", "--out", "lab-test-1"]).current_dir(&dir).output().unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
     assert!(dir.join("lab-test-1").join("lab-test-1.csv").is_file());
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn a_stop_that_trips_at_once_is_reported_as_such() {
     // Lab test 1 starts 0.2 mm below A1Min: its lower stop has tripped at t = 0.
-    let dir = temp_dir("stop");
+    let tmp = temp_dir("stop");
+    let dir = tmp.path().to_path_buf();
     let base = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/lab-test-1.toml")).unwrap();
     let path = dir.join("at-stop.toml");
     std::fs::write(&path, base.replace("stop_at = \"lower-upper-stop\"", "stop_at = \"lower-lower-stop\"")).unwrap();
@@ -78,7 +76,6 @@ fn a_stop_that_trips_at_once_is_reported_as_such() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(summary.contains("lower-lower-stop tripped at 0.000 s after 0.00 mm of travel"), "{summary}");
     assert!(!summary.contains("not reached"), "{summary}");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 fn stderr_of(args: &[&str]) -> String {
@@ -90,7 +87,8 @@ fn stderr_of(args: &[&str]) -> String {
 
 #[test]
 fn one_validation_for_every_command() {
-    let dir = temp_dir("validation");
+    let tmp = temp_dir("validation");
+    let dir = tmp.path().to_path_buf();
     let out = dir.join("out");
     let pose = ["--config", "short", "--q-deg", "0,45,-57"];
     // Refused by both commands, naming the parameter.
@@ -126,12 +124,12 @@ fn one_validation_for_every_command() {
         let err = stderr_of(&["simulate", "lab-test-1", "--set", set, "--out", out.to_str().unwrap()]);
         assert!(err.contains("must be in") && !err.contains("0000000000"), "{set}: ranges print compactly: {err}");
     }
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn scenario_numbers_outside_what_means_something_are_refused_at_their_line() {
-    let dir = temp_dir("numbers");
+    let tmp = temp_dir("numbers");
+    let dir = tmp.path().to_path_buf();
     let base =
         std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/wave-follow-upper.toml")).unwrap();
     let cases = [
@@ -149,7 +147,6 @@ fn scenario_numbers_outside_what_means_something_are_refused_at_their_line() {
         let err = stderr_of(&["simulate", path.to_str().unwrap(), "--out", dir.join("out").to_str().unwrap()]);
         assert!(err.contains(&format!("{}:{line}:", path.display())) && err.contains(says), "{to}: {err}");
     }
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// A scenario file: `base` (a file of `scenarios/`) with `edits` applied, in `dir`.
@@ -192,7 +189,8 @@ fn well_formed_csv(path: &std::path::Path) -> usize {
 
 #[test]
 fn two_runs_into_one_directory_publish_whole_files() {
-    let dir = temp_dir("concurrent");
+    let tmp = temp_dir("concurrent");
+    let dir = tmp.path().to_path_buf();
     let out = dir.join("out");
     let children: Vec<_> = (0..2)
         .map(|i| {
@@ -211,12 +209,12 @@ fn two_runs_into_one_directory_publish_whole_files() {
     assert_eq!(listing(&out), ["lab-test-1.csv", "lab-test-1.svg"], "no temporaries left");
     assert!(well_formed_csv(&out.join("lab-test-1.csv")) > 100);
     assert!(std::fs::read_to_string(out.join("lab-test-1.svg")).unwrap().ends_with("</svg>\n"));
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn a_long_run_streams_its_csv_in_flat_memory_and_a_kill_leaves_no_debris() {
-    let dir = temp_dir("stream");
+    let tmp = temp_dir("stream");
+    let dir = tmp.path().to_path_buf();
     let out = dir.join("out");
     let path = scenario(
         &dir,
@@ -256,12 +254,12 @@ fn a_long_run_streams_its_csv_in_flat_memory_and_a_kill_leaves_no_debris() {
     eprintln!("600 s wave run: {rows} rows, peak resident memory {} MB", peak_kb / 1024);
     assert!(rows > 100_000, "every step is a row: {rows}");
     assert!(peak_kb > 0 && peak_kb < 100 * 1024, "peak resident memory {peak_kb} kB");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn a_killed_run_leaves_only_its_temporaries_which_the_next_run_removes() {
-    let dir = temp_dir("sigkill");
+    let tmp = temp_dir("sigkill");
+    let dir = tmp.path().to_path_buf();
     let out = dir.join("out");
     let long = scenario(
         &dir,
@@ -295,12 +293,12 @@ fn a_killed_run_leaves_only_its_temporaries_which_the_next_run_removes() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(listing(&out), ["killed.csv", "killed.svg"]);
     well_formed_csv(&out.join("killed.csv"));
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn a_long_run_shows_progress_on_a_terminal_only() {
-    let dir = temp_dir("progress");
+    let tmp = temp_dir("progress");
+    let dir = tmp.path().to_path_buf();
     let out = dir.join("out");
     let long = scenario(
         &dir,
@@ -341,7 +339,6 @@ fn a_long_run_shows_progress_on_a_terminal_only() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!err.contains("real time"), "progress on a pipe: {err}");
     assert!(listing(&out).is_empty(), "{:?}", listing(&out));
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -349,8 +346,9 @@ fn a_stalled_run_stops_naming_time_step_and_the_stiffest_state() {
     // Inside every range, but together the current loop becomes femtoseconds fast.
     let start = std::time::Instant::now();
     let sets = ["RE50TI=1e-6", "K=1000", "Ti=0.0001", "N=100", "Td=0.0001"];
+    let tmp = temp_dir("stall");
     let mut child = knuckle();
-    child.args(["simulate", "lab-test-1", "--out", temp_dir("stall").join("out").to_str().unwrap()]);
+    child.args(["simulate", "lab-test-1", "--out", tmp.path().join("out").to_str().unwrap()]);
     for s in sets {
         child.args(["--set", s]);
     }
@@ -367,7 +365,8 @@ fn a_stalled_run_stops_naming_time_step_and_the_stiffest_state() {
 
 #[test]
 fn output_interval_samples_the_csv_and_keeps_the_events() {
-    let dir = temp_dir("interval");
+    let tmp = temp_dir("interval");
+    let dir = tmp.path().to_path_buf();
     let out = dir.join("out");
     let o = knuckle()
         .args(["simulate", "lab-test-1", "--output-interval", "0.01", "--out", out.to_str().unwrap()])
@@ -392,12 +391,12 @@ fn output_interval_samples_the_csv_and_keeps_the_events() {
     // Bad intervals are errors.
     let err = stderr_of(&["simulate", "lab-test-1", "--output-interval", "0", "--out", out.to_str().unwrap()]);
     assert!(err.contains("--output-interval 0: must be a positive number of seconds"), "{err}");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn output_directories_that_cannot_be_say_why() {
-    let dir = temp_dir("outdirs");
+    let tmp = temp_dir("outdirs");
+    let dir = tmp.path().to_path_buf();
     let file = dir.join("a-file");
     std::fs::write(&file, "x").unwrap();
     std::os::unix::fs::symlink(dir.join("loop-b"), dir.join("loop-a")).unwrap();
@@ -412,12 +411,12 @@ fn output_directories_that_cannot_be_say_why() {
         assert!(!err.contains("File exists"), "{err}");
     }
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn a_joystick_recording_with_a_byte_order_mark_is_read() {
-    let dir = temp_dir("bom");
+    let tmp = temp_dir("bom");
+    let dir = tmp.path().to_path_buf();
     let mut csv = String::from("\u{feff}time_s,A1_counts,A2_counts,B1_counts\n");
     for i in 0..=20 {
         csv.push_str(&format!("{:.1},5000,17180,17200\n", i as f64 * 0.1));
@@ -444,5 +443,4 @@ fn a_joystick_recording_with_a_byte_order_mark_is_read() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -103,8 +103,8 @@ fn located_at_a_line(err: &str, path: &std::path::Path, case: usize) -> bool {
 
 #[test]
 fn mutated_scenario_files_end_in_0_or_a_located_error() {
-    let dir = std::env::temp_dir().join(format!("knuckle-mutations-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let tmp = tempfile::Builder::new().prefix("knuckle-mutations").tempdir().unwrap();
+    let dir = tmp.path().to_path_buf();
     std::fs::create_dir_all(&dir).unwrap();
     let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
     let (mut ok, mut rejected) = (0, 0);
@@ -138,7 +138,6 @@ fn mutated_scenario_files_end_in_0_or_a_located_error() {
     }
     eprintln!("mutated scenarios: {ok} ran, {rejected} rejected");
     assert!(ok > 10 && rejected > 10, "both outcomes occur: {ok} ran, {rejected} rejected");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -168,8 +167,8 @@ fn mutated_spec_files_compile_or_are_rejected_at_a_line() {
 
 #[test]
 fn mutated_study_files_end_in_0_or_a_located_error() {
-    let dir = std::env::temp_dir().join(format!("knuckle-study-mutations-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let tmp = tempfile::Builder::new().prefix("knuckle-study-mutations").tempdir().unwrap();
+    let dir = tmp.path().to_path_buf();
     std::fs::create_dir_all(&dir).unwrap();
     let mut rng = Rng(0x2545_F491_4F6C_DD1D);
     let (mut ok, mut rejected) = (0, 0);
@@ -209,14 +208,13 @@ fn mutated_study_files_end_in_0_or_a_located_error() {
     }
     eprintln!("mutated studies: {ok} ran, {rejected} rejected");
     assert!(ok > 10 && rejected > 10, "both outcomes occur: {ok} ran, {rejected} rejected");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn mutated_shards_are_refused_or_merge_to_the_unmutated_csv() {
     let knuckle = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_knuckle")).args(args).output().unwrap();
-    let dir = std::env::temp_dir().join(format!("knuckle-merge-mutations-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let tmp = tempfile::Builder::new().prefix("knuckle-merge-mutations").tempdir().unwrap();
+    let dir = tmp.path().to_path_buf();
     let (good, single) = (dir.join("good"), dir.join("single"));
     for k in 1..=3 {
         let o =
@@ -266,5 +264,4 @@ fn mutated_shards_are_refused_or_merge_to_the_unmutated_csv() {
     }
     eprintln!("mutated shards: {merged} merged, {rejected} refused");
     assert!(rejected > 40, "{rejected} refused");
-    std::fs::remove_dir_all(&dir).unwrap();
 }

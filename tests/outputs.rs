@@ -28,8 +28,8 @@ fn every_column_has_a_unit_suffix_and_a_description() {
 
 #[test]
 fn the_csv_header_and_rows_come_from_the_table() {
-    let dir = std::env::temp_dir().join(format!("knuckle-outputs-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let tmp = tempfile::Builder::new().prefix("knuckle-outputs").tempdir().unwrap();
+    let dir = tmp.path().to_path_buf();
     let out = Command::new(env!("CARGO_BIN_EXE_knuckle"))
         .args(["simulate", "wave-follow-upper", "--out", dir.to_str().unwrap()])
         .output()
@@ -58,7 +58,6 @@ fn the_csv_header_and_rows_come_from_the_table() {
     // The figure's panels are quantities of the table (a name it lacks would panic).
     let svg = std::fs::read_to_string(dir.join("wave-follow-upper.svg")).unwrap();
     assert!(svg.contains("tip z and its reference [m] (upper motor)") && svg.contains("motor currents [A]"));
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

@@ -174,7 +174,8 @@ fn the_lab_program_maps_joystick_counts_as_appendix_f_does() {
 fn a_recorded_joystick_session_drives_the_model() {
     // 1.5 s centred, then A1 pushed to 5000 counts (+74.5 % extension) until 5 s, then
     // released: the lower actuator runs at about 74.5 % of its free speed, then stops.
-    let dir = std::env::temp_dir().join(format!("knuckle-joystick-{}", std::process::id()));
+    let tmp = tempfile::Builder::new().prefix("knuckle-joystick").tempdir().unwrap();
+    let dir = tmp.path().to_path_buf();
     std::fs::create_dir_all(&dir).unwrap();
     let mut csv = String::from("time_s,A1_counts,A2_counts,B1_counts\n");
     for i in 0..=70 {
@@ -218,14 +219,14 @@ kind = "joystick"
     assert!((rate / free - 24405.0 / 32767.0).abs() < 0.01, "rate {rate} m/s of {free} m/s");
     assert!(at(1.4).link_rates[0].abs() < 1e-4 && at(6.5).link_rates[0].abs() < 1e-3);
     assert!(at(6.5).q[0].abs() < 1e-6 && (at(6.5).q[2] - s.initial_pose[2]).abs() < 1e-3);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn the_fourth_joystick_channel_drives_the_winch() {
     // The hoist scenario's pulse from the recording's B2 channel instead: 5000 counts
     // (Corr = 2·5000 − 34405, not negated: −74.5 %, hauling in) from 1 s to 5.3 s.
-    let dir = std::env::temp_dir().join(format!("knuckle-winch-joystick-{}", std::process::id()));
+    let tmp = tempfile::Builder::new().prefix("knuckle-winch-joystick").tempdir().unwrap();
+    let dir = tmp.path().to_path_buf();
     std::fs::create_dir_all(&dir).unwrap();
     let mut csv = String::from("time_s,A1_counts,A2_counts,B1_counts,B2_counts\n");
     for i in 0..=80 {
@@ -283,5 +284,4 @@ fn the_fourth_joystick_channel_drives_the_winch() {
     let Err(err) = s.simulation(&s.model(None, &[]).unwrap()) else { panic!("a recording without B2 ran") };
     let err = err.to_string();
     assert!(err.contains("winch.toml:4:") && err.contains("B2_counts"), "{err}");
-    std::fs::remove_dir_all(&dir).unwrap();
 }

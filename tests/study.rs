@@ -251,7 +251,8 @@ fn shards_merge_into_the_single_runs_file_and_threads_do_not_change_it() {
     let two = sweep(&study, &[], SweepOptions { threads: Some(2), ..Default::default() }).unwrap().csv;
     assert_eq!(single, two);
     for n in [1, 3, 4] {
-        let dir = std::env::temp_dir().join(format!("knuckle-shards-{}-{n}", std::process::id()));
+        let tmp = tempfile::Builder::new().prefix("knuckle-shards").tempdir().unwrap();
+        let dir = tmp.path().to_path_buf();
         let dirs: Vec<_> = (1..=n).map(|k| dir.join(format!("part{k}"))).collect();
         for (k, d) in dirs.iter().enumerate() {
             std::fs::create_dir_all(d).unwrap();
@@ -267,7 +268,6 @@ fn shards_merge_into_the_single_runs_file_and_threads_do_not_change_it() {
             std::fs::remove_file(dirs[1].join(shard_file(&study.name, 2, n))).unwrap();
             assert_eq!(merge(&dirs).unwrap_err(), format!("shard 2 of {n} of fig-5.28 is missing"));
         }
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
 
@@ -301,7 +301,8 @@ fn bad_study_files_are_errors_at_their_line() {
 
 #[test]
 fn knuckle_sweep_writes_the_csv_and_reports() {
-    let dir = std::env::temp_dir().join(format!("knuckle-sweep-cli-{}", std::process::id()));
+    let tmp = tempfile::Builder::new().prefix("knuckle-sweep-cli").tempdir().unwrap();
+    let dir = tmp.path().to_path_buf();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_knuckle"))
         .args(["sweep", "fig-5.4", "--quiet", "--out"])
         .arg(&dir)
@@ -340,7 +341,6 @@ fn knuckle_sweep_writes_the_csv_and_reports() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown study `fig-5.99`; built in: fig-5.2"));
     assert!(!dir.join("none").exists());
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -423,7 +423,8 @@ fn drive_sizing_runs_lab_test_1_per_point_as_simulate_does() {
 
 #[test]
 fn emit_sbatch_writes_an_array_and_a_merge_and_refuses_unquotable_paths() {
-    let dir = std::env::temp_dir().join(format!("knuckle-sbatch-{}", std::process::id()));
+    let tmp = tempfile::Builder::new().prefix("knuckle-sbatch").tempdir().unwrap();
+    let dir = tmp.path().to_path_buf();
     let script = dir.join("sweep.sbatch");
     std::fs::create_dir_all(&dir).unwrap();
     let run = |out: &std::path::Path| {
@@ -462,7 +463,6 @@ fn emit_sbatch_writes_an_array_and_a_merge_and_refuses_unquotable_paths() {
         String::from_utf8_lossy(&bad.stderr)
     );
     assert!(!script.exists() && !dir.join("with space").exists());
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -534,7 +534,8 @@ fn solver_options_reach_a_scenario_studys_runs() {
     use knuckle::scenario::run::run;
     use knuckle::scenario::Scenario;
     use knuckle::sim::solver::Method;
-    let dir = std::env::temp_dir().join(format!("knuckle-sweep-solver-{}", std::process::id()));
+    let tmp = tempfile::Builder::new().prefix("knuckle-sweep-solver").tempdir().unwrap();
+    let dir = tmp.path().to_path_buf();
     // `words` (split at spaces), then each option with its path.
     let knuckle = |words: &str, paths: &[(&str, &std::path::Path)]| {
         let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_knuckle"));
@@ -580,5 +581,4 @@ fn solver_options_reach_a_scenario_studys_runs() {
     let err = String::from_utf8_lossy(&refused.stderr);
     assert!(err.contains("fig-5.4 is a static study"), "{err}");
     assert!(!static_out.exists());
-    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -234,32 +234,10 @@ fn suggest(s: &[String]) -> String {
     }
 }
 
-/// Names in `known` closest to `name` (edit distance ≤ a third of the length, at least 2), best first.
+/// Names in `known` closest to `name`, best first (the one implementation the runtime
+/// shares: `knuckle_naming::closest`).
 pub fn closest_names<'a>(name: &str, known: impl IntoIterator<Item = &'a str>) -> Vec<String> {
-    let limit = (name.chars().count() / 3).max(2);
-    let lower = name.to_lowercase();
-    let mut scored: Vec<(usize, String)> = known
-        .into_iter()
-        .map(|k| (edit_distance(&lower, &k.to_lowercase()), k.to_string()))
-        .filter(|(d, _)| *d <= limit)
-        .collect();
-    scored.sort();
-    scored.into_iter().take(3).map(|(_, k)| k).collect()
-}
-
-/// Levenshtein distance between two strings.
-pub fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut cur = vec![i + 1];
-        for (j, cb) in b.iter().enumerate() {
-            let sub = prev[j] + usize::from(ca != *cb);
-            cur.push(sub.min(prev[j + 1] + 1).min(cur[j] + 1));
-        }
-        prev = cur;
-    }
-    prev[b.len()]
+    knuckle_naming::closest(name, known)
 }
 
 /// Something went wrong in the derivation or emission, after the spec was accepted.
