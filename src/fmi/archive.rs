@@ -30,69 +30,22 @@ pub enum ArchiveError {
     Write(#[from] WriteError),
 }
 
-/// CRC-32 (IEEE, reflected, as zip uses).
-pub fn crc32(bytes: &[u8]) -> u32 {
-    let mut table = [0u32; 256];
-    for (i, entry) in table.iter_mut().enumerate() {
-        let mut c = i as u32;
-        for _ in 0..8 {
-            c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
-        }
-        *entry = c;
-    }
-    !bytes.iter().fold(!0u32, |c, &b| table[((c ^ b as u32) & 0xff) as usize] ^ (c >> 8))
-}
-
-/// A zip archive of stored entries, in memory.
-pub fn zip(entries: &[(&str, &[u8])]) -> Vec<u8> {
-    // 1 January 2026, 00:00, MS-DOS format.
-    let (time, date): (u16, u16) = (0, ((2026 - 1980) << 9) | (1 << 5) | 1);
-    let mut out = Vec::new();
-    let mut central = Vec::new();
+/// A zip archive of stored (uncompressed) entries, in memory, by the zip crate: in the
+/// given order, each dated 1 January 2026, 00:00, with the permissions of a regular file
+/// (`rw-r--r--`), so that the same entries give the same bytes.
+pub fn zip(entries: &[(&str, &[u8])]) -> std::io::Result<Vec<u8>> {
+    use zip::write::SimpleFileOptions;
+    let date = zip::DateTime::from_date_and_time(2026, 1, 1, 0, 0, 0).expect("a valid date");
+    let options = SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Stored)
+        .last_modified_time(date)
+        .unix_permissions(0o644);
+    let mut archive = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
     for (name, data) in entries {
-        let offset = out.len() as u32;
-        let crc = crc32(data);
-        let size = data.len() as u32;
-        let header = |sig: u32, central: bool| {
-            let mut h = Vec::new();
-            h.extend_from_slice(&sig.to_le_bytes());
-            if central {
-                h.extend_from_slice(&20u16.to_le_bytes()); // made by
-            }
-            h.extend_from_slice(&20u16.to_le_bytes()); // needed
-            h.extend_from_slice(&0u16.to_le_bytes()); // flags
-            h.extend_from_slice(&0u16.to_le_bytes()); // stored
-            h.extend_from_slice(&time.to_le_bytes());
-            h.extend_from_slice(&date.to_le_bytes());
-            h.extend_from_slice(&crc.to_le_bytes());
-            h.extend_from_slice(&size.to_le_bytes());
-            h.extend_from_slice(&size.to_le_bytes());
-            h.extend_from_slice(&(name.len() as u16).to_le_bytes());
-            h.extend_from_slice(&0u16.to_le_bytes()); // extra
-            if central {
-                h.extend_from_slice(&0u16.to_le_bytes()); // comment
-                h.extend_from_slice(&0u16.to_le_bytes()); // disk
-                h.extend_from_slice(&0u16.to_le_bytes()); // internal attributes
-                h.extend_from_slice(&((0o100644u32) << 16).to_le_bytes()); // external: a regular file
-                h.extend_from_slice(&offset.to_le_bytes());
-            }
-            h.extend_from_slice(name.as_bytes());
-            h
-        };
-        out.extend_from_slice(&header(0x0403_4b50, false));
-        out.extend_from_slice(data);
-        central.extend_from_slice(&header(0x0201_4b50, true));
+        archive.start_file(*name, options).map_err(std::io::Error::other)?;
+        archive.write_all(data)?;
     }
-    let (start, size) = (out.len() as u32, central.len() as u32);
-    out.extend_from_slice(&central);
-    out.extend_from_slice(&0x0605_4b50u32.to_le_bytes());
-    out.extend_from_slice(&[0; 4]); // disks
-    out.extend_from_slice(&(entries.len() as u16).to_le_bytes());
-    out.extend_from_slice(&(entries.len() as u16).to_le_bytes());
-    out.extend_from_slice(&size.to_le_bytes());
-    out.extend_from_slice(&start.to_le_bytes());
-    out.extend_from_slice(&0u16.to_le_bytes());
-    out
+    Ok(archive.finish().map_err(std::io::Error::other)?.into_inner())
 }
 
 /// The default place of the FMU library: beside the running `knuckle` executable
@@ -122,7 +75,8 @@ pub fn write_fmu(configuration: Configuration, library: &Path, out: &Path) -> Re
         (&binary, &so),
         ("documentation/index.html", index.as_bytes()),
         ("documentation/variables.md", docs.as_bytes()),
-    ]);
+    ])
+    .map_err(|source| WriteError { path: out.into(), source })?;
     write_atomically(out, |w: &mut dyn Write| w.write_all(&bytes))?;
     Ok(bytes.len())
 }
