@@ -34,6 +34,7 @@
 //! slowest), then protocol and pose: the same order whatever the thread count or shard.
 
 pub mod figure;
+pub mod merge;
 pub mod statics;
 pub mod sweep;
 
