@@ -40,6 +40,9 @@
 //! ```
 
 #![warn(missing_docs)]
+// No unsafe code but in the two modules that say why (`sim::linear_solver`,
+// `sim::solver`).
+#![deny(unsafe_code)]
 
 pub mod cli;
 pub mod control;

@@ -7,6 +7,7 @@
 //! instances are independent (and `Send`: importers may step them from any thread, one
 //! call at a time per instance, as FMI requires). Build the archive with `knuckle fmu`.
 #![allow(non_snake_case)]
+#![deny(unsafe_op_in_unsafe_fn)]
 
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};

@@ -10,10 +10,16 @@ pub mod hoist;
 pub mod integrator;
 pub mod jacobian;
 pub mod layout;
+// AVX2 intrinsics and raw pointers checked once per factorization in the LU's
+// refactorization and solves (its module documentation measures why).
+#[allow(unsafe_code)]
 pub mod linear_solver;
 pub mod parameters;
 pub mod parts;
 pub mod simulation;
+// The solver owns its problem and the diffsol solver that borrows it: one lifetime
+// extension and the `Send` it implies, justified where they stand.
+#[allow(unsafe_code)]
 pub mod solver;
 pub mod topology;
 

@@ -38,6 +38,7 @@ pub mod figure;
 mod file;
 pub mod merge;
 mod ranges;
+mod rows;
 pub mod statics;
 pub mod sweep;
 
