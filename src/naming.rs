@@ -1,5 +1,5 @@
 //! Suggestions for misspelt names (parameters, scenario keys), the "did you mean" clause
-//! of error messages and numbers as messages print them: the `knuckle-naming` crate,
+//! of error messages, numbers as messages print them and the line of a byte offset: the `knuckle-naming` crate,
 //! which the generator shares.
 
-pub use knuckle_naming::{closest, did_you_mean, number};
+pub use knuckle_naming::{closest, did_you_mean, line_of, number};

@@ -220,26 +220,8 @@ pub struct ConfigurationDecl {
     pub range_deg: BTreeMap<String, Spanned<[f64; 2]>>,
 }
 
-/// Converts byte offsets into 1-based line numbers.
-pub struct Lines {
-    starts: Vec<usize>,
-}
-
-impl Lines {
-    /// Indexes the line starts of `src`.
-    pub fn new(src: &str) -> Self {
-        let mut starts = vec![0];
-        starts.extend(src.match_indices('\n').map(|(i, _)| i + 1));
-        Lines { starts }
-    }
-    /// The line holding byte `offset`.
-    pub fn line(&self, offset: usize) -> usize {
-        match self.starts.binary_search(&offset) {
-            Ok(i) => i + 1,
-            Err(i) => i,
-        }
-    }
-}
+/// The line index of a spec's text (one implementation with the runtime's).
+pub use knuckle_naming::Lines;
 
 /// Parses spec text. `file` is used in error messages.
 pub fn parse(file: &str, src: &str) -> Result<SpecFile, SpecError> {

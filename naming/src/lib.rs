@@ -2,7 +2,36 @@
 //! (`knuckle-codegen`, whose spec errors suggest frames, points and parameters) and the
 //! runtime (`knuckle`, whose errors suggest parameters, keys and names): the closest
 //! known names by edit distance (Levenshtein, from the strsim crate), the "did you mean"
-//! clause, and numbers printed compactly.
+//! clause, numbers printed compactly, and the line of a byte offset in a file's text.
+
+/// The line starts of a text, to find the 1-based line of a byte offset (a spec's,
+/// a scenario's or a study's errors name it).
+#[derive(Debug, Clone)]
+pub struct Lines {
+    starts: Vec<usize>,
+}
+
+impl Lines {
+    /// Indexes the line starts of `text`.
+    pub fn new(text: &str) -> Self {
+        let mut starts = vec![0];
+        starts.extend(text.match_indices('\n').map(|(i, _)| i + 1));
+        Lines { starts }
+    }
+
+    /// The 1-based line holding byte `offset` (the last line past the end).
+    pub fn line(&self, offset: usize) -> usize {
+        match self.starts.binary_search(&offset) {
+            Ok(i) => i + 1,
+            Err(i) => i,
+        }
+    }
+}
+
+/// The 1-based line of byte `offset` in `text`.
+pub fn line_of(text: &str, offset: usize) -> usize {
+    Lines::new(text).line(offset)
+}
 
 /// A number as messages print it: plainly from 1e-4 to 1e6 (and 0), else in exponent
 /// form (`1e160`, not 161 digits).
@@ -53,6 +82,12 @@ mod tests {
             ("1e160".into(), "-16".into(), "0.0023".into(), "1e-9".into(), "0".into())
         );
         assert_eq!(did_you_mean(&[]), "");
+        // Lines against a count of the newlines before the offset.
+        let text = "a = 1\n\nb = [\n  2]\n";
+        for offset in 0..text.len() + 3 {
+            let counted = text.as_bytes()[..offset.min(text.len())].iter().filter(|&&b| b == b'\n').count() + 1;
+            assert_eq!(line_of(text, offset), counted, "offset {offset}");
+        }
         assert_eq!(did_you_mean(&["L1".into(), "L2".into()]), "; did you mean `L1`, `L2`?");
     }
 }

@@ -96,6 +96,23 @@ pub(crate) fn unknown_configuration(spec: &SpecInfo, name: &str) -> CliError {
     }
 }
 
+/// The options `simulate` and `sweep` share: the arm, the parameter overrides and the
+/// output directory.
+#[derive(clap::Args, Debug, Clone)]
+pub struct RunArgs {
+    /// Arm configuration (long or short), replacing the scenario's or the study's.
+    #[arg(long)]
+    pub config: Option<String>,
+    /// Override a parameter (SI units, appendix E.1 names), for example --set LAGR=30;
+    /// repeatable; applied after the file's `[parameters]`. A study refuses a parameter
+    /// it varies, and a static study a drive parameter; `m0` sets a study's load.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// Directory for the outputs: CSV, figure, shard manifest (created if missing).
+    #[arg(long, default_value = "out")]
+    pub out: std::path::PathBuf,
+}
+
 /// The adaptive solver's options of `simulate` and of scenario studies' `sweep`.
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct SolverArgs {

@@ -1,23 +1,16 @@
 //! `knuckle simulate`: a scenario run streamed to its CSV within the output budget, its
 //! figure and summary published together, with a warning and progress for a long run.
 
-use super::{names_a_file, output_directory, parse_overrides, CliError, SolverArgs};
+use super::{names_a_file, output_directory, parse_overrides, CliError, RunArgs, SolverArgs};
 
 /// Arguments of `knuckle simulate`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct SimulateArgs {
     /// A built-in scenario (`knuckle scenarios` lists them) or a scenario file (.toml).
     pub scenario: String,
-    /// Arm configuration, overriding the scenario's (long or short).
-    #[arg(long)]
-    pub config: Option<String>,
-    /// Override any spec, drive or controller parameter (SI units), for example
-    /// --set LAGR=30; repeatable; applied after the scenario's `[parameters]`.
-    #[arg(long = "set", value_name = "NAME=VALUE")]
-    pub set: Vec<String>,
-    /// Directory for the CSV and the SVG plot (created if missing).
-    #[arg(long, default_value = "out")]
-    pub out: std::path::PathBuf,
+    /// The arm, the overrides and the output directory.
+    #[command(flatten)]
+    pub run: RunArgs,
     /// Record the CSV at this fixed interval, in seconds (events are recorded too), instead of
     /// at every solver step; overrides the scenario's `output_interval_s`.
     #[arg(long, value_name = "SECONDS")]
@@ -51,9 +44,9 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
     };
     let mut scenario = scenario;
     scenario.solver = args.solver.over(scenario.solver)?;
-    let overrides = parse_overrides(&args.set)?;
+    let overrides = parse_overrides(&args.run.set)?;
     // Every override is validated with the initial pose before anything runs or is written.
-    let model = scenario.model(args.config.as_deref(), &overrides).map_err(RunError::from)?;
+    let model = scenario.model(args.run.config.as_deref(), &overrides).map_err(RunError::from)?;
     let interval = match args.output_interval {
         Some(dt) if !(dt > 0.0 && dt.is_finite()) => {
             return Err(CliError::BadArgument(format!("--output-interval {dt}: must be a positive number of seconds")))
@@ -88,9 +81,9 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
             progress = ProgressReport::Lines;
         }
     }
-    let created = output_directory(&args.out)?;
-    let csv_path = args.out.join(format!("{}.csv", scenario.name));
-    let svg_path = args.out.join(format!("{}.svg", scenario.name));
+    let created = output_directory(&args.run.out)?;
+    let csv_path = args.run.out.join(format!("{}.csv", scenario.name));
+    let svg_path = args.run.out.join(format!("{}.svg", scenario.name));
     let result = (|| -> Result<String, CliError> {
         // Both files' paths are checked before the run, not only when each is written.
         atomic::check_target(&svg_path).map_err(RunError::from)?;
@@ -119,7 +112,7 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
     })();
     if result.is_err() && created {
         // Nothing was published: leave no empty directory behind either.
-        let _ = std::fs::remove_dir(&args.out);
+        let _ = std::fs::remove_dir(&args.run.out);
     }
     result
 }

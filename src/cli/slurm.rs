@@ -60,13 +60,13 @@ pub(super) fn emit_sbatch(
     } else {
         given.to_string()
     };
-    let out = absolute(&args.out)?;
+    let out = absolute(&args.run.out)?;
     let logs = out.join("slurm");
     let mut options = Vec::new();
-    if let Some(c) = &args.config {
+    if let Some(c) = &args.run.config {
         options.extend(["--config".to_string(), c.clone()]);
     }
-    for s in &args.set {
+    for s in &args.run.set {
         options.extend(["--set".to_string(), s.clone()]);
     }
     options.extend(args.solver.words());

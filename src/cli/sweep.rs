@@ -2,7 +2,7 @@
 //! them, with its manifest) and the merge of shards, the overrides checked (never
 //! ignored).
 
-use super::{names_a_file, output_directory, parse_overrides, unknown_configuration, CliError, SolverArgs};
+use super::{names_a_file, output_directory, parse_overrides, unknown_configuration, CliError, RunArgs, SolverArgs};
 use crate::naming::closest;
 
 /// Arguments of `knuckle sweep`.
@@ -15,16 +15,9 @@ pub struct SweepArgs {
     /// A built-in study (`knuckle studies` lists them) or a study file (.toml).
     #[arg(required = true)]
     pub study: Option<String>,
-    /// Arm configuration, replacing the study's (long or short).
-    #[arg(long)]
-    pub config: Option<String>,
-    /// Override a spec parameter (SI units), for example --set h=0.5; repeatable;
-    /// applied after the study's `[parameters]` (a varied parameter keeps its values).
-    #[arg(long = "set", value_name = "NAME=VALUE")]
-    pub set: Vec<String>,
-    /// Directory for the CSV (created if missing).
-    #[arg(long, default_value = "out")]
-    pub out: std::path::PathBuf,
+    /// The arm, the overrides and the output directory.
+    #[command(flatten)]
+    pub run: RunArgs,
     /// Worker threads (default: one per core).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -110,7 +103,7 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
             known: Study::list().into_iter().map(|(n, _)| n).collect::<Vec<_>>().join(", "),
         })?
     };
-    if let Some(c) = &args.config {
+    if let Some(c) = &args.run.config {
         let configuration = crate::specs::knuckle_boom::Configuration::from_name(c)
             .ok_or_else(|| unknown_configuration(&crate::specs::knuckle_boom::SPEC, c))?;
         study.configurations = vec![configuration];
@@ -123,7 +116,7 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
             args.max_points
         )));
     }
-    let overrides = study_overrides(&mut study, &args.set)?;
+    let overrides = study_overrides(&mut study, &args.run.set)?;
     if args.solver.any() {
         let Some(scenario) = study.scenario.as_mut() else {
             return Err(CliError::BadArgument(format!(
@@ -155,11 +148,11 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
     } else {
         Progress::Lines
     };
-    let created = output_directory(&args.out)?;
-    let targets = crate::study::sweep::output_paths(&study, &args.out, shard);
+    let created = output_directory(&args.run.out)?;
+    let targets = crate::study::sweep::output_paths(&study, &args.run.out, shard);
     if let Err(e) = targets.iter().try_for_each(|p| crate::io::atomic::check_target(p)) {
         if created {
-            let _ = std::fs::remove_dir(&args.out);
+            let _ = std::fs::remove_dir(&args.run.out);
         }
         return Err(CliError::Sweep(e.to_string()));
     }
@@ -167,14 +160,15 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
         Ok(r) => r,
         Err(e) => {
             if created {
-                let _ = std::fs::remove_dir(&args.out);
+                let _ = std::fs::remove_dir(&args.run.out);
             }
             return Err(CliError::Sweep(e.to_string()));
         }
     };
-    let written = crate::study::sweep::write_outputs(&study, &result, &args.out, shard, &sweep_words(args, &overrides));
+    let written =
+        crate::study::sweep::write_outputs(&study, &result, &args.run.out, shard, &sweep_words(args, &overrides));
     if written.is_err() && created {
-        let _ = std::fs::remove_dir(&args.out);
+        let _ = std::fs::remove_dir(&args.run.out);
     }
     let paths = written.map_err(|e| CliError::Sweep(e.to_string()))?;
     let wrote = paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(" and ");
@@ -229,10 +223,10 @@ fn study_overrides(study: &mut crate::study::Study, sets: &[String]) -> Result<V
 /// carry them, and `sweep merge` joins only shards made with the same.
 fn sweep_words(args: &SweepArgs, overrides: &[(String, f64)]) -> Vec<String> {
     let mut words = Vec::new();
-    if let Some(c) = &args.config {
+    if let Some(c) = &args.run.config {
         words.extend(["--config".to_string(), c.clone()]);
     }
-    for (name, value) in parse_overrides(&args.set).unwrap_or_default() {
+    for (name, value) in parse_overrides(&args.run.set).unwrap_or_default() {
         if name == "m0" || overrides.iter().any(|(n, _)| *n == name) {
             words.extend(["--set".to_string(), format!("{name}={value:e}")]);
         }

@@ -65,9 +65,7 @@ pub fn base_unit(unit: &str) -> Option<BaseUnit> {
     Some(out)
 }
 
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
-}
+use crate::io::xml_escape as escape;
 
 /// A real as XML text: the shortest that round-trips.
 fn real(v: f64) -> String {

@@ -258,9 +258,7 @@ pub(crate) fn panel_frame(
     }
 }
 
-pub(crate) fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
-}
+pub(crate) use crate::io::xml_escape as escape;
 
 /// The SVG figure of `run` in a finished temporary for `path`, ready to publish.
 pub fn svg_file(scenario: &Scenario, run: &Run, path: &Path) -> Result<Pending, WriteError> {

@@ -338,10 +338,7 @@ struct FileMotor {
     motor_failure_s: Option<Spanned<f64>>,
 }
 
-/// 1-based line of byte offset `offset` in `text`.
-fn line_of(text: &str, offset: usize) -> usize {
-    text[..offset.min(text.len())].bytes().filter(|&b| b == b'\n').count() + 1
-}
+use crate::naming::line_of;
 
 impl Scenario {
     /// Parses and validates scenario `text`; `file` names it in errors and `dir` is where

@@ -84,9 +84,7 @@ struct FileProtocol {
     theta3_deg: Spanned<toml::Value>,
 }
 
-fn line_of(text: &str, offset: usize) -> usize {
-    text[..offset.min(text.len())].matches('\n').count() + 1
-}
+use crate::naming::line_of;
 
 /// A `[[vary]]` table's values before they are made: a list as written, or a range.
 type Values<'t> = Result<AngleRange, &'t Vec<f64>>;
