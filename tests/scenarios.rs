@@ -168,6 +168,13 @@ fn the_lab_program_maps_joystick_counts_as_appendix_f_does() {
     assert_eq!(err.unwrap_err().to_string(), "s.csv:3: time 0 s does not increase");
     let err = parse_recording("time_s,A1_counts,A2_counts,B1_counts\n0,17000,70000,17000\n", "s.csv");
     assert!(err.unwrap_err().to_string().starts_with("s.csv:2: A2_counts = 70000"));
+    // Blank lines are skipped and counted; fields are trimmed.
+    let text = "time_s, A1_counts ,A2_counts,B1_counts\n\n0, 17000,17000,17000\n\n0,1,2,3\n";
+    assert_eq!(parse_recording(text, "s.csv").unwrap_err().to_string(), "s.csv:5: time 0 s does not increase");
+    let err = parse_recording("time_s,A1_counts,A2_counts,B1_counts\n0,1,2\n", "s.csv").unwrap_err();
+    assert_eq!(err.to_string(), "s.csv:2: expected 4 values, found 3");
+    let err = parse_recording("time_s,A1_counts,A2_counts,B1_counts\n0,1,x,3\n", "s.csv").unwrap_err();
+    assert_eq!(err.to_string(), "s.csv:2: `0,1,x,3` is not 4 numbers");
 }
 
 #[test]

@@ -106,40 +106,58 @@ pub fn read_recording(path: &Path) -> Result<Recording, RecordingError> {
     parse_recording(&text, &name)
 }
 
-/// Parses a recording from `text`; `name` is used in errors.
+/// Parses a recording from `text` (the csv crate: fields trimmed, blank lines
+/// skipped); `name` is used in errors, with the line of the row at fault.
 pub fn parse_recording(text: &str, name: &str) -> Result<Recording, RecordingError> {
     let err = |line: usize, message: String| RecordingError::Format { path: name.into(), line, message };
-    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
-    let (_, header) = lines.next().ok_or_else(|| err(1, "empty file".into()))?;
-    let columns: Vec<&str> = header.split(',').map(str::trim).collect();
+    // The line of a record from its byte offset, past the blank lines the csv crate
+    // skipped before it (its own line count does not count them).
+    let line_of = |p: Option<&csv::Position>| {
+        p.map_or(1, |p| {
+            let start = (p.byte() as usize).min(text.len());
+            let skipped = text[start..].len() - text[start..].trim_start_matches(['\r', '\n']).len();
+            crate::naming::line_of(text, start + skipped)
+        })
+    };
+    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).flexible(true).from_reader(text.as_bytes());
+    let header = reader.headers().map_err(|e| err(line_of(e.position()), e.to_string()))?.clone();
+    let columns: Vec<&str> = header.iter().collect();
+    if columns.is_empty() || columns == [""] {
+        return Err(err(1, "empty file".into()));
+    }
     let with_winch = columns.len() == 5 && columns[4] == WINCH_COLUMN;
     if columns[..columns.len().min(4)] != RECORDING_COLUMNS || !(columns.len() == 4 || with_winch) {
         return Err(err(
             1,
             format!(
-                "header must be `{}` (and `,{WINCH_COLUMN}` for the winch), found `{header}`",
-                RECORDING_COLUMNS.join(",")
+                "header must be `{}` (and `,{WINCH_COLUMN}` for the winch), found `{}`",
+                RECORDING_COLUMNS.join(","),
+                columns.join(",")
             ),
         ));
     }
     let width = columns.len();
     let mut rows: [Vec<(f64, f64)>; 4] = Default::default();
     let mut last = f64::NEG_INFINITY;
-    for (i, l) in lines {
-        let values: Result<Vec<f64>, _> = l.split(',').map(|v| v.trim().parse::<f64>()).collect();
-        let values = values.map_err(|_| err(i + 1, format!("`{l}` is not {width} numbers")))?;
+    for record in reader.records() {
+        let record = record.map_err(|e| err(line_of(e.position()), e.to_string()))?;
+        let line = line_of(record.position());
+        let values: Result<Vec<f64>, _> = record.iter().map(str::parse::<f64>).collect();
+        let values = values.map_err(|_| {
+            err(line, format!("`{}` is not {width} numbers", record.iter().collect::<Vec<_>>().join(",")))
+        })?;
         if values.len() != width {
-            return Err(err(i + 1, format!("expected {width} values, found {}", values.len())));
+            return Err(err(line, format!("expected {width} values, found {}", values.len())));
         }
         let t = values[0];
         if !(t.is_finite() && t > last) {
-            return Err(err(i + 1, format!("time {t} s does not increase")));
+            return Err(err(line, format!("time {t} s does not increase")));
         }
         last = t;
         for c in 0..width - 1 {
             let v = values[c + 1];
             if !(0.0..=65535.0).contains(&v) {
-                return Err(err(i + 1, format!("{} = {v} is outside 0-65535 counts", columns[c + 1])));
+                return Err(err(line, format!("{} = {v} is outside 0-65535 counts", columns[c + 1])));
             }
             rows[c].push((t, v));
         }
