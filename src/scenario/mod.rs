@@ -379,54 +379,10 @@ impl Scenario {
                 format!("load_kg = {}: a mass cannot be negative", crate::naming::number(load)),
             ));
         }
-        let output_interval = match &raw.output_interval_s {
-            None => None,
-            Some(v) => match number(v, "output_interval_s")? {
-                dt if dt > 0.0 => Some(dt),
-                dt => {
-                    return Err(at(
-                        v.span(),
-                        format!("output_interval_s = {}: must be positive", crate::naming::number(dt)),
-                    ))
-                }
-            },
-        };
-        let duration = number(&raw.duration_s, "duration_s")?;
-        if duration < MIN_DURATION {
-            return Err(at(
-                raw.duration_s.span(),
-                format!("duration_s = {}: must be at least {MIN_DURATION:e} s", crate::naming::number(duration)),
-            ));
-        }
-        let stop_at = match &raw.stop_at {
-            None => None,
-            Some(s) => Some(match s.get_ref().as_str() {
-                "lower-lower-stop" => StopAt { link: 0, upper: false },
-                "lower-upper-stop" => StopAt { link: 0, upper: true },
-                "upper-lower-stop" => StopAt { link: 1, upper: false },
-                "upper-upper-stop" => StopAt { link: 1, upper: true },
-                other => {
-                    return Err(at(
-                        s.span(),
-                        format!(
-                            "unknown stop_at `{other}`; known: lower-lower-stop, lower-upper-stop, upper-lower-stop, upper-upper-stop"
-                        ),
-                    ))
-                }
-            }),
-        };
+        let (duration, output_interval) = parse_times(&raw, &at, &number)?;
+        let stop_at = parse_stop_at(&raw.stop_at, &at)?;
         let pose = [&raw.initial_pose.theta1_deg, &raw.initial_pose.theta2_deg, &raw.initial_pose.theta3_deg];
-        let mut initial_pose = [0.0; 3];
-        for (i, v) in pose.iter().enumerate() {
-            let deg = number(v, &format!("theta{}_deg", i + 1))?;
-            if deg.abs() > 360.0 {
-                return Err(at(
-                    v.span(),
-                    format!("theta{}_deg = {}: an initial angle is within ±360 deg", i + 1, crate::naming::number(deg)),
-                ));
-            }
-            initial_pose[i] = deg.to_radians();
-        }
+        let initial_pose = parse_initial_pose(pose, &number, &at)?;
         let mut lines = Lines {
             configuration: line_of(text, raw.configuration.span().start),
             load: line_of(text, raw.load_kg.span().start),
@@ -435,29 +391,10 @@ impl Scenario {
             joystick_file: 1,
             solver: 1,
         };
-        let mut motors =
-            [MotorPlan::Speed(Signal::Zero), MotorPlan::Speed(Signal::Zero), MotorPlan::Speed(Signal::Zero)];
         let gravity = Configuration::from_name(&configuration).expect("checked above").info().values[param::g];
-        let mut uses_joystick = false;
-        let mut motor_failures = [None; 3];
-        for motor in Motor::ALL {
-            let d = motor.index();
-            let entry = match motor {
-                Motor::Lower => &raw.lower,
-                Motor::Upper => &raw.upper,
-                Motor::Slew => &raw.slew,
-            };
-            let Some(m) = entry else { continue };
-            lines.motors[d] = line_of(text, m.span().start);
-            motors[d] = motor_plan(motor, m.get_ref(), gravity, &at, &number)?;
-            if let Some(f) = &m.get_ref().motor_failure_s {
-                match number(f, &format!("[{}] motor_failure_s", motor.name()))? {
-                    t if t >= 0.0 => motor_failures[d] = Some(t),
-                    _ => return Err(at(f.span(), format!("[{}] motor_failure_s must not be negative", motor.name()))),
-                }
-            }
-            uses_joystick |= matches!(motors[d], MotorPlan::Joystick(_));
-        }
+        let (motors, motor_failures, motor_lines) = parse_motors(&raw, gravity, text, &at, &number)?;
+        lines.motors = motor_lines;
+        let mut uses_joystick = motors.iter().any(|m| matches!(m, MotorPlan::Joystick(_)));
         let hoist = hoist::parse(raw.load.as_ref(), raw.winch.as_ref(), raw.brake.as_ref(), &at, &number, &|offset| {
             line_of(text, offset)
         })?;
@@ -468,62 +405,19 @@ impl Scenario {
                 Some(dir.join(f.get_ref()))
             }
             (None, true) => {
-                return Err(ScenarioError {
-                    file: file.into(),
-                    line: 1,
-                    message: "a motor or the winch has kind = \"joystick\" but no joystick_file is given".into(),
-                })
+                let message = "a motor or the winch has kind = \"joystick\" but no joystick_file is given";
+                return Err(ScenarioError { file: file.into(), line: 1, message: message.into() });
             }
             (Some(f), false) => {
                 return Err(at(f.span(), "joystick_file is given but no motor or winch has kind = \"joystick\"".into()))
             }
             (None, false) => None,
         };
-        let mut parameters: Vec<(String, f64, usize)> = Vec::new();
-        for (k, v) in &raw.parameters {
-            let name = k.get_ref();
-            if knuckle_boom::SPEC.parameter_index(name).is_none()
-                && crate::sim::parameters::drive_parameter_index(name).is_none()
-            {
-                return Err(at(
-                    k.span(),
-                    format!(
-                        "unknown parameter `{name}`{}",
-                        crate::naming::did_you_mean(&crate::naming::closest(
-                            name,
-                            crate::sim::crane::parameter_names()
-                        ))
-                    ),
-                ));
-            }
-            if name == "m0" {
-                return Err(at(k.span(), "set the load with load_kg, not parameters.m0".into()));
-            }
-            parameters.push((name.clone(), number(v, name)?, line_of(text, v.span().start)));
-        }
-        parameters.sort_by_key(|p| p.2);
+        let parameters = parse_parameters(&raw.parameters, text, &at, &number)?;
         let mut solver = SolverSettings::default();
         if let Some(table) = &raw.solver {
             lines.solver = line_of(text, table.span().start);
-            let f = table.get_ref();
-            if let Some(m) = &f.method {
-                solver.method =
-                    Some(SolverSettings::method_named(m.get_ref(), "[solver] method").map_err(|e| at(m.span(), e))?);
-            }
-            let tolerance = |v: &Option<Spanned<f64>>,
-                             key: &str,
-                             check: fn(f64, &str) -> Result<f64, String>|
-             -> Result<Option<f64>, ScenarioError> {
-                v.as_ref()
-                    .map(|v| check(*v.get_ref(), &format!("[solver] {key}")).map_err(|e| at(v.span(), e)))
-                    .transpose()
-            };
-            solver.relative_tolerance =
-                tolerance(&f.relative_tolerance, "relative_tolerance", SolverSettings::relative)?;
-            solver.absolute_tolerance =
-                tolerance(&f.absolute_tolerance, "absolute_tolerance", SolverSettings::absolute)?;
-            solver.absolute_tolerance_rates =
-                tolerance(&f.absolute_tolerance_rates, "absolute_tolerance_rates", SolverSettings::absolute)?;
+            solver = parse_solver(table.get_ref(), &at)?;
         }
         let scenario = Scenario {
             name: raw.name.get_ref().clone(),
@@ -748,6 +642,142 @@ impl Scenario {
 
 type At<'a> = dyn Fn(std::ops::Range<usize>, String) -> ScenarioError + 'a;
 type Number<'a> = dyn Fn(&Spanned<f64>, &str) -> Result<f64, ScenarioError> + 'a;
+
+/// `duration_s` (at least [`MIN_DURATION`]) and `output_interval_s` (positive, if given).
+fn parse_times(raw: &FileScenario, at: &At, number: &Number) -> Result<(f64, Option<f64>), ScenarioError> {
+    let shown = crate::naming::number;
+    let output_interval = match &raw.output_interval_s {
+        None => None,
+        Some(v) => match number(v, "output_interval_s")? {
+            dt if dt > 0.0 => Some(dt),
+            dt => return Err(at(v.span(), format!("output_interval_s = {}: must be positive", shown(dt)))),
+        },
+    };
+    let duration = number(&raw.duration_s, "duration_s")?;
+    if duration < MIN_DURATION {
+        let message = format!("duration_s = {}: must be at least {MIN_DURATION:e} s", shown(duration));
+        return Err(at(raw.duration_s.span(), message));
+    }
+    Ok((duration, output_interval))
+}
+
+/// `stop_at`: the stop switch whose trip ends the run.
+fn parse_stop_at(stop: &Option<Spanned<String>>, at: &At) -> Result<Option<StopAt>, ScenarioError> {
+    let Some(s) = stop else { return Ok(None) };
+    Ok(Some(match s.get_ref().as_str() {
+        "lower-lower-stop" => StopAt { link: 0, upper: false },
+        "lower-upper-stop" => StopAt { link: 0, upper: true },
+        "upper-lower-stop" => StopAt { link: 1, upper: false },
+        "upper-upper-stop" => StopAt { link: 1, upper: true },
+        other => {
+            return Err(at(
+                s.span(),
+                format!(
+                    "unknown stop_at `{other}`; known: lower-lower-stop, lower-upper-stop, upper-lower-stop, upper-upper-stop"
+                ),
+            ))
+        }
+    }))
+}
+
+/// `[initial_pose]`: θ1-θ3 in degrees, each within ±360°, as radians.
+fn parse_initial_pose(pose: [&Spanned<f64>; 3], number: &Number, at: &At) -> Result<[f64; 3], ScenarioError> {
+    let mut initial_pose = [0.0; 3];
+    for (i, v) in pose.iter().enumerate() {
+        let deg = number(v, &format!("theta{}_deg", i + 1))?;
+        if deg.abs() > 360.0 {
+            return Err(at(
+                v.span(),
+                format!("theta{}_deg = {}: an initial angle is within ±360 deg", i + 1, crate::naming::number(deg)),
+            ));
+        }
+        initial_pose[i] = deg.to_radians();
+    }
+    Ok(initial_pose)
+}
+
+/// The three motors' tables: what drives each, when it fails, and its table's line.
+type Motors = ([MotorPlan; 3], [Option<f64>; 3], [usize; 3]);
+
+/// `[lower]`, `[upper]` and `[slew]`: each motor's plan (speed zero without a table),
+/// its failure time and the line of its table.
+fn parse_motors(
+    raw: &FileScenario,
+    gravity: f64,
+    text: &str,
+    at: &At,
+    number: &Number,
+) -> Result<Motors, ScenarioError> {
+    let mut plans = [MotorPlan::Speed(Signal::Zero), MotorPlan::Speed(Signal::Zero), MotorPlan::Speed(Signal::Zero)];
+    let (mut failures, mut lines) = ([None; 3], [1; 3]);
+    for motor in Motor::ALL {
+        let d = motor.index();
+        let entry = match motor {
+            Motor::Lower => &raw.lower,
+            Motor::Upper => &raw.upper,
+            Motor::Slew => &raw.slew,
+        };
+        let Some(m) = entry else { continue };
+        lines[d] = line_of(text, m.span().start);
+        plans[d] = motor_plan(motor, m.get_ref(), gravity, at, number)?;
+        if let Some(f) = &m.get_ref().motor_failure_s {
+            match number(f, &format!("[{}] motor_failure_s", motor.name()))? {
+                t if t >= 0.0 => failures[d] = Some(t),
+                _ => return Err(at(f.span(), format!("[{}] motor_failure_s must not be negative", motor.name()))),
+            }
+        }
+    }
+    Ok((plans, failures, lines))
+}
+
+/// `[parameters]`: spec or drive parameters (the load is `load_kg`, not `m0`), each
+/// with its value and line, in file order.
+fn parse_parameters(
+    table: &BTreeMap<Spanned<String>, Spanned<f64>>,
+    text: &str,
+    at: &At,
+    number: &Number,
+) -> Result<Vec<(String, f64, usize)>, ScenarioError> {
+    let mut parameters = Vec::new();
+    for (k, v) in table {
+        let name = k.get_ref();
+        if knuckle_boom::SPEC.parameter_index(name).is_none()
+            && crate::sim::parameters::drive_parameter_index(name).is_none()
+        {
+            let suggestions = crate::naming::closest(name, crate::sim::crane::parameter_names());
+            return Err(at(
+                k.span(),
+                format!("unknown parameter `{name}`{}", crate::naming::did_you_mean(&suggestions)),
+            ));
+        }
+        if name == "m0" {
+            return Err(at(k.span(), "set the load with load_kg, not parameters.m0".into()));
+        }
+        parameters.push((name.clone(), number(v, name)?, line_of(text, v.span().start)));
+    }
+    parameters.sort_by_key(|p| p.2);
+    Ok(parameters)
+}
+
+/// `[solver]`: the method and the tolerances it sets.
+fn parse_solver(f: &FileSolver, at: &At) -> Result<SolverSettings, ScenarioError> {
+    let mut solver = SolverSettings::default();
+    if let Some(m) = &f.method {
+        solver.method =
+            Some(SolverSettings::method_named(m.get_ref(), "[solver] method").map_err(|e| at(m.span(), e))?);
+    }
+    let tolerance = |v: &Option<Spanned<f64>>,
+                     key: &str,
+                     check: fn(f64, &str) -> Result<f64, String>|
+     -> Result<Option<f64>, ScenarioError> {
+        v.as_ref().map(|v| check(*v.get_ref(), &format!("[solver] {key}")).map_err(|e| at(v.span(), e))).transpose()
+    };
+    solver.relative_tolerance = tolerance(&f.relative_tolerance, "relative_tolerance", SolverSettings::relative)?;
+    solver.absolute_tolerance = tolerance(&f.absolute_tolerance, "absolute_tolerance", SolverSettings::absolute)?;
+    solver.absolute_tolerance_rates =
+        tolerance(&f.absolute_tolerance_rates, "absolute_tolerance_rates", SolverSettings::absolute)?;
+    Ok(solver)
+}
 
 fn motor_plan(which: Motor, m: &FileMotor, gravity: f64, at: &At, number: &Number) -> Result<MotorPlan, ScenarioError> {
     let kind = m.kind.get_ref().as_str();
