@@ -125,8 +125,17 @@ impl Pending {
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
         let tmp = target.with_file_name(format!(".{name}.{}.{n}.tmp", std::process::id()));
         PENDING.lock().unwrap_or_else(|e| e.into_inner()).push(tmp.clone());
-        // A new file: never one that someone placed at the temporary's name.
-        let file = File::options().write(true).create_new(true).open(&tmp).map_err(|source| {
+        // A new file, never one that someone placed at the temporary's name: an entry
+        // there (a killed run's of the same process id, or a link) is unlinked, never
+        // followed, and the file created anew.
+        let create = || File::options().write(true).create_new(true).open(&tmp);
+        let file = match create() {
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                std::fs::remove_file(&tmp).and_then(|()| create())
+            }
+            other => other,
+        }
+        .map_err(|source| {
             forget(&tmp);
             WriteError { path: target.to_path_buf(), source }
         })?;
@@ -222,4 +231,32 @@ pub fn write_atomically(
     let mut file = Pending::create(path)?;
     contents(file.writer()).map_err(|e| file.error(e))?;
     publish(vec![file.finish()?])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_entry_at_the_temporarys_name_is_replaced_not_followed() {
+        let tmp_dir = tempfile::tempdir().unwrap();
+        let dir = tmp_dir.path();
+        let target = dir.join("run.csv");
+        // What the next temporary of this process will be named: a stale file (a killed
+        // run's whose process id came back) and a link to a file elsewhere.
+        let elsewhere = dir.join("elsewhere.txt");
+        std::fs::write(&elsewhere, "keep").unwrap();
+        for stale in [None, Some(&elsewhere)] {
+            let n = COUNTER.load(Ordering::Relaxed);
+            let tmp = dir.join(format!(".run.csv.{}.{n}.tmp", std::process::id()));
+            match stale {
+                None => std::fs::write(&tmp, "stale").unwrap(),
+                Some(to) => std::os::unix::fs::symlink(to, &tmp).unwrap(),
+            }
+            write_atomically(&target, |w| w.write_all(b"new")).unwrap();
+            assert_eq!(std::fs::read_to_string(&target).unwrap(), "new");
+            assert!(!tmp.exists(), "the temporary was renamed into place");
+        }
+        assert_eq!(std::fs::read_to_string(&elsewhere).unwrap(), "keep", "the link was not followed");
+    }
 }
