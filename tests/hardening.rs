@@ -583,14 +583,27 @@ fn a_run_on_a_long_wire_is_warned_of_before_it_starts() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let mut first = String::new();
-    std::io::BufReader::new(child.stderr.take().unwrap()).read_line(&mut first).unwrap();
+    let mut reader = std::io::BufReader::new(child.stderr.take().unwrap());
+    // The warning, then (not a terminal, yet warned of) a progress line every 10 s of
+    // wall time; read on a thread, so that a missing line fails within a minute.
+    let (send, receive) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let (mut first, mut progress) = (String::new(), String::new());
+        let _ = reader.read_line(&mut first);
+        let _ = reader.read_line(&mut progress);
+        let _ = send.send((first, progress));
+    });
+    let (first, progress) = receive.recv_timeout(std::time::Duration::from_secs(60)).unwrap_or_default();
     let _ = child.kill();
     let _ = child.wait();
     assert!(
         first.starts_with("warning: pendulum-release: a wire of 200 elements over 6 s may take about")
             && first.contains("progress follows"),
         "{first}"
+    );
+    assert!(
+        progress.starts_with("pendulum-release: t = ") && progress.trim_end().ends_with(" s of wall time"),
+        "{progress}"
     );
     // The 5-element run of the built-in scenario is not warned of.
     let o = run(&["simulate", "pendulum-release", "--out", s(&dir.join("out"))]);
