@@ -40,8 +40,8 @@
 //! ```
 
 #![warn(missing_docs)]
-// No unsafe code but in the two modules that say why (`sim::linear_solver`,
-// `sim::solver`).
+// No unsafe code but in the module that says why (`sim::solver`); the LU's AVX2 code is
+// the `knuckle-sparse-lu` crate's.
 #![deny(unsafe_code)]
 
 pub mod cli;

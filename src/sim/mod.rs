@@ -1,8 +1,8 @@
 //! The crane assembled from its parts and how it is integrated: the [`parts`] shape,
 //! the [`topology`] table, the state [`layout`], the drive and controller [`parameters`]
 //! table, the assembly and right-hand side ([`crane`]), the fixed-step reference
-//! [`integrator`], the adaptive [`solver`] with its difference [`jacobian`] and its
-//! [`linear_solver`], and the steppable [`simulation`].
+//! [`integrator`], the adaptive [`solver`] with its difference [`jacobian`] (its LU on
+//! the wire is the `knuckle-sparse-lu` crate's), and the steppable [`simulation`].
 
 pub mod base;
 pub mod crane;
@@ -10,10 +10,6 @@ pub mod hoist;
 pub mod integrator;
 pub mod jacobian;
 pub mod layout;
-// AVX2 intrinsics and raw pointers checked once per factorization in the LU's
-// refactorization and solves (its module documentation measures why).
-#[allow(unsafe_code)]
-pub mod linear_solver;
 pub mod parameters;
 pub mod parts;
 pub mod simulation;

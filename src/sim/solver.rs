@@ -31,7 +31,10 @@ use crate::sim::integrator::{
     settle_events, Borrowed, DynHybrid, DynSystem, Fixed, Hybrid, IntegrationError, Smooth, System,
 };
 use crate::sim::jacobian::{DifferenceJacobian, JacobianStructure};
-use crate::sim::linear_solver::SparseAwareLu;
+use knuckle_sparse_lu::SparseAwareLu;
+
+#[cfg(feature = "lu-comparison")]
+mod lu_comparison;
 
 /// Why an adaptive run stopped early.
 #[derive(Debug, thiserror::Error)]
@@ -255,9 +258,6 @@ pub fn integrate_hybrid_dyn<S: DynHybrid>(
     Ok((solver.time(), solver.state().to_vec()))
 }
 
-/// diffsol's vector type for the nalgebra back end.
-type DiffsolVector = <NalgebraMat<f64> as diffsol::matrix::MatrixCommon>::V;
-
 /// What the solver's closures share with the [`HybridSolver`]: the system and the first
 /// failure of its right-hand side or event functions.
 struct Shared<S: DynSystem> {
@@ -297,22 +297,23 @@ trait Segment {
 /// A BDF with the problem it solves. The solver borrows the problem, which sits in a
 /// box of its own that never moves and outlives it: `solver` is declared first, so it
 /// is dropped first, and the borrow is never handed out.
-struct Live<P, B> {
+struct Live<P, B, V> {
     solver: B,
     /// The last interpolated state, reused so that interpolating does not allocate.
-    interpolated: Option<DiffsolVector>,
+    interpolated: Option<V>,
     _problem: Box<P>,
 }
 
-fn read(y: &DiffsolVector, out: &mut [f64]) {
+fn read<V: Vector<T = f64>>(y: &V, out: &mut [f64]) {
     for (i, v) in out.iter_mut().enumerate() {
         *v = y.get_index(i);
     }
 }
 
-impl<'a, Eqn, B> Segment for Live<OdeSolverProblem<Eqn>, B>
+impl<'a, Eqn, B, V> Segment for Live<OdeSolverProblem<Eqn>, B, V>
 where
-    Eqn: OdeEquations + Op<T = f64, V = DiffsolVector> + 'a,
+    V: Vector<T = f64>,
+    Eqn: OdeEquations + Op<T = f64, V = V> + 'a,
     B: OdeSolverMethod<'a, Eqn>,
 {
     fn step(&mut self) -> Result<OdeSolverStopReason<f64>, DiffsolError> {
@@ -529,51 +530,77 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
             let Tolerances { absolute, absolute_rates, .. } = self.tolerances;
             (0..n).map(|i| if system.is_position(i) { absolute } else { absolute_rates.unwrap_or(absolute) }).collect()
         };
-        let problem = OdeBuilder::<NalgebraMat<f64>>::new()
-            .t0(self.t)
-            .rtol(self.tolerances.relative)
-            .atol(absolute)
-            .rhs_implicit(
-                move |x, _p, t, y| rhs.eval(x, t, y),
-                move |x, _p, t, v, y| {
-                    let before = jac.evaluations.get();
-                    jac.jacobian.borrow_mut().product(x, t, v, y, |x, t, y| jac.eval(x, t, y));
-                    jac.jacobian_evaluations.set(jac.jacobian_evaluations.get() + jac.evaluations.get() - before);
-                },
-            )
-            .root(
-                move |x, _p, t, y| {
-                    let result = root.system.borrow_mut().events(t, x, y);
-                    if let Err(source) = result {
-                        root.failure.borrow_mut().get_or_insert(IntegrationError::System { t, source });
-                        y.iter_mut().for_each(|v| *v = 1.0);
-                    }
-                },
-                events,
-            )
-            .init(move |_p, _t, y| y.copy_from_slice(&x_start), n)
-            .build()
-            .map_err(failed)?;
-        let mut problem = Box::new(problem);
-        // The run's length is bounded by its end time, not by a step count.
-        problem.ode_options.max_number_timesteps = usize::MAX;
-        // SAFETY: the problem lives in its own box, which `Live` keeps, never moves out of
-        // and drops after the solver (field order); the reference does not leave `Live`.
-        let borrowed: &'s OdeSolverProblem<_> = unsafe { &*(problem.as_ref() as *const OdeSolverProblem<_>) };
+        // The segment on diffsol's matrix type `$matrix`, its method `$method` (`bdf` or
+        // `esdirk34`) and the LU `$lu` of its Newton iterations.
+        macro_rules! live {
+            ($matrix:ty, $method:ident, $lu:ty) => {{
+                let problem = OdeBuilder::<$matrix>::new()
+                    .t0(self.t)
+                    .rtol(self.tolerances.relative)
+                    .atol(absolute)
+                    .rhs_implicit(
+                        move |x, _p, t, y| rhs.eval(x, t, y),
+                        move |x, _p, t, v, y| {
+                            let before = jac.evaluations.get();
+                            #[cfg(feature = "lu-comparison")]
+                            if lu_comparison::answer_sparsity_probe(&jac, x, t, v, y) {
+                                return;
+                            }
+                            jac.jacobian.borrow_mut().product(x, t, v, y, |x, t, y| jac.eval(x, t, y));
+                            jac.jacobian_evaluations
+                                .set(jac.jacobian_evaluations.get() + jac.evaluations.get() - before);
+                        },
+                    )
+                    .root(
+                        move |x, _p, t, y| {
+                            let result = root.system.borrow_mut().events(t, x, y);
+                            if let Err(source) = result {
+                                root.failure.borrow_mut().get_or_insert(IntegrationError::System { t, source });
+                                y.iter_mut().for_each(|v| *v = 1.0);
+                            }
+                        },
+                        events,
+                    )
+                    .init(move |_p, _t, y| y.copy_from_slice(&x_start), n)
+                    .build()
+                    .map_err(failed)?;
+                let mut problem = Box::new(problem);
+                // The run's length is bounded by its end time, not by a step count.
+                problem.ode_options.max_number_timesteps = usize::MAX;
+                // SAFETY: the problem lives in its own box, which `Live` keeps, never moves out of
+                // and drops after the solver (field order); the reference does not leave `Live`.
+                let borrowed: &'s OdeSolverProblem<_> = unsafe { &*(problem.as_ref() as *const OdeSolverProblem<_>) };
+                let solver = borrowed.$method::<$lu>().map_err(failed)?;
+                Box::new(Live { solver, interpolated: None, _problem: problem }) as Box<dyn Segment + 's>
+            }};
+        }
         // BDF (the rigid crane's 21 states) factorizes with diffsol's dense LU, ESDIRK34
-        // (the crane with its wire, 61 states and more) with the LU that uses the
-        // iteration matrix's sparsity (pendulum-follow on BDF: 494 M instructions with
-        // diffsol's, 509 M with the sparse-aware one).
+        // (the crane with its wire, 61 states and more) with knuckle's LU that uses the
+        // iteration matrix's sparsity (docs/performance.md, "The Newton iterations' LU":
+        // it takes 0.56-0.70 of the instructions of the best of diffsol's LUs, KLU; on
+        // BDF's rigid crane, pendulum-follow took 494 M instructions with diffsol's dense
+        // LU, 509 M with it).
         self.ended.segments += 1;
+        #[cfg(feature = "lu-comparison")]
+        if self.tolerances.method == Method::Esdirk34 {
+            if let Some(lu) = lu_comparison::chosen() {
+                self.segment = Some(match lu {
+                    lu_comparison::Lu::Nalgebra => live!(NalgebraMat<f64>, esdirk34, NalgebraLU<f64>),
+                    lu_comparison::Lu::Faer => live!(diffsol::FaerMat<f64>, esdirk34, diffsol::FaerLU<f64>),
+                    lu_comparison::Lu::FaerSparse => {
+                        live!(diffsol::FaerSparseMat<f64>, esdirk34, diffsol::FaerSparseLU<f64>)
+                    }
+                    lu_comparison::Lu::Klu => {
+                        live!(diffsol::FaerSparseMat<f64>, esdirk34, diffsol::KLU<diffsol::FaerSparseMat<f64>>)
+                    }
+                });
+                self.stop = f64::NAN;
+                return Ok(());
+            }
+        }
         self.segment = Some(match self.tolerances.method {
-            Method::Bdf => {
-                let solver = borrowed.bdf::<NalgebraLU<f64>>().map_err(failed)?;
-                Box::new(Live { solver, interpolated: None, _problem: problem })
-            }
-            Method::Esdirk34 => {
-                let solver = borrowed.esdirk34::<SparseAwareLu>().map_err(failed)?;
-                Box::new(Live { solver, interpolated: None, _problem: problem })
-            }
+            Method::Bdf => live!(NalgebraMat<f64>, bdf, NalgebraLU<f64>),
+            Method::Esdirk34 => live!(NalgebraMat<f64>, esdirk34, SparseAwareLu),
         });
         self.stop = f64::NAN;
         Ok(())
