@@ -36,10 +36,40 @@ pub fn line_of(text: &str, offset: usize) -> usize {
 /// A number as messages print it: plainly from 1e-4 to 1e6 (and 0), else in exponent
 /// form (`1e160`, not 161 digits).
 pub fn number(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() || (1e-4..1e6).contains(&v.abs()) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
+    Decimal::with_plain_below(v, 1e6).to_string()
+}
+
+/// A number as knuckle writes it into its CSVs (and, with a lower bound for the plain
+/// form, its messages): the shortest text that reads back to the same value
+/// (Rust's round-trip formatting), plain from 1e-4 up to 1e15 (`0.5270894341022875`,
+/// `-45`, `1833.2`), in exponent form outside (`9.87e-41`, `1e20`); `-0` prints as `0`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Decimal {
+    value: f64,
+    plain_below: f64,
+}
+
+impl Decimal {
+    /// `v` as a CSV field.
+    pub fn new(v: f64) -> Decimal {
+        Decimal::with_plain_below(v, 1e15)
+    }
+
+    /// `v`, plain from 1e-4 up to `plain_below`.
+    pub fn with_plain_below(v: f64, plain_below: f64) -> Decimal {
+        // −0 compares equal to 0 and prints as 0.
+        Decimal { value: if v == 0.0 { 0.0 } else { v }, plain_below }
+    }
+}
+
+impl std::fmt::Display for Decimal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (v, a) = (self.value, self.value.abs());
+        if a == 0.0 || !a.is_finite() || (1e-4..self.plain_below).contains(&a) {
+            write!(f, "{v}")
+        } else {
+            write!(f, "{v:e}")
+        }
     }
 }
 
@@ -89,5 +119,29 @@ mod tests {
             assert_eq!(line_of(text, offset), counted, "offset {offset}");
         }
         assert_eq!(did_you_mean(&["L1".into(), "L2".into()]), "; did you mean `L1`, `L2`?");
+    }
+
+    /// CSV numbers read back to the same bits (the parser as the oracle), in the plain
+    /// form between 1e-4 and 1e15 and the exponent form outside, never `-0`.
+    #[test]
+    fn decimals_are_shortest_round_trips() {
+        let d = |v: f64| Decimal::new(v).to_string();
+        assert_eq!(d(0.5270894341022875), "0.5270894341022875");
+        assert_eq!((d(-0.0), d(0.0), d(1472.0), d(-45.0)), ("0".into(), "0".into(), "1472".into(), "-45".into()));
+        assert_eq!(
+            (d(6.6e-63), d(1e20), d(1e-4), d(0.99e-4)),
+            ("6.6e-63".into(), "1e20".into(), "0.0001".into(), "9.9e-5".into())
+        );
+        assert_eq!((d(f64::NAN), d(f64::INFINITY)), ("NaN".into(), "inf".into()));
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..20_000 {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let v = f64::from_bits(state);
+            if v.is_finite() {
+                let text = d(v);
+                assert_eq!(text.parse::<f64>().unwrap().to_bits(), if v == 0.0 { 0 } else { v.to_bits() }, "{text}");
+                assert!(text.contains('e') != (v == 0.0 || (1e-4..1e15).contains(&v.abs())), "{text}");
+            }
+        }
     }
 }

@@ -144,7 +144,7 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
     let progress = if args.quiet {
         Progress::Quiet
     } else if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        Progress::Bar
+        Progress::Terminal
     } else {
         Progress::Lines
     };

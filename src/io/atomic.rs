@@ -161,6 +161,17 @@ impl Pending {
     }
 }
 
+/// The temporary's writer, as a [`Write`] of its own (the `csv` crate writes into it).
+impl Write for Pending {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.writer().write(buf)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.writer().flush()
+    }
+}
+
 impl Drop for Pending {
     /// An unpublished temporary is removed.
     fn drop(&mut self) {

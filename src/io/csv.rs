@@ -1,11 +1,14 @@
 //! The CSV of a run: the header and every row from the output table
-//! ([`crate::io::outputs`]), values in Rust's shortest round-trip exponent form,
-//! streamed row by row to a temporary file that is published when the run ends
-//! ([`crate::io::atomic`]), within an [`OutputBudget`] of rows and bytes that stops a
-//! run before it fills a disk.
+//! ([`crate::io::outputs`]), written by the `csv` crate, values as the shortest decimals
+//! that read back to the same numbers ([`knuckle_naming::Decimal`]: `0.5270894341022875`,
+//! `6.6e-63`, never `-0`), streamed row by row to a temporary file that is published when
+//! the run ends ([`crate::io::atomic`]), within an [`OutputBudget`] of rows and bytes
+//! that stops a run before it fills a disk.
 
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+use knuckle_naming::Decimal;
 
 use crate::io::atomic::{publish, Pending, WriteError};
 use crate::io::outputs::outputs;
@@ -47,10 +50,15 @@ impl Default for OutputBudget {
 
 /// A CSV being streamed to its temporary.
 pub struct CsvWriter {
-    file: Pending,
-    line: String,
+    csv: csv::Writer<Pending>,
+    /// The file's path, for errors.
+    path: PathBuf,
+    /// One field's text, reused from field to field.
+    field: String,
     budget: OutputBudget,
     rows: u64,
+    /// The bytes of the rows so far (the numbers need no quotes: their fields' lengths,
+    /// the commas and the newlines).
     bytes: u64,
 }
 
@@ -62,43 +70,49 @@ impl CsvWriter {
 
     /// Starts the CSV for `path` with its header, within `budget`.
     pub fn with_budget(path: &Path, budget: OutputBudget) -> Result<CsvWriter, WriteError> {
-        let mut file = Pending::create(path)?;
-        let header = header().join(",");
-        writeln!(file.writer(), "{header}").map_err(|e| file.error(e))?;
-        Ok(CsvWriter { file, line: String::new(), budget, rows: 0, bytes: header.len() as u64 + 1 })
+        let file = Pending::create(path)?;
+        let header = header();
+        let bytes = header.iter().map(|h| h.len() as u64 + 1).sum();
+        let mut csv = csv::WriterBuilder::new().from_writer(file);
+        let error = |e: csv::Error| WriteError { path: path.to_path_buf(), source: e.into() };
+        csv.write_record(&header).map_err(error)?;
+        Ok(CsvWriter { csv, path: path.to_path_buf(), field: String::new(), budget, rows: 0, bytes })
+    }
+
+    /// The error of this file for `source`.
+    fn error(&self, source: std::io::Error) -> WriteError {
+        WriteError { path: self.path.clone(), source }
     }
 
     /// Appends the row of `s`; an error once the row would exceed the budget.
     pub fn write(&mut self, s: &Sample) -> Result<(), WriteError> {
-        self.line.clear();
-        for (i, q) in outputs().iter().enumerate() {
-            if i > 0 {
-                self.line.push(',');
-            }
-            let _ = write!(self.line, "{:e}", q.value(s));
-        }
-        self.line.push('\n');
         self.rows += 1;
-        self.bytes += self.line.len() as u64;
+        for q in outputs() {
+            self.field.clear();
+            let _ = write!(self.field, "{}", Decimal::new(q.value(s)));
+            self.bytes += self.field.len() as u64 + 1;
+            self.csv.write_field(&self.field).map_err(|e| self.error(e.into()))?;
+        }
         if self.rows > self.budget.max_rows || self.bytes > self.budget.max_bytes {
             let spent = if self.rows > self.budget.max_rows {
                 format!("{} rows (--max-rows)", self.budget.max_rows)
             } else {
                 format!("{} MB (--max-output-mb)", self.budget.max_bytes as f64 / 1e6)
             };
-            return Err(self.file.error(std::io::Error::other(format!(
+            return Err(self.error(std::io::Error::other(format!(
                 "the output budget of {spent} is spent at t = {} s; raise it, or record less often with \
                  --output-interval",
                 crate::naming::number(s.t)
             ))));
         }
-        let line = &self.line;
-        self.file.writer().write_all(line.as_bytes()).map_err(|e| self.file.error(e))
+        self.csv.write_record(None::<&[u8]>).map_err(|e| self.error(e.into()))
     }
 
     /// The finished temporary, ready to publish.
     pub fn finish(self) -> Result<Pending, WriteError> {
-        self.file.finish()
+        let path = self.path;
+        let file = self.csv.into_inner().map_err(|e| WriteError { path, source: e.into_error() })?;
+        file.finish()
     }
 }
 

@@ -5,6 +5,7 @@
 pub mod atomic;
 pub mod csv;
 pub mod outputs;
+pub mod progress;
 pub mod summary;
 pub mod svg;
 

@@ -5,7 +5,6 @@
 //! stiffest state, and the key figures (travel time, RMS tracking error). What a run
 //! writes is [`crate::io`]'s.
 
-use std::io::Write as _;
 use std::time::Instant;
 
 use nalgebra::Vector3;
@@ -82,17 +81,7 @@ pub struct RunOptions {
     pub progress: ProgressReport,
 }
 
-/// How a run reports its progress on standard error.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum ProgressReport {
-    /// Nothing.
-    #[default]
-    Quiet,
-    /// A line rewritten in place every half second, from two seconds on (a terminal).
-    Terminal,
-    /// A line every ten seconds (a pipe or a file, for a run warned of as long).
-    Lines,
-}
+pub use crate::io::progress::ProgressReport;
 
 /// The measured cost of runs on the wire: (elements `NWE`, wall seconds per simulated
 /// second) of `pendulum-release` (6 s) on this project's 2-core machine, which took
@@ -261,54 +250,39 @@ pub fn run_streamed(
     })
 }
 
-/// Progress on stderr: simulated time and rate, every half second of wall time, from
-/// two seconds on (a quick run prints nothing).
+/// A run's progress on stderr: simulated time and rate, on a terminal every half second
+/// of wall time from two seconds on (a quick run prints nothing), on lines every ten.
 struct Progress<'a> {
     name: &'a str,
     duration: f64,
-    report: ProgressReport,
-    clock: Instant,
-    last: f64,
-    printed: bool,
+    lines: bool,
+    shown: crate::io::progress::Progress,
 }
 
 impl<'a> Progress<'a> {
     fn new(name: &'a str, duration: f64, report: ProgressReport) -> Self {
-        Progress { name, duration, report, clock: Instant::now(), last: 0.0, printed: false }
+        use crate::io::progress::Cadence;
+        let cadence = match report {
+            ProgressReport::Lines => Cadence::Every { first: 10.0, every: 10.0 },
+            _ => Cadence::Every { first: 2.0, every: 0.5 },
+        };
+        let shown = crate::io::progress::Progress::new(report, cadence);
+        Progress { name, duration, lines: report == ProgressReport::Lines, shown }
     }
 
     fn update(&mut self, t: f64) {
-        let (first, every, start) = match self.report {
-            ProgressReport::Quiet => return,
-            ProgressReport::Terminal => (2.0, 0.5, "\r"),
-            ProgressReport::Lines => (10.0, 10.0, ""),
-        };
-        let wall = self.clock.elapsed().as_secs_f64();
-        if wall >= first && wall - self.last >= every {
-            self.last = wall;
-            self.printed = true;
-            // A standard error that cannot be written is no reason to stop the run.
+        let (name, duration, lines) = (self.name, self.duration, self.lines);
+        self.shown.update(t, |wall| {
             // A slow run's rate and time with the digits that still move.
             let rate = t / wall.max(1e-9);
             let (digits, rate_digits) = (if rate < 1.0 { 4 } else { 1 }, if rate < 10.0 { 3 } else { 0 });
-            let tail = if self.report == ProgressReport::Lines {
-                format!(", {wall:.0} s of wall time\n")
-            } else {
-                "   ".into()
-            };
-            let _ = write!(
-                std::io::stderr().lock(),
-                "{start}{}: t = {t:.digits$} s of {:.1} s ({rate:.rate_digits$}x real time){tail}",
-                self.name,
-                self.duration,
-            );
-        }
+            let tail = if lines { format!(", {wall:.0} s of wall time") } else { String::new() };
+            format!("{name}: t = {t:.digits$} s of {duration:.1} s ({rate:.rate_digits$}x real time){tail}")
+        });
     }
 
-    fn finish(&self) {
-        if self.printed && self.report == ProgressReport::Terminal {
-            let _ = writeln!(std::io::stderr().lock());
-        }
+    fn finish(self) {
+        self.shown.finish(None);
     }
 }
 

@@ -13,8 +13,9 @@ pub mod layout;
 pub mod parameters;
 pub mod parts;
 pub mod simulation;
-// The solver owns its problem and the diffsol solver that borrows it: one lifetime
-// extension and the `Send` it implies, justified where they stand.
+// The solver shares its system with diffsol's closures through an `Rc` and is sent
+// between threads as a whole (an FMU's importer steps it from a thread pool): one
+// `unsafe impl Send`, justified where it stands.
 #[allow(unsafe_code)]
 pub mod solver;
 pub mod topology;

@@ -22,8 +22,7 @@ use std::rc::Rc;
 
 use diffsol::ode_solver::OdeSolverStatistics;
 use diffsol::{
-    DiffsolError, NalgebraLU, NalgebraMat, OdeBuilder, OdeEquations, OdeSolverMethod, OdeSolverProblem,
-    OdeSolverStopReason, Op, Vector,
+    DiffsolError, NalgebraLU, NalgebraMat, OdeBuilder, OdeEquations, OdeSolverMethod, OdeSolverStopReason, Op, Vector,
 };
 use nalgebra::SVector;
 
@@ -294,14 +293,12 @@ trait Segment {
     fn statistics(&self) -> OdeSolverStatistics;
 }
 
-/// A BDF with the problem it solves. The solver borrows the problem, which sits in a
-/// box of its own that never moves and outlives it: `solver` is declared first, so it
-/// is dropped first, and the borrow is never handed out.
-struct Live<P, B, V> {
+/// One segment's method (BDF or ESDIRK34) on its problem, with its last interpolated
+/// state, reused so that interpolating does not allocate.
+struct SegmentMethod<Eqn, B, V> {
     solver: B,
-    /// The last interpolated state, reused so that interpolating does not allocate.
     interpolated: Option<V>,
-    _problem: Box<P>,
+    _equations: std::marker::PhantomData<fn() -> Eqn>,
 }
 
 fn read<V: Vector<T = f64>>(y: &V, out: &mut [f64]) {
@@ -310,7 +307,7 @@ fn read<V: Vector<T = f64>>(y: &V, out: &mut [f64]) {
     }
 }
 
-impl<'a, Eqn, B, V> Segment for Live<OdeSolverProblem<Eqn>, B, V>
+impl<'a, Eqn, B, V> Segment for SegmentMethod<Eqn, B, V>
 where
     V: Vector<T = f64>,
     Eqn: OdeEquations + Op<T = f64, V = V> + 'a,
@@ -338,6 +335,38 @@ where
     }
     fn statistics(&self) -> OdeSolverStatistics {
         self.solver.get_statistics().clone()
+    }
+}
+
+/// A segment's problem and the method that borrows it, in one value (ouroboros keeps
+/// the problem where the borrow can rely on it).
+#[ouroboros::self_referencing]
+struct Live<'s, P: 's> {
+    lifetime: std::marker::PhantomData<&'s ()>,
+    problem: P,
+    #[borrows(problem)]
+    #[not_covariant]
+    method: Box<dyn Segment + 'this>,
+}
+
+impl<'s, P: 's> Segment for Live<'s, P> {
+    fn step(&mut self) -> Result<OdeSolverStopReason<f64>, DiffsolError> {
+        self.with_method_mut(|m| m.step())
+    }
+    fn set_stop_time(&mut self, t: f64) -> Result<(), DiffsolError> {
+        self.with_method_mut(|m| m.set_stop_time(t))
+    }
+    fn time(&self) -> f64 {
+        self.with_method(|m| m.time())
+    }
+    fn state_into(&self, out: &mut [f64]) {
+        self.with_method(|m| m.state_into(out))
+    }
+    fn interpolate_into(&mut self, t: f64, out: &mut [f64]) -> Result<(), DiffsolError> {
+        self.with_method_mut(|m| m.interpolate_into(t, out))
+    }
+    fn statistics(&self) -> OdeSolverStatistics {
+        self.with_method(|m| m.statistics())
     }
 }
 
@@ -564,14 +593,20 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
                     .init(move |_p, _t, y| y.copy_from_slice(&x_start), n)
                     .build()
                     .map_err(failed)?;
-                let mut problem = Box::new(problem);
+                let mut problem = problem;
                 // The run's length is bounded by its end time, not by a step count.
                 problem.ode_options.max_number_timesteps = usize::MAX;
-                // SAFETY: the problem lives in its own box, which `Live` keeps, never moves out of
-                // and drops after the solver (field order); the reference does not leave `Live`.
-                let borrowed: &'s OdeSolverProblem<_> = unsafe { &*(problem.as_ref() as *const OdeSolverProblem<_>) };
-                let solver = borrowed.$method::<$lu>().map_err(failed)?;
-                Box::new(Live { solver, interpolated: None, _problem: problem }) as Box<dyn Segment + 's>
+                let live = LiveTryBuilder {
+                    lifetime: std::marker::PhantomData,
+                    problem,
+                    method_builder: |problem| -> Result<Box<dyn Segment + '_>, DiffsolError> {
+                        let solver = problem.$method::<$lu>()?;
+                        Ok(Box::new(SegmentMethod { solver, interpolated: None, _equations: std::marker::PhantomData }))
+                    },
+                }
+                .try_build()
+                .map_err(failed)?;
+                Box::new(live) as Box<dyn Segment + 's>
             }};
         }
         // BDF (the rigid crane's 21 states) factorizes with diffsol's dense LU, ESDIRK34

@@ -5,6 +5,9 @@
 
 use std::fmt::Write as _;
 
+// A number as a CSV field, as the runs' CSVs write it.
+use knuckle_naming::Decimal as Num;
+
 use crate::specs::knuckle_boom::{self, NPARAM};
 use crate::study::statics::{stroke_violation, StaticModel, StaticPoint};
 use crate::study::{Point, Study, StudyKind};
@@ -41,22 +44,6 @@ pub fn header(study: &Study) -> String {
     );
     h.push_str("tip_x_m,tip_y_m,tip_z_m,reach_m,tilting_moment_Nm,axial_force_N,within_strokes,status\n");
     h
-}
-
-/// A number as a CSV field: the shortest text that reads back to the same value,
-/// positional between 1e-4 and 1e15 (`0.1`, `-45`, `1833.2`), with an exponent outside
-/// (`9.87e-41`).
-struct Num(f64);
-
-impl std::fmt::Display for Num {
-    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-        let a = self.0.abs();
-        if a == 0.0 || !a.is_finite() || (1e-4..1e15).contains(&a) {
-            write!(f, "{}", self.0)
-        } else {
-            write!(f, "{:e}", self.0)
-        }
-    }
 }
 
 /// A CSV field in quotes, quotes doubled.
@@ -105,7 +92,7 @@ pub(super) fn scenario_row(study: &Study, overrides: &[(String, f64)], i: usize,
     let t = out;
     let _ = write!(t, "{},{}", i, study.configurations[p.configuration].info().name);
     for (j, v) in study.vary.iter().enumerate() {
-        let _ = write!(t, ",{}", Num(v.values[p.values[j]]));
+        let _ = write!(t, ",{}", Num::new(v.values[p.values[j]]));
     }
     let series = p.series;
     let failed = |t: &mut String, why: String| {
@@ -127,12 +114,12 @@ pub(super) fn scenario_row(study: &Study, overrides: &[(String, f64)], i: usize,
         return failed(t, e.to_string());
     }
     let f = summary.figures();
-    let opt = |v: Option<f64>| v.map_or("NaN".to_string(), |v| Num(v).to_string());
-    let [a, b, c] = f.peak_currents.map(Num);
+    let opt = |v: Option<f64>| v.map_or("NaN".to_string(), |v| Num::new(v).to_string());
+    let [a, b, c] = f.peak_currents.map(Num::new);
     let _ = writeln!(
         t,
         ",{},{},{a},{b},{c},{},{},\"ok\"",
-        Num(f.simulated),
+        Num::new(f.simulated),
         opt(f.travel),
         opt(f.rms_tracking_error),
         opt(f.peak_tension)
@@ -155,9 +142,9 @@ pub(super) fn row(study: &Study, curve: &mut CurveValues, p: &Point, out: &mut S
     let t = out;
     let _ = write!(t, "{},{}", i, study.configurations[p.configuration].info().name);
     for (j, v) in study.vary.iter().enumerate() {
-        let _ = write!(t, ",{}", Num(v.values[p.values[j]]));
+        let _ = write!(t, ",{}", Num::new(v.values[p.values[j]]));
     }
-    let [a, b, c] = p.degrees.map(Num);
+    let [a, b, c] = p.degrees.map(Num::new);
     let _ = write!(t, ",{},{a},{b},{c}", quoted(&study.protocols[p.protocol].label));
     match curve.evaluate(study, p) {
         Ok(s) => {
@@ -168,18 +155,18 @@ pub(super) fn row(study: &Study, curve: &mut CurveValues, p: &Point, out: &mut S
             let _ = writeln!(
                 t,
                 ",{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                Num(s.lengths[0]),
-                Num(s.lengths[1]),
-                Num(s.elongations[0]),
-                Num(s.elongations[1]),
-                Num(s.forces[0]),
-                Num(s.forces[1]),
-                Num(s.tip[0]),
-                Num(s.tip[1]),
-                Num(s.tip[2]),
-                Num(s.reach),
-                Num(s.tilting_moment),
-                Num(s.axial_force),
+                Num::new(s.lengths[0]),
+                Num::new(s.lengths[1]),
+                Num::new(s.elongations[0]),
+                Num::new(s.elongations[1]),
+                Num::new(s.forces[0]),
+                Num::new(s.forces[1]),
+                Num::new(s.tip[0]),
+                Num::new(s.tip[1]),
+                Num::new(s.tip[2]),
+                Num::new(s.reach),
+                Num::new(s.tilting_moment),
+                Num::new(s.axial_force),
                 u8::from(s.within_strokes),
                 quoted(&status)
             );

@@ -27,17 +27,9 @@ pub struct SweepOptions {
     pub progress: Progress,
 }
 
-/// How a sweep reports its progress.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Progress {
-    /// Nothing.
-    #[default]
-    Quiet,
-    /// A line rewritten in place with the rate and the time left (a terminal).
-    Bar,
-    /// A plain line at every tenth of the points (a pipe or a file).
-    Lines,
-}
+/// How a sweep reports its progress: [`Progress::Terminal`] rewrites a line with the
+/// rate and the time left, [`Progress::Lines`] writes one at every tenth of the points.
+pub use crate::io::progress::ProgressReport as Progress;
 
 /// A finished sweep: its CSV text and what the summary says.
 #[derive(Debug, Clone, PartialEq)]
@@ -319,45 +311,43 @@ pub fn static_points(
     Ok(points)
 }
 
-/// Reports `done` of `total` points on standard error every 100 ms until `done` is
-/// `usize::MAX` (the sweeping thread then unparks this one); a sweep done within the
-/// first 100 ms reports nothing.
+/// Reports `done` of `total` points on standard error, looking every 100 ms, until
+/// `done` is `usize::MAX` (the sweeping thread then unparks this one); a sweep done
+/// within the first 100 ms reports nothing.
 fn report_progress(done: &AtomicUsize, total: usize, start: Instant, style: Progress) {
-    use std::io::Write;
-    let mut next_tenth = 1;
-    loop {
-        std::thread::park_timeout(std::time::Duration::from_millis(100));
-        let d = done.load(Ordering::Relaxed);
-        let finished = d == usize::MAX;
-        if finished && next_tenth == 1 && start.elapsed().as_secs_f64() < 0.1 {
-            return;
-        }
-        let d = if finished { total } else { d };
+    use crate::io::progress::{Cadence, Progress as Shown};
+    let mut shown = Shown::new(style, Cadence::Tenths { total: total as f64 });
+    let text = |d: usize, percent: Option<u32>| {
         let elapsed = start.elapsed().as_secs_f64();
         let rate = d as f64 / elapsed.max(1e-9);
         let left = (total - d) as f64 / rate.max(1e-9);
-        let mut err = std::io::stderr().lock();
-        match style {
-            Progress::Bar => {
-                let _ = write!(err, "\r{d}/{total} points, {rate:.0} points/s, {left:.1} s left   ");
-                if finished {
-                    let _ = writeln!(err);
-                }
-            }
-            Progress::Lines => {
-                while next_tenth <= 10 && d * 10 >= next_tenth * total {
-                    let _ = writeln!(err, "progress: {}% ({d}/{total} points, {rate:.0} points/s)", next_tenth * 10);
-                    next_tenth += 1;
-                }
-            }
-            Progress::Quiet => {}
+        match percent {
+            Some(p) => format!("progress: {p}% ({d}/{total} points, {rate:.0} points/s)"),
+            None => format!("{d}/{total} points, {rate:.0} points/s, {left:.1} s left"),
         }
-        drop(err);
-        if finished {
+    };
+    loop {
+        std::thread::park_timeout(Shown::POLL);
+        let d = done.load(Ordering::Relaxed);
+        let finished = d == usize::MAX;
+        if finished && start.elapsed() < Shown::POLL {
             return;
         }
-        if style == Progress::Bar {
-            next_tenth = 2;
+        let d = if finished { total } else { d };
+        if style == Progress::Lines {
+            // The tenth a line is due at is known once it is passed: the percentage
+            // names the last tenth reached.
+            let mut reached = shown.percent();
+            while reached < 100 && d * 10 >= (reached as usize / 10 + 1) * total {
+                reached += 10;
+            }
+            shown.update(d as f64, |_| text(d, Some(reached)));
+        } else {
+            shown.update(d as f64, |_| text(d, None));
+        }
+        if finished {
+            shown.finish(Some(text(total, None)));
+            return;
         }
     }
 }
