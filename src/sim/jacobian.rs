@@ -3,8 +3,10 @@
 //! load on the wire whole groups of columns from one right-hand side.
 //!
 //! diffsol builds the Jacobian column by column, J·e_j for j = 0..n, from the
-//! Jacobian-vector products of its closure; a forward difference costs one right-hand
-//! side per column, 61 with the crane on 5 wire elements, and those were 45-71 % of the
+//! Jacobian-vector products of its closure (in that order today; [`DifferenceJacobian`]
+//! takes the columns of a point in any order, a Jacobian ending when all n are
+//! delivered); a forward difference costs one right-hand side per column, 61 with the
+//! crane on 5 wire elements, and those were 45-71 % of the
 //! wire runs' right-hand sides. Columns that share no non-zero row can be differenced
 //! together (Curtis, Powell and Reid 1974): f(x + ε Σ_{k∈G} e_k) − f(x) holds each
 //! column k of the group G in its own rows. [`DifferenceJacobian`] finds the pattern
@@ -84,9 +86,14 @@ pub struct DifferenceJacobian {
     groups: Vec<Vec<usize>>,
     group_of: Vec<usize>,
     group_rows: Vec<Vec<bool>>,
-    /// The current Jacobian: the next column expected, whether it is taken column by
-    /// column, and the differences of its groups evaluated so far (`group_differences[g]`
-    /// of length n, valid where `evaluated[g]`).
+    /// The current Jacobian, at the point of `f`: whether one is open, the columns it
+    /// has delivered (in any order) and how many are left, the column likely asked for
+    /// next (after the last, as diffsol asks), whether it is taken column by column, and
+    /// the differences of its groups evaluated so far (`group_differences[g]` of length
+    /// n, valid where `evaluated[g]`).
+    open: bool,
+    delivered: Vec<bool>,
+    remaining: usize,
     next_column: usize,
     dense: bool,
     evaluated: Vec<bool>,
@@ -119,6 +126,9 @@ impl DifferenceJacobian {
             groups: Vec::new(),
             group_of: vec![0; n],
             group_rows: Vec::new(),
+            open: false,
+            delivered: vec![false; n],
+            remaining: 0,
             next_column: 0,
             dense: true,
             evaluated: Vec::new(),
@@ -134,7 +144,7 @@ impl DifferenceJacobian {
         if grouping != self.grouping {
             self.grouping = grouping;
             self.grouped_pattern = false;
-            self.next_column = usize::MAX;
+            self.open = false;
         }
     }
 
@@ -171,7 +181,9 @@ impl DifferenceJacobian {
 
     /// J(t, x)·v into `y`, with `f(x, t, y)` the right-hand side. A unit vector
     /// v = e_j is a Jacobian column (from its group's difference where columns are
-    /// grouped); any other v a directional difference.
+    /// grouped), in whatever order the columns are asked for: a column at another point
+    /// than the open Jacobian's, or one it has delivered already, begins a new Jacobian,
+    /// which ends when it has delivered all n. Any other v is a directional difference.
     pub fn product(&mut self, x: &[f64], t: f64, v: &[f64], y: &mut [f64], mut f: impl FnMut(&[f64], f64, &mut [f64])) {
         let n = self.n;
         assert!(x.len() == n && v.len() == n && y.len() == n, "vectors of the system's dimension");
@@ -192,25 +204,23 @@ impl DifferenceJacobian {
             self.norm_x = x.iter().map(|a| a * a).sum::<f64>().sqrt();
         }
         let eps = f64::EPSILON.sqrt() * (1.0 + self.norm_x) / norm_v;
-        if let Some(0) = column {
-            self.begin_jacobian(x, t);
-        }
         match column {
-            Some(j) if j == self.next_column => {
+            Some(j) => {
+                if !self.open || !same || self.delivered[j] {
+                    self.begin_jacobian(x, t);
+                }
                 self.next_column = j + 1;
                 if self.dense || !self.grouped_column(j, eps, x, t, y, &mut f) {
                     self.directional(eps, x, t, v, y, &mut f);
                     self.record_column(j, y);
                 }
-                if j + 1 == n {
+                self.delivered[j] = true;
+                self.remaining -= 1;
+                if self.remaining == 0 {
                     self.end_jacobian(x, t);
                 }
             }
-            _ => {
-                // Not a column in diffsol's order: a plain directional difference.
-                self.next_column = usize::MAX;
-                self.directional(eps, x, t, v, y, &mut f);
-            }
+            None => self.directional(eps, x, t, v, y, &mut f),
         }
     }
 
@@ -225,7 +235,8 @@ impl DifferenceJacobian {
         self.segment_start = false;
         self.evaluated.clear();
         self.evaluated.resize(self.groups.len(), false);
-        self.next_column = 0;
+        self.delivered.fill(false);
+        (self.open, self.remaining) = (true, self.n);
     }
 
     /// Ends a Jacobian at `(t, x)`.
@@ -236,7 +247,7 @@ impl DifferenceJacobian {
             self.counts.grouped += 1;
         }
         store_point(&mut self.last_jacobian, t, x);
-        self.next_column = usize::MAX;
+        self.open = false;
     }
 
     /// (f(x + ε v) − f(x))/ε into `y`.
@@ -434,6 +445,53 @@ mod tests {
             d.product(x, 0.0, &v, &mut j[c * n..(c + 1) * n], &mut *f);
         }
         j
+    }
+
+    /// The whole Jacobian at `(t, x)`, its columns asked for in the order `columns`.
+    fn jacobian_in_order(
+        d: &mut DifferenceJacobian,
+        x: &[f64],
+        columns: &[usize],
+        f: &mut impl FnMut(&[f64], f64, &mut [f64]),
+    ) -> Vec<f64> {
+        let n = x.len();
+        let mut j = vec![0.0; n * n];
+        for &c in columns {
+            let mut v = vec![0.0; n];
+            v[c] = 1.0;
+            d.product(x, 0.0, &v, &mut j[c * n..(c + 1) * n], &mut *f);
+        }
+        j
+    }
+
+    /// Columns asked for in reverse and in a shuffled order give the Jacobian of the
+    /// columns asked for in order bit for bit (the second implementation: a fresh
+    /// DifferenceJacobian asked in order), grouped after the first, and the analytic
+    /// Jacobian; a column asked for twice begins a new Jacobian.
+    #[test]
+    fn columns_in_any_order_give_the_same_jacobian() {
+        let n = 9;
+        let mut f = |x: &[f64], _t: f64, y: &mut [f64]| chain(x, y, false);
+        let forward: Vec<usize> = (0..n).collect();
+        let reverse: Vec<usize> = (0..n).rev().collect();
+        let shuffled = [4, 0, 8, 2, 6, 1, 7, 3, 5];
+        let mut in_order = DifferenceJacobian::new(JacobianStructure::none(n), true);
+        let mut any_order = DifferenceJacobian::new(JacobianStructure::none(n), true);
+        for (k, columns) in [&reverse[..], &shuffled[..], &reverse[..]].into_iter().enumerate() {
+            let x = point(n, 0.05 * k as f64);
+            let want = jacobian_in_order(&mut in_order, &x, &forward, &mut f);
+            let got = jacobian_in_order(&mut any_order, &x, columns, &mut f);
+            assert_eq!(got, want, "Jacobian {k}, columns {columns:?}");
+            assert_close(&got, &chain_jacobian(&x, false), "the analytic Jacobian");
+        }
+        assert_eq!(any_order.counts(), JacobianCounts { dense: 1, grouped: 2 });
+        // Column 3 twice at a new point: the second request begins a Jacobian there
+        // (taken column by column, as a Jacobian asked for again at its point is).
+        let x = point(n, 0.2);
+        let columns: Vec<usize> = [3, 3].into_iter().chain((0..n).filter(|&c| c != 3)).collect();
+        let got = jacobian_in_order(&mut any_order, &x, &columns, &mut f);
+        assert_close(&got, &chain_jacobian(&x, false), "after a repeated column");
+        assert_eq!(any_order.counts().grouped + any_order.counts().dense, 4, "one more Jacobian ended");
     }
 
     fn point(n: usize, shift: f64) -> Vec<f64> {
