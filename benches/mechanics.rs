@@ -29,7 +29,8 @@ impl System<6> for Crane {
     }
 }
 
-fn bench(c: &mut Criterion) {
+/// The generated mechanics alone, on the short configuration with 16 kg.
+fn mechanics_group(c: &mut Criterion) {
     let info = knuckle_boom::SPEC.configuration("short").unwrap();
     let mut values: [f64; knuckle_boom::NPARAM] = info.values.try_into().unwrap();
     values[knuckle_boom::SPEC.parameter_index("m0").unwrap()] = 16.0;
@@ -48,8 +49,10 @@ fn bench(c: &mut Criterion) {
         b.iter(|| black_box(Rk4::step(&mut crane, 0.0, black_box(&x), 1e-3).unwrap()))
     });
     group.finish();
+}
 
-    // The whole simulator: kinematics, thread forces, drives and controllers.
+/// The whole simulator: kinematics, thread forces, drives and controllers.
+fn simulator_group(c: &mut Criterion) {
     let model = knuckle::sim::crane::CraneModel::thesis("short", 16.0).unwrap();
     let mut sim = knuckle::sim::Crane::new(&model, [1.0, 0.0, 0.0].map(knuckle::sim::MotorCommand::constant));
     let mut state = model.initial_state(nalgebra::Vector3::new(0.0, 0.8, -1.2));
@@ -82,9 +85,11 @@ fn bench(c: &mut Criterion) {
         })
     });
     group.finish();
+}
 
-    // The crane with its load on 5 wire elements (the hoist's tail of 38 states on the
-    // crane's 21): one right-hand side at the hanging equilibrium of load-follow-wave.
+/// The crane with its load on 5 wire elements (the hoist's tail of 38 states on the
+/// crane's 21): one right-hand side at the hanging equilibrium of load-follow-wave.
+fn hoist_group(c: &mut Criterion) {
     let scenario = knuckle::scenario::Scenario::built_in("load-follow-wave").unwrap();
     let model = scenario.model(None, &[]).unwrap();
     let sim = scenario.simulation(&model).unwrap();
@@ -123,9 +128,11 @@ fn bench(c: &mut Criterion) {
         b.iter(|| black_box(wire.evaluate(&inputs, black_box(tail), &mut rates)))
     });
     group.finish();
+}
 
-    // Every built-in scenario end to end on the adaptive solver, as `knuckle simulate`
-    // runs it (integration and the observations of every recorded state).
+/// Every built-in scenario end to end on the adaptive solver, as `knuckle simulate`
+/// runs it (integration and the observations of every recorded state).
+fn scenario_group(c: &mut Criterion) {
     let mut group = c.benchmark_group("scenario");
     group.sample_size(10);
     for (name, _) in knuckle::scenario::Scenario::list() {
@@ -136,9 +143,11 @@ fn bench(c: &mut Criterion) {
         });
     }
     group.finish();
+}
 
-    // The scenarios with the wire at looser tolerances (`--rtol 1e-6 --atol 1e-5`,
-    // `--rtol 1e-5 --atol 1e-4`), the trade users can make for speed.
+/// The scenarios with the wire at looser tolerances (`--rtol 1e-6 --atol 1e-5`,
+/// `--rtol 1e-5 --atol 1e-4`), the trade users can make for speed.
+fn scenario_loose_group(c: &mut Criterion) {
     let mut group = c.benchmark_group("scenario_loose");
     group.sample_size(10);
     for (name, _) in knuckle::scenario::Scenario::list() {
@@ -157,9 +166,11 @@ fn bench(c: &mut Criterion) {
         }
     }
     group.finish();
+}
 
-    // Lab test 1 advanced in 1 ms chunks, as an FMU at a 1 ms communication step would
-    // drive it, until its stop switch trips.
+/// Lab test 1 advanced in 1 ms chunks, as an FMU at a 1 ms communication step would
+/// drive it, until its stop switch trips.
+fn simulation_group(c: &mut Criterion) {
     let mut group = c.benchmark_group("simulation");
     group.sample_size(10);
     let scenario = knuckle::scenario::Scenario::built_in("lab-test-1").unwrap();
@@ -184,5 +195,13 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench);
+criterion_group!(
+    benches,
+    mechanics_group,
+    simulator_group,
+    hoist_group,
+    scenario_group,
+    scenario_loose_group,
+    simulation_group
+);
 criterion_main!(benches);
