@@ -214,10 +214,20 @@ impl Builder {
     }
 }
 
+/// The variable table, in `modelDescription.xml` order: parameters, inputs, outputs.
 fn build() -> Vec<Variable> {
-    use Causality::*;
     let mut b = Builder { table: Vec::new() };
-    let motors = crate::sim::Motor::ALL.map(crate::sim::Motor::name);
+    parameters(&mut b);
+    inputs(&mut b);
+    named_outputs(&mut b);
+    other_columns(&mut b);
+    b.table
+}
+
+/// The parameters: configuration, load kind, initial pose and offset, tolerances, then
+/// every spec and drive parameter.
+fn parameters(b: &mut Builder) {
+    use Causality::*;
     b.push(
         "configuration".into(),
         Type::String,
@@ -278,6 +288,13 @@ fn build() -> Vec<Variable> {
     for (i, p) in DRIVE_PARAMETERS.iter().enumerate() {
         b.push(p.name.into(), Type::Real, Parameter, p.unit, p.description.into(), Role::DriveParameter(i));
     }
+}
+
+/// The inputs: both set-point channels of the three motors, the winch's set-point and
+/// the force on the tip.
+fn inputs(b: &mut Builder) {
+    use Causality::*;
+    let motors = crate::sim::Motor::ALL.map(crate::sim::Motor::name);
     for (channel, what) in [(1, "set-point"), (2, "second set-point, summed with the first (compensation)")] {
         for (n, &m) in MOTOR_ORDER.iter().enumerate() {
             let role = if channel == 1 { Role::SetPoint1(m) } else { Role::SetPoint2(m) };
@@ -309,6 +326,13 @@ fn build() -> Vec<Variable> {
             Role::TipForce(i),
         );
     }
+}
+
+/// The outputs with Gunnerus names: states, tip, load, wire, actuators, motors, stops
+/// and the base's load.
+fn named_outputs(b: &mut Builder) {
+    use Causality::*;
+    let motors = crate::sim::Motor::ALL.map(crate::sim::Motor::name);
     let coords = knuckle_boom::SPEC.coordinates;
     for (n, c) in coords.iter().enumerate() {
         b.column(format!("state[{}]", n + 1), &format!("{c}_rad"), None);
@@ -383,7 +407,12 @@ fn build() -> Vec<Variable> {
             Role::CraneMoment(n),
         );
     }
-    // Every other column of the output table, under its CSV name.
+}
+
+/// Every other column of the output table, under its CSV name.
+fn other_columns(b: &mut Builder) {
+    use Causality::*;
+    let coords = knuckle_boom::SPEC.coordinates;
     let taken: Vec<usize> = b
         .table
         .iter()
@@ -407,7 +436,6 @@ fn build() -> Vec<Variable> {
         };
         b.push(q.name.clone(), Type::Real, Output, q.unit, description, Role::Column(c));
     }
-    b.table
 }
 
 static VARIABLES: LazyLock<Vec<Variable>> = LazyLock::new(build);

@@ -116,27 +116,71 @@ pub(super) fn parse(
         },
     };
     if !wire {
-        if let Some(l) = load {
-            let l = l.get_ref();
-            let keys = [
-                ("wire_length_m", l.wire_length_m.as_ref().map(Spanned::span)),
-                ("wire_on_reel_m", l.wire_on_reel_m.as_ref().map(Spanned::span)),
-                ("elements", l.elements.as_ref().map(Spanned::span)),
-                ("initial_offset_m", l.initial_offset_m.as_ref().map(Spanned::span)),
-            ];
-            if let Some((key, Some(span))) = keys.into_iter().find(|(_, s)| s.is_some()) {
-                return Err(at(span, format!("[load] `{key}` does not apply to kind = \"rigid\"")));
-            }
-        }
-        if let Some(w) = winch {
-            return Err(at(w.span(), "[winch] needs the load on the wire: [load] kind = \"wire\"".into()));
-        }
-        if let Some(b) = brake {
-            return Err(at(b.span(), "[brake] needs the load on the wire: [load] kind = \"wire\"".into()));
-        }
+        refuse_wire_tables(load, winch, brake, at)?;
         return Ok(None);
     }
     let l = load.expect("a wire load has a [load] table").get_ref();
+    let (wire_length, wire_on_reel, elements, offset) = wire_keys(l, at, number)?;
+    let mut command = HoistCommand::hold();
+    let joystick = match winch {
+        Some(w) => winch_command(w.get_ref(), &mut command, at, number)?,
+        None => false,
+    };
+    if let Some(b) = brake {
+        command.brake_override = Some(brake_override(b.get_ref(), at, number)?);
+    }
+    let span_line = |s: Option<std::ops::Range<usize>>| s.map_or(1, |s| line(s.start));
+    Ok(Some(ScenarioHoist {
+        wire_length,
+        wire_on_reel,
+        elements,
+        offset,
+        command,
+        joystick,
+        lines: [
+            span_line(l.wire_length_m.as_ref().map(Spanned::span)),
+            span_line(l.wire_on_reel_m.as_ref().map(Spanned::span)),
+            span_line(l.elements.as_ref().map(Spanned::span)),
+            span_line(l.initial_offset_m.as_ref().map(Spanned::span)),
+        ],
+    }))
+}
+
+/// The `[load]` keys, `[winch]` and `[brake]` that a rigid load refuses.
+fn refuse_wire_tables(
+    load: Option<&Spanned<FileLoad>>,
+    winch: Option<&Spanned<FileWinch>>,
+    brake: Option<&Spanned<FileBrake>>,
+    at: &At,
+) -> Result<(), ScenarioError> {
+    if let Some(l) = load {
+        let l = l.get_ref();
+        let keys = [
+            ("wire_length_m", l.wire_length_m.as_ref().map(Spanned::span)),
+            ("wire_on_reel_m", l.wire_on_reel_m.as_ref().map(Spanned::span)),
+            ("elements", l.elements.as_ref().map(Spanned::span)),
+            ("initial_offset_m", l.initial_offset_m.as_ref().map(Spanned::span)),
+        ];
+        if let Some((key, Some(span))) = keys.into_iter().find(|(_, s)| s.is_some()) {
+            return Err(at(span, format!("[load] `{key}` does not apply to kind = \"rigid\"")));
+        }
+    }
+    if let Some(w) = winch {
+        return Err(at(w.span(), "[winch] needs the load on the wire: [load] kind = \"wire\"".into()));
+    }
+    if let Some(b) = brake {
+        return Err(at(b.span(), "[brake] needs the load on the wire: [load] kind = \"wire\"".into()));
+    }
+    Ok(())
+}
+
+/// The wire's keys of a `kind = "wire"` `[load]`: (wire length, wire on the reel,
+/// elements, the load's initial offset).
+fn wire_keys(
+    l: &FileLoad,
+    at: &At,
+    number: &Number,
+) -> Result<(Option<f64>, Option<f64>, Option<usize>, Vector3<f64>), ScenarioError> {
     let non_negative = |v: &Option<Spanned<f64>>, key: &str| -> Result<Option<f64>, ScenarioError> {
         match v {
             None => Ok(None),
@@ -183,124 +227,108 @@ pub(super) fn parse(
             Vector3::new(given[0], given[1], given[2])
         }
     };
-    let mut command = HoistCommand::hold();
+    Ok((wire_length, wire_on_reel, elements, offset))
+}
+
+/// The winch's command of a `[winch]` table into `command`; whether its set-point is
+/// the joystick recording's.
+fn winch_command(w: &FileWinch, command: &mut HoistCommand, at: &At, number: &Number) -> Result<bool, ScenarioError> {
     let mut joystick = false;
-    if let Some(w) = winch {
-        let w = w.get_ref();
-        let kind = w.kind.get_ref().as_str();
-        let value = |v: &Option<Spanned<f64>>| -> Result<f64, ScenarioError> {
-            let v = v.as_ref().ok_or_else(|| at(w.kind.span(), format!("[winch] kind = \"{kind}\" needs `value`")))?;
-            match number(v, "[winch] value")? {
-                x if (-1.0..=1.0).contains(&x) => Ok(x),
-                x => Err(at(
-                    v.span(),
-                    format!(
-                        "[winch] value = {}: a set-point is a normalized speed in [-1, 1]",
-                        crate::naming::number(x)
-                    ),
-                )),
-            }
-        };
-        let start = match &w.start_s {
-            None => 0.0,
-            Some(v) => match number(v, "[winch] start_s")? {
-                x if x >= 0.0 => x,
-                _ => return Err(at(v.span(), "[winch] start_s must not be negative".into())),
-            },
-        };
-        let track_keys = [
-            ("quantity", w.quantity.as_ref().map(Spanned::span)),
-            ("reference", w.reference.as_ref().map(Spanned::span)),
-            ("amplitude_m", w.amplitude_m.as_ref().map(Spanned::span)),
-            ("period_s", w.period_s.as_ref().map(Spanned::span)),
-            ("gain_per_m", w.gain_per_m.as_ref().map(Spanned::span)),
-            ("ti_s", w.ti_s.as_ref().map(Spanned::span)),
-            ("td_s", w.td_s.as_ref().map(Spanned::span)),
-            ("n", w.n.as_ref().map(Spanned::span)),
-            ("feedforward", w.feedforward.as_ref().map(Spanned::span)),
-        ];
-        if kind != "track" {
-            if let Some((key, Some(span))) = track_keys.into_iter().find(|(_, s)| s.is_some()) {
-                return Err(at(span, format!("[winch] `{key}` does not apply to kind = \"{kind}\"")));
-            }
+    let kind = w.kind.get_ref().as_str();
+    let value = |v: &Option<Spanned<f64>>| -> Result<f64, ScenarioError> {
+        let v = v.as_ref().ok_or_else(|| at(w.kind.span(), format!("[winch] kind = \"{kind}\" needs `value`")))?;
+        match number(v, "[winch] value")? {
+            x if (-1.0..=1.0).contains(&x) => Ok(x),
+            x => Err(at(
+                v.span(),
+                format!("[winch] value = {}: a set-point is a normalized speed in [-1, 1]", crate::naming::number(x)),
+            )),
         }
-        command.set_point = match kind {
-            "joystick" => {
-                for (key, v) in [("value", &w.value), ("start_s", &w.start_s), ("end_s", &w.end_s)] {
-                    if let Some(v) = v {
-                        return Err(at(v.span(), format!("[winch] `{key}` does not apply to kind = \"joystick\"")));
-                    }
-                }
-                joystick = true;
-                Signal::Zero
-            }
-            "track" => {
-                for (key, v) in [("value", &w.value), ("end_s", &w.end_s)] {
-                    if let Some(v) = v {
-                        return Err(at(v.span(), format!("[winch] `{key}` does not apply to kind = \"track\"")));
-                    }
-                }
-                command.position = Some(track(w, start, at, number)?);
-                Signal::Zero
-            }
-            "step" => {
-                if let Some(e) = &w.end_s {
-                    return Err(at(e.span(), "[winch] `end_s` does not apply to kind = \"step\"".into()));
-                }
-                Signal::Step { value: value(&w.value)?, start }
-            }
-            "pulse" => {
-                let v = value(&w.value)?;
-                let e = w
-                    .end_s
-                    .as_ref()
-                    .ok_or_else(|| at(w.kind.span(), "[winch] kind = \"pulse\" needs `end_s`".into()))?;
-                let end = number(e, "[winch] end_s")?;
-                if end <= start {
-                    return Err(at(e.span(), "[winch] end_s must be after start_s".into()));
-                }
-                Signal::Pulse { value: v, start, end }
-            }
-            other => {
-                return Err(at(
-                    w.kind.span(),
-                    format!("[winch] unknown kind `{other}`; known: step, pulse, track, joystick"),
-                ))
-            }
-        };
-        if let Some(f) = &w.motor_failure_s {
-            match number(f, "[winch] motor_failure_s")? {
-                x if x >= 0.0 => command.motor_failure = Some(x),
-                _ => return Err(at(f.span(), "[winch] motor_failure_s must not be negative".into())),
-            }
+    };
+    let start = match &w.start_s {
+        None => 0.0,
+        Some(v) => match number(v, "[winch] start_s")? {
+            x if x >= 0.0 => x,
+            _ => return Err(at(v.span(), "[winch] start_s must not be negative".into())),
+        },
+    };
+    let track_keys = [
+        ("quantity", w.quantity.as_ref().map(Spanned::span)),
+        ("reference", w.reference.as_ref().map(Spanned::span)),
+        ("amplitude_m", w.amplitude_m.as_ref().map(Spanned::span)),
+        ("period_s", w.period_s.as_ref().map(Spanned::span)),
+        ("gain_per_m", w.gain_per_m.as_ref().map(Spanned::span)),
+        ("ti_s", w.ti_s.as_ref().map(Spanned::span)),
+        ("td_s", w.td_s.as_ref().map(Spanned::span)),
+        ("n", w.n.as_ref().map(Spanned::span)),
+        ("feedforward", w.feedforward.as_ref().map(Spanned::span)),
+    ];
+    if kind != "track" {
+        if let Some((key, Some(span))) = track_keys.into_iter().find(|(_, s)| s.is_some()) {
+            return Err(at(span, format!("[winch] `{key}` does not apply to kind = \"{kind}\"")));
         }
     }
-    if let Some(b) = brake {
-        let b = b.get_ref();
-        let (release, apply) = (number(&b.release_s, "[brake] release_s")?, number(&b.apply_s, "[brake] apply_s")?);
-        if release < 0.0 {
-            return Err(at(b.release_s.span(), "[brake] release_s must not be negative".into()));
+    command.set_point = match kind {
+        "joystick" => {
+            for (key, v) in [("value", &w.value), ("start_s", &w.start_s), ("end_s", &w.end_s)] {
+                if let Some(v) = v {
+                    return Err(at(v.span(), format!("[winch] `{key}` does not apply to kind = \"joystick\"")));
+                }
+            }
+            joystick = true;
+            Signal::Zero
         }
-        if apply <= release {
-            return Err(at(b.apply_s.span(), format!("[brake] apply_s = {apply} must be after release_s = {release}")));
+        "track" => {
+            for (key, v) in [("value", &w.value), ("end_s", &w.end_s)] {
+                if let Some(v) = v {
+                    return Err(at(v.span(), format!("[winch] `{key}` does not apply to kind = \"track\"")));
+                }
+            }
+            command.position = Some(track(w, start, at, number)?);
+            Signal::Zero
         }
-        command.brake_override = Some([release, apply]);
+        "step" => {
+            if let Some(e) = &w.end_s {
+                return Err(at(e.span(), "[winch] `end_s` does not apply to kind = \"step\"".into()));
+            }
+            Signal::Step { value: value(&w.value)?, start }
+        }
+        "pulse" => {
+            let v = value(&w.value)?;
+            let e =
+                w.end_s.as_ref().ok_or_else(|| at(w.kind.span(), "[winch] kind = \"pulse\" needs `end_s`".into()))?;
+            let end = number(e, "[winch] end_s")?;
+            if end <= start {
+                return Err(at(e.span(), "[winch] end_s must be after start_s".into()));
+            }
+            Signal::Pulse { value: v, start, end }
+        }
+        other => {
+            return Err(at(
+                w.kind.span(),
+                format!("[winch] unknown kind `{other}`; known: step, pulse, track, joystick"),
+            ))
+        }
+    };
+    if let Some(f) = &w.motor_failure_s {
+        match number(f, "[winch] motor_failure_s")? {
+            x if x >= 0.0 => command.motor_failure = Some(x),
+            _ => return Err(at(f.span(), "[winch] motor_failure_s must not be negative".into())),
+        }
     }
-    let span_line = |s: Option<std::ops::Range<usize>>| s.map_or(1, |s| line(s.start));
-    Ok(Some(ScenarioHoist {
-        wire_length,
-        wire_on_reel,
-        elements,
-        offset,
-        command,
-        joystick,
-        lines: [
-            span_line(l.wire_length_m.as_ref().map(Spanned::span)),
-            span_line(l.wire_on_reel_m.as_ref().map(Spanned::span)),
-            span_line(l.elements.as_ref().map(Spanned::span)),
-            span_line(l.initial_offset_m.as_ref().map(Spanned::span)),
-        ],
-    }))
+    Ok(joystick)
+}
+
+/// The brake's override of a `[brake]` table: [release, apply] \[s\].
+fn brake_override(b: &FileBrake, at: &At, number: &Number) -> Result<[f64; 2], ScenarioError> {
+    let (release, apply) = (number(&b.release_s, "[brake] release_s")?, number(&b.apply_s, "[brake] apply_s")?);
+    if release < 0.0 {
+        return Err(at(b.release_s.span(), "[brake] release_s must not be negative".into()));
+    }
+    if apply <= release {
+        return Err(at(b.apply_s.span(), format!("[brake] apply_s = {apply} must be after release_s = {release}")));
+    }
+    Ok([release, apply])
 }
 
 /// The winch's position controller of a `kind = "track"` table: the load's height

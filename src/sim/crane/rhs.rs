@@ -124,6 +124,157 @@ impl Crane {
             .unwrap_or_else(|| [stop_signals(lengths[0], m.strokes[0]), stop_signals(lengths[1], m.strokes[1])]);
         let held_t = self.segment_start.unwrap_or(t);
         let mut dx = StateVector::zeros();
+        let DrivePorts {
+            references,
+            tracking_errors,
+            set_points,
+            motor_speeds,
+            voltages,
+            currents,
+            driving,
+            friction,
+            slew_torque,
+            capacity,
+            stick_speed,
+        } = self.drive_ports((t, held_t), x, &q_dot, &rates, &stops, &mut dx);
+
+        // Generalized forces other than the link ports:
+        // r = ½ q̇ᵀ ∂B q̇ + τ_g + e₁ T_slew + J_tipᵀ F_tip.
+        let mut coordinate_torques = Vector3::zeros();
+        coordinate_torques[Motor::Slew.topology().coordinate] = slew_torque;
+        let efforts = Efforts {
+            link_forces: SVector::zeros(),
+            coordinate_torques,
+            point_force: self.tip_force + self.wire_force,
+        };
+        let rest = momentum_rate(k, &q_dot, &efforts, TIP);
+        let mut b_dot = SMatrix::<f64, 3, 3>::zeros();
+        for i in 0..3 {
+            b_dot += k.dmass_dq[i] * q_dot[i];
+        }
+        let centripetal = SVector::<f64, 2>::from_fn(|j, _| q_dot.dot(&(k.link_length_hessians[j] * q_dot)));
+        let drive_masses = SVector::from(m.link_drive_masses);
+        let passive = rest - b_dot * q_dot;
+        let (threads_stuck, solution, margins) = self.thread_modes(&ThreadMechanics {
+            driving: &driving,
+            friction: &friction,
+            drive_masses: &drive_masses,
+            mass_factor: &chol,
+            gradients: &g,
+            passive: &passive,
+            centripetal: &centripetal,
+            rates: &rates,
+            capacity: &capacity,
+            stick_speed: &stick_speed,
+        })?;
+        let hypothetical = !self.rates_only || self.threads_stuck.is_none();
+        let (threads, ports) = solution;
+        let p_dot = rest + g.transpose() * ports;
+        let q_ddot = chol.solve(&(p_dot - b_dot * q_dot));
+        dx.set_q(&q_dot);
+        dx.set_p(&p_dot);
+        let o = Observation {
+            q,
+            q_dot,
+            q_ddot,
+            link_lengths: lengths,
+            link_rates: [rates[0], rates[1]],
+            link_forces: [ports[0], ports[1]],
+            thread_forces: [threads[0], threads[1]],
+            threads_stuck,
+            thread_stick_margins: margins,
+            slew_torque,
+            voltages,
+            currents,
+            motor_speeds,
+            set_points,
+            stops,
+            tip: k.point_positions[TIP],
+            tip_velocity: k.point_jacobians[TIP] * q_dot,
+            references,
+            tracking_errors,
+            hoist: None,
+        };
+        if hypothetical {
+            let speeds = [0, 1].map(|j| rates[j].abs() / stick_speed[j]);
+            self.last_sticking = Some((t, *x, speeds, margins));
+        }
+        Ok((o, dx))
+    }
+
+    /// The screws' stick modes (kept, or before the first segment: a slow thread that
+    /// can hold its link sticks), the thread and port forces in them, and each link's
+    /// stick margin (see [`Observation`]).
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    fn thread_modes(
+        &self,
+        mech: &ThreadMechanics,
+    ) -> Result<([bool; 2], (SVector<f64, 2>, SVector<f64, 2>), [f64; 2]), SimulationError> {
+        // The thread forces with the links in `stuck` held (brought to rest within the
+        // grip time), and each link's stick margin (see `Observation`).
+        let solve = |stuck: [bool; 2]| {
+            let held = [0, 1].map(|j| stuck[j].then(|| -mech.rates[j] / THREAD_GRIP_TIME));
+            thread_forces_held(
+                mech.driving,
+                mech.friction,
+                mech.drive_masses,
+                mech.mass_factor,
+                mech.gradients,
+                mech.passive,
+                mech.centripetal,
+                &held,
+            )
+        };
+        let margin = |(threads, ports): &(SVector<f64, 2>, SVector<f64, 2>), j: usize| {
+            mech.capacity[j] * threads[j].abs() - (mech.driving[j] - ports[j]).abs()
+        };
+        let slow = [0, 1].map(|j| mech.rates[j].abs() < mech.stick_speed[j]);
+        // The margins a sliding thread would have stuck serve the event functions and
+        // the first segment's modes, not the rates.
+        let hypothetical = !self.rates_only || self.threads_stuck.is_none();
+        let margins_of = |stuck: [bool; 2], solution: &(SVector<f64, 2>, SVector<f64, 2>)| {
+            [0, 1].map(|j| {
+                if stuck[j] {
+                    margin(solution, j)
+                } else if slow[j] && hypothetical {
+                    let mut s = stuck;
+                    s[j] = true;
+                    solve(s).map_or(-1e9, |held| margin(&held, j))
+                } else {
+                    -1e9
+                }
+            })
+        };
+        let mut threads_stuck = self.threads_stuck.unwrap_or([false; 2]);
+        let mut solution = solve(threads_stuck)?;
+        let mut margins = margins_of(threads_stuck, &solution);
+        if self.threads_stuck.is_none() {
+            // Before the first segment: a slow thread that can hold its link sticks.
+            let start = [0, 1].map(|j| slow[j] && margins[j] > 0.0);
+            if start != threads_stuck {
+                threads_stuck = start;
+                solution = solve(threads_stuck)?;
+                margins = margins_of(threads_stuck, &solution);
+            }
+        }
+        Ok((threads_stuck, solution, margins))
+    }
+
+    /// The motors' commands, speed controllers and drives at `x` (the link rates
+    /// `rates`, the coordinate rates `q_dot`, the stop signals `stops`), their state
+    /// derivatives written into `dx`: what each drive gives the mechanics at its port.
+    #[inline(always)]
+    fn drive_ports(
+        &self,
+        (t, held_t): (f64, f64),
+        x: &StateVector,
+        q_dot: &Vector3<f64>,
+        rates: &SVector<f64, 2>,
+        stops: &[StopSignals; 2],
+        dx: &mut StateVector,
+    ) -> DrivePorts {
+        let m = &self.model;
         let mut references = [f64::NAN; 3];
         let mut tracking_errors = [f64::NAN; 3];
         let mut set_points = [0.0; 3];
@@ -138,7 +289,7 @@ impl Crane {
         for row in &TOPOLOGY {
             let d = row.motor.index();
             let stop = row.link().map(|l| stops[l]);
-            let (sp, tracking) = self.command(row.motor, (t, held_t), x, &mut dx, stop);
+            let (sp, tracking) = self.command(row.motor, (t, held_t), x, dx, stop);
             (references[d], tracking_errors[d]) = tracking;
             set_points[d] = match stop {
                 Some(s) => corrected_set_point(sp, s.at_lower_stop, s.at_upper_stop),
@@ -195,94 +346,19 @@ impl Crane {
                 dx.as_mut_slice()[s.range()].fill(0.0);
             }
         }
-
-        // Generalized forces other than the link ports:
-        // r = ½ q̇ᵀ ∂B q̇ + τ_g + e₁ T_slew + J_tipᵀ F_tip.
-        let mut coordinate_torques = Vector3::zeros();
-        coordinate_torques[Motor::Slew.topology().coordinate] = slew_torque;
-        let efforts = Efforts {
-            link_forces: SVector::zeros(),
-            coordinate_torques,
-            point_force: self.tip_force + self.wire_force,
-        };
-        let rest = momentum_rate(k, &q_dot, &efforts, TIP);
-        let mut b_dot = SMatrix::<f64, 3, 3>::zeros();
-        for i in 0..3 {
-            b_dot += k.dmass_dq[i] * q_dot[i];
-        }
-        let centripetal = SVector::<f64, 2>::from_fn(|j, _| q_dot.dot(&(k.link_length_hessians[j] * q_dot)));
-        let drive_masses = SVector::from(m.link_drive_masses);
-        let passive = rest - b_dot * q_dot;
-        // The thread forces with the links in `stuck` held (brought to rest within the
-        // grip time), and each link's stick margin (see `Observation`).
-        let solve = |stuck: [bool; 2]| {
-            let held = [0, 1].map(|j| stuck[j].then(|| -rates[j] / THREAD_GRIP_TIME));
-            thread_forces_held(&driving, &friction, &drive_masses, &chol, &g, &passive, &centripetal, &held)
-        };
-        let margin = |(threads, ports): &(SVector<f64, 2>, SVector<f64, 2>), j: usize| {
-            capacity[j] * threads[j].abs() - (driving[j] - ports[j]).abs()
-        };
-        let slow = [0, 1].map(|j| rates[j].abs() < stick_speed[j]);
-        // The margins a sliding thread would have stuck serve the event functions and
-        // the first segment's modes, not the rates.
-        let hypothetical = !self.rates_only || self.threads_stuck.is_none();
-        let margins_of = |stuck: [bool; 2], solution: &(SVector<f64, 2>, SVector<f64, 2>)| {
-            [0, 1].map(|j| {
-                if stuck[j] {
-                    margin(solution, j)
-                } else if slow[j] && hypothetical {
-                    let mut s = stuck;
-                    s[j] = true;
-                    solve(s).map_or(-1e9, |held| margin(&held, j))
-                } else {
-                    -1e9
-                }
-            })
-        };
-        let mut threads_stuck = self.threads_stuck.unwrap_or([false; 2]);
-        let mut solution = solve(threads_stuck)?;
-        let mut margins = margins_of(threads_stuck, &solution);
-        if self.threads_stuck.is_none() {
-            // Before the first segment: a slow thread that can hold its link sticks.
-            let start = [0, 1].map(|j| slow[j] && margins[j] > 0.0);
-            if start != threads_stuck {
-                threads_stuck = start;
-                solution = solve(threads_stuck)?;
-                margins = margins_of(threads_stuck, &solution);
-            }
-        }
-        let (threads, ports) = solution;
-        let p_dot = rest + g.transpose() * ports;
-        let q_ddot = chol.solve(&(p_dot - b_dot * q_dot));
-        dx.set_q(&q_dot);
-        dx.set_p(&p_dot);
-        let o = Observation {
-            q,
-            q_dot,
-            q_ddot,
-            link_lengths: lengths,
-            link_rates: [rates[0], rates[1]],
-            link_forces: [ports[0], ports[1]],
-            thread_forces: [threads[0], threads[1]],
-            threads_stuck,
-            thread_stick_margins: margins,
-            slew_torque,
-            voltages,
-            currents,
-            motor_speeds,
-            set_points,
-            stops,
-            tip: k.point_positions[TIP],
-            tip_velocity: k.point_jacobians[TIP] * q_dot,
+        DrivePorts {
             references,
             tracking_errors,
-            hoist: None,
-        };
-        if hypothetical {
-            let speeds = [0, 1].map(|j| rates[j].abs() / stick_speed[j]);
-            self.last_sticking = Some((t, *x, speeds, margins));
+            set_points,
+            motor_speeds,
+            voltages,
+            currents,
+            driving,
+            friction,
+            slew_torque,
+            capacity,
+            stick_speed,
         }
-        Ok((o, dx))
     }
 
     /// Evaluates everything at `(t, x)` for the crane and its hoist (`x` of
@@ -343,4 +419,40 @@ impl Crane {
         }
         Ok((o, acceleration))
     }
+}
+
+/// What the drives give the mechanics and the observation at one state (see
+/// [`Crane::drive_ports`]), per motor (by [`Motor::index`]) or per link.
+struct DrivePorts {
+    references: [f64; 3],
+    tracking_errors: [f64; 3],
+    set_points: [f64; 3],
+    motor_speeds: [f64; 3],
+    voltages: [f64; 3],
+    currents: [f64; 3],
+    /// The screws' driving forces and friction factors, per link.
+    driving: SVector<f64, 2>,
+    friction: SVector<f64, 2>,
+    slew_torque: f64,
+    /// The screws' static friction factors and stick speeds, per link.
+    capacity: SVector<f64, 2>,
+    stick_speed: [f64; 2],
+}
+
+/// The mechanics the thread forces are solved in (see [`Crane::thread_modes`]): the
+/// screws' driving forces, friction factors and drive masses per link, B's Cholesky
+/// factor, the links' length gradients, the passive generalized forces, the
+/// centripetal terms, the link rates, and the screws' static friction factors and
+/// stick speeds.
+struct ThreadMechanics<'a> {
+    driving: &'a SVector<f64, 2>,
+    friction: &'a SVector<f64, 2>,
+    drive_masses: &'a SVector<f64, 2>,
+    mass_factor: &'a Cholesky<f64, Const<3>>,
+    gradients: &'a SMatrix<f64, 2, 3>,
+    passive: &'a Vector3<f64>,
+    centripetal: &'a SVector<f64, 2>,
+    rates: &'a SVector<f64, 2>,
+    capacity: &'a SVector<f64, 2>,
+    stick_speed: &'a [f64; 2],
 }
