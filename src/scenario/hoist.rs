@@ -174,13 +174,12 @@ fn refuse_wire_tables(
     Ok(())
 }
 
-/// The wire's keys of a `kind = "wire"` `[load]`: (wire length, wire on the reel,
-/// elements, the load's initial offset).
-fn wire_keys(
-    l: &FileLoad,
-    at: &At,
-    number: &Number,
-) -> Result<(Option<f64>, Option<f64>, Option<usize>, Vector3<f64>), ScenarioError> {
+/// The wire's keys of a `kind = "wire"` `[load]`: wire length, wire on the reel,
+/// elements (each if given) and the load's initial offset \[m\].
+type WireKeys = (Option<f64>, Option<f64>, Option<usize>, Vector3<f64>);
+
+/// The wire's keys of a `kind = "wire"` `[load]` ([`WireKeys`]).
+fn wire_keys(l: &FileLoad, at: &At, number: &Number) -> Result<WireKeys, ScenarioError> {
     let non_negative = |v: &Option<Spanned<f64>>, key: &str| -> Result<Option<f64>, ScenarioError> {
         match v {
             None => Ok(None),

@@ -1,6 +1,6 @@
 //! Where each derived quantity sits in the generated functions' output arrays.
 
-/// Offsets of each block in [`Derivation::outputs`].
+/// Offsets of each block in [`Derivation::outputs`](super::Derivation::outputs).
 #[derive(Debug, Clone, Copy)]
 pub struct Layout {
     /// Coordinates.
