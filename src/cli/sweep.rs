@@ -73,25 +73,10 @@ fn parse_shard(text: &str) -> Result<(usize, usize), CliError> {
 /// Runs `knuckle sweep`: the study's points (or a shard of them) into `--out`, and the
 /// summary line; or `knuckle sweep merge`.
 pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
-    use crate::study::sweep::{merge, sweep, Progress, SweepOptions};
+    use crate::study::sweep::{sweep, Progress, SweepOptions};
     use crate::study::Study;
     if let Some(SweepCommand::Merge { out, shard_dirs }) = &args.merge {
-        let (name, csv) = merge(shard_dirs).map_err(CliError::Sweep)?;
-        let created = output_directory(out)?;
-        let path = out.join(format!("{name}.csv"));
-        if let Err(e) = crate::io::atomic::check_target(&path) {
-            if created {
-                let _ = std::fs::remove_dir(out);
-            }
-            return Err(CliError::Sweep(e.to_string()));
-        }
-        let written = crate::io::atomic::write_atomically(&path, |w| w.write_all(csv.as_bytes()));
-        if written.is_err() && created {
-            let _ = std::fs::remove_dir(out);
-        }
-        written.map_err(|e| CliError::Sweep(e.to_string()))?;
-        let rows = csv.lines().count().saturating_sub(1);
-        return Ok(format!("merged {} shard directories: {rows} points\nwrote {}\n", shard_dirs.len(), path.display()));
+        return merge_command(out, shard_dirs);
     }
     let given = args.study.as_deref().expect("clap requires a study without a subcommand");
     let path = std::path::Path::new(given);
@@ -150,29 +135,42 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
     };
     let created = output_directory(&args.run.out)?;
     let targets = crate::study::sweep::output_paths(&study, &args.run.out, shard);
-    if let Err(e) = targets.iter().try_for_each(|p| crate::io::atomic::check_target(p)) {
-        if created {
-            let _ = std::fs::remove_dir(&args.run.out);
-        }
-        return Err(CliError::Sweep(e.to_string()));
-    }
-    let result = match sweep(&study, &overrides, SweepOptions { threads: args.threads, shard, progress }) {
-        Ok(r) => r,
-        Err(e) => {
-            if created {
-                let _ = std::fs::remove_dir(&args.run.out);
-            }
-            return Err(CliError::Sweep(e.to_string()));
-        }
+    let failed = |e: String| {
+        remove_if_created(created, &args.run.out);
+        CliError::Sweep(e)
     };
-    let written =
-        crate::study::sweep::write_outputs(&study, &result, &args.run.out, shard, &sweep_words(args, &overrides));
-    if written.is_err() && created {
-        let _ = std::fs::remove_dir(&args.run.out);
-    }
-    let paths = written.map_err(|e| CliError::Sweep(e.to_string()))?;
+    targets.iter().try_for_each(|p| crate::io::atomic::check_target(p)).map_err(|e| failed(e.to_string()))?;
+    let result = sweep(&study, &overrides, SweepOptions { threads: args.threads, shard, progress })
+        .map_err(|e| failed(e.to_string()))?;
+    let paths =
+        crate::study::sweep::write_outputs(&study, &result, &args.run.out, shard, &sweep_words(args, &overrides))
+            .map_err(|e| failed(e.to_string()))?;
     let wrote = paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(" and ");
     Ok(format!("{}\nwrote {wrote}\n", result.summary(&study)))
+}
+
+/// `sweep merge --out OUT SHARD_DIR...`: the shards' rows checked and merged into
+/// `OUT/NAME.csv`.
+fn merge_command(out: &std::path::Path, shard_dirs: &[std::path::PathBuf]) -> Result<String, CliError> {
+    let (name, csv) = crate::study::sweep::merge(shard_dirs).map_err(CliError::Sweep)?;
+    let created = output_directory(out)?;
+    let path = out.join(format!("{name}.csv"));
+    let failed = |e: String| {
+        remove_if_created(created, out);
+        CliError::Sweep(e)
+    };
+    crate::io::atomic::check_target(&path).map_err(|e| failed(e.to_string()))?;
+    crate::io::atomic::write_atomically(&path, |w| w.write_all(csv.as_bytes())).map_err(|e| failed(e.to_string()))?;
+    let rows = csv.lines().count().saturating_sub(1);
+    Ok(format!("merged {} shard directories: {rows} points\nwrote {}\n", shard_dirs.len(), path.display()))
+}
+
+/// Removes the output directory `dir` if this command created it (it is empty then:
+/// nothing was published into it).
+fn remove_if_created(created: bool, dir: &std::path::Path) {
+    if created {
+        let _ = std::fs::remove_dir(dir);
+    }
 }
 
 /// The `--set` overrides of a sweep of `study`, checked: a spec parameter (or, for a

@@ -12,7 +12,7 @@ use nalgebra::Vector3;
 use crate::io::atomic::WriteError;
 use crate::scenario::{Scenario, ScenarioError, StopAt};
 use crate::sim::crane::{Crane, CraneModel, Observation, SimulationError};
-use crate::sim::simulation::AdvanceError;
+use crate::sim::simulation::{AdvanceError, Simulation};
 use crate::sim::solver::{SolverError, SolverStatistics, Tolerances};
 
 /// Why a run failed.
@@ -227,16 +227,7 @@ pub fn run_streamed(
     }
     match result {
         Ok(()) => {}
-        Err(source @ SolverError::Budget { .. }) => {
-            let (t, x) = (sim.time(), sim.state().to_vec());
-            let stiffest = sim.crane_mut().stiffest_state(t, &x);
-            let names = model.state_names();
-            let (state, time_constant) = match stiffest {
-                Some((i, tau)) => (names[i].0.clone(), tau),
-                None => ("unknown".into(), f64::NAN),
-            };
-            return Err(RunError::Stalled { source, state, time_constant });
-        }
+        Err(source @ SolverError::Budget { .. }) => return Err(stalled(&mut sim, model, source)),
         Err(e) => return Err(e.into()),
     }
     let wall_seconds = clock.elapsed().as_secs_f64();
@@ -248,6 +239,19 @@ pub fn run_streamed(
         tolerances: sim.tolerances(),
         solver: sim.statistics(),
     })
+}
+
+/// The error of a run that went over its budget: where it stalled, with the stiffest
+/// state there and its time constant.
+fn stalled(sim: &mut Simulation, model: &CraneModel, source: AdvanceError) -> RunError {
+    let (t, x) = (sim.time(), sim.state().to_vec());
+    let stiffest = sim.crane_mut().stiffest_state(t, &x);
+    let names = model.state_names();
+    let (state, time_constant) = match stiffest {
+        Some((i, tau)) => (names[i].0.clone(), tau),
+        None => ("unknown".into(), f64::NAN),
+    };
+    RunError::Stalled { source, state, time_constant }
 }
 
 /// A run's progress on stderr: simulated time and rate, on a terminal every half second

@@ -164,12 +164,19 @@ pub fn sweep(study: &Study, overrides: &[(String, f64)], options: SweepOptions) 
         csv.push_str(&text);
         rows.extend(block);
     }
+    Ok(summarize(study, csv, &rows, wall_seconds))
+}
+
+/// The sweep's result from its CSV and its rows in point order: the failures, the
+/// points outside the strokes, each series' peak forces and tilting moment, the highest
+/// tip, and the scenario figures or the statics.
+fn summarize(study: &Study, csv: String, rows: &[Row], wall_seconds: f64) -> SweepResult {
     let series = study.configurations.len() * study.grid_count() * study.protocols.len();
     let mut peaks = vec![[f64::NEG_INFINITY; 2]; series];
     let mut tilting = vec![f64::NAN; series];
     let mut highest = [f64::NAN; 2];
     let (mut failed, mut outside) = (0, 0);
-    for r in &rows {
+    for r in rows {
         failed += usize::from(r.failed);
         outside += usize::from(r.outside);
         if let Some(f) = r.forces {
@@ -205,9 +212,9 @@ pub fn sweep(study: &Study, overrides: &[(String, f64)], options: SweepOptions) 
     let figures = if study.kind == StudyKind::Scenario { rows.iter().map(|r| r.figures).collect() } else { Vec::new() };
     let statics = if study.kind == StudyKind::Static { rows.iter().map(|r| r.statics).collect() } else { Vec::new() };
     let peaks = if study.kind == StudyKind::Scenario { Vec::new() } else { peaks };
-    Ok(SweepResult {
+    SweepResult {
         csv,
-        points: total,
+        points: rows.len(),
         failed,
         outside,
         wall_seconds,
@@ -216,7 +223,7 @@ pub fn sweep(study: &Study, overrides: &[(String, f64)], options: SweepOptions) 
         max_tilting,
         figures,
         statics,
-    })
+    }
 }
 
 /// A pool of `threads` workers (`None`: one per core).
