@@ -62,8 +62,10 @@ impl Progress {
         self.clock.elapsed().as_secs_f64()
     }
 
-    /// The job is at `position`: shows `message(wall seconds)` if a line is due.
-    pub fn update(&mut self, position: f64, message: impl FnOnce(f64) -> String) {
+    /// The job is at `position`: shows `message(wall seconds, tenth)` if a line is due,
+    /// `tenth` the last tenth reached in per cent on lines at [`Cadence::Tenths`]
+    /// (`None` otherwise).
+    pub fn update(&mut self, position: f64, message: impl FnOnce(f64, Option<u32>) -> String) {
         let wall = self.elapsed();
         match (self.report, self.cadence) {
             (ProgressReport::Quiet, _) => {}
@@ -79,13 +81,13 @@ impl Progress {
                         bar.set_style(ProgressStyle::with_template("{msg}").expect("a valid template"));
                         bar
                     });
-                    bar.set_message(message(wall));
+                    bar.set_message(message(wall, None));
                 }
             }
             (ProgressReport::Lines, Cadence::Every { first, every }) => {
                 if wall >= first && wall - self.shown >= every {
                     self.shown = wall;
-                    line(&message(wall));
+                    line(&message(wall, None));
                 }
             }
             (ProgressReport::Lines, Cadence::Tenths { total }) => {
@@ -94,16 +96,10 @@ impl Progress {
                     while self.next_tenth <= 10 && reached(self.next_tenth) {
                         self.next_tenth += 1;
                     }
-                    line(&message(wall));
+                    line(&message(wall, Some((self.next_tenth - 1) * 10)));
                 }
             }
         }
-    }
-
-    /// The tenth the last line was shown at, in per cent ([`Cadence::Tenths`] on
-    /// lines), for its message.
-    pub fn percent(&self) -> u32 {
-        (self.next_tenth - 1) * 10
     }
 
     /// Ends the job: the terminal's line, if it was shown, says `last` (if given) and

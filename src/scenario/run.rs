@@ -276,7 +276,7 @@ impl<'a> Progress<'a> {
 
     fn update(&mut self, t: f64) {
         let (name, duration, lines) = (self.name, self.duration, self.lines);
-        self.shown.update(t, |wall| {
+        self.shown.update(t, |wall, _| {
             // A slow run's rate and time with the digits that still move.
             let rate = t / wall.max(1e-9);
             let (digits, rate_digits) = (if rate < 1.0 { 4 } else { 1 }, if rate < 10.0 { 3 } else { 0 });

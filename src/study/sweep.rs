@@ -341,17 +341,7 @@ fn report_progress(done: &AtomicUsize, total: usize, start: Instant, style: Prog
             return;
         }
         let d = if finished { total } else { d };
-        if style == Progress::Lines {
-            // The tenth a line is due at is known once it is passed: the percentage
-            // names the last tenth reached.
-            let mut reached = shown.percent();
-            while reached < 100 && d * 10 >= (reached as usize / 10 + 1) * total {
-                reached += 10;
-            }
-            shown.update(d as f64, |_| text(d, Some(reached)));
-        } else {
-            shown.update(d as f64, |_| text(d, None));
-        }
+        shown.update(d as f64, |_, tenth| text(d, tenth));
         if finished {
             shown.finish(Some(text(total, None)));
             return;
