@@ -70,6 +70,23 @@ fn simulator_group(c: &mut Criterion) {
         .collect();
     let mut next = 0;
     let mut dx = [0.0; knuckle::sim::STATE_DIM];
+    // Before its first segment the crane has not decided its screws' stick modes: each
+    // right-hand side decides them, holding every slow thread hypothetically (up to
+    // five thread-force solves). `begin_segment` and the event functions evaluate this
+    // path, once per segment and per located event.
+    let mut undecided = sim.clone();
+    group.bench_function("right_hand_side_lab_test_1_modes_undecided", |b| {
+        b.iter(|| {
+            next = (next + 1) % pool.len();
+            DynSystem::derivative(&mut undecided, 1.5, black_box(pool[next].as_slice()), &mut dx).unwrap();
+            black_box(&dx);
+        })
+    });
+    // Every right-hand side the solver asks for is inside a segment, with the modes
+    // decided (here the lower thread sliding, the upper one stuck: one solve with one
+    // held row).
+    knuckle::sim::integrator::DynHybrid::begin_segment(&mut sim, 1.5, state.as_slice()).unwrap();
+    assert_eq!(sim.discrete_state().threads_stuck, Some([false, true]), "the modes this benchmark names");
     group.bench_function("right_hand_side_lab_test_1", |b| {
         b.iter(|| {
             next = (next + 1) % pool.len();
