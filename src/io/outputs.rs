@@ -77,75 +77,18 @@ fn each<const K: usize>(
     }
 }
 
+/// Every column of the output table, in the CSV's order.
 fn build() -> Vec<OutputQuantity> {
     let mut t = vec![quantity("time", "s", "simulated time".into(), |s| s.t)];
     let coords: [&str; 3] = knuckle_boom::SPEC.coordinates.try_into().expect("three coordinates");
     let links: [&str; knuckle_boom::NL] =
         std::array::from_fn(|j| motor_of_link(j).map_or(knuckle_boom::SPEC.links[j], Motor::name));
-    let motors = Motor::ALL.map(Motor::name);
-    each(&mut t, coords, |c| c.into(), "rad", |c| format!("joint angle {c}"), |s| s.observation.q.into());
-    each(
-        &mut t,
-        coords,
-        |c| format!("{c}_dot"),
-        "rad/s",
-        |c| format!("joint rate of {c}"),
-        |s| s.observation.q_dot.into(),
-    );
-    each(
-        &mut t,
-        coords,
-        |c| format!("{c}_ddot"),
-        "rad/s^2",
-        |c| format!("joint acceleration of {c}"),
-        |s| s.observation.q_ddot.into(),
-    );
-    each(
-        &mut t,
-        links,
-        |n| format!("{n}_actuator_length"),
-        "m",
-        |n| format!("{n} actuator pin-to-pin length"),
-        |s| s.observation.link_lengths,
-    );
-    each(
-        &mut t,
-        links,
-        |n| format!("{n}_actuator_rate"),
-        "m/s",
-        |n| format!("{n} actuator length rate"),
-        |s| s.observation.link_rates,
-    );
-    each(
-        &mut t,
-        links,
-        |n| format!("{n}_actuator_force"),
-        "N",
-        |n| format!("force at the {n} link's port, all its actuators together (positive pushing the pins apart)"),
-        |s| s.observation.link_forces,
-    );
-    each(
-        &mut t,
-        links,
-        |n| format!("{n}_thread_force"),
-        "N",
-        |n| format!("axial force in the {n} screws' threads, F_N of eq. 4.24"),
-        |s| s.observation.thread_forces,
-    );
+    joint_columns(&mut t, coords);
+    link_columns(&mut t, links);
     t.push(quantity("slew_torque", "N m", "slew drive torque on theta1, ring friction included".into(), |s| {
         s.observation.slew_torque
     }));
-    let per_motor = |t: &mut Vec<OutputQuantity>, stem: &str, unit, what: &str, of| {
-        each(t, motors, |n| format!("{n}_{stem}"), unit, |n| format!("{n} {what}"), of)
-    };
-    per_motor(&mut t, "motor_voltage", "V", "motor voltage from its speed controller", |s| s.observation.voltages);
-    per_motor(&mut t, "motor_current", "A", "motor current (one motor's, for a dual actuator)", |s| {
-        s.observation.currents
-    });
-    per_motor(&mut t, "motor_speed", "rad/s", "motor rotor speed", |s| s.observation.motor_speeds);
-    per_motor(&mut t, "set_point", "1", "speed set-point after the stop correction, normalized", |s| {
-        s.observation.set_points
-    });
+    motor_columns(&mut t);
     for (j, n) in links.into_iter().enumerate() {
         t.push(quantity(&format!("{n}_stop_low"), "1", format!("{n} actuator at its lower stop (0/1)"), move |s| {
             flag(s.observation.stops[j].at_lower_stop)
@@ -154,9 +97,82 @@ fn build() -> Vec<OutputQuantity> {
             flag(s.observation.stops[j].at_upper_stop)
         }));
     }
-    each(&mut t, AXES, |a| format!("tip_{a}"), "m", |a| format!("tip position, {a}"), |s| s.observation.tip.into());
+    tip_columns(&mut t);
+    controller_columns(&mut t);
+    hoist_columns(&mut t);
+    t
+}
+
+/// The joint angles of `coords`, their rates and accelerations.
+fn joint_columns(t: &mut Vec<OutputQuantity>, coords: [&str; 3]) {
+    each(t, coords, |c| c.into(), "rad", |c| format!("joint angle {c}"), |s| s.observation.q.into());
+    each(t, coords, |c| format!("{c}_dot"), "rad/s", |c| format!("joint rate of {c}"), |s| s.observation.q_dot.into());
     each(
-        &mut t,
+        t,
+        coords,
+        |c| format!("{c}_ddot"),
+        "rad/s^2",
+        |c| format!("joint acceleration of {c}"),
+        |s| s.observation.q_ddot.into(),
+    );
+}
+
+/// Each link's actuator length, rate and port force, and its screws' thread force.
+fn link_columns(t: &mut Vec<OutputQuantity>, links: [&str; knuckle_boom::NL]) {
+    each(
+        t,
+        links,
+        |n| format!("{n}_actuator_length"),
+        "m",
+        |n| format!("{n} actuator pin-to-pin length"),
+        |s| s.observation.link_lengths,
+    );
+    each(
+        t,
+        links,
+        |n| format!("{n}_actuator_rate"),
+        "m/s",
+        |n| format!("{n} actuator length rate"),
+        |s| s.observation.link_rates,
+    );
+    each(
+        t,
+        links,
+        |n| format!("{n}_actuator_force"),
+        "N",
+        |n| format!("force at the {n} link's port, all its actuators together (positive pushing the pins apart)"),
+        |s| s.observation.link_forces,
+    );
+    each(
+        t,
+        links,
+        |n| format!("{n}_thread_force"),
+        "N",
+        |n| format!("axial force in the {n} screws' threads, F_N of eq. 4.24"),
+        |s| s.observation.thread_forces,
+    );
+}
+
+/// The columns `{motor}_{stem}` of every motor.
+fn per_motor(t: &mut Vec<OutputQuantity>, stem: &str, unit: &'static str, what: &str, of: fn(&Sample) -> [f64; 3]) {
+    each(t, Motor::ALL.map(Motor::name), |n| format!("{n}_{stem}"), unit, |n| format!("{n} {what}"), of)
+}
+
+/// Each motor's voltage, current, speed and speed set-point.
+fn motor_columns(t: &mut Vec<OutputQuantity>) {
+    per_motor(t, "motor_voltage", "V", "motor voltage from its speed controller", |s| s.observation.voltages);
+    per_motor(t, "motor_current", "A", "motor current (one motor's, for a dual actuator)", |s| s.observation.currents);
+    per_motor(t, "motor_speed", "rad/s", "motor rotor speed", |s| s.observation.motor_speeds);
+    per_motor(t, "set_point", "1", "speed set-point after the stop correction, normalized", |s| {
+        s.observation.set_points
+    });
+}
+
+/// The tip's position, velocity and acceleration.
+fn tip_columns(t: &mut Vec<OutputQuantity>) {
+    each(t, AXES, |a| format!("tip_{a}"), "m", |a| format!("tip position, {a}"), |s| s.observation.tip.into());
+    each(
+        t,
         AXES,
         |a| format!("tip_v{a}"),
         "m/s",
@@ -164,25 +180,25 @@ fn build() -> Vec<OutputQuantity> {
         |s| s.observation.tip_velocity.into(),
     );
     each(
-        &mut t,
+        t,
         AXES,
         |a| format!("tip_a{a}"),
         "m/s^2",
         |a| format!("tip acceleration, {a}"),
         |s| s.tip_acceleration.into(),
     );
-    per_motor(&mut t, "reference", "m", "position controller's reference (NaN without one)", |s| {
-        s.observation.references
-    });
+}
+
+/// Each motor's position-controller reference and tracking error (NaN without one).
+fn controller_columns(t: &mut Vec<OutputQuantity>) {
+    per_motor(t, "reference", "m", "position controller's reference (NaN without one)", |s| s.observation.references);
     per_motor(
-        &mut t,
+        t,
         "tracking_error",
         "m",
         "position controller's tracking error, reference - measured (NaN without one)",
         |s| s.observation.tracking_errors,
     );
-    hoist_columns(&mut t);
-    t
 }
 
 /// The hoist's columns: NaN when the load is rigid at the tip.

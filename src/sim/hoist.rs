@@ -85,6 +85,19 @@ impl HoistCommand {
         HoistCommand { set_point: Signal::Zero, position: None, motor_failure: None, brake_override: None }
     }
 
+    /// The brake signal at held time `held_t` when the brake controller asks for
+    /// `controller` (0 released, 1 fully on): the controller's, but inside an override
+    /// off from its first time and fully on from its second.
+    #[inline(always)]
+    fn brake_signal(&self, held_t: f64, controller: f64) -> f64 {
+        match self.brake_override {
+            Some([release, _]) if held_t < release => controller,
+            Some([_, apply]) if held_t < apply => 0.0,
+            Some(_) => 1.0,
+            None => controller,
+        }
+    }
+
     /// The times after `t` at which the hoist's right-hand side jumps.
     pub fn next_breakpoint(&self, t: f64) -> Option<f64> {
         let candidates = [
@@ -264,34 +277,9 @@ impl HoistModel {
         let diameter = w.reel_diameter(stored);
         let n = self.wire.elements;
         let load_position = self.wire.position(&state[WIRE..], n - 1);
-        let hold = self.speed_controller.parameters.hold_time;
-        let held = i.held_t < hold;
-        let (requested, reference, tracking_error) = match &command.position {
-            None => {
-                rates[POSITION..POSITION + 2].fill(0.0);
-                (command.set_point.at(i.held_t), f64::NAN, f64::NAN)
-            }
-            Some(pc) => {
-                let out = Part::evaluate(
-                    pc,
-                    &PositionInputs {
-                        t: i.t,
-                        measured: load_position.z,
-                        rate_per_set_point: w.line_speed_per_set_point(stored),
-                    },
-                    &state[POSITION..POSITION + 2],
-                    &mut rates[POSITION..POSITION + 2],
-                );
-                if held {
-                    // The position loop starts with the speed loop, after the start-up
-                    // hold: until then it asks for nothing (so the brake stays on).
-                    rates[POSITION..POSITION + 2].fill(0.0);
-                    (0.0, out.reference, out.error)
-                } else {
-                    (out.set_point, out.reference, out.error)
-                }
-            }
-        };
+        let held = i.held_t < self.speed_controller.parameters.hold_time;
+        let (requested, reference, tracking_error) =
+            self.requested_set_point(command, i, held, (load_position.z, stored), state, rates);
         let set_point = corrected_winch_set_point(requested, paid_out, diameter, w.reel.empty_diameter);
         let motor_speed = w.motor_speed(reel_speed);
         let controller_t = if held { i.held_t } else { i.t };
@@ -307,12 +295,7 @@ impl HoistModel {
             &state[BRAKE..BRAKE + 2],
             &mut rates[BRAKE..BRAKE + 2],
         );
-        let brake_signal = match command.brake_override {
-            Some([release, _]) if i.held_t < release => brake.signal,
-            Some([_, apply]) if i.held_t < apply => 0.0,
-            Some(_) => 1.0,
-            None => brake.signal,
-        };
+        let brake_signal = command.brake_signal(i.held_t, brake.signal);
         let open_circuit = command.motor_failure.is_some_and(|f| i.held_t >= f);
         // The torque a brake must give to bring the reel to rest within its grip time.
         let driving = w.driving_torque(if open_circuit { 0.0 } else { current }, wire.line_pull, reel_speed, stored);
@@ -344,6 +327,48 @@ impl HoistModel {
             brake_torque,
             brake_stuck: i.brake_stuck,
             brake_margin,
+        }
+    }
+
+    /// The winch's speed set-point before the reel's correction, with the position
+    /// controller's reference and tracking error (NaN without one) for `command` at
+    /// `i` (`held`: inside the start-up hold), the load's height and the wire stored on
+    /// the reel `(load_z, stored)`; the position controller's rates written into `rates`.
+    #[inline(always)]
+    fn requested_set_point(
+        &self,
+        command: &HoistCommand,
+        i: &HoistInputs,
+        held: bool,
+        (load_z, stored): (f64, f64),
+        state: &[f64],
+        rates: &mut [f64],
+    ) -> (f64, f64, f64) {
+        match &command.position {
+            None => {
+                rates[POSITION..POSITION + 2].fill(0.0);
+                (command.set_point.at(i.held_t), f64::NAN, f64::NAN)
+            }
+            Some(pc) => {
+                let out = Part::evaluate(
+                    pc,
+                    &PositionInputs {
+                        t: i.t,
+                        measured: load_z,
+                        rate_per_set_point: self.winch.line_speed_per_set_point(stored),
+                    },
+                    &state[POSITION..POSITION + 2],
+                    &mut rates[POSITION..POSITION + 2],
+                );
+                if held {
+                    // The position loop starts with the speed loop, after the start-up
+                    // hold: until then it asks for nothing (so the brake stays on).
+                    rates[POSITION..POSITION + 2].fill(0.0);
+                    (0.0, out.reference, out.error)
+                } else {
+                    (out.set_point, out.reference, out.error)
+                }
+            }
         }
     }
 

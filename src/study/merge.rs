@@ -3,7 +3,7 @@
 //! SHA-256), and `sweep merge`, which joins only shards of one sweep and checks every
 //! row against their manifests (docs/limits.md).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use crate::study::sweep::{header, shard_file};
 use crate::study::Study;
@@ -77,31 +77,7 @@ const TEXT_COLUMNS: [&str; 3] = ["configuration", "protocol", "status"];
 /// header, a row per point of its range in order, every row's field count and
 /// numbers).
 pub fn merge(dirs: &[PathBuf]) -> Result<(String, String), String> {
-    let mut shards: Vec<(usize, PathBuf, ShardManifest)> = Vec::new();
-    for dir in dirs {
-        let entries = std::fs::read_dir(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-        for entry in entries {
-            let path = entry.map_err(|e| format!("{}: {e}", dir.display()))?.path();
-            let Some(file) = path.file_name().and_then(|f| f.to_str()) else { continue };
-            let Some(stem) = file.strip_suffix(".csv") else { continue };
-            let Some((_, part)) = stem.rsplit_once(".shard-") else { continue };
-            let Some((k, n)) = part.split_once("-of-") else { continue };
-            let (Ok(k), Ok(_)) = (k.parse::<usize>(), n.parse::<usize>()) else { continue };
-            let manifest_path = path.with_extension("json");
-            let text = std::fs::read_to_string(&manifest_path)
-                .map_err(|e| format!("{}: its manifest {}: {e}", path.display(), manifest_path.display()))?;
-            let manifest: ShardManifest = serde_json::from_str(&text)
-                .map_err(|e| format!("{}: not a shard manifest: {e}", manifest_path.display()))?;
-            if manifest.shard[0] != k || file != shard_file(&manifest.study, k, manifest.shard[1]) {
-                return Err(format!(
-                    "{}: its manifest is of {}",
-                    path.display(),
-                    shard_file(&manifest.study, manifest.shard[0], manifest.shard[1])
-                ));
-            }
-            shards.push((k, path, manifest));
-        }
-    }
+    let mut shards = find_shards(dirs)?;
     let Some((_, first_path, first)) = shards.first().cloned() else {
         return Err(format!(
             "no shard files (NAME.shard-K-of-N.csv) in {}",
@@ -126,60 +102,92 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(String, String), String> {
         }
     }
     let columns: Vec<&str> = first.columns.split(',').collect();
-    let numeric: Vec<bool> = columns.iter().map(|c| !TEXT_COLUMNS.contains(c)).collect();
     let mut csv = format!("{}\n", first.columns);
-    let mut next_point = 0usize;
     for (k, path, m) in &shards {
         let at = |k: usize| (k as u128 * total as u128 / n as u128) as usize;
-        if m.points != [at(k - 1), at(*k)] || m.points[0] != next_point {
+        if m.points != [at(k - 1), at(*k)] {
             return Err(format!("{}: points {:?}, not those of shard {k} of {n}", path.display(), m.points));
         }
-        let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        if crate::io::sha256_hex(&bytes) != m.csv_sha256 {
-            return Err(format!(
-                "{}: not the file its manifest describes (its SHA-256 differs): cut or changed",
-                path.display()
-            ));
-        }
-        let text = std::str::from_utf8(&bytes).map_err(|_| format!("{}: not UTF-8", path.display()))?;
-        let (header_line, rows) = text.split_once('\n').ok_or_else(|| format!("{}: empty", path.display()))?;
-        if header_line != m.columns {
-            return Err(format!("{}: its columns are not its manifest's", path.display()));
-        }
-        let mut reader = ::csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(rows.as_bytes());
-        let mut record = ::csv::StringRecord::new();
-        let mut line = 1;
-        loop {
-            line += 1;
-            let more = reader.read_record(&mut record).map_err(|e| format!("{}:{line}: {e}", path.display()))?;
-            if !more {
-                break;
-            }
-            let bad = |why: String| format!("{}:{line}: {why}", path.display());
-            if record.len() != columns.len() {
-                return Err(bad(format!("{} fields, the header has {}", record.len(), columns.len())));
-            }
-            if record.get(0).and_then(|p| p.parse::<usize>().ok()) != Some(next_point) {
-                return Err(bad(format!("expected point {next_point}")));
-            }
-            if let Some((c, field)) = record.iter().enumerate().find(|(c, f)| numeric[*c] && f.parse::<f64>().is_err())
-            {
-                return Err(bad(format!("{}: `{field}` is not a number", columns[c])));
-            }
-            next_point += 1;
-        }
-        if next_point != m.points[1] {
-            return Err(format!(
-                "{}: {} rows, its manifest says {}",
-                path.display(),
-                next_point - m.points[0],
-                m.points[1] - m.points[0]
-            ));
-        }
-        csv.push_str(rows);
-    }
-    if next_point != total {
-        return Err(format!("the shards hold {next_point} of {total} points"));
+        csv.push_str(&checked_rows(path, m, &columns)?);
     }
     Ok((name, csv))
+}
+
+/// The shard files of `dirs` (`NAME.shard-K-of-N.csv`, other files passed over), each
+/// with K, its path and its manifest (`NAME.shard-K-of-N.json`, which must name it).
+fn find_shards(dirs: &[PathBuf]) -> Result<Vec<(usize, PathBuf, ShardManifest)>, String> {
+    let mut shards = Vec::new();
+    for dir in dirs {
+        let entries = std::fs::read_dir(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        for entry in entries {
+            let path = entry.map_err(|e| format!("{}: {e}", dir.display()))?.path();
+            let Some(file) = path.file_name().and_then(|f| f.to_str()) else { continue };
+            let Some(stem) = file.strip_suffix(".csv") else { continue };
+            let Some((_, part)) = stem.rsplit_once(".shard-") else { continue };
+            let Some((k, n)) = part.split_once("-of-") else { continue };
+            let (Ok(k), Ok(_)) = (k.parse::<usize>(), n.parse::<usize>()) else { continue };
+            let manifest_path = path.with_extension("json");
+            let text = std::fs::read_to_string(&manifest_path)
+                .map_err(|e| format!("{}: its manifest {}: {e}", path.display(), manifest_path.display()))?;
+            let manifest: ShardManifest = serde_json::from_str(&text)
+                .map_err(|e| format!("{}: not a shard manifest: {e}", manifest_path.display()))?;
+            if manifest.shard[0] != k || file != shard_file(&manifest.study, k, manifest.shard[1]) {
+                return Err(format!(
+                    "{}: its manifest is of {}",
+                    path.display(),
+                    shard_file(&manifest.study, manifest.shard[0], manifest.shard[1])
+                ));
+            }
+            shards.push((k, path, manifest));
+        }
+    }
+    Ok(shards)
+}
+
+/// The rows of the shard CSV at `path` (after its header), checked against its
+/// manifest `m`: its SHA-256, its header, one row per point of `m.points` in order, each
+/// with a field per column of `columns` and a number in every numeric column.
+fn checked_rows(path: &Path, m: &ShardManifest, columns: &[&str]) -> Result<String, String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    if crate::io::sha256_hex(&bytes) != m.csv_sha256 {
+        return Err(format!(
+            "{}: not the file its manifest describes (its SHA-256 differs): cut or changed",
+            path.display()
+        ));
+    }
+    let text = std::str::from_utf8(&bytes).map_err(|_| format!("{}: not UTF-8", path.display()))?;
+    let (header_line, rows) = text.split_once('\n').ok_or_else(|| format!("{}: empty", path.display()))?;
+    if header_line != m.columns {
+        return Err(format!("{}: its columns are not its manifest's", path.display()));
+    }
+    let numeric: Vec<bool> = columns.iter().map(|c| !TEXT_COLUMNS.contains(c)).collect();
+    let mut reader = ::csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(rows.as_bytes());
+    let mut record = ::csv::StringRecord::new();
+    let mut next_point = m.points[0];
+    for line in 2.. {
+        let more = reader.read_record(&mut record).map_err(|e| format!("{}:{line}: {e}", path.display()))?;
+        if !more {
+            break;
+        }
+        let bad = |why: String| format!("{}:{line}: {why}", path.display());
+        if record.len() != columns.len() {
+            return Err(bad(format!("{} fields, the header has {}", record.len(), columns.len())));
+        }
+        if record.get(0).and_then(|p| p.parse::<usize>().ok()) != Some(next_point) {
+            return Err(bad(format!("expected point {next_point}")));
+        }
+        if let Some((c, field)) = record.iter().enumerate().find(|(c, f)| numeric[*c] && f.parse::<f64>().is_err()) {
+            return Err(bad(format!("{}: `{field}` is not a number", columns[c])));
+        }
+        next_point += 1;
+    }
+    if next_point != m.points[1] {
+        return Err(format!(
+            "{}: {} rows, its manifest says {}",
+            path.display(),
+            next_point - m.points[0],
+            m.points[1] - m.points[0]
+        ));
+    }
+    Ok(rows.to_string())
 }

@@ -143,46 +143,10 @@ pub(super) fn store_tokens(part: Outputs, v: &[TokenStream], layout: Layout) -> 
     };
     let mut stores = Vec::new();
     if part == Outputs::Momentum {
-        for r in 0..6 {
-            for k in 0..n {
-                let a = &v[layout.momentum() + r * n + k];
-                stores.push(quote!(out.matrix[(#r, #k)] = #a;));
-                for k2 in 0..n {
-                    let da = &v[layout.dmomentum(k2) + r * n + k];
-                    stores.push(quote!(out.derivatives[#k2][(#r, #k)] = #da;));
-                }
-            }
-        }
-        for r in 0..3 {
-            let x = &v[layout.mass_moment() + r];
-            stores.push(quote!(out.mass_moment[#r] = #x;));
-        }
-        let m = &v[layout.total_mass()];
-        stores.push(quote!(out.total_mass = #m;));
-        return stores;
+        return momentum_stores(v, layout);
     }
     if part == Outputs::Statics {
-        for i in 0..n {
-            let g = &v[layout.gravity() + i];
-            stores.push(quote!(out.gravity[#i] = #g;));
-            for j in 0..layout.links {
-                let g = &v[layout.length_gradients() + j * n + i];
-                stores.push(quote!(out.link_length_gradients[(#j, #i)] = #g;));
-            }
-        }
-        for p in 0..layout.points {
-            for r in 0..3 {
-                let x = &v[layout.point(p) + r];
-                stores.push(quote!(out.point_positions[#p][#r] = #x;));
-            }
-        }
-        for r in 0..3 {
-            let x = &v[layout.mass_moment() + r];
-            stores.push(quote!(out.mass_moment[#r] = #x;));
-        }
-        let m = &v[layout.total_mass()];
-        stores.push(quote!(out.total_mass = #m;));
-        return stores;
+        return statics_stores(v, layout);
     }
     let symmetric = |stores: &mut Vec<TokenStream>, target: TokenStream, i: usize, j: usize, value: &TokenStream| {
         stores.push(quote!(#target[(#i, #j)] = #value;));
@@ -237,5 +201,60 @@ pub(super) fn store_tokens(part: Outputs, v: &[TokenStream], layout: Layout) -> 
             }
         }
     }
+    stores
+}
+
+/// The momentum variant's stores: the momentum matrix A(q) and its derivatives, then
+/// the mass moment and the total mass.
+fn momentum_stores(v: &[TokenStream], layout: Layout) -> Vec<TokenStream> {
+    let n = layout.n;
+    let mut stores = Vec::new();
+    for r in 0..6 {
+        for k in 0..n {
+            let a = &v[layout.momentum() + r * n + k];
+            stores.push(quote!(out.matrix[(#r, #k)] = #a;));
+            for k2 in 0..n {
+                let da = &v[layout.dmomentum(k2) + r * n + k];
+                stores.push(quote!(out.derivatives[#k2][(#r, #k)] = #da;));
+            }
+        }
+    }
+    stores.extend(mass_stores(v, layout));
+    stores
+}
+
+/// The statics variant's stores: gravity and the link gradients, the points'
+/// positions, then the mass moment and the total mass.
+fn statics_stores(v: &[TokenStream], layout: Layout) -> Vec<TokenStream> {
+    let n = layout.n;
+    let mut stores = Vec::new();
+    for i in 0..n {
+        let g = &v[layout.gravity() + i];
+        stores.push(quote!(out.gravity[#i] = #g;));
+        for j in 0..layout.links {
+            let g = &v[layout.length_gradients() + j * n + i];
+            stores.push(quote!(out.link_length_gradients[(#j, #i)] = #g;));
+        }
+    }
+    for p in 0..layout.points {
+        for r in 0..3 {
+            let x = &v[layout.point(p) + r];
+            stores.push(quote!(out.point_positions[#p][#r] = #x;));
+        }
+    }
+    stores.extend(mass_stores(v, layout));
+    stores
+}
+
+/// The stores of the mass moment and the total mass (statics and momentum).
+fn mass_stores(v: &[TokenStream], layout: Layout) -> Vec<TokenStream> {
+    let mut stores: Vec<TokenStream> = (0..3)
+        .map(|r| {
+            let x = &v[layout.mass_moment() + r];
+            quote!(out.mass_moment[#r] = #x;)
+        })
+        .collect();
+    let m = &v[layout.total_mass()];
+    stores.push(quote!(out.total_mass = #m;));
     stores
 }

@@ -186,19 +186,6 @@ pub(super) fn parametric_module(model: &Model) -> Result<(TokenStream, VariantSu
     let (momentum_body, momentum_ops, _, _) = variant_body(model, &der, Outputs::Momentum)?;
     let momentum_ops_tokens = momentum_ops.tokens();
     let (derive_seconds, optimize_seconds) = ((t1 - t0).as_secs_f64(), t1.elapsed().as_secs_f64());
-    let par_names: Vec<Ident> = model.parameters.iter().map(|p| format_ident!("par_{}", p.name)).collect();
-    let par_idx: Vec<usize> = (0..npar).collect();
-    let derived: Vec<TokenStream> = der
-        .derived
-        .iter()
-        .enumerate()
-        .map(|(k, d)| {
-            let id = format_ident!("derived_{}", k);
-            let src = d.expr.to_rust(&|n| format!("par_{n}"));
-            let e: syn::Expr = syn::parse_str(&src).expect("printed expression parses");
-            quote!(let #id: f64 = #e;)
-        })
-        .collect();
     let ops_tokens = ops.tokens();
     let doc = format!(
         "Every parameter an input at run time (the thesis DLL's 39-input form). Fused evaluation: {} operations \
@@ -211,13 +198,7 @@ pub(super) fn parametric_module(model: &Model) -> Result<(TokenStream, VariantSu
         der.derived.len()
     );
     let heading = section("The parametric variant: every parameter an input at run time.");
-    let inputs_section = section("The parameters, and the quantities derived from them before the symbolic part.");
-    // The parameters from `params` and the derived quantities: every parametric function's start.
-    let prologue = quote! {
-        #inputs_section
-        #(let #par_names: f64 = params[#par_idx];)*
-        #(#derived)*
-    };
+    let prologue = parametric_prologue(model, &der);
     let tokens = quote! {
         #heading
         #[doc = #doc]
@@ -276,6 +257,30 @@ pub(super) fn parametric_module(model: &Model) -> Result<(TokenStream, VariantSu
     };
     let summary = VariantSummary::of("parametric", &der, ops, form, gravity_form, (derive_seconds, optimize_seconds));
     Ok((tokens, summary))
+}
+
+/// The start of every parametric function: the parameters from `params` and the
+/// quantities derived from them before the symbolic part.
+fn parametric_prologue(model: &Model, der: &Derivation) -> TokenStream {
+    let par_names: Vec<Ident> = model.parameters.iter().map(|p| format_ident!("par_{}", p.name)).collect();
+    let par_idx: Vec<usize> = (0..model.parameters.len()).collect();
+    let derived: Vec<TokenStream> = der
+        .derived
+        .iter()
+        .enumerate()
+        .map(|(k, d)| {
+            let id = format_ident!("derived_{}", k);
+            let src = d.expr.to_rust(&|n| format!("par_{n}"));
+            let e: syn::Expr = syn::parse_str(&src).expect("printed expression parses");
+            quote!(let #id: f64 = #e;)
+        })
+        .collect();
+    let inputs_section = section("The parameters, and the quantities derived from them before the symbolic part.");
+    quote! {
+        #inputs_section
+        #(let #par_names: f64 = params[#par_idx];)*
+        #(#derived)*
+    }
 }
 
 /// What the spec declares, as constants: dimensions, parameters, configurations with
