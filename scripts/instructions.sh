@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Instructions each built-in scenario executes in `knuckle::scenario::run::run`, as
+# Instructions each built-in scenario executes in `knuckle_core::scenario::run::run`, as
 # `cargo bench --bench mechanics -- scenario/` runs it (the model built first; the
 # integration and the observations, no files), counted by valgrind's callgrind. This
 # shared machine's speed drifts by a quarter within minutes; the instruction count of a
@@ -22,7 +22,7 @@ trap 'rm -rf "$out"' EXIT
 printf '%-20s %18s\n' scenario instructions
 for s in "${runs[@]}"; do
     valgrind --tool=callgrind --callgrind-out-file="$out/$s.out" \
-        --toggle-collect='knuckle::scenario::run::run' \
+        --toggle-collect='knuckle_core::scenario::run::run' \
         "$bin" "$s" >"$out/$s.log" 2>&1 ||
         { grep -v '^==' "$out/$s.log" >&2; exit 2; }
     total=$(sed -n 's/^\(summary\|totals\): //p' "$out/$s.out" | head -n 1)

@@ -212,7 +212,7 @@ fn a_stuck_self_locking_thread_holds_its_load_and_breaks_away_under_drive() {
 #[test]
 fn slew_drive_follows_gearbox_pinion_and_ring() {
     use knuckle::drives::slew_drive::SlewDrive;
-    let d = SlewDrive::LAB_CRANE;
+    let d = SlewDrive::lab_crane();
     assert!((d.total_ratio() - 186.0 * 74.0 / 13.0).abs() < 1e-9);
     // 7.1 A through BGE = 0.68 and the ring, less 0.06 · 1000 N m of ring friction when turning.
     let torque = d.slew_torque(7.1, 0.1);

@@ -405,7 +405,7 @@ fn fmu_writes_the_archive_and_refuses_bad_input_writing_nothing() {
     for entry in ["modelDescription.xml", "binaries/linux64/knuckle.so", "documentation/variables.md"] {
         assert!(text.contains(entry), "the archive holds {entry}");
     }
-    assert!(text.contains(&knuckle::fmi::guid(knuckle::specs::knuckle_boom::Configuration::Long)));
+    assert!(text.contains(&knuckle::fmi::guid(knuckle::spec::Configuration::from_name("long").unwrap())));
     assert!(text.contains(r#"name="craneForce[3]""#) && text.contains(r#"name="LAGR""#));
     // Bad input: nothing written.
     let none = dir.join("none.fmu");

@@ -478,7 +478,7 @@ fn the_crane_carries_the_hanging_load_through_its_tip() {
     let values = |m0: f64| {
         let mut v = CraneModel::thesis("long", LOAD).unwrap().parameters;
         v[knuckle::specs::knuckle_boom::param::m0] = m0;
-        knuckle::specs::knuckle_boom::parametric::Parametric { values: v }
+        knuckle::specs::knuckle_boom::parametric::Parametric { values: v.try_into().unwrap() }
     };
     use knuckle::kinematics::KinematicModel;
     let bare = values(0.0).kinematics(&o.q).unwrap();
@@ -536,7 +536,9 @@ fn hanging_load_stays_at_its_rest_under_the_tip_while_brake_and_threads_stick() 
 fn hoisted_energy(model: &CraneModel, x: &[f64]) -> (f64, f64) {
     use knuckle::kinematics::KinematicModel;
     use knuckle::sim::{CraneState, STATE_DIM};
-    let spec = knuckle::specs::knuckle_boom::parametric::Parametric { values: *model.mechanics_parameters() };
+    let spec = knuckle::specs::knuckle_boom::parametric::Parametric {
+        values: model.mechanics_parameters().try_into().unwrap(),
+    };
     let (q, p) = (x.q(), x.p());
     let k = spec.kinematics(&q).unwrap();
     let kinetic = 0.5 * p.dot(&k.mass_matrix.cholesky().unwrap().solve(&p));
@@ -570,7 +572,9 @@ fn crane_wire_reel_and_drive_train_conserve_energy_while_the_reel_turns() {
     {
         use knuckle::kinematics::KinematicModel;
         use knuckle::sim::CraneState;
-        let spec = knuckle::specs::knuckle_boom::parametric::Parametric { values: *model.mechanics_parameters() };
+        let spec = knuckle::specs::knuckle_boom::parametric::Parametric {
+            values: model.mechanics_parameters().try_into().unwrap(),
+        };
         let b = spec.kinematics(&q0).unwrap().mass_matrix;
         x0.set_p(&(b * Vector3::new(0.5, 0.0, 0.0)));
     }

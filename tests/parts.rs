@@ -59,13 +59,13 @@ fn named_accessors_read_and_write_each_parts_slice() {
 
 #[test]
 fn the_topology_connects_motors_links_and_coordinates() {
-    use knuckle_boom::{coordinate, link, param};
+    use knuckle_boom::{coordinate, link};
     for (row, m) in TOPOLOGY.iter().zip(Motor::ALL) {
         assert_eq!(row.motor, m);
         assert_eq!(Motor::from_name(m.name()), Some(m));
     }
     let DriveConnection::Screw(lower) = Motor::Lower.topology().drive else { panic!("the lower motor runs a screw") };
-    assert_eq!((lower.link, lower.gear_ratio, lower.count), (link::lower_actuator, param::LAGR, Some(param::n_lower)));
+    assert_eq!((lower.link, lower.gear_ratio, lower.count), (link::lower_actuator, "LAGR", Some("n_lower")));
     assert_eq!(Motor::Upper.topology().link(), Some(link::upper_actuator));
     assert_eq!(Motor::Slew.topology().drive, DriveConnection::Slew);
     assert_eq!(
@@ -107,8 +107,8 @@ fn the_drive_table_is_the_parts_tables_with_one_default_each() {
     let t42 = knuckle::control::speed::SpeedControllerParameters::table_4_2(36.0, 5688.0);
     assert_eq!((t42.gain, t42.integral_time, t42.hold_time), (v("K"), v("Ti"), v("HoldTime")));
     assert_eq!(knuckle::drives::actuator::Friction::SCREW_TABLE_6_2.coulomb_coefficient, v("TS_mu_c"));
-    assert_eq!(knuckle::drives::slew_drive::SlewDrive::LAB_CRANE.normal_force, v("SR_FN"));
-    assert_eq!(knuckle::drives::slew_drive::SlewDrive::LAB_CRANE.gear_ratio, 186.0, "E.1's BGR from the spec");
+    assert_eq!(knuckle::drives::slew_drive::SlewDrive::lab_crane().normal_force, v("SR_FN"));
+    assert_eq!(knuckle::drives::slew_drive::SlewDrive::lab_crane().gear_ratio, 186.0, "E.1's BGR from the spec");
 }
 
 #[test]

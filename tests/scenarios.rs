@@ -74,7 +74,12 @@ fn the_tip_follows_the_wave_within_the_bound_the_drive_allows() {
     // at its no-load speed on the 36 V supply, through gearbox (UAGR), lead (TSL) and
     // the kinematics (dz/dθ3 over dℓ2/dθ3).
     let mut k = knuckle_boom::Output::default();
-    knuckle_boom::parametric::evaluate(&nalgebra::Vector3::from(s.initial_pose), &model.parameters, &mut k).unwrap();
+    knuckle_boom::parametric::evaluate(
+        &nalgebra::Vector3::from(s.initial_pose),
+        model.parameters.as_slice().try_into().unwrap(),
+        &mut k,
+    )
+    .unwrap();
     let tip = knuckle_boom::SPEC.point_index("tip").unwrap();
     let link_rate = 158.0 * 36.0 / 60.0 / model.get("UAGR").unwrap() * model.get("TSL").unwrap();
     let free_tip_rate = link_rate * (k.point_jacobians[tip][(2, 2)] / k.link_length_gradients[(1, 2)]).abs();

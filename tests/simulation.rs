@@ -10,7 +10,8 @@ use knuckle::sim::crane::SimulationError;
 use knuckle::sim::integrator::IntegrationError;
 use knuckle::sim::solver::SolverError;
 use knuckle::sim::{Crane, CraneModel, CraneState, Motor, MotorCommand, Simulation};
-use knuckle::specs::knuckle_boom::{param, Configuration};
+use knuckle::spec::Configuration;
+use knuckle::specs::knuckle_boom::param;
 
 fn lab_test_1() -> (Scenario, Simulation) {
     let s = Scenario::built_in("lab-test-1").unwrap();
@@ -204,8 +205,8 @@ fn inputs_change_between_calls_and_hold_within_one() {
 fn a_failing_run_is_a_typed_error_with_its_time() {
     // A negative arm mass (not validated: built from the parameters directly) makes B
     // indefinite at the start pose.
-    let c = Configuration::Short;
-    let mut values: [f64; knuckle::specs::knuckle_boom::NPARAM] = c.info().values.try_into().unwrap();
+    let c = Configuration::from_name("short").unwrap();
+    let mut values = c.info().values.to_vec();
     values[param::m2] = -5000.0;
     let model = CraneModel::from_parameters(c, values, knuckle::sim::parameters::DriveValues::defaults());
     let mut sim = Simulation::new(model, [0.0; 3].map(MotorCommand::constant), Vector3::new(0.0, 0.8, -1.2));

@@ -12,7 +12,9 @@ use knuckle::specs::knuckle_boom;
 
 fn hamiltonian(model: &CraneModel, x: &StateVector) -> f64 {
     let (q, p) = (x.q(), x.p());
-    let k = knuckle_boom::parametric::Parametric { values: model.parameters }.kinematics(&q).unwrap();
+    let k = knuckle_boom::parametric::Parametric { values: model.parameters.clone().try_into().unwrap() }
+        .kinematics(&q)
+        .unwrap();
     0.5 * p.dot(&k.mass_matrix.cholesky().unwrap().solve(&p)) + k.potential_energy
 }
 
@@ -25,7 +27,9 @@ fn port_power_is_the_rate_of_the_crane_energy() {
     let q = Vector3::new(0.2, 60f64.to_radians(), -50f64.to_radians());
     let mut x = model.initial_state(q);
     // Some momentum and motor currents, mid-motion.
-    let k = knuckle_boom::parametric::Parametric { values: model.parameters }.kinematics(&q).unwrap();
+    let k = knuckle_boom::parametric::Parametric { values: model.parameters.clone().try_into().unwrap() }
+        .kinematics(&q)
+        .unwrap();
     let p = k.mass_matrix * Vector3::new(0.05, 0.01, -0.02);
     x.set_p(&p);
     x.set_motor_current(Motor::Lower, 4.0);
@@ -101,7 +105,9 @@ fn tip_acceleration_is_the_rate_of_the_tip_velocity_along_the_flow() {
     let mut crane = Crane::new(&model, [0.4, -0.3, 0.2].map(MotorCommand::constant));
     let q = Vector3::new(0.2, 60f64.to_radians(), -50f64.to_radians());
     let mut x = model.initial_state(q);
-    let k = knuckle_boom::parametric::Parametric { values: model.parameters }.kinematics(&q).unwrap();
+    let k = knuckle_boom::parametric::Parametric { values: model.parameters.clone().try_into().unwrap() }
+        .kinematics(&q)
+        .unwrap();
     x.set_p(&(k.mass_matrix * Vector3::new(0.3, 0.1, -0.2)));
     x.set_motor_current(Motor::Lower, 4.0);
     x.set_motor_current(Motor::Upper, -2.0);

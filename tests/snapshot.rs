@@ -1,13 +1,10 @@
-//! The generated code is deterministic: the files in OUT_DIR must equal the
-//! committed snapshots byte for byte. After an intended change to a spec or the
+//! The generated code is deterministic: the files knuckle-specs generated in its
+//! OUT_DIR (`knuckle::specs::SOURCES`) must equal the committed snapshots byte for byte. After an intended change to a spec or the
 //! generator, run `KNUCKLE_UPDATE_SNAPSHOTS=1 cargo test --test snapshot` and review the diff.
 
 use std::path::Path;
 
-const GENERATED: &[(&str, &str)] = &[
-    ("knuckle_boom.rs", include_str!(concat!(env!("OUT_DIR"), "/knuckle_boom.rs"))),
-    ("stiff_boom.rs", include_str!(concat!(env!("OUT_DIR"), "/stiff_boom.rs"))),
-];
+const GENERATED: &[(&str, &str)] = knuckle::specs::SOURCES;
 
 #[test]
 fn generated_code_matches_the_snapshots() {

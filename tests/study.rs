@@ -95,7 +95,7 @@ fn static_forces_agree_with_an_independent_model_by_virtual_work() {
             let point = study.point(seed as usize % study.point_count());
             let model = &models[point.configuration];
             let s = model.evaluate(&study, &point).unwrap();
-            let frames = Frames { v: model.values_at(&study, &point) };
+            let frames = Frames { v: model.values_at(&study, &point).try_into().unwrap() };
             let q = point.q();
             let (want, lengths) = (frames.forces(&q), frames.lengths(&q));
             for (j, (f, l)) in want.iter().zip(lengths).enumerate() {

@@ -7,13 +7,13 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
-use knuckle::specs::knuckle_boom::Configuration;
+use knuckle::spec::Configuration;
 use knuckle_fmu::harness::{lab_test_1, value_references, Importer};
 use knuckle_fmu::*;
 
 /// The lab test initialized, the lower set-point at 1.
 fn lab_test() -> Importer {
-    let mut f = Importer::new(Configuration::Short);
+    let mut f = Importer::new(Configuration::from_name("short").unwrap());
     f.initialize(&lab_test_1());
     assert_eq!(f.set(&[("craneSetPoint1[2]", 1.0)]), FMI2_OK);
     f

@@ -5,7 +5,7 @@
 use std::ffi::CString;
 
 use knuckle::fmi::variables::by_name;
-use knuckle::specs::knuckle_boom::Configuration;
+use knuckle::spec::Configuration;
 
 use crate::*;
 

@@ -55,11 +55,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
         let Some(configuration) = knuckle::fmi::configuration_of(&guid) else {
             return fail(format!(
                 "GUID {guid} is not this library's (its descriptions have {}); rebuild the archive with `knuckle fmu`",
-                knuckle::specs::knuckle_boom::Configuration::ALL
-                    .iter()
-                    .map(|&c| knuckle::fmi::guid(c))
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                knuckle::spec::Configuration::all().map(knuckle::fmi::guid).collect::<Vec<_>>().join(", ")
             ));
         };
         let component = Component {

@@ -9,7 +9,8 @@ use std::ffi::CString;
 
 use knuckle::fmi::instance::Instance;
 use knuckle::fmi::variables::{by_name, variables, Causality, Type};
-use knuckle::specs::knuckle_boom::{Configuration, SPEC};
+use knuckle::spec::Configuration;
+use knuckle::specs::knuckle_boom::SPEC;
 use knuckle_fmu::harness::{lab_test_1, Importer};
 use knuckle_fmu::*;
 
@@ -26,7 +27,7 @@ fn callbacks() -> CallbackFunctions {
 #[test]
 fn instantiation_is_refused_for_a_wrong_guid_type_or_callbacks() {
     let cb = callbacks();
-    let good = CString::new(knuckle::fmi::guid(Configuration::Short)).unwrap();
+    let good = CString::new(knuckle::fmi::guid(Configuration::from_name("short").unwrap())).unwrap();
     let bad = c"{00000000-0000-0000-0000-000000000000}";
     // SAFETY: valid strings and callbacks.
     unsafe {
@@ -62,14 +63,14 @@ fn spec_mass(configuration: Configuration, with_load: bool) -> f64 {
 
 #[test]
 fn at_rest_the_crane_force_is_the_weight_of_crane_and_load() {
-    let g = Configuration::Short.info().value(&SPEC, "g").unwrap();
-    let mut f = Importer::new(Configuration::Short);
+    let g = Configuration::from_name("short").unwrap().info().value(&SPEC, "g").unwrap();
+    let mut f = Importer::new(Configuration::from_name("short").unwrap());
     f.initialize(&lab_test_1());
     for i in 0..100 {
         assert_eq!(f.step(i as f64 * 0.01, 0.01), FMI2_OK);
     }
     let force = f.get(&["craneForce[1]", "craneForce[2]", "craneForce[3]"]);
-    let weight = spec_mass(Configuration::Short, true) * g;
+    let weight = spec_mass(Configuration::from_name("short").unwrap(), true) * g;
     // Held (the threads stick) the crane is at rest: the weight to the solver's tolerance.
     assert!((force[2] + weight).abs() <= 1e-8 * weight, "{force:?} vs the weight {weight} N");
     assert!(force[0].abs() + force[1].abs() <= 1e-8 * weight, "{force:?}");
@@ -78,7 +79,7 @@ fn at_rest_the_crane_force_is_the_weight_of_crane_and_load() {
     assert!(moment[0] < -100.0 && moment[1].abs() < 1e-3 * moment[0].abs(), "{moment:?}");
 
     // The load on 1 m of wire: the crane carries the load and the wire through the tip.
-    let mut f = Importer::new(Configuration::Short);
+    let mut f = Importer::new(Configuration::from_name("short").unwrap());
     let mut values = lab_test_1().to_vec();
     values.push(("wire_init", 1.0));
     // SAFETY: a live component; `loadKind` is a String parameter.
@@ -97,7 +98,7 @@ fn at_rest_the_crane_force_is_the_weight_of_crane_and_load() {
     }
     let v = |n: &str| knuckle::sim::parameters::DRIVE_PARAMETERS.iter().find(|p| p.name == n).unwrap().default;
     let wire_mass = v("RhoWire") * std::f64::consts::PI * v("Dw").powi(2) / 4.0 * 1.0;
-    let weight = (spec_mass(Configuration::Short, true) + wire_mass) * g;
+    let weight = (spec_mass(Configuration::from_name("short").unwrap(), true) + wire_mass) * g;
     let out = f.get(&["craneForce[3]", "wireTension", "loadPosition[3]", "tipPosition[3]"]);
     assert!((out[0] + weight).abs() <= 1e-8 * weight, "{out:?} vs the weight {weight} N");
     assert!((out[1] - (16.0 + wire_mass) * g).abs() <= 1e-3 * out[1], "tension {} N", out[1]);
@@ -106,7 +107,7 @@ fn at_rest_the_crane_force_is_the_weight_of_crane_and_load() {
 
 #[test]
 fn outputs_declared_without_dependencies_do_not_move_when_an_input_is_set() {
-    let mut f = Importer::new(Configuration::Short);
+    let mut f = Importer::new(Configuration::from_name("short").unwrap());
     f.initialize(&lab_test_1());
     // After the controllers' start-up hold (HoldTime, 0.99 s), when set-points act.
     assert_eq!(f.step(0.0, 1.2), FMI2_OK);
@@ -132,7 +133,7 @@ fn outputs_declared_without_dependencies_do_not_move_when_an_input_is_set() {
 /// Lab test 1 initialized on an [`Instance`], `set_point` at 1.
 fn start(set_point: &str) -> Instance {
     let vr = |n: &str| by_name(n).unwrap().value_reference;
-    let mut instance = Instance::new("i", Configuration::Short);
+    let mut instance = Instance::new("i", Configuration::from_name("short").unwrap());
     instance.enter_initialization().unwrap();
     for (n, v) in lab_test_1() {
         instance.set_real(vr(n), v).unwrap();
@@ -175,7 +176,7 @@ fn instances_moved_to_two_threads_mid_run_go_on_as_on_one() {
 
 #[test]
 fn the_winch_set_point_pays_wire_out_through_the_fmu() {
-    let mut f = Importer::new(Configuration::Short);
+    let mut f = Importer::new(Configuration::from_name("short").unwrap());
     // SAFETY: a live component; `loadKind` is a String parameter.
     unsafe {
         assert_eq!(fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0), FMI2_OK);
@@ -213,7 +214,7 @@ fn tolerances_are_checked_as_in_a_scenario_file() {
     let refused = |outcome: knuckle::fmi::instance::Outcome| outcome.expect_err("refused").message;
     // fmi2SetupExperiment's tolerance.
     for bad in [1e-13, 0.0, -1e-6, 1.0, f64::NAN] {
-        let mut instance = Instance::new("i", Configuration::Short);
+        let mut instance = Instance::new("i", Configuration::from_name("short").unwrap());
         let message = refused(instance.default_tolerance(bad));
         assert!(message.contains("fmi2SetupExperiment: tolerance") && message.contains("at least 1e-12"), "{message}");
     }
@@ -223,13 +224,13 @@ fn tolerances_are_checked_as_in_a_scenario_file() {
         ("relativeTolerance", 2.0, "below 1"),
         ("absoluteTolerance", -1e-6, "positive and finite"),
     ] {
-        let mut instance = Instance::new("i", Configuration::Short);
+        let mut instance = Instance::new("i", Configuration::from_name("short").unwrap());
         instance.enter_initialization().unwrap();
         instance.set_real(vr(name), bad).unwrap();
         let message = refused(instance.exit_initialization());
         assert!(message.contains(name) && message.contains(reason), "{name} = {bad}: {message}");
     }
-    let mut instance = Instance::new("i", Configuration::Short);
+    let mut instance = Instance::new("i", Configuration::from_name("short").unwrap());
     instance.default_tolerance(1e-12).expect("the least relative tolerance is one");
     instance.enter_initialization().unwrap();
     for (n, v) in lab_test_1() {

@@ -13,7 +13,7 @@ use std::process::Command;
 
 use knuckle::scenario::run::{run_streamed, RunOptions};
 use knuckle::scenario::Scenario;
-use knuckle::specs::knuckle_boom::Configuration;
+use knuckle::spec::Configuration;
 
 /// The FMU library cargo built for this test: the cdylib in `target/<profile>/deps/`
 /// (where `cargo test` leaves it; `cargo build` also copies it up a level).
@@ -93,7 +93,8 @@ fn the_python_suite_runs_the_fmu_in_fmpy_and_libcosim() {
     std::fs::create_dir_all(&work).unwrap();
     let library = library();
     let fmu = work.join("knuckle.fmu");
-    knuckle::fmi::archive::write_fmu(Configuration::Short, &library, &fmu).expect("the FMU builds");
+    knuckle::fmi::archive::write_fmu(Configuration::from_name("short").unwrap(), &library, &fmu)
+        .expect("the FMU builds");
     reference(&work.join("lab-test-1.txt"));
     let python = venv(&root);
     let status = Command::new(&python)
