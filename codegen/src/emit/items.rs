@@ -181,10 +181,6 @@ pub(super) fn parametric_module(model: &Model) -> Result<(TokenStream, VariantSu
     let der = derive(model, Mode::Parametric)?;
     let t1 = std::time::Instant::now();
     let (body, ops, form, gravity_form) = variant_body(model, &der, Outputs::All)?;
-    let (statics_body, statics_ops, _, _) = variant_body(model, &der, Outputs::Statics)?;
-    let statics_ops_tokens = statics_ops.tokens();
-    let (momentum_body, momentum_ops, _, _) = variant_body(model, &der, Outputs::Momentum)?;
-    let momentum_ops_tokens = momentum_ops.tokens();
     let (derive_seconds, optimize_seconds) = ((t1 - t0).as_secs_f64(), t1.elapsed().as_secs_f64());
     let ops_tokens = ops.tokens();
     let doc = format!(
@@ -199,6 +195,35 @@ pub(super) fn parametric_module(model: &Model) -> Result<(TokenStream, VariantSu
     );
     let heading = section("The parametric variant: every parameter an input at run time.");
     let prologue = parametric_prologue(model, &der);
+    let statics = companion_function(
+        model,
+        &der,
+        Outputs::Statics,
+        &prologue,
+        quote!(crate::specs::prelude::Statics<#dims>),
+        &[
+            " What statics need, at `q` \\[rad\\] with parameter values `params`, written",
+            " into `out`: the gravity force, the link lengths and their gradients, the",
+            " point positions, and the first mass moment Σ m r \\[kg m\\] (world frame) and",
+            " total mass \\[kg\\] of every body, link and point mass (the weight's moment on",
+            " the base). Leaves `out`'s other fields as they were. Does not allocate.",
+        ],
+    )?;
+    let momentum = companion_function(
+        model,
+        &der,
+        Outputs::Momentum,
+        &prologue,
+        quote!(crate::specs::prelude::Momentum<#n>),
+        &[
+            " The momentum matrix A(q) and its derivatives ∂A/∂qₖ at `q` \\[rad\\] with",
+            " parameter values `params`, with the first mass moment Σ m r \\[kg m\\] and the",
+            " total mass \\[kg\\], written into `out`: the linear momentum of every body,",
+            " link and point mass is A\\[0..3\\] q̇, their angular momentum about the world",
+            " origin A\\[3..6\\] q̇ (world frame; the drive inertias' spin left out). Does not",
+            " allocate.",
+        ],
+    )?;
     let tokens = quote! {
         #heading
         #[doc = #doc]
@@ -222,41 +247,49 @@ pub(super) fn parametric_module(model: &Model) -> Result<(TokenStream, VariantSu
                 #prologue
                 #body
             }
-            /// Operation count of [`statics`] (derived quantities excluded).
-            pub const STATICS_OPERATIONS: crate::specs::prelude::OperationCount = #statics_ops_tokens;
-            /// What statics need, at `q` \[rad\] with parameter values `params`, written
-            /// into `out`: the gravity force, the link lengths and their gradients, the
-            /// point positions, and the first mass moment Σ m r \[kg m\] (world frame) and
-            /// total mass \[kg\] of every body, link and point mass (the weight's moment on
-            /// the base). Leaves `out`'s other fields as they were. Does not allocate.
-            pub fn statics(
-                q: &nalgebra::SVector<f64, #n>,
-                params: &[f64; #npar],
-                out: &mut crate::specs::prelude::Statics<#dims>,
-            ) -> Result<(), crate::specs::prelude::KinematicsError> {
-                #prologue
-                #statics_body
-            }
-            /// Operation count of [`momentum`] (derived quantities excluded).
-            pub const MOMENTUM_OPERATIONS: crate::specs::prelude::OperationCount = #momentum_ops_tokens;
-            /// The momentum matrix A(q) and its derivatives ∂A/∂qₖ at `q` \[rad\] with
-            /// parameter values `params`, with the first mass moment Σ m r \[kg m\] and the
-            /// total mass \[kg\], written into `out`: the linear momentum of every body,
-            /// link and point mass is A\[0..3\] q̇, their angular momentum about the world
-            /// origin A\[3..6\] q̇ (world frame; the drive inertias' spin left out). Does not
-            /// allocate.
-            pub fn momentum(
-                q: &nalgebra::SVector<f64, #n>,
-                params: &[f64; #npar],
-                out: &mut crate::specs::prelude::Momentum<#n>,
-            ) -> Result<(), crate::specs::prelude::KinematicsError> {
-                #prologue
-                #momentum_body
-            }
+            #statics
+            #momentum
         }
     };
     let summary = VariantSummary::of("parametric", &der, ops, form, gravity_form, (derive_seconds, optimize_seconds));
     Ok((tokens, summary))
+}
+
+/// A companion of the parametric evaluation that computes `part` only (statics,
+/// momentum): its operation count `<NAME>_OPERATIONS`, then `name(q, params, out)` with
+/// `doc` (one string per line), the output type `out`, and the parametric prologue.
+fn companion_function(
+    model: &Model,
+    der: &Derivation,
+    part: Outputs,
+    prologue: &TokenStream,
+    out: TokenStream,
+    doc: &[&str],
+) -> Result<TokenStream, CodegenError> {
+    let (n, npar) = (model.coordinates.len(), model.parameters.len());
+    let (body, ops, _, _) = variant_body(model, der, part)?;
+    let ops = ops.tokens();
+    let name = match part {
+        Outputs::Statics => "statics",
+        Outputs::Momentum => "momentum",
+        Outputs::All | Outputs::MassMatrix => unreachable!("a companion is statics or momentum"),
+    };
+    let ops_doc = format!(" Operation count of [`{name}`] (derived quantities excluded).");
+    let ops_name = format_ident!("{}_OPERATIONS", name.to_uppercase());
+    let name = format_ident!("{name}");
+    Ok(quote! {
+        #[doc = #ops_doc]
+        pub const #ops_name: crate::specs::prelude::OperationCount = #ops;
+        #(#[doc = #doc])*
+        pub fn #name(
+            q: &nalgebra::SVector<f64, #n>,
+            params: &[f64; #npar],
+            out: &mut #out,
+        ) -> Result<(), crate::specs::prelude::KinematicsError> {
+            #prologue
+            #body
+        }
+    })
 }
 
 /// The start of every parametric function: the parameters from `params` and the

@@ -3,13 +3,13 @@
 //! The entries are stored uncompressed, with a fixed date, in a fixed order: the same
 //! inputs give the same bytes.
 
-use crate::spec::Configuration;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::fmi::description::{documentation, model_description};
 use crate::fmi::MODEL_IDENTIFIER;
 use crate::io::atomic::{write_atomically, WriteError};
+use crate::spec::Configuration;
 
 /// Why an FMU could not be built.
 #[derive(Debug, thiserror::Error)]

@@ -1,11 +1,11 @@
 //! `modelDescription.xml` and the variable documentation, written from the variable
 //! table ([`crate::fmi::variables`]), and the units' SI base-unit exponents.
 
-use crate::spec::{crane, Configuration};
 use std::fmt::Write;
 
 use crate::fmi::variables::{start, variables, Causality, Start, Type, Variable};
 use crate::fmi::{guid, MODEL_IDENTIFIER};
+use crate::spec::{crane, Configuration};
 
 /// Exponents of kg, m, s, A, K, mol, cd, rad and a factor: an FMI 2 `BaseUnit`.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -12,11 +12,11 @@
 //! base load ([`crate::sim::base`]), then every other column of the output table under
 //! its CSV name.
 
-use crate::spec::{crane, Configuration};
 use std::sync::LazyLock;
 
 use crate::io::outputs::{output, outputs, OutputQuantity};
 use crate::sim::parameters::DRIVE_PARAMETERS;
+use crate::spec::{crane, Configuration};
 
 /// An FMI 2 value type.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -4,12 +4,12 @@
 //! ([`crate::io::svg`]), the summary line ([`crate::io::summary`]) and `knuckle simulate
 //! --help` all read this table, so a new output is one entry here.
 
-use crate::kinematics::registry::CRANE_LINKS;
-use crate::spec::crane;
 use std::sync::LazyLock;
 
+use crate::kinematics::registry::CRANE_LINKS;
 use crate::scenario::run::Sample;
 use crate::sim::topology::{motor_of_link, Motor};
+use crate::spec::crane;
 
 /// How a quantity is computed from a sample.
 pub type Getter = Box<dyn Fn(&Sample) -> f64 + Send + Sync>;

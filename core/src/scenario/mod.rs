@@ -53,8 +53,6 @@ pub mod hoist;
 pub mod run;
 pub mod signal;
 
-use crate::kinematics::registry::CraneKinematics;
-use crate::spec::{crane, param};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -64,12 +62,14 @@ use toml::Spanned;
 
 use crate::control::joystick::{read_recording, Channel, Recording, WINCH_COLUMN};
 use crate::control::position::{PositionController, PositionGains, TrackedQuantity};
+use crate::kinematics::registry::CraneKinematics;
 pub use crate::scenario::hoist::ScenarioHoist;
 use crate::scenario::signal::{Reference, Signal};
 use crate::sim::crane::{CraneModel, ModelError, MotorCommand};
 use crate::sim::simulation::{Simulation, HOIST_TOLERANCES, TOLERANCES};
 use crate::sim::solver::{Method, Tolerances};
 use crate::sim::topology::{DriveConnection, Motor};
+use crate::spec::{crane, param};
 
 /// The built-in scenarios: the files of `scenarios/`, compiled in.
 pub const BUILT_IN: &[(&str, &str)] = &[

@@ -17,12 +17,12 @@
 //! 5500 rad/s² ≈ 0.3 N m (the RE50 rotor at its fastest in lab test 1), against a
 //! weight moment of about 800 N m.
 
-use crate::kinematics::registry::CRANE_COORDINATES;
-use crate::spec::{crane, param};
 use nalgebra::Vector3;
 
+use crate::kinematics::registry::CRANE_COORDINATES;
 use crate::kinematics::{KinematicsError, Momentum};
 use crate::sim::crane::{CraneModel, Observation};
+use crate::spec::{crane, param};
 
 /// The force \[N\] and moment \[N m\] the crane exerts on its base, world axes, the moment
 /// about the world origin (the slewing ring's centre on the deck).

@@ -11,7 +11,6 @@
 //! controller on the load's height (2, zero when idle), then the wire's node positions
 //! and velocities (6·`NWE`).
 
-use crate::spec::param;
 use nalgebra::Vector3;
 
 use crate::control::position::{PositionController, PositionInputs};
@@ -23,6 +22,7 @@ use crate::mechanics::wire::{Wire, WireInputs};
 use crate::scenario::signal::Signal;
 use crate::sim::parameters::{DriveValues, Group};
 use crate::sim::parts::Part;
+use crate::spec::param;
 
 /// Offsets of the tail's parts, relative to its start.
 const WINCH: usize = 0;

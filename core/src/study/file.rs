@@ -4,13 +4,13 @@
 //! tables, the scenario or the poses, the point count, the points' values), each error
 //! at the line of the key or table at fault.
 
-use crate::spec::{crane, Configuration};
 use std::path::Path;
 
 use serde::Deserialize;
 use toml::Spanned;
 
 use crate::naming::{closest, did_you_mean};
+use crate::spec::{crane, Configuration};
 use crate::study::ranges::{poses_of, AngleRange};
 use crate::study::{Protocol, Study, StudyError, StudyKind, Vary, DEFAULT_MAX_POINTS, MAX_VALUES, MAX_VARY};
 

@@ -42,8 +42,9 @@ mod rows;
 pub mod statics;
 pub mod sweep;
 
-use crate::spec::Configuration;
 use std::path::Path;
+
+use crate::spec::Configuration;
 
 /// The built-in studies: file name and text.
 pub const BUILT_IN: &[(&str, &str)] = &[

@@ -1,14 +1,20 @@
 //! The rows of a study's CSV: its columns (each parameter's with its unit), one point's
 //! row with the numbers the summary takes from it (a static point's statics, a scenario
 //! point's run and key figures, a failed point's reason), and the spec values of the
-//! curve being evaluated, kept from point to point.
+//! curve being evaluated, kept from point to point. The rows are written here, not by
+//! the csv crate: the study format quotes its text fields always (`"ok"`, an empty
+//! protocol `""`, docs/studies.md) and leaves its numbers and `NaN` bare, a style per
+//! field that the csv crate's writer does not offer (it quotes every field, only the
+//! fields that need it, or every field that is not a number, the configuration's name
+//! among them).
+//! The merge reads them back with the csv crate (`study::merge`).
 
-use crate::spec::crane;
 use std::fmt::Write as _;
 
 // A number as a CSV field, as the runs' CSVs write it.
 use knuckle_naming::Decimal as Num;
 
+use crate::spec::crane;
 use crate::study::statics::{stroke_violation, StaticModel, StaticPoint};
 use crate::study::{Point, Study, StudyKind};
 

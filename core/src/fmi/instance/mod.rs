@@ -11,7 +11,6 @@
 mod parameters;
 mod stepping;
 
-use crate::spec::Configuration;
 use parameters::Parameters;
 
 use nalgebra::Vector3;
@@ -29,6 +28,7 @@ use crate::sim::parameters::{DriveValues, DRIVE_PARAMETERS};
 use crate::sim::simulation::{Simulation, HOIST_TOLERANCES, TOLERANCES};
 use crate::sim::solver::Tolerances;
 use crate::sim::topology::Motor;
+use crate::spec::Configuration;
 
 /// Severity of a message to the importer (FMI 2 status).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]

@@ -27,8 +27,6 @@ mod rhs;
 
 pub use model::{parameter_names, MotorCommand};
 
-use crate::kinematics::registry::CraneKinematics;
-use crate::spec::{crane, Configuration};
 use nalgebra::{Cholesky, Const, SMatrix, SVector, Vector3};
 
 use crate::control::joystick::Channel;
@@ -40,6 +38,7 @@ use crate::drives::actuator::{
 };
 use crate::drives::motor::DcMotor;
 use crate::drives::slew_drive::{SlewDrive, SlewInputs};
+use crate::kinematics::registry::CraneKinematics;
 use crate::kinematics::{check_value, KinematicsError, ParameterError};
 use crate::mechanics::{momentum_rate, Efforts};
 use crate::scenario::signal::Signal;
@@ -50,6 +49,7 @@ use crate::sim::layout::{dimension, layout, slot, state_names, CraneState, PartI
 use crate::sim::parameters::{drive_parameter_index, DriveValues, Group, DRIVE_PARAMETERS};
 use crate::sim::parts::Part;
 use crate::sim::topology::{DriveConnection, Motor, ScrewConnection, TOPOLOGY};
+use crate::spec::{crane, Configuration};
 
 /// The parts the crane is assembled from, in the order of their slices of the state:
 /// adding a part is its file plus a line here.
