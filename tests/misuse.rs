@@ -194,8 +194,9 @@ fn two_runs_into_one_directory_publish_whole_files() {
     let out = dir.join("out");
     let children: Vec<_> = (0..2)
         .map(|i| {
+            // Two runs under one name (`--name`: other overrides get names of their own).
             let mut c = knuckle();
-            c.args(["simulate", "lab-test-1", "--out", out.to_str().unwrap()]);
+            c.args(["simulate", "lab-test-1", "--name", "lab-test-1", "--out", out.to_str().unwrap()]);
             if i == 1 {
                 c.args(["--set", "LAGR=30"]);
             }
@@ -206,7 +207,7 @@ fn two_runs_into_one_directory_publish_whole_files() {
         let o = c.wait_with_output().unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
-    assert_eq!(listing(&out), ["lab-test-1.csv", "lab-test-1.svg"], "no temporaries left");
+    assert_eq!(listing(&out), ["lab-test-1.csv", "lab-test-1.json", "lab-test-1.svg"], "no temporaries left");
     assert!(well_formed_csv(&out.join("lab-test-1.csv")) > 100);
     assert!(std::fs::read_to_string(out.join("lab-test-1.svg")).unwrap().ends_with("</svg>\n"));
 }
@@ -291,7 +292,7 @@ fn a_killed_run_leaves_only_its_temporaries_which_the_next_run_removes() {
     );
     let o = knuckle().args(["simulate", short.to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(listing(&out), ["killed.csv", "killed.svg"]);
+    assert_eq!(listing(&out), ["killed.csv", "killed.json", "killed.svg"]);
     well_formed_csv(&out.join("killed.csv"));
 }
 
@@ -369,7 +370,16 @@ fn output_interval_samples_the_csv_and_keeps_the_events() {
     let dir = tmp.path().to_path_buf();
     let out = dir.join("out");
     let o = knuckle()
-        .args(["simulate", "lab-test-1", "--output-interval", "0.01", "--out", out.to_str().unwrap()])
+        .args([
+            "simulate",
+            "lab-test-1",
+            "--output-interval",
+            "0.01",
+            "--name",
+            "lab-test-1",
+            "--out",
+            out.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

@@ -24,11 +24,21 @@ pub struct SimulateArgs {
     /// The adaptive solver.
     #[command(flatten)]
     pub solver: SolverArgs,
+    /// The run's name, the stem of its files (NAME.csv, NAME.svg, NAME.json); default the
+    /// scenario's name, followed by 8 hex digits of the overrides' hash when the command
+    /// line changes anything, so that runs of other overrides land beside each other.
+    #[arg(long, value_name = "NAME")]
+    pub name: Option<String>,
+    /// Print the run's manifest (JSON, as NAME.json holds it) to stdout instead of the
+    /// summary.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Runs `knuckle simulate`: the scenario, its CSV (streamed) and plot in `--out`,
 /// published together, and the summary line.
 pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
+    use crate::io::manifest::{FileRef, RunManifest, SolverRecord};
     use crate::io::{atomic, csv::CsvWriter, summary::Summary, svg};
     use crate::scenario::run::{run_streamed, ProgressReport, RunError, RunOptions};
     use crate::scenario::Scenario;
@@ -81,12 +91,22 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
             progress = ProgressReport::Lines;
         }
     }
+    let recorded = recorded_overrides(args, &overrides);
+    let name = match &args.name {
+        Some(n) => {
+            crate::scenario::check_name(n).map_err(|why| CliError::BadArgument(format!("--name: {why}")))?;
+            n.clone()
+        }
+        None => recorded.run_name(&scenario.name),
+    };
     let created = output_directory(&args.run.out)?;
-    let csv_path = args.run.out.join(format!("{}.csv", scenario.name));
-    let svg_path = args.run.out.join(format!("{}.svg", scenario.name));
+    let csv_path = args.run.out.join(format!("{name}.csv"));
+    let svg_path = args.run.out.join(format!("{name}.svg"));
+    let json_path = args.run.out.join(format!("{name}.json"));
     let result = (|| -> Result<String, CliError> {
-        // Both files' paths are checked before the run, not only when each is written.
+        // Every file's path is checked before the run, not only when each is written.
         atomic::check_target(&svg_path).map_err(RunError::from)?;
+        atomic::check_target(&json_path).map_err(RunError::from)?;
         let mut csv = CsvWriter::with_budget(&csv_path, budget).map_err(RunError::from)?;
         let mut figure = svg::FigureSamples::new(scenario.duration);
         let mut summary = Summary::new(&scenario);
@@ -98,16 +118,41 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
         })
         .map_err(|e| naming_the_parameters(e, &scenario, &overrides))?;
         let csv = csv.finish().map_err(RunError::from)?;
-        let svg = svg::svg_file(&scenario, &figure.into_run(stats.wall_seconds), &svg_path).map_err(RunError::from)?;
-        atomic::publish(vec![csv, svg]).map_err(RunError::from)?;
+        let run = figure.into_run(stats.wall_seconds);
+        let svg = svg::svg_file(&scenario, &run, &recorded.text(), &svg_path).map_err(RunError::from)?;
+        let manifest = RunManifest {
+            knuckle: env!("CARGO_PKG_VERSION").into(),
+            run: name.clone(),
+            spec: spec_ref(),
+            scenario: FileRef {
+                name: scenario.name.clone(),
+                file: scenario.file.clone(),
+                sha256: scenario.sha256.clone(),
+            },
+            configuration: model.configuration.name().into(),
+            overrides: recorded.clone(),
+            solver: SolverRecord::new(&stats.tolerances, &stats.solver),
+            summary: summary.manifest_figures(),
+            outputs: vec![csv.output_file().map_err(RunError::from)?, svg.output_file().map_err(RunError::from)?],
+            wall_seconds: stats.wall_seconds,
+        };
+        let text = manifest.to_json();
+        let mut json = atomic::Pending::create(&json_path).map_err(RunError::from)?;
+        json.writer().write_all(text.as_bytes()).map_err(|e| RunError::from(json.error(e)))?;
+        let json = json.finish().map_err(RunError::from)?;
+        atomic::publish(vec![csv, svg, json]).map_err(RunError::from)?;
+        if args.json {
+            return Ok(text);
+        }
         Ok(format!(
-            "{}{}\nsolver: {}; {}\nwrote {} and {}\n",
+            "{}{}\nsolver: {}; {}\nwrote {}, {} and {}\n",
             if from_file { format!("read {}\n", path.display()) } else { String::new() },
             summary.line(stats.wall_seconds),
             stats.tolerances,
             stats.solver,
             csv_path.display(),
-            svg_path.display()
+            svg_path.display(),
+            json_path.display()
         ))
     })();
     if result.is_err() && created {
@@ -115,6 +160,36 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
         let _ = std::fs::remove_dir(&args.run.out);
     }
     result
+}
+
+/// What the command line changed, as the manifest records it and the figure names it.
+fn recorded_overrides(args: &SimulateArgs, overrides: &[(String, f64)]) -> crate::io::manifest::Overrides {
+    use crate::io::manifest::{Overrides, ParameterValue};
+    let spec = crate::spec::crane().info;
+    let unit = |name: &str| {
+        spec.parameter_index(name)
+            .map(|i| spec.parameters[i].unit)
+            .or_else(|| {
+                crate::sim::parameters::drive_parameter_index(name)
+                    .map(|i| crate::sim::parameters::DRIVE_PARAMETERS[i].unit)
+            })
+            .unwrap_or("")
+    };
+    Overrides {
+        config: args.run.config.clone(),
+        set: overrides
+            .iter()
+            .map(|(name, value)| ParameterValue { name: name.clone(), value: *value, unit: unit(name).into() })
+            .collect(),
+        output_interval_s: args.output_interval,
+        solver: args.solver.words().chunks(2).map(|w| w.join(" ")).collect(),
+    }
+}
+
+/// The crane spec as a manifest names it.
+fn spec_ref() -> crate::io::manifest::FileRef {
+    let info = crate::spec::crane().info;
+    crate::io::manifest::FileRef { name: info.name.into(), file: info.file.into(), sha256: info.sha256.into() }
 }
 
 /// A run's failure `e`; where the solver or the model failed, with the parameters the

@@ -161,6 +161,34 @@ impl Pending {
     }
 }
 
+impl Pending {
+    /// The finished file as a manifest lists it: its name, size and SHA-256 (read back
+    /// from the temporary).
+    /// The file is read in blocks, so a long run's CSV is hashed in flat memory.
+    pub fn output_file(&self) -> Result<crate::io::manifest::OutputFile, WriteError> {
+        use sha2::Digest;
+        use std::io::Read;
+        let mut file = File::open(&self.tmp).map_err(|e| self.error(e))?;
+        let (mut hasher, mut block, mut bytes) = (sha2::Sha256::new(), vec![0u8; 1 << 16], 0u64);
+        loop {
+            match file.read(&mut block) {
+                Ok(0) => break,
+                Ok(n) => {
+                    hasher.update(&block[..n]);
+                    bytes += n as u64;
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(self.error(e)),
+            }
+        }
+        Ok(crate::io::manifest::OutputFile {
+            file: self.target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
+            bytes,
+            sha256: hasher.finalize().iter().map(|b| format!("{b:02x}")).collect(),
+        })
+    }
+}
+
 /// The temporary's writer, as a [`Write`] of its own (the `csv` crate writes into it).
 impl Write for Pending {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {

@@ -1,9 +1,11 @@
 //! What a run writes: the one table of [`outputs`] (name, unit, description, how each is
 //! computed from a sample) that drives the [`csv`] file, the [`svg`] figure and the
-//! [`summary`] line; files are written through [`atomic`] renames.
+//! [`summary`] line, and the run's [`manifest`]; files are written through [`atomic`]
+//! renames.
 
 pub mod atomic;
 pub mod csv;
+pub mod manifest;
 pub mod outputs;
 pub mod progress;
 pub mod summary;

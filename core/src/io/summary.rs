@@ -149,6 +149,42 @@ impl<'a> Summary<'a> {
         }
     }
 
+    /// The summary's figures as a manifest lists them, SI with their units: the
+    /// simulated time and the samples, the travel time, each RMS tracking error, the
+    /// hoist's peak tension, fall and winch current, and the peaks (named after their
+    /// output columns).
+    pub fn manifest_figures(&self) -> Vec<crate::io::manifest::Figure> {
+        let figure = |name: &str, value: f64, unit: &str| crate::io::manifest::Figure {
+            name: name.into(),
+            value,
+            unit: unit.into(),
+        };
+        let mut out = vec![
+            figure("simulated_time", self.span.map_or(0.0, |(a, b)| b - a), "s"),
+            figure("samples", self.samples as f64, "1"),
+        ];
+        if let Some(t) = self.travel.as_ref().and_then(Travel::time) {
+            out.push(figure("travel_time", t, "s"));
+        }
+        for (name, t) in &self.tracking {
+            if let Some(rms) = t.value() {
+                out.push(figure(&format!("rms_tracking_error_{}", name.replace('-', "_")), rms, "m"));
+            }
+        }
+        if let Some(f) = &self.hoist {
+            if let Some(k) = f.tracking.as_ref().filter(|k| k.span > 0.0) {
+                out.push(figure("rms_tracking_error_load_z", (k.sum / k.span).sqrt(), "m"));
+            }
+            out.push(figure("peak_wire_tension", f.peak_tension, "N"));
+            out.push(figure("load_fall", f.fall, "m"));
+            out.push(figure("peak_winch_motor_current", f.peak_current, "A"));
+        }
+        for (q, peak) in &self.peaks {
+            out.push(figure(&format!("peak_{}", q.name), *peak, q.unit));
+        }
+        out
+    }
+
     /// The summary line of a run that took `wall_seconds`.
     pub fn line(&self, wall_seconds: f64) -> String {
         let simulated = self.span.map_or(0.0, |(a, b)| b - a);

@@ -138,14 +138,18 @@ pub(crate) fn label(v: f64) -> String {
     }
 }
 
-/// The SVG document of `run`.
-pub fn svg(scenario: &Scenario, run: &Run) -> String {
+/// The SVG document of `run`; `overrides` (what the command line changed, empty for
+/// nothing) is the title block's second line.
+pub fn svg(scenario: &Scenario, run: &Run, overrides: &str) -> String {
     let panels = panels(scenario);
     let height = TOP + panels.len() as f64 * (PANEL_HEIGHT + GAP) + 10.0;
     let plot_width = WIDTH - LEFT - RIGHT;
     let (t0, t1) = (run.samples.first().map_or(0.0, |s| s.t), run.samples.last().map_or(1.0, |s| s.t));
     let t1 = if t1 > t0 { t1 } else { t0 + 1.0 };
     let mut out = begin_document([WIDTH, height], LEFT, &scenario.name, &scenario.description);
+    if !overrides.is_empty() {
+        let _ = writeln!(out, r#"<text x="{LEFT}" y="36">overrides: {}</text>"#, escape(overrides));
+    }
     for (p, panel) in panels.iter().enumerate() {
         let y0 = TOP + p as f64 * (PANEL_HEIGHT + GAP) + 15.0;
         let values: Vec<Vec<f64>> =
@@ -261,8 +265,8 @@ pub(crate) fn panel_frame(
 pub(crate) use crate::io::xml_escape as escape;
 
 /// The SVG figure of `run` in a finished temporary for `path`, ready to publish.
-pub fn svg_file(scenario: &Scenario, run: &Run, path: &Path) -> Result<Pending, WriteError> {
-    let text = svg(scenario, run);
+pub fn svg_file(scenario: &Scenario, run: &Run, overrides: &str, path: &Path) -> Result<Pending, WriteError> {
+    let text = svg(scenario, run, overrides);
     let mut file = Pending::create(path)?;
     file.writer().write_all(text.as_bytes()).map_err(|e| file.error(e))?;
     file.finish()
@@ -270,7 +274,7 @@ pub fn svg_file(scenario: &Scenario, run: &Run, path: &Path) -> Result<Pending, 
 
 /// Writes the SVG figure of `run` to `path`, atomically.
 pub fn write_svg(scenario: &Scenario, run: &Run, path: &Path) -> Result<(), WriteError> {
-    publish(vec![svg_file(scenario, run, path)?])
+    publish(vec![svg_file(scenario, run, "", path)?])
 }
 
 /// How many points a curve of the figure keeps at most.

@@ -170,6 +170,8 @@ pub struct Scenario {
     pub description: String,
     /// Where it was read from.
     pub file: String,
+    /// The SHA-256 of its text, in hex.
+    pub sha256: String,
     /// Configuration.
     pub configuration: String,
     /// Load at the tip m0 \[kg\].

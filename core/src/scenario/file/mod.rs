@@ -131,6 +131,7 @@ impl Scenario {
             name: raw.name.get_ref().clone(),
             description: raw.description,
             file: file.into(),
+            sha256: crate::io::sha256_hex(text.as_bytes()),
             configuration,
             load,
             initial_pose,

@@ -1,0 +1,180 @@
+//! A run's manifest, `NAME.json` beside its CSV and figure and published with them: what
+//! produced the files (knuckle's version, the spec and the scenario file with their
+//! SHA-256, the configuration), every option the command line changed, the solver's
+//! settings and statistics, the summary's figures with their units, each output file
+//! with its SHA-256, and the wall time. `simulate --json` prints the same document. SI
+//! units throughout; the names are the output table's and the parameters' own.
+
+use serde::{Deserialize, Serialize};
+
+/// The manifest of one run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunManifest {
+    /// The version of knuckle that ran it.
+    pub knuckle: String,
+    /// The run's name: the stem of its files.
+    pub run: String,
+    /// The kinematics spec.
+    pub spec: FileRef,
+    /// The scenario (`file` is `built-in` for a built-in one).
+    pub scenario: FileRef,
+    /// The arm configuration it ran.
+    pub configuration: String,
+    /// What the command line changed, in its own words.
+    pub overrides: Overrides,
+    /// The solver's settings and counts.
+    pub solver: SolverRecord,
+    /// The summary's figures.
+    pub summary: Vec<Figure>,
+    /// The files written beside the manifest.
+    pub outputs: Vec<OutputFile>,
+    /// Wall time of the run \[s\].
+    pub wall_seconds: f64,
+}
+
+/// A file that went into a run, by name, path and content.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FileRef {
+    /// Its name (the spec's module name, the scenario's name).
+    pub name: String,
+    /// Where it was read from.
+    pub file: String,
+    /// The SHA-256 of its text, in hex.
+    pub sha256: String,
+}
+
+/// The options of the command line that change a run. Empty when it ran as its file says.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Overrides {
+    /// `--config`.
+    pub config: Option<String>,
+    /// `--set`, in command-line order.
+    pub set: Vec<ParameterValue>,
+    /// `--output-interval` \[s\].
+    pub output_interval_s: Option<f64>,
+    /// `--method`, `--rtol`, `--atol`, `--atol-rates`, as given.
+    pub solver: Vec<String>,
+}
+
+impl Overrides {
+    /// Whether nothing was overridden.
+    pub fn is_empty(&self) -> bool {
+        self.config.is_none() && self.set.is_empty() && self.output_interval_s.is_none() && self.solver.is_empty()
+    }
+
+    /// The overrides as one line of `NAME = VALUE UNIT` items, as the figure's title
+    /// block shows them (empty when there are none).
+    pub fn text(&self) -> String {
+        let number = crate::naming::number;
+        let mut items: Vec<String> = self.config.iter().map(|c| format!("configuration {c}")).collect();
+        items.extend(self.set.iter().map(|p| match p.unit.as_str() {
+            "" | "1" => format!("{} = {}", p.name, number(p.value)),
+            unit => format!("{} = {} {unit}", p.name, number(p.value)),
+        }));
+        items.extend(self.output_interval_s.map(|dt| format!("output interval {} s", number(dt))));
+        items.extend(self.solver.iter().cloned());
+        items.join(", ")
+    }
+
+    /// The run name for `stem` with these overrides: `stem` itself without any, else
+    /// `stem-` and the first 8 hex digits of the SHA-256 of the overrides' JSON, so that
+    /// runs of other overrides land beside each other and the same overrides on the same
+    /// name.
+    pub fn run_name(&self, stem: &str) -> String {
+        if self.is_empty() {
+            return stem.into();
+        }
+        let text = serde_json::to_string(self).expect("JSON of strings and numbers");
+        format!("{stem}-{}", &crate::io::sha256_hex(text.as_bytes())[..8])
+    }
+}
+
+/// A parameter's value with its unit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ParameterValue {
+    /// Its name (appendix E.1's).
+    pub name: String,
+    /// Its value \[SI\].
+    pub value: f64,
+    /// Its unit.
+    pub unit: String,
+}
+
+/// The solver's settings and what it did.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SolverRecord {
+    /// The implicit method.
+    pub method: String,
+    /// Relative tolerance.
+    pub relative_tolerance: f64,
+    /// Absolute tolerance of the positions and angles (and of every state without
+    /// `absolute_tolerance_rates`).
+    pub absolute_tolerance: f64,
+    /// Absolute tolerance of the other states.
+    pub absolute_tolerance_rates: Option<f64>,
+    /// Accepted steps.
+    pub steps: u64,
+    /// Steps the error test rejected.
+    pub rejected_steps: u64,
+    /// Segments (starts of the method).
+    pub segments: u64,
+    /// Right-hand sides, those of the Jacobians included.
+    pub right_hand_sides: u64,
+    /// Of them, the Jacobians'.
+    pub jacobian_evaluations: u64,
+    /// Factorizations of the Newton matrix.
+    pub factorizations: u64,
+    /// Newton iterations.
+    pub newton_iterations: u64,
+    /// Newton solves that did not converge.
+    pub newton_failures: u64,
+}
+
+impl SolverRecord {
+    /// The record of a run with `tolerances` and statistics `s`.
+    pub fn new(tolerances: &crate::sim::solver::Tolerances, s: &crate::sim::solver::SolverStatistics) -> SolverRecord {
+        SolverRecord {
+            method: tolerances.method.name().into(),
+            relative_tolerance: tolerances.relative,
+            absolute_tolerance: tolerances.absolute,
+            absolute_tolerance_rates: tolerances.absolute_rates,
+            steps: s.steps,
+            rejected_steps: s.rejected_steps,
+            segments: s.segments,
+            right_hand_sides: s.right_hand_sides,
+            jacobian_evaluations: s.jacobian_evaluations,
+            factorizations: s.factorizations,
+            newton_iterations: s.newton_iterations,
+            newton_failures: s.newton_failures,
+        }
+    }
+}
+
+/// One of the summary's figures.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Figure {
+    /// What it is (`travel_time`, `peak_lower_motor_current`, ...).
+    pub name: String,
+    /// Its value \[SI\].
+    pub value: f64,
+    /// Its unit.
+    pub unit: String,
+}
+
+/// A file of the run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OutputFile {
+    /// Its name, beside the manifest.
+    pub file: String,
+    /// Its size \[bytes\].
+    pub bytes: u64,
+    /// The SHA-256 of its content, in hex.
+    pub sha256: String,
+}
+
+impl RunManifest {
+    /// The manifest as pretty JSON with a final newline (the file's and `--json`'s text).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("JSON of strings and numbers") + "\n"
+    }
+}

@@ -1,0 +1,139 @@
+//! A run's manifest (`NAME.json`, `simulate --json`): what it records is checked against
+//! the files it names (their SHA-256 computed here, with the sha2 crate), the spec and
+//! scenario files on disk, and the summary line of the same run; runs of other
+//! overrides land beside each other under names of their own.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn knuckle(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_knuckle")).args(args).output().unwrap()
+}
+
+fn ok(o: &Output) -> String {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8(o.stdout.clone()).unwrap()
+}
+
+fn sha256(path: &Path) -> String {
+    use sha2::Digest;
+    sha2::Sha256::digest(std::fs::read(path).unwrap()).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn figure(manifest: &Value, name: &str) -> f64 {
+    manifest["summary"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|f| f["name"] == name)
+        .unwrap_or_else(|| panic!("no figure `{name}`"))["value"]
+        .as_f64()
+        .unwrap()
+}
+
+/// The number after `before` and before `after` in `text`.
+fn number_in(text: &str, before: &str, after: &str) -> f64 {
+    let rest = &text[text.find(before).unwrap_or_else(|| panic!("no `{before}` in {text}")) + before.len()..];
+    rest[..rest.find(after).unwrap()].trim().parse().unwrap()
+}
+
+#[test]
+fn the_manifest_records_the_run_and_names_its_files_by_content() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().to_str().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let printed =
+        ok(&knuckle(&["simulate", "lab-test-1", "--set", "LAGR=30", "--rtol", "1e-7", "--out", out, "--json"]));
+    let m: Value = serde_json::from_str(&printed).unwrap();
+    let name = m["run"].as_str().unwrap();
+    assert!(name.starts_with("lab-test-1-") && name.len() == "lab-test-1-".len() + 8, "{name}");
+    assert_eq!(
+        std::fs::read_to_string(tmp.path().join(format!("{name}.json"))).unwrap(),
+        printed,
+        "--json prints the file"
+    );
+    assert_eq!(m["knuckle"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(m["spec"]["name"], "knuckle_boom");
+    assert_eq!(m["spec"]["sha256"].as_str().unwrap(), sha256(&root.join("kinematics-spec/knuckle_boom.toml")));
+    assert_eq!(m["scenario"]["file"], "scenarios/lab-test-1.toml");
+    assert_eq!(m["scenario"]["sha256"].as_str().unwrap(), sha256(&root.join("scenarios/lab-test-1.toml")));
+    assert_eq!(m["configuration"], "short");
+    assert_eq!(m["overrides"]["set"], serde_json::json!([{"name": "LAGR", "value": 30.0, "unit": "1"}]));
+    assert_eq!(m["overrides"]["solver"], serde_json::json!(["--rtol 1e-7"]));
+    assert_eq!(m["solver"]["relative_tolerance"], 1e-7);
+    let files: Vec<&str> = m["outputs"].as_array().unwrap().iter().map(|f| f["file"].as_str().unwrap()).collect();
+    assert_eq!(files, [format!("{name}.csv"), format!("{name}.svg")]);
+    for f in m["outputs"].as_array().unwrap() {
+        let path = tmp.path().join(f["file"].as_str().unwrap());
+        assert_eq!(f["sha256"].as_str().unwrap(), sha256(&path), "{}", path.display());
+        assert_eq!(f["bytes"].as_u64().unwrap(), std::fs::metadata(&path).unwrap().len());
+    }
+    let csv = std::fs::read_to_string(tmp.path().join(format!("{name}.csv"))).unwrap();
+    assert_eq!(figure(&m, "samples") as usize, csv.lines().count() - 1, "a sample per row");
+    let svg = std::fs::read_to_string(tmp.path().join(format!("{name}.svg"))).unwrap();
+    assert!(svg.contains("overrides: LAGR = 30, --rtol 1e-7"), "the figure names the overrides");
+
+    // The same run without --json: its summary line says what the manifest records.
+    let again = tempfile::tempdir().unwrap();
+    let line = ok(&knuckle(&[
+        "simulate",
+        "lab-test-1",
+        "--set",
+        "LAGR=30",
+        "--rtol",
+        "1e-7",
+        "--out",
+        again.path().to_str().unwrap(),
+    ]));
+    let m2: Value = serde_json::from_slice(&std::fs::read(again.path().join(format!("{name}.json"))).unwrap()).unwrap();
+    assert_eq!(m2["outputs"], m["outputs"], "the same overrides give the same name and the same files");
+    assert!((figure(&m, "travel_time") - number_in(&line, "travel ", " s")).abs() < 5e-4, "{line}");
+    assert!((figure(&m, "peak_lower_motor_current_A") - number_in(&line, "peak currents ", "/")).abs() < 5e-3);
+    assert_eq!(m["solver"]["steps"].as_f64().unwrap(), number_in(&line, "state; ", " steps"));
+}
+
+#[test]
+fn runs_of_other_overrides_land_beside_each_other() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().to_str().unwrap();
+    let name_of = |args: &[&str]| -> String {
+        let mut all = vec!["simulate", "lab-test-2", "--out", out, "--json"];
+        all.extend(args);
+        let m: Value = serde_json::from_str(&ok(&knuckle(&all))).unwrap();
+        m["run"].as_str().unwrap().to_string()
+    };
+    let plain = name_of(&[]);
+    let slow = name_of(&["--set", "UAGR=20"]);
+    let fast = name_of(&["--set", "UAGR=10"]);
+    let sampled = name_of(&["--output-interval", "0.01"]);
+    assert_eq!(plain, "lab-test-2", "no override, the scenario's name");
+    let names = [&plain, &slow, &fast, &sampled];
+    for (i, a) in names.iter().enumerate() {
+        for b in &names[i + 1..] {
+            assert_ne!(a, b);
+        }
+        for ext in ["csv", "svg", "json"] {
+            assert!(tmp.path().join(format!("{a}.{ext}")).is_file(), "{a}.{ext}");
+        }
+    }
+    let plain_svg = std::fs::read_to_string(tmp.path().join("lab-test-2.svg")).unwrap();
+    assert!(!plain_svg.contains("overrides:"));
+    // A name given is the files' stem.
+    assert_eq!(name_of(&["--set", "UAGR=20", "--name", "slow-upper"]), "slow-upper");
+    assert!(tmp.path().join("slow-upper.csv").is_file());
+}
+
+#[test]
+fn a_bad_run_name_is_refused_before_anything_is_written() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("runs");
+    for bad in ["../escape", ".hidden", "a b", ""] {
+        let o = knuckle(&["simulate", "lab-test-1", "--name", bad, "--out", out.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "--name {bad:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("--name"), "{err}");
+        assert!(!out.exists(), "nothing written for --name {bad:?}");
+    }
+}
