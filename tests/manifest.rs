@@ -137,3 +137,40 @@ fn a_bad_run_name_is_refused_before_anything_is_written() {
         assert!(!out.exists(), "nothing written for --name {bad:?}");
     }
 }
+
+#[test]
+fn a_sweep_writes_its_manifest_beside_its_csv_and_figure() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let printed = ok(&knuckle(&[
+        "sweep",
+        "fig-5.28",
+        "--set",
+        "m0=20",
+        "--out",
+        tmp.path().to_str().unwrap(),
+        "--quiet",
+        "--json",
+    ]));
+    let m: Value = serde_json::from_str(&printed).unwrap();
+    assert_eq!(std::fs::read_to_string(tmp.path().join("fig-5.28.json")).unwrap(), printed);
+    assert_eq!(m["study"]["sha256"].as_str().unwrap(), sha256(&root.join("studies/fig-5.28.toml")));
+    assert_eq!(m["spec"]["sha256"].as_str().unwrap(), sha256(&root.join("kinematics-spec/knuckle_boom.toml")));
+    assert_eq!(m["configurations"], serde_json::json!(["long", "short"]));
+    assert_eq!(m["overrides"]["set"], serde_json::json!([{"name": "m0", "value": 20.0, "unit": "kg"}]));
+    for f in m["outputs"].as_array().unwrap() {
+        assert_eq!(f["sha256"].as_str().unwrap(), sha256(&tmp.path().join(f["file"].as_str().unwrap())));
+    }
+    // The counts and the highest tip, read again from the CSV's own rows.
+    let mut reader = csv::Reader::from_path(tmp.path().join("fig-5.28.csv")).unwrap();
+    let header = reader.headers().unwrap().clone();
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let (status, within, tip_z) = (col("status"), col("within_strokes"), col("tip_z_m"));
+    let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+    assert_eq!(m["points"].as_u64().unwrap() as usize, rows.len());
+    let outside = rows.iter().filter(|r| r[status].starts_with("outside the strokes")).count();
+    assert_eq!(m["points_outside_the_strokes"].as_u64().unwrap() as usize, outside);
+    let highest =
+        rows.iter().filter(|r| &r[within] == "1").map(|r| r[tip_z].parse::<f64>().unwrap()).fold(f64::MIN, f64::max);
+    assert_eq!(figure(&m, "highest_tip_z"), highest);
+}

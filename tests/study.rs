@@ -258,7 +258,7 @@ fn shards_merge_into_the_single_runs_file_and_threads_do_not_change_it() {
             std::fs::create_dir_all(d).unwrap();
             let shard = Some((k + 1, n));
             let r = sweep(&study, &[], SweepOptions { shard, ..Default::default() }).unwrap();
-            write_outputs(&study, &r, d, shard, &[]).unwrap();
+            write_outputs(&study, &r, d, shard, (&[], &Default::default())).unwrap();
         }
         let (name, merged) = merge(&dirs).unwrap();
         assert_eq!(name, "fig-5.28");
@@ -323,7 +323,10 @@ fn knuckle_sweep_writes_the_csv_and_reports() {
     assert!(csv.starts_with("point,configuration,b_m,protocol,theta1_deg,theta2_deg,theta3_deg,"));
     assert!(csv.lines().nth(1).unwrap().starts_with("0,long,0.1,\"\",0,5,-45,"));
     // The figure: force, then length and elongation, one curve per b, light to dark.
-    assert!(stdout.contains("fig-5.4.csv and ") && stdout.contains("fig-5.4.svg"), "{stdout}");
+    assert!(
+        stdout.contains("fig-5.4.csv, ") && stdout.contains("fig-5.4.svg and ") && stdout.contains("fig-5.4.json"),
+        "{stdout}"
+    );
     let svg = std::fs::read_to_string(dir.join("fig-5.4.svg")).unwrap();
     assert_eq!(svg.matches("<polyline").count(), 30);
     assert!(

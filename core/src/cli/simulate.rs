@@ -123,7 +123,7 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
         let manifest = RunManifest {
             knuckle: env!("CARGO_PKG_VERSION").into(),
             run: name.clone(),
-            spec: spec_ref(),
+            spec: crate::io::manifest::spec_ref(),
             scenario: FileRef {
                 name: scenario.name.clone(),
                 file: scenario.file.clone(),
@@ -164,32 +164,12 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
 
 /// What the command line changed, as the manifest records it and the figure names it.
 fn recorded_overrides(args: &SimulateArgs, overrides: &[(String, f64)]) -> crate::io::manifest::Overrides {
-    use crate::io::manifest::{Overrides, ParameterValue};
-    let spec = crate::spec::crane().info;
-    let unit = |name: &str| {
-        spec.parameter_index(name)
-            .map(|i| spec.parameters[i].unit)
-            .or_else(|| {
-                crate::sim::parameters::drive_parameter_index(name)
-                    .map(|i| crate::sim::parameters::DRIVE_PARAMETERS[i].unit)
-            })
-            .unwrap_or("")
-    };
-    Overrides {
-        config: args.run.config.clone(),
-        set: overrides
-            .iter()
-            .map(|(name, value)| ParameterValue { name: name.clone(), value: *value, unit: unit(name).into() })
-            .collect(),
-        output_interval_s: args.output_interval,
-        solver: args.solver.words().chunks(2).map(|w| w.join(" ")).collect(),
-    }
-}
-
-/// The crane spec as a manifest names it.
-fn spec_ref() -> crate::io::manifest::FileRef {
-    let info = crate::spec::crane().info;
-    crate::io::manifest::FileRef { name: info.name.into(), file: info.file.into(), sha256: info.sha256.into() }
+    crate::io::manifest::Overrides::new(
+        args.run.config.as_deref(),
+        overrides,
+        args.output_interval,
+        &args.solver.words(),
+    )
 }
 
 /// A run's failure `e`; where the solver or the model failed, with the parameters the

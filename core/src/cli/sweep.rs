@@ -29,6 +29,10 @@ pub struct SweepArgs {
     /// No progress report on standard error.
     #[arg(long)]
     pub quiet: bool,
+    /// Print the manifest (JSON, as NAME.json or the shard's manifest holds it) to stdout
+    /// instead of the summary.
+    #[arg(long)]
+    pub json: bool,
     /// Write a Slurm batch script instead of sweeping: a job array of `--shards` tasks,
     /// each running its shard, and a merge job that waits for them all and writes
     /// OUT/NAME.csv. Submit it with `sbatch FILE`.
@@ -143,10 +147,28 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
     targets.iter().try_for_each(|p| crate::io::atomic::check_target(p)).map_err(|e| failed(e.to_string()))?;
     let result = sweep(&study, &overrides, SweepOptions { threads: args.threads, shard, progress })
         .map_err(|e| failed(e.to_string()))?;
-    let paths =
-        crate::study::sweep::write_outputs(&study, &result, &args.run.out, shard, &sweep_words(args, &overrides))
+    let recorded = crate::io::manifest::Overrides::new(
+        args.run.config.as_deref(),
+        &parse_overrides(&args.run.set)?,
+        None,
+        &args.solver.words(),
+    );
+    let words = sweep_words(args, &overrides);
+    let (paths, manifest) =
+        crate::study::sweep::write_outputs(&study, &result, &args.run.out, shard, (&words, &recorded))
             .map_err(|e| failed(e.to_string()))?;
-    let wrote = paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(" and ");
+    if args.json {
+        return Ok(manifest);
+    }
+    let wrote = match paths.as_slice() {
+        [one] => one.display().to_string(),
+        [init @ .., last] => format!(
+            "{} and {}",
+            init.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "),
+            last.display()
+        ),
+        [] => String::new(),
+    };
     Ok(format!("{}\nwrote {wrote}\n", result.summary(&study)))
 }
 

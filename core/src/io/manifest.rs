@@ -57,6 +57,31 @@ pub struct Overrides {
 }
 
 impl Overrides {
+    /// The overrides `--config config`, `--set` `set` (each with its parameter's unit),
+    /// `--output-interval output_interval_s` and the solver's options `solver` (as words,
+    /// option and value: `--rtol`, `1e-7`).
+    pub fn new(config: Option<&str>, set: &[(String, f64)], output_interval_s: Option<f64>, solver: &[String]) -> Self {
+        let spec = crate::spec::crane().info;
+        let unit = |name: &str| {
+            spec.parameter_index(name)
+                .map(|i| spec.parameters[i].unit)
+                .or_else(|| {
+                    crate::sim::parameters::drive_parameter_index(name)
+                        .map(|i| crate::sim::parameters::DRIVE_PARAMETERS[i].unit)
+                })
+                .unwrap_or("")
+        };
+        Overrides {
+            config: config.map(str::to_string),
+            set: set
+                .iter()
+                .map(|(name, value)| ParameterValue { name: name.clone(), value: *value, unit: unit(name).into() })
+                .collect(),
+            output_interval_s,
+            solver: solver.chunks(2).map(|w| w.join(" ")).collect(),
+        }
+    }
+
     /// Whether nothing was overridden.
     pub fn is_empty(&self) -> bool {
         self.config.is_none() && self.set.is_empty() && self.output_interval_s.is_none() && self.solver.is_empty()
@@ -177,4 +202,47 @@ impl RunManifest {
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("JSON of strings and numbers") + "\n"
     }
+}
+
+/// The manifest of a whole sweep, `NAME.json` beside its CSV and figure (a shard's is
+/// [`crate::study::merge::ShardManifest`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepManifest {
+    /// The version of knuckle that ran it.
+    pub knuckle: String,
+    /// The study's name: the stem of its files.
+    pub run: String,
+    /// The kinematics spec.
+    pub spec: FileRef,
+    /// The study file (`studies/NAME.toml` for a built-in one).
+    pub study: FileRef,
+    /// The configurations it swept.
+    pub configurations: Vec<String>,
+    /// What the command line changed.
+    pub overrides: Overrides,
+    /// Points computed.
+    pub points: usize,
+    /// Points that failed.
+    pub failed_points: usize,
+    /// Points outside the actuators' strokes.
+    pub points_outside_the_strokes: usize,
+    /// The summary's figures: the peak actuator forces of each curve, the highest tip.
+    pub summary: Vec<Figure>,
+    /// The files written beside the manifest.
+    pub outputs: Vec<OutputFile>,
+    /// Wall time of the sweep \[s\].
+    pub wall_seconds: f64,
+}
+
+impl SweepManifest {
+    /// The manifest as pretty JSON with a final newline.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("JSON of strings and numbers") + "\n"
+    }
+}
+
+/// The crane spec as a manifest names it.
+pub fn spec_ref() -> FileRef {
+    let info = crate::spec::crane().info;
+    FileRef { name: info.name.into(), file: info.file.into(), sha256: info.sha256.into() }
 }
