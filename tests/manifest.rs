@@ -172,5 +172,28 @@ fn a_sweep_writes_its_manifest_beside_its_csv_and_figure() {
     assert_eq!(m["points_outside_the_strokes"].as_u64().unwrap() as usize, outside);
     let highest =
         rows.iter().filter(|r| &r[within] == "1").map(|r| r[tip_z].parse::<f64>().unwrap()).fold(f64::MIN, f64::max);
-    assert_eq!(figure(&m, "highest_tip_z"), highest);
+    assert!(
+        (figure(&m, "highest_tip_z") - highest).abs() <= 1e-12 * highest.abs(),
+        "to an ulp of serde_json's reading"
+    );
+}
+
+#[test]
+fn the_hoist_summary_gives_the_lift_the_csv_shows() {
+    let tmp = tempfile::tempdir().unwrap();
+    let m: Value =
+        serde_json::from_str(&ok(&knuckle(&["simulate", "hoist", "--out", tmp.path().to_str().unwrap(), "--json"])))
+            .unwrap();
+    let mut reader = csv::Reader::from_path(tmp.path().join("hoist.csv")).unwrap();
+    let z = reader.headers().unwrap().iter().position(|h| h == "load_z_m").unwrap();
+    let heights: Vec<f64> = reader.records().map(|r| r.unwrap()[z].parse().unwrap()).collect();
+    let lift = heights.iter().fold(f64::MIN, |a, &b| a.max(b)) - heights[0];
+    let fall = heights[0] - heights.iter().fold(f64::MAX, |a, &b| a.min(b));
+    assert!(lift > 0.5, "the hoist scenario lifts its load: {lift} m");
+    // To 1e-12 relative: serde_json reads floats to within an ulp, not always exactly.
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (a.abs() + b.abs()) + 1e-300;
+    assert!(close(figure(&m, "load_lift"), lift), "{} vs {lift}", figure(&m, "load_lift"));
+    assert!(close(figure(&m, "load_fall"), fall.max(0.0)), "{} vs {fall}", figure(&m, "load_fall"));
+    let line = ok(&knuckle(&["simulate", "hoist", "--out", tmp.path().to_str().unwrap()]));
+    assert!((number_in(&line, "and rose up to ", " mm") - lift * 1e3).abs() < 0.05, "{line}");
 }

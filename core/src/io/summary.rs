@@ -29,13 +29,15 @@ pub struct Summary<'a> {
     span: Option<(f64, f64)>,
 }
 
-/// The hoist's figures: peak tension, the load's fall below its start, its RMS
-/// tracking error after the first period (with a winch position controller).
+/// The hoist's figures: peak tension, the load's fall below its start and its lift
+/// above it, its RMS tracking error after the first period (with a winch position
+/// controller).
 struct HoistFigures {
     peak_tension: f64,
     peak_current: f64,
     start_z: Option<f64>,
     fall: f64,
+    lift: f64,
     tracking: Option<LoadTracking>,
 }
 
@@ -89,6 +91,7 @@ impl<'a> Summary<'a> {
                 peak_current: 0.0,
                 start_z: None,
                 fall: 0.0,
+                lift: 0.0,
                 tracking: h.command.position.map(|p| LoadTracking {
                     from: p.reference.start() + p.reference.period(),
                     previous: None,
@@ -117,6 +120,7 @@ impl<'a> Summary<'a> {
             f.peak_current = f.peak_current.max(h.current.abs());
             let z0 = *f.start_z.get_or_insert(h.load_position.z);
             f.fall = f.fall.max(z0 - h.load_position.z);
+            f.lift = f.lift.max(h.load_position.z - z0);
             if let Some(k) = &mut f.tracking {
                 let e = h.tracking_error;
                 if s.t >= k.from {
@@ -177,6 +181,7 @@ impl<'a> Summary<'a> {
             }
             out.push(figure("peak_wire_tension", f.peak_tension, "N"));
             out.push(figure("load_fall", f.fall, "m"));
+            out.push(figure("load_lift", f.lift, "m"));
             out.push(figure("peak_winch_motor_current", f.peak_current, "A"));
         }
         for (q, peak) in &self.peaks {
@@ -216,9 +221,10 @@ impl<'a> Summary<'a> {
                 line.push_str(&format!("; RMS load-z error after the first period {:.1} mm", rms * 1e3));
             }
             line.push_str(&format!(
-                "; peak wire tension {:.1} N; load fell up to {:.1} mm below its start; peak winch current {:.2} A",
+                "; peak wire tension {:.1} N; load fell up to {:.1} mm below its start and rose up to {:.1} mm above it; peak winch current {:.2} A",
                 f.peak_tension,
                 f.fall * 1e3,
+                f.lift * 1e3,
                 f.peak_current
             ));
         }
