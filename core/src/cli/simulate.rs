@@ -122,6 +122,7 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
         let svg = svg::svg_file(&scenario, &run, &recorded.text(), &svg_path).map_err(RunError::from)?;
         let manifest = RunManifest {
             knuckle: env!("CARGO_PKG_VERSION").into(),
+            conventions: crate::io::manifest::CONVENTIONS.into(),
             run: name.clone(),
             spec: crate::io::manifest::spec_ref(),
             scenario: FileRef {

@@ -200,8 +200,10 @@ pub fn documentation(configuration: Configuration) -> String {
         d,
         "FMI 2.0 co-simulation, model identifier `{MODEL_IDENTIFIER}`, GUID `{}`. Parameters start at \
          configuration `{}`. SI units throughout (angles in rad). Arrays over motors are in the order slew, \
-         lower, upper; arrays over actuators lower, upper; axes x, y, z of the world frame (z up, origin at \
-         the slewing ring's centre). Outputs marked *feedthrough* change with the inputs without a step.\n",
+         lower, upper (the coordinate each moves, as `state[1..3]`); arrays over actuators lower, upper, so \
+         `craneSetPoint1[2]` (the lower motor) runs into `stopHigh[1]`; axes x, y, z of the world frame (z up, \
+         origin at the slewing ring's centre, the arm along +y at theta1 = 0; knuckle's docs/conventions.md). \
+         Outputs marked *feedthrough* change with the inputs without a step.\n",
         guid(configuration),
         configuration.name()
     );

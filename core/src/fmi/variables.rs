@@ -377,12 +377,18 @@ fn named_outputs(b: &mut Builder) {
     for (upper, stem) in [(false, "stopLow"), (true, "stopHigh")] {
         for (j, l) in links.iter().enumerate() {
             let which = if upper { "upper" } else { "lower" };
+            // The set-point of the motor that drives this actuator (docs/conventions.md).
+            let motor = crate::sim::topology::motor_of_link(j).expect("a motor drives every link");
+            let set_point =
+                MOTOR_ORDER.iter().position(|&m| m == motor.index()).expect("every motor has a set-point") + 1;
             b.push(
                 format!("{stem}[{}]", j + 1),
                 Type::Boolean,
                 Output,
                 "",
-                format!("{l} actuator at its {which} stop switch"),
+                format!(
+                    "{l} actuator at its {which} stop switch (driven by craneSetPoint1[{set_point}], the {l} motor)"
+                ),
                 Role::Stop(j, upper),
             );
         }

@@ -7,11 +7,18 @@
 
 use serde::{Deserialize, Serialize};
 
+/// The frames and orders every output follows, as a manifest states them.
+pub const CONVENTIONS: &str = "docs/conventions.md: SI units; world frame z up, origin on the slew axis in the \
+     slewing ring's plane, the arm along +y at theta1 = 0, theta1 anticlockwise seen from above, theta2 raising the \
+     lower arm, theta3 relative to it; motors lower, upper, slew; actuators lower, upper";
+
 /// The manifest of one run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunManifest {
     /// The version of knuckle that ran it.
     pub knuckle: String,
+    /// The frames and orders the files follow ([`CONVENTIONS`]).
+    pub conventions: String,
     /// The run's name: the stem of its files.
     pub run: String,
     /// The kinematics spec.
@@ -210,6 +217,8 @@ impl RunManifest {
 pub struct SweepManifest {
     /// The version of knuckle that ran it.
     pub knuckle: String,
+    /// The frames and orders the files follow ([`CONVENTIONS`]).
+    pub conventions: String,
     /// The study's name: the stem of its files.
     pub run: String,
     /// The kinematics spec.

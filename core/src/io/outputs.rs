@@ -262,7 +262,10 @@ pub fn output(name: &str) -> &'static OutputQuantity {
 
 /// The table as help text: a line per column with its unit and meaning.
 pub fn help_text() -> String {
-    let mut out = String::from("CSV columns (one row per solver step, breakpoint and event):\n");
+    let mut out = String::from(
+        "CSV columns (one row per solver step, breakpoint and event; the world frame has z up, its origin on the \
+         slew axis in the slewing ring's plane, and the arm along +y at theta1 = 0: docs/conventions.md):\n",
+    );
     for q in outputs() {
         out.push_str(&format!("  {:<28} [{}] {}\n", q.name, q.unit, q.description));
     }

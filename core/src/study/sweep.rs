@@ -470,6 +470,7 @@ fn sweep_manifest(
     }
     SweepManifest {
         knuckle: env!("CARGO_PKG_VERSION").into(),
+        conventions: crate::io::manifest::CONVENTIONS.into(),
         run: study.name.clone(),
         spec: crate::io::manifest::spec_ref(),
         study: FileRef { name: study.name.clone(), file: study.file.clone(), sha256: study.sha256.clone() },
