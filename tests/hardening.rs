@@ -88,7 +88,11 @@ fn the_slurm_script_carries_no_injected_command_and_runs_under_a_stand_in_sbatch
     let out = dir.join("out");
     let script = dir.join("odd $(touch PWNED).sbatch");
     let o =
-        run(&["sweep", s(&study), "--emit-sbatch", s(&script), "--shards", "3", "--out", s(&out), "--set", "h=0.45"]);
+        // --name reaches every task: the shards and their merge carry it.
+        run(&[
+            "sweep", s(&study), "--emit-sbatch", s(&script), "--shards", "3", "--out", s(&out), "--set", "h=0.45", "--name",
+            "odd",
+        ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = std::fs::read_to_string(&script).unwrap();
     assert!(text.lines().all(|l| l.len() < 400), "short lines whatever the shard count:\n{text}");
@@ -112,7 +116,7 @@ fn the_slurm_script_carries_no_injected_command_and_runs_under_a_stand_in_sbatch
     let o = Command::new("sh").arg(dir.join("wrap.sh")).current_dir(&dir).output().unwrap();
     assert!(o.status.success(), "merge: {}", stderr(&o));
     let single = dir.join("single");
-    let o = run(&["sweep", s(&study), "--out", s(&single), "--set", "h=0.45", "--quiet"]);
+    let o = run(&["sweep", s(&study), "--out", s(&single), "--set", "h=0.45", "--name", "odd", "--quiet"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(std::fs::read(out.join("odd.csv")).unwrap(), std::fs::read(single.join("odd.csv")).unwrap());
     // Nothing ran that the names carried, here or in the study's folder.
@@ -266,11 +270,12 @@ fn study_sizes_are_counted_without_overflow_and_bounded() {
 
 // 4: merges.
 
-/// The shards of fig-5.28 (four, with `sets`) in `dir`.
+/// The shards of fig-5.28 (four, with `sets`) in `dir`, named `fig-5.28` whatever the
+/// sets (`--name`), as a foreign shard would be that was given the same name.
 fn make_shards(dir: &Path, sets: &[&str]) {
     for k in 1..=4 {
         let shard = format!("{k}/4");
-        let mut args = vec!["sweep", "fig-5.28", "--shard", &shard, "--out", s(dir), "--quiet"];
+        let mut args = vec!["sweep", "fig-5.28", "--shard", &shard, "--name", "fig-5.28", "--out", s(dir), "--quiet"];
         args.extend(sets.iter().flat_map(|v| ["--set", v]));
         let o = run(&args);
         assert!(o.status.success(), "{}", stderr(&o));
@@ -464,7 +469,7 @@ fn every_number_takes_one_validation_path() {
     let light = dir.join("light");
     let heavy = dir.join("heavy");
     assert!(run(&["sweep", "fig-5.28", "--out", s(&light), "--quiet"]).status.success());
-    let o = run(&["sweep", "fig-5.28", "--set", "m0=100", "--out", s(&heavy), "--quiet"]);
+    let o = run(&["sweep", "fig-5.28", "--set", "m0=100", "--name", "fig-5.28", "--out", s(&heavy), "--quiet"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let force = |d: &Path| -> f64 {
         let text = std::fs::read_to_string(d.join("fig-5.28.csv")).unwrap();

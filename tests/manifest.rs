@@ -153,7 +153,9 @@ fn a_sweep_writes_its_manifest_beside_its_csv_and_figure() {
         "--json",
     ]));
     let m: Value = serde_json::from_str(&printed).unwrap();
-    assert_eq!(std::fs::read_to_string(tmp.path().join("fig-5.28.json")).unwrap(), printed);
+    let name = m["run"].as_str().unwrap();
+    assert!(name.starts_with("fig-5.28-") && name.len() == "fig-5.28-".len() + 8, "{name}");
+    assert_eq!(std::fs::read_to_string(tmp.path().join(format!("{name}.json"))).unwrap(), printed);
     assert_eq!(m["study"]["sha256"].as_str().unwrap(), sha256(&root.join("studies/fig-5.28.toml")));
     assert_eq!(m["spec"]["sha256"].as_str().unwrap(), sha256(&root.join("kinematics-spec/knuckle_boom.toml")));
     assert_eq!(m["configurations"], serde_json::json!(["long", "short"]));
@@ -162,7 +164,7 @@ fn a_sweep_writes_its_manifest_beside_its_csv_and_figure() {
         assert_eq!(f["sha256"].as_str().unwrap(), sha256(&tmp.path().join(f["file"].as_str().unwrap())));
     }
     // The counts and the highest tip, read again from the CSV's own rows.
-    let mut reader = csv::Reader::from_path(tmp.path().join("fig-5.28.csv")).unwrap();
+    let mut reader = csv::Reader::from_path(tmp.path().join(format!("{name}.csv"))).unwrap();
     let header = reader.headers().unwrap().clone();
     let col = |name: &str| header.iter().position(|h| h == name).unwrap();
     let (status, within, tip_z) = (col("status"), col("within_strokes"), col("tip_z_m"));
@@ -196,4 +198,34 @@ fn the_hoist_summary_gives_the_lift_the_csv_shows() {
     assert!(close(figure(&m, "load_fall"), fall.max(0.0)), "{} vs {fall}", figure(&m, "load_fall"));
     let line = ok(&knuckle(&["simulate", "hoist", "--out", tmp.path().to_str().unwrap()]));
     assert!((number_in(&line, "and rose up to ", " mm") - lift * 1e3).abs() < 0.05, "{line}");
+}
+
+#[test]
+fn sweeps_of_other_overrides_and_their_shards_land_beside_each_other() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = |d: &str| tmp.path().join(d).to_str().unwrap().to_string();
+    let run_name = |args: &[&str]| -> String {
+        let m: Value = serde_json::from_str(&ok(&knuckle(args))).unwrap();
+        m["run"].as_str().unwrap().to_string()
+    };
+    let (all, shards) = (out("all"), out("shards"));
+    let plain = run_name(&["sweep", "fig-5.4", "--out", &all, "--quiet", "--json"]);
+    let loaded = run_name(&["sweep", "fig-5.4", "--set", "m0=20", "--out", &all, "--quiet", "--json"]);
+    assert_eq!(plain, "fig-5.4");
+    assert!(loaded.starts_with("fig-5.4-") && loaded != plain);
+    for name in [&plain, &loaded] {
+        assert!(tmp.path().join("all").join(format!("{name}.csv")).is_file());
+    }
+    // Shards of the same overrides carry the same name; their merge is that run's CSV.
+    for k in 1..=2 {
+        let shard = format!("{k}/2");
+        ok(&knuckle(&["sweep", "fig-5.4", "--set", "m0=20", "--shard", &shard, "--out", &shards, "--quiet"]));
+    }
+    let merged = out("merged");
+    let line = ok(&knuckle(&["sweep", "merge", &merged, &shards]));
+    assert!(line.contains(&format!("{loaded}.csv")), "{line}");
+    assert_eq!(
+        std::fs::read(tmp.path().join("merged").join(format!("{loaded}.csv"))).unwrap(),
+        std::fs::read(tmp.path().join("all").join(format!("{loaded}.csv"))).unwrap()
+    );
 }

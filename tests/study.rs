@@ -549,7 +549,8 @@ fn solver_options_reach_a_scenario_studys_runs() {
         command.output().unwrap()
     };
     let out = dir.join("out");
-    let sweep = knuckle("sweep drive-sizing --method esdirk34 --rtol 1e-7 --quiet", &[("--out", &out)]);
+    let sweep =
+        knuckle("sweep drive-sizing --method esdirk34 --rtol 1e-7 --name drive-sizing --quiet", &[("--out", &out)]);
     assert!(sweep.status.success(), "{}", String::from_utf8_lossy(&sweep.stderr));
     let csv = std::fs::read_to_string(out.join("drive-sizing.csv")).unwrap();
     let row: Vec<&str> = csv.lines().nth(1 + 18).unwrap().split(',').collect();

@@ -70,6 +70,9 @@ pub(super) fn emit_sbatch(
         options.extend(["--set".to_string(), s.clone()]);
     }
     options.extend(args.solver.words());
+    if let Some(name) = &args.name {
+        options.extend(["--name".to_string(), name.clone()]);
+    }
     options.extend(["--max-points".to_string(), args.max_points.to_string()]);
     let name = sbatch_word(&study.name, "the study's name")?;
     let (out_text, logs_text) = (out.display().to_string(), logs.display().to_string());

@@ -33,6 +33,11 @@ pub struct SweepArgs {
     /// instead of the summary.
     #[arg(long)]
     pub json: bool,
+    /// The run's name, the stem of its files (NAME.csv, NAME.svg, NAME.json, the shards'
+    /// NAME.shard-K-of-N.*); default the study's name, followed by 8 hex digits of the
+    /// overrides' hash when --config, --set or the solver's options change anything.
+    #[arg(long, value_name = "NAME")]
+    pub name: Option<String>,
     /// Write a Slurm batch script instead of sweeping: a job array of `--shards` tasks,
     /// each running its shard, and a merge job that waits for them all and writes
     /// OUT/NAME.csv. Submit it with `sbatch FILE`.
@@ -116,6 +121,20 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
         };
         scenario.solver = args.solver.over(scenario.solver)?;
     }
+    // The run's name is the stem of every file it writes, its shards' and their merge's.
+    let recorded = crate::io::manifest::Overrides::new(
+        args.run.config.as_deref(),
+        &parse_overrides(&args.run.set)?,
+        None,
+        &args.solver.words(),
+    );
+    study.name = match &args.name {
+        Some(n) => {
+            crate::scenario::check_name(n).map_err(|why| CliError::BadArgument(format!("--name: {why}")))?;
+            n.clone()
+        }
+        None => recorded.run_name(&study.name),
+    };
     // Every point admissible with the overrides and the solver's options, before
     // anything runs or is written.
     study.check(&overrides).map_err(CliError::Sweep)?;
@@ -147,12 +166,6 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
     targets.iter().try_for_each(|p| crate::io::atomic::check_target(p)).map_err(|e| failed(e.to_string()))?;
     let result = sweep(&study, &overrides, SweepOptions { threads: args.threads, shard, progress })
         .map_err(|e| failed(e.to_string()))?;
-    let recorded = crate::io::manifest::Overrides::new(
-        args.run.config.as_deref(),
-        &parse_overrides(&args.run.set)?,
-        None,
-        &args.solver.words(),
-    );
     let words = sweep_words(args, &overrides);
     let (paths, manifest) =
         crate::study::sweep::write_outputs(&study, &result, &args.run.out, shard, (&words, &recorded))
