@@ -216,6 +216,9 @@ fn sweeps_of_other_overrides_and_their_shards_land_beside_each_other() {
     for name in [&plain, &loaded] {
         assert!(tmp.path().join("all").join(format!("{name}.csv")).is_file());
     }
+    let svg = |name: &str| std::fs::read_to_string(tmp.path().join("all").join(format!("{name}.svg"))).unwrap();
+    assert!(svg(&loaded).contains("overrides: m0 = 20 kg"), "the figure names the overrides");
+    assert!(!svg(&plain).contains("overrides:"));
     // Shards of the same overrides carry the same name; their merge is that run's CSV.
     for k in 1..=2 {
         let shard = format!("{k}/2");

@@ -146,10 +146,7 @@ pub fn svg(scenario: &Scenario, run: &Run, overrides: &str) -> String {
     let plot_width = WIDTH - LEFT - RIGHT;
     let (t0, t1) = (run.samples.first().map_or(0.0, |s| s.t), run.samples.last().map_or(1.0, |s| s.t));
     let t1 = if t1 > t0 { t1 } else { t0 + 1.0 };
-    let mut out = begin_document([WIDTH, height], LEFT, &scenario.name, &scenario.description);
-    if !overrides.is_empty() {
-        let _ = writeln!(out, r#"<text x="{LEFT}" y="36">overrides: {}</text>"#, escape(overrides));
-    }
+    let mut out = begin_document([WIDTH, height], LEFT, (&scenario.name, &scenario.description), overrides);
     for (p, panel) in panels.iter().enumerate() {
         let y0 = TOP + p as f64 * (PANEL_HEIGHT + GAP) + 15.0;
         let values: Vec<Vec<f64>> =
@@ -195,9 +192,15 @@ pub fn svg(scenario: &Scenario, run: &Run, overrides: &str) -> String {
 }
 
 /// The start of an SVG document of `[width, height]` on white, with the title
-/// "`name`: `description`" at `left` (the one heading of every figure, the runs' and
-/// the design studies').
-pub(crate) fn begin_document([width, height]: [f64; 2], left: f64, name: &str, description: &str) -> String {
+/// "`name`: `description`" at `left` and, when the command line changed anything, the
+/// line "overrides: `overrides`" below it (the one heading of every figure, the runs'
+/// and the design studies').
+pub(crate) fn begin_document(
+    [width, height]: [f64; 2],
+    left: f64,
+    (name, description): (&str, &str),
+    overrides: &str,
+) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -205,6 +208,9 @@ pub(crate) fn begin_document([width, height]: [f64; 2], left: f64, name: &str, d
     );
     let _ = writeln!(out, r#"<rect width="100%" height="100%" fill="white"/>"#);
     let _ = writeln!(out, r#"<text x="{left}" y="20" font-size="14">{}: {}</text>"#, escape(name), escape(description));
+    if !overrides.is_empty() {
+        let _ = writeln!(out, r#"<text x="{left}" y="36">overrides: {}</text>"#, escape(overrides));
+    }
     out
 }
 

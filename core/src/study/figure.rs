@@ -222,11 +222,13 @@ fn scenario_panels(study: &Study, figures: &[Option<crate::io::summary::Figures>
 }
 
 /// The SVG figure of `study` from its points' statics or figures (`None` if the study
-/// has nothing to draw: a single pose).
+/// has nothing to draw: a single pose); `overrides` (what the command line changed,
+/// empty for nothing) is the title block's second line.
 pub fn figure(
     study: &Study,
     statics: &[Option<StaticPoint>],
     figures: &[Option<crate::io::summary::Figures>],
+    overrides: &str,
 ) -> Option<String> {
     let panels = match study.kind {
         StudyKind::Static => static_panels(study, statics),
@@ -237,7 +239,7 @@ pub fn figure(
     }
     let height = TOP + panels.len() as f64 * (HEIGHT + GAP);
     let plot_width = WIDTH - LEFT - RIGHT;
-    let mut out = begin_document([WIDTH, height], LEFT, &study.name, &study.description);
+    let mut out = begin_document([WIDTH, height], LEFT, (&study.name, &study.description), overrides);
     for (k, panel) in panels.iter().enumerate() {
         let y0 = TOP + k as f64 * (HEIGHT + GAP) + 15.0;
         let all = panel.curves.iter().flat_map(|c| c.points.iter()).filter(|(x, y)| x.is_finite() && y.is_finite());

@@ -353,8 +353,8 @@ fn report_progress(done: &AtomicUsize, total: usize, start: Instant, style: Prog
 impl SweepResult {
     /// The SVG figure of `study` (see [`crate::study::figure`]); `None` if there is
     /// nothing to draw (a single pose).
-    pub fn figure(&self, study: &Study) -> Option<String> {
-        crate::study::figure::figure(study, &self.statics, &self.figures)
+    pub fn figure(&self, study: &Study, overrides: &str) -> Option<String> {
+        crate::study::figure::figure(study, &self.statics, &self.figures, overrides)
     }
 
     /// The summary line of `study`.
@@ -430,7 +430,7 @@ pub fn write_outputs(
     let mut files = vec![stage(&csv_path, &result.csv)?];
     let manifest = match shard {
         None => {
-            if let Some(svg) = result.figure(study) {
+            if let Some(svg) = result.figure(study, &recorded.text()) {
                 let path = dir.join(format!("{}.svg", study.name));
                 files.push(stage(&path, &svg)?);
                 paths.push(path);
