@@ -364,6 +364,15 @@ fn merge_refuses_damaged_and_foreign_shards() {
     std::fs::copy(other.join("fig-5.28.shard-4-of-4.csv"), bad.join("fig-5.28.shard-4-of-4.csv")).unwrap();
     std::fs::copy(other.join("fig-5.28.shard-4-of-4.json"), bad.join("fig-5.28.shard-4-of-4.json")).unwrap();
     merged("other --set", &["shards of different sweeps", "the options"]);
+    // A shard computed with another spec (its manifest's spec SHA-256 differs).
+    std::fs::create_dir_all(&out).unwrap();
+    fresh(&good, &bad);
+    let json = bad.join("fig-5.28.shard-3-of-4.json");
+    let mut manifest: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(manifest["spec"]["sha256"], knuckle::specs::knuckle_boom::SPEC.sha256, "the spec it was computed with");
+    manifest["spec"]["sha256"] = "0".repeat(64).into();
+    std::fs::write(&json, manifest.to_string()).unwrap();
+    merged("other spec", &["shards of different sweeps", "the kinematics spec"]);
     // A shard without its manifest.
     std::fs::create_dir_all(&out).unwrap();
     fresh(&good, &bad);

@@ -16,6 +16,10 @@ use crate::study::Study;
 pub struct ShardManifest {
     /// The version of knuckle that computed it.
     pub knuckle: String,
+    /// The frames and orders its CSV follows ([`crate::io::manifest::CONVENTIONS`]).
+    pub conventions: String,
+    /// The kinematics spec it was computed with.
+    pub spec: crate::io::manifest::FileRef,
     /// The study's name.
     pub study: String,
     /// The SHA-256 of the study's text.
@@ -33,14 +37,25 @@ pub struct ShardManifest {
     pub columns: String,
     /// The SHA-256 of the CSV file.
     pub csv_sha256: String,
+    /// Wall time of the shard's sweep \[s\].
+    pub wall_seconds: f64,
 }
 
 impl ShardManifest {
-    /// The manifest of shard `(k, n)` of `result` of `study` with `overrides`.
-    pub fn new(study: &Study, overrides: &[String], (k, n): (usize, usize), csv: &str) -> ShardManifest {
+    /// The manifest of shard `(k, n)` of `study` with `overrides`, its CSV `csv` computed
+    /// in `wall_seconds`.
+    pub fn new(
+        study: &Study,
+        overrides: &[String],
+        (k, n): (usize, usize),
+        csv: &str,
+        wall_seconds: f64,
+    ) -> ShardManifest {
         let range = study.shard(k, n);
         ShardManifest {
             knuckle: env!("CARGO_PKG_VERSION").into(),
+            conventions: crate::io::manifest::CONVENTIONS.into(),
+            spec: crate::io::manifest::spec_ref(),
             study: study.name.clone(),
             study_sha256: study.sha256.clone(),
             overrides: overrides.to_vec(),
@@ -49,6 +64,7 @@ impl ShardManifest {
             total_points: study.point_count(),
             columns: header(study).trim_end().into(),
             csv_sha256: crate::io::sha256_hex(csv.as_bytes()),
+            wall_seconds,
         }
     }
 
@@ -56,6 +72,7 @@ impl ShardManifest {
     fn same_sweep(&self, other: &ShardManifest) -> Result<(), &'static str> {
         let checks = [
             (self.knuckle == other.knuckle, "knuckle's version"),
+            (self.spec == other.spec, "the kinematics spec (its SHA-256)"),
             (self.study == other.study, "the study's name"),
             (self.study_sha256 == other.study_sha256, "the study's text (its SHA-256)"),
             (self.overrides == other.overrides, "the options (--config, --set, solver)"),

@@ -439,7 +439,7 @@ pub fn write_outputs(
             sweep_manifest(study, result, recorded, outputs).to_json()
         }
         Some(shard) => {
-            let manifest = ShardManifest::new(study, overrides, shard, &result.csv);
+            let manifest = ShardManifest::new(study, overrides, shard, &result.csv, result.wall_seconds);
             serde_json::to_string_pretty(&manifest).expect("a manifest is JSON") + "\n"
         }
     };
