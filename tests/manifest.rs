@@ -224,6 +224,16 @@ fn sweeps_of_other_overrides_and_their_shards_land_beside_each_other() {
         let shard = format!("{k}/2");
         ok(&knuckle(&["sweep", "fig-5.4", "--set", "m0=20", "--shard", &shard, "--out", &shards, "--quiet"]));
     }
+    let shard: Value = serde_json::from_slice(
+        &std::fs::read(tmp.path().join("shards").join(format!("{loaded}.shard-1-of-2.json"))).unwrap(),
+    )
+    .unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    assert_eq!(shard["study"], loaded.as_str());
+    assert_eq!(shard["study_file"], "studies/fig-5.4.toml");
+    assert_eq!(shard["study_sha256"].as_str().unwrap(), sha256(&root.join("studies/fig-5.4.toml")));
+    assert_eq!(shard["spec"]["sha256"].as_str().unwrap(), sha256(&root.join("kinematics-spec/knuckle_boom.toml")));
+    assert!(shard["wall_seconds"].as_f64().unwrap() > 0.0);
     let merged = out("merged");
     let line = ok(&knuckle(&["sweep", "merge", &merged, &shards]));
     assert!(line.contains(&format!("{loaded}.csv")), "{line}");

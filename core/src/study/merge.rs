@@ -22,6 +22,8 @@ pub struct ShardManifest {
     pub spec: crate::io::manifest::FileRef,
     /// The study's name.
     pub study: String,
+    /// Where the study was read from (`studies/NAME.toml` for a built-in one).
+    pub study_file: String,
     /// The SHA-256 of the study's text.
     pub study_sha256: String,
     /// The command line's options that change the points (`--config`, `--set`, the
@@ -57,6 +59,7 @@ impl ShardManifest {
             conventions: crate::io::manifest::CONVENTIONS.into(),
             spec: crate::io::manifest::spec_ref(),
             study: study.name.clone(),
+            study_file: study.file.clone(),
             study_sha256: study.sha256.clone(),
             overrides: overrides.to_vec(),
             shard: [k, n],
