@@ -179,6 +179,22 @@ impl SolverArgs {
     }
 }
 
+/// The run's name, the stem of its files: `--name` (`given`, checked as a file stem), or
+/// `stem` with the hash of the `recorded` overrides when there are any.
+pub fn run_name(
+    given: Option<&str>,
+    recorded: &crate::io::manifest::Overrides,
+    stem: &str,
+) -> Result<String, CliError> {
+    match given {
+        Some(n) => {
+            crate::scenario::check_name(n).map_err(|why| CliError::BadArgument(format!("--name: {why}")))?;
+            Ok(n.to_string())
+        }
+        None => Ok(recorded.run_name(stem)),
+    }
+}
+
 /// Parses `--set NAME=VALUE` arguments into (name, value) pairs.
 pub fn parse_overrides(sets: &[String]) -> Result<Vec<(String, f64)>, CliError> {
     sets.iter()

@@ -38,21 +38,13 @@ pub struct SimulateArgs {
 /// Runs `knuckle simulate`: the scenario, its CSV (streamed) and plot in `--out`,
 /// published together, and the summary line.
 pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
-    use crate::io::manifest::{FileRef, RunManifest, SolverRecord};
+    use crate::io::manifest::RunManifest;
     use crate::io::{atomic, csv::CsvWriter, summary::Summary, svg};
     use crate::scenario::run::{run_streamed, ProgressReport, RunError, RunOptions};
     use crate::scenario::Scenario;
     let path = std::path::Path::new(&args.scenario);
     let from_file = names_a_file(&args.scenario, |n| Scenario::built_in(n).is_some());
-    let scenario = if from_file {
-        Scenario::read(path).map_err(RunError::from)?
-    } else {
-        Scenario::built_in(&args.scenario).ok_or_else(|| CliError::UnknownScenario {
-            name: args.scenario.clone(),
-            known: crate::scenario::Scenario::list().into_iter().map(|(n, _)| n).collect::<Vec<_>>().join(", "),
-        })?
-    };
-    let mut scenario = scenario;
+    let mut scenario = scenario_of(&args.scenario, from_file)?;
     scenario.solver = args.solver.over(scenario.solver)?;
     let overrides = parse_overrides(&args.run.set)?;
     // Every override is validated with the initial pose before anything runs or is written.
@@ -92,13 +84,7 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
         }
     }
     let recorded = recorded_overrides(args, &overrides);
-    let name = match &args.name {
-        Some(n) => {
-            crate::scenario::check_name(n).map_err(|why| CliError::BadArgument(format!("--name: {why}")))?;
-            n.clone()
-        }
-        None => recorded.run_name(&scenario.name),
-    };
+    let name = super::run_name(args.name.as_deref(), &recorded, &scenario.name)?;
     let created = output_directory(&args.run.out)?;
     let csv_path = args.run.out.join(format!("{name}.csv"));
     let svg_path = args.run.out.join(format!("{name}.svg"));
@@ -120,27 +106,10 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
         let csv = csv.finish().map_err(RunError::from)?;
         let run = figure.into_run(stats.wall_seconds);
         let svg = svg::svg_file(&scenario, &run, &recorded.text(), &svg_path).map_err(RunError::from)?;
-        let manifest = RunManifest {
-            knuckle: env!("CARGO_PKG_VERSION").into(),
-            conventions: crate::io::manifest::CONVENTIONS.into(),
-            run: name.clone(),
-            spec: crate::io::manifest::spec_ref(),
-            scenario: FileRef {
-                name: scenario.name.clone(),
-                file: scenario.file.clone(),
-                sha256: scenario.sha256.clone(),
-            },
-            configuration: model.configuration.name().into(),
-            overrides: recorded.clone(),
-            solver: SolverRecord::new(&stats.tolerances, &stats.solver),
-            summary: summary.manifest_figures(),
-            outputs: vec![csv.output_file().map_err(RunError::from)?, svg.output_file().map_err(RunError::from)?],
-            wall_seconds: stats.wall_seconds,
-        };
-        let text = manifest.to_json();
-        let mut json = atomic::Pending::create(&json_path).map_err(RunError::from)?;
-        json.writer().write_all(text.as_bytes()).map_err(|e| RunError::from(json.error(e)))?;
-        let json = json.finish().map_err(RunError::from)?;
+        let outputs = vec![csv.output_file().map_err(RunError::from)?, svg.output_file().map_err(RunError::from)?];
+        let text = RunManifest::new(&name, &scenario, &model, &recorded, &stats, summary.manifest_figures(), outputs)
+            .to_json();
+        let json = atomic::Pending::with_text(&json_path, &text).map_err(RunError::from)?;
         atomic::publish(vec![csv, svg, json]).map_err(RunError::from)?;
         if args.json {
             return Ok(text);
@@ -161,6 +130,18 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
         let _ = std::fs::remove_dir(&args.run.out);
     }
     result
+}
+
+/// The scenario `given`: the file it names (`from_file`) or the built-in one.
+fn scenario_of(given: &str, from_file: bool) -> Result<crate::scenario::Scenario, CliError> {
+    use crate::scenario::{run::RunError, Scenario};
+    if from_file {
+        return Ok(Scenario::read(std::path::Path::new(given)).map_err(RunError::from)?);
+    }
+    Scenario::built_in(given).ok_or_else(|| CliError::UnknownScenario {
+        name: given.to_string(),
+        known: Scenario::list().into_iter().map(|(n, _)| n).collect::<Vec<_>>().join(", "),
+    })
 }
 
 /// What the command line changed, as the manifest records it and the figure names it.

@@ -128,13 +128,7 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
         None,
         &args.solver.words(),
     );
-    study.name = match &args.name {
-        Some(n) => {
-            crate::scenario::check_name(n).map_err(|why| CliError::BadArgument(format!("--name: {why}")))?;
-            n.clone()
-        }
-        None => recorded.run_name(&study.name),
-    };
+    study.name = super::run_name(args.name.as_deref(), &recorded, &study.name)?;
     // Every point admissible with the overrides and the solver's options, before
     // anything runs or is written.
     study.check(&overrides).map_err(CliError::Sweep)?;

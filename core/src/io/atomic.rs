@@ -142,6 +142,13 @@ impl Pending {
         Ok(Pending { tmp, target: target.to_path_buf(), writer: Some(BufWriter::new(file)) })
     }
 
+    /// The finished temporary of `target` holding `text`, ready to [`publish`].
+    pub fn with_text(target: &Path, text: &str) -> Result<Pending, WriteError> {
+        let mut file = Pending::create(target)?;
+        file.writer().write_all(text.as_bytes()).map_err(|e| file.error(e))?;
+        file.finish()
+    }
+
     /// The writer of the temporary.
     pub fn writer(&mut self) -> &mut dyn Write {
         self.writer.as_mut().expect("open until finished")

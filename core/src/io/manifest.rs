@@ -205,6 +205,37 @@ pub struct OutputFile {
 }
 
 impl RunManifest {
+    /// The manifest of the run `name` of `scenario` on `model` with the command line's
+    /// `recorded` overrides: its statistics `stats`, its summary's figures `summary` and
+    /// its files `outputs`.
+    pub fn new(
+        name: &str,
+        scenario: &crate::scenario::Scenario,
+        model: &crate::sim::CraneModel,
+        recorded: &Overrides,
+        stats: &crate::scenario::run::RunStats,
+        summary: Vec<Figure>,
+        outputs: Vec<OutputFile>,
+    ) -> RunManifest {
+        RunManifest {
+            knuckle: env!("CARGO_PKG_VERSION").into(),
+            conventions: CONVENTIONS.into(),
+            run: name.into(),
+            spec: spec_ref(),
+            scenario: FileRef {
+                name: scenario.name.clone(),
+                file: scenario.file.clone(),
+                sha256: scenario.sha256.clone(),
+            },
+            configuration: model.configuration.name().into(),
+            overrides: recorded.clone(),
+            solver: SolverRecord::new(&stats.tolerances, &stats.solver),
+            summary,
+            outputs,
+            wall_seconds: stats.wall_seconds,
+        }
+    }
+
     /// The manifest as pretty JSON with a final newline (the file's and `--json`'s text).
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("JSON of strings and numbers") + "\n"

@@ -272,10 +272,7 @@ pub(crate) use crate::io::xml_escape as escape;
 
 /// The SVG figure of `run` in a finished temporary for `path`, ready to publish.
 pub fn svg_file(scenario: &Scenario, run: &Run, overrides: &str, path: &Path) -> Result<Pending, WriteError> {
-    let text = svg(scenario, run, overrides);
-    let mut file = Pending::create(path)?;
-    file.writer().write_all(text.as_bytes()).map_err(|e| file.error(e))?;
-    file.finish()
+    Pending::with_text(path, &svg(scenario, run, overrides))
 }
 
 /// Writes the SVG figure of `run` to `path`, atomically.

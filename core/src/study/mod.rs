@@ -37,6 +37,7 @@
 pub mod figure;
 mod file;
 pub mod merge;
+pub mod outputs;
 mod ranges;
 mod rows;
 pub mod statics;
