@@ -68,16 +68,7 @@ impl Overrides {
     /// `--output-interval output_interval_s` and the solver's options `solver` (as words,
     /// option and value: `--rtol`, `1e-7`).
     pub fn new(config: Option<&str>, set: &[(String, f64)], output_interval_s: Option<f64>, solver: &[String]) -> Self {
-        let spec = crate::spec::crane().info;
-        let unit = |name: &str| {
-            spec.parameter_index(name)
-                .map(|i| spec.parameters[i].unit)
-                .or_else(|| {
-                    crate::sim::parameters::drive_parameter_index(name)
-                        .map(|i| crate::sim::parameters::DRIVE_PARAMETERS[i].unit)
-                })
-                .unwrap_or("")
-        };
+        let unit = |name: &str| crate::sim::parameters::parameter_unit(name).unwrap_or("");
         Overrides {
             config: config.map(str::to_string),
             set: set

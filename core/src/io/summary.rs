@@ -66,6 +66,13 @@ struct LoadTracking {
     span: f64,
 }
 
+impl LoadTracking {
+    /// The RMS so far, once some time has been taken.
+    fn rms(&self) -> Option<f64> {
+        (self.span > 0.0).then(|| (self.sum / self.span).sqrt())
+    }
+}
+
 impl<'a> Summary<'a> {
     /// An empty summary of `scenario`.
     pub fn new(scenario: &'a Scenario) -> Self {
@@ -140,10 +147,7 @@ impl<'a> Summary<'a> {
     pub fn figures(&self) -> Figures {
         let p = self.peaks.map(|(_, v)| v);
         let crane_tracking = self.tracking.iter().find_map(|(_, t)| t.value());
-        let load_tracking = self
-            .hoist
-            .as_ref()
-            .and_then(|f| f.tracking.as_ref().filter(|k| k.span > 0.0).map(|k| (k.sum / k.span).sqrt()));
+        let load_tracking = self.hoist.as_ref().and_then(|f| f.tracking.as_ref().and_then(LoadTracking::rms));
         Figures {
             simulated: self.span.map_or(0.0, |(a, b)| b - a),
             travel: self.travel.as_ref().and_then(Travel::time),
@@ -176,8 +180,8 @@ impl<'a> Summary<'a> {
             }
         }
         if let Some(f) = &self.hoist {
-            if let Some(k) = f.tracking.as_ref().filter(|k| k.span > 0.0) {
-                out.push(figure("rms_tracking_error_load_z", (k.sum / k.span).sqrt(), "m"));
+            if let Some(rms) = f.tracking.as_ref().and_then(LoadTracking::rms) {
+                out.push(figure("rms_tracking_error_load_z", rms, "m"));
             }
             out.push(figure("peak_wire_tension", f.peak_tension, "N"));
             out.push(figure("load_fall", f.fall, "m"));
@@ -216,8 +220,7 @@ impl<'a> Summary<'a> {
             }
         }
         if let Some(f) = &self.hoist {
-            if let Some(k) = f.tracking.as_ref().filter(|k| k.span > 0.0) {
-                let rms = (k.sum / k.span).sqrt();
+            if let Some(rms) = f.tracking.as_ref().and_then(LoadTracking::rms) {
                 line.push_str(&format!("; RMS load-z error after the first period {:.1} mm", rms * 1e3));
             }
             line.push_str(&format!(

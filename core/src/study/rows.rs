@@ -14,21 +14,12 @@ use std::fmt::Write as _;
 // A number as a CSV field, as the runs' CSVs write it.
 use knuckle_naming::Decimal as Num;
 
-use crate::spec::crane;
 use crate::study::statics::{stroke_violation, StaticModel, StaticPoint};
 use crate::study::{Point, Study, StudyKind};
 
 /// The CSV column of a parameter's value, with its unit: `h_m`, `LAGR_1`, `I_1z_kg_m2`.
 fn column(name: &str) -> String {
-    let unit = crane()
-        .info
-        .parameter_index(name)
-        .map(|i| crane().info.parameters[i].unit)
-        .or_else(|| {
-            crate::sim::parameters::drive_parameter_index(name)
-                .map(|i| crate::sim::parameters::DRIVE_PARAMETERS[i].unit)
-        })
-        .unwrap_or("1");
+    let unit = crate::sim::parameters::parameter_unit(name).unwrap_or("1");
     let unit: String = unit.replace('^', "").split_whitespace().collect::<Vec<_>>().join("_").replace('/', "_per_");
     format!("{name}_{unit}")
 }
