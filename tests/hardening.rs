@@ -383,23 +383,26 @@ fn merge_refuses_damaged_and_foreign_shards() {
 // 5: output volume.
 
 #[test]
-fn output_is_budgeted_and_an_interval_below_a_useful_step_refused() {
+fn output_is_budgeted_and_an_interval_of_too_many_rows_refused() {
     let tmp = temp_dir("budget");
     let dir = tmp.path().to_path_buf();
     let out = dir.join("out");
-    // Lab test 1 lasts 9.4 s: every µs is 9.4 million rows.
+    // Lab test 1 lasts 15 s: every µs is 15 million rows.
     let o = run(&["simulate", "lab-test-1", "--output-interval", "1e-6", "--out", s(&out)]);
     refused(&o, &["--output-interval 1e-6", "rows", "--max-rows 2000000"]);
     assert!(!out.exists());
     let o = run(&["simulate", "lab-test-1", "--output-interval", "1e-9", "--out", s(&out)]);
-    refused(&o, &["--output-interval 1e-9", "smallest useful step"]);
+    refused(&o, &["--output-interval 1e-9", "makes 1.5000000001e10 rows"]);
     let scenario = dir.join("tiny-interval.toml");
     std::fs::write(
         &scenario,
         built_in_text("scenarios", "lab-test-1").replace("duration_s", "output_interval_s = 1e-12\nduration_s"),
     )
     .unwrap();
-    refused(&run(&["simulate", s(&scenario), "--out", s(&out)]), &["output_interval_s 1e-12", "smallest useful step"]);
+    refused(
+        &run(&["simulate", s(&scenario), "--out", s(&out)]),
+        &["output_interval_s 1e-12", "rows, more than --max-rows"],
+    );
     // Rows at every solver step: the budget stops the run, and nothing is published.
     let o = run(&["simulate", "lab-test-1", "--max-rows", "50", "--out", s(&out)]);
     refused(&o, &["output budget of 50 rows", "--output-interval"]);

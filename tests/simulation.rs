@@ -249,3 +249,96 @@ fn tolerances_changed_mid_run_apply_from_then_on() {
         assert!((a[k] - b[k]).abs().to_degrees() < 0.01, "theta{}: {} vs {} rad", k + 1, a[k], b[k]);
     }
 }
+
+/// One streamed run of built-in `name` at `interval`: its solver instants and its rows
+/// as (t, a state's worth of positions and velocities), and the solver's counts.
+fn sampled_run(name: &str, interval: Option<f64>) -> (Vec<[f64; 4]>, Vec<[f64; 4]>, knuckle::scenario::run::RunStats) {
+    use knuckle::scenario::run::{run_streamed, RunOptions};
+    let s = Scenario::built_in(name).unwrap();
+    let model = s.model(None, &[]).unwrap();
+    let (mut steps, mut rows) = (Vec::new(), Vec::new());
+    let options = RunOptions { output_interval: interval, ..RunOptions::default() };
+    let stats = run_streamed(&s, &model, options, |x, recorded| {
+        // The load's height and vertical speed on the wire, else the lower arm's angle
+        // and rate: what moves in each run.
+        let o = &x.observation;
+        let (p, v) = match &o.hoist {
+            Some(h) => (h.load_position.z, h.load_velocity.z),
+            None => (o.q[1], o.q_dot[1]),
+        };
+        let sample = [x.t, p, v, o.q[0]];
+        if recorded.is_step() {
+            steps.push(sample);
+        }
+        if recorded.is_row() {
+            rows.push(sample);
+        }
+        Ok(())
+    })
+    .unwrap();
+    (steps, rows, stats)
+}
+
+/// Issue 29, item 4: rows at an output interval come from the solver's dense output, so
+/// a run at any interval takes the same steps as without one, and its rows agree at the
+/// times two intervals share; checked on a rigid run and one on the wire. The rows are
+/// checked against an independent interpolation of the steps too: the cubic Hermite
+/// through the neighbouring steps' positions and velocities.
+#[test]
+fn rows_at_an_output_interval_leave_the_solution_alone() {
+    // Tolerances: the Hermite's own error over the steps (rad on the lower arm, m on the load).
+    for (name, tolerance) in [("lab-test-1", 5e-7), ("pendulum-release", 2e-8)] {
+        let (steps, all_rows, plain) = sampled_run(name, None);
+        assert_eq!(steps, all_rows, "{name}: without an interval every step is a row");
+        let (steps_10, rows_10, at_10) = sampled_run(name, Some(0.01));
+        let (steps_20, rows_20, at_20) = sampled_run(name, Some(0.02));
+        for (interval, at, s) in [("0.01", &at_10, &steps_10), ("0.02", &at_20, &steps_20)] {
+            assert_eq!(at.solver, plain.solver, "{name} at {interval} s: the solver's counts are the plain run's");
+            assert_eq!(*s, steps, "{name} at {interval} s: the same steps, bit for bit");
+        }
+        // Rows on the grid (and at the start and the stop switches' events).
+        let duration = steps.last().unwrap()[0];
+        let on_grid: Vec<_> = rows_10.iter().filter(|r| ((r[0] / 0.01).round() * 0.01 - r[0]).abs() < 1e-12).collect();
+        assert!(on_grid.len() as f64 >= (duration / 0.01).floor(), "{name}: {} rows on the grid", on_grid.len());
+        // The times both intervals share: the same state (to rounding).
+        let mut shared = 0;
+        for r in &rows_20 {
+            let twin =
+                rows_10.iter().find(|q| q[0] == r[0]).unwrap_or_else(|| panic!("{name}: no 0.01 s row at {}", r[0]));
+            for k in 1..4 {
+                assert!(
+                    (twin[k] - r[k]).abs() <= 1e-12 * (1.0 + r[k].abs()),
+                    "{name} at {} s: {twin:?} vs {r:?}",
+                    r[0]
+                );
+            }
+            shared += 1;
+        }
+        assert!(shared as f64 > duration / 0.02, "{name}: {shared} shared rows");
+        // Against the cubic Hermite of the bracketing steps.
+        let mut worst: f64 = 0.0;
+        for r in &rows_10 {
+            let i = steps.partition_point(|s| s[0] < r[0]).clamp(1, steps.len() - 1);
+            let (a, b) = (steps[i - 1], steps[i]);
+            let h = b[0] - a[0];
+            if h <= 0.0 {
+                continue;
+            }
+            let u = (r[0] - a[0]) / h;
+            let (h00, h10, h01, h11) = (
+                2.0 * u.powi(3) - 3.0 * u * u + 1.0,
+                u.powi(3) - 2.0 * u * u + u,
+                -2.0 * u.powi(3) + 3.0 * u * u,
+                u.powi(3) - u * u,
+            );
+            let hermite = h00 * a[1] + h10 * h * a[2] + h01 * b[1] + h11 * h * b[2];
+            worst = worst.max((hermite - r[1]).abs());
+        }
+        eprintln!(
+            "{name}: {} steps, {} rows at 0.01 s, worst |row - Hermite of the steps| {worst:.2e}",
+            steps.len(),
+            rows_10.len()
+        );
+        assert!(worst < tolerance, "{name}: a row {worst:.2e} off the steps' Hermite interpolant");
+    }
+}

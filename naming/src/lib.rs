@@ -55,6 +55,16 @@ impl Decimal {
         Decimal::with_plain_below(v, 1e15)
     }
 
+    /// `v` as a CSV field, written as `0` where it is below [`Decimal::NOISE`] of
+    /// `scale` in magnitude: rounding noise such as a θ1 of 6.6e-63 rad on an arm that
+    /// never slews.
+    pub fn denoised(v: f64, scale: f64) -> Decimal {
+        Decimal::new(if v.abs() < Decimal::NOISE * scale { 0.0 } else { v })
+    }
+
+    /// The share of a column's scale below which [`Decimal::denoised`] writes 0.
+    pub const NOISE: f64 = 1e-12;
+
     /// `v`, plain from 1e-4 up to `plain_below`.
     pub fn with_plain_below(v: f64, plain_below: f64) -> Decimal {
         // −0 compares equal to 0 and prints as 0.
@@ -97,6 +107,16 @@ pub fn closest<'a>(name: &str, known: impl IntoIterator<Item = &'a str>) -> Vec<
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn noise_below_a_millionth_of_a_millionth_of_the_scale_is_zero() {
+        assert_eq!(Decimal::denoised(6.6e-63, 1.0).to_string(), "0");
+        assert_eq!(Decimal::denoised(-9.9e-13, 1.0).to_string(), "0");
+        assert_eq!(Decimal::denoised(1.1e-12, 1.0).to_string(), "1.1e-12");
+        assert_eq!(Decimal::denoised(1e-9, 1e4).to_string(), "0", "a column of kilonewtons");
+        assert_eq!(Decimal::denoised(f64::NAN, 1.0).to_string(), "NaN");
+        assert_eq!(Decimal::denoised(0.5270894341022875, 1.0).to_string(), "0.5270894341022875");
+    }
 
     #[test]
     fn closest_names_best_first_within_the_limit() {

@@ -97,10 +97,17 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
         let mut figure = svg::FigureSamples::new(scenario.duration);
         let mut summary = Summary::new(&scenario);
         let options = RunOptions { output_interval: interval, progress };
-        let stats = run_streamed(&scenario, &model, options, |s| {
-            figure.add(s);
-            summary.add(s);
-            csv.write(s)
+        // The figure and the summary see every solver instant, the CSV its rows.
+        let stats = run_streamed(&scenario, &model, options, |s, recorded| {
+            if recorded.is_step() {
+                figure.add(s);
+                summary.add(s);
+            }
+            if recorded.is_row() {
+                summary.row();
+                csv.write(s)?;
+            }
+            Ok(())
         })
         .map_err(|e| naming_the_parameters(e, &scenario, &overrides))?;
         let csv = csv.finish().map_err(RunError::from)?;
@@ -190,9 +197,8 @@ fn duration_text(seconds: f64) -> String {
     }
 }
 
-/// Whether a run of `duration` recorded every `dt` fits: `dt` no shorter than the
-/// solver's smallest useful mean step (each output time is a step's end, so a shorter
-/// interval stalls the run), and no more rows than `budget` allows.
+/// Whether a run of `duration` recorded every `dt` fits in `budget`'s rows (the rows are
+/// interpolated between the solver's steps, so any interval leaves the steps alone).
 fn check_output_interval(
     dt: f64,
     duration: f64,
@@ -200,14 +206,6 @@ fn check_output_interval(
     what: &str,
 ) -> Result<(), CliError> {
     let shown = crate::naming::number;
-    let min = crate::sim::solver::Budget::default().min_mean_step;
-    if dt < min {
-        return Err(CliError::BadArgument(format!(
-            "{what} {}: shorter than the solver's smallest useful step, {} s (every output time ends a step)",
-            shown(dt),
-            shown(min)
-        )));
-    }
     let rows = (duration / dt).ceil() + 1.0;
     if rows > budget.max_rows as f64 {
         return Err(CliError::BadArgument(format!(

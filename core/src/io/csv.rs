@@ -3,7 +3,10 @@
 //! that read back to the same numbers ([`knuckle_naming::Decimal`]: `0.5270894341022875`,
 //! `6.6e-63`, never `-0`), streamed row by row to a temporary file that is published when
 //! the run ends ([`crate::io::atomic`]), within an [`OutputBudget`] of rows and bytes
-//! that stops a run before it fills a disk.
+//! that stops a run before it fills a disk. A value below 1e-12 of its column's scale
+//! is written as `0` ([`Decimal::denoised`]): the scale is the larger of 1 (in the
+//! column's SI unit) and the largest magnitude the column has held so far (the CSV
+//! streams, so a later row cannot rescale an earlier one).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -57,6 +60,8 @@ pub struct CsvWriter {
     field: String,
     budget: OutputBudget,
     rows: u64,
+    /// Each column's scale so far: the largest magnitude it held, at least 1.
+    scales: Vec<f64>,
     /// The bytes of the rows so far (the numbers need no quotes: their fields' lengths,
     /// the commas and the newlines).
     bytes: u64,
@@ -76,7 +81,8 @@ impl CsvWriter {
         let mut csv = csv::WriterBuilder::new().from_writer(file);
         let error = |e: csv::Error| WriteError { path: path.to_path_buf(), source: e.into() };
         csv.write_record(&header).map_err(error)?;
-        Ok(CsvWriter { csv, path: path.to_path_buf(), field: String::new(), budget, rows: 0, bytes })
+        let scales = vec![1.0; header.len()];
+        Ok(CsvWriter { csv, path: path.to_path_buf(), field: String::new(), budget, rows: 0, scales, bytes })
     }
 
     /// The error of this file for `source`.
@@ -87,9 +93,12 @@ impl CsvWriter {
     /// Appends the row of `s`; an error once the row would exceed the budget.
     pub fn write(&mut self, s: &Sample) -> Result<(), WriteError> {
         self.rows += 1;
-        for q in outputs() {
+        for (column, q) in outputs().iter().enumerate() {
+            let v = q.value(s);
+            let scale = &mut self.scales[column];
+            *scale = scale.max(v.abs());
             self.field.clear();
-            let _ = write!(self.field, "{}", Decimal::new(q.value(s)));
+            let _ = write!(self.field, "{}", Decimal::denoised(v, *scale));
             self.bytes += self.field.len() as u64 + 1;
             self.csv.write_field(&self.field).map_err(|e| self.error(e.into()))?;
         }

@@ -25,7 +25,8 @@ pub struct Summary<'a> {
     tracking: Vec<(String, TrackingError)>,
     travel: Option<Travel>,
     hoist: Option<HoistFigures>,
-    samples: usize,
+    /// The rows of the run's CSV ([`Summary::row`]).
+    rows: usize,
     span: Option<(f64, f64)>,
 }
 
@@ -106,12 +107,18 @@ impl<'a> Summary<'a> {
                     span: 0.0,
                 }),
             }),
-            samples: 0,
+            rows: 0,
             span: None,
         }
     }
 
-    /// Takes the next sample.
+    /// Counts a row of the run's CSV (the samples the summary line gives).
+    pub fn row(&mut self) {
+        self.rows += 1;
+    }
+
+    /// Takes the next solver instant (the peaks and RMS errors come from these, not
+    /// from the rows of an output interval).
     pub fn add(&mut self, s: &Sample) {
         for (q, peak) in &mut self.peaks {
             *peak = f64::max(*peak, q.value(s).abs());
@@ -139,7 +146,6 @@ impl<'a> Summary<'a> {
                 }
             }
         }
-        self.samples += 1;
         self.span = Some((self.span.map_or(s.t, |(a, _)| a), s.t));
     }
 
@@ -169,7 +175,7 @@ impl<'a> Summary<'a> {
         };
         let mut out = vec![
             figure("simulated_time", self.span.map_or(0.0, |(a, b)| b - a), "s"),
-            figure("samples", self.samples as f64, "1"),
+            figure("samples", self.rows as f64, "1"),
         ];
         if let Some(t) = self.travel.as_ref().and_then(Travel::time) {
             out.push(figure("travel_time", t, "s"));
@@ -201,7 +207,7 @@ impl<'a> Summary<'a> {
             "{}: simulated {simulated:.3} s in {wall_seconds:.4} s ({:.0}x real time), {} samples",
             self.scenario.name,
             simulated / wall_seconds.max(1e-12),
-            self.samples
+            self.rows
         );
         if let (Some(stop), Some(travel)) = (self.scenario.stop_at, &self.travel) {
             match (travel.time(), travel.tripped) {
@@ -248,6 +254,9 @@ impl<'a> Summary<'a> {
 /// The one-line summary of a finished run.
 pub fn summary(scenario: &Scenario, run: &Run) -> String {
     let mut s = Summary::new(scenario);
-    run.samples.iter().for_each(|x| s.add(x));
+    run.samples.iter().for_each(|x| {
+        s.add(x);
+        s.row();
+    });
     s.line(run.wall_seconds)
 }

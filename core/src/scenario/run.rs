@@ -13,7 +13,7 @@ use crate::io::atomic::WriteError;
 use crate::scenario::{Scenario, ScenarioError, StopAt};
 use crate::sim::crane::{Crane, CraneModel, Observation, SimulationError};
 use crate::sim::simulation::{AdvanceError, Simulation};
-use crate::sim::solver::{SolverError, SolverStatistics, Tolerances};
+use crate::sim::solver::{RowGrid, Sampled, SolverError, SolverStatistics, Tolerances};
 
 /// Why a run failed.
 #[derive(Debug, thiserror::Error)]
@@ -133,26 +133,56 @@ pub fn initial_state(scenario: &Scenario, model: &CraneModel) -> Vec<f64> {
     }
 }
 
-/// Runs `scenario` on `model` (from [`Scenario::model`]), every sample in memory: at
-/// the scenario's `output_interval_s` if it sets one, else at every solver step.
+/// Runs `scenario` on `model` (from [`Scenario::model`]), the rows its CSV would hold in
+/// memory: at the scenario's `output_interval_s` if it sets one (and at the start and
+/// the stop switches' events), else at every solver step.
 pub fn run(scenario: &Scenario, model: &CraneModel) -> Result<Run, RunError> {
     let mut samples = Vec::new();
     let options = RunOptions { output_interval: scenario.output_interval, ..RunOptions::default() };
-    let stats = run_streamed(scenario, model, options, |s| {
-        samples.push(*s);
+    let stats = run_streamed(scenario, model, options, |s, recorded| {
+        if recorded.is_row() {
+            samples.push(*s);
+        }
         Ok(())
     })?;
     Ok(Run { samples, wall_seconds: stats.wall_seconds })
 }
 
-/// Runs `scenario` on `model`, handing each sample to `sink` as it is made: at the
-/// start, after every solver step (or every `output_interval`), at every breakpoint and
-/// event, until the end or the stop switch. A sink's error ends the run.
+/// What a sample handed to a run's sink is to its outputs. Without an output interval
+/// every sample is both; with one the solver's instants feed the summary and the
+/// figure (no peak between rows is lost) and the rows the CSV.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Recorded {
+    /// A solver instant (the start, a step, a breakpoint or an event) that is also a row.
+    StepAndRow,
+    /// A solver instant between the rows of an output interval.
+    Step,
+    /// A row at an output interval's time, from the solver's dense output.
+    Row,
+}
+
+impl Recorded {
+    /// Whether the sample is a row of the CSV.
+    pub fn is_row(self) -> bool {
+        self != Recorded::Step
+    }
+
+    /// Whether the sample is one of the solver's instants.
+    pub fn is_step(self) -> bool {
+        self != Recorded::Row
+    }
+}
+
+/// Runs `scenario` on `model`, handing each sample to `sink` as it is made, with what
+/// it is ([`Recorded`]): at the start, after every solver step, at every breakpoint and
+/// event, and with an `output_interval` at its times besides (interpolated between the
+/// steps, which the rows do not change), until the end or the stop switch. A sink's
+/// error ends the run.
 pub fn run_streamed(
     scenario: &Scenario,
     model: &CraneModel,
     options: RunOptions,
-    mut sink: impl FnMut(&Sample) -> Result<(), WriteError>,
+    mut sink: impl FnMut(&Sample, Recorded) -> Result<(), WriteError>,
 ) -> Result<RunStats, RunError> {
     let mut sim = scenario.simulation(model)?;
     let stop_at = scenario.stop_at;
@@ -162,65 +192,33 @@ pub fn run_streamed(
     let mut count = 0;
     let mut last_modes = None;
     // Records (t, x) on the crane as it stands; false (and the failure kept) on error.
-    let mut record_here = |crane: &mut Crane, t: f64, x: &[f64], failure: &mut Option<RunError>| -> bool {
-        match record(crane, t, x) {
-            Ok(s) => match sink(&s) {
-                Ok(()) => {
-                    count += 1;
-                    true
-                }
-                Err(e) => {
-                    *failure = Some(e.into());
-                    false
-                }
-            },
-            Err(e) => {
-                *failure = Some(e.into());
-                false
-            }
-        }
+    let mut record_here = |crane: &mut Crane, t: f64, x: &[f64], recorded: Recorded| -> bool {
+        let result = record(crane, t, x).map_err(RunError::from).and_then(|s| Ok(sink(&s, recorded)?));
+        count += usize::from(result.is_ok() && recorded.is_row());
+        result.map_err(|e| failure = Some(e)).is_ok()
     };
     let stopped = |crane: &Crane| {
         let modes = crane.discrete_state().modes;
         stop_at.is_some_and(|s| modes.is_some_and(|m| stop_flag(&m, s)))
     };
     let result = match options.output_interval {
-        None => sim
-            .advance_observed(scenario.duration, |crane, t, x| {
-                progress.update(t);
-                record_here(crane, t, x, &mut failure) && !stopped(crane)
-            })
-            .map(|_| ()),
-        Some(dt) => (|| {
-            let mut k = 0u64;
-            loop {
-                k += 1;
-                let t_end = (k as f64 * dt).min(scenario.duration);
-                let mut halted = false;
-                // Events (a change of the stop modes) and the start are recorded too.
-                let go_on = sim.advance_observed(t_end, |crane, t, x| {
-                    progress.update(t);
-                    let modes = crane.discrete_state().modes;
-                    if t == 0.0 || modes != last_modes {
-                        last_modes = modes;
-                        if !record_here(crane, t, x, &mut failure) {
-                            halted = true;
-                            return false;
-                        }
-                    }
-                    !stopped(crane)
-                })?;
-                if halted || !go_on {
-                    return Ok(());
-                }
-                let (t, x) = (sim.time(), sim.state().to_vec());
-                let mut crane = sim.crane_mut();
-                if !record_here(&mut crane, t, &x, &mut failure) || t >= scenario.duration {
-                    return Ok(());
-                }
+        None => sim.advance_observed(scenario.duration, |crane, t, x| {
+            progress.update(t);
+            record_here(crane, t, x, Recorded::StepAndRow) && !stopped(crane)
+        }),
+        Some(dt) => sim.advance_sampled(scenario.duration, &mut RowGrid::new(dt), |crane, t, x, sampled| {
+            if sampled == Sampled::Row {
+                return record_here(crane, t, x, Recorded::Row);
             }
-        })(),
-    };
+            progress.update(t);
+            // The start and the events (a change of the stop modes) are rows too.
+            let modes = crane.discrete_state().modes;
+            let recorded = if t == 0.0 || modes != last_modes { Recorded::StepAndRow } else { Recorded::Step };
+            last_modes = modes;
+            record_here(crane, t, x, recorded) && !stopped(crane)
+        }),
+    }
+    .map(|_| ());
     progress.finish();
     if let Some(e) = failure {
         return Err(e);

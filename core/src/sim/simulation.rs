@@ -203,6 +203,21 @@ impl Simulation {
         self.solver.advance_to(t, observe)
     }
 
+    /// [`Simulation::advance_observed`] with rows besides at the times of `grid`
+    /// (`observe`'s [`crate::sim::solver::Sampled`] says which is which), from
+    /// the solver's dense output between its steps ([`HybridSolver::advance_sampled`]):
+    /// the same steps and solution as without them.
+    ///
+    /// [`HybridSolver::advance_sampled`]: crate::sim::solver::HybridSolver::advance_sampled
+    pub fn advance_sampled(
+        &mut self,
+        t: f64,
+        grid: &mut crate::sim::solver::RowGrid,
+        observe: impl FnMut(&mut Crane, f64, &[f64], crate::sim::solver::Sampled) -> bool,
+    ) -> Result<bool, AdvanceError> {
+        self.solver.advance_sampled(t, grid, observe)
+    }
+
     /// Everything observable at the time and state reached.
     pub fn observe(&mut self) -> Result<Observation, SimulationError> {
         let (t, x) = (self.time(), self.state().to_vec());

@@ -44,6 +44,12 @@ pub fn header(study: &Study) -> String {
     h
 }
 
+/// A computed value as its field: below 1e-12 of its SI unit written as `0` (the
+/// study's points are independent, so the scale is the unit's, not the column's).
+fn computed(v: f64) -> Num {
+    Num::denoised(v, 1.0)
+}
+
 /// A CSV field in quotes, quotes doubled.
 fn quoted(s: &str) -> String {
     format!("\"{}\"", s.replace('"', "\"\""))
@@ -105,19 +111,19 @@ pub(super) fn scenario_row(study: &Study, overrides: &[(String, f64)], i: usize,
     };
     let mut summary = Summary::new(scenario);
     let options = RunOptions { output_interval: None, ..RunOptions::default() };
-    if let Err(e) = run_streamed(scenario, &model, options, |s| {
+    if let Err(e) = run_streamed(scenario, &model, options, |s, _| {
         summary.add(s);
         Ok(())
     }) {
         return failed(t, e.to_string());
     }
     let f = summary.figures();
-    let opt = |v: Option<f64>| v.map_or("NaN".to_string(), |v| Num::new(v).to_string());
-    let [a, b, c] = f.peak_currents.map(Num::new);
+    let opt = |v: Option<f64>| v.map_or("NaN".to_string(), |v| computed(v).to_string());
+    let [a, b, c] = f.peak_currents.map(computed);
     let _ = writeln!(
         t,
         ",{},{},{a},{b},{c},{},{},\"ok\"",
-        Num::new(f.simulated),
+        computed(f.simulated),
         opt(f.travel),
         opt(f.rms_tracking_error),
         opt(f.peak_tension)
@@ -153,18 +159,18 @@ pub(super) fn row(study: &Study, curve: &mut CurveValues, p: &Point, out: &mut S
             let _ = writeln!(
                 t,
                 ",{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                Num::new(s.lengths[0]),
-                Num::new(s.lengths[1]),
-                Num::new(s.elongations[0]),
-                Num::new(s.elongations[1]),
-                Num::new(s.forces[0]),
-                Num::new(s.forces[1]),
-                Num::new(s.tip[0]),
-                Num::new(s.tip[1]),
-                Num::new(s.tip[2]),
-                Num::new(s.reach),
-                Num::new(s.tilting_moment),
-                Num::new(s.axial_force),
+                computed(s.lengths[0]),
+                computed(s.lengths[1]),
+                computed(s.elongations[0]),
+                computed(s.elongations[1]),
+                computed(s.forces[0]),
+                computed(s.forces[1]),
+                computed(s.tip[0]),
+                computed(s.tip[1]),
+                computed(s.tip[2]),
+                computed(s.reach),
+                computed(s.tilting_moment),
+                computed(s.axial_force),
                 u8::from(s.within_strokes),
                 quoted(&status)
             );

@@ -133,6 +133,34 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
         t_end: f64,
         mut observe: impl FnMut(&mut S, f64, &[f64]) -> bool,
     ) -> Result<bool, SolverError<S::Error>> {
+        self.advance(t_end, |sys, t, x, _| observe(sys, t, x), None)
+    }
+
+    /// Advances to `t_end` as [`HybridSolver::advance_to`] does, with the same steps,
+    /// calling `observe(system, t, x, Sampled::Step)` where that calls its `observe`,
+    /// and `observe(system, t, x, Sampled::Row)` at every time of `grid` up to `t_end`
+    /// besides: the state there is the step's interpolant (diffsol's dense output)
+    /// between the solver's own steps, so the rows never change the solution. At a time
+    /// a step, breakpoint or event lands on, the row comes after the step. Returns
+    /// `false` if `observe` stopped it.
+    pub fn advance_sampled(
+        &mut self,
+        t_end: f64,
+        grid: &mut RowGrid,
+        observe: impl FnMut(&mut S, f64, &[f64], Sampled) -> bool,
+    ) -> Result<bool, SolverError<S::Error>> {
+        let mut scratch = vec![0.0; self.x.len()];
+        let mut rows = Rows { grid, t_end, scratch: &mut scratch };
+        self.advance(t_end, observe, Some(&mut rows))
+    }
+
+    /// [`HybridSolver::advance_to`], with the rows of `rows` if given.
+    fn advance(
+        &mut self,
+        t_end: f64,
+        mut observe: impl FnMut(&mut S, f64, &[f64], Sampled) -> bool,
+        mut rows: Option<&mut Rows<'_>>,
+    ) -> Result<bool, SolverError<S::Error>> {
         if self.is_ahead() {
             // After `advance_beyond`: a fresh segment from the reported state.
             self.restart()?;
@@ -141,8 +169,13 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
             let mut sys = self.shared.system.borrow_mut();
             begin_segment(&mut *sys, self.t, &self.x)?;
             self.started = true;
-            if !observe(&mut sys, self.t, &self.x) {
+            if !observe(&mut sys, self.t, &self.x, Sampled::Step) {
                 return Ok(false);
+            }
+            if let Some(rows) = rows.as_deref_mut() {
+                if !rows.at(&mut *sys, self.t, &self.x, &mut observe) {
+                    return Ok(false);
+                }
             }
         }
         while self.t < t_end {
@@ -159,8 +192,13 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
                     end_segment(&mut self.segment, &mut self.ended);
                     self.stop = f64::NAN;
                 }
-                if !observe(&mut sys, t, &self.x) {
+                if !observe(&mut sys, t, &self.x, Sampled::Step) {
                     return Ok(false);
+                }
+                if let Some(rows) = rows.as_deref_mut() {
+                    if !rows.at(&mut *sys, t, &self.x, &mut observe) {
+                        return Ok(false);
+                    }
                 }
                 continue;
             }
@@ -173,7 +211,7 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
                 segment.set_stop_time(limit).map_err(|e| SolverError::Solver { t, message: e.to_string() })?;
                 self.stop = limit;
             }
-            let (go_on, segment_ended) = self.step(limit, t_end, &mut observe)?;
+            let (go_on, segment_ended) = self.step(limit, t_end, &mut observe, rows.as_deref_mut())?;
             if !go_on {
                 return Ok(false);
             }
@@ -307,7 +345,8 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
         &mut self,
         limit: f64,
         t_end: f64,
-        observe: &mut impl FnMut(&mut S, f64, &[f64]) -> bool,
+        observe: &mut impl FnMut(&mut S, f64, &[f64], Sampled) -> bool,
+        mut rows: Option<&mut Rows<'_>>,
     ) -> Result<(bool, bool), SolverError<S::Error>> {
         let wrap = |t: f64| move |source| SolverError::from(IntegrationError::System { t, source });
         let segment = self.segment.as_mut().expect("a live segment");
@@ -317,6 +356,18 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
         }
         let t_before = self.t;
         let reason = reason.map_err(|e| SolverError::Solver { t: t_before, message: e.to_string() })?;
+        if let Some(rows) = rows.as_deref_mut() {
+            // The rows inside the step, from its interpolant, before the step's end is
+            // reported (and an event there switches the modes).
+            let t_new = match reason {
+                OdeSolverStopReason::RootFound(t_root, _) => t_root,
+                _ => segment.time().min(limit),
+            };
+            let mut sys = self.shared.system.borrow_mut();
+            if !rows.within(&mut **segment, &mut *sys, t_new, observe)? {
+                return Ok((false, false));
+            }
+        }
         let event = match reason {
             OdeSolverStopReason::RootFound(t_root, index) => {
                 self.t = t_root;
@@ -355,6 +406,101 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
                 ended = true;
             }
         }
-        Ok((observe(&mut sys, self.t, x), ended))
+        let go_on = observe(&mut sys, self.t, x, Sampled::Step)
+            && rows.is_none_or(|rows| rows.at(&mut *sys, self.t, x, observe));
+        Ok((go_on, ended))
+    }
+}
+
+/// The times of the rows of [`HybridSolver::advance_sampled`]: `dt`, 2 `dt`, ... (the
+/// k-th computed as k `dt`, not summed), and the end of the advance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RowGrid {
+    dt: f64,
+    k: u64,
+    /// The time of the last row given \[s\].
+    last: f64,
+}
+
+impl RowGrid {
+    /// Rows every `dt` \[s\] (positive, finite) from `dt` on.
+    pub fn new(dt: f64) -> Self {
+        assert!(dt > 0.0 && dt.is_finite(), "a row interval is positive and finite");
+        RowGrid { dt, k: 1, last: f64::NEG_INFINITY }
+    }
+
+    /// The next row's time before or at `t_end`, if any is left.
+    fn next(&self, t_end: f64) -> Option<f64> {
+        let t = (self.k as f64 * self.dt).min(t_end);
+        (t > self.last).then_some(t)
+    }
+
+    /// Marks the row at `t` as given.
+    fn given(&mut self, t: f64) {
+        self.last = t;
+        while self.k as f64 * self.dt <= t {
+            self.k += 1;
+        }
+    }
+}
+
+/// What [`HybridSolver::advance_sampled`] hands its callback.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Sampled {
+    /// A solver instant: the start, a step's end, a breakpoint, an event.
+    Step,
+    /// A time of the [`RowGrid`], interpolated between steps or on one.
+    Row,
+}
+
+/// The rows of one [`HybridSolver::advance_sampled`]: the grid, the advance's end and a
+/// state buffer for the interpolant.
+struct Rows<'r> {
+    grid: &'r mut RowGrid,
+    t_end: f64,
+    scratch: &'r mut [f64],
+}
+
+impl Rows<'_> {
+    /// What a step resolves at `t` \[s\]: rows closer to a step's end than this are on it.
+    fn resolution(t: f64) -> f64 {
+        1e-12 * (1.0 + t.abs())
+    }
+
+    /// The rows before `t_new`, inside the last step of `segment` (its interpolant);
+    /// `false` if one stopped the advance.
+    fn within<S, E: std::error::Error + 'static>(
+        &mut self,
+        segment: &mut dyn Segment,
+        sys: &mut S,
+        t_new: f64,
+        observe: &mut impl FnMut(&mut S, f64, &[f64], Sampled) -> bool,
+    ) -> Result<bool, SolverError<E>> {
+        while let Some(t) = self.grid.next(self.t_end).filter(|&t| t < t_new - Self::resolution(t_new)) {
+            segment.interpolate_into(t, self.scratch).map_err(|e| SolverError::Solver { t, message: e.to_string() })?;
+            self.grid.given(t);
+            if !observe(sys, t, self.scratch, Sampled::Row) {
+                return Ok(false);
+            }
+        }
+        Ok(true)
+    }
+
+    /// The row at the reported `(t, x)` if one falls there; `false` if it stopped the
+    /// advance.
+    fn at<S>(
+        &mut self,
+        sys: &mut S,
+        t: f64,
+        x: &[f64],
+        observe: &mut impl FnMut(&mut S, f64, &[f64], Sampled) -> bool,
+    ) -> bool {
+        match self.grid.next(self.t_end).filter(|&t_row| t_row <= t + Self::resolution(t)) {
+            Some(t_row) => {
+                self.grid.given(t_row.max(t));
+                observe(sys, t, x, Sampled::Row)
+            }
+            None => true,
+        }
     }
 }

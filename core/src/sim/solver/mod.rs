@@ -37,6 +37,7 @@ mod hybrid;
 mod lu_comparison;
 mod segment;
 
+pub use hybrid::{RowGrid, Sampled};
 use segment::Segment;
 
 /// Why an adaptive run stopped early.
