@@ -64,7 +64,7 @@ fn reference(path: &Path) {
     let mut lines = Vec::new();
     let mut trip = None;
     let options = RunOptions { output_interval: Some(1e-3), ..RunOptions::default() };
-    let stats = run_streamed(&s, &model, options, |sample| {
+    let stats = run_streamed(&s, &model, options, |sample, _| {
         let o = &sample.observation;
         let high = o.stops[0].at_upper_stop;
         if high && trip.is_none() {
