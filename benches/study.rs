@@ -36,7 +36,7 @@ fn studies(c: &mut Criterion) {
     group.bench_function("fig-5.4_end_to_end", |b| {
         b.iter(|| {
             let r = sweep(&fig, &[], SweepOptions::default()).unwrap();
-            black_box(write_outputs(&fig, &r, &dir, None, (&[], &Default::default())).unwrap())
+            black_box(write_outputs(&fig, &r, &dir, None, (&[], &Default::default()), Default::default()).unwrap())
         })
     });
     let drive = Study::built_in("drive-sizing").unwrap();

@@ -165,7 +165,12 @@ fn scenarios_are_listed_and_simulated_into_a_csv() {
     assert!(rows[..rows.len() - 1].iter().all(|r| r[stop] == 0.0 && r[length] < 0.946 + 1e-6));
     assert!(!dir.join("lab-test-1.csv.tmp").exists());
     let svg = std::fs::read_to_string(dir.join("lab-test-1.svg")).unwrap();
-    assert!(svg.starts_with("<svg") && svg.contains("motor currents [A]") && svg.contains("<polyline"));
+    assert!(
+        svg.starts_with("<svg")
+            && svg.contains("motor currents")
+            && svg.contains("current [A]")
+            && svg.contains("<polyline")
+    );
 }
 
 #[test]

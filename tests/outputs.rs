@@ -57,7 +57,8 @@ fn the_csv_header_and_rows_come_from_the_table() {
     assert!(col("lower_reference_m").is_nan(), "no position controller on the lower motor");
     // The figure's panels are quantities of the table (a name it lacks would panic).
     let svg = std::fs::read_to_string(dir.join("wave-follow-upper.svg")).unwrap();
-    assert!(svg.contains("tip z and its reference [m] (upper motor)") && svg.contains("motor currents [A]"));
+    assert!(svg.contains("tip z and its reference (upper motor)") && svg.contains("tip z [m]"));
+    assert!(svg.contains("motor currents") && svg.contains("current [A]"));
 }
 
 #[test]

@@ -258,7 +258,7 @@ fn shards_merge_into_the_single_runs_file_and_threads_do_not_change_it() {
             std::fs::create_dir_all(d).unwrap();
             let shard = Some((k + 1, n));
             let r = sweep(&study, &[], SweepOptions { shard, ..Default::default() }).unwrap();
-            write_outputs(&study, &r, d, shard, (&[], &Default::default())).unwrap();
+            write_outputs(&study, &r, d, shard, (&[], &Default::default()), Default::default()).unwrap();
         }
         let (name, merged) = merge(&dirs).unwrap();
         assert_eq!(name, "fig-5.28");
@@ -327,13 +327,16 @@ fn knuckle_sweep_writes_the_csv_and_reports() {
         stdout.contains("fig-5.4.csv, ") && stdout.contains("fig-5.4.svg and ") && stdout.contains("fig-5.4.json"),
         "{stdout}"
     );
+    // (tests/figures.rs checks the figure's panels and curves one by one.)
     let svg = std::fs::read_to_string(dir.join("fig-5.4.svg")).unwrap();
-    assert_eq!(svg.matches("<polyline").count(), 30);
     assert!(
-        svg.contains("(a) lower actuator force holding the crane") && svg.contains(">b=0.1<") && svg.contains(">b=1<")
+        svg.contains("(a) lower actuator force holding the crane")
+            && svg.contains("b = 0.1 m")
+            && svg.contains("b = 1 m")
+            && svg.contains("force per actuator [N]")
     );
-    let first = svg.find("stroke=\"#9ecae1\"").unwrap();
-    let last = svg.find("stroke=\"#08306b\"").unwrap();
+    let first = svg.find("stroke=\"#9ECAE1\"").unwrap();
+    let last = svg.find("stroke=\"#08306B\"").unwrap();
     assert!(first < last, "the smallest b is drawn lightest, first");
     // An unknown study: exit 2, the built-in names, nothing written.
     let bad = std::process::Command::new(env!("CARGO_BIN_EXE_knuckle"))

@@ -83,6 +83,15 @@ impl std::fmt::Display for Decimal {
     }
 }
 
+/// `items` as a sentence lists them: `a`, `a and b`, `a, b and c` (empty for none).
+pub fn and_list(items: &[String]) -> String {
+    match items {
+        [] => String::new(),
+        [one] => one.clone(),
+        [init @ .., last] => format!("{} and {last}", init.join(", ")),
+    }
+}
+
 /// `; did you mean `a`, `b`?` for non-empty suggestions, else nothing.
 pub fn did_you_mean(s: &[String]) -> String {
     if s.is_empty() {
@@ -107,6 +116,15 @@ pub fn closest<'a>(name: &str, known: impl IntoIterator<Item = &'a str>) -> Vec<
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn lists_read_as_sentences() {
+        let l = |v: &[&str]| and_list(&v.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+        assert_eq!(
+            (l(&[]), l(&["a"]), l(&["a", "b"]), l(&["a", "b", "c"])),
+            ("".into(), "a".into(), "a and b".into(), "a, b and c".into())
+        );
+    }
 
     #[test]
     fn noise_below_a_millionth_of_a_millionth_of_the_scale_is_zero() {

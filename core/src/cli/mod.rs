@@ -111,6 +111,10 @@ pub struct RunArgs {
     /// Directory for the outputs: CSV, figure, shard manifest (created if missing).
     #[arg(long, default_value = "out")]
     pub out: std::path::PathBuf,
+    /// The figure's format: svg, png (300 dpi, 160 mm wide, an A4 page's text column) or
+    /// both.
+    #[arg(long, value_enum, default_value_t = crate::io::figure::Format::Svg)]
+    pub format: crate::io::figure::Format,
 }
 
 /// The adaptive solver's options of `simulate` and of scenario studies' `sweep`.

@@ -24,7 +24,7 @@ pub struct SimulateArgs {
     /// The adaptive solver.
     #[command(flatten)]
     pub solver: SolverArgs,
-    /// The run's name, the stem of its files (NAME.csv, NAME.svg, NAME.json); default the
+    /// The run's name, the stem of its files (NAME.csv, NAME.svg or .png, NAME.json); default the
     /// scenario's name, followed by 8 hex digits of the overrides' hash when the command
     /// line changes anything, so that runs of other overrides land beside each other.
     #[arg(long, value_name = "NAME")]
@@ -38,8 +38,9 @@ pub struct SimulateArgs {
 /// Runs `knuckle simulate`: the scenario, its CSV (streamed) and plot in `--out`,
 /// published together, and the summary line.
 pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
+    use crate::io::figure::{figure_files, run::FigureSamples};
     use crate::io::manifest::RunManifest;
-    use crate::io::{atomic, csv::CsvWriter, summary::Summary, svg};
+    use crate::io::{atomic, csv::CsvWriter, summary::Summary};
     use crate::scenario::run::{run_streamed, ProgressReport, RunError, RunOptions};
     use crate::scenario::Scenario;
     let path = std::path::Path::new(&args.scenario);
@@ -87,14 +88,16 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
     let name = super::run_name(args.name.as_deref(), &recorded, &scenario.name)?;
     let created = output_directory(&args.run.out)?;
     let csv_path = args.run.out.join(format!("{name}.csv"));
-    let svg_path = args.run.out.join(format!("{name}.svg"));
+    let figure_paths = args.run.format.paths(&args.run.out, &name);
     let json_path = args.run.out.join(format!("{name}.json"));
     let result = (|| -> Result<String, CliError> {
         // Every file's path is checked before the run, not only when each is written.
-        atomic::check_target(&svg_path).map_err(RunError::from)?;
+        for path in &figure_paths {
+            atomic::check_target(path).map_err(RunError::from)?;
+        }
         atomic::check_target(&json_path).map_err(RunError::from)?;
         let mut csv = CsvWriter::with_budget(&csv_path, budget).map_err(RunError::from)?;
-        let mut figure = svg::FigureSamples::new(scenario.duration);
+        let mut figure = FigureSamples::new(&scenario);
         let mut summary = Summary::new(&scenario);
         let options = RunOptions { output_interval: interval, progress };
         // The figure and the summary see every solver instant, the CSV its rows.
@@ -111,25 +114,31 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
         })
         .map_err(|e| naming_the_parameters(e, &scenario, &overrides))?;
         let csv = csv.finish().map_err(RunError::from)?;
-        let run = figure.into_run(stats.wall_seconds);
-        let svg = svg::svg_file(&scenario, &run, &recorded.text(), &svg_path).map_err(RunError::from)?;
-        let outputs = vec![csv.output_file().map_err(RunError::from)?, svg.output_file().map_err(RunError::from)?];
+        let figures =
+            figure_files(&figure.into_figure(&scenario, &recorded.text()), &figure_paths).map_err(RunError::from)?;
+        let mut outputs = vec![csv.output_file().map_err(RunError::from)?];
+        for f in &figures {
+            outputs.push(f.output_file().map_err(RunError::from)?);
+        }
         let text = RunManifest::new(&name, &scenario, &model, &recorded, &stats, summary.manifest_figures(), outputs)
             .to_json();
         let json = atomic::Pending::with_text(&json_path, &text).map_err(RunError::from)?;
-        atomic::publish(vec![csv, svg, json]).map_err(RunError::from)?;
+        let written: Vec<String> = std::iter::once(&csv_path)
+            .chain(&figure_paths)
+            .chain([&json_path])
+            .map(|p| p.display().to_string())
+            .collect();
+        atomic::publish(std::iter::once(csv).chain(figures).chain([json]).collect()).map_err(RunError::from)?;
         if args.json {
             return Ok(text);
         }
         Ok(format!(
-            "{}{}\nsolver: {}; {}\nwrote {}, {} and {}\n",
+            "{}{}\nsolver: {}; {}\nwrote {}\n",
             if from_file { format!("read {}\n", path.display()) } else { String::new() },
             summary.line(stats.wall_seconds),
             stats.tolerances,
             stats.solver,
-            csv_path.display(),
-            svg_path.display(),
-            json_path.display()
+            crate::naming::and_list(&written),
         ))
     })();
     if result.is_err() && created {

@@ -152,7 +152,7 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
         Progress::Lines
     };
     let created = output_directory(&args.run.out)?;
-    let targets = crate::study::sweep::output_paths(&study, &args.run.out, shard);
+    let targets = crate::study::sweep::output_paths(&study, &args.run.out, shard, args.run.format);
     let failed = |e: String| {
         remove_if_created(created, &args.run.out);
         CliError::Sweep(e)
@@ -162,20 +162,12 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
         .map_err(|e| failed(e.to_string()))?;
     let words = sweep_words(args, &overrides);
     let (paths, manifest) =
-        crate::study::sweep::write_outputs(&study, &result, &args.run.out, shard, (&words, &recorded))
+        crate::study::sweep::write_outputs(&study, &result, &args.run.out, shard, (&words, &recorded), args.run.format)
             .map_err(|e| failed(e.to_string()))?;
     if args.json {
         return Ok(manifest);
     }
-    let wrote = match paths.as_slice() {
-        [one] => one.display().to_string(),
-        [init @ .., last] => format!(
-            "{} and {}",
-            init.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "),
-            last.display()
-        ),
-        [] => String::new(),
-    };
+    let wrote = crate::naming::and_list(&paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>());
     Ok(format!("{}\nwrote {wrote}\n", result.summary(&study)))
 }
 

@@ -144,8 +144,13 @@ impl Pending {
 
     /// The finished temporary of `target` holding `text`, ready to [`publish`].
     pub fn with_text(target: &Path, text: &str) -> Result<Pending, WriteError> {
+        Pending::with_bytes(target, text.as_bytes())
+    }
+
+    /// The finished temporary of `target` holding `bytes`, ready to [`publish`].
+    pub fn with_bytes(target: &Path, bytes: &[u8]) -> Result<Pending, WriteError> {
         let mut file = Pending::create(target)?;
-        file.writer().write_all(text.as_bytes()).map_err(|e| file.error(e))?;
+        file.writer().write_all(bytes).map_err(|e| file.error(e))?;
         file.finish()
     }
 

@@ -1,15 +1,15 @@
 //! What a run writes: the one table of [`outputs`] (name, unit, description, how each is
-//! computed from a sample) that drives the [`csv`] file, the [`svg`] figure and the
+//! computed from a sample) that drives the [`csv`] file, the [`figure`] and the
 //! [`summary`] line, and the run's [`manifest`]; files are written through [`atomic`]
 //! renames.
 
 pub mod atomic;
 pub mod csv;
+pub mod figure;
 pub mod manifest;
 pub mod outputs;
 pub mod progress;
 pub mod summary;
-pub mod svg;
 
 /// The SHA-256 of `bytes` in lower-case hexadecimal (the sha2 crate).
 pub fn sha256_hex(bytes: &[u8]) -> String {
@@ -17,8 +17,8 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
     sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// `s` as XML text or attribute value: `&`, `<`, `>` and `"` escaped (the SVG figures
-/// and the FMU's modelDescription.xml).
+/// `s` as XML text or attribute value: `&`, `<`, `>` and `"` escaped (the FMU's
+/// modelDescription.xml).
 pub fn xml_escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }

@@ -1,7 +1,7 @@
 //! The one table of output quantities: for each, its name (the CSV column, which ends in
 //! its unit), its SI unit, what it is, and how it is computed from a recorded
-//! [`Sample`]. The CSV header and rows ([`crate::io::csv`]), the SVG panels
-//! ([`crate::io::svg`]), the summary line ([`crate::io::summary`]) and `knuckle simulate
+//! [`Sample`]. The CSV header and rows ([`crate::io::csv`]), the figures' panels
+//! ([`crate::io::figure`]), the summary line ([`crate::io::summary`]) and `knuckle simulate
 //! --help` all read this table, so a new output is one entry here.
 
 use std::sync::LazyLock;

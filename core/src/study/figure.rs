@@ -1,52 +1,64 @@
-//! A study's SVG figure, laid out like chapter 5's: for each protocol whose poses sweep
-//! one joint, the holding force of that protocol's actuator against the angle (figs.
-//! 5.2a-5.13a, 5.28) and its length and required elongation (above the curve's shortest
-//! length) against the angle (figs. 5.2b-5.13b),
-//! one curve per configuration and varied value, light to dark, labelled; for a grid of
-//! poses, the tip's positions in the arm plane inside and outside the strokes; for a
-//! scenario study, its travel time and peak lower motor current against the first varied
-//! parameter, a curve per value of the others.
+//! A study's figure ([`crate::io::figure`]), laid out like chapter 5's: for each protocol
+//! whose poses sweep one joint, the holding force of that protocol's actuator against
+//! the angle (figs. 5.2a-5.13a, 5.28), its length and its required elongation (above the
+//! curve's shortest length) against the angle (figs. 5.2b-5.13b), one curve per
+//! configuration and varied value (`b = 0.1 m`), light to dark, points outside the
+//! strokes crossed and listed, a curve that dominates the others split off; for a grid
+//! of poses, per curve, the tip's region in the arm's plane filled by which limit each
+//! pose meets (1:1) and the tilting moment on the slewing ring as a colour map over the
+//! grid; for a scenario study, its travel time and peak lower motor current against the
+//! first varied parameter, a curve per value of the others, every point marked.
 
-use std::fmt::Write as _;
-
-use crate::io::svg::{begin_document, escape, legend_entry, panel_frame};
+use crate::io::figure::{split_dominated, Content, Figure, Panel, Rgb, Series, Style};
 use crate::study::statics::StaticPoint;
-use crate::study::sweep::series_label;
 use crate::study::{Study, StudyKind};
 
-const WIDTH: f64 = 900.0;
-const HEIGHT: f64 = 260.0;
-const LEFT: f64 = 80.0;
-const RIGHT: f64 = 190.0;
-const TOP: f64 = 40.0;
-const GAP: f64 = 60.0;
-
-/// One curve: its label, its points (x, y), and whether it is dashed.
-struct Curve {
-    label: String,
-    points: Vec<(f64, f64)>,
-    dashed: bool,
-    shade: f64,
-}
-
-/// One panel: title, axis labels, curves (or dots).
-struct Panel {
-    title: String,
-    x_label: String,
-    y_label: String,
-    curves: Vec<Curve>,
-    dots: bool,
-}
-
 /// The colour of shade `s` in [0, 1]: light blue to dark blue, as the thesis draws the
-/// smallest value lightest; grey for a negative shade (points outside the strokes).
-fn colour(s: f64) -> String {
-    if s < 0.0 {
-        return "#cccccc".into();
-    }
+/// smallest value lightest.
+fn shade_colour(s: f64) -> Rgb {
     let (a, b) = ([158.0, 202.0, 225.0], [8.0, 48.0, 107.0]);
-    let c: Vec<u8> = (0..3).map(|i| (a[i] + (b[i] - a[i]) * s.clamp(0.0, 1.0)).round() as u8).collect();
-    format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
+    let c = |i: usize| (a[i] + (b[i] - a[i]) * s.clamp(0.0, 1.0)).round() as u8;
+    (c(0), c(1), c(2))
+}
+
+/// The colour of the points outside the strokes.
+const OUTSIDE: Rgb = (230, 85, 13);
+
+/// `NAME = VALUE UNIT` of a varied parameter (the unit left out where it is 1).
+fn assignment(name: &str, value: f64) -> String {
+    let unit = crate::sim::parameters::parameter_unit(name).filter(|u| *u != "1").unwrap_or("");
+    let v = crate::naming::number(value);
+    if unit.is_empty() {
+        format!("{name} = {v}")
+    } else {
+        format!("{name} = {v} {unit}")
+    }
+}
+
+/// A parameter's axis label: `NAME [UNIT]`.
+fn parameter_axis(name: &str) -> String {
+    format!("{name} [{}]", crate::sim::parameters::parameter_unit(name).unwrap_or("1"))
+}
+
+/// The legend of curve `series`: its configuration and varied values, with units.
+fn series_legend(study: &Study, series: usize) -> String {
+    let grid = study.grid_count();
+    let (c, mut rest) = (series / grid, series % grid);
+    let mut parts = Vec::new();
+    if study.configurations.len() > 1 {
+        parts.push(study.configurations[c].info().name.to_string());
+    }
+    let mut picks = vec![0; study.vary.len()];
+    for (j, v) in study.vary.iter().enumerate().rev() {
+        picks[j] = rest % v.values.len();
+        rest /= v.values.len();
+    }
+    parts.extend(study.vary.iter().enumerate().map(|(j, v)| assignment(&v.parameter, v.values[picks[j]])));
+    if parts.is_empty() {
+        study.name.clone()
+    } else {
+        parts.join(", ")
+    }
 }
 
 /// The index (1 or 2) of the one joint a protocol's poses sweep, if only one does.
@@ -57,6 +69,27 @@ fn swept_joint(poses: &[[f64; 3]]) -> Option<usize> {
         (false, false, true) => Some(2),
         _ => None,
     }
+}
+
+/// Runs of consecutive angles as text: `5-12, 80 deg`.
+fn ranges(angles: &[f64]) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    let mut start = 0;
+    for i in 1..=angles.len() {
+        let gap = i == angles.len() || angles[i] - angles[i - 1] > 1.5 * step(angles);
+        if gap {
+            let (a, b) = (angles[start], angles[i - 1]);
+            let n = crate::naming::number;
+            parts.push(if a == b { n(a) } else { format!("{}-{}", n(a), n(b)) });
+            start = i;
+        }
+    }
+    format!("{} deg", parts.join(", "))
+}
+
+/// The smallest spacing of sorted `angles` (1 if there is none).
+fn step(angles: &[f64]) -> f64 {
+    angles.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).fold(f64::INFINITY, f64::min).clamp(1e-9, 1e9)
 }
 
 /// The panels of a static study from its points' statics (`None`: failed), in order.
@@ -72,92 +105,195 @@ fn static_panels(study: &Study, points: &[Option<StaticPoint>]) -> Vec<Panel> {
                 format!("{what} ({} protocol)", protocol.label)
             }
         };
+        let in_protocol = |s: usize| {
+            points.iter().enumerate().filter(move |(i, _)| {
+                let p = study.point(*i);
+                p.series == s && p.protocol == pi
+            })
+        };
         let Some(joint) = swept_joint(&protocol.poses) else {
             if protocol.poses.len() > 1 {
-                // A grid of poses: the tip in the arm plane, inside and outside the strokes.
-                let mut curves = Vec::new();
                 for s in 0..series {
-                    let (mut inside, mut outside) = (Vec::new(), Vec::new());
-                    for (i, p) in points.iter().enumerate() {
-                        let point = study.point(i);
-                        if let (Some(p), true) = (p, point.series == s && point.protocol == pi) {
-                            let at = (p.reach, p.tip[2]);
-                            if p.within_strokes {
-                                inside.push(at)
-                            } else {
-                                outside.push(at)
-                            }
-                        }
-                    }
-                    let name = series_label(study, s);
-                    curves.push(Curve {
-                        label: format!("{name}: outside"),
-                        points: outside,
-                        dashed: false,
-                        shade: -1.0,
-                    });
-                    curves.push(Curve {
-                        label: format!("{name}: inside"),
-                        points: inside,
-                        dashed: false,
-                        shade: 0.3 + 0.7 * shade(s),
-                    });
+                    let grid: Vec<_> = in_protocol(s).map(|(i, p)| (study.point(i).degrees, p.as_ref())).collect();
+                    let legend = series_legend(study, s);
+                    panels.extend(grid_panels(&grid, &title, &legend));
                 }
-                panels.push(Panel {
-                    title: title("tip positions, inside and outside the strokes"),
-                    x_label: "reach [m]".into(),
-                    y_label: "tip height [m]".into(),
-                    curves,
-                    dots: true,
-                });
             }
             continue;
         };
         let actuator = if joint == 1 { 0 } else { 1 };
         let name = ["lower", "upper"][actuator];
-        let (mut forces, mut lengths) = (Vec::new(), Vec::new());
+        let (mut forces, mut lengths, mut elongations) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut outside, mut notes) = (Vec::new(), Vec::new());
+        let few = protocol.poses.len() <= 25;
+        let style = if few { Style::LineAndMarkers } else { Style::Line };
         for s in 0..series {
-            let mut f = Vec::new();
-            let (mut l, mut e) = (Vec::new(), Vec::new());
-            for (i, p) in points.iter().enumerate() {
-                let point = study.point(i);
-                if point.series != s || point.protocol != pi {
-                    continue;
-                }
-                if let Some(p) = p {
-                    let angle = point.degrees[joint];
-                    f.push((angle, p.forces[actuator]));
-                    l.push((angle, p.lengths[actuator] * 1e3));
+            let (mut f, mut l) = (Vec::new(), Vec::new());
+            let (mut out_angles, mut failed, mut limits) = (Vec::new(), Vec::new(), Vec::new());
+            for (i, p) in in_protocol(s) {
+                let angle = study.point(i).degrees[joint];
+                match p {
+                    Some(p) => {
+                        f.push((angle, p.forces[actuator]));
+                        l.push((angle, p.lengths[actuator] * 1e3));
+                        if !p.within_strokes {
+                            outside.push((angle, p.forces[actuator]));
+                            out_angles.push(angle);
+                            let why = CLASSES[class(Some(p))].0;
+                            if !limits.contains(&why) {
+                                limits.push(why);
+                            }
+                        }
+                    }
+                    None => failed.push(angle),
                 }
             }
             // The elongation the curve needs: its length above the curve's shortest (the
             // retracted length such an actuator would have).
             let shortest = l.iter().map(|(_, v)| *v).fold(f64::INFINITY, f64::min);
-            e.extend(l.iter().map(|&(a, v)| (a, v - shortest)));
-            let label = series_label(study, s);
-            forces.push(Curve { label: label.clone(), points: f, dashed: false, shade: shade(s) });
-            lengths.push(Curve { label: format!("{label} length"), points: l, dashed: false, shade: shade(s) });
-            lengths.push(Curve { label: format!("{label} elongation"), points: e, dashed: true, shade: shade(s) });
+            let e = l.iter().map(|&(a, v)| (a, v - shortest)).collect();
+            let legend = series_legend(study, s);
+            if !out_angles.is_empty() {
+                let (at, why) = (ranges(&out_angles), limits.join(", "));
+                notes.push(format!("{legend}: outside the strokes at theta{} = {at} ({why})", joint + 1));
+            }
+            if !failed.is_empty() {
+                notes.push(format!("{legend}: not evaluable at theta{} = {}", joint + 1, ranges(&failed)));
+            }
+            let c = shade_colour(shade(s));
+            forces.push(Series::new(legend.clone(), f, style, c));
+            lengths.push(Series::new(legend.clone(), l, style, c));
+            elongations.push(Series::new(legend, e, style, c));
         }
         let angle = format!("theta{} [deg]", joint + 1);
-        panels.push(Panel {
-            title: title(&format!("(a) {name} actuator force holding the crane")),
-            x_label: angle.clone(),
-            y_label: "force per actuator [N]".into(),
-            curves: forces,
-            dots: false,
-        });
-        panels.push(Panel {
-            title: title(&format!(
-                "(b) {name} actuator length (solid) and elongation from the curve's shortest length (dashed)"
-            )),
-            x_label: angle,
-            y_label: "[mm]".into(),
-            curves: lengths,
-            dots: false,
-        });
+        let mut force = Panel::curves(
+            title(&format!("(a) {name} actuator force holding the crane")),
+            &angle,
+            "force per actuator [N]",
+            forces,
+        );
+        if !outside.is_empty() {
+            if let Content::Curves { series, .. } = &mut force.content {
+                // Drawn first, under the curves.
+                series.insert(0, Series::new("outside the strokes", outside, Style::Crosses, OUTSIDE));
+            }
+        }
+        force.notes = cap(notes);
+        panels.extend(split_dominated(force));
+        let length = Panel::curves(title(&format!("(b) {name} actuator length")), &angle, "length [mm]", lengths);
+        panels.extend(split_dominated(length));
+        let elongation = Panel::curves(
+            title(&format!("(b) {name} actuator elongation from the curve's shortest length")),
+            &angle,
+            "elongation [mm]",
+            elongations,
+        );
+        panels.extend(split_dominated(elongation));
     }
     panels
+}
+
+/// At most six notes, the rest counted.
+fn cap(mut notes: Vec<String>) -> Vec<String> {
+    if notes.len() > 6 {
+        let more = notes.len() - 5;
+        notes.truncate(5);
+        notes.push(format!("... and {more} more curves with points outside the strokes or not evaluable"));
+    }
+    notes
+}
+
+/// The limit classes of a pose, in legend order.
+const CLASSES: [(&str, Rgb); 6] = [
+    ("within the strokes", (49, 130, 189)),
+    ("lower actuator < A1Min", (253, 174, 107)),
+    ("lower actuator > A1Max", (230, 85, 13)),
+    ("upper actuator < A2Min", (161, 217, 155)),
+    ("upper actuator > A2Max", (49, 163, 84)),
+    ("not evaluable", (189, 189, 189)),
+];
+
+/// The class of a pose's statics in [`CLASSES`].
+fn class(p: Option<&StaticPoint>) -> usize {
+    match p {
+        None => 5,
+        Some(p) => match crate::study::statics::outside_stroke(p.lengths, p.strokes) {
+            None => 0,
+            Some((j, upper)) => 1 + 2 * j + usize::from(upper),
+        },
+    }
+}
+
+/// The panels of one curve's grid of poses (θ2 × θ3 at fixed θ1): its workspace, each
+/// cell of the grid filled by its first corner's class in the tip's (reach, height),
+/// and its tilting moment over the grid.
+fn grid_panels(grid: &[([f64; 3], Option<&StaticPoint>)], title: &dyn Fn(&str) -> String, legend: &str) -> Vec<Panel> {
+    let mut t2: Vec<f64> = grid.iter().map(|(d, _)| d[1]).collect();
+    let mut t3: Vec<f64> = grid.iter().map(|(d, _)| d[2]).collect();
+    for v in [&mut t2, &mut t3] {
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+    }
+    let index = |v: &[f64], x: f64| v.binary_search_by(|a| a.total_cmp(&x)).ok();
+    let mut at = vec![vec![None; t2.len()]; t3.len()];
+    for (d, p) in grid {
+        if let (Some(i), Some(j)) = (index(&t2, d[1]), index(&t3, d[2])) {
+            at[j][i] = Some(*p);
+        }
+    }
+    // Each row of cells as strips of one class: the strip's lower edge left to right,
+    // its upper edge back (the SVG stays small).
+    let tip = |j: usize, i: usize| at[j][i].flatten().map(|p| (p.reach, p.tip[2]));
+    let mut cells = Vec::new();
+    #[allow(clippy::needless_range_loop)] // rows j and j + 1 together
+    for j in 0..t3.len().saturating_sub(1) {
+        let cell = |i: usize| {
+            let whole = [(j, i), (j, i + 1), (j + 1, i), (j + 1, i + 1)].iter().all(|&(a, b)| tip(a, b).is_some());
+            whole.then(|| class(at[j][i].flatten()))
+        };
+        let mut i = 0;
+        while i + 1 < t2.len() {
+            let Some(k) = cell(i) else {
+                i += 1;
+                continue;
+            };
+            let mut end = i + 1;
+            while end + 1 < t2.len() && cell(end) == Some(k) {
+                end += 1;
+            }
+            let lower = (i..=end).filter_map(|c| tip(j, c));
+            let upper = (i..=end).rev().filter_map(|c| tip(j + 1, c));
+            cells.push((k, lower.chain(upper).collect::<Vec<_>>()));
+            i = end;
+        }
+    }
+    let used: Vec<usize> = (0..CLASSES.len()).filter(|k| cells.iter().any(|c| c.0 == *k)).collect();
+    let classes = used.iter().map(|&k| (CLASSES[k].0.to_string(), CLASSES[k].1)).collect();
+    let cells = cells.into_iter().map(|(k, c)| (used.iter().position(|u| *u == k).unwrap_or(0), c)).collect();
+    let mut workspace = Panel::curves(
+        title(&format!("tip region in the arm's plane by the limit each pose meets, {legend}")),
+        "reach [m]",
+        "tip z [m]",
+        Vec::new(),
+    );
+    workspace.content = Content::Regions { classes, cells };
+    workspace.equal_aspect = true;
+    let failed = grid.iter().filter(|(_, p)| p.is_none()).count();
+    if failed > 0 {
+        workspace.notes.push(format!("{failed} poses not evaluable (grey)"));
+    }
+    let values = at
+        .iter()
+        .map(|row| row.iter().map(|p| p.flatten().map_or(f64::NAN, |p| p.tilting_moment * 1e-3)).collect())
+        .collect();
+    let mut moment = Panel::curves(
+        title(&format!("tilting moment on the slewing ring over the pose grid, {legend}")),
+        "theta2 [deg]",
+        "theta3 [deg]",
+        Vec::new(),
+    );
+    moment.content = Content::ColourMap { x: t2, y: t3, values, value_label: "tilting moment [kN m]".into() };
+    vec![workspace, moment]
 }
 
 /// The panels of a scenario study from its points' figures.
@@ -166,9 +302,9 @@ fn scenario_panels(study: &Study, figures: &[Option<crate::io::summary::Figures>
     let others: usize =
         study.vary.iter().skip(1).map(|v| v.values.len()).product::<usize>() * study.configurations.len();
     let shade = |s: usize| if others > 1 { s as f64 / (others - 1) as f64 } else { 1.0 };
-    let (mut travel, mut current) = (Vec::new(), Vec::new());
+    let (mut travel, mut current, mut notes) = (Vec::new(), Vec::new(), Vec::new());
     for k in 0..others {
-        let (mut t, mut c) = (Vec::new(), Vec::new());
+        let (mut t, mut c, mut failed, mut no_travel) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let mut label = String::new();
         for (i, f) in figures.iter().enumerate() {
             let p = study.point(i);
@@ -188,48 +324,48 @@ fn scenario_panels(study: &Study, figures: &[Option<crate::io::summary::Figures>
                     parts.push(study.configurations[p.configuration].info().name.to_string());
                 }
                 for (j, v) in study.vary.iter().enumerate().skip(1) {
-                    parts.push(format!("{}={}", v.parameter, v.values[p.values[j]]));
+                    parts.push(assignment(&v.parameter, v.values[p.values[j]]));
                 }
-                label = if parts.is_empty() { study.name.clone() } else { parts.join(" ") };
+                label = if parts.is_empty() { study.name.clone() } else { parts.join(", ") };
             }
             let x = first.values[p.values[0]];
-            if let Some(f) = f {
-                if let Some(tt) = f.travel {
-                    t.push((x, tt));
+            match f {
+                Some(f) => {
+                    match f.travel {
+                        Some(tt) => t.push((x, tt)),
+                        None => no_travel.push(assignment(&first.parameter, x)),
+                    }
+                    c.push((x, f.peak_currents[0]));
                 }
-                c.push((x, f.peak_currents[0]));
+                None => failed.push(assignment(&first.parameter, x)),
             }
         }
-        travel.push(Curve { label: label.clone(), points: t, dashed: false, shade: shade(k) });
-        current.push(Curve { label, points: c, dashed: false, shade: shade(k) });
+        if !failed.is_empty() {
+            notes.push(format!("{label}: failed at {}", failed.join(", ")));
+        }
+        if !no_travel.is_empty() && study.scenario.as_ref().is_some_and(|s| s.stop_at.is_some()) {
+            notes.push(format!("{label}: no travel time (the stop switch not reached) at {}", no_travel.join(", ")));
+        }
+        let colour = shade_colour(shade(k));
+        travel.push(Series::new(label.clone(), t, Style::LineAndMarkers, colour));
+        current.push(Series::new(label, c, Style::LineAndMarkers, colour));
     }
-    vec![
-        Panel {
-            title: "travel time to the stop switch".into(),
-            x_label: first.parameter.clone(),
-            y_label: "[s]".into(),
-            curves: travel,
-            dots: false,
-        },
-        Panel {
-            title: "peak lower motor current".into(),
-            x_label: first.parameter.clone(),
-            y_label: "[A]".into(),
-            curves: current,
-            dots: false,
-        },
-    ]
+    let x = parameter_axis(&first.parameter);
+    let mut travel = Panel::curves("travel time to the stop switch", &x, "travel time [s]", travel);
+    travel.notes = cap(notes);
+    let current = Panel::curves("peak lower motor current", &x, "current [A]", current);
+    split_dominated(travel).into_iter().chain(split_dominated(current)).collect()
 }
 
-/// The SVG figure of `study` from its points' statics or figures (`None` if the study
-/// has nothing to draw: a single pose); `overrides` (what the command line changed,
-/// empty for nothing) is the title block's second line.
+/// The figure of `study` from its points' statics or figures (`None` if the study has
+/// nothing to draw: a single pose); `overrides` (what the command line changed, empty
+/// for nothing) is a line of its title block.
 pub fn figure(
     study: &Study,
     statics: &[Option<StaticPoint>],
     figures: &[Option<crate::io::summary::Figures>],
     overrides: &str,
-) -> Option<String> {
+) -> Option<Figure> {
     let panels = match study.kind {
         StudyKind::Static => static_panels(study, statics),
         StudyKind::Scenario => scenario_panels(study, figures),
@@ -237,67 +373,9 @@ pub fn figure(
     if panels.is_empty() {
         return None;
     }
-    let height = TOP + panels.len() as f64 * (HEIGHT + GAP);
-    let plot_width = WIDTH - LEFT - RIGHT;
-    let mut out = begin_document([WIDTH, height], LEFT, (&study.name, &study.description), overrides);
-    for (k, panel) in panels.iter().enumerate() {
-        let y0 = TOP + k as f64 * (HEIGHT + GAP) + 15.0;
-        let all = panel.curves.iter().flat_map(|c| c.points.iter()).filter(|(x, y)| x.is_finite() && y.is_finite());
-        let (mut x_lo, mut x_hi, mut y_lo, mut y_hi) =
-            (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
-        for &(x, y) in all {
-            (x_lo, x_hi, y_lo, y_hi) = (x_lo.min(x), x_hi.max(x), y_lo.min(y), y_hi.max(y));
-        }
-        if !x_lo.is_finite() {
-            (x_lo, x_hi, y_lo, y_hi) = (0.0, 1.0, 0.0, 1.0);
-        }
-        let widen = |lo: f64, hi: f64| if hi - lo < 1e-12 * (1.0 + hi.abs()) { (lo - 0.5, hi + 0.5) } else { (lo, hi) };
-        let ((x_lo, x_hi), (y_lo, y_hi)) = (widen(x_lo, x_hi), widen(y_lo, y_hi));
-        let pad = 0.05 * (y_hi - y_lo);
-        let (y_lo, y_hi) = (y_lo - pad, y_hi + pad);
-        let x = |v: f64| LEFT + (v - x_lo) / (x_hi - x_lo) * plot_width;
-        let y = |v: f64| y0 + HEIGHT - (v - y_lo) / (y_hi - y_lo) * HEIGHT;
-        panel_frame(&mut out, &panel.title, [LEFT, y0, plot_width, HEIGHT], [x_lo, x_hi], [y_lo, y_hi]);
-        let _ = writeln!(
-            out,
-            r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text><text x="{:.1}" y="{:.1}" text-anchor="middle" transform="rotate(-90 {:.1} {:.1})">{}</text>"#,
-            LEFT + plot_width / 2.0,
-            y0 + HEIGHT + 30.0,
-            escape(&panel.x_label),
-            LEFT - 55.0,
-            y0 + HEIGHT / 2.0,
-            LEFT - 55.0,
-            y0 + HEIGHT / 2.0,
-            escape(&panel.y_label)
-        );
-        let mut legend = 0usize;
-        for curve in &panel.curves {
-            let c = colour(curve.shade);
-            if panel.dots {
-                for &(px, py) in &curve.points {
-                    let _ = writeln!(out, r#"<circle cx="{:.1}" cy="{:.1}" r="1.2" fill="{c}"/>"#, x(px), y(py));
-                }
-            } else {
-                let mut pts = String::new();
-                for &(px, py) in curve.points.iter().filter(|(a, b)| a.is_finite() && b.is_finite()) {
-                    let _ = write!(pts, "{:.2},{:.2} ", x(px), y(py));
-                }
-                let dash = if curve.dashed { r#" stroke-dasharray="5,3""# } else { "" };
-                let _ = writeln!(
-                    out,
-                    r#"<polyline fill="none" stroke="{c}" stroke-width="1.4"{dash} points="{}"/>"#,
-                    pts.trim_end()
-                );
-            }
-            // The legend: every curve, or the solid ones where both kinds are drawn.
-            if curve.dashed || legend >= 16 {
-                continue;
-            }
-            let at = [LEFT + plot_width + 10.0, y0 + 12.0 + 15.0 * legend as f64];
-            legend_entry(&mut out, at, &c, 3, curve.label.trim_end_matches(" length"));
-            legend += 1;
-        }
+    let mut subtitle = vec![format!("knuckle sweep {}", study.name)];
+    if !overrides.is_empty() {
+        subtitle.push(format!("overrides: {overrides}"));
     }
-    out.push_str("</svg>\n");
-    Some(out)
+    Some(Figure { title: study.description.clone(), subtitle, panels })
 }

@@ -15,7 +15,7 @@ pub fn shard_file(name: &str, k: usize, n: usize) -> String {
 }
 
 /// Writes the sweep's files into `dir`, published together: the CSV, and for a whole
-/// run its figure and its manifest [`SweepManifest`] (with the command line's
+/// run its figure (in `format`) and its manifest [`SweepManifest`] (with the command line's
 /// `recorded` overrides), for a shard its [`ShardManifest`] (with the overrides as
 /// words, `overrides`). Returns the paths written and the manifest's text.
 pub fn write_outputs(
@@ -24,6 +24,7 @@ pub fn write_outputs(
     dir: &Path,
     shard: Option<(usize, usize)>,
     (overrides, recorded): (&[String], &Overrides),
+    format: crate::io::figure::Format,
 ) -> Result<(Vec<PathBuf>, String), crate::io::atomic::WriteError> {
     use crate::io::atomic::{publish, Pending};
     let stage = Pending::with_text;
@@ -32,10 +33,10 @@ pub fn write_outputs(
     let mut files = vec![stage(&csv_path, &result.csv)?];
     let manifest = match shard {
         None => {
-            if let Some(svg) = result.figure(study, &recorded.text()) {
-                let path = dir.join(format!("{}.svg", study.name));
-                files.push(stage(&path, &svg)?);
-                paths.push(path);
+            if let Some(figure) = result.figure(study, &recorded.text()) {
+                let figure_paths = format.paths(dir, &study.name);
+                files.extend(crate::io::figure::figure_files(&figure, &figure_paths)?);
+                paths.extend(figure_paths);
             }
             let outputs = files.iter().map(Pending::output_file).collect::<Result<Vec<_>, _>>()?;
             sweep_manifest(study, result, recorded, outputs).to_json()
@@ -89,11 +90,16 @@ fn sweep_manifest(
 
 /// Every file a sweep of `study` into `dir` may write: the CSV, the figure of a whole run
 /// and the manifest.
-pub fn output_paths(study: &Study, dir: &Path, shard: Option<(usize, usize)>) -> Vec<PathBuf> {
+pub fn output_paths(
+    study: &Study,
+    dir: &Path,
+    shard: Option<(usize, usize)>,
+    format: crate::io::figure::Format,
+) -> Vec<PathBuf> {
     let csv = output_path(dir, study, shard);
     let json = csv.with_extension("json");
     match shard {
-        None => vec![csv, dir.join(format!("{}.svg", study.name)), json],
+        None => std::iter::once(csv).chain(format.paths(dir, &study.name)).chain([json]).collect(),
         Some(_) => vec![csv, json],
     }
 }

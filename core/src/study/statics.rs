@@ -149,7 +149,7 @@ pub fn evaluate(values: &[f64], point: &Point) -> Result<StaticPoint, String> {
 
 /// The first actuator (0 lower, 1 upper) whose length is outside its stroke, and
 /// whether it is beyond the upper end; `None` inside both.
-fn outside_stroke(lengths: [f64; 2], strokes: [[f64; 2]; 2]) -> Option<(usize, bool)> {
+pub(crate) fn outside_stroke(lengths: [f64; 2], strokes: [[f64; 2]; 2]) -> Option<(usize, bool)> {
     (0..2).find_map(|j| {
         let [min, max] = strokes[j];
         if lengths[j] < min {

@@ -351,9 +351,9 @@ fn report_progress(done: &AtomicUsize, total: usize, start: Instant, style: Prog
 }
 
 impl SweepResult {
-    /// The SVG figure of `study` (see [`crate::study::figure`]); `None` if there is
+    /// The figure of `study` (see [`crate::study::figure`]); `None` if there is
     /// nothing to draw (a single pose).
-    pub fn figure(&self, study: &Study, overrides: &str) -> Option<String> {
+    pub fn figure(&self, study: &Study, overrides: &str) -> Option<crate::io::figure::Figure> {
         crate::study::figure::figure(study, &self.statics, &self.figures, overrides)
     }
 

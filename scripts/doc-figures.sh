@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# The figures the docs show, one of each kind (docs/figures.md), regenerated with the
+# commands a user runs: a run's figure (lab-test-1, and hoist with the wire), a chapter-5
+# sweep (fig-5.3), the workspace, the tilting moment and a scenario study
+# (drive-sizing), as PNG at 300 dpi into docs/img/, and the README's SVG of lab-test-1.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release --quiet
+knuckle=target/release/knuckle
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+"$knuckle" simulate lab-test-1 --format both --out "$tmp" >/dev/null
+cp "$tmp/lab-test-1.svg" docs/img/lab-test-1.svg
+cp "$tmp/lab-test-1.png" docs/img/run-lab-test-1.png
+"$knuckle" simulate hoist --format png --out "$tmp" >/dev/null
+cp "$tmp/hoist.png" docs/img/run-hoist.png
+for study in fig-5.3 workspace tilting-moment drive-sizing; do
+    "$knuckle" sweep "$study" --format png --out "$tmp" >/dev/null
+    cp "$tmp/$study.png" "docs/img/study-$study.png"
+done
+ls -l docs/img
