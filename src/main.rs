@@ -5,8 +5,8 @@ use std::process::ExitCode;
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 use knuckle::cli::{
-    fmu_command, kinematics_command, parameters_command, scenarios_command, simulate_command, studies_command,
-    sweep_command, FmuArgs, KinematicsArgs, ParametersArgs, SimulateArgs, SweepArgs,
+    compare_command, fmu_command, kinematics_command, parameters_command, scenarios_command, simulate_command,
+    studies_command, sweep_command, CompareArgs, FmuArgs, KinematicsArgs, ParametersArgs, SimulateArgs, SweepArgs,
 };
 
 /// knuckle: modelling, simulation and design of marine knuckle-boom cranes.
@@ -23,8 +23,11 @@ enum Command {
     /// lengths and gradients, tip position and Jacobian.
     Kinematics(KinematicsArgs),
     /// Run a scenario (built in, see `knuckle scenarios`, or a .toml file) and write
-    /// its CSV and SVG plot.
+    /// its CSV, figure and manifest; `--set NAME=A,B,...` runs each value and compares them.
     Simulate(SimulateArgs),
+    /// Overlay runs of `simulate` (their CSVs, each with its manifest) in one figure and
+    /// put their summary figures side by side with the differences.
+    Compare(CompareArgs),
     /// List the built-in scenarios.
     Scenarios,
     /// List every parameter `--set` and scenario files take: name, value, unit, meaning.
@@ -50,6 +53,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Kinematics(args) => kinematics_command(&args),
         Command::Simulate(args) => simulate_command(&args),
+        Command::Compare(args) => compare_command(&args),
         Command::Scenarios => Ok(scenarios_command()),
         Command::Parameters(args) => parameters_command(&args),
         Command::Sweep(args) => sweep_command(&args),

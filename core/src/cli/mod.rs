@@ -3,6 +3,7 @@
 //! type, `--set` parsing, the solver's options, the output directory and whether an
 //! argument names a file or a built-in. Degrees appear only at this interface, labelled.
 
+pub mod compare;
 pub mod fmu;
 pub mod kinematics;
 pub mod listings;
@@ -10,6 +11,7 @@ pub mod simulate;
 pub mod slurm;
 pub mod sweep;
 
+pub use compare::{compare_command, CompareArgs};
 pub use fmu::{fmu_command, FmuArgs};
 pub use kinematics::{kinematics_command, parameter_values, report, KinematicsArgs};
 pub use listings::{parameters_command, scenarios_command, studies_command, ParametersArgs};
@@ -104,8 +106,10 @@ pub struct RunArgs {
     #[arg(long)]
     pub config: Option<String>,
     /// Override a parameter (SI units, appendix E.1 names), for example --set LAGR=30;
-    /// repeatable; applied after the file's `[parameters]`. A study refuses a parameter
-    /// it varies, and a static study a drive parameter; `m0` sets a study's load.
+    /// repeatable; applied after the file's `[parameters]`. `simulate` takes a list
+    /// (--set L2=1.0,1.1,1.2): a run per value (per combination of several lists) and
+    /// their comparison. A study refuses a parameter it varies, and a static study a
+    /// drive parameter; `m0` sets a study's load.
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,
     /// Directory for the outputs: CSV, figure, shard manifest (created if missing).
@@ -205,6 +209,12 @@ pub fn parse_overrides(sets: &[String]) -> Result<Vec<(String, f64)>, CliError> 
         .map(|s| {
             let (name, value) =
                 s.split_once('=').ok_or_else(|| CliError::BadArgument(format!("--set `{s}`: expected NAME=VALUE")))?;
+            if value.contains(',') {
+                return Err(CliError::BadArgument(format!(
+                    "--set {s}: a list of values is for `simulate`, which runs and compares each; a study \
+                     varies a parameter with [[vary]]"
+                )));
+            }
             let v: f64 = value
                 .trim()
                 .parse()

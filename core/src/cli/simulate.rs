@@ -35,9 +35,97 @@ pub struct SimulateArgs {
     pub json: bool,
 }
 
-/// Runs `knuckle simulate`: the scenario, its CSV (streamed) and plot in `--out`,
-/// published together, and the summary line.
+/// Runs `knuckle simulate`: the scenario, its CSV (streamed), figure and manifest in
+/// `--out`, published together, and the summary line; with lists of values in `--set`
+/// (`L2=1.0,1.1,1.2`), a run per combination and their comparison.
 pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
+    let variants = set_variants(&args.run.set)?;
+    if variants.len() > 1 {
+        return compare_variants(args, &variants);
+    }
+    simulate_one(args).map(|(report, _)| report)
+}
+
+/// The most runs one `--set` list makes.
+pub const MAX_VARIANTS: usize = 64;
+
+/// The `--set` arguments of each run `sets` asks for: one, or with lists of values
+/// (`NAME=A,B,...`) one per combination, the first list slowest.
+fn set_variants(sets: &[String]) -> Result<Vec<Vec<String>>, CliError> {
+    let mut variants: Vec<Vec<String>> = vec![Vec::new()];
+    for s in sets {
+        let (name, values) = match s.split_once('=') {
+            Some((n, v)) if v.contains(',') => (n.trim(), v.split(',').map(str::trim).collect::<Vec<_>>()),
+            _ => {
+                variants.iter_mut().for_each(|v| v.push(s.clone()));
+                continue;
+            }
+        };
+        if values.iter().any(|v| v.is_empty()) {
+            return Err(CliError::BadArgument(format!("--set {s}: an empty value in the list")));
+        }
+        variants = variants
+            .into_iter()
+            .flat_map(|v| {
+                values.iter().map(move |value| {
+                    let mut v = v.clone();
+                    v.push(format!("{name}={value}"));
+                    v
+                })
+            })
+            .collect();
+        if variants.len() > MAX_VARIANTS {
+            return Err(CliError::BadArgument(format!(
+                "--set lists make more than {MAX_VARIANTS} runs; compare fewer at once (or sweep a study)"
+            )));
+        }
+    }
+    Ok(variants)
+}
+
+/// A run of `args` for each of `variants` (their `--set` arguments), then their
+/// comparison ([`crate::io::compare`]) into the same `--out`.
+fn compare_variants(args: &SimulateArgs, variants: &[Vec<String>]) -> Result<String, CliError> {
+    // Every variant's overrides are checked before the first runs.
+    let from_file = names_a_file(&args.scenario, |n| crate::scenario::Scenario::built_in(n).is_some());
+    let scenario = scenario_of(&args.scenario, from_file)?;
+    for v in variants {
+        let overrides = parse_overrides(v)?;
+        scenario.model(args.run.config.as_deref(), &overrides).map_err(crate::scenario::run::RunError::from)?;
+    }
+    let (mut report, mut csvs) = (String::new(), Vec::new());
+    for (k, v) in variants.iter().enumerate() {
+        let mut one = args.clone();
+        one.run.set = v.clone();
+        one.json = false;
+        one.name = args.name.as_ref().map(|n| format!("{n}-{}", k + 1));
+        let (text, csv) = simulate_one(&one)?;
+        report.push_str(&text);
+        csvs.push(csv);
+    }
+    let mut runs: Vec<_> = csvs
+        .iter()
+        .map(|p| crate::io::compare::read_run(p))
+        .collect::<Result<_, _>>()
+        .map_err(|e| CliError::BadArgument(e.to_string()))?;
+    let command = format!("knuckle simulate {} --set {}", args.scenario, args.run.set.join(" --set "));
+    let stem = runs[0].manifest.scenario.name.clone();
+    let hashes: String = runs.iter().map(|r| r.sha256.as_str()).collect();
+    let name = args
+        .name
+        .clone()
+        .unwrap_or_else(|| format!("{stem}-compare-{}", &crate::io::sha256_hex(hashes.as_bytes())[..8]));
+    let (text, table) =
+        super::compare::write_comparison(&mut runs, &[], &args.run.out, Some(&name), args.run.format, &command)?;
+    if args.json {
+        return Ok(text);
+    }
+    report.push_str(&table);
+    Ok(report)
+}
+
+/// One run of `knuckle simulate`: its report and its CSV's path.
+fn simulate_one(args: &SimulateArgs) -> Result<(String, std::path::PathBuf), CliError> {
     use crate::io::figure::{figure_files, run::FigureSamples};
     use crate::io::manifest::RunManifest;
     use crate::io::{atomic, csv::CsvWriter, summary::Summary};
@@ -90,7 +178,7 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
     let csv_path = args.run.out.join(format!("{name}.csv"));
     let figure_paths = args.run.format.paths(&args.run.out, &name);
     let json_path = args.run.out.join(format!("{name}.json"));
-    let result = (|| -> Result<String, CliError> {
+    let result = (|| -> Result<(String, std::path::PathBuf), CliError> {
         // Every file's path is checked before the run, not only when each is written.
         for path in &figure_paths {
             atomic::check_target(path).map_err(RunError::from)?;
@@ -130,16 +218,17 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
             .collect();
         atomic::publish(std::iter::once(csv).chain(figures).chain([json]).collect()).map_err(RunError::from)?;
         if args.json {
-            return Ok(text);
+            return Ok((text, csv_path.clone()));
         }
-        Ok(format!(
+        let report = format!(
             "{}{}\nsolver: {}; {}\nwrote {}\n",
             if from_file { format!("read {}\n", path.display()) } else { String::new() },
             summary.line(stats.wall_seconds),
             stats.tolerances,
             stats.solver,
             crate::naming::and_list(&written),
-        ))
+        );
+        Ok((report, csv_path.clone()))
     })();
     if result.is_err() && created {
         // Nothing was published: leave no empty directory behind either.

@@ -4,6 +4,7 @@
 //! renames.
 
 pub mod atomic;
+pub mod compare;
 pub mod csv;
 pub mod figure;
 pub mod manifest;

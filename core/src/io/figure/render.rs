@@ -140,6 +140,13 @@ fn bounds(points: impl Iterator<Item = (f64, f64)>) -> ([f64; 2], [f64; 2]) {
         if r[1] - r[0] <= 1e-12 * (1.0 + r[1].abs()) {
             return [r[0] - 0.5 - 0.05 * r[0].abs(), r[1] + 0.5 + 0.05 * r[1].abs()];
         }
+        // A variation below a millionth of the values is drawn flat (rounding noise, not
+        // an axis of ten-digit ticks).
+        let least = 1e-6 * r[0].abs().max(r[1].abs());
+        if r[1] - r[0] < least {
+            let c = (r[0] + r[1]) / 2.0;
+            return [c - least / 2.0, c + least / 2.0];
+        }
         let p = if pad { 0.05 * (r[1] - r[0]) } else { 0.0 };
         [r[0] - p, r[1] + p]
     };
