@@ -242,3 +242,56 @@ fn sweeps_of_other_overrides_and_their_shards_land_beside_each_other() {
         std::fs::read(tmp.path().join("all").join(format!("{loaded}.csv"))).unwrap()
     );
 }
+
+/// A scenario study's manifest sums its points' solver counts: a two-point study of lab
+/// test 1 over `LAGR` against the two `simulate` runs of those values.
+#[test]
+fn a_scenario_study_records_its_runs_solver_counts_summed() {
+    let tmp = tempfile::Builder::new().prefix("knuckle-manifest-solver").tempdir().unwrap();
+    let dir = tmp.path();
+    let study = dir.join("two.toml");
+    std::fs::write(
+        &study,
+        "name = \"two\"\ndescription = \"lab test 1 at two gear ratios\"\nkind = \"scenario\"\n\
+         scenario = \"lab-test-1\"\nconfiguration = \"short\"\nload_kg = 16.0\n\n\
+         [[vary]]\nparameter = \"LAGR\"\nvalues = [20.0, 30.0]\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let m: Value = serde_json::from_str(&ok(&knuckle(&[
+        "sweep",
+        study.to_str().unwrap(),
+        "--json",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ])))
+    .unwrap();
+    let mut sum = [0u64; 4];
+    for lagr in ["20", "30"] {
+        let run: Value = serde_json::from_str(&ok(&knuckle(&[
+            "simulate",
+            "lab-test-1",
+            "--set",
+            &format!("LAGR={lagr}"),
+            "--json",
+            "--out",
+            out.to_str().unwrap(),
+        ])))
+        .unwrap();
+        for (k, key) in ["steps", "right_hand_sides", "factorizations", "newton_iterations"].iter().enumerate() {
+            sum[k] += run["solver"][key].as_u64().unwrap();
+        }
+    }
+    let got: Vec<u64> = ["steps", "right_hand_sides", "factorizations", "newton_iterations"]
+        .iter()
+        .map(|k| m["solver"][k].as_u64().unwrap_or_else(|| panic!("{k} in {}", m["solver"])))
+        .collect();
+    assert_eq!(got, sum, "the study's counts are its runs'");
+    assert_eq!(m["solver"]["method"], "BDF");
+    // A static study solves nothing in time: no solver record.
+    let s: Value =
+        serde_json::from_str(&ok(&knuckle(&["sweep", "fig-5.2", "--json", "--quiet", "--out", out.to_str().unwrap()])))
+            .unwrap();
+    assert!(s.get("solver").is_none(), "{}", s["solver"]);
+}

@@ -257,6 +257,10 @@ pub struct SweepManifest {
     pub failed_points: usize,
     /// Points outside the actuators' strokes.
     pub points_outside_the_strokes: usize,
+    /// A scenario study's solver: its runs' tolerances and their counts summed over the
+    /// points (absent for a static study, which solves no equations of motion in time).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub solver: Option<SolverRecord>,
     /// The summary's figures: the peak actuator forces of each curve, the highest tip.
     pub summary: Vec<Figure>,
     /// The files written beside the manifest.

@@ -79,6 +79,7 @@ fn sweep_manifest(
         study: FileRef { name: study.name.clone(), file: study.file.clone(), sha256: study.sha256.clone() },
         configurations: study.configurations.iter().map(|c| c.name().to_string()).collect(),
         overrides: recorded.clone(),
+        solver: result.solver.as_ref().map(|(t, s)| crate::io::manifest::SolverRecord::new(t, s)),
         points: result.points,
         failed_points: result.failed,
         points_outside_the_strokes: result.outside,

@@ -66,6 +66,8 @@ pub(super) struct Row {
     pub(super) tilting: Option<f64>,
     /// A scenario run's figures.
     pub(super) figures: Option<crate::io::summary::Figures>,
+    /// A scenario run's solver: its tolerances and what it did.
+    pub(super) solver: Option<(crate::sim::solver::Tolerances, crate::sim::solver::SolverStatistics)>,
     /// A static point's statics.
     pub(super) statics: Option<crate::study::statics::StaticPoint>,
     pub(super) failed: bool,
@@ -81,6 +83,7 @@ impl Row {
             tip: None,
             tilting: None,
             figures: None,
+            solver: None,
             statics: None,
             failed: true,
             outside: false,
@@ -111,12 +114,13 @@ pub(super) fn scenario_row(study: &Study, overrides: &[(String, f64)], i: usize,
     };
     let mut summary = Summary::new(scenario);
     let options = RunOptions { output_interval: None, ..RunOptions::default() };
-    if let Err(e) = run_streamed(scenario, &model, options, |s, _| {
+    let stats = match run_streamed(scenario, &model, options, |s, _| {
         summary.add(s);
         Ok(())
     }) {
-        return failed(t, e.to_string());
-    }
+        Ok(stats) => stats,
+        Err(e) => return failed(t, e.to_string()),
+    };
     let f = summary.figures();
     let opt = |v: Option<f64>| v.map_or("NaN".to_string(), |v| computed(v).to_string());
     let [a, b, c] = f.peak_currents.map(computed);
@@ -134,6 +138,7 @@ pub(super) fn scenario_row(study: &Study, overrides: &[(String, f64)], i: usize,
         tip: None,
         tilting: None,
         figures: Some(f),
+        solver: Some((stats.tolerances, stats.solver)),
         statics: None,
         failed: false,
         outside: false,
@@ -180,6 +185,7 @@ pub(super) fn row(study: &Study, curve: &mut CurveValues, p: &Point, out: &mut S
                 tip: s.within_strokes.then_some([s.tip[2], s.reach]),
                 tilting: s.within_strokes.then_some(s.tilting_moment),
                 figures: None,
+                solver: None,
                 statics: Some(s),
                 failed: false,
                 outside: !s.within_strokes,

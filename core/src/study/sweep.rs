@@ -57,6 +57,9 @@ pub struct SweepResult {
     pub figures: Vec<Option<crate::io::summary::Figures>>,
     /// A static study's statics per point, in order (`None`: the point failed).
     pub statics: Vec<Option<crate::study::statics::StaticPoint>>,
+    /// A scenario study's solver: the tolerances of its runs and their counts summed over
+    /// the points that ran (`None` for a static study).
+    pub solver: Option<(crate::sim::solver::Tolerances, crate::sim::solver::SolverStatistics)>,
 }
 
 /// Errors of a sweep.
@@ -213,6 +216,10 @@ fn summarize(study: &Study, csv: String, rows: &[Row], wall_seconds: f64) -> Swe
     let figures = if study.kind == StudyKind::Scenario { rows.iter().map(|r| r.figures).collect() } else { Vec::new() };
     let statics = if study.kind == StudyKind::Static { rows.iter().map(|r| r.statics).collect() } else { Vec::new() };
     let peaks = if study.kind == StudyKind::Scenario { Vec::new() } else { peaks };
+    let solver = rows.iter().filter_map(|r| r.solver).reduce(|(t, mut a), (_, b)| {
+        a.add(&b);
+        (t, a)
+    });
     SweepResult {
         csv,
         points: rows.len(),
@@ -224,6 +231,7 @@ fn summarize(study: &Study, csv: String, rows: &[Row], wall_seconds: f64) -> Swe
         max_tilting,
         figures,
         statics,
+        solver,
     }
 }
 

@@ -117,6 +117,18 @@ pub struct SolverStatistics {
 }
 
 impl SolverStatistics {
+    /// Adds `other`'s counts (the runs of a study's points together).
+    pub fn add(&mut self, other: &SolverStatistics) {
+        self.segments += other.segments;
+        self.steps += other.steps;
+        self.rejected_steps += other.rejected_steps;
+        self.newton_iterations += other.newton_iterations;
+        self.newton_failures += other.newton_failures;
+        self.factorizations += other.factorizations;
+        self.right_hand_sides += other.right_hand_sides;
+        self.jacobian_evaluations += other.jacobian_evaluations;
+    }
+
     /// Adds the counts diffsol kept for one segment.
     fn add_segment(&mut self, s: &OdeSolverStatistics) {
         self.rejected_steps += s.number_of_error_test_failures as u64;
