@@ -2,8 +2,9 @@
 //! written and checked by what it contains: panel titles, axes with quantity and unit,
 //! the series and their legends with units, the summary's peaks present (the min-max
 //! decimation keeps them), marks at the stop switches' trips and the motors' failures,
-//! the tip path and the workspace at one scale, the tilting moment as a colour map, and
-//! the PNG's size and resolution.
+//! the tip path and the workspace at one scale, the tilting moment as a colour map; each
+//! figure rendered as SVG holding its titles, units and legends, and the PNG's size and
+//! resolution.
 
 use knuckle::io::figure::render::{panel_ranges, plot_pixels, png, svg, PNG_SCALE, SVG_WIDTH};
 use knuckle::io::figure::run::FigureSamples;
@@ -57,6 +58,28 @@ fn peak_of(figure: &Figure, title: &str, label: &str) -> f64 {
     series[0].peak()
 }
 
+/// The SVG of `figure` holds every panel's title and axis labels (as text, XML-escaped
+/// or not) and a legend entry per series.
+fn rendered_with_its_labels(name: &str, figure: &Figure) {
+    let text = svg(figure).unwrap();
+    assert!(text.starts_with("<svg") && text.trim_end().ends_with("</svg>"), "{name}");
+    let has = |s: &str| {
+        let escaped = s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;");
+        text.contains(s)
+            || text.contains(&escaped)
+            || text.contains(&escaped.replace('\'', "&apos;"))
+            || text.contains(&escaped.replace('\'', "&#39;"))
+    };
+    for p in &figure.panels {
+        for label in [&p.title, &p.x_label, &p.y_label] {
+            assert!(has(label), "{name}: {label:?} is not in the SVG");
+        }
+        for s in p.series().iter().take(14) {
+            assert!(has(&s.label), "{name}: the legend {:?} is not in the SVG", s.label);
+        }
+    }
+}
+
 /// Whether the panel's ranges give a unit the same length on both axes.
 fn one_to_one(panel: &Panel) -> bool {
     let (x, y) = panel_ranges(panel, 1.0);
@@ -73,6 +96,7 @@ fn every_scenario_figure_shows_the_summary_peaks_and_its_events() {
         assert_eq!(figure.title, s.description, "{name}: the title is the description, said once");
         assert_eq!(figure.subtitle, [format!("knuckle simulate {name}")]);
         axes_are_labelled(&name, &figure);
+        rendered_with_its_labels(&name, &figure);
         // The summary's peaks (from the steps) are the figure's, to rounding.
         for (peak, title, label, scale) in [
             ("peak_theta2_ddot_rad_s2", "angular accelerations", "theta2 (lower arm)", degrees),
@@ -148,6 +172,7 @@ fn every_study_figure_labels_its_curves_with_units_and_marks_its_points() {
         };
         assert_eq!(figure.title, study.description, "{name}: the title said once");
         axes_are_labelled(&name, &figure);
+        rendered_with_its_labels(&name, &figure);
         for p in &figure.panels {
             for s in p.series().iter().filter(|s| s.style != Style::Crosses) {
                 if !study.vary.is_empty() {
