@@ -5,8 +5,9 @@ use std::process::ExitCode;
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 use knuckle::cli::{
-    compare_command, fmu_command, kinematics_command, parameters_command, scenarios_command, simulate_command,
-    studies_command, sweep_command, CompareArgs, FmuArgs, KinematicsArgs, ParametersArgs, SimulateArgs, SweepArgs,
+    compare_command, fmu_command, kinematics_command, parameters_command, replay_command, scenarios_command,
+    simulate_command, studies_command, sweep_command, CompareArgs, FmuArgs, KinematicsArgs, ParametersArgs, ReplayArgs,
+    SimulateArgs, SweepArgs,
 };
 
 /// knuckle: modelling, simulation and design of marine knuckle-boom cranes.
@@ -28,6 +29,8 @@ enum Command {
     /// Overlay runs of `simulate` (their CSVs, each with its manifest) in one figure and
     /// put their summary figures side by side with the differences.
     Compare(CompareArgs),
+    /// Write a run's 3-D replay: one HTML page (three.js, no network) beside its CSV.
+    Replay(ReplayArgs),
     /// List the built-in scenarios.
     Scenarios,
     /// List every parameter `--set` and scenario files take: name, value, unit, meaning.
@@ -54,6 +57,7 @@ fn main() -> ExitCode {
         Command::Kinematics(args) => kinematics_command(&args),
         Command::Simulate(args) => simulate_command(&args),
         Command::Compare(args) => compare_command(&args),
+        Command::Replay(args) => replay_command(&args),
         Command::Scenarios => Ok(scenarios_command()),
         Command::Parameters(args) => parameters_command(&args),
         Command::Sweep(args) => sweep_command(&args),

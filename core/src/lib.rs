@@ -18,6 +18,7 @@ pub mod fmi;
 pub mod io;
 pub mod mechanics;
 pub mod naming;
+pub mod replay;
 pub mod scenario;
 pub mod sim;
 pub mod spec;

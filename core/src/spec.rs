@@ -116,6 +116,8 @@ pub struct CraneSpec {
     pub functions: CraneFunctions,
     /// The indices of the parameters the simulator names.
     pub param: Parameters,
+    /// The spec file's text the code was generated from.
+    pub source: &'static str,
 }
 
 impl CraneSpec {
@@ -160,7 +162,7 @@ static CRANE: LazyLock<Result<CraneSpec, String>> = LazyLock::new(|| {
     expect("coordinate", info.coordinates, &[(theta1, "theta1"), (theta2, "theta2"), (theta3, "theta3")])?;
     expect("link", info.links, &[(link::lower_actuator, "lower_actuator"), (link::upper_actuator, "upper_actuator")])?;
     expect("point", info.points, &[(TIP, "tip")])?;
-    Ok(CraneSpec { info, functions, param: Parameters::of(info).map_err(bad)? })
+    Ok(CraneSpec { info, functions, param: Parameters::of(info).map_err(bad)?, source: entry.source })
 });
 
 /// The crane spec, found and checked on the first call.

@@ -64,6 +64,9 @@ pub struct SpecEntry {
     pub evaluate_any: fn(Variant, &[f64]) -> AnyEvaluation,
     /// The simulator's functions, for a spec of the crane's shape.
     pub crane: Option<CraneFunctions>,
+    /// The spec file's text, as it was when the code was generated (its SHA-256 is
+    /// [`SpecInfo::sha256`]): the frames and points the replay viewer draws.
+    pub source: &'static str,
 }
 
 /// Every spec linked into the program, in no particular order.

@@ -52,10 +52,23 @@ pub mod specs {
                     momentum: |q, v, out| knuckle_boom::parametric::momentum(q, parameters(v), out),
                     link_drive_inertias: |v| knuckle_boom::link_drive_inertias(parameters(v)),
                 }),
+                source: spec_source!(knuckle_boom),
             }
         }};
         ($m:ident) => {
-            SpecEntry { info: &$m::SPEC, evaluate_any: |variant, q| evaluate_any!($m, variant, q), crane: None }
+            SpecEntry {
+                info: &$m::SPEC,
+                evaluate_any: |variant, q| evaluate_any!($m, variant, q),
+                crane: None,
+                source: spec_source!($m),
+            }
+        };
+    }
+
+    /// The text of spec module `$m`'s file, `kinematics-spec/$m.toml`.
+    macro_rules! spec_source {
+        ($m:ident) => {
+            include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../kinematics-spec/", stringify!($m), ".toml"))
         };
     }
 

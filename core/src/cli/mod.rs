@@ -7,6 +7,7 @@ pub mod compare;
 pub mod fmu;
 pub mod kinematics;
 pub mod listings;
+pub mod replay;
 pub mod simulate;
 pub mod slurm;
 pub mod sweep;
@@ -15,6 +16,7 @@ pub use compare::{compare_command, CompareArgs};
 pub use fmu::{fmu_command, FmuArgs};
 pub use kinematics::{kinematics_command, parameter_values, report, KinematicsArgs};
 pub use listings::{parameters_command, scenarios_command, studies_command, ParametersArgs};
+pub use replay::{replay_command, ReplayArgs};
 pub use simulate::{simulate_command, SimulateArgs};
 pub use sweep::{sweep_command, SweepArgs, SweepCommand};
 

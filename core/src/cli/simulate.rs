@@ -33,6 +33,9 @@ pub struct SimulateArgs {
     /// summary.
     #[arg(long)]
     pub json: bool,
+    /// Write the run's 3-D replay too, NAME.html (as `knuckle replay NAME.csv` does).
+    #[arg(long)]
+    pub replay: bool,
 }
 
 /// Runs `knuckle simulate`: the scenario, its CSV (streamed), figure and manifest in
@@ -43,7 +46,14 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
     if variants.len() > 1 {
         return compare_variants(args, &variants);
     }
-    simulate_one(args).map(|(report, _)| report)
+    let (mut report, csv) = simulate_one(args)?;
+    if args.replay {
+        let line = super::replay::write_replay(&csv, &args.run.out, None, &[])?;
+        if !args.json {
+            report.push_str(&line);
+        }
+    }
+    Ok(report)
 }
 
 /// The most runs one `--set` list makes.

@@ -195,22 +195,15 @@ pub fn choose_columns(runs: &[ComparedRun], requested: &[String]) -> Result<Vec<
     }
 }
 
-/// A column's display: title, axis label and the factor from its SI unit (radians in
-/// degrees, as the run figures show them).
+/// A column's display: title (its description in the output table), axis label and the
+/// factor from its SI unit ([`crate::io::outputs::display_label`]).
 fn display(column: &str) -> (String, String, f64) {
-    let known = crate::io::outputs::outputs().iter().find(|q| q.name == column);
-    let (unit, title) = match known {
-        Some(q) => (q.unit.to_string(), q.description.clone()),
-        None => (column.rsplit('_').next().unwrap_or("1").to_string(), column.to_string()),
-    };
-    let suffix = format!("_{}", unit.replace('/', "_").replace(['^', ' '], ""));
-    let stem = column.trim_end_matches(&suffix).replace('_', " ");
-    match unit.as_str() {
-        "rad" => (title, format!("{stem} [deg]"), 180.0 / std::f64::consts::PI),
-        "rad/s" => (title, format!("{stem} [deg/s]"), 180.0 / std::f64::consts::PI),
-        "rad/s^2" => (title, format!("{stem} [deg/s²]"), 180.0 / std::f64::consts::PI),
-        _ => (title, format!("{stem} [{unit}]"), 1.0),
-    }
+    let title = crate::io::outputs::outputs()
+        .iter()
+        .find(|q| q.name == column)
+        .map_or_else(|| column.to_string(), |q| q.description.clone());
+    let (label, scale) = crate::io::outputs::display_label(column);
+    (title, label, scale)
 }
 
 /// The figure overlaying `columns` of `runs`: a panel per column, a curve per run, each

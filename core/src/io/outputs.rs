@@ -260,6 +260,23 @@ pub fn output(name: &str) -> &'static OutputQuantity {
     outputs().iter().find(|q| q.name == name).unwrap_or_else(|| panic!("no output `{name}` in the output table"))
 }
 
+/// Column `name` as a figure's axis shows it: `stem [unit]` (`lower actuator force [N]`),
+/// angles and their rates in degrees, and the factor from the column's SI value. A name
+/// outside the table keeps its last `_` part as the unit.
+pub fn display_label(name: &str) -> (String, f64) {
+    let unit =
+        outputs().iter().find(|q| q.name == name).map_or_else(|| name.rsplit('_').next().unwrap_or("1"), |q| q.unit);
+    let suffix = format!("_{}", unit.replace('/', "_").replace(['^', ' '], ""));
+    let stem = name.strip_suffix(&suffix).unwrap_or(name).replace('_', " ");
+    let degrees = 180.0 / std::f64::consts::PI;
+    match unit {
+        "rad" => (format!("{stem} [deg]"), degrees),
+        "rad/s" => (format!("{stem} [deg/s]"), degrees),
+        "rad/s^2" => (format!("{stem} [deg/s²]"), degrees),
+        _ => (format!("{stem} [{unit}]"), 1.0),
+    }
+}
+
 /// The table as help text: a line per column with its unit and meaning.
 pub fn help_text() -> String {
     let mut out = String::from(

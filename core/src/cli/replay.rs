@@ -1,0 +1,66 @@
+//! `knuckle replay`: a run's 3-D replay page ([`crate::replay`]), NAME.html beside its
+//! CSV (or in `--out`), written atomically.
+
+use std::path::PathBuf;
+
+use super::CliError;
+
+/// Arguments of `knuckle replay`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ReplayArgs {
+    /// A CSV of `knuckle simulate`, with its manifest NAME.json beside it.
+    #[arg(value_name = "RUN.csv")]
+    pub csv: PathBuf,
+    /// Directory for NAME.html (default: the CSV's).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// The page's name, its file's stem (default: the run's name).
+    #[arg(long, value_name = "NAME")]
+    pub name: Option<String>,
+    /// The columns of the page's small plot, comma-separated (default: theta2 and theta3,
+    /// or on the wire the tension and the load's height).
+    #[arg(long, value_delimiter = ',', value_name = "COLUMN,...")]
+    pub plot: Vec<String>,
+}
+
+/// Runs `knuckle replay`.
+pub fn replay_command(args: &ReplayArgs) -> Result<String, CliError> {
+    let dir = match &args.out {
+        Some(d) => d.clone(),
+        None => args.csv.parent().map_or_else(|| PathBuf::from("."), |p| p.to_path_buf()),
+    };
+    write_replay(&args.csv, &dir, args.name.as_deref(), &args.plot)
+}
+
+/// Writes the replay of the run of `csv` into `dir` as NAME.html (`name`, default the
+/// run's name); returns the line saying so.
+pub(crate) fn write_replay(
+    csv: &std::path::Path,
+    dir: &std::path::Path,
+    name: Option<&str>,
+    plot: &[String],
+) -> Result<String, CliError> {
+    let failed = |e: crate::replay::ReplayError| CliError::BadArgument(e.to_string());
+    let run = crate::io::compare::read_run(csv).map_err(|e| failed(e.into()))?;
+    let name = match name {
+        Some(n) => {
+            crate::scenario::check_name(n).map_err(|why| CliError::BadArgument(format!("--name: {why}")))?;
+            n.to_string()
+        }
+        None => run.manifest.run.clone(),
+    };
+    let page = crate::replay::page(&run, plot).map_err(failed)?;
+    let created = super::output_directory(dir)?;
+    let path = dir.join(format!("{name}.html"));
+    let written = (|| {
+        crate::io::atomic::check_target(&path)?;
+        crate::io::atomic::publish(vec![crate::io::atomic::Pending::with_text(&path, &page)?])
+    })();
+    if let Err(e) = written {
+        if created {
+            let _ = std::fs::remove_dir(dir);
+        }
+        return Err(CliError::Sweep(e.to_string()));
+    }
+    Ok(format!("wrote {} ({:.1} MB)\n", path.display(), page.len() as f64 / 1e6))
+}

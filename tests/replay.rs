@@ -1,0 +1,255 @@
+//! Issue 30: the 3-D replay in a real headless Chromium (Debian's
+//! `chromium-headless-shell`, which `.ci/run` installs; WebGL through ANGLE and
+//! SwiftShader). For lab-test-3 (the slew), pendulum-follow and pendulum-release (the load
+//! on the wire), at several row instants: the tip and the actuator lengths the page
+//! rendered, through its own forward kinematics from the angles, equal the CSV's within
+//! 2e-6 m, the load where the CSV has it; a screenshot shows the load at the pixel the page
+//! projects it to, and two instants give different pictures; a negative control (the page
+//! of the same run with the upper arm 1 cm longer) fails the check. The CLI's refusals
+//! (no manifest, another spec) at exit 2 with nothing written.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn knuckle(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_knuckle")).args(args).output().unwrap()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Debian's headless Chromium.
+fn chromium() -> PathBuf {
+    for p in ["/usr/lib/chromium/chromium-headless-shell", "/usr/bin/chromium-headless-shell"] {
+        if Path::new(p).is_file() {
+            return p.into();
+        }
+    }
+    panic!(
+        "chromium-headless-shell is missing: `apt-get install chromium-headless-shell fonts-dejavu-core` \
+         (.ci/run installs it)"
+    );
+}
+
+/// Chromium on `page` at `#t=T` in a 960 x 640 window: `--dump-dom` (or a screenshot to
+/// `png`); returns stdout.
+fn browse(page: &Path, t: f64, png: Option<&Path>, profile: &Path) -> String {
+    let url = format!("file://{}#t={t}", page.display());
+    let mut c = Command::new(chromium());
+    c.args([
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--use-angle=swiftshader",
+        "--enable-unsafe-swiftshader",
+        "--hide-scrollbars",
+        "--force-device-scale-factor=1",
+        "--window-size=960,640",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--no-first-run",
+    ]);
+    c.arg(format!("--user-data-dir={}", profile.display()));
+    match png {
+        Some(p) => c.arg(format!("--screenshot={}", p.display())),
+        None => c.arg("--dump-dom"),
+    };
+    let o = c.arg(&url).output().unwrap();
+    assert!(o.status.success(), "chromium on {url}: {}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8_lossy(&o.stdout).to_string()
+}
+
+/// The attribute `name` of the page's `<output id="replay-state">` in `dom`.
+fn state(dom: &str, name: &str) -> String {
+    let start = dom.find("<output id=\"replay-state\"").unwrap_or_else(|| panic!("no replay-state in {dom:.300}"));
+    let tag = &dom[start..start + dom[start..].find('>').unwrap()];
+    let key = format!("{name}=\"");
+    let at = tag.find(&key).unwrap_or_else(|| panic!("no {name} in {tag}")) + key.len();
+    tag[at..at + tag[at..].find('"').unwrap()].to_string()
+}
+
+fn numbers(text: &str) -> Vec<f64> {
+    text.split(',').map(|v| v.parse().unwrap()).collect()
+}
+
+/// The page's data (its inlined JSON).
+fn page_data(page: &Path) -> serde_json::Value {
+    let html = std::fs::read_to_string(page).unwrap();
+    let start = html.find("id=\"replay-data\">").unwrap() + "id=\"replay-data\">".len();
+    let end = start + html[start..].find("</script>").unwrap();
+    serde_json::from_str(&html[start..end].replace("<\\/", "</")).unwrap()
+}
+
+/// A run's CSV as columns by name.
+fn columns(csv: &Path) -> std::collections::HashMap<String, Vec<f64>> {
+    let mut reader = csv::Reader::from_path(csv).unwrap();
+    let header: Vec<String> = reader.headers().unwrap().iter().map(str::to_string).collect();
+    let mut out: std::collections::HashMap<String, Vec<f64>> = header.iter().map(|h| (h.clone(), Vec::new())).collect();
+    for r in reader.records() {
+        for (h, v) in header.iter().zip(r.unwrap().iter()) {
+            out.get_mut(h).unwrap().push(v.parse().unwrap());
+        }
+    }
+    out
+}
+
+/// Checks the page at `t` against the CSV's row at `t`: tip and links within 2e-6 m, the
+/// load within 1e-6 m; returns the DOM's load pixel.
+fn check(
+    page: &Path,
+    t: f64,
+    csv: &std::collections::HashMap<String, Vec<f64>>,
+    profile: &Path,
+) -> Result<Option<[f64; 2]>, String> {
+    let dom = browse(page, t, None, profile);
+    if state(&dom, "data-ready") != "1" {
+        return Err("not ready".into());
+    }
+    let shown_t: f64 = state(&dom, "data-t").parse().unwrap();
+    let row = csv["time_s"].iter().position(|&x| (x - t).abs() <= 1e-9 * (1.0 + t.abs())).expect("a row at t");
+    if (shown_t - csv["time_s"][row]).abs() > 1e-9 {
+        return Err(format!("page at {shown_t} s, row at {}", csv["time_s"][row]));
+    }
+    let want = |c: &str| csv[c][row];
+    let tip = numbers(&state(&dom, "data-tip-rendered"));
+    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+        let d = (tip[k] - want(&format!("tip_{axis}_m"))).abs();
+        if d > 2e-6 {
+            return Err(format!(
+                "t = {t}: tip {axis} rendered {} vs CSV {} ({d:.2e} m)",
+                tip[k],
+                want(&format!("tip_{axis}_m"))
+            ));
+        }
+    }
+    let links = numbers(&state(&dom, "data-links-rendered"));
+    for (k, link) in ["lower", "upper"].iter().enumerate() {
+        let d = (links[k] - want(&format!("{link}_actuator_length_m"))).abs();
+        if d > 2e-6 {
+            return Err(format!("t = {t}: {link} actuator rendered {} vs CSV ({d:.2e} m)", links[k]));
+        }
+    }
+    assert!(state(&dom, "data-webgl").contains("SwiftShader"), "{}", state(&dom, "data-webgl"));
+    if want("load_x_m").is_nan() {
+        return Ok(None);
+    }
+    let load = numbers(&state(&dom, "data-load-rendered"));
+    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+        let d = (load[k] - want(&format!("load_{axis}_m"))).abs();
+        if d > 1e-6 {
+            return Err(format!("t = {t}: load {axis} rendered {} vs CSV ({d:.2e} m)", load[k]));
+        }
+    }
+    let px = numbers(&state(&dom, "data-load-px"));
+    Ok(Some([px[0], px[1]]))
+}
+
+/// Whether the screenshot's pixels around `at` (within 3 px) include the load's blue.
+fn load_blue_at(png: &Path, at: [f64; 2]) -> bool {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(png).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let channels = info.color_type.samples();
+    let (x0, y0) = (at[0].round() as i64, at[1].round() as i64);
+    (-3..=3).any(|dy| {
+        (-3..=3).any(|dx| {
+            let (x, y) = (x0 + dx, y0 + dy);
+            if x < 0 || y < 0 || x >= info.width as i64 || y >= info.height as i64 {
+                return false;
+            }
+            let i = (y as usize * info.width as usize + x as usize) * channels;
+            let (r, g, b) = (buf[i] as i32, buf[i + 1] as i32, buf[i + 2] as i32);
+            b > r + 40 && b > g + 10
+        })
+    })
+}
+
+#[test]
+fn replays_render_the_csvs_pose_in_headless_chromium() {
+    let tmp = tempfile::Builder::new().prefix("knuckle-replay").tempdir().unwrap();
+    let dir = tmp.path();
+    let profile = dir.join("profile");
+    for name in ["lab-test-3", "pendulum-follow", "pendulum-release"] {
+        let o = knuckle(&["simulate", name, "--replay", "--out", s(dir)]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let page = dir.join(format!("{name}.html"));
+        let csv = columns(&dir.join(format!("{name}.csv")));
+        let data = page_data(&page);
+        let t: Vec<f64> = data["t"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        let instants = [t[0], t[t.len() / 3], t[2 * t.len() / 3], t[t.len() - 1]];
+        let mut pixels = Vec::new();
+        for &at in &instants {
+            pixels.push(check(&page, at, &csv, &profile).unwrap_or_else(|e| panic!("{name}: {e}")));
+        }
+        // Screenshots: the load where the page projects it, and two instants differ.
+        let (a, b) = (dir.join(format!("{name}-a.png")), dir.join(format!("{name}-b.png")));
+        browse(&page, instants[1], Some(&a), &profile);
+        browse(&page, instants[3], Some(&b), &profile);
+        assert_ne!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap(), "{name}: two instants, two pictures");
+        if let Some(px) = pixels[1] {
+            assert!(load_blue_at(&a, px), "{name}: the load is drawn at {px:?}");
+        }
+        // The negative control: the same run drawn with the upper arm 1 cm longer.
+        let html = std::fs::read_to_string(&page).unwrap();
+        let tip =
+            data["geometry"]["points"].as_array().unwrap().iter().find(|p| p["name"] == "tip").unwrap()["at"].clone();
+        let longer = tip.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect::<Vec<_>>();
+        let (from, to) = (
+            serde_json::to_string(&tip).unwrap(),
+            serde_json::to_string(&[longer[0], longer[1] + 0.01, longer[2]]).unwrap(),
+        );
+        assert!(html.contains(&format!("\"name\":\"tip\",\"frame\":\"upper_arm\",\"at\":{from}")));
+        let wrong = dir.join(format!("{name}-longer.html"));
+        std::fs::write(&wrong, html.replace(&format!("\"at\":{from}"), &format!("\"at\":{to}"))).unwrap();
+        let e = check(&wrong, instants[1], &csv, &profile).expect_err("1 cm more upper arm fails the check");
+        assert!(e.contains("tip"), "{name}: {e}");
+    }
+}
+
+#[test]
+fn a_replay_needs_the_runs_manifest_and_this_builds_spec() {
+    let tmp = tempfile::Builder::new().prefix("knuckle-replay-bad").tempdir().unwrap();
+    let dir = tmp.path();
+    let o = knuckle(&["simulate", "lab-test-3", "--out", s(dir)]);
+    assert!(o.status.success());
+    let lone = dir.join("lone.csv");
+    std::fs::copy(dir.join("lab-test-3.csv"), &lone).unwrap();
+    let o = knuckle(&["replay", s(&lone), "--out", s(&dir.join("a"))]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("lone.json: no manifest"));
+    assert!(!dir.join("a").exists());
+    let manifest = dir.join("lab-test-3.json");
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    let mut m: serde_json::Value = serde_json::from_str(&text).unwrap();
+    m["spec"]["sha256"] = "0".repeat(64).into();
+    std::fs::write(&manifest, serde_json::to_string(&m).unwrap()).unwrap();
+    let o = knuckle(&["replay", s(&dir.join("lab-test-3.csv"))]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("the run was made with spec kinematics-spec/knuckle_boom.toml"), "{err}");
+    assert!(!dir.join("lab-test-3.html").exists(), "nothing written");
+}
+
+#[test]
+fn a_600_s_run_replays_in_under_5_mb() {
+    let tmp = tempfile::Builder::new().prefix("knuckle-replay-long").tempdir().unwrap();
+    let dir = tmp.path();
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/wave-follow-upper.toml"))
+        .unwrap()
+        .replace("name = \"wave-follow-upper\"", "name = \"long-wave\"")
+        .replace("duration_s = 9.4", "duration_s = 600.0");
+    assert!(text.contains("600.0"));
+    std::fs::write(dir.join("long-wave.toml"), text).unwrap();
+    let o = knuckle(&["simulate", s(&dir.join("long-wave.toml")), "--replay", "--out", s(dir)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let bytes = std::fs::metadata(dir.join("long-wave.html")).unwrap().len();
+    assert!(bytes < 5_000_000, "{bytes} bytes");
+    let data = page_data(&dir.join("long-wave.html"));
+    let kept = data["resampled"]["kept"].as_u64().unwrap();
+    // At most 25 rows a second over 600 s (a slot the solver stepped over has none), and
+    // the rows where a stop flag changes.
+    assert!((14_500..15_100).contains(&kept), "{kept} rows kept");
+}
