@@ -308,3 +308,31 @@ fn an_unknown_format_is_refused_with_the_formats_there_are() {
     assert_eq!(files, ["lab-test-3.csv", "lab-test-3.svg", "lab-test-3.png"]);
     assert!(std::fs::read(out.join("lab-test-3.png")).unwrap().starts_with(b"\x89PNG"));
 }
+
+#[test]
+fn points_that_cannot_be_evaluated_are_drawn_and_listed() {
+    // Fig. 5.2's geometry with the lower actuator's top pin below the arm by the joint's
+    // height (u = h = 0.45 m) and as far along it as the base pin (b = a = 0.5 m): at
+    // theta2 = 0 the two pins meet, the actuator has no length and the pose no statics.
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/studies/fig-5.2.toml"))
+        .unwrap()
+        .replace("name = \"fig-5.2\"", "name = \"singular\"")
+        .replace("u = 0.3\n", "u = 0.45\n")
+        .replace("from = 0.0\nstep = 0.05\ncount = 10", "from = 0.5\nstep = 0.1\ncount = 2")
+        .replace(
+            "theta2_deg = { from = 5.0, to = 85.0, step = 0.5 }",
+            "theta2_deg = { from = 0.0, to = 40.0, step = 5.0 }",
+        );
+    let tmp = tempfile::Builder::new().prefix("knuckle-figure-singular").tempdir().unwrap();
+    let path = tmp.path().join("singular.toml");
+    std::fs::write(&path, text).unwrap();
+    let study = Study::read(&path).unwrap();
+    let result = sweep(&study, &[], SweepOptions::default()).unwrap();
+    assert_eq!(result.failed, 1, "the pose at 0 deg of a = 0.5 m fails");
+    let figure = result.figure(&study, "").unwrap();
+    let force = &panels(&figure, "(a)")[0];
+    let unevaluable = force.series().iter().find(|s| s.label.starts_with("not evaluable")).expect("drawn");
+    assert_eq!(unevaluable.points, [(0.0, 0.0)]);
+    assert!(force.notes.iter().any(|n| n == "a = 0.5 m: not evaluable at theta2 = 0 deg"), "{:?}", force.notes);
+    assert!(force.series().iter().filter(|s| s.label.starts_with("a = ")).all(|s| s.style == Style::LineAndMarkers));
+}

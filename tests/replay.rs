@@ -253,3 +253,78 @@ fn a_600_s_run_replays_in_under_5_mb() {
     // the rows where a stop flag changes.
     assert!((14_500..15_100).contains(&kept), "{kept} rows kept");
 }
+
+/// The glTF binary (`replay --format glb`) parsed and validated by the `gltf` crate: one
+/// rotation channel per joint over the replay's rows, and the tip that its node hierarchy
+/// puts at each row where the CSV has it (f32 precision: 1e-5 m).
+#[test]
+fn the_gltf_export_animates_the_joints_to_the_csvs_tip() {
+    use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion};
+    let tmp = tempfile::Builder::new().prefix("knuckle-replay-glb").tempdir().unwrap();
+    let dir = tmp.path();
+    for name in ["lab-test-1", "lab-test-3"] {
+        let o = knuckle(&["simulate", name, "--out", s(dir)]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let o = knuckle(&["replay", s(&dir.join(format!("{name}.csv"))), "--format", "both"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(dir.join(format!("{name}.html")).is_file());
+        let bytes = std::fs::read(dir.join(format!("{name}.glb"))).unwrap();
+        let (document, buffers, _) = gltf::import_slice(&bytes).expect("a valid glTF 2.0 binary");
+        let animation = document.animations().next().expect("an animation");
+        let channels: Vec<_> = animation.channels().collect();
+        assert_eq!(channels.len(), 3, "{name}: a channel per joint");
+        let node_name = |n: &gltf::Node| n.name().unwrap_or("").to_string();
+        let mut rotations = std::collections::HashMap::new();
+        let mut times = Vec::new();
+        for c in &channels {
+            assert_eq!(c.target().property(), gltf::animation::Property::Rotation);
+            let reader = c.reader(|b| Some(&buffers[b.index()]));
+            times = reader.read_inputs().unwrap().collect::<Vec<f32>>();
+            let gltf::animation::util::ReadOutputs::Rotations(r) = reader.read_outputs().unwrap() else { panic!() };
+            rotations.insert(node_name(&c.target().node()), r.into_f32().collect::<Vec<[f32; 4]>>());
+        }
+        let data = page_data(&dir.join(format!("{name}.html")));
+        assert_eq!(times.len(), data["t"].as_array().unwrap().len(), "{name}: the page's rows");
+        // The chain root -> base -> lower_arm -> upper_arm -> tip, below the z-up root.
+        let nodes: Vec<gltf::Node> = document.nodes().collect();
+        let find = |n: &str| nodes.iter().find(|x| node_name(x) == n).unwrap_or_else(|| panic!("no node {n}"));
+        let csv = columns(&dir.join(format!("{name}.csv")));
+        let mut worst: f64 = 0.0;
+        for (i, &t) in times.iter().enumerate() {
+            let mut pose = Isometry3::identity();
+            for frame in ["base", "lower_arm", "upper_arm"] {
+                let (translation, _, _) = find(frame).transform().decomposed();
+                let r = rotations[frame][i];
+                let q = UnitQuaternion::from_quaternion(Quaternion::new(
+                    r[3] as f64,
+                    r[0] as f64,
+                    r[1] as f64,
+                    r[2] as f64,
+                ));
+                let local = Isometry3::from_parts(
+                    Translation3::new(translation[0] as f64, translation[1] as f64, translation[2] as f64),
+                    q,
+                );
+                pose *= local;
+            }
+            let (tip_at, _, _) = find("tip").transform().decomposed();
+            let tip = pose * Point3::new(tip_at[0] as f64, tip_at[1] as f64, tip_at[2] as f64);
+            let row = csv["time_s"]
+                .iter()
+                .enumerate()
+                .min_by(|a, b| (a.1 - t as f64).abs().total_cmp(&(b.1 - t as f64).abs()))
+                .unwrap()
+                .0;
+            for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+                worst = worst.max((tip[k] - csv[&format!("tip_{axis}_m")][row]).abs());
+            }
+        }
+        assert!(worst < 1e-5, "{name}: the glTF's tip {worst:.2e} m off the CSV's");
+        // The root turns the CSV's z up to glTF's y up.
+        let (_, root, _) = nodes[0].transform().decomposed();
+        assert!(
+            (root[0] + std::f32::consts::FRAC_1_SQRT_2).abs() < 1e-6
+                && (root[3] - std::f32::consts::FRAC_1_SQRT_2).abs() < 1e-6
+        );
+    }
+}

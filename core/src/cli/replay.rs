@@ -21,6 +21,21 @@ pub struct ReplayArgs {
     /// or on the wire the tension and the load's height).
     #[arg(long, value_delimiter = ',', value_name = "COLUMN,...")]
     pub plot: Vec<String>,
+    /// What to write: html (the page), glb (a glTF 2.0 binary with one animation channel
+    /// per joint, for Blender and other tools) or both.
+    #[arg(long, value_enum, default_value_t = ReplayFormat::Html)]
+    pub format: ReplayFormat,
+}
+
+/// The files `knuckle replay` writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ReplayFormat {
+    /// NAME.html, the page.
+    Html,
+    /// NAME.glb, the glTF 2.0 binary.
+    Glb,
+    /// Both.
+    Both,
 }
 
 /// Runs `knuckle replay`.
@@ -29,17 +44,19 @@ pub fn replay_command(args: &ReplayArgs) -> Result<String, CliError> {
         Some(d) => d.clone(),
         None => args.csv.parent().map_or_else(|| PathBuf::from("."), |p| p.to_path_buf()),
     };
-    write_replay(&args.csv, &dir, args.name.as_deref(), &args.plot)
+    write_replay(&args.csv, &dir, args.name.as_deref(), &args.plot, args.format)
 }
 
-/// Writes the replay of the run of `csv` into `dir` as NAME.html (`name`, default the
-/// run's name); returns the line saying so.
+/// Writes the replay of the run of `csv` into `dir` as NAME.html and/or NAME.glb
+/// (`name`, default the run's name), published together; returns the line saying so.
 pub(crate) fn write_replay(
     csv: &std::path::Path,
     dir: &std::path::Path,
     name: Option<&str>,
     plot: &[String],
+    format: ReplayFormat,
 ) -> Result<String, CliError> {
+    use crate::io::atomic::{check_target, publish, Pending};
     let failed = |e: crate::replay::ReplayError| CliError::BadArgument(e.to_string());
     let run = crate::io::compare::read_run(csv).map_err(|e| failed(e.into()))?;
     let name = match name {
@@ -49,12 +66,21 @@ pub(crate) fn write_replay(
         }
         None => run.manifest.run.clone(),
     };
-    let page = crate::replay::page(&run, plot).map_err(failed)?;
+    let mut files: Vec<(std::path::PathBuf, Vec<u8>)> = Vec::new();
+    if format != ReplayFormat::Glb {
+        files.push((dir.join(format!("{name}.html")), crate::replay::page(&run, plot).map_err(failed)?.into_bytes()));
+    }
+    if format != ReplayFormat::Html {
+        files.push((dir.join(format!("{name}.glb")), crate::replay::glb(&run).map_err(failed)?));
+    }
     let created = super::output_directory(dir)?;
-    let path = dir.join(format!("{name}.html"));
     let written = (|| {
-        crate::io::atomic::check_target(&path)?;
-        crate::io::atomic::publish(vec![crate::io::atomic::Pending::with_text(&path, &page)?])
+        let mut pending = Vec::new();
+        for (path, bytes) in &files {
+            check_target(path)?;
+            pending.push(Pending::with_bytes(path, bytes)?);
+        }
+        publish(pending)
     })();
     if let Err(e) = written {
         if created {
@@ -62,5 +88,7 @@ pub(crate) fn write_replay(
         }
         return Err(CliError::Sweep(e.to_string()));
     }
-    Ok(format!("wrote {} ({:.1} MB)\n", path.display(), page.len() as f64 / 1e6))
+    let lines: Vec<String> =
+        files.iter().map(|(p, b)| format!("wrote {} ({:.1} MB)\n", p.display(), b.len() as f64 / 1e6)).collect();
+    Ok(lines.concat())
 }

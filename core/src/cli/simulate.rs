@@ -48,7 +48,7 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
     }
     let (mut report, csv) = simulate_one(args)?;
     if args.replay {
-        let line = super::replay::write_replay(&csv, &args.run.out, None, &[])?;
+        let line = super::replay::write_replay(&csv, &args.run.out, None, &[], super::replay::ReplayFormat::Html)?;
         if !args.json {
             report.push_str(&line);
         }

@@ -8,6 +8,7 @@
 //! the spec's frames and writes what it rendered into `<output id="replay-state">`.
 
 pub mod geometry;
+pub mod gltf;
 
 use std::path::Path;
 
@@ -85,9 +86,9 @@ struct Resampling {
     kept: usize,
 }
 
-/// What the page inlines.
+/// What the page inlines (and the glTF animates).
 #[derive(Debug, Clone, Serialize)]
-struct ReplayData {
+pub struct ReplayData {
     name: String,
     title: String,
     overrides: String,
@@ -132,6 +133,16 @@ fn significant(v: f64, digits: i32) -> f64 {
 /// columns `plot` in its small plot (default: θ2 and θ3, or with the wire the tension and
 /// the load's height).
 pub fn page(run: &ComparedRun, plot: &[String]) -> Result<String, ReplayError> {
+    Ok(html(&replay_data(run, plot)?))
+}
+
+/// The glTF 2.0 binary of `run` ([`gltf`]).
+pub fn glb(run: &ComparedRun) -> Result<Vec<u8>, ReplayError> {
+    Ok(gltf::glb(&replay_data(run, &[])?))
+}
+
+/// What a replay of `run` shows, checked against this build's spec.
+fn replay_data(run: &ComparedRun, plot: &[String]) -> Result<ReplayData, ReplayError> {
     let csv = run.csv.display().to_string();
     let spec = crate::spec::crane();
     if run.manifest.spec.sha256 != spec.info.sha256 {
@@ -199,7 +210,7 @@ pub fn page(run: &ComparedRun, plot: &[String]) -> Result<String, ReplayError> {
         plot,
         resampled: Resampling { rate_hz: RATE_HZ, rows: t.len(), kept: kept.len() },
     };
-    Ok(html(&data))
+    Ok(data)
 }
 
 /// The model the run ran: its scenario (built in, or its file, which must still have the

@@ -124,7 +124,7 @@ fn static_panels(study: &Study, points: &[Option<StaticPoint>]) -> Vec<Panel> {
         let actuator = if joint == 1 { 0 } else { 1 };
         let name = ["lower", "upper"][actuator];
         let (mut forces, mut lengths, mut elongations) = (Vec::new(), Vec::new(), Vec::new());
-        let (mut outside, mut notes) = (Vec::new(), Vec::new());
+        let (mut outside, mut unevaluable, mut notes) = (Vec::new(), Vec::new(), Vec::new());
         let few = protocol.poses.len() <= 25;
         let style = if few { Style::LineAndMarkers } else { Style::Line };
         for s in 0..series {
@@ -145,7 +145,10 @@ fn static_panels(study: &Study, points: &[Option<StaticPoint>]) -> Vec<Panel> {
                             }
                         }
                     }
-                    None => failed.push(angle),
+                    None => {
+                        failed.push(angle);
+                        unevaluable.push((angle, 0.0));
+                    }
                 }
             }
             // The elongation the curve needs: its length above the curve's shortest (the
@@ -172,10 +175,13 @@ fn static_panels(study: &Study, points: &[Option<StaticPoint>]) -> Vec<Panel> {
             "force per actuator [N]",
             forces,
         );
-        if !outside.is_empty() {
-            if let Content::Curves { series, .. } = &mut force.content {
+        if let Content::Curves { series, .. } = &mut force.content {
+            if !outside.is_empty() {
                 // Drawn first, under the curves.
                 series.insert(0, Series::new("outside the strokes", outside, Style::Crosses, OUTSIDE));
+            }
+            if !unevaluable.is_empty() {
+                series.push(Series::new("not evaluable (drawn at 0 N)", unevaluable, Style::Markers, (120, 120, 120)));
             }
         }
         force.notes = cap(notes);
