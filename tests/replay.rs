@@ -82,14 +82,14 @@ fn page_data(page: &Path) -> serde_json::Value {
     serde_json::from_str(&html[start..end].replace("<\\/", "</")).unwrap()
 }
 
-/// A run's CSV as columns by name.
+/// A CSV as columns by name (a text field as NaN).
 fn columns(csv: &Path) -> std::collections::HashMap<String, Vec<f64>> {
     let mut reader = csv::Reader::from_path(csv).unwrap();
     let header: Vec<String> = reader.headers().unwrap().iter().map(str::to_string).collect();
     let mut out: std::collections::HashMap<String, Vec<f64>> = header.iter().map(|h| (h.clone(), Vec::new())).collect();
     for r in reader.records() {
         for (h, v) in header.iter().zip(r.unwrap().iter()) {
-            out.get_mut(h).unwrap().push(v.parse().unwrap());
+            out.get_mut(h).unwrap().push(v.parse().unwrap_or(f64::NAN));
         }
     }
     out
@@ -327,4 +327,49 @@ fn the_gltf_export_animates_the_joints_to_the_csvs_tip() {
                 && (root[3] - std::f32::consts::FRAC_1_SQRT_2).abs() < 1e-6
         );
     }
+}
+
+/// A static study's page steps through its points with each curve's geometry: the
+/// workspace of both arms, at points of each configuration, against the study's CSV.
+#[test]
+fn a_study_replay_poses_each_point_with_its_curves_geometry() {
+    let tmp = tempfile::Builder::new().prefix("knuckle-replay-study").tempdir().unwrap();
+    let dir = tmp.path();
+    let profile = dir.join("profile");
+    let o = knuckle(&["sweep", "workspace", "--replay", "--quiet", "--out", s(dir)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = columns(&dir.join("workspace.csv"));
+    let page = dir.join("workspace.html");
+    let n = csv["point"].len();
+    // Points of the long arm and of the short one (the second half).
+    for point in [0, 5000, n / 2 + 777, n - 1] {
+        let dom = browse(&page, point as f64, None, &profile);
+        assert_eq!(state(&dom, "data-ready"), "1");
+        let tip = numbers(&state(&dom, "data-tip-rendered"));
+        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+            let want = csv[&format!("tip_{axis}_m")][point];
+            assert!((tip[k] - want).abs() < 2e-6, "point {point}: tip {axis} {} vs {want}", tip[k]);
+        }
+        let links = numbers(&state(&dom, "data-links-rendered"));
+        for (k, link) in ["lower", "upper"].iter().enumerate() {
+            let want = csv[&format!("{link}_actuator_length_m")][point];
+            assert!((links[k] - want).abs() < 2e-6, "point {point}: {link} actuator {} vs {want}", links[k]);
+        }
+    }
+    // A scenario study has nothing to step through.
+    let o = knuckle(&["sweep", "drive-sizing", "--replay", "--quiet", "--out", s(&dir.join("d"))]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--replay: drive-sizing has nothing to step through"));
+}
+
+/// The spec text the replay reads its frames from is the one the kinematics was
+/// generated from.
+#[test]
+fn the_linked_spec_text_is_the_generated_codes() {
+    use sha2::Digest;
+    for entry in knuckle::kinematics::registry::SPECS.iter() {
+        let sha: String = sha2::Sha256::digest(entry.source.as_bytes()).iter().map(|b| format!("{b:02x}")).collect();
+        assert_eq!(sha, entry.info.sha256, "{}", entry.info.name);
+    }
+    assert_eq!(knuckle::spec::crane().source, knuckle::kinematics::registry::spec("knuckle_boom").unwrap().source);
 }

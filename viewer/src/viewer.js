@@ -17,8 +17,13 @@ import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 
 const data = JSON.parse(document.getElementById('replay-data').textContent);
 const geometry = data.geometry;
-const times = data.t;
+// A study's page steps through its points: "time" is the point's index, each point
+// with the geometry of its curve (`geometries`, `geometry_of`).
+const points = data.mode === 'points';
+const geometries = data.geometries || [geometry];
+const times = points ? data.q[0].map((_, i) => i) : data.t;
 const count = times.length;
+const geometryAt = (i) => geometries[points ? data.geometry_of[i] : 0];
 const state = document.getElementById('replay-state');
 
 // ---- Forward kinematics through the spec's frames ----------------------------------
@@ -30,8 +35,10 @@ function anglesAt(i) {
   return data.q.map((column) => column[i]);
 }
 
-/** The joint angles at time `t` [s], linear between samples, exact at them. */
+/** The joint angles at time `t` [s], linear between samples, exact at them (a study's
+ *  point: the nearest). */
 function anglesAtTime(t) {
+  if (points) return anglesAt(Math.round(t));
   const [i, w] = bracket(t);
   if (w === 0) return anglesAt(i);
   return data.q.map((column) => column[i] * (1 - w) + column[i + 1] * w);
@@ -52,10 +59,10 @@ function bracket(t) {
   return w === 0 ? [lo, 0] : [lo, w];
 }
 
-/** Each frame's world transform at angles `q`. */
-function frameTransforms(q) {
+/** Each frame's world transform at angles `q` in geometry `g`. */
+function frameTransforms(q, g = geometry) {
   const world = { world: new THREE.Matrix4() };
-  for (const f of geometry.frames) {
+  for (const f of g.frames) {
     const m = world[f.parent].clone();
     m.multiply(new THREE.Matrix4().makeTranslation(f.offset[0], f.offset[1], f.offset[2]));
     const angle = f.coordinate === null ? f.angle : q[f.coordinate];
@@ -65,9 +72,9 @@ function frameTransforms(q) {
   return world;
 }
 
-/** The world position of named point `name` under `transforms`. */
-function pointAt(transforms, name) {
-  const p = geometry.points.find((x) => x.name === name);
+/** The world position of named point `name` of geometry `g` under `transforms`. */
+function pointAt(transforms, name, g = geometry) {
+  const p = g.points.find((x) => x.name === name);
   return new THREE.Vector3(p.at[0], p.at[1], p.at[2]).applyMatrix4(transforms[p.frame]);
 }
 
@@ -96,7 +103,7 @@ scene.add(new THREE.AxesHelper(Math.max(0.5, reach / 4)));
 // right and above, far enough for the whole box.
 const box = new THREE.Box3(new THREE.Vector3(0, 0, 0), new THREE.Vector3(0, 0, 0));
 for (let i = 0; i < count; i += Math.max(1, Math.floor(count / 200))) {
-  box.expandByPoint(pointAt(frameTransforms(anglesAt(i)), geometry.tip));
+  box.expandByPoint(pointAt(frameTransforms(anglesAt(i), geometryAt(i)), geometry.tip, geometryAt(i)));
   if (data.load) box.expandByPoint(new THREE.Vector3(data.load[0][i], data.load[1][i], data.load[2][i]));
 }
 const centre = box.getCenter(new THREE.Vector3());
@@ -166,12 +173,26 @@ if (data.load) {
 {
   const path = new Float32Array(count * 3);
   for (let i = 0; i < count; i++) {
-    const p = pointAt(frameTransforms(anglesAt(i)), geometry.tip);
+    const g = geometryAt(i);
+    const p = pointAt(frameTransforms(anglesAt(i), g), geometry.tip, g);
     path.set([p.x, p.y, p.z], i * 3);
   }
-  const line = new THREE.Line(new THREE.BufferGeometry(), new THREE.LineBasicMaterial({ color: 0xc62828 }));
-  line.geometry.setAttribute('position', new THREE.BufferAttribute(path, 3));
-  scene.add(line);
+  if (points) {
+    // A study's tips as dots: blue within the strokes, orange outside, grey not evaluable.
+    const colours = new Float32Array(count * 3);
+    for (let i = 0; i < count; i++) {
+      const w = data.within[i];
+      colours.set(w === 1 ? [0.1, 0.4, 0.8] : w === 0 ? [0.9, 0.4, 0.05] : [0.6, 0.6, 0.6], i * 3);
+    }
+    const dots = new THREE.BufferGeometry();
+    dots.setAttribute('position', new THREE.BufferAttribute(path, 3));
+    dots.setAttribute('color', new THREE.BufferAttribute(colours, 3));
+    scene.add(new THREE.Points(dots, new THREE.PointsMaterial({ size: 3, sizeAttenuation: false, vertexColors: true })));
+  } else {
+    const line = new THREE.Line(new THREE.BufferGeometry(), new THREE.LineBasicMaterial({ color: 0xc62828 }));
+    line.geometry.setAttribute('position', new THREE.BufferAttribute(path, 3));
+    scene.add(line);
+  }
 }
 
 // ---- Posing and what was rendered ------------------------------------------------------
@@ -185,8 +206,9 @@ function columnAt(values, t) {
 }
 
 function pose(t) {
-  const transforms = frameTransforms(anglesAtTime(t));
-  const world = (name) => pointAt(transforms, name);
+  const g = geometryAt(points ? Math.round(t) : 0);
+  const transforms = frameTransforms(anglesAtTime(t), g);
+  const world = (name) => pointAt(transforms, name, g);
   for (const b of beams) {
     const a = new THREE.Vector3().setFromMatrixPosition(transforms[b.from]);
     const end = b.end.frame ? new THREE.Vector3().setFromMatrixPosition(transforms[b.end.frame]) : world(b.end.point);
@@ -249,24 +271,30 @@ const speedSelect = document.getElementById('speed');
 const plot = document.getElementById('plot');
 slider.max = String(times[count - 1]);
 slider.min = String(times[0]);
-slider.step = 'any';
+slider.step = points ? '1' : 'any';
 
 const degrees = (r) => (Math.abs(r) < 8.7e-5 ? 0 : (r * 180) / Math.PI).toFixed(2);
 
 function showHud() {
   const q = anglesAtTime(current.t);
-  const lines = [`t = ${current.t.toFixed(3)} s`];
+  const i = Math.round(current.t);
+  const within = points ? ['outside the strokes', 'within the strokes'][data.within[i]] || 'not evaluable' : '';
+  const lines = [points ? `point ${i} of ${count}: ${data.labels[data.geometry_of[i]]}, ${within}` : `t = ${current.t.toFixed(3)} s`];
   q.forEach((v, k) => lines.push(`${geometry.coordinates[k]} = ${degrees(v)} deg`));
   if (data.tension) lines.push(`tension = ${columnAt(data.tension, current.t).toFixed(1)} N`);
   const stops = data.stops
     .filter((s) => columnAt(s.values, current.t) > 0.5)
     .map((s) => s.name)
     .join(', ');
-  lines.push(`stops: ${stops || 'none'}`);
+  if (!points) lines.push(`stops: ${stops || 'none'}`);
   hud.textContent = lines.join('\n');
 }
 
 function drawPlot() {
+  if (data.plot.length === 0) {
+    plot.style.display = 'none';
+    return;
+  }
   const ctx = plot.getContext('2d');
   const w = plot.width;
   const h = plot.height;
@@ -311,7 +339,9 @@ let lastFrame = null;
 function frame(now) {
   if (!playing) return;
   if (lastFrame !== null) {
-    let t = current.t + ((now - lastFrame) / 1000) * Number(speedSelect.value);
+    // A study steps through 25 points a second at 1x.
+    const rate = points ? 25 : 1;
+    let t = current.t + ((now - lastFrame) / 1000) * rate * Number(speedSelect.value);
     if (t >= times[count - 1]) {
       t = times[count - 1];
       playing = false;

@@ -33,6 +33,10 @@ pub struct SweepArgs {
     /// instead of the summary.
     #[arg(long)]
     pub json: bool,
+    /// Write a replay page too, NAME.html: the viewer of `knuckle replay` stepping through
+    /// the study's poses (a static study of several poses; not with --shard).
+    #[arg(long, conflicts_with = "shard")]
+    pub replay: bool,
     /// The run's name, the stem of its files (NAME.csv, NAME.svg, NAME.json, the shards'
     /// NAME.shard-K-of-N.*); default the study's name, followed by 8 hex digits of the
     /// overrides' hash when --config, --set or the solver's options change anything.
@@ -164,11 +168,26 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
     let (paths, manifest) =
         crate::study::sweep::write_outputs(&study, &result, &args.run.out, shard, (&words, &recorded), args.run.format)
             .map_err(|e| failed(e.to_string()))?;
+    let mut replay = String::new();
+    if args.replay {
+        let page = crate::replay::study::study_page(&study, &overrides, &result).map_err(CliError::Sweep)?;
+        let page = page.ok_or_else(|| {
+            CliError::BadArgument(format!(
+                "--replay: {} has nothing to step through (a replay page is for a static study of several poses)",
+                study.name
+            ))
+        })?;
+        let path = args.run.out.join(format!("{}.html", study.name));
+        let pending =
+            crate::io::atomic::Pending::with_text(&path, &page).map_err(|e| CliError::Sweep(e.to_string()))?;
+        crate::io::atomic::publish(vec![pending]).map_err(|e| CliError::Sweep(e.to_string()))?;
+        replay = format!("wrote {} ({:.1} MB)\n", path.display(), page.len() as f64 / 1e6);
+    }
     if args.json {
         return Ok(manifest);
     }
     let wrote = crate::naming::and_list(&paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>());
-    Ok(format!("{}\nwrote {wrote}\n", result.summary(&study)))
+    Ok(format!("{}\nwrote {wrote}\n{replay}", result.summary(&study)))
 }
 
 /// `sweep merge --out OUT SHARD_DIR...`: the shards' rows checked and merged into

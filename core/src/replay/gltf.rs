@@ -53,7 +53,7 @@ impl Buffer {
     /// `kind` (`SCALAR`, `VEC3`, `VEC4`) and component type `component`; returns the
     /// accessor's index.
     fn add(&mut self, data: &[u8], count: usize, kind: &str, component: u32, extra: Value) -> usize {
-        while self.bytes.len() % 4 != 0 {
+        while !self.bytes.len().is_multiple_of(4) {
             self.bytes.push(0);
         }
         self.views.push(json!({"buffer": 0, "byteOffset": self.bytes.len(), "byteLength": data.len()}));
@@ -143,7 +143,7 @@ pub fn glb(data: &ReplayData) -> Vec<u8> {
         samplers.push(json!({"input": input, "output": output, "interpolation": "LINEAR"}));
         channels.push(json!({"sampler": samplers.len() - 1, "target": {"node": 1 + k, "path": "rotation"}}));
     }
-    while buffer.bytes.len() % 4 != 0 {
+    while !buffer.bytes.len().is_multiple_of(4) {
         buffer.bytes.push(0);
     }
     let document = json!({
@@ -159,7 +159,7 @@ pub fn glb(data: &ReplayData) -> Vec<u8> {
         "accessors": buffer.accessors,
     });
     let mut text = serde_json::to_vec(&document).expect("a glTF document is JSON");
-    while text.len() % 4 != 0 {
+    while !text.len().is_multiple_of(4) {
         text.push(b' ');
     }
     let total = 12 + 8 + text.len() + 8 + buffer.bytes.len();

@@ -9,6 +9,7 @@
 
 pub mod geometry;
 pub mod gltf;
+pub mod study;
 
 use std::path::Path;
 
@@ -101,6 +102,21 @@ pub struct ReplayData {
     stops: Vec<StopColumn>,
     plot: Vec<PlotColumn>,
     resampled: Resampling,
+    /// `points` for a study's page, whose slider steps through its points.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mode: Option<&'static str>,
+    /// A study's geometry per curve (its configuration and varied values).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    geometries: Option<Vec<geometry::Geometry>>,
+    /// Each point's curve, an index into `geometries` and `labels`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    geometry_of: Option<Vec<usize>>,
+    /// Each curve's legend.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    labels: Option<Vec<String>>,
+    /// Each point: 1 within the strokes, 0 outside, null not evaluable.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    within: Option<Vec<Option<u8>>>,
 }
 
 /// The rows a replay keeps of `t` with the event columns `events` (see [`RATE_HZ`]).
@@ -209,6 +225,11 @@ fn replay_data(run: &ComparedRun, plot: &[String]) -> Result<ReplayData, ReplayE
             .collect(),
         plot,
         resampled: Resampling { rate_hz: RATE_HZ, rows: t.len(), kept: kept.len() },
+        mode: None,
+        geometries: None,
+        geometry_of: None,
+        labels: None,
+        within: None,
     };
     Ok(data)
 }
@@ -258,13 +279,22 @@ fn html(data: &ReplayData) -> String {
          #time{{width:22em;vertical-align:middle}}.note{{color:#555;font-size:11px}}</style>\n</head>\n<body>\n\
          <div id=\"panel\"><b>{title}</b>{overrides}\n<div><button id=\"play\">play</button> <select id=\"speed\" title=\"speed\">{speeds}</select> \
          <input id=\"time\" type=\"range\" title=\"time\"></div>\n<div id=\"hud\"></div>\n\
-         <div class=\"note\">drag to orbit, wheel to zoom; #t=2.5 opens at 2.5 s. Axes x red, y green, z blue (up); \
-         at theta1 = 0 the arm lies along +y. Rows kept: {kept} of {rows} (at most {rate} per second).</div></div>\n\
+         <div class=\"note\">drag to orbit, wheel to zoom; {note} Axes x red, y green, z blue (up); \
+         at theta1 = 0 the arm lies along +y.</div></div>\n\
          <canvas id=\"plot\" width=\"460\" height=\"130\"></canvas>\n<output id=\"replay-state\" hidden></output>\n\
          <script type=\"application/json\" id=\"replay-data\">{json}</script>\n<script>{VIEWER}</script>\n</body>\n</html>\n",
-        kept = data.resampled.kept,
-        rows = data.resampled.rows,
-        rate = RATE_HZ,
+        note = if data.mode.is_some() {
+            format!(
+                "the slider steps through the study's {} points (#t=120 opens at point 120); the dots are the \
+                 tips, blue within the strokes, orange outside.",
+                data.resampled.rows
+            )
+        } else {
+            format!(
+                "#t=2.5 opens at 2.5 s. Rows kept: {} of {} (at most {RATE_HZ} per second).",
+                data.resampled.kept, data.resampled.rows
+            )
+        },
     )
 }
 

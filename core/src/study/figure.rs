@@ -41,7 +41,7 @@ fn parameter_axis(name: &str) -> String {
 }
 
 /// The legend of curve `series`: its configuration and varied values, with units.
-fn series_legend(study: &Study, series: usize) -> String {
+pub(crate) fn series_legend(study: &Study, series: usize) -> String {
     let grid = study.grid_count();
     let (c, mut rest) = (series / grid, series % grid);
     let mut parts = Vec::new();
