@@ -21,7 +21,8 @@ pub fn study_page(study: &Study, overrides: &[(String, f64)], result: &SweepResu
     let curves = study.configurations.len() * study.grid_count();
     let mut geometries: Vec<Option<geometry::Geometry>> = vec![None; curves];
     let n = study.point_count();
-    let (mut q, mut geometry_of) = (vec![Vec::with_capacity(n); 3], Vec::with_capacity(n));
+    let mut q: Vec<Vec<f64>> = (0..3).map(|_| Vec::with_capacity(n)).collect();
+    let mut geometry_of = Vec::with_capacity(n);
     for i in 0..n {
         let p = study.point(i);
         let curve = p.series;
