@@ -40,20 +40,12 @@ fn parameter_axis(name: &str) -> String {
     format!("{name} [{}]", crate::sim::parameters::parameter_unit(name).unwrap_or("1"))
 }
 
-/// The legend of curve `series`: its configuration and varied values, with units.
+/// The legend of curve `series`: its configuration and varied values, with units
+/// (`long, b = 0.1 m`).
 pub(crate) fn series_legend(study: &Study, series: usize) -> String {
-    let grid = study.grid_count();
-    let (c, mut rest) = (series / grid, series % grid);
-    let mut parts = Vec::new();
-    if study.configurations.len() > 1 {
-        parts.push(study.configurations[c].info().name.to_string());
-    }
-    let mut picks = vec![0; study.vary.len()];
-    for (j, v) in study.vary.iter().enumerate().rev() {
-        picks[j] = rest % v.values.len();
-        rest /= v.values.len();
-    }
-    parts.extend(study.vary.iter().enumerate().map(|(j, v)| assignment(&v.parameter, v.values[picks[j]])));
+    let (configuration, values) = crate::study::sweep::series_parts(study, series);
+    let parts: Vec<String> =
+        configuration.map(str::to_string).into_iter().chain(values.iter().map(|(n, v)| assignment(n, *v))).collect();
     if parts.is_empty() {
         study.name.clone()
     } else {

@@ -81,22 +81,27 @@ pub enum SweepError {
     },
 }
 
-/// The label of curve `series`: its configuration and varied values.
-pub fn series_label(study: &Study, series: usize) -> String {
+/// The parts of curve `series`: its configuration's name (where the study has several)
+/// and each varied parameter with its value, in the study's order.
+pub fn series_parts(study: &Study, series: usize) -> (Option<&'static str>, Vec<(&str, f64)>) {
     let grid = study.grid_count();
     let (c, mut rest) = (series / grid, series % grid);
-    let mut parts = Vec::new();
-    if study.configurations.len() > 1 {
-        parts.push(study.configurations[c].info().name.to_string());
-    }
+    let configuration = (study.configurations.len() > 1).then(|| study.configurations[c].info().name);
     let mut picks = vec![0; study.vary.len()];
     for (j, v) in study.vary.iter().enumerate().rev() {
         picks[j] = rest % v.values.len();
         rest /= v.values.len();
     }
-    for (j, v) in study.vary.iter().enumerate() {
-        parts.push(format!("{}={}", v.parameter, v.values[picks[j]]));
-    }
+    let values = study.vary.iter().zip(picks).map(|(v, k)| (v.parameter.as_str(), v.values[k])).collect();
+    (configuration, values)
+}
+
+/// The label of curve `series` (the manifest's and the summary's): its configuration and
+/// varied values, `long b=0.1`.
+pub fn series_label(study: &Study, series: usize) -> String {
+    let (configuration, values) = series_parts(study, series);
+    let parts: Vec<String> =
+        configuration.map(str::to_string).into_iter().chain(values.iter().map(|(n, v)| format!("{n}={v}"))).collect();
     if parts.is_empty() {
         study.name.clone()
     } else {
