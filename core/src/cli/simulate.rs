@@ -139,7 +139,7 @@ fn simulate_one(args: &SimulateArgs) -> Result<(String, std::path::PathBuf), Cli
     use crate::io::figure::{figure_files, run::FigureSamples};
     use crate::io::manifest::RunManifest;
     use crate::io::{atomic, csv::CsvWriter, summary::Summary};
-    use crate::scenario::run::{run_streamed, ProgressReport, RunError, RunOptions};
+    use crate::scenario::run::{run_streamed, RunError, RunOptions};
     use crate::scenario::Scenario;
     let path = std::path::Path::new(&args.scenario);
     let from_file = names_a_file(&args.scenario, |n| Scenario::built_in(n).is_some());
@@ -148,40 +148,12 @@ fn simulate_one(args: &SimulateArgs) -> Result<(String, std::path::PathBuf), Cli
     let overrides = parse_overrides(&args.run.set)?;
     // Every override is validated with the initial pose before anything runs or is written.
     let model = scenario.model(args.run.config.as_deref(), &overrides).map_err(RunError::from)?;
-    let interval = match args.output_interval {
-        Some(dt) if !(dt > 0.0 && dt.is_finite()) => {
-            return Err(CliError::BadArgument(format!("--output-interval {dt}: must be a positive number of seconds")))
-        }
-        Some(dt) => Some(dt),
-        None => scenario.output_interval,
-    };
     let budget = crate::io::csv::OutputBudget {
         max_rows: args.max_rows,
         max_bytes: args.max_output_mb.saturating_mul(1_000_000),
     };
-    if let Some(dt) = interval {
-        let what = if args.output_interval.is_some() { "--output-interval" } else { "output_interval_s" };
-        check_output_interval(dt, scenario.duration, budget, what)?;
-    }
-    // A run that may take minutes is said so before it starts, and shows its progress.
-    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
-    let mut progress = if terminal { ProgressReport::Terminal } else { ProgressReport::Quiet };
-    if let Some(wall) = crate::scenario::run::estimated_wall_seconds(&scenario, &model).filter(|w| *w > 60.0) {
-        use std::io::Write;
-        let _ = writeln!(
-            std::io::stderr().lock(),
-            "warning: {}: a wire of {} elements over {} s may take about {} of wall time (an estimate \
-             from pendulum-release, 6 s: 0.3 s with 20 elements, 16 s with 80, over 10 min with 160); progress \
-             follows",
-            scenario.name,
-            model.get("NWE").unwrap_or(f64::NAN),
-            crate::naming::number(scenario.duration),
-            duration_text(wall)
-        );
-        if !terminal {
-            progress = ProgressReport::Lines;
-        }
-    }
+    let interval = output_interval(args, &scenario, budget)?;
+    let progress = progress_report(&scenario, &model);
     let recorded = recorded_overrides(args, &overrides);
     let name = super::run_name(args.name.as_deref(), &recorded, &scenario.name)?;
     let created = output_directory(&args.run.out)?;
@@ -245,6 +217,55 @@ fn simulate_one(args: &SimulateArgs) -> Result<(String, std::path::PathBuf), Cli
         let _ = std::fs::remove_dir(&args.run.out);
     }
     result
+}
+
+/// The output interval of the run: `--output-interval`, else the scenario's, checked
+/// against the rows `budget` allows.
+fn output_interval(
+    args: &SimulateArgs,
+    scenario: &crate::scenario::Scenario,
+    budget: crate::io::csv::OutputBudget,
+) -> Result<Option<f64>, CliError> {
+    let interval = match args.output_interval {
+        Some(dt) if !(dt > 0.0 && dt.is_finite()) => {
+            return Err(CliError::BadArgument(format!("--output-interval {dt}: must be a positive number of seconds")))
+        }
+        Some(dt) => Some(dt),
+        None => scenario.output_interval,
+    };
+    if let Some(dt) = interval {
+        let what = if args.output_interval.is_some() { "--output-interval" } else { "output_interval_s" };
+        check_output_interval(dt, scenario.duration, budget, what)?;
+    }
+    Ok(interval)
+}
+
+/// How the run reports its progress: on a terminal; and a run that may take minutes is
+/// said so before it starts, with its progress on lines where stderr is no terminal.
+fn progress_report(
+    scenario: &crate::scenario::Scenario,
+    model: &crate::sim::crane::CraneModel,
+) -> crate::scenario::run::ProgressReport {
+    use crate::scenario::run::ProgressReport;
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let mut progress = if terminal { ProgressReport::Terminal } else { ProgressReport::Quiet };
+    if let Some(wall) = crate::scenario::run::estimated_wall_seconds(scenario, model).filter(|w| *w > 60.0) {
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr().lock(),
+            "warning: {}: a wire of {} elements over {} s may take about {} of wall time (an estimate \
+             from pendulum-release, 6 s: 0.3 s with 20 elements, 16 s with 80, over 10 min with 160); progress \
+             follows",
+            scenario.name,
+            model.get("NWE").unwrap_or(f64::NAN),
+            crate::naming::number(scenario.duration),
+            duration_text(wall)
+        );
+        if !terminal {
+            progress = ProgressReport::Lines;
+        }
+    }
+    progress
 }
 
 /// The scenario `given`: the file it names (`from_file`) or the built-in one.

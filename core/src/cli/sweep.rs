@@ -168,26 +168,32 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
     let (paths, manifest) =
         crate::study::sweep::write_outputs(&study, &result, &args.run.out, shard, (&words, &recorded), args.run.format)
             .map_err(|e| failed(e.to_string()))?;
-    let mut replay = String::new();
-    if args.replay {
-        let page = crate::replay::study::study_page(&study, &overrides, &result).map_err(CliError::Sweep)?;
-        let page = page.ok_or_else(|| {
-            CliError::BadArgument(format!(
-                "--replay: {} has nothing to step through (a replay page is for a static study of several poses)",
-                study.name
-            ))
-        })?;
-        let path = args.run.out.join(format!("{}.html", study.name));
-        let pending =
-            crate::io::atomic::Pending::with_text(&path, &page).map_err(|e| CliError::Sweep(e.to_string()))?;
-        crate::io::atomic::publish(vec![pending]).map_err(|e| CliError::Sweep(e.to_string()))?;
-        replay = format!("wrote {} ({:.1} MB)\n", path.display(), page.len() as f64 / 1e6);
-    }
+    let replay = if args.replay { study_replay(&study, &overrides, &result, &args.run.out)? } else { String::new() };
     if args.json {
         return Ok(manifest);
     }
     let wrote = crate::naming::and_list(&paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>());
     Ok(format!("{}\nwrote {wrote}\n{replay}", result.summary(&study)))
+}
+
+/// Writes the replay page of `study`'s `result` into `out` (NAME.html); the line saying so.
+fn study_replay(
+    study: &crate::study::Study,
+    overrides: &[(String, f64)],
+    result: &crate::study::sweep::SweepResult,
+    out: &std::path::Path,
+) -> Result<String, CliError> {
+    let page = crate::replay::study::study_page(study, overrides, result).map_err(CliError::Sweep)?;
+    let page = page.ok_or_else(|| {
+        CliError::BadArgument(format!(
+            "--replay: {} has nothing to step through (a replay page is for a static study of several poses)",
+            study.name
+        ))
+    })?;
+    let path = out.join(format!("{}.html", study.name));
+    let pending = crate::io::atomic::Pending::with_text(&path, &page).map_err(|e| CliError::Sweep(e.to_string()))?;
+    crate::io::atomic::publish(vec![pending]).map_err(|e| CliError::Sweep(e.to_string()))?;
+    Ok(format!("wrote {} ({:.1} MB)\n", path.display(), page.len() as f64 / 1e6))
 }
 
 /// `sweep merge --out OUT SHARD_DIR...`: the shards' rows checked and merged into

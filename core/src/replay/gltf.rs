@@ -73,30 +73,10 @@ impl Buffer {
     }
 }
 
-/// The GLB of `data`.
-pub fn glb(data: &ReplayData) -> Vec<u8> {
+/// The nodes of `data`'s crane: 0 the root (z up to y up), then a node per frame in the
+/// spec's hierarchy, per named point, and per member (mesh 0, the unit box, scaled).
+fn nodes(data: &ReplayData) -> Vec<Value> {
     let g = &data.geometry;
-    let mut buffer = Buffer::default();
-    // A unit box about the origin (8 corners, 12 triangles), the members' one mesh.
-    let corners: Vec<f32> = (0..8)
-        .flat_map(|i| {
-            [
-                if i & 1 == 0 { -0.5 } else { 0.5 },
-                if i & 2 == 0 { -0.5 } else { 0.5 },
-                if i & 4 == 0 { -0.5 } else { 0.5 },
-            ]
-        })
-        .collect();
-    let position = buffer.floats(&corners, "VEC3", 3, json!({"min": [-0.5, -0.5, -0.5], "max": [0.5, 0.5, 0.5]}));
-    let faces: [u16; 36] =
-        [0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5];
-    let indices =
-        buffer.add(&faces.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>(), 36, "SCALAR", 5123, json!({}));
-    let times: Vec<f32> = data.t.iter().map(|&t| t as f32).collect();
-    let (t0, t1) = (times.first().copied().unwrap_or(0.0), times.last().copied().unwrap_or(0.0));
-    let input = buffer.floats(&times, "SCALAR", 1, json!({"min": [t0], "max": [t1]}));
-
-    // Node 0 the root; then a node per frame, per point, per member.
     let mut nodes: Vec<Value> = vec![
         json!({"name": "knuckle (z up)", "rotation": quaternion("x", -std::f64::consts::FRAC_PI_2), "children": []}),
     ];
@@ -134,6 +114,33 @@ pub fn glb(data: &ReplayData) -> Vec<u8> {
             child(&mut nodes, frame_node(&f.name), beam);
         }
     }
+    nodes
+}
+
+/// The GLB of `data`.
+pub fn glb(data: &ReplayData) -> Vec<u8> {
+    let g = &data.geometry;
+    let mut buffer = Buffer::default();
+    // A unit box about the origin (8 corners, 12 triangles), the members' one mesh.
+    let corners: Vec<f32> = (0..8)
+        .flat_map(|i| {
+            [
+                if i & 1 == 0 { -0.5 } else { 0.5 },
+                if i & 2 == 0 { -0.5 } else { 0.5 },
+                if i & 4 == 0 { -0.5 } else { 0.5 },
+            ]
+        })
+        .collect();
+    let position = buffer.floats(&corners, "VEC3", 3, json!({"min": [-0.5, -0.5, -0.5], "max": [0.5, 0.5, 0.5]}));
+    let faces: [u16; 36] =
+        [0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5];
+    let indices =
+        buffer.add(&faces.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>(), 36, "SCALAR", 5123, json!({}));
+    let times: Vec<f32> = data.t.iter().map(|&t| t as f32).collect();
+    let (t0, t1) = (times.first().copied().unwrap_or(0.0), times.last().copied().unwrap_or(0.0));
+    let input = buffer.floats(&times, "SCALAR", 1, json!({"min": [t0], "max": [t1]}));
+
+    let nodes = nodes(data);
     // One rotation channel per joint.
     let (mut samplers, mut channels) = (Vec::new(), Vec::new());
     for (k, f) in g.frames.iter().enumerate() {

@@ -87,7 +87,6 @@ fn step(angles: &[f64]) -> f64 {
 /// The panels of a static study from its points' statics (`None`: failed), in order.
 fn static_panels(study: &Study, points: &[Option<StaticPoint>]) -> Vec<Panel> {
     let series = study.configurations.len() * study.grid_count();
-    let shade = |s: usize| if series > 1 { s as f64 / (series - 1) as f64 } else { 1.0 };
     let mut panels = Vec::new();
     for (pi, protocol) in study.protocols.iter().enumerate() {
         let title = |what: &str| {
@@ -113,81 +112,105 @@ fn static_panels(study: &Study, points: &[Option<StaticPoint>]) -> Vec<Panel> {
             }
             continue;
         };
-        let actuator = if joint == 1 { 0 } else { 1 };
-        let name = ["lower", "upper"][actuator];
-        let (mut forces, mut lengths, mut elongations) = (Vec::new(), Vec::new(), Vec::new());
-        let (mut outside, mut unevaluable, mut notes) = (Vec::new(), Vec::new(), Vec::new());
-        let few = protocol.poses.len() <= 25;
-        let style = if few { Style::LineAndMarkers } else { Style::Line };
-        for s in 0..series {
-            let (mut f, mut l) = (Vec::new(), Vec::new());
-            let (mut out_angles, mut failed, mut limits) = (Vec::new(), Vec::new(), Vec::new());
-            for (i, p) in in_protocol(s) {
-                let angle = study.point(i).degrees[joint];
-                match p {
-                    Some(p) => {
-                        f.push((angle, p.forces[actuator]));
-                        l.push((angle, p.lengths[actuator] * 1e3));
-                        if !p.within_strokes {
-                            outside.push((angle, p.forces[actuator]));
-                            out_angles.push(angle);
-                            let why = CLASSES[class(Some(p))].0;
-                            if !limits.contains(&why) {
-                                limits.push(why);
-                            }
+        panels.extend(swept_panels(study, points, pi, joint, &title));
+    }
+    panels
+}
+
+/// The panels of protocol `pi`, which sweeps `joint`: its actuator's force, length and
+/// elongation against the angle, a curve per configuration and varied value, points
+/// outside the strokes crossed and those not evaluable drawn at 0, both listed.
+fn swept_panels(
+    study: &Study,
+    points: &[Option<StaticPoint>],
+    pi: usize,
+    joint: usize,
+    title: &dyn Fn(&str) -> String,
+) -> Vec<Panel> {
+    let series = study.configurations.len() * study.grid_count();
+    let shade = |s: usize| if series > 1 { s as f64 / (series - 1) as f64 } else { 1.0 };
+    let protocol = &study.protocols[pi];
+    let in_protocol = |s: usize| {
+        points.iter().enumerate().filter(move |(i, _)| {
+            let p = study.point(*i);
+            p.series == s && p.protocol == pi
+        })
+    };
+    let mut panels = Vec::new();
+    let actuator = if joint == 1 { 0 } else { 1 };
+    let name = ["lower", "upper"][actuator];
+    let (mut forces, mut lengths, mut elongations) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut outside, mut unevaluable, mut notes) = (Vec::new(), Vec::new(), Vec::new());
+    let few = protocol.poses.len() <= 25;
+    let style = if few { Style::LineAndMarkers } else { Style::Line };
+    for s in 0..series {
+        let (mut f, mut l) = (Vec::new(), Vec::new());
+        let (mut out_angles, mut failed, mut limits) = (Vec::new(), Vec::new(), Vec::new());
+        for (i, p) in in_protocol(s) {
+            let angle = study.point(i).degrees[joint];
+            match p {
+                Some(p) => {
+                    f.push((angle, p.forces[actuator]));
+                    l.push((angle, p.lengths[actuator] * 1e3));
+                    if !p.within_strokes {
+                        outside.push((angle, p.forces[actuator]));
+                        out_angles.push(angle);
+                        let why = CLASSES[class(Some(p))].0;
+                        if !limits.contains(&why) {
+                            limits.push(why);
                         }
                     }
-                    None => {
-                        failed.push(angle);
-                        unevaluable.push((angle, 0.0));
-                    }
+                }
+                None => {
+                    failed.push(angle);
+                    unevaluable.push((angle, 0.0));
                 }
             }
-            // The elongation the curve needs: its length above the curve's shortest (the
-            // retracted length such an actuator would have).
-            let shortest = l.iter().map(|(_, v)| *v).fold(f64::INFINITY, f64::min);
-            let e = l.iter().map(|&(a, v)| (a, v - shortest)).collect();
-            let legend = series_legend(study, s);
-            if !out_angles.is_empty() {
-                let (at, why) = (ranges(&out_angles), limits.join(", "));
-                notes.push(format!("{legend}: outside the strokes at theta{} = {at} ({why})", joint + 1));
-            }
-            if !failed.is_empty() {
-                notes.push(format!("{legend}: not evaluable at theta{} = {}", joint + 1, ranges(&failed)));
-            }
-            let c = shade_colour(shade(s));
-            forces.push(Series::new(legend.clone(), f, style, c));
-            lengths.push(Series::new(legend.clone(), l, style, c));
-            elongations.push(Series::new(legend, e, style, c));
         }
-        let angle = format!("theta{} [deg]", joint + 1);
-        let mut force = Panel::curves(
-            title(&format!("(a) {name} actuator force holding the crane")),
-            &angle,
-            "force per actuator [N]",
-            forces,
-        );
-        if let Content::Curves { series, .. } = &mut force.content {
-            if !outside.is_empty() {
-                // Drawn first, under the curves.
-                series.insert(0, Series::new("outside the strokes", outside, Style::Crosses, OUTSIDE));
-            }
-            if !unevaluable.is_empty() {
-                series.push(Series::new("not evaluable (drawn at 0 N)", unevaluable, Style::Markers, (120, 120, 120)));
-            }
+        // The elongation the curve needs: its length above the curve's shortest (the
+        // retracted length such an actuator would have).
+        let shortest = l.iter().map(|(_, v)| *v).fold(f64::INFINITY, f64::min);
+        let e = l.iter().map(|&(a, v)| (a, v - shortest)).collect();
+        let legend = series_legend(study, s);
+        if !out_angles.is_empty() {
+            let (at, why) = (ranges(&out_angles), limits.join(", "));
+            notes.push(format!("{legend}: outside the strokes at theta{} = {at} ({why})", joint + 1));
         }
-        force.notes = cap(notes);
-        panels.extend(split_dominated(force));
-        let length = Panel::curves(title(&format!("(b) {name} actuator length")), &angle, "length [mm]", lengths);
-        panels.extend(split_dominated(length));
-        let elongation = Panel::curves(
-            title(&format!("(b) {name} actuator elongation from the curve's shortest length")),
-            &angle,
-            "elongation [mm]",
-            elongations,
-        );
-        panels.extend(split_dominated(elongation));
+        if !failed.is_empty() {
+            notes.push(format!("{legend}: not evaluable at theta{} = {}", joint + 1, ranges(&failed)));
+        }
+        let c = shade_colour(shade(s));
+        forces.push(Series::new(legend.clone(), f, style, c));
+        lengths.push(Series::new(legend.clone(), l, style, c));
+        elongations.push(Series::new(legend, e, style, c));
     }
+    let angle = format!("theta{} [deg]", joint + 1);
+    let mut force = Panel::curves(
+        title(&format!("(a) {name} actuator force holding the crane")),
+        &angle,
+        "force per actuator [N]",
+        forces,
+    );
+    if let Content::Curves { series, .. } = &mut force.content {
+        if !outside.is_empty() {
+            // Drawn first, under the curves.
+            series.insert(0, Series::new("outside the strokes", outside, Style::Crosses, OUTSIDE));
+        }
+        if !unevaluable.is_empty() {
+            series.push(Series::new("not evaluable (drawn at 0 N)", unevaluable, Style::Markers, (120, 120, 120)));
+        }
+    }
+    force.notes = cap(notes);
+    panels.extend(split_dominated(force));
+    let length = Panel::curves(title(&format!("(b) {name} actuator length")), &angle, "length [mm]", lengths);
+    panels.extend(split_dominated(length));
+    let elongation = Panel::curves(
+        title(&format!("(b) {name} actuator elongation from the curve's shortest length")),
+        &angle,
+        "elongation [mm]",
+        elongations,
+    );
+    panels.extend(split_dominated(elongation));
     panels
 }
 

@@ -263,37 +263,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel, 
             }
         }
         Content::ColourMap { x: xs, y: ys, values, value_label } => {
-            let finite = values.iter().flatten().copied().filter(|v| v.is_finite());
-            let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
-            let span = if hi > lo { hi - lo } else { 1.0 };
-            let half = |v: &[f64]| if v.len() > 1 { (v[1] - v[0]) / 2.0 } else { 0.5 };
-            let (hx, hy) = (half(xs), half(ys));
-            // Each row's runs of one colour level as one rectangle (the SVG stays small).
-            let level = |v: f64| {
-                if v.is_finite() {
-                    ((v - lo) / span * COLOUR_LEVELS as f64).floor().min(COLOUR_LEVELS as f64 - 1.0) as i32
-                } else {
-                    -1
-                }
-            };
-            let mut cells = Vec::new();
-            for (&cy, row) in ys.iter().zip(values) {
-                let mut i = 0;
-                while i < row.len().min(xs.len()) {
-                    let k = level(row[i]);
-                    let mut end = i + 1;
-                    while end < row.len().min(xs.len()) && level(row[end]) == k {
-                        end += 1;
-                    }
-                    let c = if k < 0 {
-                        RGBColor(200, 200, 200)
-                    } else {
-                        colour(scale_colour((k as f64 + 0.5) / COLOUR_LEVELS as f64))
-                    };
-                    cells.push(Rectangle::new([(xs[i] - hx, cy - hy), (xs[end - 1] + hx, cy + hy)], c.filled()));
-                    i = end;
-                }
-            }
+            let (cells, lo, hi) = colour_cells(xs, ys, values);
             chart.draw_series(cells).map_err(failed)?;
             draw_colour_bar(area, [legend_x, px(PANEL_TITLE + 4.0)], [lo, hi], value_label, s)?;
         }
@@ -303,6 +273,23 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel, 
             legend.extend(classes.iter().map(|(l, c)| (l.clone(), *c, Style::Markers)));
         }
     }
+    draw_legend(area, &legend, legend_x, s)?;
+    for (i, note) in panel.notes.iter().enumerate() {
+        let y0 = px(PANEL_HEIGHT - 4.0 + NOTE_LINE * i as f64);
+        area.draw(&Text::new(note.clone(), (px(LEFT + Y_LABELS), y0), (FONT, 11.0 * s).into_font())).map_err(failed)?;
+    }
+    Ok(())
+}
+
+/// The legend at `x` of `area`: a swatch (a line, or a square for markers) and the label
+/// of each entry, the first 14 and a count of the rest.
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    legend: &[(String, Rgb, Style)],
+    legend_x: i32,
+    s: f64,
+) -> Result<(), RenderError> {
+    let px = |v: f64| (v * s).round() as i32;
     for (i, (label, c, style)) in legend.iter().take(14).enumerate() {
         let y0 = px(PANEL_TITLE + 12.0 + 15.0 * i as f64);
         let c = colour(*c);
@@ -325,11 +312,44 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel, 
         let more = format!("... and {} more", legend.len() - 14);
         area.draw(&Text::new(more, (legend_x, y0 - px(6.0)), (FONT, 11.0 * s).into_font())).map_err(failed)?;
     }
-    for (i, note) in panel.notes.iter().enumerate() {
-        let y0 = px(PANEL_HEIGHT - 4.0 + NOTE_LINE * i as f64);
-        area.draw(&Text::new(note.clone(), (px(LEFT + Y_LABELS), y0), (FONT, 11.0 * s).into_font())).map_err(failed)?;
-    }
     Ok(())
+}
+
+/// A colour map's cells: each row's runs of one colour level as one rectangle (the SVG
+/// stays small), grey where a value is not finite; and the values' range.
+fn colour_cells(xs: &[f64], ys: &[f64], values: &[Vec<f64>]) -> (Vec<Rectangle<(f64, f64)>>, f64, f64) {
+    let finite = values.iter().flatten().copied().filter(|v| v.is_finite());
+    let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let span = if hi > lo { hi - lo } else { 1.0 };
+    let half = |v: &[f64]| if v.len() > 1 { (v[1] - v[0]) / 2.0 } else { 0.5 };
+    let (hx, hy) = (half(xs), half(ys));
+    // Each row's runs of one colour level as one rectangle (the SVG stays small).
+    let level = |v: f64| {
+        if v.is_finite() {
+            ((v - lo) / span * COLOUR_LEVELS as f64).floor().min(COLOUR_LEVELS as f64 - 1.0) as i32
+        } else {
+            -1
+        }
+    };
+    let mut cells = Vec::new();
+    for (&cy, row) in ys.iter().zip(values) {
+        let mut i = 0;
+        while i < row.len().min(xs.len()) {
+            let k = level(row[i]);
+            let mut end = i + 1;
+            while end < row.len().min(xs.len()) && level(row[end]) == k {
+                end += 1;
+            }
+            let c = if k < 0 {
+                RGBColor(200, 200, 200)
+            } else {
+                colour(scale_colour((k as f64 + 0.5) / COLOUR_LEVELS as f64))
+            };
+            cells.push(Rectangle::new([(xs[i] - hx, cy - hy), (xs[end - 1] + hx, cy + hy)], c.filled()));
+            i = end;
+        }
+    }
+    (cells, lo, hi)
 }
 
 /// One series into `chart`: its finite runs as lines (dashed or not), or its points as

@@ -1,6 +1,7 @@
 //! The hybrid solver's life: its construction and accessors, restarts, and the
 //! advance through segments, steps, breakpoints and events.
 
+use super::rows::{Rows, Sampled};
 use super::*;
 
 impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
@@ -409,98 +410,5 @@ impl<'s, S: DynHybrid + 's> HybridSolver<'s, S> {
         let go_on = observe(&mut sys, self.t, x, Sampled::Step)
             && rows.is_none_or(|rows| rows.at(&mut *sys, self.t, x, observe));
         Ok((go_on, ended))
-    }
-}
-
-/// The times of the rows of [`HybridSolver::advance_sampled`]: `dt`, 2 `dt`, ... (the
-/// k-th computed as k `dt`, not summed), and the end of the advance.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RowGrid {
-    dt: f64,
-    k: u64,
-    /// The time of the last row given \[s\].
-    last: f64,
-}
-
-impl RowGrid {
-    /// Rows every `dt` \[s\] (positive, finite) from `dt` on.
-    pub fn new(dt: f64) -> Self {
-        assert!(dt > 0.0 && dt.is_finite(), "a row interval is positive and finite");
-        RowGrid { dt, k: 1, last: f64::NEG_INFINITY }
-    }
-
-    /// The next row's time before or at `t_end`, if any is left.
-    fn next(&self, t_end: f64) -> Option<f64> {
-        let t = (self.k as f64 * self.dt).min(t_end);
-        (t > self.last).then_some(t)
-    }
-
-    /// Marks the row at `t` as given.
-    fn given(&mut self, t: f64) {
-        self.last = t;
-        while self.k as f64 * self.dt <= t {
-            self.k += 1;
-        }
-    }
-}
-
-/// What [`HybridSolver::advance_sampled`] hands its callback.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Sampled {
-    /// A solver instant: the start, a step's end, a breakpoint, an event.
-    Step,
-    /// A time of the [`RowGrid`], interpolated between steps or on one.
-    Row,
-}
-
-/// The rows of one [`HybridSolver::advance_sampled`]: the grid, the advance's end and a
-/// state buffer for the interpolant.
-struct Rows<'r> {
-    grid: &'r mut RowGrid,
-    t_end: f64,
-    scratch: &'r mut [f64],
-}
-
-impl Rows<'_> {
-    /// What a step resolves at `t` \[s\]: rows closer to a step's end than this are on it.
-    fn resolution(t: f64) -> f64 {
-        1e-12 * (1.0 + t.abs())
-    }
-
-    /// The rows before `t_new`, inside the last step of `segment` (its interpolant);
-    /// `false` if one stopped the advance.
-    fn within<S, E: std::error::Error + 'static>(
-        &mut self,
-        segment: &mut dyn Segment,
-        sys: &mut S,
-        t_new: f64,
-        observe: &mut impl FnMut(&mut S, f64, &[f64], Sampled) -> bool,
-    ) -> Result<bool, SolverError<E>> {
-        while let Some(t) = self.grid.next(self.t_end).filter(|&t| t < t_new - Self::resolution(t_new)) {
-            segment.interpolate_into(t, self.scratch).map_err(|e| SolverError::Solver { t, message: e.to_string() })?;
-            self.grid.given(t);
-            if !observe(sys, t, self.scratch, Sampled::Row) {
-                return Ok(false);
-            }
-        }
-        Ok(true)
-    }
-
-    /// The row at the reported `(t, x)` if one falls there; `false` if it stopped the
-    /// advance.
-    fn at<S>(
-        &mut self,
-        sys: &mut S,
-        t: f64,
-        x: &[f64],
-        observe: &mut impl FnMut(&mut S, f64, &[f64], Sampled) -> bool,
-    ) -> bool {
-        match self.grid.next(self.t_end).filter(|&t_row| t_row <= t + Self::resolution(t)) {
-            Some(t_row) => {
-                self.grid.given(t_row.max(t));
-                observe(sys, t, x, Sampled::Row)
-            }
-            None => true,
-        }
     }
 }

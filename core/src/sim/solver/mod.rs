@@ -35,9 +35,10 @@ use knuckle_sparse_lu::SparseAwareLu;
 mod hybrid;
 #[cfg(feature = "lu-comparison")]
 mod lu_comparison;
+mod rows;
 mod segment;
 
-pub use hybrid::{RowGrid, Sampled};
+pub use rows::{RowGrid, Sampled};
 use segment::Segment;
 
 /// Why an adaptive run stopped early.
