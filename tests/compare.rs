@@ -106,7 +106,17 @@ fn two_geometries_compare_side_by_side() {
 fn a_list_in_set_runs_each_value_and_compares_them() {
     let tmp = tempfile::Builder::new().prefix("knuckle-compare-list").tempdir().unwrap();
     let out = tmp.path().join("out");
-    let o = knuckle(&["simulate", "lab-test-1", "--set", "L2=1.0,1.1,1.2", "--set", "LAGR=30", "--out", s(&out)]);
+    let o = knuckle(&[
+        "simulate",
+        "lab-test-1",
+        "--set",
+        "L2=1.0,1.1,1.2",
+        "--set",
+        "LAGR=30",
+        "--replay",
+        "--out",
+        s(&out),
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert_eq!(stdout.matches("lab-test-1: simulated").count(), 3, "{stdout}");
@@ -116,6 +126,10 @@ fn a_list_in_set_runs_each_value_and_compares_them() {
         .filter(|n| n.ends_with(".csv"))
         .collect();
     assert_eq!(csvs.len(), 4, "three runs and the comparison's table: {csvs:?}");
+    let pages = std::fs::read_dir(&out)
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "html"));
+    assert_eq!(pages.count(), 3, "--replay: a page per run");
     let table = csvs.iter().find(|n| n.starts_with("lab-test-1-compare-")).unwrap();
     let text = std::fs::read_to_string(out.join(table)).unwrap();
     assert!(text.lines().next().unwrap().contains("\"L2 = 1.1 m, LAGR = 30\""), "{text}");

@@ -111,6 +111,10 @@ fn compare_variants(args: &SimulateArgs, variants: &[Vec<String>]) -> Result<Str
         one.name = args.name.as_ref().map(|n| format!("{n}-{}", k + 1));
         let (text, csv) = simulate_one(&one)?;
         report.push_str(&text);
+        if args.replay {
+            let format = super::replay::ReplayFormat::Html;
+            report.push_str(&super::replay::write_replay(&csv, &args.run.out, None, &[], format)?);
+        }
         csvs.push(csv);
     }
     let mut runs: Vec<_> = csvs
