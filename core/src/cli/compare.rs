@@ -82,16 +82,10 @@ pub(crate) fn write_comparison(
     use crate::io::atomic::{check_target, publish, Pending};
     distinct_labels(runs);
     let columns = choose_columns(runs, columns).map_err(compare_error)?;
-    let name = match name {
-        Some(n) => {
-            crate::scenario::check_name(n).map_err(|why| CliError::BadArgument(format!("--name: {why}")))?;
-            n.to_string()
-        }
-        None => {
-            let hashes: String = runs.iter().map(|r| r.sha256.as_str()).collect();
-            format!("compare-{}", &crate::io::sha256_hex(hashes.as_bytes())[..8])
-        }
-    };
+    let name = super::files_name(name, || {
+        let hashes: String = runs.iter().map(|r| r.sha256.as_str()).collect();
+        format!("compare-{}", &crate::io::sha256_hex(hashes.as_bytes())[..8])
+    })?;
     let table_path = out.join(format!("{name}.csv"));
     let figure_paths = format.paths(out, &name);
     let json_path = out.join(format!("{name}.json"));

@@ -196,12 +196,18 @@ pub fn run_name(
     recorded: &crate::io::manifest::Overrides,
     stem: &str,
 ) -> Result<String, CliError> {
+    files_name(given, || recorded.run_name(stem))
+}
+
+/// The stem of a command's files: `--name` (`given`, checked as a file stem), or
+/// `default`'s.
+pub(crate) fn files_name(given: Option<&str>, default: impl FnOnce() -> String) -> Result<String, CliError> {
     match given {
         Some(n) => {
             crate::scenario::check_name(n).map_err(|why| CliError::BadArgument(format!("--name: {why}")))?;
             Ok(n.to_string())
         }
-        None => Ok(recorded.run_name(stem)),
+        None => Ok(default()),
     }
 }
 

@@ -59,19 +59,15 @@ pub(crate) fn write_replay(
     use crate::io::atomic::{check_target, publish, Pending};
     let failed = |e: crate::replay::ReplayError| CliError::BadArgument(e.to_string());
     let run = crate::io::compare::read_run(csv).map_err(|e| failed(e.into()))?;
-    let name = match name {
-        Some(n) => {
-            crate::scenario::check_name(n).map_err(|why| CliError::BadArgument(format!("--name: {why}")))?;
-            n.to_string()
-        }
-        None => run.manifest.run.clone(),
-    };
+    let name = super::files_name(name, || run.manifest.run.clone())?;
+    // The run's data once, for the page and the glTF alike.
+    let data = crate::replay::replay_data(&run, plot).map_err(failed)?;
     let mut files: Vec<(std::path::PathBuf, Vec<u8>)> = Vec::new();
     if format != ReplayFormat::Glb {
-        files.push((dir.join(format!("{name}.html")), crate::replay::page(&run, plot).map_err(failed)?.into_bytes()));
+        files.push((dir.join(format!("{name}.html")), crate::replay::html(&data).into_bytes()));
     }
     if format != ReplayFormat::Html {
-        files.push((dir.join(format!("{name}.glb")), crate::replay::glb(&run).map_err(failed)?));
+        files.push((dir.join(format!("{name}.glb")), crate::replay::gltf::glb(&data)));
     }
     let created = super::output_directory(dir)?;
     let written = (|| {

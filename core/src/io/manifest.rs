@@ -90,10 +90,7 @@ impl Overrides {
     pub fn text(&self) -> String {
         let number = crate::naming::number;
         let mut items: Vec<String> = self.config.iter().map(|c| format!("configuration {c}")).collect();
-        items.extend(self.set.iter().map(|p| match p.unit.as_str() {
-            "" | "1" => format!("{} = {}", p.name, number(p.value)),
-            unit => format!("{} = {} {unit}", p.name, number(p.value)),
-        }));
+        items.extend(self.set.iter().map(|p| assignment(&p.name, p.value, &p.unit)));
         items.extend(self.output_interval_s.map(|dt| format!("output interval {} s", number(dt))));
         items.extend(self.solver.iter().cloned());
         items.join(", ")
@@ -109,6 +106,16 @@ impl Overrides {
         }
         let text = serde_json::to_string(self).expect("JSON of strings and numbers");
         format!("{stem}-{}", &crate::io::sha256_hex(text.as_bytes())[..8])
+    }
+}
+
+/// `NAME = VALUE UNIT`, as titles and legends show a parameter's value (no unit where it
+/// is `1` or empty).
+pub fn assignment(name: &str, value: f64, unit: &str) -> String {
+    let v = crate::naming::number(value);
+    match unit {
+        "" | "1" => format!("{name} = {v}"),
+        unit => format!("{name} = {v} {unit}"),
     }
 }
 

@@ -112,6 +112,11 @@ impl<'a> Summary<'a> {
         }
     }
 
+    /// The simulated time so far \[s\].
+    fn simulated(&self) -> f64 {
+        self.span.map_or(0.0, |(a, b)| b - a)
+    }
+
     /// Counts a row of the run's CSV (the samples the summary line gives).
     pub fn row(&mut self) {
         self.rows += 1;
@@ -155,7 +160,7 @@ impl<'a> Summary<'a> {
         let crane_tracking = self.tracking.iter().find_map(|(_, t)| t.value());
         let load_tracking = self.hoist.as_ref().and_then(|f| f.tracking.as_ref().and_then(LoadTracking::rms));
         Figures {
-            simulated: self.span.map_or(0.0, |(a, b)| b - a),
+            simulated: self.simulated(),
             travel: self.travel.as_ref().and_then(Travel::time),
             peak_currents: [p[3], p[4], p[5]],
             rms_tracking_error: crane_tracking.or(load_tracking),
@@ -173,10 +178,7 @@ impl<'a> Summary<'a> {
             value,
             unit: unit.into(),
         };
-        let mut out = vec![
-            figure("simulated_time", self.span.map_or(0.0, |(a, b)| b - a), "s"),
-            figure("samples", self.rows as f64, "1"),
-        ];
+        let mut out = vec![figure("simulated_time", self.simulated(), "s"), figure("samples", self.rows as f64, "1")];
         if let Some(t) = self.travel.as_ref().and_then(Travel::time) {
             out.push(figure("travel_time", t, "s"));
         }
@@ -202,7 +204,7 @@ impl<'a> Summary<'a> {
 
     /// The summary line of a run that took `wall_seconds`.
     pub fn line(&self, wall_seconds: f64) -> String {
-        let simulated = self.span.map_or(0.0, |(a, b)| b - a);
+        let simulated = self.simulated();
         let mut line = format!(
             "{}: simulated {simulated:.3} s in {wall_seconds:.4} s ({:.0}x real time), {} samples",
             self.scenario.name,

@@ -145,20 +145,11 @@ fn significant(v: f64, digits: i32) -> f64 {
     (v * scale).round() / scale
 }
 
-/// The page of `run` (read with its manifest, [`crate::io::compare::read_run`]), the
-/// columns `plot` in its small plot (default: θ2 and θ3, or with the wire the tension and
-/// the load's height).
-pub fn page(run: &ComparedRun, plot: &[String]) -> Result<String, ReplayError> {
-    Ok(html(&replay_data(run, plot)?))
-}
-
-/// The glTF 2.0 binary of `run` ([`gltf`]).
-pub fn glb(run: &ComparedRun) -> Result<Vec<u8>, ReplayError> {
-    Ok(gltf::glb(&replay_data(run, &[])?))
-}
-
-/// What a replay of `run` shows, checked against this build's spec.
-fn replay_data(run: &ComparedRun, plot: &[String]) -> Result<ReplayData, ReplayError> {
+/// What a replay of `run` (read with its manifest, [`crate::io::compare::read_run`])
+/// shows, checked against this build's spec, with the columns `plot` in the page's small
+/// plot (default: θ2 and θ3, or with the wire the tension and the load's height): for the
+/// page ([`html`]) and the glTF ([`gltf::glb`]).
+pub fn replay_data(run: &ComparedRun, plot: &[String]) -> Result<ReplayData, ReplayError> {
     let csv = run.csv.display().to_string();
     let spec = crate::spec::crane();
     if run.manifest.spec.sha256 != spec.info.sha256 {
@@ -259,7 +250,7 @@ fn run_model(run: &ComparedRun) -> Result<(crate::scenario::Scenario, crate::sim
 
 /// The page of `data`: the controls, the HUD, the plot's canvas, the state element, the
 /// data (with `</` escaped) and the viewer.
-fn html(data: &ReplayData) -> String {
+pub fn html(data: &ReplayData) -> String {
     let json = serde_json::to_string(data).expect("replay data is JSON").replace("</", "<\\/");
     let title = crate::io::xml_escape(&data.title);
     let overrides = if data.overrides.is_empty() {

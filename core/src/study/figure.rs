@@ -26,13 +26,7 @@ const OUTSIDE: Rgb = (230, 85, 13);
 
 /// `NAME = VALUE UNIT` of a varied parameter (the unit left out where it is 1).
 fn assignment(name: &str, value: f64) -> String {
-    let unit = crate::sim::parameters::parameter_unit(name).filter(|u| *u != "1").unwrap_or("");
-    let v = crate::naming::number(value);
-    if unit.is_empty() {
-        format!("{name} = {v}")
-    } else {
-        format!("{name} = {v} {unit}")
-    }
+    crate::io::manifest::assignment(name, value, crate::sim::parameters::parameter_unit(name).unwrap_or(""))
 }
 
 /// A parameter's axis label: `NAME [UNIT]`.
