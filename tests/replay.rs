@@ -5,11 +5,15 @@
 //! rendered, through its own forward kinematics from the angles, equal the CSV's within
 //! 2e-6 m, the load where the CSV has it; a screenshot shows the load at the pixel the page
 //! projects it to, and two instants give different pictures; a negative control (the page
-//! of the same run with the upper arm 1 cm longer) fails the check. The CLI's refusals
-//! (no manifest, another spec) at exit 2 with nothing written.
+//! of the same run with the upper arm 1 cm longer) fails the check. The wire's nodes
+//! (from the run's wire table) within 1e-5 m and its slack elements as drawn. The CLI's
+//! refusals (no manifest, another spec) at exit 2 with nothing written.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
+
+mod browser;
+use browser::{browse, Cdp};
 
 fn knuckle(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_knuckle")).args(args).output().unwrap()
@@ -17,48 +21,6 @@ fn knuckle(args: &[&str]) -> Output {
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
-}
-
-/// Debian's headless Chromium.
-fn chromium() -> PathBuf {
-    for p in ["/usr/lib/chromium/chromium-headless-shell", "/usr/bin/chromium-headless-shell"] {
-        if Path::new(p).is_file() {
-            return p.into();
-        }
-    }
-    panic!(
-        "chromium-headless-shell is missing: `apt-get install chromium-headless-shell fonts-dejavu-core` \
-         (.ci/run installs it)"
-    );
-}
-
-/// Chromium on `page` at `#t=T` in a 960 x 640 window: `--dump-dom` (or a screenshot to
-/// `png`); returns stdout.
-fn browse(page: &Path, t: f64, png: Option<&Path>, profile: &Path) -> String {
-    let url = format!("file://{}#t={t}", page.display());
-    let mut c = Command::new(chromium());
-    c.args([
-        "--headless",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--use-angle=swiftshader",
-        "--enable-unsafe-swiftshader",
-        "--hide-scrollbars",
-        "--force-device-scale-factor=1",
-        "--window-size=960,640",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-        "--no-first-run",
-    ]);
-    c.arg(format!("--user-data-dir={}", profile.display()));
-    match png {
-        Some(p) => c.arg(format!("--screenshot={}", p.display())),
-        None => c.arg("--dump-dom"),
-    };
-    let o = c.arg(&url).output().unwrap();
-    assert!(o.status.success(), "chromium on {url}: {}", String::from_utf8_lossy(&o.stderr));
-    String::from_utf8_lossy(&o.stdout).to_string()
 }
 
 /// The attribute `name` of the page's `<output id="replay-state">` in `dom`.
@@ -95,12 +57,16 @@ fn columns(csv: &Path) -> std::collections::HashMap<String, Vec<f64>> {
     out
 }
 
+type Columns = std::collections::HashMap<String, Vec<f64>>;
+
 /// Checks the page at `t` against the CSV's row at `t`: tip and links within 2e-6 m, the
-/// load within 1e-6 m; returns the DOM's load pixel.
+/// load within 1e-6 m, and with the run's wire table `wire` each node within 1e-5 m and
+/// each element's slack as drawn; returns the DOM's load pixel.
 fn check(
     page: &Path,
     t: f64,
-    csv: &std::collections::HashMap<String, Vec<f64>>,
+    csv: &Columns,
+    wire: Option<&Columns>,
     profile: &Path,
 ) -> Result<Option<[f64; 2]>, String> {
     let dom = browse(page, t, None, profile);
@@ -142,8 +108,35 @@ fn check(
             return Err(format!("t = {t}: load {axis} rendered {} vs CSV ({d:.2e} m)", load[k]));
         }
     }
+    if let Some(wire) = wire {
+        check_wire(&dom, t, wire, row)?;
+    }
     let px = numbers(&state(&dom, "data-load-px"));
     Ok(Some([px[0], px[1]]))
+}
+
+/// The wire the page drew (`data-wire-rendered`, `data-wire-slack-rendered`) against the
+/// wire table's row `row`: each node within 1e-5 m, each element's slack flag.
+fn check_wire(dom: &str, t: f64, wire: &Columns, row: usize) -> Result<(), String> {
+    let nodes: Vec<Vec<f64>> = state(dom, "data-wire-rendered").split(';').map(numbers).collect();
+    let slack = numbers(&state(dom, "data-wire-slack-rendered"));
+    let elements = (wire.len() - 1) / 5;
+    if nodes.len() != elements || slack.len() != elements {
+        return Err(format!("t = {t}: {} nodes and {} elements drawn of {elements}", nodes.len(), slack.len()));
+    }
+    for (j, node) in nodes.iter().enumerate() {
+        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+            let want = wire[&format!("node{}_{axis}_m", j + 1)][row];
+            if (node[k] - want).abs() > 1e-5 {
+                return Err(format!("t = {t}: node {} {axis} rendered {} vs the wire table's {want}", j + 1, node[k]));
+            }
+        }
+        let want = wire[&format!("element{}_slack_1", j + 1)][row];
+        if slack[j] != want {
+            return Err(format!("t = {t}: element {} drawn slack {} vs the wire table's {want}", j + 1, slack[j]));
+        }
+    }
+    Ok(())
 }
 
 /// Whether the screenshot's pixels around `at` (within 3 px) include the load's blue.
@@ -177,12 +170,15 @@ fn replays_render_the_csvs_pose_in_headless_chromium() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let page = dir.join(format!("{name}.html"));
         let csv = columns(&dir.join(format!("{name}.csv")));
+        let wire_path = dir.join(format!("{name}.wire.csv"));
+        let wire = wire_path.exists().then(|| columns(&wire_path));
+        assert_eq!(wire.is_some(), name == "pendulum-release", "{name}: a wire table exactly on the wire");
         let data = page_data(&page);
         let t: Vec<f64> = data["t"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
         let instants = [t[0], t[t.len() / 3], t[2 * t.len() / 3], t[t.len() - 1]];
         let mut pixels = Vec::new();
         for &at in &instants {
-            pixels.push(check(&page, at, &csv, &profile).unwrap_or_else(|e| panic!("{name}: {e}")));
+            pixels.push(check(&page, at, &csv, wire.as_ref(), &profile).unwrap_or_else(|e| panic!("{name}: {e}")));
         }
         // Screenshots: the load where the page projects it, and two instants differ.
         let (a, b) = (dir.join(format!("{name}-a.png")), dir.join(format!("{name}-b.png")));
@@ -204,9 +200,61 @@ fn replays_render_the_csvs_pose_in_headless_chromium() {
         assert!(html.contains(&format!("\"name\":\"tip\",\"frame\":\"upper_arm\",\"at\":{from}")));
         let wrong = dir.join(format!("{name}-longer.html"));
         std::fs::write(&wrong, html.replace(&format!("\"at\":{from}"), &format!("\"at\":{to}"))).unwrap();
-        let e = check(&wrong, instants[1], &csv, &profile).expect_err("1 cm more upper arm fails the check");
+        let e = check(&wrong, instants[1], &csv, None, &profile).expect_err("1 cm more upper arm fails the check");
         assert!(e.contains("tip"), "{name}: {e}");
     }
+}
+
+/// A load dropped from 3 cm above its rest: the wire goes slack and taut element by
+/// element. At rows where some elements are slack and some taut, the page draws each
+/// element as the wire table has it and each node within 1e-5 m; a page whose second
+/// node is moved by 0.1 mm fails the check.
+#[test]
+fn a_replay_draws_the_wires_nodes_and_its_slack_elements() {
+    let tmp = tempfile::Builder::new().prefix("knuckle-replay-wire").tempdir().unwrap();
+    let dir = tmp.path();
+    let profile = dir.join("profile");
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/pendulum-release.toml"))
+        .unwrap()
+        .replace("name = \"pendulum-release\"", "name = \"drop\"")
+        .replace("initial_offset_m = [0.1, 0.0, 0.0]", "initial_offset_m = [0.03, 0.0, 0.03]")
+        .replace("duration_s = 6.0", "duration_s = 0.4");
+    assert!(text.contains("[0.03, 0.0, 0.03]") && text.contains("0.4"));
+    std::fs::write(dir.join("drop.toml"), text).unwrap();
+    let o = knuckle(&["simulate", s(&dir.join("drop.toml")), "--replay", "--out", s(dir)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let page = dir.join("drop.html");
+    let csv = columns(&dir.join("drop.csv"));
+    let wire = columns(&dir.join("drop.wire.csv"));
+    let data = page_data(&page);
+    let t: Vec<f64> = data["t"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let slack_count = |row: usize| (1..=5).filter(|j| wire[&format!("element{j}_slack_1")][row] == 1.0).count();
+    let row_of = |at: f64| csv["time_s"].iter().position(|&x| (x - at).abs() <= 1e-9 * (1.0 + at)).unwrap();
+    let mixed: Vec<f64> = t.iter().copied().filter(|&at| (1..5).contains(&slack_count(row_of(at)))).collect();
+    let all_slack: Vec<f64> = t.iter().copied().filter(|&at| slack_count(row_of(at)) == 5).collect();
+    assert!(mixed.len() >= 2 && !all_slack.is_empty(), "{} mixed rows, {} all slack", mixed.len(), all_slack.len());
+    for at in [all_slack[0], mixed[0], mixed[mixed.len() - 1], t[t.len() - 1]] {
+        check(&page, at, &csv, Some(&wire), &profile).unwrap_or_else(|e| panic!("drop: {e}"));
+    }
+    let html = std::fs::read_to_string(&page).unwrap();
+    let x = data["wire"]["nodes"][1][0][t.iter().position(|&v| v == mixed[0]).unwrap()].as_f64().unwrap();
+    let (from, to) = (serde_json::to_string(&x).unwrap(), serde_json::to_string(&(x + 1e-4)).unwrap());
+    assert_eq!(html.matches(&from).count(), 1, "{from} once in the page");
+    let moved = dir.join("drop-moved.html");
+    std::fs::write(&moved, html.replace(&from, &to)).unwrap();
+    let e = check(&moved, mixed[0], &csv, Some(&wire), &profile).expect_err("a node 0.1 mm off fails");
+    assert!(e.contains("node 2 x"), "{e}");
+    // The wire table is not a run's CSV, and one changed after the run is refused.
+    let o = knuckle(&["replay", s(&dir.join("drop.wire.csv")), "--out", s(&dir.join("a"))]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("a run's wire table, not its CSV"));
+    let table = std::fs::read_to_string(dir.join("drop.wire.csv")).unwrap();
+    std::fs::write(dir.join("drop.wire.csv"), table.replacen("\n0,", "\n0.0,", 1)).unwrap();
+    let o = knuckle(&["replay", s(&dir.join("drop.csv")), "--out", s(&dir.join("b"))]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("drop.wire.csv: does not match its manifest"), "{err}");
+    assert!(!dir.join("a").exists() && !dir.join("b").exists(), "nothing written");
 }
 
 #[test]
@@ -372,4 +420,58 @@ fn the_linked_spec_text_is_the_generated_codes() {
         assert_eq!(sha, entry.info.sha256, "{}", entry.info.name);
     }
     assert_eq!(knuckle::spec::crane().source, knuckle::kinematics::registry::spec("knuckle_boom").unwrap().source);
+}
+
+/// The controls as a user works them, through Chromium's own mouse and key events (the
+/// DevTools Protocol): play runs the run's time at the chosen speed (1x, then 4x after
+/// two presses of the down arrow on the speed list; each within 35 % of the page's own
+/// clock), pause holds it, and a click at a quarter of the time slider shows the instant
+/// a quarter through the run and writes it into the address (`#t=`).
+#[test]
+fn the_replays_controls_play_pause_change_the_speed_and_seek() {
+    let tmp = tempfile::Builder::new().prefix("knuckle-replay-controls").tempdir().unwrap();
+    let dir = tmp.path();
+    let o = knuckle(&["simulate", "wave-follow-upper", "--replay", "--out", s(dir)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let page = dir.join("wave-follow-upper.html");
+    let duration = *columns(&dir.join("wave-follow-upper.csv"))["time_s"].last().unwrap();
+    let mut b = Cdp::launch(&dir.join("profile"));
+    b.open(&format!("file://{}#t=0", page.display()));
+    b.wait_for("document.getElementById('replay-state')?.dataset.ready === '1'", 30.0);
+    // The time shown and the page's clock [s].
+    let clock = |b: &mut Cdp| {
+        let v = b.eval("[Number(document.getElementById('replay-state').dataset.t), performance.now() / 1000]");
+        (v[0].as_f64().unwrap(), v[1].as_f64().unwrap())
+    };
+    // Seconds of run per second of the page's clock, over 1.2 s.
+    let rate = |b: &mut Cdp| {
+        let (t0, w0) = clock(b);
+        std::thread::sleep(std::time::Duration::from_millis(1200));
+        let (t1, w1) = clock(b);
+        (t1 - t0) / (w1 - w0)
+    };
+    assert_eq!(clock(&mut b).0, 0.0);
+    b.click_element("play");
+    b.wait_for("document.getElementById('play').textContent === 'pause'", 5.0);
+    let normal = rate(&mut b);
+    assert!((normal - 1.0).abs() < 0.35, "1x plays at {normal:.2}x");
+    b.eval("document.getElementById('speed').focus()");
+    b.key("ArrowDown", 40);
+    b.key("ArrowDown", 40);
+    assert_eq!(b.eval("document.getElementById('speed').value"), "4");
+    let fast = rate(&mut b);
+    assert!((fast - 4.0).abs() < 4.0 * 0.35, "4x plays at {fast:.2}x");
+    b.click_element("play");
+    b.wait_for("document.getElementById('play').textContent === 'play'", 5.0);
+    let (held, _) = clock(&mut b);
+    std::thread::sleep(std::time::Duration::from_millis(400));
+    assert_eq!(clock(&mut b).0, held, "paused");
+    // Paused past the middle (1x for a second, 4x for another): the seek goes back.
+    assert!(held > 0.5 * duration && held < duration, "{held} s of {duration} s");
+    let [x, y, w, h] = b.element_box("time");
+    b.click(x + 0.25 * w, y + h / 2.0);
+    b.wait_for("location.hash !== '#t=0'", 5.0);
+    let (shown, _) = clock(&mut b);
+    assert!((shown - 0.25 * duration).abs() < 0.05 * duration, "the slider at 1/4 shows {shown} s of {duration} s");
+    assert_eq!(b.eval("location.hash"), format!("#t={shown:.3}").as_str());
 }

@@ -7,7 +7,8 @@
 //
 // What the page rendered is written into <output id="replay-state"> synchronously on load
 // and at every frame (data-t, data-tip-rendered, data-links-rendered, data-load-rendered,
-// data-load-px, data-webgl, data-ready), for the tests and for anyone checking a replay.
+// data-load-px, data-wire-rendered, data-wire-slack-rendered, data-webgl, data-ready), for
+// the tests and for anyone checking a replay.
 //
 // The world frame is the CSV's: z up, origin on the slew axis in the slewing ring's plane,
 // the arm along +y at theta1 = 0 (docs/conventions.md).
@@ -110,9 +111,11 @@ const centre = box.getCenter(new THREE.Vector3());
 const size = Math.max(box.getSize(new THREE.Vector3()).length(), 0.5);
 const camera = new THREE.PerspectiveCamera(40, window.innerWidth / window.innerHeight, 0.01, 200);
 camera.up.set(0, 0, 1);
-camera.position.copy(centre).add(new THREE.Vector3(1.0, -1.25, 0.55).multiplyScalar(size * 1.15));
+// Aimed a little above the box's centre, so that the crane stands below the panel.
+const aim = centre.clone().add(new THREE.Vector3(0, 0, size * 0.14));
+camera.position.copy(aim).add(new THREE.Vector3(1.0, -1.25, 0.55).multiplyScalar(size * 1.25));
 const controls = new OrbitControls(camera, renderer.domElement);
-controls.target.copy(centre);
+controls.target.copy(aim);
 controls.update();
 
 const steel = new THREE.MeshStandardMaterial({ color: 0xd9a400, metalness: 0.2, roughness: 0.55 });
@@ -157,16 +160,31 @@ const pins = geometry.points.map((p) => {
 });
 const tipPin = pins.find((p) => p.name === geometry.tip).mesh;
 
-// The load and the wire from the tip to it.
+// The load and the wire from the tip to it: with the run's wire table an element per
+// pair of nodes (tip, node 1, ..., node N at the load), the slack ones orange and thin;
+// else one straight line, orange while an element is slack.
 let loadMesh = null;
 let wire = null;
+const wireMaterial = new THREE.MeshStandardMaterial({ color: 0x263238, metalness: 0.6, roughness: 0.4 });
+const slackMaterial = new THREE.MeshStandardMaterial({ color: 0xe65100, metalness: 0.1, roughness: 0.7 });
+const wireElements = [];
+const wireNodes = [];
 if (data.load) {
   const size = Math.max(0.05, reach / 25);
   loadMesh = new THREE.Mesh(new THREE.BoxGeometry(size, size, size), loadMaterial);
   scene.add(loadMesh);
-  wire = new THREE.Line(new THREE.BufferGeometry(), new THREE.LineBasicMaterial({ color: 0x263238 }));
-  wire.geometry.setAttribute('position', new THREE.Float32BufferAttribute(new Float32Array(6), 3));
-  scene.add(wire);
+  if (data.wire) {
+    for (let j = 0; j < data.wire.nodes.length; j++) {
+      wireElements.push(cylinder(member * 0.4, wireMaterial));
+      const node = new THREE.Mesh(new THREE.SphereGeometry(member * 0.55, 10, 8), dark);
+      scene.add(node);
+      wireNodes.push(node);
+    }
+  } else {
+    wire = new THREE.Line(new THREE.BufferGeometry(), new THREE.LineBasicMaterial({ color: 0x263238 }));
+    wire.geometry.setAttribute('position', new THREE.Float32BufferAttribute(new Float32Array(6), 3));
+    scene.add(wire);
+  }
 }
 
 // The tip's path over the whole run.
@@ -231,10 +249,22 @@ function pose(t) {
     load = new THREE.Vector3(columnAt(data.load[0], t), columnAt(data.load[1], t), columnAt(data.load[2], t));
     loadMesh.position.copy(load);
     const tip = world(geometry.tip);
-    wire.geometry.attributes.position.array.set([tip.x, tip.y, tip.z, load.x, load.y, load.z]);
-    wire.geometry.attributes.position.needsUpdate = true;
-    const slack = data.slack && columnAt(data.slack, t) > 0.5;
-    wire.material.color.set(slack ? 0xe65100 : 0x263238);
+    if (wire) {
+      wire.geometry.attributes.position.array.set([tip.x, tip.y, tip.z, load.x, load.y, load.z]);
+      wire.geometry.attributes.position.needsUpdate = true;
+      const slack = data.slack && columnAt(data.slack, t) > 0.5;
+      wire.material.color.set(slack ? 0xe65100 : 0x263238);
+    }
+    let above = tip;
+    data.wire?.nodes.forEach((n, j) => {
+      const node = new THREE.Vector3(columnAt(n[0], t), columnAt(n[1], t), columnAt(n[2], t));
+      const slack = columnAt(data.wire.slack[j], t) > 0.5;
+      wireNodes[j].position.copy(node);
+      placeBetween(wireElements[j], above, node);
+      wireElements[j].material = slack ? slackMaterial : wireMaterial;
+      wireElements[j].scale.x = wireElements[j].scale.z = slack ? 0.5 : 1;
+      above = node;
+    });
   }
   scene.updateMatrixWorld(true);
   current = { t, tip: new THREE.Vector3().setFromMatrixPosition(tipPin.matrixWorld), links, load };
@@ -255,6 +285,14 @@ function writeState() {
     const w = renderer.domElement.clientWidth;
     const h = renderer.domElement.clientHeight;
     s.loadPx = [((ndc.x + 1) / 2) * w, ((1 - ndc.y) / 2) * h].map((v) => v.toFixed(1)).join(',');
+  }
+  if (wireNodes.length) {
+    // Each node where its sphere was drawn, and each element as drawn: 1 slack, 0 taut.
+    s.wireRendered = wireNodes
+      .map((n) => new THREE.Vector3().setFromMatrixPosition(n.matrixWorld))
+      .map((p) => [p.x, p.y, p.z].map(fixed).join(','))
+      .join(';');
+    s.wireSlackRendered = wireElements.map((e) => (e.material === slackMaterial ? 1 : 0)).join(',');
   }
   const gl = renderer.getContext();
   const info = gl.getExtension('WEBGL_debug_renderer_info');
@@ -282,6 +320,10 @@ function showHud() {
   const lines = [points ? `point ${i} of ${count}: ${data.labels[data.geometry_of[i]]}, ${within}` : `t = ${current.t.toFixed(3)} s`];
   q.forEach((v, k) => lines.push(`${geometry.coordinates[k]} = ${degrees(v)} deg`));
   if (data.tension) lines.push(`tension = ${columnAt(data.tension, current.t).toFixed(1)} N`);
+  if (data.wire) {
+    const slack = data.wire.slack.filter((v) => columnAt(v, current.t) > 0.5).length;
+    lines.push(`slack elements: ${slack} of ${data.wire.slack.length}`);
+  }
   const stops = data.stops
     .filter((s) => columnAt(s.values, current.t) > 0.5)
     .map((s) => s.name)

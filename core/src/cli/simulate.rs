@@ -142,8 +142,8 @@ fn compare_variants(args: &SimulateArgs, variants: &[Vec<String>]) -> Result<Str
 fn simulate_one(args: &SimulateArgs) -> Result<(String, std::path::PathBuf), CliError> {
     use crate::io::figure::{figure_files, run::FigureSamples};
     use crate::io::manifest::RunManifest;
-    use crate::io::{atomic, csv::CsvWriter, summary::Summary};
-    use crate::scenario::run::{run_streamed, RunError, RunOptions};
+    use crate::io::{atomic, csv::CsvWriter, summary::Summary, wire_table};
+    use crate::scenario::run::{run_streamed_with_wire, RunError, RunOptions};
     use crate::scenario::Scenario;
     let path = std::path::Path::new(&args.scenario);
     let from_file = names_a_file(&args.scenario, |n| Scenario::built_in(n).is_some());
@@ -171,11 +171,19 @@ fn simulate_one(args: &SimulateArgs) -> Result<(String, std::path::PathBuf), Cli
         }
         atomic::check_target(&json_path).map_err(RunError::from)?;
         let mut csv = CsvWriter::with_budget(&csv_path, budget).map_err(RunError::from)?;
+        // The wire's nodes and elements, row for row, where the load hangs on the wire.
+        let wire_path = model.hoist.map(|_| wire_table::path_beside(&csv_path));
+        let mut wire = match (&wire_path, model.hoist) {
+            (Some(path), Some(h)) => Some(
+                CsvWriter::with_header(path, &wire_table::header(h.wire.elements), budget).map_err(RunError::from)?,
+            ),
+            _ => None,
+        };
         let mut figure = FigureSamples::new(&scenario);
         let mut summary = Summary::new(&scenario);
         let options = RunOptions { output_interval: interval, progress };
         // The figure and the summary see every solver instant, the CSV its rows.
-        let stats = run_streamed(&scenario, &model, options, |s, recorded| {
+        let stats = run_streamed_with_wire(&scenario, &model, options, |s, recorded, shape| {
             if recorded.is_step() {
                 figure.add(s);
                 summary.add(s);
@@ -184,25 +192,38 @@ fn simulate_one(args: &SimulateArgs) -> Result<(String, std::path::PathBuf), Cli
                 summary.row();
                 csv.write(s)?;
             }
+            if let (Some(w), Some(shape)) = (wire.as_mut(), shape) {
+                w.write_values(s.t, wire_table::values(s.t, shape))?;
+            }
             Ok(())
         })
         .map_err(|e| naming_the_parameters(e, &scenario, &overrides))?;
-        let csv = csv.finish().map_err(RunError::from)?;
+        let tables: Vec<atomic::Pending> = std::iter::once(csv)
+            .chain(wire)
+            .map(CsvWriter::finish)
+            .collect::<Result<_, _>>()
+            .map_err(RunError::from)?;
         let figures =
             figure_files(&figure.into_figure(&scenario, &recorded.text()), &figure_paths).map_err(RunError::from)?;
-        let mut outputs = vec![csv.output_file().map_err(RunError::from)?];
-        for f in &figures {
-            outputs.push(f.output_file().map_err(RunError::from)?);
-        }
-        let text = RunManifest::new(&name, &scenario, &model, &recorded, &stats, summary.manifest_figures(), outputs)
-            .to_json();
+        let outputs = tables.iter().chain(&figures).map(atomic::Pending::output_file).collect::<Result<Vec<_>, _>>();
+        let text = RunManifest::new(
+            &name,
+            &scenario,
+            &model,
+            &recorded,
+            &stats,
+            summary.manifest_figures(),
+            outputs.map_err(RunError::from)?,
+        )
+        .to_json();
         let json = atomic::Pending::with_text(&json_path, &text).map_err(RunError::from)?;
         let written: Vec<String> = std::iter::once(&csv_path)
+            .chain(&wire_path)
             .chain(&figure_paths)
             .chain([&json_path])
             .map(|p| p.display().to_string())
             .collect();
-        atomic::publish(std::iter::once(csv).chain(figures).chain([json]).collect()).map_err(RunError::from)?;
+        atomic::publish(tables.into_iter().chain(figures).chain([json]).collect()).map_err(RunError::from)?;
         if args.json {
             return Ok((text, csv_path.clone()));
         }

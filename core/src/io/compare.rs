@@ -55,6 +55,9 @@ pub enum CompareError {
     Columns(String),
 }
 
+/// A CSV read back: its header and its numeric columns in header order.
+pub type Table = (Vec<String>, Vec<Vec<f64>>);
+
 /// One run read back.
 #[derive(Debug, Clone)]
 pub struct ComparedRun {
@@ -83,6 +86,13 @@ impl ComparedRun {
 /// manifest lists the CSV with its size and SHA-256.
 pub fn read_run(csv: &Path) -> Result<ComparedRun, CompareError> {
     let read = |path: &Path| std::fs::read(path).map_err(|source| CompareError::Read { path: path.into(), source });
+    if csv.to_string_lossy().ends_with(".wire.csv") {
+        return Err(CompareError::Csv {
+            path: csv.into(),
+            line: 1,
+            why: "a run's wire table, not its CSV: give the run's NAME.csv (the wire table is read beside it)".into(),
+        });
+    }
     let bytes = read(csv)?;
     let manifest_path = csv.with_extension("json");
     let text = std::fs::read_to_string(&manifest_path).map_err(|e| CompareError::Manifest {
@@ -93,27 +103,54 @@ pub fn read_run(csv: &Path) -> Result<ComparedRun, CompareError> {
         path: manifest_path.clone(),
         why: format!("not a run's manifest: {e}"),
     })?;
-    let file = csv.file_name().map(|f| f.to_string_lossy().to_string()).unwrap_or_default();
     let sha256 = crate::io::sha256_hex(&bytes);
-    let mismatch = |why: String| CompareError::Mismatch { csv: csv.into(), manifest: manifest_path.clone(), why };
+    check_listed(&manifest, &manifest_path, csv, &bytes, &sha256)?;
+    let (header, columns) = parse_csv(csv, &bytes)?;
+    let label = if manifest.overrides.is_empty() { manifest.run.clone() } else { manifest.overrides.text() };
+    Ok(ComparedRun { csv: csv.into(), manifest, label, header, columns, sha256 })
+}
+
+/// Checks that `manifest` (at `manifest_path`) lists `path` with the size of `bytes` and
+/// their SHA-256 `sha256`.
+fn check_listed(
+    manifest: &RunManifest,
+    manifest_path: &Path,
+    path: &Path,
+    bytes: &[u8],
+    sha256: &str,
+) -> Result<(), CompareError> {
+    let file = path.file_name().map(|f| f.to_string_lossy().to_string()).unwrap_or_default();
+    let mismatch = |why: String| CompareError::Mismatch { csv: path.into(), manifest: manifest_path.into(), why };
     let listed =
         manifest.outputs.iter().find(|o| o.file == file).ok_or_else(|| mismatch(format!("it lists no {file}")))?;
     if listed.sha256 != sha256 || listed.bytes != bytes.len() as u64 {
         return Err(mismatch(format!(
-            "the CSV has {} bytes and SHA-256 {}, the manifest lists {} bytes and {}",
+            "the file has {} bytes and SHA-256 {}, the manifest lists {} bytes and {}",
             bytes.len(),
             &sha256[..12],
             listed.bytes,
             &listed.sha256[..listed.sha256.len().min(12)]
         )));
     }
-    let (header, columns) = parse_csv(csv, &bytes)?;
-    let label = if manifest.overrides.is_empty() { manifest.run.clone() } else { manifest.overrides.text() };
-    Ok(ComparedRun { csv: csv.into(), manifest, label, header, columns, sha256 })
+    Ok(())
+}
+
+/// Another table of `run` at `path` beside its CSV (the wire's,
+/// [`crate::io::wire_table`]): `None` if the manifest does not list it; else read, checked
+/// against the manifest's size and SHA-256 like the CSV, and parsed (header and columns).
+pub fn read_listed_table(run: &ComparedRun, path: &Path) -> Result<Option<Table>, CompareError> {
+    let file = path.file_name().map(|f| f.to_string_lossy().to_string()).unwrap_or_default();
+    if !run.manifest.outputs.iter().any(|o| o.file == file) {
+        return Ok(None);
+    }
+    let bytes = std::fs::read(path).map_err(|source| CompareError::Read { path: path.into(), source })?;
+    let sha256 = crate::io::sha256_hex(&bytes);
+    check_listed(&run.manifest, &run.csv.with_extension("json"), path, &bytes, &sha256)?;
+    parse_csv(path, &bytes).map(Some)
 }
 
 /// The header and the numeric columns of a run's CSV.
-fn parse_csv(path: &Path, bytes: &[u8]) -> Result<(Vec<String>, Vec<Vec<f64>>), CompareError> {
+fn parse_csv(path: &Path, bytes: &[u8]) -> Result<Table, CompareError> {
     let mut reader = csv::ReaderBuilder::new().from_reader(bytes);
     let failed = |line: u64, why: String| CompareError::Csv { path: path.into(), line, why };
     let header: Vec<String> =

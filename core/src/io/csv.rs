@@ -51,7 +51,9 @@ impl Default for OutputBudget {
     }
 }
 
-/// A CSV being streamed to its temporary.
+/// A CSV being streamed to its temporary: the run's table ([`CsvWriter::write`]) or
+/// another of its tables (the wire's, [`crate::io::wire_table`]) row by row
+/// ([`CsvWriter::write_values`]).
 pub struct CsvWriter {
     csv: csv::Writer<Pending>,
     /// The file's path, for errors.
@@ -75,12 +77,16 @@ impl CsvWriter {
 
     /// Starts the CSV for `path` with its header, within `budget`.
     pub fn with_budget(path: &Path, budget: OutputBudget) -> Result<CsvWriter, WriteError> {
+        CsvWriter::with_header(path, &header(), budget)
+    }
+
+    /// Starts a CSV for `path` with the columns `header`, within `budget`.
+    pub fn with_header(path: &Path, header: &[impl AsRef<str>], budget: OutputBudget) -> Result<CsvWriter, WriteError> {
         let file = Pending::create(path)?;
-        let header = header();
-        let bytes = header.iter().map(|h| h.len() as u64 + 1).sum();
+        let bytes = header.iter().map(|h| h.as_ref().len() as u64 + 1).sum();
         let mut csv = csv::WriterBuilder::new().from_writer(file);
         let error = |e: csv::Error| WriteError { path: path.to_path_buf(), source: e.into() };
-        csv.write_record(&header).map_err(error)?;
+        csv.write_record(header.iter().map(AsRef::as_ref)).map_err(error)?;
         let scales = vec![1.0; header.len()];
         Ok(CsvWriter { csv, path: path.to_path_buf(), field: String::new(), budget, rows: 0, scales, bytes })
     }
@@ -92,9 +98,14 @@ impl CsvWriter {
 
     /// Appends the row of `s`; an error once the row would exceed the budget.
     pub fn write(&mut self, s: &Sample) -> Result<(), WriteError> {
+        self.write_values(s.t, outputs().iter().map(|q| q.value(s)))
+    }
+
+    /// Appends the row of `values` at time `t` \[s\] (one per column, the time included);
+    /// an error once the row would exceed the budget.
+    pub fn write_values(&mut self, t: f64, values: impl IntoIterator<Item = f64>) -> Result<(), WriteError> {
         self.rows += 1;
-        for (column, q) in outputs().iter().enumerate() {
-            let v = q.value(s);
+        for (column, v) in values.into_iter().enumerate() {
             let scale = &mut self.scales[column];
             *scale = scale.max(v.abs());
             self.field.clear();
@@ -111,7 +122,7 @@ impl CsvWriter {
             return Err(self.error(std::io::Error::other(format!(
                 "the output budget of {spent} is spent at t = {} s; raise it, or record less often with \
                  --output-interval",
-                crate::naming::number(s.t)
+                crate::naming::number(t)
             ))));
         }
         self.csv.write_record(None::<&[u8]>).map_err(|e| self.error(e.into()))

@@ -1,7 +1,7 @@
 //! What a run writes: the one table of [`outputs`] (name, unit, description, how each is
 //! computed from a sample) that drives the [`csv`] file, the [`figure`] and the
-//! [`summary`] line, and the run's [`manifest`]; files are written through [`atomic`]
-//! renames.
+//! [`summary`] line, and the run's [`manifest`]; the wire's nodes in their own
+//! [`wire_table`]; files are written through [`atomic`] renames.
 
 pub mod atomic;
 pub mod compare;
@@ -11,6 +11,7 @@ pub mod manifest;
 pub mod outputs;
 pub mod progress;
 pub mod summary;
+pub mod wire_table;
 
 /// The SHA-256 of `bytes` in lower-case hexadecimal (the sha2 crate).
 pub fn sha256_hex(bytes: &[u8]) -> String {

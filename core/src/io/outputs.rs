@@ -286,5 +286,10 @@ pub fn help_text() -> String {
     for q in outputs() {
         out.push_str(&format!("  {:<28} [{}] {}\n", q.name, q.unit, q.description));
     }
+    out.push_str(
+        "\nWith the load on the wire, NAME.wire.csv holds the wire's table at the same rows (docs/commands.md): \
+         time_s, then per element J = 1..NWE (from the tip; node NWE is the load) nodeJ_x_m, nodeJ_y_m, nodeJ_z_m \
+         [m], elementJ_tension_N [N] and elementJ_slack_1 (0/1).\n",
+    );
     out
 }

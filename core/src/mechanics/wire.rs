@@ -119,6 +119,19 @@ pub struct WireOutputs {
     pub slack: bool,
 }
 
+/// The wire's shape at an instant, for output (the wire table beside a run's CSV, the
+/// replay): each node's position and each element's tension and slack flag. Filled by
+/// [`Wire::shape`] into vectors that keep their room from instant to instant.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct WireShape {
+    /// Nodes 1…N \[m\] (world frame, z up); node N is the load, node 0 the tip (not here).
+    pub nodes: Vec<Vector3<f64>>,
+    /// Element j's tension \[N\] (element 1 at the tip).
+    pub tensions: Vec<f64>,
+    /// Whether element j is slack (stretch ≤ 0, [`Element::is_slack`]).
+    pub slack: Vec<bool>,
+}
+
 impl Wire {
     /// The wire of the values `v` of [`PARAMETERS`], in its order; `NWE` must be a whole
     /// number ≥ 1.
@@ -301,6 +314,25 @@ impl Wire {
         }
         let line_pull = elastic_pull / n as f64 - mass_rate_per_length * (i.gravity * heights - 0.5 * speeds);
         WireOutputs { top, line_pull, tip_force: top.tension * top.direction, slack }
+    }
+
+    /// The shape of the wire `state` hanging from the tip `i.tip` (its velocity
+    /// `i.tip_velocity`, paid out `i.paid_out` at rate `i.payout_rate`) into `shape`:
+    /// the same elements [`Wire::evaluate`] finds there.
+    pub fn shape(&self, i: &WireInputs, state: &[f64], shape: &mut WireShape) {
+        let n = self.elements;
+        shape.nodes.clear();
+        shape.tensions.clear();
+        shape.slack.clear();
+        let (mut top, mut top_velocity) = (i.tip, i.tip_velocity);
+        for j in 0..n {
+            let (p, v) = (self.position(state, j), self.velocity(state, j));
+            let e = self.element(&top, &top_velocity, &p, &v, i.paid_out, i.payout_rate);
+            shape.nodes.push(p);
+            shape.tensions.push(e.tension);
+            shape.slack.push(e.is_slack());
+            (top, top_velocity) = (p, v);
+        }
     }
 
     /// Enters the wire's couplings into `structure`, its state starting at `offset`:

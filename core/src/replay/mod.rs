@@ -19,7 +19,7 @@ use crate::io::compare::ComparedRun;
 
 /// The most rows per second of run a replay keeps: the first row in each 1/`RATE_HZ` s
 /// of the grid k/`RATE_HZ`,
-/// and every row where a stop flag or the wire's slack changes, and the last. A 600 s run
+/// and every row where a stop flag or the wire's slack (any element's) changes, and the last. A 600 s run
 /// keeps at most 15 000 rows (about 2 MB of page besides the 0.6 MB viewer).
 pub const RATE_HZ: f64 = 25.0;
 
@@ -87,6 +87,15 @@ struct Resampling {
     kept: usize,
 }
 
+/// The wire's columns the page draws ([`crate::io::wire_table`]), at the kept rows.
+#[derive(Debug, Clone, Serialize)]
+struct WireColumns {
+    /// Each node's x, y and z \[m\] (nodes 1…N, node N at the load).
+    nodes: Vec<[Vec<f64>; 3]>,
+    /// Each element's slack flag (0/1).
+    slack: Vec<Vec<f64>>,
+}
+
 /// What the page inlines (and the glTF animates).
 #[derive(Debug, Clone, Serialize)]
 pub struct ReplayData {
@@ -99,6 +108,9 @@ pub struct ReplayData {
     tension: Option<Vec<f64>>,
     load: Option<[Vec<f64>; 3]>,
     slack: Option<Vec<f64>>,
+    /// The wire's nodes and elements from the run's wire table, where it has one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    wire: Option<WireColumns>,
     stops: Vec<StopColumn>,
     plot: Vec<PlotColumn>,
     resampled: Resampling,
@@ -170,6 +182,7 @@ pub fn replay_data(run: &ComparedRun, plot: &[String]) -> Result<ReplayData, Rep
     let stop_names = ["lower_stop_low_1", "lower_stop_high_1", "upper_stop_low_1", "upper_stop_high_1"];
     let stops: Vec<&[f64]> = stop_names.iter().map(|n| column(n)).collect::<Result<_, _>>()?;
     let slack = run.column("wire_slack_1").filter(|s| s.iter().any(|v| v.is_finite()));
+    let wire_table = crate::io::wire_table::read(run)?;
     let mut events = stops.clone();
     events.extend(slack);
     let kept = kept_rows(t, &events);
@@ -209,6 +222,10 @@ pub fn replay_data(run: &ComparedRun, plot: &[String]) -> Result<ReplayData, Rep
         tension: on_wire.then(|| column("wire_tension_N").map(|v| pick(v, 6))).transpose()?,
         load,
         slack: slack.map(|s| pick(s, 1)),
+        wire: wire_table.map(|w| WireColumns {
+            nodes: w.nodes.iter().map(|n| [pick(&n[0], 10), pick(&n[1], 10), pick(&n[2], 10)]).collect(),
+            slack: w.slack.iter().map(|v| pick(v, 1)).collect(),
+        }),
         stops: stop_names
             .iter()
             .zip(&stops)
@@ -265,7 +282,7 @@ pub fn html(data: &ReplayData) -> String {
     format!(
         "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{title} (knuckle replay)</title>\n\
          <style>html,body{{margin:0;height:100%;overflow:hidden;font:13px sans-serif}}\
-         #panel{{position:absolute;left:8px;top:8px;background:rgba(255,255,255,.88);padding:6px 9px;border-radius:4px;max-width:46em}}\
+         #panel{{position:absolute;left:8px;top:8px;background:rgba(255,255,255,.88);padding:6px 9px;border-radius:4px;max-width:30em}}\
          #hud{{white-space:pre;font:12px monospace;margin-top:4px}}#plot{{position:absolute;right:8px;bottom:8px}}\
          #time{{width:22em;vertical-align:middle}}.note{{color:#555;font-size:11px}}</style>\n</head>\n<body>\n\
          <div id=\"panel\"><b>{title}</b>{overrides}\n<div><button id=\"play\">play</button> <select id=\"speed\" title=\"speed\">{speeds}</select> \

@@ -49,6 +49,7 @@ pub fn study_page(study: &Study, overrides: &[(String, f64)], result: &SweepResu
         tension: None,
         load: None,
         slack: None,
+        wire: None,
         stops: Vec::new(),
         plot: Vec::new(),
         resampled: Resampling { rate_hz: 0.0, rows: n, kept: n },

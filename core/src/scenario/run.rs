@@ -10,6 +10,7 @@ use std::time::Instant;
 use nalgebra::Vector3;
 
 use crate::io::atomic::WriteError;
+use crate::mechanics::wire::WireShape;
 use crate::scenario::{Scenario, ScenarioError, StopAt};
 use crate::sim::crane::{Crane, CraneModel, Observation, SimulationError};
 use crate::sim::simulation::{AdvanceError, Simulation};
@@ -184,7 +185,31 @@ pub fn run_streamed(
     options: RunOptions,
     mut sink: impl FnMut(&Sample, Recorded) -> Result<(), WriteError>,
 ) -> Result<RunStats, RunError> {
+    run_streamed_inner(scenario, model, options, false, |s, recorded, _| sink(s, recorded))
+}
+
+/// [`run_streamed`], and with each row the wire's shape (its nodes and elements,
+/// [`WireShape`]) where the load hangs on the wire: `None` for the other samples and
+/// without a wire. The shape's room is reused from row to row.
+pub fn run_streamed_with_wire(
+    scenario: &Scenario,
+    model: &CraneModel,
+    options: RunOptions,
+    sink: impl FnMut(&Sample, Recorded, Option<&WireShape>) -> Result<(), WriteError>,
+) -> Result<RunStats, RunError> {
+    run_streamed_inner(scenario, model, options, true, sink)
+}
+
+/// The run of [`run_streamed`], the wire's shape made for the rows if `with_wire`.
+fn run_streamed_inner(
+    scenario: &Scenario,
+    model: &CraneModel,
+    options: RunOptions,
+    with_wire: bool,
+    mut sink: impl FnMut(&Sample, Recorded, Option<&WireShape>) -> Result<(), WriteError>,
+) -> Result<RunStats, RunError> {
     let mut sim = scenario.simulation(model)?;
+    let mut shape = WireShape::default();
     let stop_at = scenario.stop_at;
     let clock = Instant::now();
     let mut progress = Progress::new(&scenario.name, scenario.duration, options.progress);
@@ -193,7 +218,10 @@ pub fn run_streamed(
     let mut last_modes = None;
     // Records (t, x) on the crane as it stands; false (and the failure kept) on error.
     let mut record_here = |crane: &mut Crane, t: f64, x: &[f64], recorded: Recorded| -> bool {
-        let result = record(crane, t, x).map_err(RunError::from).and_then(|s| Ok(sink(&s, recorded)?));
+        let result = record(crane, t, x).map_err(RunError::from).and_then(|s| {
+            let wire = with_wire && recorded.is_row() && crane.wire_shape(&s.observation, x, &mut shape);
+            Ok(sink(&s, recorded, wire.then_some(&shape))?)
+        });
         count += usize::from(result.is_ok() && recorded.is_row());
         result.map_err(|e| failure = Some(e)).is_ok()
     };

@@ -18,7 +18,7 @@ use crate::control::speed::{PidState, SpeedController, SpeedControllerParameters
 use crate::control::winch::{corrected_winch_set_point, BrakeController, BrakeInputs};
 use crate::drives::brake::{Brake, GRIP_TIME, STICK_HYSTERESIS};
 use crate::drives::winch::{Winch, WinchInputs, WINCH_STATES};
-use crate::mechanics::wire::{Wire, WireInputs};
+use crate::mechanics::wire::{Wire, WireInputs, WireShape};
 use crate::scenario::signal::Signal;
 use crate::sim::parameters::{DriveValues, Group};
 use crate::sim::parts::Part;
@@ -411,6 +411,21 @@ impl HoistModel {
             }
         }
         names
+    }
+
+    /// The wire's shape in the tail `tail` hanging from the tip at `tip` moving at
+    /// `tip_velocity` (see [`Wire::shape`]).
+    pub fn wire_shape(&self, tip: &Vector3<f64>, tip_velocity: &Vector3<f64>, tail: &[f64], shape: &mut WireShape) {
+        let (reel_speed, stored, paid_out) = (tail[WINCH + 1], tail[WINCH + 2], tail[WINCH + 3]);
+        let inputs = WireInputs {
+            tip: *tip,
+            tip_velocity: *tip_velocity,
+            paid_out,
+            payout_rate: self.winch.line_speed(reel_speed, stored),
+            load: self.load,
+            gravity: self.gravity,
+        };
+        self.wire.shape(&inputs, &tail[WIRE..], shape);
     }
 
     /// The wire's part of a tail (node positions, then velocities).

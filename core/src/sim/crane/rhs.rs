@@ -421,6 +421,18 @@ impl Crane {
         }
         Ok((o, acceleration))
     }
+
+    /// The wire's shape in the state `x` observed as `o` ([`HoistModel::wire_shape`]) into
+    /// `shape`; false, and `shape` untouched, without a hoist.
+    pub fn wire_shape(&self, o: &Observation, x: &[f64], shape: &mut crate::mechanics::wire::WireShape) -> bool {
+        match &self.model.hoist {
+            Some(h) => {
+                h.wire_shape(&o.tip, &o.tip_velocity, &x[STATE_DIM..], shape);
+                true
+            }
+            None => false,
+        }
+    }
 }
 
 /// What the drives give the mechanics and the observation at one state (see
