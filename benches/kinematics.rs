@@ -13,7 +13,7 @@ use nalgebra::{SMatrix, SVector};
 
 use knuckle::kinematics::trig::sin_cos;
 use knuckle::kinematics::KinematicModel;
-use knuckle::specs::{knuckle_boom, stiff_boom};
+use knuckle::specs::{knuckle_boom, knuckle_boom_heave, stiff_boom};
 
 const POOL: usize = 256;
 
@@ -119,5 +119,31 @@ fn fused(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, fused);
+/// The crane on a heaving platform: four coordinates, the heave a translation.
+fn at_sea(c: &mut Criterion) {
+    let mut group = c.benchmark_group("fused_evaluation");
+    let info = knuckle_boom_heave::SPEC.configuration("long").unwrap();
+    let pool = poses::<4>(info.ranges);
+    let mut out = knuckle_boom_heave::Output::default();
+    let mut i = 0;
+    group.bench_function("folded_heave_long", |b| {
+        b.iter(|| {
+            i = (i + 1) % POOL;
+            knuckle_boom_heave::long::evaluate(black_box(&pool[i]), &mut out).unwrap();
+            black_box(&out);
+        })
+    });
+    let (mut b, mut db) = (SMatrix::<f64, 4, 4>::zeros(), [SMatrix::<f64, 4, 4>::zeros(); 4]);
+    let mut i = 0;
+    group.bench_function("mass_matrix_and_derivatives_heave_long", |bench| {
+        bench.iter(|| {
+            i = (i + 1) % POOL;
+            knuckle_boom_heave::long::mass_matrix_and_derivatives(black_box(&pool[i]), &mut b, &mut db).unwrap();
+            black_box((&b, &db));
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, fused, at_sea);
 criterion_main!(benches);

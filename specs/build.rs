@@ -20,7 +20,14 @@ fn main() {
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
         .collect();
-    specs.sort();
+    // Symbolica orders a sum's terms by when their symbols were first made in the
+    // process, so a spec's code depends on the specs generated before it: the specs that
+    // extend another come after the others, so that adding one leaves the others' code
+    // as it was. Within each group, by name.
+    let extends = |p: &std::path::PathBuf| {
+        std::fs::read_to_string(p).is_ok_and(|t| t.lines().any(|l| l.trim_start().starts_with("extends")))
+    };
+    specs.sort_by_key(|p| (extends(p), p.clone()));
     let mut modules = String::new();
     let mut names = Vec::new();
     let mut report = String::new();
@@ -29,7 +36,8 @@ fn main() {
         let display = path.strip_prefix(root).unwrap_or(path).display().to_string();
         let start = Instant::now();
         match knuckle_codegen::generate_file(path, &display, Path::new(&out_dir)) {
-            Ok((name, summaries)) => {
+            Ok((model, summaries)) => {
+                let name = model.name.clone();
                 let ms = start.elapsed().as_secs_f64() * 1e3;
                 report.push_str(&format!("{display}: derived and emitted in {ms:.0} ms\n"));
                 for s in &summaries {
@@ -55,7 +63,22 @@ fn main() {
                 for s in &summaries {
                     report.push_str(&format!("  {} derivation profile [s, cumulative]: {:?}\n", s.module, s.profile));
                 }
-                names.push(name.clone());
+                // The spec's text as its SHA-256 is taken (with `extends`, the extended
+                // file's, a newline and its own) and each coordinate's unit.
+                let file = |p: &Path| format!("spec_file!({:?})", p.file_name().unwrap().to_string_lossy());
+                let source = match &model.extends {
+                    Some(base) => format!("concat!({}, \"\\n\", {})", file(Path::new(base)), file(path)),
+                    None => file(path),
+                };
+                let units: Vec<&str> = model
+                    .coordinates
+                    .iter()
+                    .map(|c| match c.kind {
+                        knuckle_codegen::model::CoordinateKind::Rotation => "rad",
+                        knuckle_codegen::model::CoordinateKind::Translation => "m",
+                    })
+                    .collect();
+                names.push((name.clone(), format!("{source}, &{units:?}")));
                 modules.push_str(&format!(
                     "#[doc = \"Generated from `{display}`.\"]\npub mod {name} {{\n    include!(concat!(env!(\"OUT_DIR\"), \"/{name}.rs\"));\n}}\n"
                 ));
@@ -68,19 +91,20 @@ fn main() {
     }
     let registrations: String = names
         .iter()
-        .map(|n| {
+        .map(|(n, source)| {
             format!(
                 "#[::knuckle_kinematics::registry::linkme::distributed_slice(::knuckle_kinematics::registry::SPECS)]\n\
                  #[linkme(crate = ::knuckle_kinematics::registry::linkme)]\n\
-                 static REGISTERED_{}: ::knuckle_kinematics::registry::SpecEntry = spec_entry!({n});\n",
+                 static REGISTERED_{}: ::knuckle_kinematics::registry::SpecEntry = spec_entry!({n}, {source});\n",
                 n.to_uppercase()
             )
         })
         .collect();
     let sources: String = names
         .iter()
-        .map(|n| format!("    (\"{n}.rs\", include_str!(concat!(env!(\"OUT_DIR\"), \"/{n}.rs\"))),\n"))
+        .map(|(n, _)| format!("    (\"{n}.rs\", include_str!(concat!(env!(\"OUT_DIR\"), \"/{n}.rs\"))),\n"))
         .collect();
+    let names: Vec<&String> = names.iter().map(|(n, _)| n).collect();
     modules.push_str(&format!(
         "/// Names of the generated specs.\npub const NAMES: &[&str] = &{names:?};\n\
          /// The generated file of each spec (name, text), as the snapshot test compares them.\n\

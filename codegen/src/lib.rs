@@ -39,8 +39,18 @@ pub use error::{CodegenError, ErrorKind, SpecError};
 pub use model::Model;
 
 /// Phases 1 and 2: parses and validates spec text. `file` names it in errors and
-/// its stem names the generated module.
+/// its stem names the generated module. A spec that `extends` another is refused here
+/// (it needs the other's text: [`compile_with`]).
 pub fn compile(file: &str, src: &str) -> Result<Model, SpecError> {
+    compile_with(file, src, &|_| Err("`extends` needs the spec's directory: generate it from its file".into()))
+}
+
+/// Gives the name (for errors) and the text of the spec named by an `extends` value, or
+/// why it cannot.
+pub type Loader<'a> = dyn Fn(&str) -> Result<(String, String), String> + 'a;
+
+/// [`compile`], with `load` reading a spec that this one `extends`.
+pub fn compile_with(file: &str, src: &str, load: &Loader) -> Result<Model, SpecError> {
     let name = Path::new(file).file_stem().and_then(|s| s.to_str()).unwrap_or("spec").to_string();
     let valid_ident = name.chars().next().is_some_and(|c| c.is_ascii_lowercase())
         && name.chars().all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_');
@@ -54,9 +64,32 @@ pub fn compile(file: &str, src: &str) -> Result<Model, SpecError> {
             )),
         });
     }
-    let hash = Sha256::digest(src.as_bytes()).iter().map(|b| format!("{b:02x}")).collect::<String>();
     let parsed = spec::parse(file, src)?;
-    let model = resolve::resolve(file, &name, src, hash, &parsed)?;
+    let model = match &parsed.extends {
+        None => {
+            let hash = Sha256::digest(src.as_bytes()).iter().map(|b| format!("{b:02x}")).collect::<String>();
+            resolve::resolve(&resolve::Source { file, text: src, extension: None }, &name, hash, &parsed)?
+        }
+        Some(extends) => {
+            let lines = spec::Lines::new(src);
+            let (base_file, base_src) = load(extends.get_ref()).map_err(|why| SpecError {
+                file: file.into(),
+                line: lines.line(extends.span().start),
+                entity: "spec".into(),
+                kind: ErrorKind::Invalid(format!("extends `{}`: {why}", extends.get_ref())),
+            })?;
+            let base = spec::parse(&base_file, &base_src)?;
+            // The extending text parsed again behind as many spaces as the extended
+            // text and a newline take, so that every span is one of the joined text.
+            let start = base_src.len() + 1;
+            let ext = spec::parse(file, &format!("{}{src}", " ".repeat(start)))?;
+            let joined = format!("{base_src}\n{src}");
+            let merged = spec::merge(file, src, start, base, ext)?;
+            let hash = Sha256::digest(joined.as_bytes()).iter().map(|b| format!("{b:02x}")).collect::<String>();
+            let source = resolve::Source { file: &base_file, text: &joined, extension: Some((file, start)) };
+            resolve::resolve(&source, &name, hash, &merged)?
+        }
+    };
     for cfg in &model.configurations {
         if syn::parse_str::<syn::Ident>(&cfg.name).is_err() || cfg.name == "parametric" {
             return Err(SpecError {
@@ -79,18 +112,23 @@ pub fn generate(file: &str, src: &str) -> Result<(String, Vec<VariantSummary>), 
 /// Compiles the spec at `path` (named `display` in errors and headers) into
 /// `out_dir/<stem>.rs`, written to a temporary file and renamed, so no partial
 /// output is ever left behind.
-pub fn generate_file(
-    path: &Path,
-    display: &str,
-    out_dir: &Path,
-) -> Result<(String, Vec<VariantSummary>), CodegenError> {
+pub fn generate_file(path: &Path, display: &str, out_dir: &Path) -> Result<(Model, Vec<VariantSummary>), CodegenError> {
     let io = |p: &Path, e: std::io::Error| CodegenError::Io { path: p.display().to_string(), message: e.to_string() };
     let src = std::fs::read_to_string(path).map_err(|e| io(path, e))?;
-    let model = compile(display, &src)?;
+    // An extended spec is read beside this one and named as this one is (its directory).
+    let load = |other: &str| -> Result<(String, String), String> {
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let text =
+            std::fs::read_to_string(dir.join(other)).map_err(|e| format!("{}: {e}", dir.join(other).display()))?;
+        let shown =
+            Path::new(display).parent().map_or_else(|| other.to_string(), |d| d.join(other).display().to_string());
+        Ok((shown, text))
+    };
+    let model = compile_with(display, &src, &load)?;
     let (code, summaries) = emit::generate(&model)?;
     let target = out_dir.join(format!("{}.rs", model.name));
     let tmp = out_dir.join(format!(".{}.rs.tmp", model.name));
     std::fs::write(&tmp, &code).map_err(|e| io(&tmp, e))?;
     std::fs::rename(&tmp, &target).map_err(|e| io(&target, e))?;
-    Ok((model.name, summaries))
+    Ok((model, summaries))
 }

@@ -39,6 +39,15 @@ pub struct Angle {
     pub constant: Option<Expr>,
 }
 
+/// What a coordinate measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CoordinateKind {
+    /// An angle \[rad\]: it enters through its sine and cosine.
+    Rotation,
+    /// A distance \[m\]: it enters as itself (a frame's slide).
+    Translation,
+}
+
 /// A generalized coordinate.
 #[derive(Debug, Clone)]
 pub struct Coordinate {
@@ -46,6 +55,8 @@ pub struct Coordinate {
     pub name: String,
     /// Description.
     pub description: String,
+    /// Angle or distance.
+    pub kind: CoordinateKind,
 }
 
 /// A declared parameter.
@@ -73,6 +84,9 @@ pub struct Frame {
     pub offset: [Expr; 3],
     /// Rotation about a parent axis.
     pub rotation: Option<(Axis, Angle)>,
+    /// Translation along a parent axis by a translation coordinate (by index), after the
+    /// offset.
+    pub slide: Option<(Axis, usize)>,
 }
 
 /// A rigid body fixed in a frame.
@@ -162,7 +176,7 @@ pub struct Configuration {
     pub description: String,
     /// Value of every parameter, by parameter index.
     pub values: Vec<f64>,
-    /// Range of every coordinate \[rad\], by coordinate index.
+    /// Range of every coordinate, \[rad\] or \[m\] by its kind, by coordinate index.
     pub ranges: Vec<[f64; 2]>,
 }
 
@@ -182,8 +196,11 @@ pub struct Model {
     pub name: String,
     /// Description.
     pub description: String,
-    /// Hex SHA-256 of the spec text.
+    /// Hex SHA-256 of the spec text (with `extends`: of the extended text, a newline and
+    /// its own).
     pub hash: String,
+    /// The spec file this one extends, as its `extends` names it (beside it).
+    pub extends: Option<String>,
     /// Gravitational acceleration.
     pub gravity: Expr,
     /// Coordinates.

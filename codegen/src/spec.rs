@@ -38,10 +38,21 @@ pub type SExpr = Spanned<ExprText>;
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SpecFile {
+    /// Another spec file (beside this one) that this one extends: its coordinates come
+    /// after this file's, its frames hang from this file's `attach` frame instead of
+    /// `world`, and its parameters, bodies, points, links, point masses, drive inertias
+    /// and configurations come first ([`merge`]).
+    #[serde(default)]
+    pub extends: Option<Spanned<String>>,
+    /// The frame of this file that the extended spec's `world` becomes (with `extends`).
+    #[serde(default)]
+    pub attach: Option<Spanned<String>>,
     /// One line saying what machine this is.
     pub description: String,
-    /// Magnitude of the gravitational acceleration [m/s²]; gravity acts along -z of `world`.
-    pub gravity: SExpr,
+    /// Magnitude of the gravitational acceleration [m/s²]; gravity acts along -z of `world`
+    /// (an extending spec takes the extended one's).
+    #[serde(default)]
+    pub gravity: Option<SExpr>,
     /// Generalized coordinates, in order.
     #[serde(default)]
     pub coordinate: Vec<CoordinateDecl>,
@@ -71,7 +82,8 @@ pub struct SpecFile {
     pub configuration: BTreeMap<String, ConfigurationDecl>,
 }
 
-/// A generalized coordinate (an angle, radians).
+/// A generalized coordinate: an angle (radians) or, with `kind = "translation"`, a
+/// distance (metres).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CoordinateDecl {
@@ -80,6 +92,9 @@ pub struct CoordinateDecl {
     /// What it measures.
     #[serde(default)]
     pub description: String,
+    /// `rotation` (the default) or `translation`.
+    #[serde(default)]
+    pub kind: Option<Spanned<String>>,
 }
 
 /// A parameter declaration.
@@ -117,6 +132,10 @@ pub struct FrameDecl {
     /// Rotation angle \[rad\]: integer combination of coordinates plus a constant.
     #[serde(default)]
     pub angle: Option<SExpr>,
+    /// A translation coordinate the frame slides by along `axis` of the parent, after
+    /// the offset (instead of an `angle`).
+    #[serde(default)]
+    pub slide: Option<Spanned<String>>,
 }
 
 /// A rigid body.
@@ -214,10 +233,14 @@ pub struct ConfigurationDecl {
     #[serde(default)]
     pub description: String,
     /// Parameter values, SI units.
+    #[serde(default)]
     pub values: BTreeMap<String, Spanned<f64>>,
-    /// Range `[min, max]` of each coordinate in degrees, for sampling and sweeps.
+    /// Range `[min, max]` of each rotation coordinate in degrees, for sampling and sweeps.
     #[serde(default)]
     pub range_deg: BTreeMap<String, Spanned<[f64; 2]>>,
+    /// Range `[min, max]` of each translation coordinate in metres.
+    #[serde(default)]
+    pub range_m: BTreeMap<String, Spanned<[f64; 2]>>,
 }
 
 /// The line index of a spec's text (one implementation with the runtime's).
@@ -233,5 +256,91 @@ pub fn parse(file: &str, src: &str) -> Result<SpecFile, SpecError> {
             entity: "spec".into(),
             kind: ErrorKind::Syntax(e.message().to_string()),
         }
+    })
+}
+
+/// `ext`, a spec that extends `base` (its `extends`), merged with it into one spec:
+/// `ext`'s coordinates, then `base`'s (so a floating base's six come ahead of the
+/// crane's); `base`'s parameters, bodies, points, links, point masses and drive
+/// inertias, then `ext`'s; `ext`'s frames, then `base`'s, those whose parent is `world`
+/// hanging from `ext`'s `attach` frame instead; `base`'s gravity; `ext`'s description;
+/// each configuration of `base` with the values and ranges of `ext`'s configuration of
+/// the same name added. `ext` was parsed from the text `src` of `file` behind `start`
+/// bytes of padding; errors name `file` and the line in `src`.
+pub fn merge(file: &str, src: &str, start: usize, mut base: SpecFile, ext: SpecFile) -> Result<SpecFile, SpecError> {
+    let lines = Lines::new(src);
+    let err = |span: std::ops::Range<usize>, entity: &str, why: String| SpecError {
+        file: file.to_string(),
+        line: lines.line(span.start.saturating_sub(start)),
+        entity: entity.to_string(),
+        kind: ErrorKind::Invalid(why),
+    };
+    let extends = ext.extends.as_ref().expect("an extending spec");
+    if let Some(e) = &base.extends {
+        return Err(err(
+            extends.span(),
+            "spec",
+            format!(
+                "`{}` extends `{}` in turn: a spec can extend one that extends nothing",
+                extends.get_ref(),
+                e.get_ref()
+            ),
+        ));
+    }
+    let Some(attach) = ext.attach.clone() else {
+        return Err(err(
+            extends.span(),
+            "spec",
+            "`extends` needs `attach`, the frame the extended spec's world becomes".into(),
+        ));
+    };
+    if let Some(g) = &ext.gravity {
+        return Err(err(g.span(), "spec", format!("`gravity` comes from `{}`, the extended spec", extends.get_ref())));
+    }
+    for f in &mut base.frame {
+        if f.parent.get_ref() == "world" {
+            f.parent = Spanned::new(attach.span(), attach.get_ref().clone());
+        }
+    }
+    for (name, c) in ext.configuration {
+        let Some(target) = base.configuration.get_mut(&name) else {
+            // toml's spans do not cover a table opened by a dotted header alone: its header
+            // is found in the text.
+            let header = format!("[configuration.{name}");
+            let span = src.find(&header).map_or(extends.span(), |at| start + at..start + at);
+            return Err(err(
+                span,
+                &format!("configuration \"{name}\""),
+                format!("`{}` has no configuration `{name}` to add to", extends.get_ref()),
+            ));
+        };
+        target.values.extend(c.values);
+        target.range_deg.extend(c.range_deg);
+        target.range_m.extend(c.range_m);
+    }
+    let mut coordinate = ext.coordinate;
+    coordinate.extend(base.coordinate);
+    let mut frame = ext.frame;
+    frame.extend(base.frame);
+    base.parameter.extend(ext.parameter);
+    base.body.extend(ext.body);
+    base.point.extend(ext.point);
+    base.link.extend(ext.link);
+    base.point_mass.extend(ext.point_mass);
+    base.drive_inertia.extend(ext.drive_inertia);
+    Ok(SpecFile {
+        extends: ext.extends,
+        attach: Some(attach),
+        description: ext.description,
+        gravity: base.gravity,
+        coordinate,
+        parameter: base.parameter,
+        frame,
+        body: base.body,
+        point: base.point,
+        link: base.link,
+        point_mass: base.point_mass,
+        drive_inertia: base.drive_inertia,
+        configuration: base.configuration,
     })
 }

@@ -65,8 +65,11 @@ pub struct SpecEntry {
     /// The simulator's functions, for a spec of the crane's shape.
     pub crane: Option<CraneFunctions>,
     /// The spec file's text, as it was when the code was generated (its SHA-256 is
-    /// [`SpecInfo::sha256`]): the frames and points the replay viewer draws.
+    /// [`SpecInfo::sha256`]): the frames and points the replay viewer draws. For a spec
+    /// that extends another, the other's text, a newline and its own.
     pub source: &'static str,
+    /// Each coordinate's SI unit: `rad` for a rotation, `m` for a translation.
+    pub coordinate_units: &'static [&'static str],
 }
 
 /// Every spec linked into the program, in no particular order.

@@ -32,10 +32,12 @@ pub mod specs {
 
     use knuckle_kinematics::registry::{AnyKinematics, CraneFunctions, SpecEntry, Variant};
 
-    /// The registry entry of spec module `$m`; `knuckle_boom` is the crane the
-    /// simulator runs, so it also gives the simulator's functions.
+    /// The registry entry of spec module `$m` whose text is `$source` (its file's, or
+    /// for a spec that extends another the two files' joined by a newline, as its
+    /// SHA-256 is taken) and whose coordinates have the units `$units`; `knuckle_boom` is
+    /// the crane the simulator runs, so it also gives the simulator's functions.
     macro_rules! spec_entry {
-        (knuckle_boom) => {{
+        (knuckle_boom, $source:expr, $units:expr) => {{
             const _: () = assert!(
                 knuckle_boom::NQ == knuckle_kinematics::registry::CRANE_COORDINATES
                     && knuckle_boom::NL == knuckle_kinematics::registry::CRANE_LINKS
@@ -52,23 +54,25 @@ pub mod specs {
                     momentum: |q, v, out| knuckle_boom::parametric::momentum(q, parameters(v), out),
                     link_drive_inertias: |v| knuckle_boom::link_drive_inertias(parameters(v)),
                 }),
-                source: spec_source!(knuckle_boom),
+                source: $source,
+                coordinate_units: $units,
             }
         }};
-        ($m:ident) => {
+        ($m:ident, $source:expr, $units:expr) => {
             SpecEntry {
                 info: &$m::SPEC,
                 evaluate_any: |variant, q| evaluate_any!($m, variant, q),
                 crane: None,
-                source: spec_source!($m),
+                source: $source,
+                coordinate_units: $units,
             }
         };
     }
 
-    /// The text of spec module `$m`'s file, `kinematics-spec/$m.toml`.
-    macro_rules! spec_source {
-        ($m:ident) => {
-            include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../kinematics-spec/", stringify!($m), ".toml"))
+    /// The text of spec file `kinematics-spec/$file`.
+    macro_rules! spec_file {
+        ($file:literal) => {
+            include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../kinematics-spec/", $file))
         };
     }
 

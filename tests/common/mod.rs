@@ -138,15 +138,19 @@ pub fn geometry(p: &Crane, q: &[f64; 3]) -> Geometry {
 
 /// A rigid body's state at a pose: centre of mass, orientation.
 #[derive(Clone, Copy)]
-struct BodyPose {
-    mass: f64,
-    com: Vector3<f64>,
-    rot: Matrix3<f64>,
-    inertia: Matrix3<f64>,
+pub struct BodyPose {
+    /// Mass [kg].
+    pub mass: f64,
+    /// Centre of mass [m].
+    pub com: Vector3<f64>,
+    /// Orientation of the body's axes.
+    pub rot: Matrix3<f64>,
+    /// Inertia about the centre of mass in the body's axes [kg m²].
+    pub inertia: Matrix3<f64>,
 }
 
 /// All bodies (base, arms, two actuator housings) and point masses at a pose.
-fn bodies(p: &Crane, q: &[f64; 3]) -> ([BodyPose; 5], [(f64, Vector3<f64>); 3]) {
+pub fn bodies(p: &Crane, q: &[f64; 3]) -> ([BodyPose; 5], [(f64, Vector3<f64>); 3]) {
     let g = geometry(p, q);
     let diag = |i: usize| Matrix3::from_diagonal(&Vector3::new(p.ix[i], 0.0, p.iz[i]));
     // Housing hinged about the x axis of the frame of its base pin, aligned with the pin line.

@@ -10,6 +10,8 @@ pub(crate) struct Deriver<'a> {
     pub(crate) cos: Vec<Atom>,
     pub(crate) sin_sym: Vec<Symbol>,
     pub(crate) cos_sym: Vec<Symbol>,
+    /// Whether each coordinate is a translation (then `sin` holds it and `cos` is 1).
+    pub(crate) translation: Vec<bool>,
     /// λⱼ = 1/ℓⱼ, the inverse link lengths: every quantity of a link is a polynomial in it.
     pub(crate) len: Vec<Atom>,
     pub(crate) len_sym: Vec<Symbol>,
@@ -55,10 +57,20 @@ impl<'a> Deriver<'a> {
             Mode::Folded(c) => format!("{}_{}", model.name, c.name),
             Mode::Parametric => format!("{}_parametric", model.name),
         };
-        let sin_sym: Vec<Symbol> =
-            model.coordinates.iter().map(|c| symbol!(&format!("{prefix}_sin_{}", c.name))).collect();
+        // A translation coordinate x enters as itself: its "sine" symbol is x and its
+        // "cosine" the number 1, so that the chain rule of [`Self::d`] is ∂f/∂x, and it
+        // takes no part in the reduction sin² = 1 − cos².
+        let sin_sym: Vec<Symbol> = model
+            .coordinates
+            .iter()
+            .map(|c| match c.kind {
+                CoordinateKind::Rotation => symbol!(&format!("{prefix}_sin_{}", c.name)),
+                CoordinateKind::Translation => symbol!(&format!("{prefix}_q_{}", c.name)),
+            })
+            .collect();
         let cos_sym: Vec<Symbol> =
             model.coordinates.iter().map(|c| symbol!(&format!("{prefix}_cos_{}", c.name))).collect();
+        let translation: Vec<bool> = model.coordinates.iter().map(|c| c.kind == CoordinateKind::Translation).collect();
         let len_sym: Vec<Symbol> =
             model.links.iter().map(|l| symbol!(&format!("{prefix}_inv_len_{}", l.name))).collect();
         let params = model.parameters.iter().map(|p| Atom::var(symbol!(&format!("{prefix}_par_{}", p.name)))).collect();
@@ -66,7 +78,8 @@ impl<'a> Deriver<'a> {
             model,
             mode,
             sin: sin_sym.iter().map(|s| Atom::var(*s)).collect(),
-            cos: cos_sym.iter().map(|s| Atom::var(*s)).collect(),
+            cos: cos_sym.iter().zip(&translation).map(|(s, &t)| if t { Atom::num(1) } else { Atom::var(*s) }).collect(),
+            translation,
             len: len_sym.iter().map(|s| Atom::var(*s)).collect(),
             sin_sym,
             cos_sym,
@@ -150,13 +163,18 @@ impl<'a> Deriver<'a> {
 
     /// Reduces with sₖ² = 1 − cₖ² to the normal form (expanded, sₖ degree ≤ 1).
     pub(crate) fn reduce(&self, f: &Atom) -> Atom {
-        let pairs: Vec<(&Atom, &Atom)> = self.sin.iter().zip(&self.cos).collect();
-        reduce_pairs(&f.expand(), &pairs)
+        reduce_pairs(&f.expand(), &self.trig_pairs())
+    }
+
+    /// The sine and cosine of every rotation coordinate.
+    fn trig_pairs(&self) -> Vec<(&Atom, &Atom)> {
+        let rotations = self.sin.iter().zip(&self.cos).zip(&self.translation);
+        rotations.filter(|(_, &t)| !t).map(|(pair, _)| pair).collect()
     }
 
     /// The link form's reduction: also sin² ψⱼ = 1 − cos² ψⱼ for every link angle.
     pub(crate) fn reduce_link(&self, f: &Atom) -> Atom {
-        let mut pairs: Vec<(&Atom, &Atom)> = self.sin.iter().zip(&self.cos).collect();
+        let mut pairs = self.trig_pairs();
         for lv in &self.link_vars {
             if lv.sin_sym.is_some() && lv.cos_sym.is_some() {
                 pairs.push((&lv.sin, &lv.cos));

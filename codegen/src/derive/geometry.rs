@@ -16,7 +16,10 @@ pub(crate) fn frame_poses(dv: &mut Deriver) -> Vec<Pose> {
                 angular: vec![std::array::from_fn(|_| zero()); n],
             },
         };
-        let offset = dv.vec(&f.offset);
+        let mut offset = dv.vec(&f.offset);
+        if let Some((axis, k)) = f.slide {
+            offset[axis.index()] = &offset[axis.index()] + &dv.sin[k];
+        }
         let origin = add(&parent.origin, &mat_vec(&parent.rotation, &offset));
         let (rotation, angular) = match &f.rotation {
             None => (parent.rotation.clone(), parent.angular.clone()),
@@ -180,13 +183,34 @@ pub(crate) fn link_variables(dv: &mut Deriver, link_d: &[V3], layout: Layout) ->
     (quantities.list, length_hessians)
 }
 
-/// The frame of the first root, whose axes the linear Jacobians are taken in.
+/// The frame whose axes the linear Jacobians are taken in: the deepest frame that every
+/// mass (body, link housing, point mass) hangs from, or `world` if none. For the crane
+/// that is its base (the slew angle never enters B's expansion); on a floating platform
+/// it is the platform, so the platform's angles enter only through its own coordinates'
+/// columns and the crane's block is the fixed-base crane's term for term.
 pub(crate) fn reference_frame(dv: &Deriver, poses: &[Pose]) -> Reference {
-    let n = dv.model.coordinates.len();
-    match poses.first() {
-        Some(root) => Reference {
-            rotation: root.rotation.clone(),
-            angular: root.angular.iter().map(|w| dv.reduce_v(&mat_t_vec(&root.rotation, w))).collect(),
+    let (model, n) = (dv.model, dv.model.coordinates.len());
+    // Each frame with its ancestors, itself first.
+    let chain = |mut f: Option<usize>| {
+        let mut c = Vec::new();
+        while let Some(i) = f {
+            c.push(i);
+            f = model.frames[i].parent;
+        }
+        c
+    };
+    let holders = model
+        .bodies
+        .iter()
+        .map(|b| b.frame)
+        .chain(model.links.iter().map(|l| model.points[l.from].frame))
+        .chain(model.point_masses.iter().map(|p| model.points[p.at].frame));
+    let chains: Vec<Vec<usize>> = holders.map(|f| chain(Some(f))).collect();
+    let common = chains.first().and_then(|first| first.iter().copied().find(|f| chains.iter().all(|c| c.contains(f))));
+    match common {
+        Some(f) => Reference {
+            rotation: poses[f].rotation.clone(),
+            angular: poses[f].angular.iter().map(|w| dv.reduce_v(&mat_t_vec(&poses[f].rotation, w))).collect(),
         },
         None => Reference { rotation: identity(), angular: vec![std::array::from_fn(|_| zero()); n] },
     }

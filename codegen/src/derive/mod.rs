@@ -26,7 +26,7 @@ use symbolica::symbol;
 
 use crate::error::{CodegenError, ErrorKind, SpecError};
 use crate::expr::Expr;
-use crate::model::{Axis, Configuration, DriveTarget, Model};
+use crate::model::{Axis, Configuration, CoordinateKind, DriveTarget, Model};
 
 mod algebra;
 mod deriver;
@@ -64,6 +64,8 @@ pub struct DerivedQuantity {
 pub enum Input {
     /// sin qₖ.
     Sin(usize),
+    /// qₖ itself, a translation coordinate.
+    Position(usize),
     /// cos qₖ.
     Cos(usize),
     /// A parameter, by index.
@@ -163,8 +165,12 @@ pub fn derive(model: &Model, mode: Mode) -> Result<Derivation, CodegenError> {
     profile.mark("gravity");
     point_outputs(&dv, layout, &point_world, &mut outputs);
     profile.mark("points");
-    momentum_outputs(&dv, layout, &energy, &mut outputs);
-    profile.mark("momentum");
+    // Only the parametric variant emits the momentum function: the folded ones leave the
+    // block out of their fused evaluation, so it is not derived for them.
+    if let Mode::Parametric = mode {
+        momentum_outputs(&dv, layout, &energy, &mut outputs);
+        profile.mark("momentum");
+    }
     // The fused evaluation's outputs (the momentum function's are counted apart).
     let zero_outputs = outputs[..layout.momentum()].iter().filter(|o| o.is_zero()).count();
     let stages = stage_inputs(&dv, layout);

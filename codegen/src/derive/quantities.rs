@@ -322,8 +322,20 @@ pub(crate) struct Stages {
 /// quantities); stage 2 the same and the inverse link lengths.
 pub(crate) fn stage_inputs(dv: &Deriver, layout: Layout) -> Stages {
     let n = layout.n;
-    let mut stage1_inputs: Vec<Input> = (0..n).map(Input::Sin).chain((0..n).map(Input::Cos)).collect();
-    let mut stage1_atoms: Vec<Atom> = dv.sin.iter().chain(&dv.cos).cloned().collect();
+    // The sines then the cosines of the rotation coordinates, then the translations.
+    let (rotations, translations): (Vec<usize>, Vec<usize>) = (0..n).partition(|&k| !dv.translation[k]);
+    let mut stage1_inputs: Vec<Input> = rotations
+        .iter()
+        .map(|&k| Input::Sin(k))
+        .chain(rotations.iter().map(|&k| Input::Cos(k)))
+        .chain(translations.iter().map(|&k| Input::Position(k)))
+        .collect();
+    let mut stage1_atoms: Vec<Atom> = rotations
+        .iter()
+        .map(|&k| dv.sin[k].clone())
+        .chain(rotations.iter().map(|&k| dv.cos[k].clone()))
+        .chain(translations.iter().map(|&k| dv.sin[k].clone()))
+        .collect();
     if let Mode::Parametric = dv.mode {
         stage1_inputs.extend((0..dv.model.parameters.len()).map(Input::Parameter));
         stage1_atoms.extend(dv.params.iter().cloned());
@@ -340,8 +352,8 @@ pub(crate) fn stage_inputs(dv: &Deriver, layout: Layout) -> Stages {
 /// m J_vᵀ J_v + Ωᵀ I Ω of one body: the upper triangle of its part of B (the lower
 /// entries are left zero). `link_form` differentiates and reduces in the link form.
 ///
-/// The linear Jacobian is taken in the axes of a reference frame Q (the first root
-/// frame): J' = Qᵀ J_v = ∂(Qᵀr)/∂q + Ω_Q × (Qᵀr), with Ω_Q the angular Jacobian of Q in
+/// The linear Jacobian is taken in the axes of a reference frame Q (the deepest frame
+/// every mass hangs from, [`reference_frame`]): J' = Qᵀ J_v = ∂(Qᵀr)/∂q + Ω_Q × (Qᵀr), with Ω_Q the angular Jacobian of Q in
 /// its own axes. J'ᵀJ' = J_vᵀJ_v, and Qᵀr does not contain the angles Q turns by, so
 /// the products stay small (the slew angle never enters B's expansion).
 pub(crate) fn body_mass(

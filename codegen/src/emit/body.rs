@@ -76,9 +76,15 @@ pub(super) fn body_tokens(
     [s1, sb, s2]: [&Stage; 3],
     layout: Layout,
 ) -> TokenStream {
-    let trig = model.coordinates.iter().enumerate().map(|(k, c)| {
-        let (s, co) = (format_ident!("sin_{}", c.name), format_ident!("cos_{}", c.name));
-        quote!(let (#s, #co) = crate::specs::prelude::sin_cos(q[#k]);)
+    let trig = model.coordinates.iter().enumerate().map(|(k, c)| match c.kind {
+        crate::model::CoordinateKind::Rotation => {
+            let (s, co) = (format_ident!("sin_{}", c.name), format_ident!("cos_{}", c.name));
+            quote!(let (#s, #co) = crate::specs::prelude::sin_cos(q[#k]);)
+        }
+        crate::model::CoordinateKind::Translation => {
+            let x = format_ident!("q_{}", c.name);
+            quote!(let #x = q[#k];)
+        }
     });
     let lengths = model.links.iter().enumerate().map(|(j, l)| {
         let id = format_ident!("len_{}", l.name);

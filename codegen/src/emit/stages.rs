@@ -150,6 +150,10 @@ pub(super) fn input_tokens(model: &Model, der: &Derivation, inputs: &[Input]) ->
                 let id = format_ident!("cos_{}", model.coordinates[*k].name);
                 quote!(#id)
             }
+            Input::Position(k) => {
+                let id = format_ident!("q_{}", model.coordinates[*k].name);
+                quote!(#id)
+            }
             Input::Parameter(k) => {
                 let id = format_ident!("par_{}", model.parameters[*k].name);
                 quote!(#id)

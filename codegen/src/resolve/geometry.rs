@@ -52,11 +52,16 @@ impl Resolver<'_> {
                 Some(o) => vec3(&self.ctx, &self.scope, o, &entity, "offset")?,
                 None => [Expr::Num(0.0), Expr::Num(0.0), Expr::Num(0.0)],
             };
+            let (rotation, slide) = match &f.slide {
+                None => (self.frame_rotation(f, &entity)?, None),
+                Some(slide) => (None, Some(self.frame_slide(f, slide, &entity)?)),
+            };
             frames.push(Frame {
                 name: f.name.get_ref().clone(),
                 parent: parents[old].map(|p| self.new_index[p]),
                 offset,
-                rotation: self.frame_rotation(f, &entity)?,
+                rotation,
+                slide,
             });
         }
         Ok(frames)
@@ -101,6 +106,47 @@ impl Resolver<'_> {
         Ok(order)
     }
 
+    /// A frame's slide: an axis and a translation coordinate (and no `angle`).
+    fn frame_slide(
+        &self,
+        f: &crate::spec::FrameDecl,
+        slide: &Spanned<String>,
+        entity: &str,
+    ) -> Result<(Axis, usize), SpecError> {
+        let ctx = &self.ctx;
+        if let Some(a) = &f.angle {
+            return Err(ctx.err(
+                a.span(),
+                entity,
+                ErrorKind::Invalid("a frame slides or turns: `slide` or `angle`".into()),
+            ));
+        }
+        let Some(a) = &f.axis else {
+            return Err(ctx.err(slide.span(), entity, ErrorKind::Invalid("`slide` needs an `axis`".into())));
+        };
+        let name = slide.get_ref();
+        let k = self.scope.coordinates.iter().position(|c| c == name).ok_or_else(|| {
+            ctx.err(
+                slide.span(),
+                entity,
+                ErrorKind::UnknownCoordinate {
+                    name: name.clone(),
+                    suggestions: closest_names(name, self.scope.coordinates.iter().copied()),
+                },
+            )
+        })?;
+        if !self.is_translation(name) {
+            return Err(ctx.err(
+                slide.span(),
+                entity,
+                ErrorKind::Invalid(format!(
+                    "`{name}` is a rotation: a frame slides by a `kind = \"translation\"` coordinate"
+                )),
+            ));
+        }
+        Ok((axis(ctx, a, entity)?, k))
+    }
+
     /// A frame's rotation: an axis and an angle that is an integer combination of
     /// coordinates plus a constant, or none.
     pub(super) fn frame_rotation(
@@ -117,6 +163,13 @@ impl Resolver<'_> {
                 for n in e.names() {
                     if !scope.parameters.contains(&n.as_str()) && !scope.coordinates.contains(&n.as_str()) {
                         return Err(ctx.err(angle.span(), entity, scope.unknown(&n)));
+                    }
+                    if self.is_translation(&n) {
+                        return Err(ctx.err(
+                            angle.span(),
+                            entity,
+                            ErrorKind::Invalid(format!("`{n}` is a translation: an angle takes rotation coordinates")),
+                        ));
                     }
                 }
                 let (multiples, consts) = linear_angle(&e, &scope.coordinates).ok_or_else(|| {

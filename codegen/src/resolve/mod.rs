@@ -18,17 +18,38 @@ use crate::expr::Expr;
 use crate::model::*;
 use crate::spec::{ExprText, Lines, SExpr, SpecFile};
 
+/// The text a spec was parsed from: one file, or an extended spec's file and, from byte
+/// `start` on (after a newline), the extending one's.
+pub struct Source<'a> {
+    /// The (first) file, as named in errors.
+    pub file: &'a str,
+    /// The whole text.
+    pub text: &'a str,
+    /// The extending file's name and the byte where its text starts.
+    pub extension: Option<(&'a str, usize)>,
+}
+
 struct Ctx<'a> {
     file: &'a str,
     lines: Lines,
+    /// The extending file, the byte its text starts at and the lines before it.
+    extension: Option<(&'a str, usize, usize)>,
 }
 
 impl Ctx<'_> {
     fn err(&self, span: Range<usize>, entity: impl Into<String>, kind: ErrorKind) -> SpecError {
-        SpecError { file: self.file.to_string(), line: self.lines.line(span.start), entity: entity.into(), kind }
+        let (file, line) = self.place(span);
+        SpecError { file: file.to_string(), line, entity: entity.into(), kind }
     }
     fn line(&self, span: Range<usize>) -> usize {
-        self.lines.line(span.start)
+        self.place(span).1
+    }
+    /// The file and the 1-based line of the text at `span`.
+    fn place(&self, span: Range<usize>) -> (&str, usize) {
+        match self.extension {
+            Some((file, start, before)) if span.start >= start => (file, self.lines.line(span.start) - before),
+            _ => (self.file, self.lines.line(span.start)),
+        }
     }
 }
 
@@ -222,8 +243,11 @@ fn check_unique<'a>(
 /// Resolves and validates a parsed spec, phase by phase: names, frames (parents,
 /// cycles, order), bodies, points, links, point masses, drive inertias,
 /// configurations, then the numeric checks in every configuration.
-pub fn resolve(file: &str, name: &str, src: &str, hash: String, spec: &SpecFile) -> Result<Model, SpecError> {
-    let ctx = Ctx { file, lines: Lines::new(src) };
+pub fn resolve(source: &Source, name: &str, hash: String, spec: &SpecFile) -> Result<Model, SpecError> {
+    let (file, src) = (source.extension.map_or(source.file, |(f, _)| f), source.text);
+    let lines = Lines::new(src);
+    let extension = source.extension.map(|(f, start)| (f, start, lines.line(start) - 1));
+    let ctx = Ctx { file: source.file, lines, extension };
     check_names(&ctx, spec)?;
     let scope = Scope {
         parameters: spec.parameter.iter().map(|p| p.name.get_ref().as_str()).collect(),
@@ -236,13 +260,17 @@ pub fn resolve(file: &str, name: &str, src: &str, hash: String, spec: &SpecFile)
         frame_list: spec.frame.iter().map(|f| f.name.get_ref().as_str()).collect(),
         new_index: Vec::new(),
     };
+    let coordinates = r.coordinates()?;
     let frames = r.frames()?;
     let bodies = r.bodies()?;
     let points = r.points()?;
     let links = r.links(&points, &frames)?;
     let point_masses = r.point_masses(&points)?;
     let drive_inertias = r.drive_inertias(&links)?;
-    let gravity = sexpr(&r.ctx, &r.scope, &spec.gravity, "spec", "gravity")?;
+    let gravity = match &spec.gravity {
+        Some(g) => sexpr(&r.ctx, &r.scope, g, "spec", "gravity")?,
+        None => return Err(r.ctx.err(0..0, "spec", ErrorKind::Invalid("no `gravity` given".into()))),
+    };
     let parameters = r.parameters()?;
     let configurations = r.configurations(src, &parameters)?;
     let model = Model {
@@ -250,12 +278,9 @@ pub fn resolve(file: &str, name: &str, src: &str, hash: String, spec: &SpecFile)
         name: name.to_string(),
         description: spec.description.clone(),
         hash,
+        extends: spec.extends.as_ref().map(|e| e.get_ref().clone()),
         gravity,
-        coordinates: spec
-            .coordinate
-            .iter()
-            .map(|c| Coordinate { name: c.name.get_ref().clone(), description: c.description.clone() })
-            .collect(),
+        coordinates,
         parameters,
         frames,
         bodies,
@@ -312,4 +337,39 @@ struct Resolver<'a> {
     spec: &'a SpecFile,
     frame_list: Vec<&'a str>,
     new_index: Vec<usize>,
+}
+
+impl Resolver<'_> {
+    /// The coordinates with their kinds (`rotation` by default, or `translation`).
+    fn coordinates(&self) -> Result<Vec<Coordinate>, SpecError> {
+        self.spec
+            .coordinate
+            .iter()
+            .map(|c| {
+                let kind = match c.kind.as_ref().map(|k| (k.get_ref().as_str(), k.span())) {
+                    None | Some(("rotation", _)) => CoordinateKind::Rotation,
+                    Some(("translation", _)) => CoordinateKind::Translation,
+                    Some((other, span)) => {
+                        return Err(self.ctx.err(
+                            span,
+                            format!("coordinate \"{}\"", c.name.get_ref()),
+                            ErrorKind::Invalid(format!(
+                                "kind `{other}`: a coordinate is a `rotation` or a `translation`"
+                            )),
+                        ))
+                    }
+                };
+                Ok(Coordinate { name: c.name.get_ref().clone(), description: c.description.clone(), kind })
+            })
+            .collect()
+    }
+
+    /// Whether the coordinate named `name` is a translation.
+    fn is_translation(&self, name: &str) -> bool {
+        self.spec
+            .coordinate
+            .iter()
+            .find(|c| c.name.get_ref() == name)
+            .is_some_and(|c| c.kind.as_ref().is_some_and(|k| k.get_ref() == "translation"))
+    }
 }

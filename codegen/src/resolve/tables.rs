@@ -141,8 +141,20 @@ impl Resolver<'_> {
                     ErrorKind::MissingParameter { configuration: cname.clone(), name: scope.parameters[i].to_string() },
                 ));
             }
-            let mut ranges = vec![[-std::f64::consts::PI, std::f64::consts::PI]; scope.coordinates.len()];
-            for (qname, r) in &c.range_deg {
+            let mut ranges: Vec<[f64; 2]> =
+                scope
+                    .coordinates
+                    .iter()
+                    .map(|q| {
+                        if self.is_translation(q) {
+                            [-1.0, 1.0]
+                        } else {
+                            [-std::f64::consts::PI, std::f64::consts::PI]
+                        }
+                    })
+                    .collect();
+            let degrees = c.range_deg.iter().map(|(q, r)| (q, r, false));
+            for (qname, r, metres) in degrees.chain(c.range_m.iter().map(|(q, r)| (q, r, true))) {
                 let i = scope.coordinates.iter().position(|q| q == qname).ok_or_else(|| {
                     ctx.err(
                         r.span(),
@@ -161,7 +173,18 @@ impl Resolver<'_> {
                         ErrorKind::Invalid(format!("range of `{qname}` must have min < max")),
                     ));
                 }
-                ranges[i] = [lo.to_radians(), hi.to_radians()];
+                if metres != self.is_translation(qname) {
+                    let (table, kind) = if metres { ("range_m", "a rotation") } else { ("range_deg", "a translation") };
+                    return Err(ctx.err(
+                        r.span(),
+                        &entity,
+                        ErrorKind::Invalid(format!(
+                            "`{qname}` is {kind}: its range goes in `range_{}`, not `{table}`",
+                            if metres { "deg" } else { "m" }
+                        )),
+                    ));
+                }
+                ranges[i] = if metres { [lo, hi] } else { [lo.to_radians(), hi.to_radians()] };
             }
             configurations.push((
                 span,

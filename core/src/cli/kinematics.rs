@@ -19,10 +19,11 @@ pub struct KinematicsArgs {
     /// Configuration of the spec (knuckle_boom: long or short).
     #[arg(long, default_value = "long")]
     pub config: String,
-    /// Pose in degrees, comma-separated, for example 0,45,-57.
+    /// Pose in degrees, comma-separated, for example 0,45,-57 (a translation coordinate,
+    /// such as a floating platform's surge, in metres).
     #[arg(long, value_name = "DEG,DEG,...", allow_hyphen_values = true)]
     pub q_deg: Option<String>,
-    /// Pose in radians, comma-separated.
+    /// Pose in radians (translations in metres), comma-separated.
     #[arg(long, value_name = "RAD,RAD,...", allow_hyphen_values = true)]
     pub q: Option<String>,
     /// Override a parameter (SI units), for example --set L1=3.0; repeatable.
@@ -101,7 +102,12 @@ pub fn report(entry: &SpecEntry, args: &KinematicsArgs) -> Result<String, CliErr
     let n = spec.coordinates.len();
     let values = parameter_values(spec, &args.config, &args.set)?;
     let q: Vec<f64> = match (&args.q_deg, &args.q) {
-        (Some(d), _) => parse_list(d, "--q-deg", n)?.iter().map(|v| v.to_radians()).collect(),
+        // Degrees for the rotations; a translation coordinate stays in metres.
+        (Some(d), _) => parse_list(d, "--q-deg", n)?
+            .iter()
+            .zip(entry.coordinate_units)
+            .map(|(v, &unit)| if unit == "rad" { v.to_radians() } else { *v })
+            .collect(),
         (None, Some(r)) => parse_list(r, "--q", n)?,
         (None, None) => return Err(CliError::BadArgument("give the pose with --q-deg or --q".into())),
     };
@@ -129,6 +135,7 @@ pub fn report(entry: &SpecEntry, args: &KinematicsArgs) -> Result<String, CliErr
             "configuration": args.config,
             "variant": variant,
             "coordinates": spec.coordinates,
+            "coordinate_units": entry.coordinate_units,
             "q": q.as_slice(),
             "mass_matrix": rows(&k.mass_matrix),
             "dmass_dq": k.dmass_dq.iter().map(rows).collect::<Vec<_>>(),
@@ -154,6 +161,10 @@ pub fn report(entry: &SpecEntry, args: &KinematicsArgs) -> Result<String, CliErr
     ));
     out.push_str("pose:\n");
     for (i, name) in spec.coordinates.iter().enumerate() {
+        if entry.coordinate_units[i] == "m" {
+            out.push_str(&format!("  {name:<8} = {:>10.6} m\n", q[i]));
+            continue;
+        }
         out.push_str(&format!("  {name:<8} = {:>10.4} deg = {:>10.6} rad\n", q[i].to_degrees(), q[i]));
     }
     out.push('\n');
