@@ -13,7 +13,7 @@ use nalgebra::{SMatrix, SVector};
 
 use knuckle::kinematics::trig::sin_cos;
 use knuckle::kinematics::KinematicModel;
-use knuckle::specs::{knuckle_boom, knuckle_boom_heave, stiff_boom};
+use knuckle::specs::{knuckle_boom, knuckle_boom_at_sea, knuckle_boom_heave, stiff_boom};
 
 const POOL: usize = 256;
 
@@ -119,8 +119,9 @@ fn fused(c: &mut Criterion) {
     group.finish();
 }
 
-/// The crane on a heaving platform: four coordinates, the heave a translation.
-fn at_sea(c: &mut Criterion) {
+/// The crane on a platform: heaving (four coordinates, the heave a translation) and at
+/// sea (nine; issue 31's goal: within 4× the fixed-base crane's cost).
+fn platforms(c: &mut Criterion) {
     let mut group = c.benchmark_group("fused_evaluation");
     let info = knuckle_boom_heave::SPEC.configuration("long").unwrap();
     let pool = poses::<4>(info.ranges);
@@ -142,8 +143,28 @@ fn at_sea(c: &mut Criterion) {
             black_box((&b, &db));
         })
     });
+    let info = knuckle_boom_at_sea::SPEC.configuration("long").unwrap();
+    let pool = poses::<9>(info.ranges);
+    let mut out = knuckle_boom_at_sea::Output::default();
+    let mut i = 0;
+    group.bench_function("folded_at_sea_long", |b| {
+        b.iter(|| {
+            i = (i + 1) % POOL;
+            knuckle_boom_at_sea::long::evaluate(black_box(&pool[i]), &mut out).unwrap();
+            black_box(&out);
+        })
+    });
+    let (mut b, mut db) = (SMatrix::<f64, 9, 9>::zeros(), [SMatrix::<f64, 9, 9>::zeros(); 9]);
+    let mut i = 0;
+    group.bench_function("mass_matrix_and_derivatives_at_sea_long", |bench| {
+        bench.iter(|| {
+            i = (i + 1) % POOL;
+            knuckle_boom_at_sea::long::mass_matrix_and_derivatives(black_box(&pool[i]), &mut b, &mut db).unwrap();
+            black_box((&b, &db));
+        })
+    });
     group.finish();
 }
 
-criterion_group!(benches, fused, at_sea);
+criterion_group!(benches, fused, platforms);
 criterion_main!(benches);

@@ -1,4 +1,4 @@
-//! A spec that extends another (`kinematics-spec/at-sea/knuckle_boom_at_sea.toml`, the crane
+//! A spec that extends another (`kinematics-spec/knuckle_boom_at_sea.toml`, the crane
 //! on a floating platform): the merged coordinates, parameters, frames and configurations,
 //! translation coordinates and sliding frames, and each error naming the extending file
 //! and its line (or the extended file's for an error there). Phases 1-2 only: Symbolica
@@ -19,17 +19,17 @@ fn read(name: &str) -> String {
 /// The at-sea spec's text with `from` replaced by `to` (which must occur), compiled
 /// against the crane spec (or `base`'s text if given).
 fn at_sea(from: &str, to: &str, base: Option<String>) -> Result<Model, SpecError> {
-    let text = read("at-sea/knuckle_boom_at_sea.toml");
+    let text = read("knuckle_boom_at_sea.toml");
     assert!(text.contains(from), "{from}");
     let base = base.unwrap_or_else(|| read("knuckle_boom.toml"));
     let load = move |name: &str| -> Result<(String, String), String> {
-        if name == "../knuckle_boom.toml" {
+        if name == "knuckle_boom.toml" {
             Ok(("kinematics-spec/knuckle_boom.toml".into(), base.clone()))
         } else {
             Err(format!("no spec {name}"))
         }
     };
-    compile_with("kinematics-spec/at-sea/knuckle_boom_at_sea.toml", &text.replacen(from, to, 1), &load)
+    compile_with("kinematics-spec/knuckle_boom_at_sea.toml", &text.replacen(from, to, 1), &load)
 }
 
 /// The 1-based line of the first line of `text` containing `needle`.
@@ -76,8 +76,8 @@ fn the_floating_crane_has_the_platforms_six_coordinates_ahead_of_the_cranes_thre
 
 #[test]
 fn errors_name_the_extending_file_and_its_line() {
-    let text = read("at-sea/knuckle_boom_at_sea.toml");
-    let ext = "kinematics-spec/at-sea/knuckle_boom_at_sea.toml";
+    let text = read("knuckle_boom_at_sea.toml");
+    let ext = "kinematics-spec/knuckle_boom_at_sea.toml";
     // (edit from, edit to, the edited text's line at fault, what the error says)
     let cases: [(&str, &str, &str, &str); 7] = [
         (
@@ -107,7 +107,7 @@ fn errors_name_the_extending_file_and_its_line() {
     let e = at_sea("attach = \"crane_mount\"\n", "", None).expect_err("no attach");
     assert!(e.to_string().contains("`extends` needs `attach`"), "{e}");
     assert_eq!((e.file.as_str(), e.line), (ext, line_of(&text, "extends = ")));
-    let e = at_sea("extends = \"../knuckle_boom.toml\"", "extends = \"crane.toml\"", None).expect_err("no such spec");
+    let e = at_sea("extends = \"knuckle_boom.toml\"", "extends = \"crane.toml\"", None).expect_err("no such spec");
     assert!(e.to_string().contains("no spec crane.toml"), "{e}");
     // An error of the extended spec names the extended file and its line.
     let crane = read("knuckle_boom.toml");

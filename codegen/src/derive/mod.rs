@@ -205,6 +205,11 @@ impl Profile {
         Profile { clock: std::time::Instant::now(), marks: Vec::new() }
     }
     fn mark(&mut self, what: &str) {
-        self.marks.push((what.to_string(), self.clock.elapsed().as_secs_f64()));
+        let at = self.clock.elapsed().as_secs_f64();
+        // `KNUCKLE_CODEGEN_TRACE=1`: each step as it ends, for a derivation that runs long.
+        if std::env::var_os("KNUCKLE_CODEGEN_TRACE").is_some() {
+            eprintln!("  {at:9.3} s  {what}");
+        }
+        self.marks.push((what.to_string(), at));
     }
 }
