@@ -99,18 +99,8 @@ fn all_finite(k: &AnyKinematics) -> bool {
 /// Evaluates and reports one pose of one spec.
 pub fn report(entry: &SpecEntry, args: &KinematicsArgs) -> Result<String, CliError> {
     let spec = entry.info;
-    let n = spec.coordinates.len();
     let values = parameter_values(spec, &args.config, &args.set)?;
-    let q: Vec<f64> = match (&args.q_deg, &args.q) {
-        // Degrees for the rotations; a translation coordinate stays in metres.
-        (Some(d), _) => parse_list(d, "--q-deg", n)?
-            .iter()
-            .zip(entry.coordinate_units)
-            .map(|(v, &unit)| if unit == "rad" { v.to_radians() } else { *v })
-            .collect(),
-        (None, Some(r)) => parse_list(r, "--q", n)?,
-        (None, None) => return Err(CliError::BadArgument("give the pose with --q-deg or --q".into())),
-    };
+    let q = pose(entry, args)?;
     let (variant, name) = if args.set.is_empty() {
         (Variant::Folded(&args.config), "folded")
     } else {
@@ -151,6 +141,31 @@ pub fn report(entry: &SpecEntry, args: &KinematicsArgs) -> Result<String, CliErr
         }
         return Ok(serde_json::to_string_pretty(&v).expect("JSON of numbers") + "\n");
     }
+    Ok(text(entry, args, variant, &q, &k))
+}
+
+/// The pose of `--q-deg` (degrees for the rotations, metres for a translation) or `--q` (SI).
+fn pose(entry: &SpecEntry, args: &KinematicsArgs) -> Result<Vec<f64>, CliError> {
+    let n = entry.info.coordinates.len();
+    match (&args.q_deg, &args.q) {
+        (Some(d), _) => Ok(parse_list(d, "--q-deg", n)?
+            .iter()
+            .zip(entry.coordinate_units)
+            .map(|(v, &unit)| if unit == "rad" { v.to_radians() } else { *v })
+            .collect()),
+        (None, Some(r)) => parse_list(r, "--q", n),
+        (None, None) => Err(CliError::BadArgument("give the pose with --q-deg or --q".into())),
+    }
+}
+
+/// The text report of `k`, the kinematics of `entry` at pose `q` in `variant`. With a
+/// translation coordinate the units of B's entries, ∂B/∂q and τ_g follow the
+/// coordinates' (kg, kg m or kg m²; N or N m).
+fn text(entry: &SpecEntry, args: &KinematicsArgs, variant: &str, q: &[f64], k: &AnyKinematics) -> String {
+    let (spec, n) = (entry.info, entry.info.coordinates.len());
+    let mixed = entry.coordinate_units.contains(&"m");
+    let unit = |rotational: &'static str| if mixed { "SI, by the coordinates' units" } else { rotational };
+    let tip = spec.point_index("tip");
     let mut out = String::new();
     out.push_str(&format!(
         "knuckle kinematics: spec {}, configuration {}, {} variant{}\n",
@@ -168,16 +183,17 @@ pub fn report(entry: &SpecEntry, args: &KinematicsArgs) -> Result<String, CliErr
         out.push_str(&format!("  {name:<8} = {:>10.4} deg = {:>10.6} rad\n", q[i].to_degrees(), q[i]));
     }
     out.push('\n');
-    text_matrix(&mut out, "mass matrix B(q) [kg m^2]:", &k.mass_matrix);
+    text_matrix(&mut out, &format!("mass matrix B(q) [{}]:", unit("kg m^2")), &k.mass_matrix);
     for (i, name) in spec.coordinates.iter().enumerate() {
-        text_matrix(&mut out, &format!("dB/d{name} [kg m^2/rad] (index [k={i}][i][j]):"), &k.dmass_dq[i]);
+        let label = format!("dB/d{name} [{}] (index [k={i}][i][j]):", unit("kg m^2/rad"));
+        text_matrix(&mut out, &label, &k.dmass_dq[i]);
     }
-    out.push_str("gravity force tau_g = -dV/dq [N m]:\n");
+    out.push_str(&format!("gravity force tau_g = -dV/dq [{}]:\n", unit("N m")));
     for (i, name) in spec.coordinates.iter().enumerate() {
         out.push_str(&format!("  {name:<8} {:>15.6e}\n", k.gravity[i]));
     }
     out.push_str(&format!("potential energy V [J]: {:.6e}\n", k.potential_energy));
-    out.push_str("link lengths [m] and gradients dl/dq [m/rad]:\n");
+    out.push_str(&format!("link lengths [m] and gradients dl/dq [{}]:\n", unit("m/rad")));
     for (j, name) in spec.links.iter().enumerate() {
         out.push_str(&format!("  {name:<16} {:>10.6}   [", k.link_lengths[j]));
         for i in 0..n {
@@ -188,9 +204,9 @@ pub fn report(entry: &SpecEntry, args: &KinematicsArgs) -> Result<String, CliErr
     if let Some(t) = tip {
         let p = &k.point_positions[t];
         out.push_str(&format!("tip position [m]: x {:.6}  y {:.6}  z {:.6}\n", p.x, p.y, p.z));
-        text_matrix(&mut out, "tip Jacobian d(tip)/dq [m/rad]:", &k.point_jacobians[t]);
+        text_matrix(&mut out, &format!("tip Jacobian d(tip)/dq [{}]:", unit("m/rad")), &k.point_jacobians[t]);
     }
-    Ok(out)
+    out
 }
 
 /// Runs `knuckle kinematics` and returns its report.

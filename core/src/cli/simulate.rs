@@ -142,7 +142,7 @@ fn compare_variants(args: &SimulateArgs, variants: &[Vec<String>]) -> Result<Str
 fn simulate_one(args: &SimulateArgs) -> Result<(String, std::path::PathBuf), CliError> {
     use crate::io::figure::{figure_files, run::FigureSamples};
     use crate::io::manifest::RunManifest;
-    use crate::io::{atomic, csv::CsvWriter, summary::Summary, wire_table};
+    use crate::io::{atomic, summary::Summary};
     use crate::scenario::run::{run_streamed_with_wire, RunError, RunOptions};
     use crate::scenario::Scenario;
     let path = std::path::Path::new(&args.scenario);
@@ -170,15 +170,7 @@ fn simulate_one(args: &SimulateArgs) -> Result<(String, std::path::PathBuf), Cli
             atomic::check_target(path).map_err(RunError::from)?;
         }
         atomic::check_target(&json_path).map_err(RunError::from)?;
-        let mut csv = CsvWriter::with_budget(&csv_path, budget).map_err(RunError::from)?;
-        // The wire's nodes and elements, row for row, where the load hangs on the wire.
-        let wire_path = model.hoist.map(|_| wire_table::path_beside(&csv_path));
-        let mut wire = match (&wire_path, model.hoist) {
-            (Some(path), Some(h)) => Some(
-                CsvWriter::with_header(path, &wire_table::header(h.wire.elements), budget).map_err(RunError::from)?,
-            ),
-            _ => None,
-        };
+        let mut tables = RunTables::create(&csv_path, &model, budget).map_err(RunError::from)?;
         let mut figure = FigureSamples::new(&scenario);
         let mut summary = Summary::new(&scenario);
         let options = RunOptions { output_interval: interval, progress };
@@ -190,19 +182,12 @@ fn simulate_one(args: &SimulateArgs) -> Result<(String, std::path::PathBuf), Cli
             }
             if recorded.is_row() {
                 summary.row();
-                csv.write(s)?;
             }
-            if let (Some(w), Some(shape)) = (wire.as_mut(), shape) {
-                w.write_values(s.t, wire_table::values(s.t, shape))?;
-            }
-            Ok(())
+            tables.write(s, recorded, shape)
         })
         .map_err(|e| naming_the_parameters(e, &scenario, &overrides))?;
-        let tables: Vec<atomic::Pending> = std::iter::once(csv)
-            .chain(wire)
-            .map(CsvWriter::finish)
-            .collect::<Result<_, _>>()
-            .map_err(RunError::from)?;
+        let wire_path = tables.wire_path.clone();
+        let tables = tables.finish().map_err(RunError::from)?;
         let figures =
             figure_files(&figure.into_figure(&scenario, &recorded.text()), &figure_paths).map_err(RunError::from)?;
         let outputs = tables.iter().chain(&figures).map(atomic::Pending::output_file).collect::<Result<Vec<_>, _>>();
@@ -242,6 +227,54 @@ fn simulate_one(args: &SimulateArgs) -> Result<(String, std::path::PathBuf), Cli
         let _ = std::fs::remove_dir(&args.run.out);
     }
     result
+}
+
+/// A run's tables being streamed: its CSV, and the wire table beside it
+/// ([`crate::io::wire_table`]) where the load hangs on the wire, row for row.
+struct RunTables {
+    csv: crate::io::csv::CsvWriter,
+    wire: Option<crate::io::csv::CsvWriter>,
+    /// The wire table's path, if the run has one.
+    wire_path: Option<std::path::PathBuf>,
+}
+
+impl RunTables {
+    /// Starts the CSV at `csv_path` and, on the wire, the wire table beside it, each within `budget`.
+    fn create(
+        csv_path: &std::path::Path,
+        model: &crate::sim::crane::CraneModel,
+        budget: crate::io::csv::OutputBudget,
+    ) -> Result<RunTables, crate::io::atomic::WriteError> {
+        use crate::io::{csv::CsvWriter, wire_table};
+        let csv = CsvWriter::with_budget(csv_path, budget)?;
+        let wire_path = model.hoist.map(|_| wire_table::path_beside(csv_path));
+        let wire = match (&wire_path, model.hoist) {
+            (Some(path), Some(h)) => Some(CsvWriter::with_header(path, &wire_table::header(h.wire.elements), budget)?),
+            _ => None,
+        };
+        Ok(RunTables { csv, wire, wire_path })
+    }
+
+    /// Takes sample `s`: a row of each table if it is one (`shape`, the wire's, with it).
+    fn write(
+        &mut self,
+        s: &crate::scenario::run::Sample,
+        recorded: crate::scenario::run::Recorded,
+        shape: Option<&crate::mechanics::wire::WireShape>,
+    ) -> Result<(), crate::io::atomic::WriteError> {
+        if recorded.is_row() {
+            self.csv.write(s)?;
+        }
+        if let (Some(w), Some(shape)) = (self.wire.as_mut(), shape) {
+            w.write_values(s.t, crate::io::wire_table::values(s.t, shape))?;
+        }
+        Ok(())
+    }
+
+    /// The finished temporaries, the CSV first, ready to publish.
+    fn finish(self) -> Result<Vec<crate::io::atomic::Pending>, crate::io::atomic::WriteError> {
+        std::iter::once(self.csv).chain(self.wire).map(crate::io::csv::CsvWriter::finish).collect()
+    }
 }
 
 /// The output interval of the run: `--output-interval`, else the scenario's, checked
