@@ -20,6 +20,7 @@ pub mod mechanics;
 pub mod naming;
 pub mod replay;
 pub mod scenario;
+pub mod sea;
 pub mod sim;
 pub mod spec;
 pub mod study;

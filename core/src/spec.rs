@@ -182,3 +182,95 @@ pub fn crane() -> &'static CraneSpec {
 pub fn param() -> &'static Parameters {
     &crane().param
 }
+
+/// The name of the crane-at-sea spec, its file `kinematics-spec/knuckle_boom_at_sea.toml`:
+/// the crane spec extended by the platform's six coordinates.
+pub const SEA_SPEC_NAME: &str = "knuckle_boom_at_sea";
+
+/// The platform's coordinates in the crane-at-sea spec, by index into its q; the
+/// crane's follow at [`PLATFORM_DOF`] + [`coordinate`]'s index.
+pub mod platform_coordinate {
+    /// The platform origin's earth-fixed position \[m\].
+    pub const surge: usize = 0;
+    /// See [`surge`].
+    pub const sway: usize = 1;
+    /// See [`surge`].
+    pub const heave: usize = 2;
+    /// The z-y-x Euler angles, R = Rz(yaw) Ry(pitch) Rx(roll) \[rad\].
+    pub const roll: usize = 3;
+    /// See [`roll`].
+    pub const pitch: usize = 4;
+    /// See [`roll`].
+    pub const yaw: usize = 5;
+}
+
+/// The platform's degrees of freedom, ahead of the crane's in the crane-at-sea spec.
+pub const PLATFORM_DOF: usize = 6;
+
+/// The platform's own parameters of the crane-at-sea spec, by index.
+#[allow(non_snake_case, missing_docs)]
+#[derive(Debug, Clone, Copy)]
+pub struct PlatformParameters {
+    pub m_platform: usize,
+    pub xg_platform: usize,
+    pub yg_platform: usize,
+    pub zg_platform: usize,
+    pub Ixx_platform: usize,
+    pub Iyy_platform: usize,
+    pub Izz_platform: usize,
+    pub x_mount: usize,
+    pub y_mount: usize,
+    pub z_mount: usize,
+}
+
+/// The crane-at-sea spec as the simulator takes it.
+#[derive(Debug)]
+pub struct SeaSpec {
+    /// Its metadata.
+    pub info: &'static SpecInfo,
+    /// Its parametric functions.
+    pub functions: registry::PlatformFunctions,
+    /// For each parameter of the crane spec ([`crane`]), its index here.
+    pub crane_parameters: Vec<usize>,
+    /// The platform's parameters.
+    pub platform: PlatformParameters,
+}
+
+static SEA: LazyLock<Result<SeaSpec, String>> = LazyLock::new(|| {
+    let entry = registry::spec(SEA_SPEC_NAME)
+        .ok_or_else(|| format!("the crane-at-sea spec `{SEA_SPEC_NAME}` is not linked into this program"))?;
+    let info = entry.info;
+    let bad = |why: String| format!("{}: not the crane at sea the simulator runs: {why}", info.file);
+    let functions = entry.platform.ok_or_else(|| bad("it does not have the platform crane's shape".into()))?;
+    let names = ["surge", "sway", "heave", "roll", "pitch", "yaw", "theta1", "theta2", "theta3"];
+    if info.coordinates != names {
+        return Err(bad(format!("its coordinates must be {names:?}, they are {:?}", info.coordinates)));
+    }
+    let index = |name: &str| info.parameter_index(name).ok_or_else(|| bad(format!("it has no parameter `{name}`")));
+    let crane_parameters = crane().info.parameters.iter().map(|p| index(p.name)).collect::<Result<_, _>>()?;
+    let platform = PlatformParameters {
+        m_platform: index("m_platform")?,
+        xg_platform: index("xg_platform")?,
+        yg_platform: index("yg_platform")?,
+        zg_platform: index("zg_platform")?,
+        Ixx_platform: index("Ixx_platform")?,
+        Iyy_platform: index("Iyy_platform")?,
+        Izz_platform: index("Izz_platform")?,
+        x_mount: index("x_mount")?,
+        y_mount: index("y_mount")?,
+        z_mount: index("z_mount")?,
+    };
+    Ok(SeaSpec { info, functions, crane_parameters, platform })
+});
+
+/// The crane-at-sea spec, found and checked on the first call.
+///
+/// # Panics
+///
+/// If the program does not link it or it is not of the platform crane's shape.
+pub fn at_sea() -> &'static SeaSpec {
+    match &*SEA {
+        Ok(spec) => spec,
+        Err(message) => panic!("{message}"),
+    }
+}

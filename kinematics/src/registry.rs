@@ -19,6 +19,25 @@ pub const CRANE_LINKS: usize = 2;
 /// Named points of a crane spec: both actuators' pins and the tip.
 pub const CRANE_POINTS: usize = 5;
 
+/// Coordinates of a platform crane spec: the platform's six (surge, sway, heave in
+/// metres; roll, pitch, yaw in radians, the z-y-x Euler sequence) and the crane's three.
+pub const PLATFORM_COORDINATES: usize = 9;
+
+/// The fused kinematics of a platform crane spec.
+pub type PlatformKinematics = Kinematics<PLATFORM_COORDINATES, CRANE_LINKS, CRANE_POINTS>;
+
+/// A pose of a platform crane spec \[m, rad\].
+pub type PlatformPose = SVector<f64, PLATFORM_COORDINATES>;
+
+/// The parametric functions of a spec of the platform crane's shape (the crane spec
+/// extended by a floating base, `kinematics-spec/knuckle_boom_at_sea.toml`), parameter
+/// values in [`SpecInfo::parameters`] order \[SI\].
+#[derive(Debug, Clone, Copy)]
+pub struct PlatformFunctions {
+    /// The fused evaluation at q \[m, rad\].
+    pub evaluate: fn(&PlatformPose, &[f64], &mut PlatformKinematics) -> Result<(), KinematicsError>,
+}
+
 /// The fused kinematics of a crane spec.
 pub type CraneKinematics = Kinematics<CRANE_COORDINATES, CRANE_LINKS, CRANE_POINTS>;
 /// What statics need of a crane spec.
@@ -64,6 +83,8 @@ pub struct SpecEntry {
     pub evaluate_any: fn(Variant, &[f64]) -> AnyEvaluation,
     /// The simulator's functions, for a spec of the crane's shape.
     pub crane: Option<CraneFunctions>,
+    /// The simulator's functions, for a spec of the platform crane's shape.
+    pub platform: Option<PlatformFunctions>,
     /// The spec file's text, as it was when the code was generated (its SHA-256 is
     /// [`SpecInfo::sha256`]): the frames and points the replay viewer draws. For a spec
     /// that extends another, the other's text, a newline and its own.

@@ -30,12 +30,13 @@ pub mod specs {
         };
     }
 
-    use knuckle_kinematics::registry::{AnyKinematics, CraneFunctions, SpecEntry, Variant};
+    use knuckle_kinematics::registry::{AnyKinematics, CraneFunctions, PlatformFunctions, SpecEntry, Variant};
 
     /// The registry entry of spec module `$m` whose text is `$source` (its file's, or
     /// for a spec that extends another the two files' joined by a newline, as its
     /// SHA-256 is taken) and whose coordinates have the units `$units`; `knuckle_boom` is
-    /// the crane the simulator runs, so it also gives the simulator's functions.
+    /// the crane the simulator runs and `knuckle_boom_at_sea` the crane at sea it runs, so
+    /// they also give the simulator's functions.
     macro_rules! spec_entry {
         (knuckle_boom, $source:expr, $units:expr) => {{
             const _: () = assert!(
@@ -54,6 +55,26 @@ pub mod specs {
                     momentum: |q, v, out| knuckle_boom::parametric::momentum(q, parameters(v), out),
                     link_drive_inertias: |v| knuckle_boom::link_drive_inertias(parameters(v)),
                 }),
+                platform: None,
+                source: $source,
+                coordinate_units: $units,
+            }
+        }};
+        (knuckle_boom_at_sea, $source:expr, $units:expr) => {{
+            const _: () = assert!(
+                knuckle_boom_at_sea::NQ == knuckle_kinematics::registry::PLATFORM_COORDINATES
+                    && knuckle_boom_at_sea::NL == knuckle_kinematics::registry::CRANE_LINKS
+                    && knuckle_boom_at_sea::NP == knuckle_kinematics::registry::CRANE_POINTS,
+                "kinematics-spec/knuckle_boom_at_sea.toml is the crane at sea the simulator runs: \
+                 it must keep 9 coordinates, 2 links and 5 named points"
+            );
+            SpecEntry {
+                info: &knuckle_boom_at_sea::SPEC,
+                evaluate_any: |variant, q| evaluate_any!(knuckle_boom_at_sea, variant, q),
+                crane: None,
+                platform: Some(PlatformFunctions {
+                    evaluate: |q, v, out| knuckle_boom_at_sea::parametric::evaluate(q, parameters(v), out),
+                }),
                 source: $source,
                 coordinate_units: $units,
             }
@@ -63,6 +84,7 @@ pub mod specs {
                 info: &$m::SPEC,
                 evaluate_any: |variant, q| evaluate_any!($m, variant, q),
                 crane: None,
+                platform: None,
                 source: $source,
                 coordinate_units: $units,
             }

@@ -246,7 +246,7 @@ impl RunTables {
         budget: crate::io::csv::OutputBudget,
     ) -> Result<RunTables, crate::io::atomic::WriteError> {
         use crate::io::{csv::CsvWriter, wire_table};
-        let csv = CsvWriter::with_budget(csv_path, budget)?;
+        let csv = CsvWriter::for_run(csv_path, budget, model.base.is_some())?;
         let wire_path = model.hoist.map(|_| wire_table::path_beside(csv_path));
         let wire = match (&wire_path, model.hoist) {
             (Some(path), Some(h)) => Some(CsvWriter::with_header(path, &wire_table::header(h.wire.elements), budget)?),

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use knuckle_naming::Decimal;
 
 use crate::io::atomic::{publish, Pending, WriteError};
-use crate::io::outputs::outputs;
+use crate::io::outputs::{outputs, run_outputs};
 use crate::scenario::run::{Run, Sample};
 
 /// The CSV header: the output table's names, each ending in its unit.
@@ -67,6 +67,8 @@ pub struct CsvWriter {
     /// The bytes of the rows so far (the numbers need no quotes: their fields' lengths,
     /// the commas and the newlines).
     bytes: u64,
+    /// Whether the run's table has the columns of a run at sea.
+    at_sea: bool,
 }
 
 impl CsvWriter {
@@ -80,6 +82,14 @@ impl CsvWriter {
         CsvWriter::with_header(path, &header(), budget)
     }
 
+    /// Starts the CSV of a run at sea (`at_sea`) or not for `path`, within `budget`.
+    pub fn for_run(path: &Path, budget: OutputBudget, at_sea: bool) -> Result<CsvWriter, WriteError> {
+        let header: Vec<&str> = run_outputs(at_sea).map(|q| q.name.as_str()).collect();
+        let mut writer = CsvWriter::with_header(path, &header, budget)?;
+        writer.at_sea = at_sea;
+        Ok(writer)
+    }
+
     /// Starts a CSV for `path` with the columns `header`, within `budget`.
     pub fn with_header(path: &Path, header: &[impl AsRef<str>], budget: OutputBudget) -> Result<CsvWriter, WriteError> {
         let file = Pending::create(path)?;
@@ -88,7 +98,16 @@ impl CsvWriter {
         let error = |e: csv::Error| WriteError { path: path.to_path_buf(), source: e.into() };
         csv.write_record(header.iter().map(AsRef::as_ref)).map_err(error)?;
         let scales = vec![1.0; header.len()];
-        Ok(CsvWriter { csv, path: path.to_path_buf(), field: String::new(), budget, rows: 0, scales, bytes })
+        Ok(CsvWriter {
+            csv,
+            path: path.to_path_buf(),
+            field: String::new(),
+            budget,
+            rows: 0,
+            scales,
+            bytes,
+            at_sea: false,
+        })
     }
 
     /// The error of this file for `source`.
@@ -98,7 +117,7 @@ impl CsvWriter {
 
     /// Appends the row of `s`; an error once the row would exceed the budget.
     pub fn write(&mut self, s: &Sample) -> Result<(), WriteError> {
-        self.write_values(s.t, outputs().iter().map(|q| q.value(s)))
+        self.write_values(s.t, run_outputs(self.at_sea).map(|q| q.value(s)))
     }
 
     /// Appends the row of `values` at time `t` \[s\] (one per column, the time included);

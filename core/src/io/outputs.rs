@@ -249,6 +249,50 @@ fn hoist_columns(t: &mut Vec<OutputQuantity>) {
 
 static OUTPUTS: LazyLock<Vec<OutputQuantity>> = LazyLock::new(build);
 
+/// The columns of a run at sea, after [`outputs`]'s: the platform's motion (its angles
+/// in degrees, as the motion CSV gives them), the wave elevation at its origin and the
+/// tip in the platform's frame (`tip_*` are in the earth frame at sea).
+fn build_sea() -> Vec<OutputQuantity> {
+    use crate::sim::crane::BaseObservation;
+    fn of(s: &Sample, f: impl Fn(&BaseObservation) -> f64) -> f64 {
+        s.observation.base.as_ref().map_or(f64::NAN, f)
+    }
+    let names = ["surge", "sway", "heave", "roll", "pitch", "yaw"];
+    let mut t = Vec::new();
+    for (i, n) in names.into_iter().enumerate() {
+        let (unit, factor) = if i < 3 { ("m", 1.0) } else { ("deg", 180.0 / std::f64::consts::PI) };
+        let what = if i < 3 { "platform origin's earth-fixed position" } else { "platform attitude, z-y-x Euler angle" };
+        t.push(quantity(&format!("vessel_{n}"), unit, format!("{what}: {n}"), move |s| of(s, |b| b.eta[i] * factor)));
+    }
+    for (i, n) in names.into_iter().enumerate() {
+        let (unit, factor) = if i < 3 { ("m/s", 1.0) } else { ("deg/s", 180.0 / std::f64::consts::PI) };
+        t.push(quantity(&format!("vessel_{n}_dot"), unit, format!("rate of vessel {n}"), move |s| {
+            of(s, |b| b.eta_dot[i] * factor)
+        }));
+    }
+    t.push(quantity("wave_elevation", "m", "wave elevation at the platform origin".into(), |s| {
+        of(s, |b| b.wave_elevation)
+    }));
+    for (i, a) in AXES.into_iter().enumerate() {
+        t.push(quantity(&format!("tip_{a}_vessel"), "m", format!("tip position in the platform frame, {a}"), move |s| {
+            of(s, |b| b.tip_in_platform[i])
+        }));
+    }
+    t
+}
+
+static SEA_OUTPUTS: LazyLock<Vec<OutputQuantity>> = LazyLock::new(build_sea);
+
+/// The output quantities a run at sea adds after [`outputs`], in CSV column order.
+pub fn sea_outputs() -> &'static [OutputQuantity] {
+    &SEA_OUTPUTS
+}
+
+/// The output quantities of a run, at sea (`at_sea`) or not, in CSV column order.
+pub fn run_outputs(at_sea: bool) -> impl Iterator<Item = &'static OutputQuantity> {
+    outputs().iter().chain(if at_sea { sea_outputs() } else { &[] })
+}
+
 /// Every output quantity, in CSV column order.
 pub fn outputs() -> &'static [OutputQuantity] {
     &OUTPUTS
@@ -265,7 +309,7 @@ pub fn output(name: &str) -> &'static OutputQuantity {
 /// outside the table keeps its last `_` part as the unit.
 pub fn display_label(name: &str) -> (String, f64) {
     let unit =
-        outputs().iter().find(|q| q.name == name).map_or_else(|| name.rsplit('_').next().unwrap_or("1"), |q| q.unit);
+        run_outputs(true).find(|q| q.name == name).map_or_else(|| name.rsplit('_').next().unwrap_or("1"), |q| q.unit);
     let suffix = format!("_{}", unit.replace('/', "_").replace(['^', ' '], ""));
     let stem = name.strip_suffix(&suffix).unwrap_or(name).replace('_', " ");
     let degrees = 180.0 / std::f64::consts::PI;
@@ -284,6 +328,10 @@ pub fn help_text() -> String {
          slew axis in the slewing ring's plane, and the arm along +y at theta1 = 0: docs/conventions.md):\n",
     );
     for q in outputs() {
+        out.push_str(&format!("  {:<28} [{}] {}\n", q.name, q.unit, q.description));
+    }
+    out.push_str("\nAt sea (a scenario's [vessel] table), these follow (tip_* are then in the earth frame):\n");
+    for q in sea_outputs() {
         out.push_str(&format!("  {:<28} [{}] {}\n", q.name, q.unit, q.description));
     }
     out.push_str(

@@ -51,6 +51,7 @@
 mod file;
 pub mod hoist;
 pub mod run;
+pub mod sea;
 pub mod signal;
 
 use std::collections::BTreeMap;
@@ -65,7 +66,8 @@ use crate::control::position::{PositionController, PositionGains, TrackedQuantit
 use crate::kinematics::registry::CraneKinematics;
 pub use crate::scenario::hoist::ScenarioHoist;
 use crate::scenario::signal::{Reference, Signal};
-use crate::sim::crane::{CraneModel, ModelError, MotorCommand};
+use crate::sim::crane::{Crane, CraneModel, ModelError, MotorCommand};
+use crate::sim::hoist::HoistStart;
 use crate::sim::simulation::{Simulation, HOIST_TOLERANCES, TOLERANCES};
 use crate::sim::solver::{Method, Tolerances};
 use crate::sim::topology::{DriveConnection, Motor};
@@ -86,6 +88,8 @@ pub const BUILT_IN: &[(&str, &str)] = &[
     ("hoist.toml", include_str!("../../../scenarios/hoist.toml")),
     ("brake-test.toml", include_str!("../../../scenarios/brake-test.toml")),
     ("load-follow-wave.toml", include_str!("../../../scenarios/load-follow-wave.toml")),
+    ("barge-heave-decay.toml", include_str!("../../../scenarios/barge-heave-decay.toml")),
+    ("barge-roll-decay.toml", include_str!("../../../scenarios/barge-roll-decay.toml")),
 ];
 
 pub use crate::sim::crane::STROKE_TOLERANCE;
@@ -192,6 +196,8 @@ pub struct Scenario {
     pub output_interval: Option<f64>,
     /// The hoist, when the load hangs on the wire (`[load] kind = "wire"`).
     pub hoist: Option<ScenarioHoist>,
+    /// The crane at sea (`[vessel]`, `[waves]`); `None` on the floor.
+    pub sea: Option<sea::ScenarioSea>,
     /// When each motor's circuit opens (`motor_failure_s`), by [`Motor::index`].
     pub motor_failures: [Option<f64>; 3],
     /// The adaptive solver's method and tolerances (`[solver]`; the command line may
@@ -374,6 +380,10 @@ impl Scenario {
             };
             self.error(line, e.to_string())
         })?;
+        if let Some(sea) = &self.sea {
+            let start = self.hoist.as_ref().map_or(HoistStart::NONE, |h| h.start(&model));
+            model = sea.apply(model, Vector3::from(self.initial_pose), &start, &|line, m| self.error(line, m))?;
+        }
         Ok(model)
     }
 
@@ -444,6 +454,12 @@ impl Scenario {
         let commands = self.commands(model)?;
         let q0 = Vector3::from(self.initial_pose);
         let mut sim = match &self.hoist {
+            None if model.base.is_some() => {
+                let x0 = model
+                    .initial_full_state(q0, &HoistStart::NONE)
+                    .map_err(|e| self.error(self.lines.pose[1], e.to_string()))?;
+                Simulation::from_state(Crane::new(model, commands), 0.0, &x0, TOLERANCES)
+            }
             None => Simulation::new(model.clone(), commands, q0),
             Some(h) => {
                 let start = h.start(model);

@@ -63,6 +63,11 @@ pub struct HoistStart {
     pub offset: Vector3<f64>,
 }
 
+impl HoistStart {
+    /// No wire out and none on the reel: the start of a crane without a hoist.
+    pub const NONE: HoistStart = HoistStart { wire_length: 0.0, wire_on_reel: 0.0, offset: Vector3::new(0.0, 0.0, 0.0) };
+}
+
 /// What drives the hoist.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HoistCommand {

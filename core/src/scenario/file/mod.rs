@@ -25,6 +25,8 @@ struct FileScenario {
     load: Option<Spanned<hoist::FileLoad>>,
     winch: Option<Spanned<hoist::FileWinch>>,
     brake: Option<Spanned<hoist::FileBrake>>,
+    vessel: Option<Spanned<sea::FileVessel>>,
+    waves: Option<Spanned<sea::FileWaves>>,
     #[serde(default)]
     parameters: BTreeMap<Spanned<String>, Spanned<f64>>,
     solver: Option<Spanned<FileSolver>>,
@@ -107,6 +109,9 @@ impl Scenario {
             line_of(text, offset)
         })?;
         uses_joystick |= hoist.as_ref().is_some_and(|h| h.joystick);
+        let sea = sea::parse(raw.vessel.as_ref(), raw.waves.as_ref(), duration, dir, &at, &number, &|offset| {
+            line_of(text, offset)
+        })?;
         let joystick_file = match (&raw.joystick_file, uses_joystick) {
             (Some(f), true) => {
                 lines.joystick_file = line_of(text, f.span().start);
@@ -142,6 +147,7 @@ impl Scenario {
             joystick_file,
             output_interval,
             hoist,
+            sea,
             motor_failures,
             solver,
             lines,

@@ -93,8 +93,27 @@ impl DynSystem for Crane {
             }
             structure.couplings.push((p, current));
         }
+        let mut tip = vec![q, p];
+        if self.model.base.as_ref().is_some_and(|b| b.state_len() > 0) {
+            // The floating platform's coordinates and momenta as two blocks coupled with
+            // the crane's and each other (the mass matrix couples all nine), and with
+            // every state of the hoist (the wire's force on the tip).
+            let (eta, p_eta) = (self.base_offset(), self.base_offset() + crate::spec::PLATFORM_DOF);
+            for i in 0..crate::spec::PLATFORM_DOF {
+                (structure.blocks[eta + i], structure.blocks[p_eta + i]) = (eta, p_eta);
+            }
+            for a in [q, p, eta, p_eta] {
+                for b in [eta, p_eta] {
+                    structure.couplings.extend([(a, b), (b, a)]);
+                }
+            }
+            for i in STATE_DIM..self.base_offset() {
+                structure.couplings.push((p_eta, structure.blocks[i]));
+            }
+            tip.extend([eta, p_eta]);
+        }
         if let Some(h) = &self.model.hoist {
-            h.jacobian_structure(STATE_DIM, &[q, p], self.brake_stuck != Some(true), &mut structure);
+            h.jacobian_structure(STATE_DIM, &tip, self.brake_stuck != Some(true), &mut structure);
         }
         structure
     }
@@ -136,10 +155,17 @@ impl DynHybrid for Crane {
     fn events(&mut self, t: f64, x: &[f64], out: &mut [f64]) -> Result<(), SimulationError> {
         if let Some(h) = self.model.hoist {
             let o = self.observe_hoist(t, x)?;
-            out[6] = h.brake_event(&o, HoistModel::reel_speed(&x[STATE_DIM..]));
+            out[6] = h.brake_event(&o, HoistModel::reel_speed(&x[STATE_DIM..STATE_DIM + h.state_len()]));
         }
         let base = crane_part(x);
-        if !matches!(self.last_sticking, Some((t_last, x_last, ..)) if t_last == t && x_last == base) {
+        if self.model.base.is_some() {
+            // At sea the crane's rates depend on the platform's states too.
+            let mut dx = std::mem::take(&mut self.scratch);
+            dx.resize(x.len(), 0.0);
+            let o = self.observe_full(t, x, &mut dx);
+            self.scratch = dx;
+            o?;
+        } else if !matches!(self.last_sticking, Some((t_last, x_last, ..)) if t_last == t && x_last == base) {
             self.observe(t, &base)?;
         }
         let (_, _, speeds, margins) = self.last_sticking.expect("`observe` records it");

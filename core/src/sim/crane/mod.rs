@@ -21,9 +21,12 @@
 //! model, `rhs.rs` is the right-hand side and its observations, `events.rs` the hybrid
 //! system's events, breakpoints and Jacobian structure.
 
+mod base;
 mod events;
 mod model;
 mod rhs;
+
+pub use base::{euler_zyx, BaseModel, BaseMotion, BaseObservation, PLATFORM_STATES};
 
 pub use model::{parameter_names, MotorCommand};
 
@@ -188,6 +191,9 @@ pub struct CraneModel {
     /// The spec's values the mechanics uses: [`CraneModel::parameters`], with `m0` = 0
     /// when the load hangs on the wire (it is then the wire's last node).
     mechanics_parameters: Vec<f64>,
+    /// The moving base, at sea ([`CraneModel::at_sea`]); `None`: the crane stands on
+    /// the floor.
+    pub base: Option<std::sync::Arc<BaseModel>>,
 }
 
 /// Everything observable at one instant.
@@ -236,6 +242,8 @@ pub struct Observation {
     pub tracking_errors: [f64; 3],
     /// The hoist (wire, winch, brake), when the load hangs on the wire.
     pub hoist: Option<HoistObservation>,
+    /// The platform's motion, at sea.
+    pub base: Option<BaseObservation>,
 }
 
 /// Width of the numerical hysteresis of a stop switch that has tripped \[m\]: it releases
@@ -299,6 +307,11 @@ pub struct Crane {
     /// Whether each state is a position or an angle (unit m or rad), for the solver's
     /// absolute tolerances ([`DynSystem::is_position`]).
     positions: Vec<bool>,
+    /// The nine-coordinate workspace at sea.
+    sea: base::BaseWorkspace,
+    /// At sea, the tip in the crane base's frame, as the crane's encoders give it (the
+    /// position controllers' measurement); `None` on the floor (it is the tip's).
+    crane_tip: Option<Vector3<f64>>,
 }
 
 const TIP: usize = crate::spec::TIP;

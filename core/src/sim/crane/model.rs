@@ -66,6 +66,7 @@ impl CraneModel {
             link_drive_masses: (crane().functions.link_drive_inertias)(&parameters),
             strokes,
             hoist: None,
+            base: None,
             mechanics_parameters: parameters.clone(),
             parameters,
             drive_parameters,
@@ -88,16 +89,41 @@ impl CraneModel {
         &self.mechanics_parameters
     }
 
-    /// Number of state values: the crane's [`STATE_DIM`] and the hoist's.
+    /// Number of state values: the crane's [`STATE_DIM`], the hoist's and the
+    /// floating platform's.
     pub fn state_len(&self) -> usize {
-        STATE_DIM + self.hoist.map_or(0, |h| h.state_len())
+        STATE_DIM + self.hoist.map_or(0, |h| h.state_len()) + self.base.as_ref().map_or(0, |b| b.state_len())
     }
 
     /// Name (`part.state`) and unit of every state, in order: the crane's
-    /// ([`state_names`]), then the hoist's ([`HoistModel::state_names`]).
+    /// ([`state_names`]), then the hoist's ([`HoistModel::state_names`]), then the
+    /// floating platform's ([`BaseModel::state_names`]).
     pub fn state_names(&self) -> Vec<(String, &'static str)> {
         let hoist = self.hoist.map(|h| h.state_names()).unwrap_or_default();
-        state_names().into_iter().chain(hoist).collect()
+        let base = self.base.as_ref().map(|b| b.state_names()).unwrap_or_default();
+        state_names().into_iter().chain(hoist).chain(base).collect()
+    }
+
+    /// The same crane on a moving base: the platform of `vessel` in the sea `waves`,
+    /// moving as `motion` says, its hull ballasted so that the whole floats level at
+    /// its draft with the crane at pose `theta` \[rad\] and the hoist as `start` says
+    /// (see [`crate::sea::platform::PlatformModel::new`]); a floating platform starts at
+    /// rest at `initial` \[m, rad\].
+    pub fn at_sea(
+        mut self,
+        vessel: &crate::sea::vessel::Vessel,
+        motion: BaseMotion,
+        waves: crate::sea::waves::Waves,
+        theta: Vector3<f64>,
+        start: &HoistStart,
+        initial: nalgebra::Vector6<f64>,
+    ) -> Result<CraneModel, String> {
+        let hanging = self
+            .hoist
+            .map_or(0.0, |h| self.parameters[param().m0] + h.wire.mass_per_length() * start.wire_length);
+        let platform = crate::sea::platform::PlatformModel::new(vessel, &self.mechanics_parameters, hanging, theta, waves)?;
+        self.base = Some(std::sync::Arc::new(BaseModel { motion, platform, initial }));
+        Ok(self)
     }
 
     /// The screw drive of `motor` (`None` for the slew motor).
@@ -130,6 +156,7 @@ impl CraneModel {
         if self.hoist.is_some() {
             model = model.with_wire()?;
         }
+        model.base = self.base.take();
         *self = model;
         Ok(())
     }
@@ -196,15 +223,45 @@ impl CraneModel {
 
     /// The initial state of the crane and its hoist at pose `q` \[rad\], at rest, motors
     /// off, the wire hanging from the tip as `start` says (see
-    /// [`HoistModel::initial_state`]); the crane's state alone without a hoist.
+    /// [`HoistModel::initial_state`]); the crane's state alone without a hoist. At sea
+    /// the crane is at rest on its base: a floating platform at rest at its initial
+    /// offset ([`BaseModel::initial`]), a prescribed one moving as its motion at t = 0
+    /// (the crane's momenta B_θη η̇(0)).
     pub fn initial_full_state(&self, q: Vector3<f64>, start: &HoistStart) -> Result<Vec<f64>, ModelError> {
         let mut x = vec![0.0; self.state_len()];
         x[..STATE_DIM].copy_from_slice(self.initial_state(q).as_slice());
+        let tip = match &self.base {
+            None => {
+                let mut k = CraneKinematics::default();
+                (crane().functions.evaluate)(&q, &self.mechanics_parameters, &mut k)
+                    .map_err(ModelError::PoseNotEvaluable)?;
+                k.point_positions[TIP]
+            }
+            Some(base) => {
+                let (eta, eta_dot) = match &base.motion {
+                    BaseMotion::Prescribed(m) => {
+                        let [eta, eta_dot, _] = m.at(0.0);
+                        (eta, eta_dot)
+                    }
+                    BaseMotion::Floating => (base.initial, nalgebra::Vector6::zeros()),
+                };
+                let mut pose = crate::kinematics::registry::PlatformPose::zeros();
+                pose.fixed_rows_mut::<6>(0).copy_from(&eta);
+                pose.fixed_rows_mut::<3>(crate::spec::PLATFORM_DOF).copy_from(&q);
+                let mut k = crate::kinematics::registry::PlatformKinematics::default();
+                (crate::spec::at_sea().functions.evaluate)(&pose, &base.platform.parameters, &mut k)
+                    .map_err(ModelError::PoseNotEvaluable)?;
+                let coupling = k.mass_matrix.fixed_view::<3, 6>(crate::spec::PLATFORM_DOF, 0) * eta_dot;
+                x[3..6].copy_from_slice(coupling.as_slice());
+                if base.state_len() > 0 {
+                    let offset = STATE_DIM + self.hoist.map_or(0, |h| h.state_len());
+                    x[offset..offset + 6].copy_from_slice(eta.as_slice());
+                }
+                k.point_positions[TIP]
+            }
+        };
         if let Some(h) = &self.hoist {
-            let mut k = CraneKinematics::default();
-            (crane().functions.evaluate)(&q, &self.mechanics_parameters, &mut k)
-                .map_err(ModelError::PoseNotEvaluable)?;
-            h.initial_state(start, &k.point_positions[TIP], &mut x[STATE_DIM..]);
+            h.initial_state(start, &tip, &mut x[STATE_DIM..STATE_DIM + h.state_len()]);
         }
         Ok(x)
     }

@@ -26,6 +26,8 @@ impl Crane {
             segment_start: None,
             scratch: vec![0.0; model.state_len()],
             positions: model.state_names().iter().map(|&(_, unit)| unit == "m" || unit == "rad").collect(),
+            sea: Default::default(),
+            crane_tip: None,
         }
     }
 
@@ -73,7 +75,7 @@ impl Crane {
             MotorCommand::Speed(signal) => (signal.at(held_t), untracked),
             MotorCommand::Position(pc) => {
                 let s = POSITION_SLOTS[motor.index()].expect("the topology gives this motor a position controller");
-                let measured = self.k.point_positions[TIP][pc.quantity.axis()];
+                let measured = self.crane_tip.unwrap_or(self.k.point_positions[TIP])[pc.quantity.axis()];
                 let out = Part::evaluate(
                     pc,
                     &PositionInputs { t, measured, rate_per_set_point: f64::NAN },
@@ -94,7 +96,7 @@ impl Crane {
     #[inline(always)]
     pub fn observe(&mut self, t: f64, x: &StateVector) -> Result<(Observation, StateVector), SimulationError> {
         let chol = self.mass_matrix_factor(&x.q())?;
-        self.observe_factored(t, x, chol)
+        self.observe_factored(t, x, chol, None)
     }
 
     /// The kinematics of pose `q` in the workspace and the Cholesky factor of its mass
@@ -106,18 +108,23 @@ impl Crane {
     }
 
     /// [`Crane::observe`] with the workspace at `x`'s pose and `chol` the Cholesky
-    /// factor of its mass matrix ([`Crane::mass_matrix_factor`]).
+    /// factor of its mass matrix ([`Crane::mass_matrix_factor`]); at sea, `base` gives
+    /// the rates and the moving base's terms ([`base::BaseTerms`]).
     #[inline(always)]
     pub(super) fn observe_factored(
         &mut self,
         t: f64,
         x: &StateVector,
         chol: Cholesky<f64, Const<3>>,
+        base: Option<&base::BaseTerms>,
     ) -> Result<(Observation, StateVector), SimulationError> {
         let (q, p) = (x.q(), x.p());
         let m = &self.model;
         let k = &self.k;
-        let q_dot = chol.solve(&p);
+        let q_dot = match base {
+            Some(b) => b.q_dot,
+            None => chol.solve(&p),
+        };
         let g = k.link_length_gradients;
         let rates = g * q_dot;
         let lengths = [k.link_lengths[0], k.link_lengths[1]];
@@ -149,14 +156,19 @@ impl Crane {
             coordinate_torques,
             point_force: self.tip_force + self.wire_force,
         };
-        let rest = momentum_rate(k, &q_dot, &efforts, TIP);
+        let mut rest = momentum_rate(k, &q_dot, &efforts, TIP);
+        let mut b_dot_q_dot = Vector3::zeros();
+        if let Some(b) = base {
+            rest += b.velocity_forces;
+            b_dot_q_dot = b.accelerations;
+        }
         let mut b_dot = SMatrix::<f64, 3, 3>::zeros();
         for i in 0..3 {
             b_dot += k.dmass_dq[i] * q_dot[i];
         }
         let centripetal = SVector::<f64, 2>::from_fn(|j, _| q_dot.dot(&(k.link_length_hessians[j] * q_dot)));
         let drive_masses = SVector::from(m.link_drive_masses);
-        let passive = rest - b_dot * q_dot;
+        let passive = rest - b_dot * q_dot - b_dot_q_dot;
         let (threads_stuck, solution, margins) = self.thread_modes(&ThreadMechanics {
             driving: &driving,
             friction: &friction,
@@ -172,7 +184,7 @@ impl Crane {
         let hypothetical = !self.rates_only || self.threads_stuck.is_none();
         let (threads, ports) = solution;
         let p_dot = rest + g.transpose() * ports;
-        let q_ddot = chol.solve(&(p_dot - b_dot * q_dot));
+        let q_ddot = chol.solve(&(p_dot - b_dot * q_dot - b_dot_q_dot));
         dx.set_q(&q_dot);
         dx.set_p(&p_dot);
         let o = Observation {
@@ -192,10 +204,11 @@ impl Crane {
             set_points,
             stops,
             tip: k.point_positions[TIP],
-            tip_velocity: k.point_jacobians[TIP] * q_dot,
+            tip_velocity: base.map_or_else(|| k.point_jacobians[TIP] * q_dot, |b| b.tip_velocity),
             references,
             tracking_errors,
             hoist: None,
+            base: None,
         };
         if hypothetical {
             let speeds = [0, 1].map(|j| rates[j].abs() / stick_speed[j]);
@@ -368,11 +381,21 @@ impl Crane {
     /// the crane with the wire's force on its tip. Writes the state derivative into `dx`.
     #[inline(always)]
     pub fn observe_full(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<Observation, SimulationError> {
-        let base = crane_part(x);
-        let chol = self.mass_matrix_factor(&base.q())?;
+        let crane_state = crane_part(x);
+        let sea = self.model.base.clone();
+        let (chol, mut terms) = match &sea {
+            Some(b) => {
+                let (chol, terms) = self.base_kinematics(t, x, b)?;
+                (chol, Some(terms))
+            }
+            None => (self.mass_matrix_factor(&crane_state.q())?, None),
+        };
         let mut hoisted = None;
         if let Some(h) = self.model.hoist {
-            let tip_velocity = self.k.point_jacobians[TIP] * chol.solve(&base.p());
+            let tip_velocity = match &terms {
+                Some(b) => b.tip_velocity,
+                None => self.k.point_jacobians[TIP] * chol.solve(&crane_state.p()),
+            };
             let mut inputs = HoistInputs {
                 t,
                 held_t: self.segment_start.unwrap_or(t),
@@ -380,17 +403,25 @@ impl Crane {
                 tip_velocity,
                 brake_stuck: self.brake_stuck.unwrap_or(false),
             };
-            let tail = &x[STATE_DIM..];
-            let mut o = h.evaluate(&self.hoist_command, &inputs, tail, &mut dx[STATE_DIM..]);
+            let end = STATE_DIM + h.state_len();
+            let tail = &x[STATE_DIM..end];
+            let mut o = h.evaluate(&self.hoist_command, &inputs, tail, &mut dx[STATE_DIM..end]);
             if self.brake_stuck.is_none() && h.brake_sticks_at_start(&o, HoistModel::reel_speed(tail)) {
                 inputs.brake_stuck = true;
-                o = h.evaluate(&self.hoist_command, &inputs, tail, &mut dx[STATE_DIM..]);
+                o = h.evaluate(&self.hoist_command, &inputs, tail, &mut dx[STATE_DIM..end]);
             }
             self.wire_force = o.tip_force;
             hoisted = Some(o);
         }
-        let (mut o, rates) = self.observe_factored(t, &base, chol)?;
+        if let (Some(b), Some(terms)) = (&sea, &mut terms) {
+            let tip_force = self.tip_force + self.wire_force;
+            self.base_forces(t, b, &tip_force, terms);
+        }
+        let (mut o, rates) = self.observe_factored(t, &crane_state, chol, terms.as_ref())?;
         o.hoist = hoisted;
+        if let Some(b) = &sea {
+            o.base = Some(self.base_observation(b, &o.q_ddot, dx));
+        }
         dx[..STATE_DIM].copy_from_slice(rates.as_slice());
         Ok(o)
     }
@@ -404,12 +435,15 @@ impl Crane {
         x: &[f64],
     ) -> Result<(Observation, Vector3<f64>), SimulationError> {
         let mut dx = [0.0; STATE_DIM];
-        let o = if self.model.hoist.is_some() {
+        let o = if self.model.hoist.is_some() || self.model.base.is_some() {
             let mut full = vec![0.0; x.len()];
             self.observe_full(t, x, &mut full)?
         } else {
             self.observe_full(t, x, &mut dx)?
         };
+        if self.model.base.is_some() {
+            return Ok((o, self.base_tip_acceleration(&o)?));
+        }
         // `observe` left the kinematics of q in the workspace.
         let mut acceleration = self.k.point_jacobians[TIP] * o.q_ddot;
         let speed = o.q_dot.norm();
@@ -427,7 +461,7 @@ impl Crane {
     pub fn wire_shape(&self, o: &Observation, x: &[f64], shape: &mut crate::mechanics::wire::WireShape) -> bool {
         match &self.model.hoist {
             Some(h) => {
-                h.wire_shape(&o.tip, &o.tip_velocity, &x[STATE_DIM..], shape);
+                h.wire_shape(&o.tip, &o.tip_velocity, &x[STATE_DIM..STATE_DIM + h.state_len()], shape);
                 true
             }
             None => false,
