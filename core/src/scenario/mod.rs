@@ -90,6 +90,9 @@ pub const BUILT_IN: &[(&str, &str)] = &[
     ("load-follow-wave.toml", include_str!("../../../scenarios/load-follow-wave.toml")),
     ("barge-heave-decay.toml", include_str!("../../../scenarios/barge-heave-decay.toml")),
     ("barge-roll-decay.toml", include_str!("../../../scenarios/barge-roll-decay.toml")),
+    ("barge-slew-heel.toml", include_str!("../../../scenarios/barge-slew-heel.toml")),
+    ("barge-regular-beam.toml", include_str!("../../../scenarios/barge-regular-beam.toml")),
+    ("barge-jonswap-lift.toml", include_str!("../../../scenarios/barge-jonswap-lift.toml")),
 ];
 
 pub use crate::sim::crane::STROKE_TOLERANCE;

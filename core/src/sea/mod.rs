@@ -5,5 +5,6 @@
 pub mod database;
 pub mod motion;
 pub mod platform;
+pub mod rao;
 pub mod vessel;
 pub mod waves;

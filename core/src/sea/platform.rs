@@ -3,12 +3,12 @@
 //! values, and the linear hydrodynamic forces at its port, the generalized forces on
 //! the six platform coordinates η = (surge, sway, heave, roll, pitch, yaw) at a state:
 //!
-//! Q(t, η, η̇) = ρg∇ e₃ − C_b η − (B_rad + D_m) η̇ − K_m η + Σᵢ Re(Xᵢ e^{iωᵢt})
+//! Q(t, η, η̇) = ρg∇ e₃ − C_b η − (B_rad + B_v + D_m) η̇ − K_m η + Σᵢ Re(Xᵢ e^{iωᵢt})
 //!
 //! with C_b the buoyancy's restoring ([`Vessel::buoyancy_stiffness`]: the weight's is
 //! in the generated gravity, exactly), B_rad the radiation damping and the added mass A
 //! (in the mass matrix: [`PlatformModel::added_mass`]) at the vessel's stated
-//! frequency, K_m and D_m the mooring, and Xᵢ the excitation of wave component i
+//! frequency, B_v the viscous damping beside it, K_m and D_m the mooring, and Xᵢ the excitation of wave component i
 //! (amplitude, phase and the database's X(ωᵢ, β)). Linear seakeeping: the matrices are
 //! about the platform origin in its axes, used in the earth-fixed η for small angles.
 
@@ -61,14 +61,16 @@ impl PlatformModel {
     /// crane spec's, by index, `m0` the load wherever it hangs) plus `hanging` kg hung
     /// at the tip (the wire's), the crane at pose `theta` \[rad\] when the whole floats
     /// at rest at its draft with its centre of gravity over the centre of buoyancy, in
-    /// the sea `waves`. Refused (the reason) where the hull would be left without mass
-    /// or with its centre of gravity outside it, or the waves leave the database.
+    /// the sea `waves`. Refused (the reason) where the hull would be left without mass,
+    /// a `floating` one with its centre of gravity outside it, or the waves leave the
+    /// database.
     pub fn new(
         vessel: &Vessel,
         crane_values: &[f64],
         hanging: f64,
         theta: Vector3<f64>,
         waves: Waves,
+        floating: bool,
     ) -> Result<PlatformModel, String> {
         let sea = at_sea();
         let g = crane_values[param().g];
@@ -109,7 +111,8 @@ impl PlatformModel {
         // The hull's centre of gravity may lie below the keel (a ballast keel: the lab
         // crane is heavy and high for this hull), not outside its plan or above its deck.
         let h = &vessel.hull;
-        if cg[0].abs() > h.length / 2.0 || cg[1].abs() > h.beam / 2.0 || cg[2] > h.depth - h.draft {
+        // A prescribed base's hull does not enter the crane's equations.
+        if floating && (cg[0].abs() > h.length / 2.0 || cg[1].abs() > h.beam / 2.0 || cg[2] > h.depth - h.draft) {
             return Err(format!(
                 "the hull's centre of gravity, what KG = {} m and the crane leave, is at ({}, {}, {}) m, outside the hull",
                 crate::naming::number(vessel.kg),
@@ -153,7 +156,7 @@ impl PlatformModel {
             hull,
             parameters: values,
             added_mass,
-            damping: radiation + vessel.mooring_damping_matrix(),
+            damping: radiation + vessel.other_damping(),
             stiffness: vessel.buoyancy_stiffness(g) + vessel.mooring_stiffness_matrix(),
             buoyancy: vessel.water_density * g * vessel.displaced_volume(),
             vessel: vessel.clone(),

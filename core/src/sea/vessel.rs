@@ -20,6 +20,7 @@
 //! [hydrodynamics]
 //! database = "lab-barge.hydro.json"   # beside this file
 //! frequency_rad_s = 4.4         # A(ω), B(ω) taken here; absent: A(∞) and no damping
+//! viscous_damping = [0, 0, 0, 88, 0, 0]  # linear damping beside the radiation's (bilge, eddies), by coordinate
 //! [mooring]                     # linear springs and dampers in surge, sway and yaw
 //! stiffness = [60.0, 60.0, 50.0]      # N/m, N/m, N m/rad
 //! damping = [40.0, 40.0, 30.0]        # N s/m, N s/m, N m s/rad
@@ -106,6 +107,7 @@ struct FileWater {
 struct FileHydrodynamics {
     database: Spanned<String>,
     frequency_rad_s: Option<Spanned<f64>>,
+    viscous_damping: Option<Spanned<[f64; 6]>>,
 }
 
 #[derive(Deserialize)]
@@ -149,6 +151,9 @@ pub struct Vessel {
     pub database: HydroDatabase,
     /// Where A(ω) and B(ω) are taken \[rad/s\]; `None`: A(∞) and no radiation damping.
     pub frequency: Option<f64>,
+    /// Linear damping beside the radiation's (bilge keels, eddies), by coordinate
+    /// \[N s/m for surge, sway, heave; N m s/rad for roll, pitch, yaw\].
+    pub viscous_damping: [f64; 6],
     /// Mooring stiffness in surge, sway \[N/m\] and yaw \[N m/rad\].
     pub mooring_stiffness: [f64; 3],
     /// Mooring damping in surge, sway \[N s/m\] and yaw \[N m s/rad\].
@@ -273,6 +278,13 @@ impl Vessel {
                 Some(w)
             }
         };
+        let viscous_damping = match &d.viscous_damping {
+            None => [0.0; 6],
+            Some(v) if v.get_ref().iter().any(|x| !x.is_finite() || *x < 0.0) => {
+                return Err(at(v.span(), "viscous_damping must be six finite numbers, none negative".into()));
+            }
+            Some(v) => *v.get_ref(),
+        };
         let (mooring_stiffness, mooring_damping) = match &raw.mooring {
             None => ([0.0; 3], [0.0; 3]),
             Some(m) => {
@@ -294,6 +306,7 @@ impl Vessel {
             water_density,
             database: db,
             frequency,
+            viscous_damping,
             mooring_stiffness,
             mooring_damping,
         };
@@ -305,7 +318,7 @@ impl Vessel {
                         "kg_m = {}: the {} metacentric height GM = KB + BM - KG = {} m is not positive: the vessel is unstable",
                         number(kg),
                         ["transverse", "longitudinal"][i],
-                        number(gm)
+                        number((gm * 1e9).round() / 1e9)
                     ),
                 ));
             }
@@ -389,11 +402,22 @@ impl Vessel {
     /// The added mass and radiation damping the platform uses: at
     /// [`Vessel::frequency`], or A(∞) and none, symmetrised.
     pub fn radiation(&self) -> (Matrix6<f64>, Matrix6<f64>) {
-        let (a, b) = match self.frequency {
-            Some(w) => self.database.radiation_at(w).expect("checked to be inside the database"),
-            None => (self.database.added_mass_infinite, Matrix6::zeros()),
-        };
-        ((a + a.transpose()) / 2.0, (b + b.transpose()) / 2.0)
+        match self.frequency {
+            Some(w) => self.radiation_at(w).expect("checked to be inside the database"),
+            None => (symmetric(&self.database.added_mass_infinite), Matrix6::zeros()),
+        }
+    }
+
+    /// The database's added mass and radiation damping at `omega` \[rad/s\],
+    /// symmetrised (BEM's are symmetric to its discretisation); `None` outside it.
+    pub fn radiation_at(&self, omega: f64) -> Option<(Matrix6<f64>, Matrix6<f64>)> {
+        let (a, b) = self.database.radiation_at(omega)?;
+        Some((symmetric(&a), symmetric(&b)))
+    }
+
+    /// The damping beside the radiation's: viscous and mooring, as a 6×6 matrix.
+    pub fn other_damping(&self) -> Matrix6<f64> {
+        Matrix6::from_diagonal(&self.viscous_damping.into()) + self.mooring_damping_matrix()
     }
 
     /// The mooring's stiffness as a 6×6 matrix (surge, sway, yaw).
@@ -411,4 +435,9 @@ impl Vessel {
         (m[(0, 0)], m[(1, 1)], m[(5, 5)]) = (v[0], v[1], v[2]);
         m
     }
+}
+
+/// (m + mᵀ)/2.
+fn symmetric(m: &Matrix6<f64>) -> Matrix6<f64> {
+    (m + m.transpose()) / 2.0
 }

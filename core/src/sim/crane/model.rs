@@ -121,7 +121,9 @@ impl CraneModel {
         let hanging = self
             .hoist
             .map_or(0.0, |h| self.parameters[param().m0] + h.wire.mass_per_length() * start.wire_length);
-        let platform = crate::sea::platform::PlatformModel::new(vessel, &self.mechanics_parameters, hanging, theta, waves)?;
+        let floating = motion == BaseMotion::Floating;
+        let platform =
+            crate::sea::platform::PlatformModel::new(vessel, &self.mechanics_parameters, hanging, theta, waves, floating)?;
         self.base = Some(std::sync::Arc::new(BaseModel { motion, platform, initial }));
         Ok(self)
     }

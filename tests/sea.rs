@@ -1,0 +1,477 @@
+//! The crane at sea (issue 31): the floating lab barge's free decay against the damped
+//! natural periods of its linear model built here from the vessel file's numbers and the
+//! database (heave in closed form, roll from the six-coordinate eigenproblem); the hull
+//! ballasted so that hull, crane and load float level at the draft with the file's KG;
+//! a prescribed base at constant velocity, accelerating upward, or turning at a constant
+//! yaw rate against the fixed-base crane (Galilean invariance, g + a, the rotating
+//! frame's closed form) at the right-hand side; the not-a-knot spline reproducing cubic
+//! motions; the JONSWAP sea's Hs and peak; and bad vessel, wave and motion input.
+
+use std::path::Path;
+
+use nalgebra::{DMatrix, Matrix6, Vector3, Vector6};
+
+use knuckle::kinematics::registry::{spec, Variant};
+use knuckle::scenario::run::run;
+use knuckle::scenario::Scenario;
+use knuckle::sea::motion::PrescribedMotion;
+use knuckle::sea::vessel::Vessel;
+use knuckle::sea::waves::{elevation, jonswap_density, Waves, JONSWAP_RANGE};
+use knuckle::sim::crane::{BaseMotion, CraneModel, MotorCommand};
+use knuckle::sim::hoist::HoistStart;
+use knuckle::sim::Crane;
+
+/// The lab barge's database, read here with serde_json apart from knuckle's reader.
+fn database() -> serde_json::Value {
+    serde_json::from_str(include_str!("../vessels/lab-barge.hydro.json")).unwrap()
+}
+
+/// Entry (i, j) of the database's `field` matrix at grid frequency `omega`.
+fn database_entry(field: &str, omega: f64, i: usize, j: usize) -> f64 {
+    let db = database();
+    let k = db["omega_rad_s"].as_array().unwrap().iter().position(|w| (w.as_f64().unwrap() - omega).abs() < 1e-12);
+    db[field][k.expect("a grid frequency")][i][j].as_f64().unwrap()
+}
+
+/// The times where `values` cross zero upward, linear between samples.
+fn upward_crossings(t: &[f64], values: &[f64]) -> Vec<f64> {
+    (1..t.len())
+        .filter(|&i| values[i - 1] < 0.0 && values[i] >= 0.0)
+        .map(|i| t[i - 1] + (t[i] - t[i - 1]) * -values[i - 1] / (values[i] - values[i - 1]))
+        .collect()
+}
+
+/// The mean period between the upward zero crossings of column `name` of a built-in run.
+fn decay_period(name: &str, column: impl Fn(&Vector6<f64>) -> f64) -> (f64, usize) {
+    let scenario = Scenario::built_in(name).unwrap();
+    let model = scenario.model(None, &[]).unwrap();
+    let result = run(&scenario, &model).unwrap();
+    let t: Vec<f64> = result.samples.iter().map(|s| s.t).collect();
+    let v: Vec<f64> = result.samples.iter().map(|s| column(&s.observation.base.unwrap().eta)).collect();
+    let c = upward_crossings(&t, &v);
+    assert!(c.len() >= 3, "{name}: {} upward crossings", c.len());
+    ((c[c.len() - 1] - c[0]) / (c.len() - 1) as f64, c.len())
+}
+
+#[test]
+fn the_barge_decays_in_heave_at_its_damped_natural_period() {
+    // The file's numbers: a 3.2 x 0.72 m box at 0.24 m draft in fresh water, A33 and B33
+    // at its 4.5 rad/s. Heave is decoupled: the ballast puts the centre of gravity over
+    // the centre of buoyancy and the box is symmetric fore and aft.
+    let (rho, g, l, b, t) = (1000.0, 9.81, 3.2, 0.72, 0.24);
+    let mass = rho * l * b * t;
+    let c33 = rho * g * l * b;
+    let (a33, b33) = (database_entry("added_mass", 4.5, 2, 2), database_entry("radiation_damping", 4.5, 2, 2));
+    let omega_n = (c33 / (mass + a33)).sqrt();
+    let zeta = b33 / (2.0 * (c33 * (mass + a33)).sqrt());
+    let expected = 2.0 * std::f64::consts::PI / (omega_n * (1.0 - zeta * zeta).sqrt());
+    let (period, n) = decay_period("barge-heave-decay", |eta| eta[2]);
+    println!("heave: {period:.5} s over {n} crossings, expected {expected:.5} s (undamped {:.5} s)", 2.0 * std::f64::consts::PI / omega_n);
+    assert!(a33 > 0.9 * mass, "the heave added mass is about the box's mass: {a33} kg against {mass} kg");
+    assert!((period / expected - 1.0).abs() < 2e-3, "heave period {period} s, expected {expected} s");
+}
+
+/// The rigid-body mass matrix of hull, crane and load at rest from the generated
+/// nine-coordinate B (checked against an independent oracle in tests/platform.rs), for
+/// the platform parameters of `model`.
+fn rigid_body_matrix(model: &CraneModel, theta: Vector3<f64>) -> Matrix6<f64> {
+    let base = model.base.as_ref().unwrap();
+    let mut q = vec![0.0; 6];
+    q.extend(theta.iter());
+    let k = (spec("knuckle_boom_at_sea").unwrap().evaluate_any)(Variant::Parametric(&base.platform.parameters), &q)
+        .unwrap()
+        .unwrap();
+    Matrix6::from_fn(|i, j| k.mass_matrix[(i, j)])
+}
+
+#[test]
+fn the_hull_is_ballasted_so_that_the_whole_floats_level_at_its_draft() {
+    let scenario = Scenario::built_in("barge-roll-decay").unwrap();
+    let model = scenario.model(None, &[]).unwrap();
+    let m = rigid_body_matrix(&model, Vector3::from(scenario.initial_pose));
+    let vessel = &model.base.as_ref().unwrap().platform.vessel;
+    let displacement = 1000.0 * 3.2 * 0.72 * 0.24;
+    // B_heave,heave = Σm; B_heave,roll = Σ m y, B_heave,pitch = −Σ m x, B_surge,pitch = Σ m z.
+    assert!((m[(2, 2)] / displacement - 1.0).abs() < 1e-12, "total mass {}", m[(2, 2)]);
+    assert!(m[(2, 3)].abs() < 1e-9 && m[(2, 4)].abs() < 1e-9, "centre of gravity off the centreline or midships");
+    let zg = m[(0, 4)] / m[(2, 2)];
+    assert!((zg - (vessel.kg - 0.24)).abs() < 1e-12, "KG {} m, the file's {}", zg + 0.24, vessel.kg);
+}
+
+#[test]
+fn the_barge_decays_in_roll_at_the_damped_period_of_its_linear_model() {
+    let scenario = Scenario::built_in("barge-roll-decay").unwrap();
+    let model = scenario.model(None, &[]).unwrap();
+    let m = rigid_body_matrix(&model, Vector3::from(scenario.initial_pose));
+    // The linear model from the file and the database: (M + A) η̈ + (B + B_v + D_m) η̇ +
+    // (C + K_m) η = 0, C from the box's hydrostatics (ρg∇GM about the waterline).
+    let (rho, g, l, b, t, kg) = (1000.0, 9.81, 3.2, 0.72, 0.24, 0.26);
+    let volume = l * b * t;
+    let gm_t = t / 2.0 + b * b / (12.0 * t) - kg;
+    let gm_l = t / 2.0 + l * l / (12.0 * t) - kg;
+    let a = Matrix6::from_fn(|i, j| database_entry("added_mass", 4.5, i, j));
+    let a = (a + a.transpose()) / 2.0;
+    let damping = Matrix6::from_fn(|i, j| database_entry("radiation_damping", 4.5, i, j));
+    let mut d = (damping + damping.transpose()) / 2.0;
+    let mut c = Matrix6::zeros();
+    (c[(2, 2)], c[(3, 3)], c[(4, 4)]) = (rho * g * l * b, rho * g * volume * gm_t, rho * g * volume * gm_l);
+    // vessels/lab-barge.toml's mooring and roll damping.
+    for (i, k, damp) in [(0, 60.0, 40.0), (1, 60.0, 40.0), (5, 50.0, 30.0)] {
+        c[(i, i)] += k;
+        d[(i, i)] += damp;
+    }
+    d[(3, 3)] += 90.0;
+    let inverse = (m + a).try_inverse().unwrap();
+    let mut state = DMatrix::<f64>::zeros(12, 12);
+    state.view_mut((0, 6), (6, 6)).copy_from(&Matrix6::identity());
+    state.view_mut((6, 0), (6, 6)).copy_from(&(-inverse * c));
+    state.view_mut((6, 6), (6, 6)).copy_from(&(-inverse * d));
+    let uncoupled = (c[(3, 3)] / (m[(3, 3)] + a[(3, 3)])).sqrt();
+    let roll = state
+        .complex_eigenvalues()
+        .iter()
+        .map(|e| e.im.abs())
+        .min_by(|x, y| (x - uncoupled).abs().total_cmp(&(y - uncoupled).abs()))
+        .unwrap();
+    let expected = 2.0 * std::f64::consts::PI / roll;
+    let (period, n) = decay_period("barge-roll-decay", |eta| eta[3]);
+    println!(
+        "roll: {period:.4} s over {n} crossings, expected {expected:.4} s (uncoupled, undamped {:.4} s)",
+        2.0 * std::f64::consts::PI / uncoupled
+    );
+    assert!((period / expected - 1.0).abs() < 0.01, "roll period {period} s, expected {expected} s");
+}
+
+/// A prescribed-motion model of the long crane with `load` kg from a motion CSV `rows`
+/// of (t, η) written into `dir`.
+fn prescribed(dir: &Path, rows: impl Fn(f64) -> [f64; 6], mount: [f64; 3]) -> CraneModel {
+    let mut text = String::from("time_s,surge_m,sway_m,heave_m,roll_deg,pitch_deg,yaw_deg\n");
+    for i in 0..=40 {
+        let t = 0.1 * i as f64;
+        let v = rows(t);
+        text.push_str(&format!("{t},{},{},{},{},{},{}\n", v[0], v[1], v[2], v[3], v[4], v[5]));
+    }
+    let path = dir.join("motion.csv");
+    std::fs::write(&path, text).unwrap();
+    let motion = PrescribedMotion::read(&path).unwrap();
+    let mut vessel = Vessel::lab_barge();
+    vessel.crane_mount = mount;
+    CraneModel::thesis("long", 16.0)
+        .unwrap()
+        .at_sea(&vessel, BaseMotion::Prescribed(motion), Waves::Calm, Vector3::new(0.0, 1.4, -0.5), &HoistStart::NONE, Vector6::zeros())
+        .unwrap()
+}
+
+/// θ̈ of `model` at time `t` at pose `theta` and rates `theta_dot` relative to the base:
+/// the crane's momenta are B_θθ θ̇ + B_θη η̇ (the nine-coordinate B of the model's
+/// platform, evaluated here).
+fn crane_acceleration(model: &CraneModel, t: f64, theta: Vector3<f64>, theta_dot: Vector3<f64>) -> Vector3<f64> {
+    let mut x = model.initial_full_state(theta, &HoistStart::NONE).unwrap();
+    let mut p = theta_dot;
+    if let Some(base) = &model.base {
+        let BaseMotion::Prescribed(motion) = &base.motion else { unreachable!() };
+        let [eta, eta_dot, _] = motion.at(t);
+        let mut q: Vec<f64> = eta.iter().copied().collect();
+        q.extend(theta.iter());
+        let k = (spec("knuckle_boom_at_sea").unwrap().evaluate_any)(Variant::Parametric(&base.platform.parameters), &q)
+            .unwrap()
+            .unwrap();
+        let mut rates: Vec<f64> = eta_dot.iter().copied().collect();
+        rates.extend(theta_dot.iter());
+        let momenta = &k.mass_matrix * nalgebra::DVector::from_vec(rates);
+        p = Vector3::new(momenta[6], momenta[7], momenta[8]);
+    } else {
+        let mut k = knuckle::kinematics::registry::CraneKinematics::default();
+        (knuckle::spec::crane().functions.evaluate)(&theta, model.mechanics_parameters(), &mut k).unwrap();
+        p = k.mass_matrix * p;
+    }
+    x[3..6].copy_from_slice(p.as_slice());
+    let mut crane = Crane::new(model, std::array::from_fn(|_| MotorCommand::constant(0.0)));
+    let mut dx = vec![0.0; x.len()];
+    let o = crane.observe_full(t, &x, &mut dx).unwrap();
+    assert!((o.q_dot - theta_dot).norm() < 1e-12, "the rates {:?}, asked {:?}", o.q_dot, theta_dot);
+    o.q_ddot
+}
+
+#[test]
+fn a_base_at_constant_velocity_changes_nothing_and_an_accelerating_one_adds_to_gravity() {
+    let dir = tempfile::tempdir().unwrap();
+    let theta = Vector3::new(0.3, 1.4, -0.5);
+    let theta_dot = Vector3::new(0.2, -0.1, 0.3);
+    let fixed = CraneModel::thesis("long", 16.0).unwrap();
+    let reference = crane_acceleration(&fixed, 1.0, theta, theta_dot);
+    // Constant velocity in all three directions, from an offset position.
+    let moving = prescribed(dir.path(), |t| [0.5 + 0.3 * t, -0.2 * t, 0.1 + 0.05 * t, 0.0, 0.0, 0.0], [0.8, 0.0, 0.06]);
+    let at_sea = crane_acceleration(&moving, 1.0, theta, theta_dot);
+    println!("constant velocity: {at_sea:?} against {reference:?}");
+    assert!((at_sea - reference).norm() <= 1e-9 * reference.norm().max(1.0));
+    // Accelerating upward at a = 2 m/s^2: the fixed crane under g + a.
+    let a = 2.0;
+    let rising = prescribed(dir.path(), |t| [0.0, 0.0, 0.5 * a * t * t, 0.0, 0.0, 0.0], [0.8, 0.0, 0.06]);
+    let mut heavier = CraneModel::thesis("long", 16.0).unwrap();
+    heavier.set("g", fixed.get("g").unwrap() + a).unwrap();
+    let expected = crane_acceleration(&heavier, 1.0, theta, theta_dot);
+    let got = crane_acceleration(&rising, 1.0, theta, theta_dot);
+    println!("rising at {a} m/s^2: {got:?} against {expected:?}");
+    assert!((got - expected).norm() <= 1e-9 * expected.norm().max(1.0));
+}
+
+#[test]
+fn a_base_turning_about_the_slew_axis_is_the_fixed_crane_slewing_faster() {
+    // The crane's base on the yaw axis: a platform yawing at Ω is the fixed crane with
+    // θ̇1 + Ω (its B does not depend on θ1, gravity not on yaw): the centrifugal and
+    // Coriolis terms of the rotating frame in the arms' rows, θ̈2 and θ̈3. (θ̈1 differs
+    // by the slew drive, which sees the rate relative to its base.)
+    let dir = tempfile::tempdir().unwrap();
+    let omega = 0.4;
+    let theta = Vector3::new(0.3, 1.4, -0.5);
+    let theta_dot = Vector3::new(0.0, -0.1, 0.3);
+    let turning = prescribed(dir.path(), |t| [0.0, 0.0, 0.0, 0.0, 0.0, (omega * t).to_degrees()], [0.0, 0.0, 0.06]);
+    let got = crane_acceleration(&turning, 1.0, theta, theta_dot);
+    let fixed = CraneModel::thesis("long", 16.0).unwrap();
+    let expected = crane_acceleration(&fixed, 1.0, theta, theta_dot + Vector3::new(omega, 0.0, 0.0));
+    println!("yawing at {omega} rad/s: {got:?} against {expected:?}");
+    for i in [1, 2] {
+        assert!((got[i] - expected[i]).abs() <= 1e-9 * expected.norm(), "row {i}: {} against {}", got[i], expected[i]);
+    }
+}
+
+#[test]
+fn the_motion_spline_reproduces_a_cubic_with_its_rates_from_the_first_row() {
+    let cubic = |t: f64| [0.1 + 0.2 * t - 0.3 * t * t + 0.05 * t * t * t, 1.0 - 0.5 * t];
+    let mut text = String::from("time_s,surge_m,sway_m,heave_m,roll_deg,pitch_deg,yaw_deg\n");
+    // Unequal steps.
+    let times = [0.0, 0.1, 0.35, 0.4, 0.9, 1.0, 1.7, 2.0];
+    for &t in &times {
+        let [c, l] = cubic(t);
+        text.push_str(&format!("{t},{c},{l},0,{},0,0\n", c.to_degrees()));
+    }
+    let motion = PrescribedMotion::parse(&text, "cubic.csv").unwrap();
+    for t in [0.0, 0.05, 0.2, 0.77, 1.33, 1.99, 2.0] {
+        let [eta, rate, acceleration] = motion.at(t);
+        let expected = [cubic(t)[0], 0.2 - 0.6 * t + 0.15 * t * t, -0.6 + 0.3 * t];
+        for (got, want) in [(eta[0], expected[0]), (rate[0], expected[1]), (acceleration[0], expected[2])] {
+            assert!((got - want).abs() < 1e-12, "t = {t}: {got} against {want}");
+        }
+        assert!((eta[3] - expected[0]).abs() < 1e-12, "roll, read in degrees");
+        assert!((eta[1] - (1.0 - 0.5 * t)).abs() < 1e-12 && (rate[1] + 0.5).abs() < 1e-12 && acceleration[1].abs() < 1e-12);
+    }
+}
+
+#[test]
+fn the_jonswap_sea_has_its_hs_and_its_peak_at_tp() {
+    let (hs, tp, gamma) = (0.2, 2.8, 3.3);
+    let waves = Waves::Jonswap { hs, tp, gamma, heading: 0.0, components: 400, seed: 7 };
+    let components = waves.components();
+    // The realised Hs of a 20-minute record, 4 sqrt(m0) of the elevation sampled at 10 Hz.
+    let n = 12_000;
+    let record: Vec<f64> = (0..n).map(|i| elevation(&components, 0.1 * i as f64)).collect();
+    let mean = record.iter().sum::<f64>() / n as f64;
+    let variance = record.iter().map(|z| (z - mean).powi(2)).sum::<f64>() / n as f64;
+    let realised = 4.0 * variance.sqrt();
+    println!("Hs {realised:.4} m against {hs} m");
+    assert!((realised / hs - 1.0).abs() < 0.03, "realised Hs {realised} m");
+    // The spectrum's variance over the discretised range: all but a few per mille.
+    let wp = 2.0 * std::f64::consts::PI / tp;
+    let [lo, hi] = JONSWAP_RANGE.map(|f| f * wp);
+    let steps = 20_000;
+    let m0: f64 = (0..steps).map(|i| jonswap_density(lo + (i as f64 + 0.5) * (hi - lo) / steps as f64, hs, tp, gamma)).sum::<f64>()
+        * (hi - lo)
+        / steps as f64;
+    assert!((4.0 * m0.sqrt() / hs - 1.0).abs() < 0.01, "the range holds Hs {} m", 4.0 * m0.sqrt());
+    // The peak: the component of largest amplitude lies within one bin of ω_p.
+    let bin = (hi - lo) / 400.0;
+    let peak = components.iter().max_by(|a, b| a.amplitude.total_cmp(&b.amplitude)).unwrap();
+    assert!((peak.omega - wp).abs() <= bin, "peak at {} rad/s, ω_p {wp} rad/s, bin {bin}", peak.omega);
+}
+
+/// `knuckle simulate` of scenario `scenario` (with a vessel file `vessel`, a motion CSV
+/// `motion` beside it) fails with exit 2, no output, and a message holding `expected`.
+fn refused(scenario: &str, vessel: Option<&str>, motion: Option<&str>, expected: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let database = concat!(env!("CARGO_MANIFEST_DIR"), "/vessels/lab-barge.hydro.json");
+    if let Some(v) = vessel {
+        std::fs::write(dir.path().join("vessel.toml"), v.replace("DATABASE", database)).unwrap();
+    }
+    if let Some(m) = motion {
+        std::fs::write(dir.path().join("motion.csv"), m).unwrap();
+    }
+    let file = dir.path().join("s.toml");
+    std::fs::write(&file, scenario).unwrap();
+    let out_dir = dir.path().join("out");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_knuckle"))
+        .args(["simulate", file.to_str().unwrap(), "--out", out_dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(!out_dir.exists() || std::fs::read_dir(&out_dir).unwrap().next().is_none(), "output written: {stderr}");
+    for e in expected {
+        assert!(stderr.contains(e), "`{e}` not in: {stderr}");
+    }
+}
+
+const SCENARIO_HEAD: &str = "name = \"s\"\ndescription = \"d\"\nconfiguration = \"long\"\nload_kg = 16.0\nduration_s = 2.0\n\
+    [initial_pose]\ntheta1_deg = 0.0\ntheta2_deg = 86.7\ntheta3_deg = -30.6\n";
+
+const VESSEL: &str = "description = \"v\"\n[hull]\nshape = \"box\"\nlength_m = 3.2\nbeam_m = 0.72\ndepth_m = 0.30\n\
+    draft_m = 0.24\n[mass]\nkg_m = 0.26\nhull_gyration_radii_m = [0.2252, 0.9278, 0.9469]\n[crane]\nmount_m = [0.8, 0.0, 0.06]\n\
+    [water]\ndensity_kg_m3 = 1000.0\n[hydrodynamics]\ndatabase = \"DATABASE\"\nfrequency_rad_s = 4.5\n";
+
+#[test]
+fn bad_vessels_waves_and_motions_are_refused_at_their_line() {
+    let floating = format!("{SCENARIO_HEAD}[vessel]\nkind = \"floating\"\nfile = \"vessel.toml\"\n");
+    // The vessel file: a draft of zero or below, a KG that leaves no stability, a
+    // database frequency outside the database.
+    refused(&floating, Some(&VESSEL.replace("draft_m = 0.24", "draft_m = 0.0")), None, &["vessel.toml:7:", "draft_m = 0"]);
+    refused(&floating, Some(&VESSEL.replace("draft_m = 0.24", "draft_m = -0.1")), None, &["vessel.toml:7:", "positive"]);
+    refused(
+        &floating,
+        Some(&VESSEL.replace("kg_m = 0.26", "kg_m = 0.31")),
+        None,
+        &["vessel.toml:9:", "GM = KB + BM - KG = -0.01 m", "unstable"],
+    );
+    refused(
+        &floating,
+        Some(&VESSEL.replace("frequency_rad_s = 4.5", "frequency_rad_s = 40")),
+        None,
+        &["vessel.toml:17:", "outside the database"],
+    );
+    // The sea: gamma below 1, Tp not positive, no components.
+    for (key, value, message) in [
+        ("gamma", "0.5", "gamma = 0.5"),
+        ("tp_s", "0.0", "tp_s = 0: it must be positive"),
+        ("components", "0", "components = 0"),
+    ] {
+        let mut waves = format!("[waves]\nkind = \"jonswap\"\nhs_m = 0.1\ntp_s = 2.8\n{key} = {value}\n");
+        if key == "tp_s" {
+            waves = format!("[waves]\nkind = \"jonswap\"\nhs_m = 0.1\ntp_s = {value}\n");
+        }
+        let line = format!("s.toml:{}:", floating.lines().count() + waves.lines().count());
+        refused(&format!("{floating}{waves}"), Some(VESSEL), None, &[&line, message]);
+    }
+    // A prescribed motion that goes back in time, or ends before the run.
+    let prescribed = format!("{SCENARIO_HEAD}[vessel]\nkind = \"prescribed\"\nfile = \"vessel.toml\"\nmotion_csv = \"motion.csv\"\n");
+    let header = "time_s,surge_m,sway_m,heave_m,roll_deg,pitch_deg,yaw_deg\n";
+    let rows = |times: &[f64]| times.iter().map(|t| format!("{t},0,0,0,0,0,0\n")).collect::<String>();
+    refused(
+        &prescribed,
+        Some(VESSEL),
+        Some(&format!("{header}{}", rows(&[0.0, 1.0, 0.5, 2.0, 3.0]))),
+        &["motion.csv:4:", "does not increase"],
+    );
+    refused(
+        &prescribed,
+        Some(VESSEL),
+        Some(&format!("{header}{}", rows(&[0.0, 0.5, 1.0, 1.5]))),
+        &["s.toml:13:", "covers 0-1.5 s; the run needs 0-2 s"],
+    );
+}
+
+#[test]
+fn slewing_the_arm_heels_the_barge_by_the_moment_it_moved_over_c44() {
+    let scenario = Scenario::built_in("barge-slew-heel").unwrap();
+    let model = scenario.model(None, &[]).unwrap();
+    let result = run(&scenario, &model).unwrap();
+    let last = result.samples.last().unwrap();
+    // The heel at rest: the mean roll over the last damped period (13.0 s).
+    let window: Vec<f64> =
+        result.samples.iter().filter(|s| s.t >= last.t - 12.998).map(|s| s.observation.base.unwrap().eta[3]).collect();
+    let heel = window.iter().sum::<f64>() / window.len() as f64;
+    // The lateral mass moment moved: Σ m y from B_heave,roll at rest, before and after.
+    let moment = |theta: Vector3<f64>| rigid_body_matrix(&model, theta)[(2, 3)];
+    let moved = moment(last.observation.q) - moment(Vector3::from(scenario.initial_pose));
+    let (rho, g, volume, gm_t) = (1000.0, 9.81, 3.2 * 0.72 * 0.24, 0.12 + 0.18 - 0.26);
+    let c44 = rho * g * volume * gm_t;
+    let expected = -g * moved / c44;
+    let slewed = (last.observation.q[0] - scenario.initial_pose[0]).to_degrees();
+    println!(
+        "slewed {slewed:.2} deg: heel {:.4} deg, g dS_y / C44 = {:.4} deg (dS_y {moved:.4} kg m)",
+        heel.to_degrees(),
+        expected.to_degrees()
+    );
+    assert!(slewed > 2.0, "the arm slewed {slewed} deg");
+    assert!((heel / expected - 1.0).abs() < 0.02, "heel {heel} rad, expected {expected} rad");
+}
+
+/// The database's excitation at grid frequency `omega` and grid heading `heading_deg`,
+/// per metre of wave amplitude, as complex amplitudes.
+fn database_excitation(omega: f64, heading_deg: f64) -> Vector6<nalgebra::Complex<f64>> {
+    let db = database();
+    let k = db["omega_rad_s"].as_array().unwrap().iter().position(|w| (w.as_f64().unwrap() - omega).abs() < 1e-12).unwrap();
+    let h = db["excitation"].as_array().unwrap().iter().find(|h| h["heading_deg"].as_f64() == Some(heading_deg)).unwrap();
+    let e = &h["per_omega"][k];
+    Vector6::from_fn(|j, _| {
+        nalgebra::Complex::from_polar(e["amplitude"][j].as_f64().unwrap(), e["phase_rad"][j].as_f64().unwrap())
+    })
+}
+
+#[test]
+fn in_regular_waves_the_barge_moves_as_its_linear_raos_say() {
+    // The vessel file's matrices taken at the wave's frequency, so that the run's
+    // constant added mass and damping are the RAO's.
+    let (omega, heading, amplitude) = (2.5, 150.0, 0.02);
+    let dir = tempfile::tempdir().unwrap();
+    let database = concat!(env!("CARGO_MANIFEST_DIR"), "/vessels/lab-barge.hydro.json");
+    let vessel = include_str!("../vessels/lab-barge.toml")
+        .replace("database = \"lab-barge.hydro.json\"", &format!("database = \"{database}\""))
+        .replace("frequency_rad_s = 4.5", &format!("frequency_rad_s = {omega}"));
+    std::fs::write(dir.path().join("vessel.toml"), vessel).unwrap();
+    let period = 2.0 * std::f64::consts::PI / omega;
+    let scenario = format!(
+        "{SCENARIO_HEAD}[vessel]\nkind = \"floating\"\nfile = \"vessel.toml\"\n[waves]\nkind = \"regular\"\n\
+         height_m = {}\nperiod_s = {period}\nheading_deg = {heading}\n",
+        2.0 * amplitude
+    )
+    .replace("duration_s = 2.0", "duration_s = 240.0")
+    .replace("theta1_deg = 0.0", "theta1_deg = -90.0");
+    let path = dir.path().join("s.toml");
+    std::fs::write(&path, scenario).unwrap();
+    let scenario = Scenario::read(&path).unwrap();
+    let model = scenario.model(None, &[]).unwrap();
+    let result = run(&scenario, &model).unwrap();
+    // The oracle: [−ω²(M + A) + iω(B + B_v + D_m) + C + K_m] H = X, built here.
+    let m = rigid_body_matrix(&model, Vector3::from(scenario.initial_pose));
+    let a = Matrix6::from_fn(|i, j| database_entry("added_mass", omega, i, j));
+    let b = Matrix6::from_fn(|i, j| database_entry("radiation_damping", omega, i, j));
+    let (a, b) = ((a + a.transpose()) / 2.0, (b + b.transpose()) / 2.0);
+    let (rho, g, l, bm, t, kg) = (1000.0, 9.81, 3.2, 0.72, 0.24, 0.26);
+    let volume = l * bm * t;
+    let mut c = Matrix6::zeros();
+    (c[(2, 2)], c[(3, 3)], c[(4, 4)]) = (
+        rho * g * l * bm,
+        rho * g * volume * (t / 2.0 + bm * bm / (12.0 * t) - kg),
+        rho * g * volume * (t / 2.0 + l * l / (12.0 * t) - kg),
+    );
+    let mut d = b;
+    for (i, k, damp) in [(0, 60.0, 40.0), (1, 60.0, 40.0), (5, 50.0, 30.0)] {
+        c[(i, i)] += k;
+        d[(i, i)] += damp;
+    }
+    d[(3, 3)] += 90.0;
+    let system = Matrix6::from_fn(|i, j| {
+        nalgebra::Complex::new(-omega * omega * (m[(i, j)] + a[(i, j)]) + c[(i, j)], omega * d[(i, j)])
+    });
+    let rao = system.lu().solve(&database_excitation(omega, heading)).unwrap();
+    // knuckle's own RAO of the same matrices.
+    let vessel = &model.base.as_ref().unwrap().platform.vessel;
+    let theirs = knuckle::sea::rao::motion_rao(vessel, &m, omega, heading.to_radians(), g, None).unwrap();
+    assert!((theirs - rao).norm() <= 1e-9 * rao.norm(), "knuckle's RAO {theirs:?} against {rao:?}");
+    // The run's steady amplitudes: a least-squares fit of c + a cos ωt + b sin ωt over
+    // the last 20 wave periods.
+    let tail: Vec<_> = result.samples.iter().filter(|s| s.t >= 240.0 - 20.0 * period).collect();
+    for (j, name) in [(2, "heave"), (3, "roll"), (4, "pitch")] {
+        let mut normal = nalgebra::Matrix3::<f64>::zeros();
+        let mut rhs = Vector3::zeros();
+        for s in &tail {
+            let basis = Vector3::new(1.0, (omega * s.t).cos(), (omega * s.t).sin());
+            normal += basis * basis.transpose();
+            rhs += basis * s.observation.base.unwrap().eta[j];
+        }
+        let fit = normal.lu().solve(&rhs).unwrap();
+        let steady = fit[1].hypot(fit[2]);
+        let expected = amplitude * rao[j].norm();
+        println!("{name}: {steady:.6e} against the RAO's {expected:.6e}");
+        assert!((steady / expected - 1.0).abs() < 0.01, "{name}: {steady} against {expected}");
+    }
+}
