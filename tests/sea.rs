@@ -66,7 +66,10 @@ fn the_barge_decays_in_heave_at_its_damped_natural_period() {
     let zeta = b33 / (2.0 * (c33 * (mass + a33)).sqrt());
     let expected = 2.0 * std::f64::consts::PI / (omega_n * (1.0 - zeta * zeta).sqrt());
     let (period, n) = decay_period("barge-heave-decay", |eta| eta[2]);
-    println!("heave: {period:.5} s over {n} crossings, expected {expected:.5} s (undamped {:.5} s)", 2.0 * std::f64::consts::PI / omega_n);
+    println!(
+        "heave: {period:.5} s over {n} crossings, expected {expected:.5} s (undamped {:.5} s)",
+        2.0 * std::f64::consts::PI / omega_n
+    );
     assert!(a33 > 0.9 * mass, "the heave added mass is about the box's mass: {a33} kg against {mass} kg");
     assert!((period / expected - 1.0).abs() < 2e-3, "heave period {period} s, expected {expected} s");
 }
@@ -158,7 +161,14 @@ fn prescribed(dir: &Path, rows: impl Fn(f64) -> [f64; 6], mount: [f64; 3]) -> Cr
     vessel.crane_mount = mount;
     CraneModel::thesis("long", 16.0)
         .unwrap()
-        .at_sea(&vessel, BaseMotion::Prescribed(motion), Waves::Calm, Vector3::new(0.0, 1.4, -0.5), &HoistStart::NONE, Vector6::zeros())
+        .at_sea(
+            &vessel,
+            BaseMotion::Prescribed(Box::new(motion)),
+            Waves::Calm,
+            Vector3::new(0.0, 1.4, -0.5),
+            &HoistStart::NONE,
+            Vector6::zeros(),
+        )
         .unwrap()
 }
 
@@ -254,7 +264,9 @@ fn the_motion_spline_reproduces_a_cubic_with_its_rates_from_the_first_row() {
             assert!((got - want).abs() < 1e-12, "t = {t}: {got} against {want}");
         }
         assert!((eta[3] - expected[0]).abs() < 1e-12, "roll, read in degrees");
-        assert!((eta[1] - (1.0 - 0.5 * t)).abs() < 1e-12 && (rate[1] + 0.5).abs() < 1e-12 && acceleration[1].abs() < 1e-12);
+        assert!(
+            (eta[1] - (1.0 - 0.5 * t)).abs() < 1e-12 && (rate[1] + 0.5).abs() < 1e-12 && acceleration[1].abs() < 1e-12
+        );
     }
 }
 
@@ -275,7 +287,9 @@ fn the_jonswap_sea_has_its_hs_and_its_peak_at_tp() {
     let wp = 2.0 * std::f64::consts::PI / tp;
     let [lo, hi] = JONSWAP_RANGE.map(|f| f * wp);
     let steps = 20_000;
-    let m0: f64 = (0..steps).map(|i| jonswap_density(lo + (i as f64 + 0.5) * (hi - lo) / steps as f64, hs, tp, gamma)).sum::<f64>()
+    let m0: f64 = (0..steps)
+        .map(|i| jonswap_density(lo + (i as f64 + 0.5) * (hi - lo) / steps as f64, hs, tp, gamma))
+        .sum::<f64>()
         * (hi - lo)
         / steps as f64;
     assert!((4.0 * m0.sqrt() / hs - 1.0).abs() < 0.01, "the range holds Hs {} m", 4.0 * m0.sqrt());
@@ -311,7 +325,8 @@ fn refused(scenario: &str, vessel: Option<&str>, motion: Option<&str>, expected:
     }
 }
 
-const SCENARIO_HEAD: &str = "name = \"s\"\ndescription = \"d\"\nconfiguration = \"long\"\nload_kg = 16.0\nduration_s = 2.0\n\
+const SCENARIO_HEAD: &str =
+    "name = \"s\"\ndescription = \"d\"\nconfiguration = \"long\"\nload_kg = 16.0\nduration_s = 2.0\n\
     [initial_pose]\ntheta1_deg = 0.0\ntheta2_deg = 86.7\ntheta3_deg = -30.6\n";
 
 const VESSEL: &str = "description = \"v\"\n[hull]\nshape = \"box\"\nlength_m = 3.2\nbeam_m = 0.72\ndepth_m = 0.30\n\
@@ -323,8 +338,18 @@ fn bad_vessels_waves_and_motions_are_refused_at_their_line() {
     let floating = format!("{SCENARIO_HEAD}[vessel]\nkind = \"floating\"\nfile = \"vessel.toml\"\n");
     // The vessel file: a draft of zero or below, a KG that leaves no stability, a
     // database frequency outside the database.
-    refused(&floating, Some(&VESSEL.replace("draft_m = 0.24", "draft_m = 0.0")), None, &["vessel.toml:7:", "draft_m = 0"]);
-    refused(&floating, Some(&VESSEL.replace("draft_m = 0.24", "draft_m = -0.1")), None, &["vessel.toml:7:", "positive"]);
+    refused(
+        &floating,
+        Some(&VESSEL.replace("draft_m = 0.24", "draft_m = 0.0")),
+        None,
+        &["vessel.toml:7:", "draft_m = 0"],
+    );
+    refused(
+        &floating,
+        Some(&VESSEL.replace("draft_m = 0.24", "draft_m = -0.1")),
+        None,
+        &["vessel.toml:7:", "positive"],
+    );
     refused(
         &floating,
         Some(&VESSEL.replace("kg_m = 0.26", "kg_m = 0.31")),
@@ -351,7 +376,9 @@ fn bad_vessels_waves_and_motions_are_refused_at_their_line() {
         refused(&format!("{floating}{waves}"), Some(VESSEL), None, &[&line, message]);
     }
     // A prescribed motion that goes back in time, or ends before the run.
-    let prescribed = format!("{SCENARIO_HEAD}[vessel]\nkind = \"prescribed\"\nfile = \"vessel.toml\"\nmotion_csv = \"motion.csv\"\n");
+    let prescribed = format!(
+        "{SCENARIO_HEAD}[vessel]\nkind = \"prescribed\"\nfile = \"vessel.toml\"\nmotion_csv = \"motion.csv\"\n"
+    );
     let header = "time_s,surge_m,sway_m,heave_m,roll_deg,pitch_deg,yaw_deg\n";
     let rows = |times: &[f64]| times.iter().map(|t| format!("{t},0,0,0,0,0,0\n")).collect::<String>();
     refused(
@@ -398,8 +425,10 @@ fn slewing_the_arm_heels_the_barge_by_the_moment_it_moved_over_c44() {
 /// per metre of wave amplitude, as complex amplitudes.
 fn database_excitation(omega: f64, heading_deg: f64) -> Vector6<nalgebra::Complex<f64>> {
     let db = database();
-    let k = db["omega_rad_s"].as_array().unwrap().iter().position(|w| (w.as_f64().unwrap() - omega).abs() < 1e-12).unwrap();
-    let h = db["excitation"].as_array().unwrap().iter().find(|h| h["heading_deg"].as_f64() == Some(heading_deg)).unwrap();
+    let k =
+        db["omega_rad_s"].as_array().unwrap().iter().position(|w| (w.as_f64().unwrap() - omega).abs() < 1e-12).unwrap();
+    let h =
+        db["excitation"].as_array().unwrap().iter().find(|h| h["heading_deg"].as_f64() == Some(heading_deg)).unwrap();
     let e = &h["per_omega"][k];
     Vector6::from_fn(|j, _| {
         nalgebra::Complex::from_polar(e["amplitude"][j].as_f64().unwrap(), e["phase_rad"][j].as_f64().unwrap())

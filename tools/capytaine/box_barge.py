@@ -31,6 +31,12 @@ DOFS = ["Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw"]
 
 
 def main(argv=None):
+    compute(argv)
+
+
+def compute(argv=None):
+    """Computes and writes the database (see the module documentation); returns
+    Capytaine's dataset."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--length", type=float, default=3.2, help="L [m]")
     p.add_argument("--beam", type=float, default=0.72, help="B [m]")
@@ -128,6 +134,7 @@ def main(argv=None):
     with open(a.out, "w") as f:
         json.dump(out, f, indent=1)
         f.write("\n")
+    return ds
 
 
 if __name__ == "__main__":

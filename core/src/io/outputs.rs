@@ -261,7 +261,8 @@ fn build_sea() -> Vec<OutputQuantity> {
     let mut t = Vec::new();
     for (i, n) in names.into_iter().enumerate() {
         let (unit, factor) = if i < 3 { ("m", 1.0) } else { ("deg", 180.0 / std::f64::consts::PI) };
-        let what = if i < 3 { "platform origin's earth-fixed position" } else { "platform attitude, z-y-x Euler angle" };
+        let what =
+            if i < 3 { "platform origin's earth-fixed position" } else { "platform attitude, z-y-x Euler angle" };
         t.push(quantity(&format!("vessel_{n}"), unit, format!("{what}: {n}"), move |s| of(s, |b| b.eta[i] * factor)));
     }
     for (i, n) in names.into_iter().enumerate() {
@@ -274,9 +275,12 @@ fn build_sea() -> Vec<OutputQuantity> {
         of(s, |b| b.wave_elevation)
     }));
     for (i, a) in AXES.into_iter().enumerate() {
-        t.push(quantity(&format!("tip_{a}_vessel"), "m", format!("tip position in the platform frame, {a}"), move |s| {
-            of(s, |b| b.tip_in_platform[i])
-        }));
+        t.push(quantity(
+            &format!("tip_{a}_vessel"),
+            "m",
+            format!("tip position in the platform frame, {a}"),
+            move |s| of(s, |b| b.tip_in_platform[i]),
+        ));
     }
     t
 }

@@ -119,8 +119,11 @@ pub(super) fn parse(
         ("prescribed", Some(csv)) => {
             let path = dir.join(csv.get_ref());
             let shown = path.display().to_string();
-            let motion = PrescribedMotion::read(&path)
-                .map_err(|(l, m)| ScenarioError { file: shown.clone(), line: l, message: m })?;
+            let motion = PrescribedMotion::read(&path).map_err(|(l, m)| ScenarioError {
+                file: shown.clone(),
+                line: l,
+                message: m,
+            })?;
             let [start, end] = motion.span();
             if start > 0.0 || end < duration {
                 return Err(at(
@@ -133,7 +136,7 @@ pub(super) fn parse(
                     ),
                 ));
             }
-            BaseMotion::Prescribed(motion)
+            BaseMotion::Prescribed(Box::new(motion))
         }
         ("prescribed", None) => {
             return Err(at(table.span(), "[vessel] kind = \"prescribed\" needs motion_csv".into()));
@@ -242,7 +245,10 @@ fn parse_waves(w: &FileWaves, at: &At, number: &Number) -> Result<Waves, Scenari
                     if !(1.0..=20.0).contains(&x) {
                         return Err(at(
                             g.span(),
-                            format!("gamma = {}: the peak enhancement factor must be in 1-20", crate::naming::number(x)),
+                            format!(
+                                "gamma = {}: the peak enhancement factor must be in 1-20",
+                                crate::naming::number(x)
+                            ),
                         ));
                     }
                     x

@@ -100,7 +100,10 @@ impl HydroDatabase {
                 ));
             }
             excitation.push(
-                h.per_omega.iter().map(|e| std::array::from_fn(|j| Complex64::from_polar(e.amplitude[j], e.phase_rad[j]))).collect(),
+                h.per_omega
+                    .iter()
+                    .map(|e| std::array::from_fn(|j| Complex64::from_polar(e.amplitude[j], e.phase_rad[j])))
+                    .collect(),
             );
         }
         let matrix = |m: &[[f64; 6]; 6]| Matrix6::from_fn(|i, j| m[i][j]);

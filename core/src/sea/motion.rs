@@ -40,7 +40,8 @@ impl NotAKnotSpline {
         // with M0 and Mn eliminated by the not-a-knot conditions (the third derivative
         // continuous at x1 and x(n-1)).
         let size = n - 1;
-        let (mut sub, mut diag, mut sup, mut rhs) = (vec![0.0; size], vec![0.0; size], vec![0.0; size], vec![0.0; size]);
+        let (mut sub, mut diag, mut sup, mut rhs) =
+            (vec![0.0; size], vec![0.0; size], vec![0.0; size], vec![0.0; size]);
         for r in 0..size {
             let i = r + 1;
             sub[r] = h[i - 1];
@@ -127,9 +128,10 @@ impl PrescribedMotion {
         let index: Vec<usize> = COLUMNS
             .iter()
             .map(|c| {
-                header.iter().position(|h| h == *c).ok_or_else(|| {
-                    (1, format!("no column `{c}`; a motion CSV has the columns {}", COLUMNS.join(", ")))
-                })
+                header
+                    .iter()
+                    .position(|h| h == *c)
+                    .ok_or_else(|| (1, format!("no column `{c}`; a motion CSV has the columns {}", COLUMNS.join(", "))))
             })
             .collect::<Result<_, _>>()?;
         let mut columns: [Vec<f64>; 7] = Default::default();

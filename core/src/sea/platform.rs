@@ -91,7 +91,8 @@ impl PlatformModel {
         let mut k = PlatformKinematics::default();
         let mut q = PlatformPose::zeros();
         q.fixed_rows_mut::<3>(PLATFORM_DOF).copy_from(&theta);
-        (sea.functions.evaluate)(&q, &values, &mut k).map_err(|e| format!("the crane at sea cannot be evaluated: {e}"))?;
+        (sea.functions.evaluate)(&q, &values, &mut k)
+            .map_err(|e| format!("the crane at sea cannot be evaluated: {e}"))?;
         let b = &k.mass_matrix;
         let crane_mass = b[(2, 2)];
         let moments = [-b[(2, 4)], b[(2, 3)], b[(0, 4)]];

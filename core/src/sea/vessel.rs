@@ -49,6 +49,9 @@ pub const BUILT_IN: &[(&str, &str)] = &[
 /// The vessel a scenario's `[vessel]` table takes by default.
 pub const DEFAULT_FILE: &str = "vessels/lab-barge.toml";
 
+/// Reads the database file a vessel file names: its text, or its path and why not.
+pub type ReadDatabase<'a> = dyn Fn(&str) -> Result<String, (String, std::io::Error)> + 'a;
+
 /// Why a vessel file was refused: the file, the line (1 when not at one) and why.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{file}:{line}: {message}")]
@@ -171,8 +174,11 @@ impl Vessel {
         };
         let text = match std::fs::read_to_string(path) {
             Ok(text) => text,
-            Err(e) => built_in(path)
-                .ok_or_else(|| VesselError { file: file.clone(), line: 1, message: format!("cannot read: {e}") })?,
+            Err(e) => built_in(path).ok_or_else(|| VesselError {
+                file: file.clone(),
+                line: 1,
+                message: format!("cannot read: {e}"),
+            })?,
         };
         let dir = path.parent().unwrap_or(Path::new("."));
         Vessel::parse(&text, &file, &|name| {
@@ -188,11 +194,7 @@ impl Vessel {
 
     /// Parses vessel `text` (named `file` in errors); `database` reads the database
     /// file the text names (its path, or the path and the reason it cannot).
-    pub fn parse(
-        text: &str,
-        file: &str,
-        database: &dyn Fn(&str) -> Result<String, (String, std::io::Error)>,
-    ) -> Result<Vessel, VesselError> {
+    pub fn parse(text: &str, file: &str, database: &ReadDatabase) -> Result<Vessel, VesselError> {
         let at = |span: std::ops::Range<usize>, message: String| VesselError {
             file: file.into(),
             line: line_of(text, span.start),
@@ -213,7 +215,10 @@ impl Vessel {
         };
         let h = &raw.hull;
         if h.shape.get_ref() != "box" {
-            return Err(at(h.shape.span(), format!("hull shape `{}`: the one shape known is \"box\"", h.shape.get_ref())));
+            return Err(at(
+                h.shape.span(),
+                format!("hull shape `{}`: the one shape known is \"box\"", h.shape.get_ref()),
+            ));
         }
         let hull = BoxHull {
             length: positive(&h.length_m, "length_m")?,
@@ -245,7 +250,8 @@ impl Vessel {
         }
         let water_density = positive(&raw.water.density_kg_m3, "density_kg_m3")?;
         let d = &raw.hydrodynamics;
-        let db_text = database(d.database.get_ref()).map_err(|(p, e)| at(d.database.span(), format!("cannot read {p}: {e}")))?;
+        let db_text =
+            database(d.database.get_ref()).map_err(|(p, e)| at(d.database.span(), format!("cannot read {p}: {e}")))?;
         let db = HydroDatabase::parse(&db_text)
             .map_err(|m| at(d.database.span(), format!("database {}: {m}", d.database.get_ref())))?;
         if (db.water_density - water_density).abs() > 1e-9 * water_density {

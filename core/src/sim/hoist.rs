@@ -65,7 +65,8 @@ pub struct HoistStart {
 
 impl HoistStart {
     /// No wire out and none on the reel: the start of a crane without a hoist.
-    pub const NONE: HoistStart = HoistStart { wire_length: 0.0, wire_on_reel: 0.0, offset: Vector3::new(0.0, 0.0, 0.0) };
+    pub const NONE: HoistStart =
+        HoistStart { wire_length: 0.0, wire_on_reel: 0.0, offset: Vector3::new(0.0, 0.0, 0.0) };
 }
 
 /// What drives the hoist.

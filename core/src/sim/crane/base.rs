@@ -36,7 +36,7 @@ use crate::spec::{at_sea, PLATFORM_DOF};
 #[derive(Debug, Clone, PartialEq)]
 pub enum BaseMotion {
     /// The base follows a given motion.
-    Prescribed(PrescribedMotion),
+    Prescribed(Box<PrescribedMotion>),
     /// The platform floats, coupled both ways with the crane.
     Floating,
 }
@@ -70,8 +70,10 @@ impl BaseModel {
             return Vec::new();
         }
         let names = ["surge", "sway", "heave", "roll", "pitch", "yaw"];
-        let coordinates = names.iter().enumerate().map(|(i, n)| (format!("platform.{n}"), if i < 3 { "m" } else { "rad" }));
-        let momenta = names.iter().enumerate().map(|(i, n)| (format!("platform.p_{n}"), if i < 3 { "N s" } else { "N m s" }));
+        let coordinates =
+            names.iter().enumerate().map(|(i, n)| (format!("platform.{n}"), if i < 3 { "m" } else { "rad" }));
+        let momenta =
+            names.iter().enumerate().map(|(i, n)| (format!("platform.p_{n}"), if i < 3 { "N s" } else { "N m s" }));
         coordinates.chain(momenta).collect()
     }
 }
@@ -261,7 +263,8 @@ impl Crane {
                 None => w.coupling * w.eta_ddot_given,
                 Some(platform) => {
                     let k = &w.k;
-                    let tip_share: Vector6<f64> = k.point_jacobians[TIP].fixed_view::<3, 6>(0, 0).transpose() * tip_force;
+                    let tip_share: Vector6<f64> =
+                        k.point_jacobians[TIP].fixed_view::<3, 6>(0, 0).transpose() * tip_force;
                     let eta_dot: Vector6<f64> = w.q_dot.fixed_rows::<6>(0).into();
                     w.platform_forces = base.platform.forces(t, &w.eta, &eta_dot);
                     w.p_eta_dot = w.velocity_forces.fixed_rows::<6>(0)

@@ -118,12 +118,17 @@ impl CraneModel {
         start: &HoistStart,
         initial: nalgebra::Vector6<f64>,
     ) -> Result<CraneModel, String> {
-        let hanging = self
-            .hoist
-            .map_or(0.0, |h| self.parameters[param().m0] + h.wire.mass_per_length() * start.wire_length);
+        let hanging =
+            self.hoist.map_or(0.0, |h| self.parameters[param().m0] + h.wire.mass_per_length() * start.wire_length);
         let floating = motion == BaseMotion::Floating;
-        let platform =
-            crate::sea::platform::PlatformModel::new(vessel, &self.mechanics_parameters, hanging, theta, waves, floating)?;
+        let platform = crate::sea::platform::PlatformModel::new(
+            vessel,
+            &self.mechanics_parameters,
+            hanging,
+            theta,
+            waves,
+            floating,
+        )?;
         self.base = Some(std::sync::Arc::new(BaseModel { motion, platform, initial }));
         Ok(self)
     }
