@@ -498,9 +498,37 @@ fn in_regular_waves_the_barge_moves_as_its_linear_raos_say() {
             rhs += basis * s.observation.base.unwrap().eta[j];
         }
         let fit = normal.lu().solve(&rhs).unwrap();
-        let steady = fit[1].hypot(fit[2]);
-        let expected = amplitude * rao[j].norm();
+        // a cos ωt + b sin ωt = Re((a − ib) e^{iωt}): amplitude and phase.
+        let steady = nalgebra::Complex::new(fit[1], -fit[2]);
+        let expected = rao[j] * amplitude;
         println!("{name}: {steady:.6e} against the RAO's {expected:.6e}");
-        assert!((steady / expected - 1.0).abs() < 0.01, "{name}: {steady} against {expected}");
+        assert!((steady - expected).norm() < 0.01 * expected.norm(), "{name}: {steady} against {expected}");
     }
+    // A base moved by the same RAOs (`motion = "raos"`) is the steady response itself.
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("kind = \"floating\"", "kind = \"prescribed\"\nmotion = \"raos\"");
+    let prescribed_path = dir.path().join("p.toml");
+    std::fs::write(&prescribed_path, text).unwrap();
+    let prescribed = Scenario::read(&prescribed_path).unwrap();
+    let prescribed_model = prescribed.model(None, &[]).unwrap();
+    let base = prescribed_model.base.as_ref().unwrap();
+    for t in [0.0, 1.3, 17.9] {
+        let [eta, rate, acceleration] = base.given_motion(t).unwrap();
+        for j in 0..6 {
+            let z = rao[j] * amplitude * nalgebra::Complex::from_polar(1.0, omega * t);
+            let i_omega = nalgebra::Complex::new(0.0, omega);
+            for (got, want) in
+                [(eta[j], z.re), (rate[j], (z * i_omega).re), (acceleration[j], (z * i_omega * i_omega).re)]
+            {
+                assert!(
+                    (got - want).abs() <= 1e-9 * amplitude * rao.norm(),
+                    "t = {t}, coordinate {j}: {got} against {want}"
+                );
+            }
+        }
+    }
+    let driven = run(&prescribed, &prescribed_model).unwrap();
+    let last = driven.samples.last().unwrap();
+    assert!((last.observation.base.unwrap().eta - base.given_motion(last.t).unwrap()[0]).norm() < 1e-12);
 }

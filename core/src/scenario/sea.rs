@@ -5,9 +5,10 @@
 //! kind = "floating"             # "fixed" (on the floor), "prescribed" or "floating"
 //! file = "vessels/lab-barge.toml"  # the default (built in); else beside the scenario
 //! motion_csv = "motion.csv"     # prescribed: time_s, surge_m, sway_m, heave_m, roll_deg, pitch_deg, yaw_deg
+//! # motion = "raos"             # prescribed, instead: the platform's RAO response to [waves]
 //! initial_offset = [0.0, 0.0, 0.05, 0.0, 0.0, 0.0]  # floating: surge_m, sway_m, heave_m, roll_deg, pitch_deg, yaw_deg
 //!
-//! [waves]                       # optional; absent = kind "calm"; floating only
+//! [waves]                       # optional; absent = kind "calm"; floating or motion = "raos"
 //! kind = "regular"              # "calm", "regular" or "jonswap"
 //! height_m = 0.05               # regular: H, crest to trough
 //! period_s = 1.4                # regular: T
@@ -34,6 +35,7 @@ pub(super) struct FileVessel {
     kind: Spanned<String>,
     file: Option<Spanned<String>>,
     motion_csv: Option<Spanned<String>>,
+    motion: Option<Spanned<String>>,
     initial_offset: Option<Spanned<[f64; 6]>>,
 }
 
@@ -115,7 +117,22 @@ pub(super) fn parse(
         return Ok(None);
     }
     let vessel = read_vessel(v.file.as_ref(), dir, at)?;
+    if let Some(m) = &v.motion {
+        if kind != "prescribed" {
+            return refuse("motion", m.span());
+        }
+        if m.get_ref() != "raos" {
+            return Err(at(
+                m.span(),
+                format!("[vessel] motion `{}`: the one kind known is \"raos\" (else motion_csv)", m.get_ref()),
+            ));
+        }
+        if let Some(csv) = &v.motion_csv {
+            return Err(at(csv.span(), "[vessel] takes motion = \"raos\" or motion_csv, not both".into()));
+        }
+    }
     let motion = match (kind, &v.motion_csv) {
+        ("prescribed", None) if v.motion.is_some() => BaseMotion::Response,
         ("prescribed", Some(csv)) => {
             let path = dir.join(csv.get_ref());
             let shown = path.display().to_string();
@@ -139,7 +156,10 @@ pub(super) fn parse(
             BaseMotion::Prescribed(Box::new(motion))
         }
         ("prescribed", None) => {
-            return Err(at(table.span(), "[vessel] kind = \"prescribed\" needs motion_csv".into()));
+            return Err(at(
+                table.span(),
+                "[vessel] kind = \"prescribed\" needs motion_csv or motion = \"raos\"".into(),
+            ));
         }
         (_, Some(csv)) => return refuse("motion_csv", csv.span()),
         _ => BaseMotion::Floating,
@@ -159,8 +179,11 @@ pub(super) fn parse(
     }
     let waves = match waves {
         None => Waves::Calm,
-        Some(w) if kind != "floating" => {
-            return Err(at(w.span(), format!("[waves] acts on a floating platform, not on kind = \"{kind}\"")))
+        Some(w) if kind != "floating" && v.motion.is_none() => {
+            return Err(at(
+                w.span(),
+                format!("[waves] acts on a floating platform or one moved by its RAOs, not on kind = \"{kind}\" with a motion_csv"),
+            ))
         }
         Some(w) => parse_waves(w.get_ref(), at, number)?,
     };

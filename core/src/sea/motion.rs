@@ -178,3 +178,31 @@ impl PrescribedMotion {
         out
     }
 }
+
+/// A platform moving as its motion RAOs say in a sea: η(t) = Σᵢ aᵢ Re(H(ωᵢ) e^{i(ωᵢt + εᵢ)})
+/// over the sea's components ([`crate::sea::rao::motion_rao`] at each ωᵢ: the steady
+/// linear response, no transient), with its rates and accelerations in closed form.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WaveResponse {
+    /// Per component: its frequency \[rad/s\] and the complex amplitude of each of the
+    /// six coordinates, the component's amplitude and phase included \[m, rad\].
+    pub components: Vec<(f64, [crate::sea::database::Complex64; 6])>,
+}
+
+impl WaveResponse {
+    /// η, η̇, η̈ at `t`.
+    pub fn at(&self, t: f64) -> [Vector6<f64>; 3] {
+        let mut out = [Vector6::zeros(); 3];
+        for (omega, h) in &self.components {
+            let (s, c) = (omega * t).sin_cos();
+            for j in 0..6 {
+                // Re(h e^{iωt}) and its derivatives.
+                let (re, im) = (h[j].re, h[j].im);
+                out[0][j] += re * c - im * s;
+                out[1][j] += omega * (-re * s - im * c);
+                out[2][j] += -omega * omega * (re * c - im * s);
+            }
+        }
+        out
+    }
+}

@@ -16,6 +16,8 @@ use nalgebra::{Matrix6, Vector3, Vector6};
 
 use crate::kinematics::registry::{PlatformKinematics, PlatformPose};
 use crate::sea::database::Complex64;
+use crate::sea::motion::WaveResponse;
+use crate::sea::rao::motion_rao;
 use crate::sea::vessel::Vessel;
 use crate::sea::waves::{elevation, WaveComponent, Waves};
 use crate::spec::{at_sea, param, PLATFORM_DOF};
@@ -165,6 +167,35 @@ impl PlatformModel {
             components,
             excitation,
         })
+    }
+
+    /// The rigid-body mass matrix of hull, crane and load at rest, the crane at `theta`
+    /// \[rad\]: B's platform block at η = 0.
+    pub fn rigid_body_matrix(&self, theta: Vector3<f64>) -> Result<Matrix6<f64>, String> {
+        let mut k = PlatformKinematics::default();
+        let mut q = PlatformPose::zeros();
+        q.fixed_rows_mut::<3>(PLATFORM_DOF).copy_from(&theta);
+        (at_sea().functions.evaluate)(&q, &self.parameters, &mut k).map_err(|e| e.to_string())?;
+        Ok(k.mass_matrix.fixed_view::<6, 6>(0, 0).into())
+    }
+
+    /// The platform's steady response to its sea through its motion RAOs, the crane
+    /// held at `theta` \[rad\] ([`crate::sea::rao::motion_rao`] at each component).
+    pub fn response(&self, theta: Vector3<f64>) -> Result<WaveResponse, String> {
+        let m = self.rigid_body_matrix(theta)?;
+        let g = self.parameters[at_sea().crane_parameters[param().g]];
+        let heading = self.waves.heading();
+        let components = self
+            .components
+            .iter()
+            .map(|c| {
+                let h = motion_rao(&self.vessel, &m, c.omega, heading, g, None)
+                    .ok_or_else(|| format!("no motion RAO at {} rad/s", crate::naming::number(c.omega)))?;
+                let a = Complex64::from_polar(c.amplitude, c.phase);
+                Ok((c.omega, std::array::from_fn(|j| h[j] * a)))
+            })
+            .collect::<Result<_, String>>()?;
+        Ok(WaveResponse { components })
     }
 
     /// The wave elevation at the platform origin at `t` \[m\].

@@ -28,7 +28,7 @@ use nalgebra::{Cholesky, Const, Matrix3, SMatrix, SVector, Vector3, Vector6};
 
 use super::*;
 use crate::kinematics::registry::{PlatformKinematics, PlatformPose};
-use crate::sea::motion::PrescribedMotion;
+use crate::sea::motion::{PrescribedMotion, WaveResponse};
 use crate::sea::platform::PlatformModel;
 use crate::spec::{at_sea, PLATFORM_DOF};
 
@@ -37,6 +37,9 @@ use crate::spec::{at_sea, PLATFORM_DOF};
 pub enum BaseMotion {
     /// The base follows a given motion.
     Prescribed(Box<PrescribedMotion>),
+    /// The base moves as the platform's motion RAOs say in its sea (the steady linear
+    /// response, [`BaseModel::response`]).
+    Response,
     /// The platform floats, coupled both ways with the crane.
     Floating,
 }
@@ -50,17 +53,29 @@ pub struct BaseModel {
     pub platform: PlatformModel,
     /// A floating platform's initial η, at rest \[m, rad\].
     pub initial: Vector6<f64>,
+    /// The motion of [`BaseMotion::Response`]: the RAOs of the platform, the crane held
+    /// at its initial pose, in the platform's sea.
+    pub response: Option<WaveResponse>,
 }
 
 /// The floating platform's states after the crane's and the hoist's: η, then P_η.
 pub const PLATFORM_STATES: usize = 2 * PLATFORM_DOF;
 
 impl BaseModel {
+    /// η, η̇, η̈ at `t` of a prescribed base; `None` for a floating one.
+    pub fn given_motion(&self, t: f64) -> Option<[Vector6<f64>; 3]> {
+        match &self.motion {
+            BaseMotion::Prescribed(m) => Some(m.at(t)),
+            BaseMotion::Response => self.response.as_ref().map(|r| r.at(t)),
+            BaseMotion::Floating => None,
+        }
+    }
+
     /// Its states: η and P_η when floating, none when prescribed.
     pub fn state_len(&self) -> usize {
         match self.motion {
             BaseMotion::Floating => PLATFORM_STATES,
-            BaseMotion::Prescribed(_) => 0,
+            BaseMotion::Prescribed(_) | BaseMotion::Response => 0,
         }
     }
 
@@ -171,8 +186,8 @@ impl Crane {
         let (theta, p_theta) = (crane_state.q(), crane_state.p());
         let offset = self.base_offset();
         let (eta, given) = match &base.motion {
-            BaseMotion::Prescribed(m) => {
-                let [eta, eta_dot, eta_ddot] = m.at(t);
+            BaseMotion::Prescribed(_) | BaseMotion::Response => {
+                let [eta, eta_dot, eta_ddot] = base.given_motion(t).expect("a prescribed motion");
                 (eta, Some((eta_dot, eta_ddot)))
             }
             BaseMotion::Floating => (Vector6::from_column_slice(&x[offset..offset + PLATFORM_DOF]), None),

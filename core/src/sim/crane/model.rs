@@ -120,7 +120,8 @@ impl CraneModel {
     ) -> Result<CraneModel, String> {
         let hanging =
             self.hoist.map_or(0.0, |h| self.parameters[param().m0] + h.wire.mass_per_length() * start.wire_length);
-        let floating = motion == BaseMotion::Floating;
+        // A hull that floats, or whose RAOs move the base, must be a hull.
+        let floating = !matches!(motion, BaseMotion::Prescribed(_));
         let platform = crate::sea::platform::PlatformModel::new(
             vessel,
             &self.mechanics_parameters,
@@ -129,7 +130,11 @@ impl CraneModel {
             waves,
             floating,
         )?;
-        self.base = Some(std::sync::Arc::new(BaseModel { motion, platform, initial }));
+        let response = match motion {
+            BaseMotion::Response => Some(platform.response(theta)?),
+            _ => None,
+        };
+        self.base = Some(std::sync::Arc::new(BaseModel { motion, platform, initial, response }));
         Ok(self)
     }
 
@@ -245,12 +250,9 @@ impl CraneModel {
                 k.point_positions[TIP]
             }
             Some(base) => {
-                let (eta, eta_dot) = match &base.motion {
-                    BaseMotion::Prescribed(m) => {
-                        let [eta, eta_dot, _] = m.at(0.0);
-                        (eta, eta_dot)
-                    }
-                    BaseMotion::Floating => (base.initial, nalgebra::Vector6::zeros()),
+                let (eta, eta_dot) = match base.given_motion(0.0) {
+                    Some([eta, eta_dot, _]) => (eta, eta_dot),
+                    None => (base.initial, nalgebra::Vector6::zeros()),
                 };
                 let mut pose = crate::kinematics::registry::PlatformPose::zeros();
                 pose.fixed_rows_mut::<6>(0).copy_from(&eta);
