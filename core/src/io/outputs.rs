@@ -305,7 +305,7 @@ pub fn outputs() -> &'static [OutputQuantity] {
 /// The quantity named `name`; panics if the table has none (a name in the code that
 /// reads the table, checked by the tests).
 pub fn output(name: &str) -> &'static OutputQuantity {
-    outputs().iter().find(|q| q.name == name).unwrap_or_else(|| panic!("no output `{name}` in the output table"))
+    run_outputs(true).find(|q| q.name == name).unwrap_or_else(|| panic!("no output `{name}` in the output table"))
 }
 
 /// Column `name` as a figure's axis shows it: `stem [unit]` (`lower actuator force [N]`),

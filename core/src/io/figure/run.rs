@@ -4,7 +4,8 @@
 //! forces, the slew torque, motor currents; with the wire the load's position, the
 //! tension, the wire's length, the brake's signal and torque and the winch current),
 //! the stop switches' trips and the motors' failures marked on every time axis, and the
-//! tip's path in the arm's plane (y-z, at one scale) when an arm moves. Every curve is a
+//! tip's path in the arm's plane (y-z, at one scale) when an arm moves; at sea first the
+//! platform's position with the wave elevation and its attitude. Every curve is a
 //! quantity of the output table ([`crate::io::outputs`]) in a display unit, fed from the
 //! solver's steps and min-max decimated ([`super::decimate`]), so the summary's peaks
 //! are in the figure.
@@ -91,6 +92,14 @@ fn panels(scenario: &Scenario) -> Vec<PanelPlan> {
         panels.push(plan("brake signal", "signal [1]", vec![curve("brake signal", "brake_signal_1", 1.0)]));
         panels.push(plan("brake torque", "torque [N m]", vec![curve("brake torque", "brake_torque_Nm", 1.0)]));
         panels.push(plan("winch motor current", "current [A]", vec![curve("winch", "winch_motor_current_A", 1.0)]));
+    }
+    if scenario.sea.is_some() {
+        let position = ["surge", "sway", "heave"].map(|n| curve(n, &format!("vessel_{n}_m"), 1.0));
+        let mut position = position.into_iter().collect::<Vec<_>>();
+        position.push(curve("wave elevation", "wave_elevation_m", 1.0));
+        panels.push(plan("platform position and the wave at its origin", "position [m]", position));
+        let attitude = ["roll", "pitch", "yaw"].map(|n| curve(n, &format!("vessel_{n}_deg"), 1.0)).into_iter().collect();
+        panels.push(plan("platform attitude (z-y-x Euler angles)", "angle [deg]", attitude));
     }
     let joints = ["theta1 (slew)", "theta2 (lower arm)", "theta3 (upper arm)"];
     let per_joint = |stem: &str| -> Vec<Curve> {
