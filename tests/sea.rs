@@ -532,3 +532,131 @@ fn in_regular_waves_the_barge_moves_as_its_linear_raos_say() {
     let last = driven.samples.last().unwrap();
     assert!((last.observation.base.unwrap().eta - base.given_motion(last.t).unwrap()[0]).norm() < 1e-12);
 }
+
+/// The generalized forces on the platform's coordinates of the bodies whose nine-
+/// coordinate kinematics `k` are, moving at q̇, q̈: B q̈ + Ḃ q̇ − ½ q̇ᵀ ∂B/∂η q̇ − τ_g, the
+/// platform's rows of Lagrange's equations.
+fn platform_rows(
+    k: &knuckle::kinematics::registry::AnyKinematics,
+    q_dot: &nalgebra::DVector<f64>,
+    q_ddot: &nalgebra::DVector<f64>,
+) -> Vector6<f64> {
+    let mut rows = &k.mass_matrix * q_ddot - &k.gravity;
+    for (i, db) in k.dmass_dq.iter().enumerate() {
+        rows += db * q_dot * q_dot[i];
+        rows[i] -= 0.5 * q_dot.dot(&(db * q_dot));
+    }
+    Vector6::from_fn(|i, _| rows[i])
+}
+
+#[test]
+fn what_the_crane_does_to_the_platform_the_platform_does_back() {
+    // The platform (hull, added mass, water) and the crane, each by its own rows of the
+    // nine-coordinate equations at the coupled run's accelerations: the crane's load on
+    // the platform and the platform's on the crane are equal and opposite (Newton's
+    // third law), while the crane slews and the platform heels.
+    let scenario = Scenario::built_in("barge-slew-heel").unwrap();
+    let model = scenario.model(None, &[]).unwrap();
+    let platform = &model.base.as_ref().unwrap().platform;
+    let info = spec("knuckle_boom_at_sea").unwrap();
+    let mut crane_only = platform.parameters.clone();
+    for name in ["m_platform", "Ixx_platform", "Iyy_platform", "Izz_platform"] {
+        crane_only[info.info.parameter_index(name).unwrap()] = 0.0;
+    }
+    let (added_mass, _) = platform.vessel.radiation();
+    let result = run(&scenario, &model).unwrap();
+    let mut checked = 0;
+    for s in result.samples.iter().filter(|s| (1.0..4.0).contains(&s.t)).step_by(5) {
+        let o = &s.observation;
+        let b = o.base.unwrap();
+        let q: Vec<f64> = b.eta.iter().chain(o.q.iter()).copied().collect();
+        let q_dot = nalgebra::DVector::from_iterator(9, b.eta_dot.iter().chain(o.q_dot.iter()).copied());
+        let q_ddot = nalgebra::DVector::from_iterator(9, b.eta_ddot.iter().chain(o.q_ddot.iter()).copied());
+        let whole = (info.evaluate_any)(Variant::Parametric(&platform.parameters), &q).unwrap().unwrap();
+        let crane = (info.evaluate_any)(Variant::Parametric(&crane_only), &q).unwrap().unwrap();
+        let mut hull = whole.clone();
+        hull.mass_matrix -= &crane.mass_matrix;
+        hull.gravity -= &crane.gravity;
+        for (h, c) in hull.dmass_dq.iter_mut().zip(&crane.dmass_dq) {
+            *h -= c;
+        }
+        let eta_ddot = Vector6::from_fn(|i, _| q_ddot[i]);
+        // What the platform needs beyond the water's forces: the crane's load on it.
+        let crane_on_platform = platform_rows(&hull, &q_dot, &q_ddot) + added_mass * eta_ddot - b.platform_forces;
+        // What the crane needs from its base to move as it does.
+        let platform_on_crane = platform_rows(&crane, &q_dot, &q_ddot);
+        let scale = crane_on_platform.norm().max(b.platform_forces.norm());
+        let residual = (crane_on_platform + platform_on_crane).norm();
+        assert!(residual <= 1e-9 * scale, "t = {}: {crane_on_platform:?} against {platform_on_crane:?}", s.t);
+        checked += 1;
+    }
+    assert!(checked > 10, "{checked} samples while slewing");
+}
+
+#[test]
+fn without_damping_or_waves_crane_and_platform_keep_their_energy() {
+    // The platform released off its rest in all six coordinates, calm water, no
+    // radiation, viscous or mooring damping (the mooring's springs kept), the slew
+    // motor's circuit open and the slewing ring frictionless: the crane turns freely on
+    // its platform and the two exchange energy. E = ½ q̇ᵀ (B + A) q̇ + V + V_buoyancy +
+    // V_mooring stays what it was.
+    let dir = tempfile::tempdir().unwrap();
+    let database = concat!(env!("CARGO_MANIFEST_DIR"), "/vessels/lab-barge.hydro.json");
+    let vessel = include_str!("../vessels/lab-barge.toml")
+        .replace("database = \"lab-barge.hydro.json\"", &format!("database = \"{database}\""))
+        .replace("frequency_rad_s = 4.5", "")
+        .replace("viscous_damping = [0.0, 0.0, 0.0, 90.0, 0.0, 0.0]", "")
+        .replace("damping = [40.0, 40.0, 30.0]", "damping = [0.0, 0.0, 0.0]");
+    std::fs::write(dir.path().join("vessel.toml"), vessel).unwrap();
+    let scenario = format!(
+        "{SCENARIO_HEAD}[slew]\nkind = \"step\"\nvalue = 0.0\nstart_s = 0.0\nmotor_failure_s = 0.0\n\
+         [parameters]\nSR_mu_s = 0.0\nSR_mu_c = 0.0\nSR_mu_v = 0.0\n\
+         [vessel]\nkind = \"floating\"\nfile = \"vessel.toml\"\ninitial_offset = [0.02, -0.01, 0.03, 3.0, 0.5, 2.0]\n\
+         [solver]\nrelative_tolerance = 1e-10\nabsolute_tolerance = 1e-10\n"
+    )
+    .replace("duration_s = 2.0", "duration_s = 20.0")
+    .replace("theta1_deg = 0.0", "theta1_deg = -60.0");
+    let path = dir.path().join("s.toml");
+    std::fs::write(&path, scenario).unwrap();
+    let scenario = Scenario::read(&path).unwrap();
+    let model = scenario.model(None, &[]).unwrap();
+    let platform = &model.base.as_ref().unwrap().platform;
+    let (added_mass, damping) = platform.vessel.radiation();
+    assert_eq!(damping, Matrix6::zeros(), "no radiation damping at infinite frequency");
+    let g = model.get("g").unwrap();
+    let buoyancy = platform.vessel.buoyancy_stiffness(g);
+    let mooring = platform.vessel.mooring_stiffness_matrix();
+    let rho_g_volume = 1000.0 * g * 3.2 * 0.72 * 0.24;
+    let info = spec("knuckle_boom_at_sea").unwrap();
+    let energy = |eta: &Vector6<f64>, eta_dot: &Vector6<f64>, theta: &Vector3<f64>, theta_dot: &Vector3<f64>| {
+        let q: Vec<f64> = eta.iter().chain(theta.iter()).copied().collect();
+        let k = (info.evaluate_any)(Variant::Parametric(&platform.parameters), &q).unwrap().unwrap();
+        let v = nalgebra::DVector::from_iterator(9, eta_dot.iter().chain(theta_dot.iter()).copied());
+        let mut b = k.mass_matrix.clone();
+        let mut platform_block = b.view_mut((0, 0), (6, 6));
+        platform_block += &added_mass;
+        0.5 * v.dot(&(&b * &v)) + k.potential_energy - rho_g_volume * eta[2]
+            + 0.5 * eta.dot(&(buoyancy * eta))
+            + 0.5 * eta.dot(&(mooring * eta))
+    };
+    let result = run(&scenario, &model).unwrap();
+    let first = &result.samples[0];
+    let theta0 = first.observation.q;
+    let e0 = energy(&first.observation.base.unwrap().eta, &Vector6::zeros(), &theta0, &Vector3::zeros());
+    let rest = energy(&Vector6::zeros(), &Vector6::zeros(), &theta0, &Vector3::zeros());
+    let stored = e0 - rest;
+    let mut worst: f64 = 0.0;
+    let mut turned: f64 = 0.0;
+    for s in &result.samples {
+        let o = &s.observation;
+        let b = o.base.unwrap();
+        worst = worst.max((energy(&b.eta, &b.eta_dot, &o.q, &o.q_dot) - e0).abs());
+        turned = turned.max((o.q[0] - theta0[0]).abs());
+    }
+    println!(
+        "energy stored {stored:.6} J, largest drift {worst:.3e} J; the crane turned up to {:.3} deg",
+        turned.to_degrees()
+    );
+    assert!(turned.to_degrees() > 0.05, "the crane turned {} deg", turned.to_degrees());
+    assert!(worst <= 1e-6 * stored, "energy drifts by {worst} J of {stored} J");
+}

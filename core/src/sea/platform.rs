@@ -215,10 +215,11 @@ impl PlatformModel {
         f
     }
 
-    /// The hydrodynamic, hydrostatic and mooring forces on η at `(t, η, η̇)` (see the
-    /// module documentation).
-    pub fn forces(&self, t: f64, eta: &Vector6<f64>, eta_dot: &Vector6<f64>) -> Vector6<f64> {
-        let mut f = -(self.stiffness * eta) - self.damping * eta_dot + self.excitation_at(t);
+    /// The hydrodynamic, hydrostatic and mooring forces on η at `(η, η̇)` with the
+    /// waves' excitation `excitation` ([`PlatformModel::excitation_at`]; see the module
+    /// documentation).
+    pub fn forces(&self, eta: &Vector6<f64>, eta_dot: &Vector6<f64>, excitation: &Vector6<f64>) -> Vector6<f64> {
+        let mut f = -(self.stiffness * eta) - self.damping * eta_dot + excitation;
         f[2] += self.buoyancy;
         f
     }

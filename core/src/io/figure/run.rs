@@ -98,7 +98,8 @@ fn panels(scenario: &Scenario) -> Vec<PanelPlan> {
         let mut position = position.into_iter().collect::<Vec<_>>();
         position.push(curve("wave elevation", "wave_elevation_m", 1.0));
         panels.push(plan("platform position and the wave at its origin", "position [m]", position));
-        let attitude = ["roll", "pitch", "yaw"].map(|n| curve(n, &format!("vessel_{n}_deg"), 1.0)).into_iter().collect();
+        let attitude =
+            ["roll", "pitch", "yaw"].map(|n| curve(n, &format!("vessel_{n}_deg"), 1.0)).into_iter().collect();
         panels.push(plan("platform attitude (z-y-x Euler angles)", "angle [deg]", attitude));
     }
     let joints = ["theta1 (slew)", "theta2 (lower arm)", "theta3 (upper arm)"];

@@ -144,6 +144,8 @@ pub(super) struct BaseWorkspace {
     pub p_eta_dot: Vector6<f64>,
     pub platform_forces: Vector6<f64>,
     pub t: f64,
+    /// The waves' excitation and the time it is for.
+    pub excitation: (f64, Vector6<f64>),
 }
 
 impl Default for BaseWorkspace {
@@ -161,6 +163,7 @@ impl Default for BaseWorkspace {
             p_eta_dot: Vector6::zeros(),
             platform_forces: Vector6::zeros(),
             t: f64::NAN,
+            excitation: (f64::NAN, Vector6::zeros()),
         }
     }
 }
@@ -281,7 +284,12 @@ impl Crane {
                     let tip_share: Vector6<f64> =
                         k.point_jacobians[TIP].fixed_view::<3, 6>(0, 0).transpose() * tip_force;
                     let eta_dot: Vector6<f64> = w.q_dot.fixed_rows::<6>(0).into();
-                    w.platform_forces = base.platform.forces(t, &w.eta, &eta_dot);
+                    // The excitation at t, kept for the difference Jacobian's columns,
+                    // which all share the time.
+                    if w.excitation.0 != t {
+                        w.excitation = (t, base.platform.excitation_at(t));
+                    }
+                    w.platform_forces = base.platform.forces(&w.eta, &eta_dot, &w.excitation.1);
                     w.p_eta_dot = w.velocity_forces.fixed_rows::<6>(0)
                         + k.gravity.fixed_rows::<6>(0)
                         + tip_share
