@@ -172,10 +172,21 @@ fn prescribed(dir: &Path, rows: impl Fn(f64) -> [f64; 6], mount: [f64; 3]) -> Cr
         .unwrap()
 }
 
-/// θ̈ of `model` at time `t` at pose `theta` and rates `theta_dot` relative to the base:
-/// the crane's momenta are B_θθ θ̇ + B_θη η̇ (the nine-coordinate B of the model's
-/// platform, evaluated here).
+/// θ̈ of `model` at time `t` at pose `theta` and rates `theta_dot` relative to the base
+/// (see [`observe_at`]).
 fn crane_acceleration(model: &CraneModel, t: f64, theta: Vector3<f64>, theta_dot: Vector3<f64>) -> Vector3<f64> {
+    observe_at(model, t, theta, theta_dot).q_ddot
+}
+
+/// The observation of `model` at time `t` at pose `theta` and rates `theta_dot`
+/// relative to the base, motors off: the crane's momenta are B_θθ θ̇ + B_θη η̇ (the
+/// nine-coordinate B of the model's platform, evaluated here).
+fn observe_at(
+    model: &CraneModel,
+    t: f64,
+    theta: Vector3<f64>,
+    theta_dot: Vector3<f64>,
+) -> knuckle::sim::crane::Observation {
     let mut x = model.initial_full_state(theta, &HoistStart::NONE).unwrap();
     let mut p = theta_dot;
     if let Some(base) = &model.base {
@@ -200,7 +211,34 @@ fn crane_acceleration(model: &CraneModel, t: f64, theta: Vector3<f64>, theta_dot
     let mut dx = vec![0.0; x.len()];
     let o = crane.observe_full(t, &x, &mut dx).unwrap();
     assert!((o.q_dot - theta_dot).norm() < 1e-12, "the rates {:?}, asked {:?}", o.q_dot, theta_dot);
-    o.q_ddot
+    o
+}
+
+#[test]
+fn the_crane_loads_a_base_at_sea_as_it_loads_the_floor() {
+    // On a base at rest at η = 0 the crane's load from its nine-coordinate rows is the
+    // fixed crane's from Newton's and Euler's laws (`base_load`, the momentum matrix);
+    // on a base accelerating upward at a it is the fixed crane's under g + a.
+    use knuckle::sim::base::{base_load, sea_base_load};
+    let dir = tempfile::tempdir().unwrap();
+    let theta = Vector3::new(0.3, 1.4, -0.5);
+    let theta_dot = Vector3::new(0.2, -0.1, 0.3);
+    let tip_force = Vector3::new(3.0, -2.0, 5.0);
+    let still = prescribed(dir.path(), |_| [0.0; 6], [0.8, 0.0, 0.06]);
+    let fixed = CraneModel::thesis("long", 16.0).unwrap();
+    let at_sea = sea_base_load(&still, &observe_at(&still, 1.0, theta, theta_dot), tip_force).unwrap();
+    let floor = base_load(&fixed, &observe_at(&fixed, 1.0, theta, theta_dot), tip_force).unwrap();
+    println!("at rest: {:?} {:?} against {:?} {:?}", at_sea.force, at_sea.moment, floor.force, floor.moment);
+    assert!((at_sea.force - floor.force).norm() <= 1e-9 * floor.force.norm());
+    assert!((at_sea.moment - floor.moment).norm() <= 1e-9 * floor.moment.norm());
+    let a = 2.0;
+    let rising = prescribed(dir.path(), |t| [0.0, 0.0, 0.5 * a * t * t, 0.0, 0.0, 0.0], [0.8, 0.0, 0.06]);
+    let mut heavier = CraneModel::thesis("long", 16.0).unwrap();
+    heavier.set("g", fixed.get("g").unwrap() + a).unwrap();
+    let at_sea = sea_base_load(&rising, &observe_at(&rising, 1.0, theta, theta_dot), tip_force).unwrap();
+    let floor = base_load(&heavier, &observe_at(&heavier, 1.0, theta, theta_dot), tip_force).unwrap();
+    assert!((at_sea.force - floor.force).norm() <= 1e-9 * floor.force.norm());
+    assert!((at_sea.moment - floor.moment).norm() <= 1e-9 * floor.moment.norm());
 }
 
 #[test]

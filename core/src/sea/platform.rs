@@ -42,6 +42,8 @@ pub struct PlatformModel {
     pub hull: HullMass,
     /// The crane-at-sea spec's parameter values \[SI\].
     pub parameters: Vec<f64>,
+    /// The same with a massless hull: the crane's (and its load's) alone.
+    pub crane_parameters: Vec<f64>,
     /// The added mass in the mass matrix.
     pub added_mass: Matrix6<f64>,
     /// Radiation and mooring damping.
@@ -132,6 +134,10 @@ impl PlatformModel {
         // What hangs from the tip is the hoist's to simulate, not the mechanics'.
         values[sea.crane_parameters[param().m0]] = crane_values[param().m0];
         sea.info.check_values(&values).map_err(|e| format!("{}: {}", e.name, e.reason))?;
+        let mut crane_parameters = values.clone();
+        for i in [p.m_platform, p.Ixx_platform, p.Iyy_platform, p.Izz_platform] {
+            crane_parameters[i] = 0.0;
+        }
         let (added_mass, radiation) = vessel.radiation();
         let components = waves.components();
         let heading = waves.heading();
@@ -158,6 +164,7 @@ impl PlatformModel {
         Ok(PlatformModel {
             hull,
             parameters: values,
+            crane_parameters,
             added_mass,
             damping: radiation + vessel.other_damping(),
             stiffness: vessel.buoyancy_stiffness(g) + vessel.mooring_stiffness_matrix(),

@@ -40,6 +40,9 @@ pub enum BaseMotion {
     /// The base moves as the platform's motion RAOs say in its sea (the steady linear
     /// response, [`BaseModel::response`]).
     Response,
+    /// The base moves as another model says, step by step ([`Crane::external_base`]:
+    /// an FMU's `vesselPosition`, `vesselVelocity`, `vesselAcceleration`).
+    External,
     /// The platform floats, coupled both ways with the crane.
     Floating,
 }
@@ -67,7 +70,7 @@ impl BaseModel {
         match &self.motion {
             BaseMotion::Prescribed(m) => Some(m.at(t)),
             BaseMotion::Response => self.response.as_ref().map(|r| r.at(t)),
-            BaseMotion::Floating => None,
+            BaseMotion::Floating | BaseMotion::External => None,
         }
     }
 
@@ -75,7 +78,7 @@ impl BaseModel {
     pub fn state_len(&self) -> usize {
         match self.motion {
             BaseMotion::Floating => PLATFORM_STATES,
-            BaseMotion::Prescribed(_) | BaseMotion::Response => 0,
+            BaseMotion::Prescribed(_) | BaseMotion::Response | BaseMotion::External => 0,
         }
     }
 
@@ -90,6 +93,31 @@ impl BaseModel {
         let momenta =
             names.iter().enumerate().map(|(i, n)| (format!("platform.p_{n}"), if i < 3 { "N s" } else { "N m s" }));
         coordinates.chain(momenta).collect()
+    }
+}
+
+/// A base motion another model gives at a time t₀: η, η̇, η̈ there, extended in time at
+/// that acceleration (η(t) = η₀ + η̇₀ (t − t₀) + ½ η̈₀ (t − t₀)²) until the next.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExternalBase {
+    /// t₀ \[s\].
+    pub t0: f64,
+    /// η₀, η̇₀, η̈₀ \[m, rad; per s; per s²\].
+    pub motion: [Vector6<f64>; 3],
+}
+
+impl ExternalBase {
+    /// At rest at η = 0 from t = 0.
+    pub const REST: ExternalBase = ExternalBase {
+        t0: 0.0,
+        motion: [Vector6::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0); 3],
+    };
+
+    /// η, η̇, η̈ at `t`.
+    pub fn at(&self, t: f64) -> [Vector6<f64>; 3] {
+        let [eta, eta_dot, eta_ddot] = self.motion;
+        let h = t - self.t0;
+        [eta + eta_dot * h + eta_ddot * (0.5 * h * h), eta_dot + eta_ddot * h, eta_ddot]
     }
 }
 
@@ -189,6 +217,10 @@ impl Crane {
         let (theta, p_theta) = (crane_state.q(), crane_state.p());
         let offset = self.base_offset();
         let (eta, given) = match &base.motion {
+            BaseMotion::External => {
+                let [eta, eta_dot, eta_ddot] = self.external_base.at(t);
+                (eta, Some((eta_dot, eta_ddot)))
+            }
             BaseMotion::Prescribed(_) | BaseMotion::Response => {
                 let [eta, eta_dot, eta_ddot] = base.given_motion(t).expect("a prescribed motion");
                 (eta, Some((eta_dot, eta_ddot)))

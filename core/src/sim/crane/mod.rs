@@ -26,7 +26,7 @@ mod events;
 mod model;
 mod rhs;
 
-pub use base::{euler_zyx, BaseModel, BaseMotion, BaseObservation, PLATFORM_STATES};
+pub use base::{euler_zyx, BaseModel, BaseMotion, BaseObservation, ExternalBase, PLATFORM_STATES};
 
 pub use model::{parameter_names, MotorCommand};
 
@@ -312,6 +312,8 @@ pub struct Crane {
     /// At sea, the tip in the crane base's frame, as the crane's encoders give it (the
     /// position controllers' measurement); `None` on the floor (it is the tip's).
     crane_tip: Option<Vector3<f64>>,
+    /// The base's motion when another model gives it ([`BaseMotion::External`]).
+    pub external_base: ExternalBase,
 }
 
 const TIP: usize = crate::spec::TIP;

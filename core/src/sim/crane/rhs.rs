@@ -28,6 +28,7 @@ impl Crane {
             positions: model.state_names().iter().map(|&(_, unit)| unit == "m" || unit == "rad").collect(),
             sea: Default::default(),
             crane_tip: None,
+            external_base: ExternalBase::REST,
         }
     }
 
