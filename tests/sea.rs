@@ -167,7 +167,7 @@ fn prescribed(dir: &Path, rows: impl Fn(f64) -> [f64; 6], mount: [f64; 3]) -> Cr
             Waves::Calm,
             Vector3::new(0.0, 1.4, -0.5),
             &HoistStart::NONE,
-            Vector6::zeros(),
+            [Vector6::zeros(); 2],
         )
         .unwrap()
 }
@@ -697,4 +697,45 @@ fn without_damping_or_waves_crane_and_platform_keep_their_energy() {
     );
     assert!(turned.to_degrees() > 0.05, "the crane turned {} deg", turned.to_degrees());
     assert!(worst <= 1e-6 * stored, "energy drifts by {worst} J of {stored} J");
+}
+
+#[test]
+fn the_fmu_on_a_moving_base_loads_it_as_the_fixed_crane_does_under_g_plus_a() {
+    // baseMotion = "inputs": the FMU's crane on a deck that vesselPosition, vesselVelocity
+    // and vesselAcceleration move. At rest its craneForce and craneMoment are the fixed
+    // FMU's; with the deck accelerating upward at a they are the fixed FMU's under g + a.
+    use knuckle::fmi::instance::Instance;
+    use knuckle::fmi::variables::by_name;
+    let vr = |name: &str| by_name(name).unwrap_or_else(|| panic!("{name}")).value_reference;
+    let start = |base: &str, g: f64, heave_acceleration: f64| {
+        let configuration = knuckle::spec::Configuration::from_name("long").unwrap();
+        let mut fmu = Instance::new("crane", configuration);
+        fmu.setup_experiment(0.0, None).unwrap();
+        fmu.enter_initialization().unwrap();
+        fmu.set_string(vr("baseMotion"), base).unwrap();
+        for (name, value) in
+            [("input_theta1_init", 0.3), ("input_theta2_init", 1.5132), ("input_theta3_init", -0.5341), ("g", g)]
+        {
+            fmu.set_real(vr(name), value).unwrap();
+        }
+        fmu.set_real(vr("vesselAcceleration[3]"), heave_acceleration).unwrap();
+        fmu.exit_initialization().unwrap();
+        let load: Vec<f64> = (1..=3)
+            .flat_map(|i| [format!("craneForce[{i}]"), format!("craneMoment[{i}]")])
+            .map(|n| fmu.get_real(vr(&n)).unwrap())
+            .collect();
+        load
+    };
+    let g = 9.81;
+    let fixed = start("fixed", g, 0.0);
+    let moving = start("inputs", g, 0.0);
+    println!("at rest: {moving:?} against {fixed:?}");
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let difference = |a: &[f64], b: &[f64]| norm(&a.iter().zip(b).map(|(x, y)| x - y).collect::<Vec<_>>());
+    assert!(difference(&moving, &fixed) <= 1e-9 * norm(&fixed));
+    let heavier = start("fixed", g + 2.0, 0.0);
+    let rising = start("inputs", g, 2.0);
+    println!("rising: {rising:?} against {heavier:?}");
+    assert!(difference(&rising, &heavier) <= 1e-9 * norm(&heavier));
+    assert!(rising[4] < fixed[4] * (g + 1.9) / g, "craneForce[3] grows with the deck's upward acceleration");
 }

@@ -12,7 +12,7 @@ use crate::sim::crane::{CraneModel, DiscreteState};
 use crate::sim::simulation::Snapshot;
 
 const MAGIC: &[u8; 17] = b"KNUCKLE-FMU-STATE";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
 
 /// Why a saved state does not fit.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -41,6 +41,8 @@ pub struct SavedState {
     started: bool,
     /// The inputs it ran with.
     pub inputs: Inputs,
+    /// The base's motion it ran with (`baseMotion` = `inputs`).
+    pub base: crate::sim::crane::ExternalBase,
 }
 
 /// A fingerprint of `model`: its configuration, every parameter's bits, the load kind,
@@ -53,12 +55,18 @@ pub fn fingerprint(model: &CraneModel) -> u64 {
         bytes.extend_from_slice(&v.to_bits().to_le_bytes());
     }
     bytes.push(model.hoist.is_some() as u8);
+    bytes.push(model.base.is_some() as u8);
     fnv1a(&bytes)
 }
 
 impl SavedState {
     /// The state of `snapshot` of a simulation of `model`, run with `inputs`.
-    pub fn new(model: &CraneModel, snapshot: &Snapshot, inputs: Inputs) -> SavedState {
+    pub fn new(
+        model: &CraneModel,
+        snapshot: &Snapshot,
+        inputs: Inputs,
+        base: crate::sim::crane::ExternalBase,
+    ) -> SavedState {
         SavedState {
             fingerprint: fingerprint(model),
             t: snapshot.t,
@@ -66,6 +74,7 @@ impl SavedState {
             discrete: snapshot.discrete,
             started: snapshot.started(),
             inputs,
+            base,
         }
     }
 
@@ -132,6 +141,9 @@ impl SavedState {
         for v in i.set_point1.iter().chain(&i.set_point2).chain([&i.winch]).chain(&i.tip_force) {
             real(&mut b, *v);
         }
+        for v in i.vessel.iter().flatten().chain([&self.base.t0]).chain(self.base.motion.iter().flatten()) {
+            real(&mut b, *v);
+        }
         b
     }
 
@@ -177,7 +189,7 @@ impl SavedState {
             _ => Some(r.real()?),
         };
         let started = r.byte()? != 0;
-        let mut v = [0.0; 10];
+        let mut v = [0.0; 10 + 18 + 1 + 18];
         for x in &mut v {
             *x = r.real()?;
         }
@@ -189,6 +201,11 @@ impl SavedState {
             set_point2: [v[3], v[4], v[5]],
             winch: v[6],
             tip_force: [v[7], v[8], v[9]],
+            vessel: std::array::from_fn(|d| std::array::from_fn(|i| v[10 + 6 * d + i])),
+        };
+        let base = crate::sim::crane::ExternalBase {
+            t0: v[28],
+            motion: std::array::from_fn(|d| nalgebra::Vector6::from_fn(|i, _| v[29 + 6 * d + i])),
         };
         Ok(SavedState {
             fingerprint,
@@ -197,6 +214,7 @@ impl SavedState {
             discrete: DiscreteState { modes, brake_stuck, threads_stuck, segment_start },
             started,
             inputs,
+            base,
         })
     }
 }

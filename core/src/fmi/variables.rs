@@ -47,6 +47,10 @@ pub enum Role {
     Configuration,
     /// The load kind (`rigid`, `wire`).
     LoadKind,
+    /// How the crane's base moves (`fixed`, `inputs`).
+    BaseMotion,
+    /// The crane's base point in the vessel's frame, axis i \[m\].
+    MountPosition(usize),
     /// Initial joint angle θ(i+1) \[rad\].
     InitialAngle(usize),
     /// The load's initial displacement from its hanging rest, axis i \[m\] (wire only).
@@ -67,6 +71,9 @@ pub enum Role {
     WinchSetPoint,
     /// External force on the tip, axis i \[N\] (rigid load only).
     TipForce(usize),
+    /// The vessel's motion: derivative d (0 position, 1 velocity, 2 acceleration) of
+    /// its coordinate i (surge, sway, heave, roll, pitch, yaw).
+    VesselMotion(usize, usize),
     /// A column of the output table, by index into [`outputs`].
     Column(usize),
     /// Joint angle θ(i+1), a column of the output table read straight from the state.
@@ -245,6 +252,27 @@ fn parameters(b: &mut Builder) {
             .into(),
         Role::LoadKind,
     );
+    b.push(
+        "baseMotion".into(),
+        Type::String,
+        Parameter,
+        "",
+        "the crane's base: fixed (the floor) or inputs (a vessel's deck moving as vesselPosition, vesselVelocity and vesselAcceleration say)"
+            .into(),
+        Role::BaseMotion,
+    );
+    for (i, a) in AXES.iter().enumerate() {
+        b.push(
+            format!("mountPosition[{}]", i + 1),
+            Type::Real,
+            Parameter,
+            "m",
+            format!(
+                "the crane's base point (the slewing ring's centre) in the vessel's frame, {a} (baseMotion = inputs)"
+            ),
+            Role::MountPosition(i),
+        );
+    }
     for i in 0..3 {
         b.push(
             format!("input_theta{}_init", i + 1),
@@ -325,6 +353,27 @@ fn inputs(b: &mut Builder) {
             format!("external force on the tip, {a}, world axes (rigid load only)"),
             Role::TipForce(i),
         );
+    }
+    let coordinates =
+        [("surge", "m"), ("sway", "m"), ("heave", "m"), ("roll", "rad"), ("pitch", "rad"), ("yaw", "rad")];
+    let kinds: [(&str, &str, [&'static str; 2]); 3] = [
+        ("vesselPosition", "position", ["m", "rad"]),
+        ("vesselVelocity", "velocity", ["m/s", "rad/s"]),
+        ("vesselAcceleration", "acceleration", ["m/s^2", "rad/s^2"]),
+    ];
+    for (d, (name, what, units)) in kinds.into_iter().enumerate() {
+        for (i, (c, _)) in coordinates.iter().enumerate() {
+            b.push(
+                format!("{name}[{}]", i + 1),
+                Type::Real,
+                Input,
+                units[usize::from(i >= 3)],
+                format!(
+                    "the vessel's {what}, {c} (earth-fixed origin; z-y-x Euler angles; x forward, y to port, z up; baseMotion = inputs)"
+                ),
+                Role::VesselMotion(d, i),
+            );
+        }
     }
 }
 
@@ -469,6 +518,8 @@ pub fn start(v: &Variable, configuration: Configuration) -> Start {
     match v.role {
         Role::Configuration => Start::String(configuration.name().into()),
         Role::LoadKind => Start::String("rigid".into()),
+        Role::BaseMotion => Start::String("fixed".into()),
+        Role::MountPosition(_) | Role::VesselMotion(..) => Start::Real(0.0),
         Role::InitialAngle(i) => {
             let r = configuration.info().ranges[i];
             // The middle of the joint range: a pose inside the strokes of both arms.

@@ -309,7 +309,14 @@ impl ScenarioSea {
         error: &dyn Fn(usize, String) -> ScenarioError,
     ) -> Result<CraneModel, ScenarioError> {
         model
-            .at_sea(&self.vessel, self.motion.clone(), self.waves.clone(), theta, start, self.initial)
+            .at_sea(
+                &self.vessel,
+                self.motion.clone(),
+                self.waves.clone(),
+                theta,
+                start,
+                [self.initial, Vector6::zeros()],
+            )
             .map_err(|m| error(self.line, format!("[vessel]: {m}")))
     }
 }

@@ -57,7 +57,11 @@ pub fn base_load(model: &CraneModel, o: &Observation, tip_force: Vector3<f64>) -
 /// platform coordinates, so the crane exerts −Q on the platform; its translations' part
 /// is the force, its Euler angles' part E(Θ)ᵀ M with ω = E(Θ) Θ̇ the moment about the
 /// platform origin. On a base at rest at η = 0 this is [`base_load`].
-pub fn sea_base_load(model: &CraneModel, o: &Observation, tip_force: Vector3<f64>) -> Result<BaseLoad, KinematicsError> {
+pub fn sea_base_load(
+    model: &CraneModel,
+    o: &Observation,
+    tip_force: Vector3<f64>,
+) -> Result<BaseLoad, KinematicsError> {
     use crate::kinematics::registry::{PlatformKinematics, PlatformPose};
     use crate::spec::{at_sea, PLATFORM_DOF};
     use nalgebra::{Matrix3, SVector};

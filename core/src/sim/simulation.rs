@@ -178,6 +178,13 @@ impl Simulation {
         self.solver.restart()
     }
 
+    /// Sets the base's motion another model gives (a crane at sea with
+    /// [`crate::sim::crane::BaseMotion::External`]), from the time reached.
+    pub fn set_base_motion(&mut self, motion: crate::sim::crane::ExternalBase) -> Result<(), AdvanceError> {
+        self.solver.system_mut().external_base = motion;
+        self.solver.restart()
+    }
+
     /// Advances to `t` \[s\] with the inputs held.
     pub fn advance_to(&mut self, t: f64) -> Result<(), AdvanceError> {
         self.solver.advance_to(t, |_, _, _| true).map(|_| ())

@@ -22,7 +22,7 @@ use crate::scenario::run::{record, Sample};
 use crate::scenario::signal::Signal;
 use crate::scenario::SolverSettings;
 use crate::sim::base::{base_load, BaseLoad};
-use crate::sim::crane::{CraneModel, MotorCommand};
+use crate::sim::crane::{CraneModel, ExternalBase, MotorCommand};
 use crate::sim::hoist::{HoistCommand, HoistStart};
 use crate::sim::parameters::{DriveValues, DRIVE_PARAMETERS};
 use crate::sim::simulation::{Simulation, HOIST_TOLERANCES, TOLERANCES};
@@ -88,11 +88,19 @@ pub struct Inputs {
     pub winch: f64,
     /// `tipForce` \[N\].
     pub tip_force: [f64; 3],
+    /// `vesselPosition`, `vesselVelocity`, `vesselAcceleration` \[m, rad; per s; per s²\].
+    pub vessel: [[f64; 6]; 3],
 }
 
 impl Inputs {
     /// Every input at its start value, 0.
-    pub const ZERO: Inputs = Inputs { set_point1: [0.0; 3], set_point2: [0.0; 3], winch: 0.0, tip_force: [0.0; 3] };
+    pub const ZERO: Inputs =
+        Inputs { set_point1: [0.0; 3], set_point2: [0.0; 3], winch: 0.0, tip_force: [0.0; 3], vessel: [[0.0; 6]; 3] };
+
+    /// The vessel's motion at `t0` as the base's ([`ExternalBase`]).
+    pub(crate) fn base_motion(&self, t0: f64) -> ExternalBase {
+        ExternalBase { t0, motion: self.vessel.map(nalgebra::Vector6::from) }
+    }
 
     /// The set-point the speed controller of motor `m` gets: the two channels summed and
     /// clamped to −1..1.
@@ -258,13 +266,17 @@ impl Instance {
         if self.running.is_some() {
             return Ok(());
         }
-        let (model, tolerances, hoist) = self.parameters.model().map_err(refuse)?;
+        let base_motion = self.inputs.base_motion(self.start_time);
+        let (model, tolerances, hoist) = self.parameters.model(&base_motion).map_err(refuse)?;
         let q0 = Vector3::from(self.parameters.initial_pose);
-        let x0 = match &hoist {
-            None => model.initial_state(q0).as_slice().to_vec(),
-            Some(h) => model.initial_full_state(q0, h).map_err(|e| refuse(e.to_string()))?,
+        let x0 = match (&hoist, &model.base) {
+            (None, None) => model.initial_state(q0).as_slice().to_vec(),
+            (h, _) => model
+                .initial_full_state(q0, h.as_ref().unwrap_or(&HoistStart::NONE))
+                .map_err(|e| refuse(e.to_string()))?,
         };
         let mut crane = crate::sim::Crane::new(&model, self.inputs.commands());
+        crane.external_base = base_motion;
         crane.hoist_command = self.inputs.hoist_command();
         crane.tip_force = Vector3::from(self.inputs.tip_force);
         let simulation = Simulation::from_state(crane, self.start_time, &x0, tolerances);
@@ -328,6 +340,7 @@ impl Instance {
                     Role::SetPoint2(m) => self.inputs.set_point2[m] = clamp(value),
                     Role::WinchSetPoint => self.inputs.winch = clamp(value),
                     Role::TipForce(i) => self.inputs.tip_force[i] = value,
+                    Role::VesselMotion(d, i) => self.inputs.vessel[d][i] = value,
                     _ => unreachable!("an input"),
                 }
                 Ok(status)
@@ -354,6 +367,7 @@ impl Instance {
         Ok(match v.role {
             Role::Configuration => self.parameters.configuration.clone(),
             Role::LoadKind => self.parameters.load_kind.clone(),
+            Role::BaseMotion => self.parameters.base_motion.clone(),
             _ => unreachable!("a string parameter"),
         })
     }
@@ -375,6 +389,10 @@ impl Instance {
         }
         if r.applied.tip_force != inputs.tip_force {
             r.simulation.set_tip_force(Vector3::from(inputs.tip_force)).map_err(failed)?;
+        }
+        if r.applied.vessel != inputs.vessel && r.model.base.is_some() {
+            let t = r.simulation.time();
+            r.simulation.set_base_motion(inputs.base_motion(t)).map_err(failed)?;
         }
         if r.applied != inputs {
             r.observed = None;

@@ -2,6 +2,7 @@
 //! tolerances and hoist built from them.
 
 use super::*;
+use crate::sim::crane::BaseMotion;
 use crate::spec::{crane, Configuration};
 
 /// The parameters as set (start values until the importer sets them).
@@ -9,6 +10,8 @@ use crate::spec::{crane, Configuration};
 pub(super) struct Parameters {
     pub(super) configuration: String,
     pub(super) load_kind: String,
+    pub(super) base_motion: String,
+    pub(super) mount: [f64; 3],
     pub(super) initial_pose: [f64; 3],
     pub(super) offset: [f64; 3],
     pub(super) tolerances: [f64; 2],
@@ -24,6 +27,8 @@ impl Parameters {
         let mut p = Parameters {
             configuration: String::new(),
             load_kind: String::new(),
+            base_motion: String::new(),
+            mount: [0.0; 3],
             initial_pose: [0.0; 3],
             offset: [0.0; 3],
             tolerances: [0.0; 2],
@@ -45,6 +50,7 @@ impl Parameters {
         match role {
             Role::InitialAngle(i) => self.initial_pose[i] = value,
             Role::InitialOffset(i) => self.offset[i] = value,
+            Role::MountPosition(i) => self.mount[i] = value,
             Role::RelativeTolerance => self.tolerances[0] = value,
             Role::AbsoluteTolerance => self.tolerances[1] = value,
             Role::SpecParameter(i) => self.spec[i] = value,
@@ -57,6 +63,7 @@ impl Parameters {
         match role {
             Role::Configuration => self.configuration = value,
             Role::LoadKind => self.load_kind = value,
+            Role::BaseMotion => self.base_motion = value,
             _ => unreachable!("not a string parameter"),
         }
     }
@@ -65,6 +72,7 @@ impl Parameters {
         match role {
             Role::InitialAngle(i) => self.initial_pose[i],
             Role::InitialOffset(i) => self.offset[i],
+            Role::MountPosition(i) => self.mount[i],
             Role::RelativeTolerance => self.tolerances[0],
             Role::AbsoluteTolerance => self.tolerances[1],
             Role::SpecParameter(i) => self.spec[i],
@@ -75,7 +83,9 @@ impl Parameters {
 
     /// The model, its tolerances and its hoist start: the configuration's values where
     /// the importer set none, validated once.
-    pub(super) fn model(&self) -> Result<(CraneModel, Tolerances, Option<HoistStart>), String> {
+    /// The model the parameters say, at sea when `baseMotion` = `inputs` (the base
+    /// moving as `base` from the start).
+    pub(super) fn model(&self, base: &ExternalBase) -> Result<(CraneModel, Tolerances, Option<HoistStart>), String> {
         let configuration = Configuration::from_name(&self.configuration).ok_or_else(|| {
             format!("configuration = \"{}\": no such configuration (known: long, short)", self.configuration)
         })?;
@@ -126,6 +136,23 @@ impl Parameters {
             wire_on_reel: model.get("WireOnReel").expect("a drive parameter"),
             offset: Vector3::from(self.offset),
         });
+        match self.base_motion.as_str() {
+            "fixed" => {}
+            "inputs" => {
+                // The lab barge's file gives the water and the hull, which a base that
+                // another model moves does not use; the mount is the parameters'.
+                let mut vessel = crate::sea::vessel::Vessel::lab_barge();
+                vessel.crane_mount = self.mount;
+                let start = hoist.unwrap_or(HoistStart::NONE);
+                let [eta, eta_dot, _] = base.motion;
+                model = model
+                    .at_sea(&vessel, BaseMotion::External, crate::sea::waves::Waves::Calm, q, &start, [eta, eta_dot])
+                    .map_err(|e| format!("baseMotion = \"inputs\": {e}"))?;
+            }
+            other => {
+                return Err(format!("baseMotion = \"{other}\": the base is \"fixed\" or moves as the \"inputs\" say"))
+            }
+        }
         Ok((model, tolerances, hoist))
     }
 }

@@ -78,10 +78,11 @@ impl Instance {
             o.tip_acceleration = true;
         }
         if need == Need::BaseLoad && o.base.is_none() {
-            o.base = Some(
-                base_load(&r.model, &o.sample.observation, tip_force)
-                    .map_err(|e| refuse(format!("the base load cannot be evaluated: {e}")))?,
-            );
+            let load = match r.model.base {
+                None => base_load(&r.model, &o.sample.observation, tip_force),
+                Some(_) => crate::sim::base::sea_base_load(&r.model, &o.sample.observation, tip_force),
+            };
+            o.base = Some(load.map_err(|e| refuse(format!("the base load cannot be evaluated: {e}")))?);
         }
         Ok(o)
     }
@@ -167,7 +168,8 @@ impl Instance {
             return Err(refuse(format!("fmi2GetFMUstate: no simulation yet in phase {phase:?} (initialize first)")));
         };
         let snapshot = r.simulation.save().map_err(|e| refuse(format!("fmi2GetFMUstate failed: {e}")))?;
-        Ok(SavedState::new(&r.model, &snapshot, inputs))
+        let base = r.simulation.crane_mut().external_base;
+        Ok(SavedState::new(&r.model, &snapshot, inputs, base))
     }
 
     /// `fmi2SetFMUstate`: back to a state from [`Instance::save`] of an instance of the
@@ -177,6 +179,7 @@ impl Instance {
         let r = self.running.as_mut().expect("stepping has a simulation");
         let snapshot = state.snapshot(&r.model).map_err(|e: StateError| refuse(format!("fmi2SetFMUstate: {e}")))?;
         r.simulation.restore(&snapshot);
+        r.simulation.crane_mut().external_base = state.base;
         r.applied = state.inputs;
         r.observed = None;
         self.inputs = state.inputs;

@@ -54,8 +54,9 @@ pub struct BaseModel {
     pub motion: BaseMotion,
     /// The platform: vessel, hull, the spec's values, the sea.
     pub platform: PlatformModel,
-    /// A floating platform's initial η, at rest \[m, rad\].
-    pub initial: Vector6<f64>,
+    /// The initial η and η̇ of a floating platform (at rest) or of one moved by
+    /// another model \[m, rad; per s\].
+    pub initial: [Vector6<f64>; 2],
     /// The motion of [`BaseMotion::Response`]: the RAOs of the platform, the crane held
     /// at its initial pose, in the platform's sea.
     pub response: Option<WaveResponse>,
@@ -108,10 +109,7 @@ pub struct ExternalBase {
 
 impl ExternalBase {
     /// At rest at η = 0 from t = 0.
-    pub const REST: ExternalBase = ExternalBase {
-        t0: 0.0,
-        motion: [Vector6::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0); 3],
-    };
+    pub const REST: ExternalBase = ExternalBase { t0: 0.0, motion: [Vector6::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0); 3] };
 
     /// η, η̇, η̈ at `t`.
     pub fn at(&self, t: f64) -> [Vector6<f64>; 3] {

@@ -107,8 +107,8 @@ impl CraneModel {
     /// The same crane on a moving base: the platform of `vessel` in the sea `waves`,
     /// moving as `motion` says, its hull ballasted so that the whole floats level at
     /// its draft with the crane at pose `theta` \[rad\] and the hoist as `start` says
-    /// (see [`crate::sea::platform::PlatformModel::new`]); a floating platform starts at
-    /// rest at `initial` \[m, rad\].
+    /// (see [`crate::sea::platform::PlatformModel::new`]); a floating platform, or one
+    /// another model moves, starts at `initial` (η and η̇ \[m, rad; per s\]).
     pub fn at_sea(
         mut self,
         vessel: &crate::sea::vessel::Vessel,
@@ -116,12 +116,12 @@ impl CraneModel {
         waves: crate::sea::waves::Waves,
         theta: Vector3<f64>,
         start: &HoistStart,
-        initial: nalgebra::Vector6<f64>,
+        initial: [nalgebra::Vector6<f64>; 2],
     ) -> Result<CraneModel, String> {
         let hanging =
             self.hoist.map_or(0.0, |h| self.parameters[param().m0] + h.wire.mass_per_length() * start.wire_length);
         // A hull that floats, or whose RAOs move the base, must be a hull.
-        let floating = !matches!(motion, BaseMotion::Prescribed(_));
+        let floating = matches!(motion, BaseMotion::Floating | BaseMotion::Response);
         let platform = crate::sea::platform::PlatformModel::new(
             vessel,
             &self.mechanics_parameters,
@@ -252,7 +252,7 @@ impl CraneModel {
             Some(base) => {
                 let (eta, eta_dot) = match base.given_motion(0.0) {
                     Some([eta, eta_dot, _]) => (eta, eta_dot),
-                    None => (base.initial, nalgebra::Vector6::zeros()),
+                    None => (base.initial[0], base.initial[1]),
                 };
                 let mut pose = crate::kinematics::registry::PlatformPose::zeros();
                 pose.fixed_rows_mut::<6>(0).copy_from(&eta);
