@@ -261,6 +261,67 @@ def test_the_osp_case_runs_with_a_set_point_source_and_the_crane_follows_it():
     assert abs(after[0] - want[1]) < 1e-9, (after[0], want[1])
 
 
+def test_a_vessel_and_the_crane_coupled_both_ways_in_libcosim_settle_where_their_loads_balance():
+    """A pythonfmu vessel (fmu/osp/vessel.py: heave and roll on springs and dampers)
+    moves the crane's deck (baseMotion = inputs) and takes its craneForce and
+    craneMoment back, at 1 ms in libcosim. At rest the deck has sunk by the crane's
+    weight over the heave stiffness and heeled by the crane's moment about the vessel's
+    origin over the roll stiffness, and the crane's force is its weight in the heeled
+    deck's axes."""
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    libcosim()
+    case = WORK / "vessel-case"
+    shutil.rmtree(case, ignore_errors=True)
+    case.mkdir(parents=True)
+    shutil.copy(OSP_CASE / "vessel.py", case / "vessel.py")
+    built = subprocess.run(
+        [sys.executable, "-m", "pythonfmu", "build", "-f", "vessel.py"], cwd=case, capture_output=True, text=True
+    )
+    assert built.returncode == 0, built.stdout + built.stderr
+    vessel_fmu = case / "Vessel.fmu"
+    vessel_md = read_model_description(str(vessel_fmu))
+    vessel_vr = {v.name: v.valueReference for v in vessel_md.modelVariables}
+    execution = CosimExecution.from_step_size(step_size=1_000_000)
+    crane = execution.add_local_slave(CosimLocalSlave(fmu_path=FMU, instance_name="crane"))
+    vessel = execution.add_local_slave(CosimLocalSlave(fmu_path=str(vessel_fmu), instance_name="vessel"))
+    mount_z = 0.06
+    pose = {"input_theta1_init": 0.0, "input_theta2_init": 1.5132, "input_theta3_init": -0.5341, "configuration": "long", "m0": 16.0}
+    for name, value in pose.items():
+        if isinstance(value, str):
+            execution.string_initial_value(crane, VR[name], value)
+        else:
+            execution.real_initial_value(crane, VR[name], value)
+    execution.string_initial_value(crane, VR["baseMotion"], "inputs")
+    execution.real_initial_value(crane, VR["mountPosition[3]"], mount_z)
+    execution.real_initial_value(vessel, vessel_vr["mount_z"], mount_z)
+    for kind in ["vesselPosition", "vesselVelocity", "vesselAcceleration"]:
+        for i in range(1, 7):
+            execution.connect_real_variables(vessel, vessel_vr[f"{kind}[{i}]"], crane, VR[f"{kind}[{i}]"])
+    for kind in ["craneForce", "craneMoment"]:
+        for i in range(1, 4):
+            execution.connect_real_variables(crane, VR[f"{kind}[{i}]"], vessel, vessel_vr[f"{kind}[{i}]"])
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    assert execution.simulate_until(target_time=12_000_000_000)
+    heave, roll = observer.last_real_values(vessel, [vessel_vr["vesselPosition[3]"], vessel_vr["vesselPosition[4]"]])
+    force = observer.last_real_values(crane, [VR[f"craneForce[{i}]"] for i in range(1, 4)])
+    moment = observer.last_real_values(crane, [VR[f"craneMoment[{i}]"] for i in range(1, 4)])
+    print("heave", heave, "roll", roll, "force", force, "moment", moment)
+    assert abs(heave - force[2] / 60000.0) <= 0.01 * abs(force[2] / 60000.0), (heave, force)
+    roll_moment = moment[0] - mount_z * force[1]
+    assert abs(roll - roll_moment / 20000.0) <= 0.01 * abs(roll_moment / 20000.0), (roll, moment, force)
+    assert roll < -0.01, "the arm to port heels the deck to port"
+    # The crane's weight, from the fixed crane at the same pose, in the heeled axes.
+    f = Logged().start(values=pose)
+    weight = -f.getReal([VR["craneForce[3]"]])[0]
+    f.terminate()
+    f.freeInstance()
+    assert abs(-force[2] * math.cos(roll) - force[1] * math.sin(roll) - weight) <= 1e-3 * weight, (force, weight)
+
+
 def test_two_instances_in_one_process_run_side_by_side_without_interfering():
     lower = lambda t: {"craneSetPoint1[2]": 1.0}
     upper = lambda t: {"craneSetPoint1[3]": 0.7}

@@ -99,6 +99,7 @@ impl Instance {
                 Role::SetPoint2(m) => self.inputs.set_point2[m],
                 Role::WinchSetPoint => self.inputs.winch,
                 Role::TipForce(i) => self.inputs.tip_force[i],
+                Role::VesselMotion(d, i) => self.inputs.vessel[d][i],
                 _ => unreachable!("an input"),
             }),
             Causality::Output if matches!(v.role, Role::Coordinate(_)) => {
