@@ -147,6 +147,32 @@ fn hoist_group(c: &mut Criterion) {
     group.finish();
 }
 
+/// The crane on the floating lab barge (the crane's 21 states and the platform's 12): one
+/// right-hand side, the nine-coordinate kinematics (parametric), the platform's forces
+/// and the Schur complement, released 3 deg heeled (barge-roll-decay's start), and the
+/// same in a JONSWAP sea of 200 components (the excitation evaluated afresh each time).
+fn sea_group(c: &mut Criterion) {
+    let mut group = c.benchmark_group("sea");
+    for (name, seconds) in [("barge-roll-decay", 1.5), ("barge-jonswap-lift", 1.5)] {
+        let scenario = knuckle::scenario::Scenario::built_in(name).unwrap();
+        let model = scenario.model(None, &[]).unwrap();
+        let sim = scenario.simulation(&model).unwrap();
+        let x = sim.state().to_vec();
+        let mut crane = sim.crane().clone();
+        let mut dx = vec![0.0; x.len()];
+        let mut t = seconds;
+        group.bench_function(format!("right_hand_side_{}", name.replace('-', "_")), |b| {
+            b.iter(|| {
+                // A new time each call: no cached excitation.
+                t += 1e-9;
+                DynSystem::derivative(&mut crane, t, black_box(&x), &mut dx).unwrap();
+                black_box(&dx);
+            })
+        });
+    }
+    group.finish();
+}
+
 /// Every built-in scenario end to end on the adaptive solver, as `knuckle simulate`
 /// runs it (integration and the observations of every recorded state).
 fn scenario_group(c: &mut Criterion) {
@@ -217,6 +243,7 @@ criterion_group!(
     mechanics_group,
     simulator_group,
     hoist_group,
+    sea_group,
     scenario_group,
     scenario_loose_group,
     simulation_group

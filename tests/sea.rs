@@ -739,3 +739,34 @@ fn the_fmu_on_a_moving_base_loads_it_as_the_fixed_crane_does_under_g_plus_a() {
     assert!(difference(&rising, &heavier) <= 1e-9 * norm(&heavier));
     assert!(rising[4] < fixed[4] * (g + 1.9) / g, "craneForce[3] grows with the deck's upward acceleration");
 }
+
+#[test]
+fn a_database_with_an_added_mass_not_symmetric_or_indefinite_is_refused() {
+    // At the vessel's frequency (4.5 rad/s, index 17 of the database's grid).
+    let original: serde_json::Value = database();
+    let k = 17;
+    assert_eq!(original["omega_rad_s"][k].as_f64(), Some(4.5));
+    for (what, change, expected) in [
+        ("asymmetric", (2usize, 4usize, 300.0), "the added mass is not symmetric"),
+        ("indefinite", (2, 2, -5000.0), "the added mass matrix is indefinite"),
+    ] {
+        let mut db = original.clone();
+        let (i, j, value) = change;
+        db["added_mass"][k][i][j] = serde_json::json!(value);
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("db.json"), db.to_string()).unwrap();
+        std::fs::write(dir.path().join("vessel.toml"), VESSEL.replace("DATABASE", "db.json")).unwrap();
+        let file = dir.path().join("s.toml");
+        std::fs::write(&file, format!("{SCENARIO_HEAD}[vessel]\nkind = \"floating\"\nfile = \"vessel.toml\"\n"))
+            .unwrap();
+        let out_dir = dir.path().join("out");
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_knuckle"))
+            .args(["simulate", file.to_str().unwrap(), "--out", out_dir.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{what}: {stderr}");
+        assert!(stderr.contains("vessel.toml:16:") && stderr.contains(expected), "{what}: {stderr}");
+        assert!(!out_dir.exists(), "{what}: output written");
+    }
+}

@@ -329,7 +329,11 @@ impl Vessel {
                 ));
             }
         }
-        let (a, _) = vessel.radiation();
+        // The database's own added mass where the vessel takes it, before symmetrising.
+        let a = match vessel.frequency {
+            Some(w) => vessel.database.radiation_at(w).expect("inside the database").0,
+            None => vessel.database.added_mass_infinite,
+        };
         let asymmetry = (a - a.transpose()).abs().max();
         if asymmetry > 0.02 * a.abs().max() {
             return Err(at(
