@@ -400,6 +400,12 @@ fn bad_vessels_waves_and_motions_are_refused_at_their_line() {
         None,
         &["vessel.toml:17:", "outside the database"],
     );
+    refused(
+        &floating,
+        Some(&VESSEL.replace("frequency_rad_s = 4.5", "frequency_rad_s = 4.5\nradiation = \"memory\"")),
+        None,
+        &["vessel.toml:17:", "frequency_rad_s does not apply to radiation = \"memory\""],
+    );
     // The sea: gamma below 1, Tp not positive, no components.
     for (key, value, message) in [
         ("gamma", "0.5", "gamma = 0.5"),
@@ -768,5 +774,91 @@ fn a_database_with_an_added_mass_not_symmetric_or_indefinite_is_refused() {
         assert_eq!(out.status.code(), Some(2), "{what}: {stderr}");
         assert!(stderr.contains("vessel.toml:16:") && stderr.contains(expected), "{what}: {stderr}");
         assert!(!out_dir.exists(), "{what}: output written");
+    }
+}
+
+#[test]
+fn the_radiation_memory_fits_the_databases_added_mass_and_damping() {
+    // K(iω) = B(ω) + iω (A(ω) − A∞) of the lab barge's database, and the state-space
+    // models' K at every database frequency, for the entries fitted.
+    let vessel = Vessel::lab_barge();
+    let memory = knuckle::sea::radiation::RadiationMemory::fit(&vessel).unwrap();
+    let db = database();
+    let omegas: Vec<f64> = db["omega_rad_s"].as_array().unwrap().iter().map(|w| w.as_f64().unwrap()).collect();
+    for e in &memory.entries {
+        let (i, j) = (e.force, e.motion);
+        let a_inf = db["added_mass_infinite_frequency"][i][j].as_f64().unwrap();
+        let data: Vec<nalgebra::Complex<f64>> = omegas
+            .iter()
+            .enumerate()
+            .map(|(k, &w)| {
+                let a = db["added_mass"][k][i][j].as_f64().unwrap();
+                let b = db["radiation_damping"][k][i][j].as_f64().unwrap();
+                nalgebra::Complex::new(b, w * (a - a_inf))
+            })
+            .collect();
+        let peak = data.iter().map(|k| k.norm()).fold(0.0, f64::max);
+        let worst = omegas.iter().zip(&data).map(|(&w, k)| (e.response(w) - k).norm()).fold(0.0, f64::max) / peak;
+        println!(
+            "entry ({}, {}): order {}, largest difference {worst:.2e} of its peak {peak:.1}",
+            i + 1,
+            j + 1,
+            e.order()
+        );
+        assert!(worst <= 0.05, "entry ({i}, {j}): {worst}");
+    }
+    for dof in [2, 3, 4] {
+        assert!(memory.entries.iter().any(|e| e.force == dof && e.motion == dof), "heave, roll and pitch are fitted");
+    }
+}
+
+#[test]
+fn with_the_radiation_memory_the_barge_follows_its_raos_at_every_frequency() {
+    // radiation = "memory": A(∞) in the mass matrix and the fitted memory, no stated
+    // frequency. In regular waves of three periods the steady heave, roll and pitch are
+    // the RAO's with A(ω) and B(ω) of each wave's own frequency, within the fit's 3 %.
+    // The waves are 2 mm high: at 2 cm the pitch near its resonance (3 rad/s, 3 deg)
+    // and the roll it drives depart from the linear RAO by a tenth (the crane on its
+    // deck is not a rigid body at that motion).
+    let dir = tempfile::tempdir().unwrap();
+    let database = concat!(env!("CARGO_MANIFEST_DIR"), "/vessels/lab-barge.hydro.json");
+    let vessel = include_str!("../vessels/lab-barge.toml")
+        .replace("database = \"lab-barge.hydro.json\"", &format!("database = \"{database}\""))
+        .replace("frequency_rad_s = 4.5", "radiation = \"memory\"");
+    std::fs::write(dir.path().join("vessel.toml"), vessel).unwrap();
+    let (heading, amplitude, duration): (f64, f64, f64) = (150.0, 0.001, 400.0);
+    for omega in [1.5, 3.0, 6.0] {
+        let period = 2.0 * std::f64::consts::PI / omega;
+        let scenario = format!(
+            "{SCENARIO_HEAD}[vessel]\nkind = \"floating\"\nfile = \"vessel.toml\"\n[waves]\nkind = \"regular\"\n\
+             height_m = {}\nperiod_s = {period}\nheading_deg = {heading}\n",
+            2.0 * amplitude
+        )
+        .replace("duration_s = 2.0", &format!("duration_s = {duration}"))
+        .replace("theta1_deg = 0.0", "theta1_deg = -90.0");
+        let path = dir.path().join("s.toml");
+        std::fs::write(&path, scenario).unwrap();
+        let scenario = Scenario::read(&path).unwrap();
+        let model = scenario.model(None, &[]).unwrap();
+        let result = run(&scenario, &model).unwrap();
+        let m = rigid_body_matrix(&model, Vector3::from(scenario.initial_pose));
+        let vessel = &model.base.as_ref().unwrap().platform.vessel;
+        let rao = knuckle::sea::rao::motion_rao(vessel, &m, omega, heading.to_radians(), 9.81, None).unwrap();
+        let tail: Vec<_> = result.samples.iter().filter(|s| s.t >= duration - 20.0 * period).collect();
+        for (j, name) in [(2, "heave"), (3, "roll"), (4, "pitch")] {
+            let mut normal = nalgebra::Matrix3::<f64>::zeros();
+            let mut rhs = Vector3::zeros();
+            for s in &tail {
+                let basis = Vector3::new(1.0, (omega * s.t).cos(), (omega * s.t).sin());
+                normal += basis * basis.transpose();
+                rhs += basis * s.observation.base.unwrap().eta[j];
+            }
+            let fit = normal.lu().solve(&rhs).unwrap();
+            let steady = nalgebra::Complex::new(fit[1], -fit[2]);
+            let expected = rao[j] * amplitude;
+            let error = (steady - expected).norm() / expected.norm();
+            println!("{omega} rad/s, {name}: {steady:.4e} against the RAO's {expected:.4e} ({error:.2e})");
+            assert!(error < 0.03, "{omega} rad/s, {name}: {steady} against {expected}");
+        }
     }
 }

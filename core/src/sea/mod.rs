@@ -5,6 +5,7 @@
 pub mod database;
 pub mod motion;
 pub mod platform;
+pub mod radiation;
 pub mod rao;
 pub mod vessel;
 pub mod waves;

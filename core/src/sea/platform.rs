@@ -44,7 +44,7 @@ pub struct PlatformModel {
     pub parameters: Vec<f64>,
     /// The same with a massless hull: the crane's (and its load's) alone.
     pub crane_parameters: Vec<f64>,
-    /// The added mass in the mass matrix.
+    /// The added mass in the mass matrix (A(∞) with the radiation's memory).
     pub added_mass: Matrix6<f64>,
     /// Radiation and mooring damping.
     pub damping: Matrix6<f64>,

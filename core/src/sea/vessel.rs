@@ -20,6 +20,7 @@
 //! [hydrodynamics]
 //! database = "lab-barge.hydro.json"   # beside this file
 //! frequency_rad_s = 4.4         # A(ω), B(ω) taken here; absent: A(∞) and no damping
+//! # radiation = "memory"        # instead: A(∞) and the radiation's memory (Cummins' equation)
 //! viscous_damping = [0, 0, 0, 88, 0, 0]  # linear damping beside the radiation's (bilge, eddies), by coordinate
 //! [mooring]                     # linear springs and dampers in surge, sway and yaw
 //! stiffness = [60.0, 60.0, 50.0]      # N/m, N/m, N m/rad
@@ -110,6 +111,7 @@ struct FileWater {
 struct FileHydrodynamics {
     database: Spanned<String>,
     frequency_rad_s: Option<Spanned<f64>>,
+    radiation: Option<Spanned<String>>,
     viscous_damping: Option<Spanned<[f64; 6]>>,
 }
 
@@ -152,8 +154,12 @@ pub struct Vessel {
     pub water_density: f64,
     /// The hydrodynamic database.
     pub database: HydroDatabase,
-    /// Where A(ω) and B(ω) are taken \[rad/s\]; `None`: A(∞) and no radiation damping.
+    /// Where A(ω) and B(ω) are taken \[rad/s\]; `None`: A(∞) and no radiation damping,
+    /// or the memory.
     pub frequency: Option<f64>,
+    /// The radiation's memory fitted to the database ([`crate::sea::radiation`]), in
+    /// place of a constant A and B (`radiation = "memory"`).
+    pub memory: Option<crate::sea::radiation::RadiationMemory>,
     /// Linear damping beside the radiation's (bilge keels, eddies), by coordinate
     /// \[N s/m for surge, sway, heave; N m s/rad for roll, pitch, yaw\].
     pub viscous_damping: [f64; 6],
@@ -284,6 +290,25 @@ impl Vessel {
                 Some(w)
             }
         };
+        let memory = match &d.radiation {
+            None => None,
+            Some(r) if r.get_ref() == "constant" => None,
+            Some(r) if r.get_ref() == "memory" => {
+                if let Some(f) = &d.frequency_rad_s {
+                    return Err(at(f.span(), "frequency_rad_s does not apply to radiation = \"memory\" (it takes A(∞) and the memory of every frequency)".into()));
+                }
+                Some(crate::sea::radiation::RadiationMemory::fit_database(&db).map_err(|m| at(r.span(), m))?)
+            }
+            Some(r) => {
+                return Err(at(
+                    r.span(),
+                    format!(
+                        "radiation = \"{}\": known are \"constant\" (A and B at frequency_rad_s) and \"memory\"",
+                        r.get_ref()
+                    ),
+                ))
+            }
+        };
         let viscous_damping = match &d.viscous_damping {
             None => [0.0; 6],
             Some(v) if v.get_ref().iter().any(|x| !x.is_finite() || *x < 0.0) => {
@@ -312,6 +337,7 @@ impl Vessel {
             water_density,
             database: db,
             frequency,
+            memory,
             viscous_damping,
             mooring_stiffness,
             mooring_damping,
@@ -410,7 +436,8 @@ impl Vessel {
     }
 
     /// The added mass and radiation damping the platform uses: at
-    /// [`Vessel::frequency`], or A(∞) and none, symmetrised.
+    /// [`Vessel::frequency`], or A(∞) and none (the memory, when there is one, adds the
+    /// rest), symmetrised.
     pub fn radiation(&self) -> (Matrix6<f64>, Matrix6<f64>) {
         match self.frequency {
             Some(w) => self.radiation_at(w).expect("checked to be inside the database"),

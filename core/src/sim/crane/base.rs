@@ -66,6 +66,11 @@ pub struct BaseModel {
 pub const PLATFORM_STATES: usize = 2 * PLATFORM_DOF;
 
 impl BaseModel {
+    /// The radiation memory's states, after η and P_η (floating only).
+    pub fn memory_len(&self) -> usize {
+        self.platform.vessel.memory.as_ref().map_or(0, |m| m.state_len())
+    }
+
     /// η, η̇, η̈ at `t` of a prescribed base; `None` for a floating one.
     pub fn given_motion(&self, t: f64) -> Option<[Vector6<f64>; 3]> {
         match &self.motion {
@@ -78,7 +83,7 @@ impl BaseModel {
     /// Its states: η and P_η when floating, none when prescribed.
     pub fn state_len(&self) -> usize {
         match self.motion {
-            BaseMotion::Floating => PLATFORM_STATES,
+            BaseMotion::Floating => PLATFORM_STATES + self.memory_len(),
             BaseMotion::Prescribed(_) | BaseMotion::Response | BaseMotion::External => 0,
         }
     }
@@ -93,7 +98,8 @@ impl BaseModel {
             names.iter().enumerate().map(|(i, n)| (format!("platform.{n}"), if i < 3 { "m" } else { "rad" }));
         let momenta =
             names.iter().enumerate().map(|(i, n)| (format!("platform.p_{n}"), if i < 3 { "N s" } else { "N m s" }));
-        coordinates.chain(momenta).collect()
+        let memory = (0..self.memory_len()).map(|k| (format!("platform.radiation_{}", k + 1), "1"));
+        coordinates.chain(momenta).chain(memory).collect()
     }
 }
 
@@ -172,6 +178,9 @@ pub(super) struct BaseWorkspace {
     pub t: f64,
     /// The waves' excitation and the time it is for.
     pub excitation: (f64, Vector6<f64>),
+    /// The radiation memory's states and their force on η.
+    pub memory: Vec<f64>,
+    pub memory_force: Vector6<f64>,
 }
 
 impl Default for BaseWorkspace {
@@ -190,6 +199,8 @@ impl Default for BaseWorkspace {
             platform_forces: Vector6::zeros(),
             t: f64::NAN,
             excitation: (f64::NAN, Vector6::zeros()),
+            memory: Vec::new(),
+            memory_force: Vector6::zeros(),
         }
     }
 }
@@ -252,6 +263,12 @@ impl Crane {
                 let b_ee: nalgebra::Matrix6<f64> = b.fixed_view::<6, 6>(0, 0).into();
                 let platform = b_ee.cholesky().ok_or_else(not_definite)?;
                 let p_eta = Vector6::from_column_slice(&x[offset + PLATFORM_DOF..offset + PLATFORM_STATES]);
+                if let Some(m) = &base.platform.vessel.memory {
+                    let z = &x[offset + PLATFORM_STATES..offset + PLATFORM_STATES + m.state_len()];
+                    w.memory.clear();
+                    w.memory.extend_from_slice(z);
+                    w.memory_force = m.forces(z);
+                }
                 let schur = b_tt - b_te * platform.solve(&b_te.transpose());
                 let chol = schur.cholesky().ok_or_else(not_definite)?;
                 let theta_dot = chol.solve(&(p_theta - b_te * platform.solve(&p_eta)));
@@ -320,6 +337,9 @@ impl Crane {
                         w.excitation = (t, base.platform.excitation_at(t));
                     }
                     w.platform_forces = base.platform.forces(&w.eta, &eta_dot, &w.excitation.1);
+                    if base.platform.vessel.memory.is_some() {
+                        w.platform_forces += w.memory_force;
+                    }
                     w.p_eta_dot = w.velocity_forces.fixed_rows::<6>(0)
                         + k.gravity.fixed_rows::<6>(0)
                         + tip_share
@@ -349,6 +369,10 @@ impl Crane {
                 let offset = self.base_offset();
                 dx[offset..offset + PLATFORM_DOF].copy_from_slice(eta_dot.as_slice());
                 dx[offset + PLATFORM_DOF..offset + PLATFORM_STATES].copy_from_slice(w.p_eta_dot.as_slice());
+                if let Some(m) = &base.platform.vessel.memory {
+                    let n = m.state_len();
+                    m.rates(&w.memory, &eta_dot, &mut dx[offset + PLATFORM_STATES..offset + PLATFORM_STATES + n]);
+                }
                 platform.solve(&(w.r_eta - w.coupling.transpose() * theta_ddot))
             }
         };

@@ -110,6 +110,18 @@ impl DynSystem for Crane {
             for i in STATE_DIM..self.base_offset() {
                 structure.couplings.push((p_eta, structure.blocks[i]));
             }
+            // The radiation memory's states as a block driven by the platform's rates
+            // (so by every mechanical state) and driving its momenta.
+            let memory = eta + crate::sim::crane::PLATFORM_STATES;
+            let len = self.model.base.as_ref().map_or(0, |b| b.memory_len());
+            if len > 0 {
+                for i in memory..memory + len {
+                    structure.blocks[i] = memory;
+                }
+                for b in [q, p, eta, p_eta, memory] {
+                    structure.couplings.extend([(memory, b), (b, memory)]);
+                }
+            }
             tip.extend([eta, p_eta]);
         }
         if let Some(h) = &self.model.hoist {
