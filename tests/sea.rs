@@ -479,30 +479,75 @@ fn database_excitation(omega: f64, heading_deg: f64) -> Vector6<nalgebra::Comple
     })
 }
 
-#[test]
-fn in_regular_waves_the_barge_moves_as_its_linear_raos_say() {
-    // The vessel file's matrices taken at the wave's frequency, so that the run's
-    // constant added mass and damping are the RAO's.
-    let (omega, heading, amplitude) = (2.5, 150.0, 0.02);
-    let dir = tempfile::tempdir().unwrap();
+/// The lab barge's vessel file written into `dir` as `vessel.toml`, its database named
+/// by absolute path, with each (from, to) of `edits` replaced.
+fn write_vessel(dir: &Path, edits: &[(&str, &str)]) {
     let database = concat!(env!("CARGO_MANIFEST_DIR"), "/vessels/lab-barge.hydro.json");
-    let vessel = include_str!("../vessels/lab-barge.toml")
-        .replace("database = \"lab-barge.hydro.json\"", &format!("database = \"{database}\""))
-        .replace("frequency_rad_s = 4.5", &format!("frequency_rad_s = {omega}"));
-    std::fs::write(dir.path().join("vessel.toml"), vessel).unwrap();
+    let mut vessel = include_str!("../vessels/lab-barge.toml")
+        .replace("database = \"lab-barge.hydro.json\"", &format!("database = \"{database}\""));
+    for (from, to) in edits {
+        assert!(vessel.contains(from), "{from}");
+        vessel = vessel.replace(from, to);
+    }
+    std::fs::write(dir.join("vessel.toml"), vessel).unwrap();
+}
+
+/// A run of the crane held (long arm, over the bow) on the floating barge of
+/// `dir/vessel.toml` in a regular wave of amplitude `amplitude` \[m\], frequency `omega`
+/// \[rad/s\] and heading `heading` \[deg\] for `duration` \[s\].
+fn regular_wave_run(
+    dir: &Path,
+    omega: f64,
+    heading: f64,
+    amplitude: f64,
+    duration: f64,
+) -> (std::path::PathBuf, Scenario, CraneModel, knuckle::scenario::run::Run) {
     let period = 2.0 * std::f64::consts::PI / omega;
     let scenario = format!(
         "{SCENARIO_HEAD}[vessel]\nkind = \"floating\"\nfile = \"vessel.toml\"\n[waves]\nkind = \"regular\"\n\
          height_m = {}\nperiod_s = {period}\nheading_deg = {heading}\n",
         2.0 * amplitude
     )
-    .replace("duration_s = 2.0", "duration_s = 240.0")
+    .replace("duration_s = 2.0", &format!("duration_s = {duration}"))
     .replace("theta1_deg = 0.0", "theta1_deg = -90.0");
-    let path = dir.path().join("s.toml");
+    let path = dir.join("s.toml");
     std::fs::write(&path, scenario).unwrap();
     let scenario = Scenario::read(&path).unwrap();
     let model = scenario.model(None, &[]).unwrap();
     let result = run(&scenario, &model).unwrap();
+    (path, scenario, model, result)
+}
+
+/// The steady complex amplitude at `omega` of platform coordinate `j` over the last
+/// `periods` periods of `result`: a least-squares fit of c + a cos ωt + b sin ωt, and
+/// a cos ωt + b sin ωt = Re((a − ib) e^{iωt}).
+fn steady_amplitude(
+    result: &knuckle::scenario::run::Run,
+    omega: f64,
+    j: usize,
+    periods: f64,
+) -> nalgebra::Complex<f64> {
+    let end = result.samples.last().unwrap().t;
+    let window = periods * 2.0 * std::f64::consts::PI / omega;
+    let mut normal = nalgebra::Matrix3::<f64>::zeros();
+    let mut rhs = Vector3::zeros();
+    for s in result.samples.iter().filter(|s| s.t >= end - window) {
+        let basis = Vector3::new(1.0, (omega * s.t).cos(), (omega * s.t).sin());
+        normal += basis * basis.transpose();
+        rhs += basis * s.observation.base.unwrap().eta[j];
+    }
+    let fit = normal.lu().solve(&rhs).unwrap();
+    nalgebra::Complex::new(fit[1], -fit[2])
+}
+
+#[test]
+fn in_regular_waves_the_barge_moves_as_its_linear_raos_say() {
+    // The vessel file's matrices taken at the wave's frequency, so that the run's
+    // constant added mass and damping are the RAO's.
+    let (omega, heading, amplitude) = (2.5, 150.0, 0.02);
+    let dir = tempfile::tempdir().unwrap();
+    write_vessel(dir.path(), &[("frequency_rad_s = 4.5", &format!("frequency_rad_s = {omega}"))]);
+    let (path, scenario, model, result) = regular_wave_run(dir.path(), omega, heading, amplitude, 240.0);
     // The oracle: [−ω²(M + A) + iω(B + B_v + D_m) + C + K_m] H = X, built here.
     let m = rigid_body_matrix(&model, Vector3::from(scenario.initial_pose));
     let a = Matrix6::from_fn(|i, j| database_entry("added_mass", omega, i, j));
@@ -530,20 +575,9 @@ fn in_regular_waves_the_barge_moves_as_its_linear_raos_say() {
     let vessel = &model.base.as_ref().unwrap().platform.vessel;
     let theirs = knuckle::sea::rao::motion_rao(vessel, &m, omega, heading.to_radians(), g, None).unwrap();
     assert!((theirs - rao).norm() <= 1e-9 * rao.norm(), "knuckle's RAO {theirs:?} against {rao:?}");
-    // The run's steady amplitudes: a least-squares fit of c + a cos ωt + b sin ωt over
-    // the last 20 wave periods.
-    let tail: Vec<_> = result.samples.iter().filter(|s| s.t >= 240.0 - 20.0 * period).collect();
+    // The run's steady amplitudes over the last 20 wave periods.
     for (j, name) in [(2, "heave"), (3, "roll"), (4, "pitch")] {
-        let mut normal = nalgebra::Matrix3::<f64>::zeros();
-        let mut rhs = Vector3::zeros();
-        for s in &tail {
-            let basis = Vector3::new(1.0, (omega * s.t).cos(), (omega * s.t).sin());
-            normal += basis * basis.transpose();
-            rhs += basis * s.observation.base.unwrap().eta[j];
-        }
-        let fit = normal.lu().solve(&rhs).unwrap();
-        // a cos ωt + b sin ωt = Re((a − ib) e^{iωt}): amplitude and phase.
-        let steady = nalgebra::Complex::new(fit[1], -fit[2]);
+        let steady = steady_amplitude(&result, omega, j, 20.0);
         let expected = rao[j] * amplitude;
         println!("{name}: {steady:.6e} against the RAO's {expected:.6e}");
         assert!((steady - expected).norm() < 0.01 * expected.norm(), "{name}: {steady} against {expected}");
@@ -645,13 +679,14 @@ fn without_damping_or_waves_crane_and_platform_keep_their_energy() {
     // its platform and the two exchange energy. E = ½ q̇ᵀ (B + A) q̇ + V + V_buoyancy +
     // V_mooring stays what it was.
     let dir = tempfile::tempdir().unwrap();
-    let database = concat!(env!("CARGO_MANIFEST_DIR"), "/vessels/lab-barge.hydro.json");
-    let vessel = include_str!("../vessels/lab-barge.toml")
-        .replace("database = \"lab-barge.hydro.json\"", &format!("database = \"{database}\""))
-        .replace("frequency_rad_s = 4.5", "")
-        .replace("viscous_damping = [0.0, 0.0, 0.0, 90.0, 0.0, 0.0]", "")
-        .replace("damping = [40.0, 40.0, 30.0]", "damping = [0.0, 0.0, 0.0]");
-    std::fs::write(dir.path().join("vessel.toml"), vessel).unwrap();
+    write_vessel(
+        dir.path(),
+        &[
+            ("frequency_rad_s = 4.5", ""),
+            ("viscous_damping = [0.0, 0.0, 0.0, 90.0, 0.0, 0.0]", ""),
+            ("damping = [40.0, 40.0, 30.0]", "damping = [0.0, 0.0, 0.0]"),
+        ],
+    );
     let scenario = format!(
         "{SCENARIO_HEAD}[slew]\nkind = \"step\"\nvalue = 0.0\nstart_s = 0.0\nmotor_failure_s = 0.0\n\
          [parameters]\nSR_mu_s = 0.0\nSR_mu_c = 0.0\nSR_mu_v = 0.0\n\
@@ -821,40 +856,15 @@ fn with_the_radiation_memory_the_barge_follows_its_raos_at_every_frequency() {
     // and the roll it drives depart from the linear RAO by a tenth (the crane on its
     // deck is not a rigid body at that motion).
     let dir = tempfile::tempdir().unwrap();
-    let database = concat!(env!("CARGO_MANIFEST_DIR"), "/vessels/lab-barge.hydro.json");
-    let vessel = include_str!("../vessels/lab-barge.toml")
-        .replace("database = \"lab-barge.hydro.json\"", &format!("database = \"{database}\""))
-        .replace("frequency_rad_s = 4.5", "radiation = \"memory\"");
-    std::fs::write(dir.path().join("vessel.toml"), vessel).unwrap();
+    write_vessel(dir.path(), &[("frequency_rad_s = 4.5", "radiation = \"memory\"")]);
     let (heading, amplitude, duration): (f64, f64, f64) = (150.0, 0.001, 400.0);
     for omega in [1.5, 3.0, 6.0] {
-        let period = 2.0 * std::f64::consts::PI / omega;
-        let scenario = format!(
-            "{SCENARIO_HEAD}[vessel]\nkind = \"floating\"\nfile = \"vessel.toml\"\n[waves]\nkind = \"regular\"\n\
-             height_m = {}\nperiod_s = {period}\nheading_deg = {heading}\n",
-            2.0 * amplitude
-        )
-        .replace("duration_s = 2.0", &format!("duration_s = {duration}"))
-        .replace("theta1_deg = 0.0", "theta1_deg = -90.0");
-        let path = dir.path().join("s.toml");
-        std::fs::write(&path, scenario).unwrap();
-        let scenario = Scenario::read(&path).unwrap();
-        let model = scenario.model(None, &[]).unwrap();
-        let result = run(&scenario, &model).unwrap();
+        let (_, scenario, model, result) = regular_wave_run(dir.path(), omega, heading, amplitude, duration);
         let m = rigid_body_matrix(&model, Vector3::from(scenario.initial_pose));
         let vessel = &model.base.as_ref().unwrap().platform.vessel;
         let rao = knuckle::sea::rao::motion_rao(vessel, &m, omega, heading.to_radians(), 9.81, None).unwrap();
-        let tail: Vec<_> = result.samples.iter().filter(|s| s.t >= duration - 20.0 * period).collect();
         for (j, name) in [(2, "heave"), (3, "roll"), (4, "pitch")] {
-            let mut normal = nalgebra::Matrix3::<f64>::zeros();
-            let mut rhs = Vector3::zeros();
-            for s in &tail {
-                let basis = Vector3::new(1.0, (omega * s.t).cos(), (omega * s.t).sin());
-                normal += basis * basis.transpose();
-                rhs += basis * s.observation.base.unwrap().eta[j];
-            }
-            let fit = normal.lu().solve(&rhs).unwrap();
-            let steady = nalgebra::Complex::new(fit[1], -fit[2]);
+            let steady = steady_amplitude(&result, omega, j, 20.0);
             let expected = rao[j] * amplitude;
             let error = (steady - expected).norm() / expected.norm();
             println!("{omega} rad/s, {name}: {steady:.4e} against the RAO's {expected:.4e} ({error:.2e})");
