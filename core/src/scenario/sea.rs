@@ -117,53 +117,7 @@ pub(super) fn parse(
         return Ok(None);
     }
     let vessel = read_vessel(v.file.as_ref(), dir, at)?;
-    if let Some(m) = &v.motion {
-        if kind != "prescribed" {
-            return refuse("motion", m.span());
-        }
-        if m.get_ref() != "raos" {
-            return Err(at(
-                m.span(),
-                format!("[vessel] motion `{}`: the one kind known is \"raos\" (else motion_csv)", m.get_ref()),
-            ));
-        }
-        if let Some(csv) = &v.motion_csv {
-            return Err(at(csv.span(), "[vessel] takes motion = \"raos\" or motion_csv, not both".into()));
-        }
-    }
-    let motion = match (kind, &v.motion_csv) {
-        ("prescribed", None) if v.motion.is_some() => BaseMotion::Response,
-        ("prescribed", Some(csv)) => {
-            let path = dir.join(csv.get_ref());
-            let shown = path.display().to_string();
-            let motion = PrescribedMotion::read(&path).map_err(|(l, m)| ScenarioError {
-                file: shown.clone(),
-                line: l,
-                message: m,
-            })?;
-            let [start, end] = motion.span();
-            if start > 0.0 || end < duration {
-                return Err(at(
-                    csv.span(),
-                    format!(
-                        "motion_csv {shown} covers {}-{} s; the run needs 0-{} s",
-                        crate::naming::number(start),
-                        crate::naming::number(end),
-                        crate::naming::number(duration)
-                    ),
-                ));
-            }
-            BaseMotion::Prescribed(Box::new(motion))
-        }
-        ("prescribed", None) => {
-            return Err(at(
-                table.span(),
-                "[vessel] kind = \"prescribed\" needs motion_csv or motion = \"raos\"".into(),
-            ));
-        }
-        (_, Some(csv)) => return refuse("motion_csv", csv.span()),
-        _ => BaseMotion::Floating,
-    };
+    let motion = parse_motion(table, duration, dir, at)?;
     let mut initial = Vector6::zeros();
     if let Some(o) = &v.initial_offset {
         if kind != "floating" {
@@ -188,6 +142,56 @@ pub(super) fn parse(
         Some(w) => parse_waves(w.get_ref(), at, number)?,
     };
     Ok(Some(ScenarioSea { vessel, motion, waves, initial, line: line(table.span().start) }))
+}
+
+/// How the `[vessel]` table `table` (not `fixed`) moves the base, for a run of
+/// `duration` \[s\] in `dir`: floating, a motion CSV (covering the run), or the RAOs.
+fn parse_motion(table: &Spanned<FileVessel>, duration: f64, dir: &Path, at: &At) -> Result<BaseMotion, ScenarioError> {
+    let v = table.get_ref();
+    let kind = v.kind.get_ref().as_str();
+    let refuse = |key: &str, span: std::ops::Range<usize>| {
+        Err(at(span, format!("[vessel] {key} does not apply to kind = \"{kind}\"")))
+    };
+    if let Some(m) = &v.motion {
+        if kind != "prescribed" {
+            return refuse("motion", m.span());
+        }
+        if m.get_ref() != "raos" {
+            return Err(at(
+                m.span(),
+                format!("[vessel] motion `{}`: the one kind known is \"raos\" (else motion_csv)", m.get_ref()),
+            ));
+        }
+        if let Some(csv) = &v.motion_csv {
+            return Err(at(csv.span(), "[vessel] takes motion = \"raos\" or motion_csv, not both".into()));
+        }
+        return Ok(BaseMotion::Response);
+    }
+    match (kind, &v.motion_csv) {
+        ("prescribed", Some(csv)) => {
+            let path = dir.join(csv.get_ref());
+            let shown = path.display().to_string();
+            let motion = PrescribedMotion::read(&path).map_err(|(l, m)| ScenarioError {
+                file: shown.clone(),
+                line: l,
+                message: m,
+            })?;
+            let [start, end] = motion.span();
+            if start > 0.0 || end < duration {
+                let n = crate::naming::number;
+                return Err(at(
+                    csv.span(),
+                    format!("motion_csv {shown} covers {}-{} s; the run needs 0-{} s", n(start), n(end), n(duration)),
+                ));
+            }
+            Ok(BaseMotion::Prescribed(Box::new(motion)))
+        }
+        ("prescribed", None) => {
+            Err(at(table.span(), "[vessel] kind = \"prescribed\" needs motion_csv or motion = \"raos\"".into()))
+        }
+        (_, Some(csv)) => refuse("motion_csv", csv.span()),
+        _ => Ok(BaseMotion::Floating),
+    }
 }
 
 /// The vessel file `file` names: beside the scenario, or the built-in one.

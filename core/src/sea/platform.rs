@@ -85,47 +85,7 @@ impl PlatformModel {
         values[sea.crane_parameters[param().m0]] = crane_values[param().m0] + hanging;
         let p = sea.platform;
         [values[p.x_mount], values[p.y_mount], values[p.z_mount]] = vessel.crane_mount;
-        // The crane's mass and first moments with the platform massless, at rest: from
-        // B at η = 0, B_heave,heave = m, B_heave,roll = Σ m y, B_heave,pitch = −Σ m x,
-        // B_surge,pitch = Σ m z.
-        values[p.m_platform] = 0.0;
-        for i in [p.Ixx_platform, p.Iyy_platform, p.Izz_platform, p.xg_platform, p.yg_platform, p.zg_platform] {
-            values[i] = 0.0;
-        }
-        let mut k = PlatformKinematics::default();
-        let mut q = PlatformPose::zeros();
-        q.fixed_rows_mut::<3>(PLATFORM_DOF).copy_from(&theta);
-        (sea.functions.evaluate)(&q, &values, &mut k)
-            .map_err(|e| format!("the crane at sea cannot be evaluated: {e}"))?;
-        let b = &k.mass_matrix;
-        let crane_mass = b[(2, 2)];
-        let moments = [-b[(2, 4)], b[(2, 3)], b[(0, 4)]];
-        let total = vessel.displacement();
-        let mass = total - crane_mass;
-        if mass <= 0.0 {
-            return Err(format!(
-                "the crane and its load ({} kg) weigh as much as the vessel displaces ({} kg) or more",
-                crate::naming::number(crane_mass),
-                crate::naming::number(total)
-            ));
-        }
-        // The whole's centre of gravity: over the centre of buoyancy (x = y = 0), KG
-        // above the keel.
-        let whole = [0.0, 0.0, vessel.kg - vessel.hull.draft];
-        let cg: [f64; 3] = std::array::from_fn(|i| (total * whole[i] - moments[i]) / mass);
-        // The hull's centre of gravity may lie below the keel (a ballast keel: the lab
-        // crane is heavy and high for this hull), not outside its plan or above its deck.
-        let h = &vessel.hull;
-        // A prescribed base's hull does not enter the crane's equations.
-        if floating && (cg[0].abs() > h.length / 2.0 || cg[1].abs() > h.beam / 2.0 || cg[2] > h.depth - h.draft) {
-            return Err(format!(
-                "the hull's centre of gravity, what KG = {} m and the crane leave, is at ({}, {}, {}) m, outside the hull",
-                crate::naming::number(vessel.kg),
-                crate::naming::number(cg[0]),
-                crate::naming::number(cg[1]),
-                crate::naming::number(cg[2])
-            ));
-        }
+        let (mass, cg) = ballast(vessel, &mut values, theta, floating)?;
         let r = vessel.hull_gyration_radii;
         let hull = HullMass { mass, centre_of_gravity: cg, inertia: r.map(|r| mass * r * r) };
         values[p.m_platform] = mass;
@@ -140,27 +100,7 @@ impl PlatformModel {
         }
         let (added_mass, radiation) = vessel.radiation();
         let components = waves.components();
-        let heading = waves.heading();
-        let excitation = components
-            .iter()
-            .map(|c| {
-                let x = vessel.database.excitation_at(c.omega, heading).ok_or_else(|| {
-                    let [lo, hi] = vessel.database.omega_range();
-                    let [h0, h1] = vessel.database.heading_range();
-                    format!(
-                        "a wave component of {} rad/s at heading {} deg is outside the database's {}-{} rad/s, {}-{} deg",
-                        crate::naming::number(c.omega),
-                        crate::naming::number(heading.to_degrees()),
-                        crate::naming::number(lo),
-                        crate::naming::number(hi),
-                        crate::naming::number(h0.to_degrees()),
-                        crate::naming::number(h1.to_degrees())
-                    )
-                })?;
-                let a = Complex64::from_polar(c.amplitude, c.phase);
-                Ok(x.map(|xj| xj * a))
-            })
-            .collect::<Result<_, String>>()?;
+        let excitation = excitation_of(vessel, &components, waves.heading())?;
         Ok(PlatformModel {
             hull,
             parameters: values,
@@ -230,4 +170,82 @@ impl PlatformModel {
         f[2] += self.buoyancy;
         f
     }
+}
+
+/// The hull's mass and centre of gravity in the platform frame that leave hull, crane
+/// and load (the crane-at-sea spec's `values`, its hull's entries zeroed here) with the
+/// vessel's displacement and its centre of gravity over the centre of buoyancy at KG,
+/// the crane at `theta` \[rad\]. The crane's mass and first moments come from B at rest
+/// with the hull massless: B_heave,heave = Σm, B_heave,roll = Σm y, B_heave,pitch =
+/// −Σm x, B_surge,pitch = Σm z. The hull's centre of gravity may lie below the keel (a
+/// ballast keel: the lab crane is heavy and high for this hull), not outside its plan
+/// or above its deck (checked for a `floating` hull only: a prescribed base's hull does
+/// not enter the crane's equations).
+fn ballast(
+    vessel: &Vessel,
+    values: &mut [f64],
+    theta: Vector3<f64>,
+    floating: bool,
+) -> Result<(f64, [f64; 3]), String> {
+    let sea = at_sea();
+    let p = sea.platform;
+    for i in [p.m_platform, p.Ixx_platform, p.Iyy_platform, p.Izz_platform, p.xg_platform, p.yg_platform, p.zg_platform]
+    {
+        values[i] = 0.0;
+    }
+    let mut k = PlatformKinematics::default();
+    let mut q = PlatformPose::zeros();
+    q.fixed_rows_mut::<3>(PLATFORM_DOF).copy_from(&theta);
+    (sea.functions.evaluate)(&q, values, &mut k).map_err(|e| format!("the crane at sea cannot be evaluated: {e}"))?;
+    let b = &k.mass_matrix;
+    let crane_mass = b[(2, 2)];
+    let moments = [-b[(2, 4)], b[(2, 3)], b[(0, 4)]];
+    let total = vessel.displacement();
+    let mass = total - crane_mass;
+    if mass <= 0.0 {
+        return Err(format!(
+            "the crane and its load ({} kg) weigh as much as the vessel displaces ({} kg) or more",
+            crate::naming::number(crane_mass),
+            crate::naming::number(total)
+        ));
+    }
+    let whole = [0.0, 0.0, vessel.kg - vessel.hull.draft];
+    let cg: [f64; 3] = std::array::from_fn(|i| (total * whole[i] - moments[i]) / mass);
+    let h = &vessel.hull;
+    if floating && (cg[0].abs() > h.length / 2.0 || cg[1].abs() > h.beam / 2.0 || cg[2] > h.depth - h.draft) {
+        return Err(format!(
+            "the hull's centre of gravity, what KG = {} m and the crane leave, is at ({}, {}, {}) m, outside the hull",
+            crate::naming::number(vessel.kg),
+            crate::naming::number(cg[0]),
+            crate::naming::number(cg[1]),
+            crate::naming::number(cg[2])
+        ));
+    }
+    Ok((mass, cg))
+}
+
+/// Each wave component's excitation of `vessel` at `heading` \[rad\], its amplitude and
+/// phase included; refused where a component lies outside the database.
+fn excitation_of(vessel: &Vessel, components: &[WaveComponent], heading: f64) -> Result<Vec<[Complex64; 6]>, String> {
+    let db = &vessel.database;
+    components
+        .iter()
+        .map(|c| {
+            let x = db.excitation_at(c.omega, heading).ok_or_else(|| {
+                let ([lo, hi], [h0, h1]) = (db.omega_range(), db.heading_range());
+                let n = crate::naming::number;
+                format!(
+                    "a wave component of {} rad/s at heading {} deg is outside the database's {}-{} rad/s, {}-{} deg",
+                    n(c.omega),
+                    n(heading.to_degrees()),
+                    n(lo),
+                    n(hi),
+                    n(h0.to_degrees()),
+                    n(h1.to_degrees())
+                )
+            })?;
+            let a = Complex64::from_polar(c.amplitude, c.phase);
+            Ok(x.map(|xj| xj * a))
+        })
+        .collect()
 }

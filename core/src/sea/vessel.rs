@@ -211,111 +211,10 @@ impl Vessel {
             line: e.span().map_or(1, |s| line_of(text, s.start)),
             message: e.message().trim().to_string(),
         })?;
-        let positive = |v: &Spanned<f64>, what: &str| {
-            let x = *v.get_ref();
-            if x.is_finite() && x > 0.0 {
-                Ok(x)
-            } else {
-                Err(at(v.span(), format!("{what} = {}: it must be a positive number", number(x))))
-            }
-        };
-        let h = &raw.hull;
-        if h.shape.get_ref() != "box" {
-            return Err(at(
-                h.shape.span(),
-                format!("hull shape `{}`: the one shape known is \"box\"", h.shape.get_ref()),
-            ));
-        }
-        let hull = BoxHull {
-            length: positive(&h.length_m, "length_m")?,
-            beam: positive(&h.beam_m, "beam_m")?,
-            depth: positive(&h.depth_m, "depth_m")?,
-            draft: positive(&h.draft_m, "draft_m")?,
-        };
-        if hull.draft >= hull.depth {
-            return Err(at(
-                h.draft_m.span(),
-                format!(
-                    "draft_m = {}: the deck would be under water (depth_m = {})",
-                    number(hull.draft),
-                    number(hull.depth)
-                ),
-            ));
-        }
-        let kg = *raw.mass.kg_m.get_ref();
-        if !kg.is_finite() || kg <= 0.0 {
-            return Err(at(raw.mass.kg_m.span(), format!("kg_m = {}: KG must be above the keel", number(kg))));
-        }
-        let radii = *raw.mass.hull_gyration_radii_m.get_ref();
-        if radii.iter().any(|r| !r.is_finite() || *r <= 0.0) {
-            return Err(at(raw.mass.hull_gyration_radii_m.span(), "the radii of gyration must be positive".into()));
-        }
-        let mount = *raw.crane.mount_m.get_ref();
-        if mount.iter().any(|v| !v.is_finite()) {
-            return Err(at(raw.crane.mount_m.span(), "mount_m must be three finite numbers".into()));
-        }
-        let water_density = positive(&raw.water.density_kg_m3, "density_kg_m3")?;
-        let d = &raw.hydrodynamics;
-        let db_text =
-            database(d.database.get_ref()).map_err(|(p, e)| at(d.database.span(), format!("cannot read {p}: {e}")))?;
-        let db = HydroDatabase::parse(&db_text)
-            .map_err(|m| at(d.database.span(), format!("database {}: {m}", d.database.get_ref())))?;
-        if (db.water_density - water_density).abs() > 1e-9 * water_density {
-            return Err(at(
-                d.database.span(),
-                format!(
-                    "database {} is for water of {} kg/m^3, the vessel's is {} kg/m^3",
-                    d.database.get_ref(),
-                    number(db.water_density),
-                    number(water_density)
-                ),
-            ));
-        }
-        let frequency = match &d.frequency_rad_s {
-            None => None,
-            Some(f) => {
-                let w = positive(f, "frequency_rad_s")?;
-                let [lo, hi] = db.omega_range();
-                if !(lo..=hi).contains(&w) {
-                    return Err(at(
-                        f.span(),
-                        format!(
-                            "frequency_rad_s = {}: outside the database's {}-{} rad/s",
-                            number(w),
-                            number(lo),
-                            number(hi)
-                        ),
-                    ));
-                }
-                Some(w)
-            }
-        };
-        let memory = match &d.radiation {
-            None => None,
-            Some(r) if r.get_ref() == "constant" => None,
-            Some(r) if r.get_ref() == "memory" => {
-                if let Some(f) = &d.frequency_rad_s {
-                    return Err(at(f.span(), "frequency_rad_s does not apply to radiation = \"memory\" (it takes A(∞) and the memory of every frequency)".into()));
-                }
-                Some(crate::sea::radiation::RadiationMemory::fit_database(&db).map_err(|m| at(r.span(), m))?)
-            }
-            Some(r) => {
-                return Err(at(
-                    r.span(),
-                    format!(
-                        "radiation = \"{}\": known are \"constant\" (A and B at frequency_rad_s) and \"memory\"",
-                        r.get_ref()
-                    ),
-                ))
-            }
-        };
-        let viscous_damping = match &d.viscous_damping {
-            None => [0.0; 6],
-            Some(v) if v.get_ref().iter().any(|x| !x.is_finite() || *x < 0.0) => {
-                return Err(at(v.span(), "viscous_damping must be six finite numbers, none negative".into()));
-            }
-            Some(v) => *v.get_ref(),
-        };
+        let hull = hull_of(&raw.hull, &at)?;
+        let (kg, radii, mount) = mass_of(&raw, &at)?;
+        let water_density = positive(&raw.water.density_kg_m3, "density_kg_m3", &at)?;
+        let hydro = hydrodynamics_of(&raw.hydrodynamics, water_density, database, &at)?;
         let (mooring_stiffness, mooring_damping) = match &raw.mooring {
             None => ([0.0; 3], [0.0; 3]),
             Some(m) => {
@@ -335,42 +234,49 @@ impl Vessel {
             hull_gyration_radii: radii,
             crane_mount: mount,
             water_density,
-            database: db,
-            frequency,
-            memory,
-            viscous_damping,
+            database: hydro.database,
+            frequency: hydro.frequency,
+            memory: hydro.memory,
+            viscous_damping: hydro.viscous_damping,
             mooring_stiffness,
             mooring_damping,
         };
-        for (i, gm) in [vessel.gm_transverse(), vessel.gm_longitudinal()].into_iter().enumerate() {
+        vessel.check_stability().map_err(|m| at(raw.mass.kg_m.span(), m))?;
+        vessel.check_added_mass().map_err(|m| at(raw.hydrodynamics.database.span(), m))?;
+        Ok(vessel)
+    }
+
+    /// Refuses a vessel whose GM_T or GM_L is not positive.
+    fn check_stability(&self) -> Result<(), String> {
+        for (i, gm) in [self.gm_transverse(), self.gm_longitudinal()].into_iter().enumerate() {
             if gm <= 0.0 {
-                return Err(at(
-                    raw.mass.kg_m.span(),
-                    format!(
-                        "kg_m = {}: the {} metacentric height GM = KB + BM - KG = {} m is not positive: the vessel is unstable",
-                        number(kg),
-                        ["transverse", "longitudinal"][i],
-                        number((gm * 1e9).round() / 1e9)
-                    ),
+                return Err(format!(
+                    "kg_m = {}: the {} metacentric height GM = KB + BM - KG = {} m is not positive: the vessel is unstable",
+                    number(self.kg),
+                    ["transverse", "longitudinal"][i],
+                    number((gm * 1e9).round() / 1e9)
                 ));
             }
         }
-        // The database's own added mass where the vessel takes it, before symmetrising.
-        let a = match vessel.frequency {
-            Some(w) => vessel.database.radiation_at(w).expect("inside the database").0,
-            None => vessel.database.added_mass_infinite,
+        Ok(())
+    }
+
+    /// Refuses a database whose added mass, where the vessel takes it and before it is
+    /// symmetrised, is not symmetric (entries differing by over 2 % of its largest) or
+    /// indefinite.
+    fn check_added_mass(&self) -> Result<(), String> {
+        let a = match self.frequency {
+            Some(w) => self.database.radiation_at(w).expect("inside the database").0,
+            None => self.database.added_mass_infinite,
         };
         let asymmetry = (a - a.transpose()).abs().max();
         if asymmetry > 0.02 * a.abs().max() {
-            return Err(at(
-                d.database.span(),
-                format!("the added mass is not symmetric: entries differ by up to {} kg", number(asymmetry)),
-            ));
+            return Err(format!("the added mass is not symmetric: entries differ by up to {} kg", number(asymmetry)));
         }
         if (a + a.transpose()).symmetric_eigenvalues().min() < -1e-9 * a.abs().max() {
-            return Err(at(d.database.span(), "the added mass matrix is indefinite".into()));
+            return Err("the added mass matrix is indefinite".into());
         }
-        Ok(vessel)
+        Ok(())
     }
 
     /// The displaced volume ∇ = L B T \[m³\].
@@ -472,6 +378,141 @@ impl Vessel {
         (m[(0, 0)], m[(1, 1)], m[(5, 5)]) = (v[0], v[1], v[2]);
         m
     }
+}
+
+/// Where a vessel file's error is: its span and the message.
+type At<'a> = dyn Fn(std::ops::Range<usize>, String) -> VesselError + 'a;
+
+/// `v`, refused unless a positive number.
+fn positive(v: &Spanned<f64>, what: &str, at: &At) -> Result<f64, VesselError> {
+    let x = *v.get_ref();
+    if x.is_finite() && x > 0.0 {
+        Ok(x)
+    } else {
+        Err(at(v.span(), format!("{what} = {}: it must be a positive number", number(x))))
+    }
+}
+
+/// The `[hull]` table: a box with a draft below its deck.
+fn hull_of(h: &FileHull, at: &At) -> Result<BoxHull, VesselError> {
+    if h.shape.get_ref() != "box" {
+        return Err(at(h.shape.span(), format!("hull shape `{}`: the one shape known is \"box\"", h.shape.get_ref())));
+    }
+    let hull = BoxHull {
+        length: positive(&h.length_m, "length_m", at)?,
+        beam: positive(&h.beam_m, "beam_m", at)?,
+        depth: positive(&h.depth_m, "depth_m", at)?,
+        draft: positive(&h.draft_m, "draft_m", at)?,
+    };
+    if hull.draft >= hull.depth {
+        return Err(at(
+            h.draft_m.span(),
+            format!(
+                "draft_m = {}: the deck would be under water (depth_m = {})",
+                number(hull.draft),
+                number(hull.depth)
+            ),
+        ));
+    }
+    Ok(hull)
+}
+
+/// The `[mass]` and `[crane]` tables: KG, the hull's radii of gyration, the mount.
+fn mass_of(raw: &FileVessel, at: &At) -> Result<(f64, [f64; 3], [f64; 3]), VesselError> {
+    let kg = *raw.mass.kg_m.get_ref();
+    if !kg.is_finite() || kg <= 0.0 {
+        return Err(at(raw.mass.kg_m.span(), format!("kg_m = {}: KG must be above the keel", number(kg))));
+    }
+    let radii = *raw.mass.hull_gyration_radii_m.get_ref();
+    if radii.iter().any(|r| !r.is_finite() || *r <= 0.0) {
+        return Err(at(raw.mass.hull_gyration_radii_m.span(), "the radii of gyration must be positive".into()));
+    }
+    let mount = *raw.crane.mount_m.get_ref();
+    if mount.iter().any(|v| !v.is_finite()) {
+        return Err(at(raw.crane.mount_m.span(), "mount_m must be three finite numbers".into()));
+    }
+    Ok((kg, radii, mount))
+}
+
+/// What the `[hydrodynamics]` table gives.
+struct Hydrodynamics {
+    database: HydroDatabase,
+    frequency: Option<f64>,
+    memory: Option<crate::sea::radiation::RadiationMemory>,
+    viscous_damping: [f64; 6],
+}
+
+/// The `[hydrodynamics]` table: the database (read by `database`, for water of
+/// `water_density`), where its A and B are taken or the memory, the viscous damping.
+fn hydrodynamics_of(
+    d: &FileHydrodynamics,
+    water_density: f64,
+    database: &ReadDatabase,
+    at: &At,
+) -> Result<Hydrodynamics, VesselError> {
+    let name = d.database.get_ref();
+    let text = database(name).map_err(|(p, e)| at(d.database.span(), format!("cannot read {p}: {e}")))?;
+    let db = HydroDatabase::parse(&text).map_err(|m| at(d.database.span(), format!("database {name}: {m}")))?;
+    if (db.water_density - water_density).abs() > 1e-9 * water_density {
+        return Err(at(
+            d.database.span(),
+            format!(
+                "database {name} is for water of {} kg/m^3, the vessel's is {} kg/m^3",
+                number(db.water_density),
+                number(water_density)
+            ),
+        ));
+    }
+    let frequency = match &d.frequency_rad_s {
+        None => None,
+        Some(f) => {
+            let w = positive(f, "frequency_rad_s", at)?;
+            let [lo, hi] = db.omega_range();
+            if !(lo..=hi).contains(&w) {
+                return Err(at(
+                    f.span(),
+                    format!(
+                        "frequency_rad_s = {}: outside the database's {}-{} rad/s",
+                        number(w),
+                        number(lo),
+                        number(hi)
+                    ),
+                ));
+            }
+            Some(w)
+        }
+    };
+    let memory = match &d.radiation {
+        None => None,
+        Some(r) if r.get_ref() == "constant" => None,
+        Some(r) if r.get_ref() == "memory" => {
+            if let Some(f) = &d.frequency_rad_s {
+                return Err(at(
+                    f.span(),
+                    "frequency_rad_s does not apply to radiation = \"memory\" (it takes A(∞) and the memory of every frequency)"
+                        .into(),
+                ));
+            }
+            Some(crate::sea::radiation::RadiationMemory::fit_database(&db).map_err(|m| at(r.span(), m))?)
+        }
+        Some(r) => {
+            return Err(at(
+                r.span(),
+                format!(
+                    "radiation = \"{}\": known are \"constant\" (A and B at frequency_rad_s) and \"memory\"",
+                    r.get_ref()
+                ),
+            ))
+        }
+    };
+    let viscous_damping = match &d.viscous_damping {
+        None => [0.0; 6],
+        Some(v) if v.get_ref().iter().any(|x| !x.is_finite() || *x < 0.0) => {
+            return Err(at(v.span(), "viscous_damping must be six finite numbers, none negative".into()));
+        }
+        Some(v) => *v.get_ref(),
+    };
+    Ok(Hydrodynamics { database: db, frequency, memory, viscous_damping })
 }
 
 /// (m + mᵀ)/2.

@@ -27,7 +27,7 @@ use std::sync::Arc;
 use nalgebra::{Cholesky, Const, Matrix3, SMatrix, SVector, Vector3, Vector6};
 
 use super::*;
-use crate::kinematics::registry::{PlatformKinematics, PlatformPose};
+use crate::kinematics::registry::{CraneKinematics, PlatformKinematics, PlatformPose};
 use crate::sea::motion::{PrescribedMotion, WaveResponse};
 use crate::sea::platform::PlatformModel;
 use crate::spec::{at_sea, PLATFORM_DOF};
@@ -288,20 +288,8 @@ impl Crane {
         }
         // The crane's view: its rows and columns; the velocity products, the base's
         // accelerations and the tip's velocity come in the terms.
-        let c = &mut self.k;
-        c.mass_matrix = if given.is_some() { b_tt } else { chol.l() * chol.l().transpose() };
-        c.dmass_dq = [Matrix3::zeros(); 3];
-        c.gravity = k.gravity.fixed_rows::<3>(PLATFORM_DOF).into();
-        c.link_lengths = k.link_lengths;
-        c.link_length_gradients = k.link_length_gradients.fixed_view::<2, 3>(0, PLATFORM_DOF).into();
-        for j in 0..2 {
-            c.link_length_hessians[j] = k.link_length_hessians[j].fixed_view::<3, 3>(PLATFORM_DOF, PLATFORM_DOF).into();
-        }
-        c.point_positions = k.point_positions;
-        for (i, jac) in k.point_jacobians.iter().enumerate() {
-            c.point_jacobians[i] = jac.fixed_view::<3, 3>(0, PLATFORM_DOF).into();
-        }
-        c.potential_energy = k.potential_energy;
+        let crane_mass = if given.is_some() { b_tt } else { chol.l() * chol.l().transpose() };
+        crane_view(&mut self.k, k, crane_mass);
         self.k_pose = Vector3::repeat(f64::NAN);
         let tip_velocity = k.point_jacobians[TIP] * w.q_dot;
         // The tip as the crane's own encoders see it: in its base's frame.
@@ -415,6 +403,26 @@ impl Crane {
         }
         Ok(acceleration)
     }
+}
+
+/// The crane's three-coordinate view of the nine-coordinate kinematics `k` into `c`:
+/// the mass matrix `mass` (B_θθ or its Schur complement), no ∂B/∂q (the velocity
+/// products come in [`BaseTerms`]), the crane's rows of the gravity, the link terms and
+/// the points' Jacobians in the crane's columns, the points in the earth frame.
+fn crane_view(c: &mut CraneKinematics, k: &PlatformKinematics, mass: Matrix3<f64>) {
+    c.mass_matrix = mass;
+    c.dmass_dq = [Matrix3::zeros(); 3];
+    c.gravity = k.gravity.fixed_rows::<3>(PLATFORM_DOF).into();
+    c.link_lengths = k.link_lengths;
+    c.link_length_gradients = k.link_length_gradients.fixed_view::<2, 3>(0, PLATFORM_DOF).into();
+    for j in 0..2 {
+        c.link_length_hessians[j] = k.link_length_hessians[j].fixed_view::<3, 3>(PLATFORM_DOF, PLATFORM_DOF).into();
+    }
+    c.point_positions = k.point_positions;
+    for (i, jac) in k.point_jacobians.iter().enumerate() {
+        c.point_jacobians[i] = jac.fixed_view::<3, 3>(0, PLATFORM_DOF).into();
+    }
+    c.potential_energy = k.potential_energy;
 }
 
 /// R = Rz(ψ) Ry(θ) Rx(φ), the platform's attitude (Fossen eq. 2.18).
