@@ -872,3 +872,27 @@ fn with_the_radiation_memory_the_barge_follows_its_raos_at_every_frequency() {
         }
     }
 }
+
+#[test]
+fn a_run_at_sea_records_its_vessel_database_and_sea_in_its_manifest() {
+    use sha2::{Digest, Sha256};
+    let hex = |text: &str| Sha256::digest(text.as_bytes()).iter().map(|b| format!("{b:02x}")).collect::<String>();
+    let dir = tempfile::tempdir().unwrap();
+    let manifest = |scenario: &str| -> serde_json::Value {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_knuckle"))
+            .args(["simulate", scenario, "--out", dir.path().to_str().unwrap(), "--json"])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let sea = &manifest("barge-jonswap-lift")["sea"];
+    assert_eq!(sea["vessel"]["file"], "vessels/lab-barge.toml");
+    assert_eq!(sea["vessel"]["sha256"].as_str(), Some(hex(include_str!("../vessels/lab-barge.toml")).as_str()));
+    assert_eq!(sea["database"]["file"], "lab-barge.hydro.json");
+    assert_eq!(sea["database"]["sha256"].as_str(), Some(hex(include_str!("../vessels/lab-barge.hydro.json")).as_str()));
+    assert_eq!(sea["spec"]["name"], "knuckle_boom_at_sea");
+    assert_eq!(sea["base"], "floating");
+    assert_eq!(sea["waves"], "jonswap Hs 0.05 m, Tp 2.8 s, gamma 3.3, 0 deg, 200 components, seed 1");
+    assert!(manifest("lab-test-1").get("sea").is_none(), "a run on the floor has no sea");
+}

@@ -37,6 +37,65 @@ pub struct RunManifest {
     pub outputs: Vec<OutputFile>,
     /// Wall time of the run \[s\].
     pub wall_seconds: f64,
+    /// The crane at sea: its vessel, database, spec, base and sea (absent on the floor).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sea: Option<SeaRecord>,
+}
+
+/// What a run at sea was run on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeaRecord {
+    /// The crane-at-sea spec (`knuckle_boom_at_sea`).
+    pub spec: FileRef,
+    /// The vessel file.
+    pub vessel: FileRef,
+    /// Its hydrodynamic database (`file` as the vessel file names it).
+    pub database: FileRef,
+    /// How the base moved: `floating`, `prescribed`, `raos` or `inputs`.
+    pub base: String,
+    /// The sea state, as its parameters (`calm`; `regular H 0.05 m, T 2.8 s, 90 deg`; ...).
+    pub waves: String,
+}
+
+impl SeaRecord {
+    /// The record of `model`'s base, if it has one.
+    pub fn of(model: &crate::sim::CraneModel) -> Option<SeaRecord> {
+        use crate::sea::waves::Waves;
+        use crate::sim::crane::BaseMotion;
+        let base = model.base.as_ref()?;
+        let v = &base.platform.vessel;
+        let info = crate::spec::at_sea().info;
+        let n = crate::naming::number;
+        Some(SeaRecord {
+            spec: FileRef { name: info.name.into(), file: info.file.into(), sha256: info.sha256.into() },
+            vessel: FileRef { name: "vessel".into(), file: v.file.clone(), sha256: v.sha256.clone() },
+            database: FileRef {
+                name: "database".into(),
+                file: v.database_file.0.clone(),
+                sha256: v.database_file.1.clone(),
+            },
+            base: match base.motion {
+                BaseMotion::Floating => "floating",
+                BaseMotion::Prescribed(_) => "prescribed",
+                BaseMotion::Response => "raos",
+                BaseMotion::External => "inputs",
+            }
+            .into(),
+            waves: match &base.platform.waves {
+                Waves::Calm => "calm".into(),
+                Waves::Regular { height, period, heading } => {
+                    format!("regular H {} m, T {} s, {} deg", n(*height), n(*period), n(heading.to_degrees()))
+                }
+                Waves::Jonswap { hs, tp, gamma, heading, components, seed } => format!(
+                    "jonswap Hs {} m, Tp {} s, gamma {}, {} deg, {components} components, seed {seed}",
+                    n(*hs),
+                    n(*tp),
+                    n(*gamma),
+                    n(heading.to_degrees())
+                ),
+            },
+        })
+    }
 }
 
 /// A file that went into a run, by name, path and content.
@@ -231,6 +290,7 @@ impl RunManifest {
             summary,
             outputs,
             wall_seconds: stats.wall_seconds,
+            sea: SeaRecord::of(model),
         }
     }
 

@@ -140,6 +140,10 @@ pub struct BoxHull {
 pub struct Vessel {
     /// Its file (`vessels/lab-barge.toml` for the built-in one).
     pub file: String,
+    /// The SHA-256 of its text, in hex.
+    pub sha256: String,
+    /// Its database's file, as the vessel file names it, and the SHA-256 of its text.
+    pub database_file: (String, String),
     /// What it is.
     pub description: String,
     /// The hull.
@@ -228,6 +232,8 @@ impl Vessel {
         };
         let vessel = Vessel {
             file: file.into(),
+            sha256: crate::io::sha256_hex(text.as_bytes()),
+            database_file: (raw.hydrodynamics.database.get_ref().clone(), hydro.sha256),
             description: raw.description,
             hull,
             kg,
@@ -437,6 +443,7 @@ fn mass_of(raw: &FileVessel, at: &At) -> Result<(f64, [f64; 3], [f64; 3]), Vesse
 /// What the `[hydrodynamics]` table gives.
 struct Hydrodynamics {
     database: HydroDatabase,
+    sha256: String,
     frequency: Option<f64>,
     memory: Option<crate::sea::radiation::RadiationMemory>,
     viscous_damping: [f64; 6],
@@ -512,7 +519,13 @@ fn hydrodynamics_of(
         }
         Some(v) => *v.get_ref(),
     };
-    Ok(Hydrodynamics { database: db, frequency, memory, viscous_damping })
+    Ok(Hydrodynamics {
+        database: db,
+        sha256: crate::io::sha256_hex(text.as_bytes()),
+        frequency,
+        memory,
+        viscous_damping,
+    })
 }
 
 /// (m + mᵀ)/2.
