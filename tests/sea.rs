@@ -896,3 +896,24 @@ fn a_run_at_sea_records_its_vessel_database_and_sea_in_its_manifest() {
     assert_eq!(sea["waves"], "jonswap Hs 0.05 m, Tp 2.8 s, gamma 3.3, 0 deg, 200 components, seed 1");
     assert!(manifest("lab-test-1").get("sea").is_none(), "a run on the floor has no sea");
 }
+
+#[test]
+fn the_replay_of_a_run_at_sea_is_refused_with_nothing_written() {
+    // The page draws the crane on the floor: `simulate --replay` of a scenario at sea is
+    // refused before it runs, and `replay` of a run at sea writes no page.
+    let dir = tempfile::tempdir().unwrap();
+    let knuckle =
+        |args: &[&str]| std::process::Command::new(env!("CARGO_BIN_EXE_knuckle")).args(args).output().unwrap();
+    let out = dir.path().join("replayed");
+    let o = knuckle(&["simulate", "barge-heave-decay", "--replay", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("runs at sea"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!out.exists(), "nothing written");
+    let runs = dir.path().join("runs");
+    assert!(knuckle(&["simulate", "barge-heave-decay", "--out", runs.to_str().unwrap()]).status.success());
+    let csv = runs.join("barge-heave-decay.csv");
+    let o = knuckle(&["replay", csv.to_str().unwrap(), "--out", runs.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("a run at sea"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!runs.join("barge-heave-decay.html").exists());
+}

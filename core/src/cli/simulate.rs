@@ -43,6 +43,17 @@ pub struct SimulateArgs {
 /// (`L2=1.0,1.1,1.2`), a run per combination and their comparison.
 pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
     let variants = set_variants(&args.run.set)?;
+    if args.replay {
+        // Refused before anything runs: the page does not draw the platform yet.
+        let from_file = names_a_file(&args.scenario, |n| crate::scenario::Scenario::built_in(n).is_some());
+        if scenario_of(&args.scenario, from_file)?.sea.is_some() {
+            return Err(CliError::BadArgument(format!(
+                "--replay: {} runs at sea, and the replay draws the crane on the floor and cannot show the \
+                 platform's motion yet (its figure and CSV have the platform's motion)",
+                args.scenario
+            )));
+        }
+    }
     if variants.len() > 1 {
         return compare_variants(args, &variants);
     }

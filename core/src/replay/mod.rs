@@ -47,6 +47,15 @@ pub enum ReplayError {
         /// This build's.
         build_sha: String,
     },
+    /// A run at sea: the page does not draw the platform yet.
+    #[error(
+        "{csv}: a run at sea (its manifest's `sea`): the replay draws the crane on the floor and cannot show \
+         the platform's motion yet; its CSV has the platform's columns (vessel_*_m, vessel_*_deg) to plot instead"
+    )]
+    AtSea {
+        /// The run's CSV.
+        csv: String,
+    },
     /// The run's scenario, configuration or overrides cannot be rebuilt.
     #[error("{csv}: {why}")]
     Model {
@@ -164,6 +173,9 @@ fn significant(v: f64, digits: i32) -> f64 {
 pub fn replay_data(run: &ComparedRun, plot: &[String]) -> Result<ReplayData, ReplayError> {
     let csv = run.csv.display().to_string();
     let spec = crate::spec::crane();
+    if run.manifest.sea.is_some() {
+        return Err(ReplayError::AtSea { csv });
+    }
     if run.manifest.spec.sha256 != spec.info.sha256 {
         return Err(ReplayError::OtherSpec {
             csv,
