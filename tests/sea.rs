@@ -337,16 +337,26 @@ fn the_jonswap_sea_has_its_hs_and_its_peak_at_tp() {
     assert!((peak.omega - wp).abs() <= bin, "peak at {} rad/s, ω_p {wp} rad/s, bin {bin}", peak.omega);
 }
 
-/// `knuckle simulate` of scenario `scenario` (with a vessel file `vessel`, a motion CSV
-/// `motion` beside it) fails with exit 2, no output, and a message holding `expected`.
+/// `knuckle simulate` of scenario `scenario` (with a vessel file `vessel`, its database
+/// `DATABASE` the lab barge's, and a motion CSV `motion` beside it) fails with exit 2, no
+/// output, and a message holding each of `expected`.
 fn refused(scenario: &str, vessel: Option<&str>, motion: Option<&str>, expected: &[&str]) {
-    let dir = tempfile::tempdir().unwrap();
     let database = concat!(env!("CARGO_MANIFEST_DIR"), "/vessels/lab-barge.hydro.json");
+    let mut files = Vec::new();
     if let Some(v) = vessel {
-        std::fs::write(dir.path().join("vessel.toml"), v.replace("DATABASE", database)).unwrap();
+        files.push(("vessel.toml", v.replace("DATABASE", database)));
     }
     if let Some(m) = motion {
-        std::fs::write(dir.path().join("motion.csv"), m).unwrap();
+        files.push(("motion.csv", m.to_string()));
+    }
+    refused_with(&files, scenario, expected);
+}
+
+/// [`refused`] with the files `files` (name, text) beside the scenario.
+fn refused_with(files: &[(&str, String)], scenario: &str, expected: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, text) in files {
+        std::fs::write(dir.path().join(name), text).unwrap();
     }
     let file = dir.path().join("s.toml");
     std::fs::write(&file, scenario).unwrap();
@@ -794,21 +804,10 @@ fn a_database_with_an_added_mass_not_symmetric_or_indefinite_is_refused() {
         let mut db = original.clone();
         let (i, j, value) = change;
         db["added_mass"][k][i][j] = serde_json::json!(value);
-        let dir = tempfile::tempdir().unwrap();
-        std::fs::write(dir.path().join("db.json"), db.to_string()).unwrap();
-        std::fs::write(dir.path().join("vessel.toml"), VESSEL.replace("DATABASE", "db.json")).unwrap();
-        let file = dir.path().join("s.toml");
-        std::fs::write(&file, format!("{SCENARIO_HEAD}[vessel]\nkind = \"floating\"\nfile = \"vessel.toml\"\n"))
-            .unwrap();
-        let out_dir = dir.path().join("out");
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_knuckle"))
-            .args(["simulate", file.to_str().unwrap(), "--out", out_dir.to_str().unwrap()])
-            .output()
-            .unwrap();
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{what}: {stderr}");
-        assert!(stderr.contains("vessel.toml:16:") && stderr.contains(expected), "{what}: {stderr}");
-        assert!(!out_dir.exists(), "{what}: output written");
+        let files = [("db.json", db.to_string()), ("vessel.toml", VESSEL.replace("DATABASE", "db.json"))];
+        let scenario = format!("{SCENARIO_HEAD}[vessel]\nkind = \"floating\"\nfile = \"vessel.toml\"\n");
+        println!("{what}");
+        refused_with(&files, &scenario, &["vessel.toml:16:", expected]);
     }
 }
 
