@@ -23,27 +23,16 @@ use knuckle::scenario::Scenario;
 /// The arguments the committed database was computed with (its `source`).
 const BOX_BARGE_ARGUMENTS: [&str; 4] = ["--omega", "0.25:10:0.25", "--headings", "0,30,60,90,120,150,180"];
 
+#[path = "support/venv.rs"]
+mod support;
+
 fn venv(root: &Path) -> PathBuf {
-    let dir = std::env::var_os("KNUCKLE_CAPYTAINE_VENV")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root.join("target").join("capytaine-venv"));
-    let python = dir.join("bin").join("python");
-    let requirements = root.join("tools/capytaine/requirements.txt");
-    let pins = std::fs::read_to_string(&requirements).unwrap();
-    let stamp = dir.join("knuckle-pins.txt");
-    if python.exists() && std::fs::read_to_string(&stamp).ok().as_deref() == Some(pins.as_str()) {
-        return python;
-    }
-    let status = Command::new("python3").args(["-m", "venv", "--clear"]).arg(&dir).status().expect("python3 runs");
-    assert!(status.success(), "python3 -m venv {} failed", dir.display());
-    let status = Command::new(&python)
-        .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check", "-r"])
-        .arg(&requirements)
-        .status()
-        .expect("pip runs");
-    assert!(status.success(), "pip install of Capytaine failed");
-    std::fs::write(&stamp, pins).unwrap();
-    python
+    support::venv(
+        "KNUCKLE_CAPYTAINE_VENV",
+        root.join("target").join("capytaine-venv"),
+        &root.join("tools/capytaine/requirements.txt"),
+        None,
+    )
 }
 
 fn matrix_json(m: &Matrix6<f64>) -> serde_json::Value {

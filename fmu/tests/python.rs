@@ -29,30 +29,18 @@ fn library() -> PathBuf {
     }
 }
 
+#[path = "../../tests/support/venv.rs"]
+mod support;
+
 /// The venv with the pinned packages, made or refreshed when the pins changed.
 fn venv(root: &Path) -> PathBuf {
-    let dir =
-        std::env::var_os("KNUCKLE_FMU_VENV").map(PathBuf::from).unwrap_or_else(|| root.join("target").join("fmu-venv"));
-    let python = dir.join("bin").join("python");
     let suite = root.join("fmu/tests/python");
-    let pins = std::fs::read_to_string(suite.join("requirements.txt")).unwrap()
-        + &std::fs::read_to_string(suite.join("constraints.txt")).unwrap();
-    let stamp = dir.join("knuckle-pins.txt");
-    if python.exists() && std::fs::read_to_string(&stamp).ok().as_deref() == Some(pins.as_str()) {
-        return python;
-    }
-    let status = Command::new("python3").args(["-m", "venv", "--clear"]).arg(&dir).status().expect("python3 runs");
-    assert!(status.success(), "python3 -m venv {} failed", dir.display());
-    let status = Command::new(&python)
-        .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check", "-r"])
-        .arg(suite.join("requirements.txt"))
-        .arg("-c")
-        .arg(suite.join("constraints.txt"))
-        .status()
-        .expect("pip runs");
-    assert!(status.success(), "pip install of the FMU test suite's packages failed");
-    std::fs::write(&stamp, pins).unwrap();
-    python
+    support::venv(
+        "KNUCKLE_FMU_VENV",
+        root.join("target").join("fmu-venv"),
+        &suite.join("requirements.txt"),
+        Some(&suite.join("constraints.txt")),
+    )
 }
 
 /// Lab test 1 as `knuckle simulate lab-test-1` runs it, recorded every millisecond:
