@@ -36,7 +36,8 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::control::position::PositionGains;
+use crate::control::position::{PositionController, PositionGains, TrackedQuantity};
+use crate::scenario::signal::Reference;
 use crate::sea::mru::MotionSample;
 use crate::sim::crane::euler_zyx;
 
@@ -77,6 +78,26 @@ impl CompensationMode {
     pub fn name(self) -> &'static str {
         CompensationMode::NAMES.iter().find(|(_, m)| *m == self).expect("every mode is named").0
     }
+
+    /// The earth axes (x, y, z) the arms hold by default: all three when the arms
+    /// compensate alone, x and y when the winch takes z.
+    pub fn default_arm_axes(self) -> [bool; 3] {
+        [true, true, self == CompensationMode::Arms]
+    }
+}
+
+/// The winch's load-height controller under compensation: it holds the load's earth
+/// height at `origin` \[m\] (NaN: where it starts) with `gains`. A positive set-point pays
+/// out, so the load goes down: the direction is −1.
+pub fn load_hold(gains: PositionGains, origin: f64) -> PositionController {
+    PositionController {
+        quantity: TrackedQuantity::LoadZ,
+        reference: Reference::Hold,
+        gains,
+        origin,
+        direction: -1.0,
+        feedforward: false,
+    }
 }
 
 /// The load-height feedback's gains under compensation: K = 3 /m, Ti = 2 s, Td = 1 ms,
@@ -87,31 +108,38 @@ impl CompensationMode {
 pub const HEAVE_GAINS: PositionGains =
     PositionGains { gain: 3.0, integral_time: 2.0, derivative_time: 1e-3, derivative_filter: 1.0 };
 
-/// The tip's velocity in the earth frame [m/s] estimated from the MRU's `sample` at the
-/// platform point `mru_point` \[m\], the tip at `tip` \[m\] and moving at `own` [m/s] in the
-/// platform frame (see the module documentation).
-pub fn tip_velocity_estimate(
-    sample: &MotionSample,
-    mru_point: &Vector3<f64>,
-    tip: &Vector3<f64>,
-    own: &Vector3<f64>,
-) -> Vector3<f64> {
-    let a = sample.attitude;
-    let rotation = euler_zyx(a[0], a[1], a[2]);
-    sample.velocity + sample.angular_velocity().cross(&(rotation * (tip - mru_point))) + rotation * own
+/// The tip's motion in the earth frame as the MRU tells it, if the crane stood still on
+/// the platform, with the measured attitude R_m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CarriedTip {
+    /// p = p_m + R_m (r_tip − r) \[m\].
+    pub position: Vector3<f64>,
+    /// v_m + ω_m × R_m (r_tip − r) [m/s].
+    pub velocity: Vector3<f64>,
+    /// R_m, the platform's measured attitude.
+    pub attitude: Matrix3<f64>,
 }
 
-/// The tip's position \[m\] and velocity [m/s] in the earth frame if the crane stood still
-/// on the platform, from the MRU's `sample` at the platform point `mru_point` and the tip
-/// at `tip` in the platform frame \[m\].
-pub fn carried_tip_motion(
-    sample: &MotionSample,
-    mru_point: &Vector3<f64>,
-    tip: &Vector3<f64>,
-) -> (Vector3<f64>, Vector3<f64>) {
-    let a = sample.attitude;
-    let arm = euler_zyx(a[0], a[1], a[2]) * (tip - mru_point);
-    (sample.position + arm, sample.velocity + sample.angular_velocity().cross(&arm))
+impl CarriedTip {
+    /// From the MRU's `sample` at the platform point `mru_point` and the tip at `tip` in
+    /// the platform frame \[m\].
+    pub fn new(sample: &MotionSample, mru_point: &Vector3<f64>, tip: &Vector3<f64>) -> CarriedTip {
+        let a = sample.attitude;
+        let attitude = euler_zyx(a[0], a[1], a[2]);
+        let arm = attitude * (tip - mru_point);
+        CarriedTip {
+            position: sample.position + arm,
+            velocity: sample.velocity + sample.angular_velocity().cross(&arm),
+            attitude,
+        }
+    }
+
+    /// The tip's estimated earth-frame velocity [m/s] when it moves at `own` [m/s] in the
+    /// platform frame: v_m + ω_m × R_m (r_tip − r) + R_m `own` (see the module
+    /// documentation).
+    pub fn tip_velocity(&self, own: &Vector3<f64>) -> Vector3<f64> {
+        self.velocity + self.attitude * own
+    }
 }
 
 /// The arms' default gain on the tip's earth-frame position error: 5 /s, chosen here
@@ -132,7 +160,7 @@ pub struct ArmCompensation {
 
 impl ArmCompensation {
     /// θ̇_ref [rad/s] for the tip measured at `tip` \[m\], carried at `carried` [m/s] (earth
-    /// frame, [`carried_tip_motion`]), with `jacobian` the tip's earth-frame velocity per
+    /// frame, [`CarriedTip`]), with `jacobian` the tip's earth-frame velocity per
     /// crane coordinate rate \[m\]; zero where the Jacobian is singular.
     pub fn coordinate_rates(
         &self,

@@ -104,21 +104,22 @@ impl CompensationFigures {
     }
 
     /// Takes the tip's earth-frame position `tip` at `t` and whether an actuator is at a
-    /// stop there.
-    fn add_tip(&mut self, t: f64, tip: &nalgebra::Vector3<f64>, stopped: bool) {
+    /// stop there; returns the duration since the previous instant \[s\].
+    fn add_tip(&mut self, t: f64, tip: &nalgebra::Vector3<f64>, stopped: bool) -> f64 {
         let dt = self.previous_t.map_or(0.0, |t0| t - t0);
         self.previous_t = Some(t);
         self.observed += dt;
-        let (Some(held), start) = (self.held, *self.tip_start.get_or_insert(*tip)) else { return };
+        let (Some(held), start) = (self.held, *self.tip_start.get_or_insert(*tip)) else { return dt };
         self.at_stop += if stopped { dt } else { 0.0 };
         if t < self.from {
-            return;
+            return dt;
         }
         let d2: f64 = (0..3).filter(|&a| held[a]).map(|a| (tip[a] - start[a]).powi(2)).sum();
         if let Some((t0, d0)) = self.previous_deviation {
             self.tip_deviation += (t - t0) * (d0 + d2) / 2.0;
         }
         self.previous_deviation = Some((t, d2));
+        dt
     }
 
     /// The RMS of the tip's distance from its first point over the held axes \[m\].
@@ -308,9 +309,8 @@ impl<'a> Summary<'a> {
             t.add(s);
         }
         if let Some(c) = &mut self.compensation {
-            let dt = c.previous_t.map_or(0.0, |t0| s.t - t0);
             let stopped = s.observation.stops.iter().any(|s| s.at_lower_stop || s.at_upper_stop);
-            c.add_tip(s.t, &s.observation.tip, stopped);
+            let dt = c.add_tip(s.t, &s.observation.tip, stopped);
             if let (Some(h), Some(b)) = (&s.observation.hoist, &s.observation.base) {
                 let r = *c.tip_on_platform.get_or_insert(b.tip_in_platform);
                 let attitude = crate::sim::crane::euler_zyx(b.eta[3], b.eta[4], b.eta[5]);

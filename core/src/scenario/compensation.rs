@@ -26,11 +26,10 @@ use nalgebra::Vector3;
 use serde::Deserialize;
 use toml::Spanned;
 
-use crate::control::compensation::{CompensationMode, ARM_GAIN, HEAVE_GAINS};
-use crate::control::position::{PositionController, PositionGains, TrackedQuantity};
+use crate::control::compensation::{load_hold, CompensationMode, ARM_GAIN, HEAVE_GAINS};
+use crate::control::position::PositionGains;
 use crate::scenario::hoist::ScenarioHoist;
 use crate::scenario::sea::ScenarioSea;
-use crate::scenario::signal::Reference;
 use crate::scenario::{MotorPlan, ScenarioError};
 use crate::sea::mru::Mru;
 use crate::sim::crane::BaseMotion;
@@ -197,20 +196,13 @@ pub(super) fn parse(
         }
     };
     let g = HEAVE_GAINS;
-    h.command.position = Some(PositionController {
-        quantity: TrackedQuantity::LoadZ,
-        reference: Reference::Hold,
-        gains: PositionGains {
-            gain: gain(&file.gain_per_m, "gain_per_m", g.gain, 0.0)?,
-            integral_time: gain(&file.ti_s, "ti_s", g.integral_time, 0.0)?,
-            derivative_time: gain(&file.td_s, "td_s", g.derivative_time, 0.0)?,
-            derivative_filter: gain(&file.n, "n", g.derivative_filter, 0.0)?,
-        },
-        origin: f64::NAN,
-        // A positive set-point pays out: the load goes down.
-        direction: -1.0,
-        feedforward: false,
-    });
+    let gains = PositionGains {
+        gain: gain(&file.gain_per_m, "gain_per_m", g.gain, 0.0)?,
+        integral_time: gain(&file.ti_s, "ti_s", g.integral_time, 0.0)?,
+        derivative_time: gain(&file.td_s, "td_s", g.derivative_time, 0.0)?,
+        derivative_filter: gain(&file.n, "n", g.derivative_filter, 0.0)?,
+    };
+    h.command.position = Some(load_hold(gains, f64::NAN));
     h.command.compensation = true;
     Ok(())
 }
@@ -223,7 +215,7 @@ fn parse_arms(
     number: &Number,
 ) -> Result<ArmPlan, ScenarioError> {
     let names = ["x", "y", "z"];
-    let mut axes = [true, true, mode == CompensationMode::Arms];
+    let mut axes = mode.default_arm_axes();
     if let Some(a) = &file.axes {
         axes = [false; 3];
         for name in a.get_ref() {

@@ -141,15 +141,8 @@ impl Inputs {
     /// at `load_origin` \[m\].
     pub(crate) fn hoist_command(&self, compensation: CompensationMode, load_origin: f64) -> HoistCommand {
         if compensation.winch() {
-            let gains = crate::control::compensation::HEAVE_GAINS;
-            let position = crate::control::position::PositionController {
-                quantity: crate::control::position::TrackedQuantity::LoadZ,
-                reference: crate::scenario::signal::Reference::Hold,
-                gains,
-                origin: load_origin,
-                direction: -1.0,
-                feedforward: false,
-            };
+            use crate::control::compensation::{load_hold, HEAVE_GAINS};
+            let position = load_hold(HEAVE_GAINS, load_origin);
             return HoistCommand { position: Some(position), compensation: true, ..HoistCommand::hold() };
         }
         HoistCommand {
@@ -327,7 +320,7 @@ impl Instance {
             crane.external_mru = Some(self.inputs.mru_sample());
         }
         if mode.arms() {
-            let axes = [true, true, mode == CompensationMode::Arms];
+            let axes = mode.default_arm_axes();
             crane
                 .compensate_arms(axes, crate::control::compensation::ARM_GAIN, self.start_time, &x0)
                 .map_err(|e| refuse(format!("compensationMode = \"{}\": {e}", mode.name())))?;

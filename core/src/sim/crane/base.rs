@@ -27,7 +27,7 @@ use std::sync::Arc;
 use nalgebra::{Cholesky, Const, Matrix3, SMatrix, SVector, Vector3, Vector6};
 
 use super::*;
-use crate::control::compensation::{carried_tip_motion, tip_velocity_estimate, ArmCompensation};
+use crate::control::compensation::{ArmCompensation, CarriedTip};
 use crate::kinematics::registry::{CraneKinematics, PlatformKinematics, PlatformPose};
 use crate::sea::load::{LoadBody, LoadWaterForces};
 use crate::sea::motion::{PrescribedMotion, WaveResponse};
@@ -159,7 +159,7 @@ pub struct BaseObservation {
     pub mru: MotionSample,
     /// The tip's velocity in the earth frame as the heave compensation estimates it
     /// from the unit and the crane's encoders [m/s]
-    /// ([`crate::control::compensation::tip_velocity_estimate`]).
+    /// ([`crate::control::compensation::CarriedTip::tip_velocity`]).
     pub tip_velocity_measured: Vector3<f64>,
     /// The platform's forces on η (hydrostatic, hydrodynamic, mooring, waves) \[N, N m\];
     /// zero when prescribed.
@@ -351,13 +351,11 @@ impl Crane {
                 _ => mru.measure(0, &point_motion(&mru.point, &eta, &eta_dot, &w.eta_ddot_given)),
             };
             let jacobian = rotation.transpose() * k.point_jacobians[TIP].fixed_view::<3, 3>(0, PLATFORM_DOF);
-            w.tip_velocity_measured =
-                tip_velocity_estimate(&w.mru_sample, &mru.point, &w.tip_in_platform, &(jacobian * theta_dot));
-            let (tip_measured, carried) = carried_tip_motion(&w.mru_sample, &mru.point, &w.tip_in_platform);
-            w.tip_measured = tip_measured;
+            let carried = CarriedTip::new(&w.mru_sample, &mru.point, &w.tip_in_platform);
+            w.tip_velocity_measured = carried.tip_velocity(&(jacobian * theta_dot));
+            w.tip_measured = carried.position;
             if let Some(arms) = &self.arm_compensation {
-                let a = w.mru_sample.attitude;
-                let rates = arms.coordinate_rates(&tip_measured, &carried, &(euler_zyx(a[0], a[1], a[2]) * jacobian));
+                let rates = arms.coordinate_rates(&carried.position, &carried.velocity, &(carried.attitude * jacobian));
                 w.arm_set_points = arm_set_points(&self.model, &self.k, &rates);
             }
         }
