@@ -5,9 +5,9 @@ use std::process::ExitCode;
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 use knuckle::cli::{
-    compare_command, fmu_command, kinematics_command, parameters_command, replay_command, scenarios_command,
-    simulate_command, studies_command, sweep_command, CompareArgs, FmuArgs, KinematicsArgs, ParametersArgs, ReplayArgs,
-    SimulateArgs, SweepArgs,
+    calibrate_command, compare_command, fmu_command, kinematics_command, parameters_command, replay_command,
+    scenarios_command, simulate_command, studies_command, sweep_command, CalibrateArgs, CompareArgs, FmuArgs,
+    KinematicsArgs, ParametersArgs, ReplayArgs, SimulateArgs, SweepArgs,
 };
 
 /// knuckle: modelling, simulation and design of marine knuckle-boom cranes.
@@ -42,6 +42,9 @@ enum Command {
     Studies,
     /// Build the FMI 2.0 co-simulation FMU (knuckle.fmu) from the FMU library.
     Fmu(FmuArgs),
+    /// Fit parameters to a recorded run by least squares, with standard errors and
+    /// correlations, and write a parameter file that `simulate --params` reads.
+    Calibrate(CalibrateArgs),
 }
 
 fn main() -> ExitCode {
@@ -63,6 +66,7 @@ fn main() -> ExitCode {
         Command::Sweep(args) => sweep_command(&args),
         Command::Studies => Ok(studies_command()),
         Command::Fmu(args) => fmu_command(&args),
+        Command::Calibrate(args) => calibrate_command(&args),
     };
     match result {
         Ok(text) => {
@@ -78,6 +82,12 @@ fn main() -> ExitCode {
                     ExitCode::from(2)
                 }
             }
+        }
+        Err(knuckle::cli::CliError::NotConverged { report }) => {
+            use std::io::Write;
+            let _ = std::io::stdout().lock().write_all(report.as_bytes());
+            error_line("the fit did not converge within its budget; its files are written, marked as unconverged");
+            ExitCode::from(1)
         }
         Err(e) => {
             error_line(&e.to_string());

@@ -11,6 +11,7 @@
 // the `knuckle-sparse-lu` crate's.
 #![deny(unsafe_code)]
 
+pub mod calibration;
 pub mod cli;
 pub mod control;
 pub mod drives;

@@ -1,8 +1,9 @@
 //! The command-line front end: one file per subcommand ([`kinematics`], [`simulate`],
-//! [`sweep`] with [`slurm`], [`fmu`], [`listings`]), and here what they share: the error
+//! [`sweep`] with [`slurm`], [`fmu`], [`calibrate`], [`listings`]), and here what they share: the error
 //! type, `--set` parsing, the solver's options, the output directory and whether an
 //! argument names a file or a built-in. Degrees appear only at this interface, labelled.
 
+pub mod calibrate;
 pub mod compare;
 pub mod fmu;
 pub mod kinematics;
@@ -12,6 +13,7 @@ pub mod simulate;
 pub mod slurm;
 pub mod sweep;
 
+pub use calibrate::{calibrate_command, CalibrateArgs};
 pub use compare::{compare_command, CompareArgs};
 pub use fmu::{fmu_command, FmuArgs};
 pub use kinematics::{kinematics_command, parameter_values, report, KinematicsArgs};
@@ -89,6 +91,13 @@ pub enum CliError {
     /// The FMU could not be built.
     #[error(transparent)]
     Fmu(#[from] crate::fmi::archive::ArchiveError),
+    /// A fit that did not converge within its budget: its report (its files are
+    /// written, marked as unconverged); the command ends with status 1.
+    #[error("the fit did not converge; its files are written and marked as unconverged")]
+    NotConverged {
+        /// What the command prints.
+        report: String,
+    },
 }
 
 /// The error for a configuration `name` that `spec` does not have, listing its own.

@@ -11,6 +11,10 @@ pub struct SimulateArgs {
     /// The arm, the overrides and the output directory.
     #[command(flatten)]
     pub run: RunArgs,
+    /// A parameter file (`knuckle calibrate` writes one): its `[parameters]` are set
+    /// after the scenario's and before `--set`.
+    #[arg(long, value_name = "TOML")]
+    pub params: Option<std::path::PathBuf>,
     /// Record the CSV at this fixed interval, in seconds (events are recorded too), instead of
     /// at every solver step; overrides the scenario's `output_interval_s`.
     #[arg(long, value_name = "SECONDS")]
@@ -67,6 +71,29 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
     Ok(report)
 }
 
+/// The overrides of a run of `args` with the `--set` arguments `sets`: the parameter
+/// file's (`--params`), then theirs.
+fn overrides_of(args: &SimulateArgs, sets: &[String]) -> Result<Vec<(String, f64)>, CliError> {
+    let mut overrides = match &args.params {
+        Some(path) => {
+            let file =
+                crate::io::parameter_file::read(path).map_err(|e| CliError::BadArgument(format!("--params {e}")))?;
+            if file.converged == Some(false) {
+                use std::io::Write;
+                let _ = writeln!(
+                    std::io::stderr().lock(),
+                    "warning: {}: the calibration that wrote it did not converge",
+                    path.display()
+                );
+            }
+            file.values
+        }
+        None => Vec::new(),
+    };
+    overrides.extend(parse_overrides(sets)?);
+    Ok(overrides)
+}
+
 /// The most runs one `--set` list makes.
 pub const MAX_VARIANTS: usize = 64;
 
@@ -111,7 +138,7 @@ fn compare_variants(args: &SimulateArgs, variants: &[Vec<String>]) -> Result<Str
     let from_file = names_a_file(&args.scenario, |n| crate::scenario::Scenario::built_in(n).is_some());
     let scenario = scenario_of(&args.scenario, from_file)?;
     for v in variants {
-        let overrides = parse_overrides(v)?;
+        let overrides = overrides_of(args, v)?;
         scenario.model(args.run.config.as_deref(), &overrides).map_err(crate::scenario::run::RunError::from)?;
     }
     let (mut report, mut csvs) = (String::new(), Vec::new());
@@ -160,7 +187,7 @@ fn simulate_one(args: &SimulateArgs) -> Result<(String, std::path::PathBuf), Cli
     let from_file = names_a_file(&args.scenario, |n| Scenario::built_in(n).is_some());
     let mut scenario = scenario_of(&args.scenario, from_file)?;
     scenario.solver = args.solver.over(scenario.solver)?;
-    let overrides = parse_overrides(&args.run.set)?;
+    let overrides = overrides_of(args, &args.run.set)?;
     // Every override is validated with the initial pose before anything runs or is written.
     let model = scenario.model(args.run.config.as_deref(), &overrides).map_err(RunError::from)?;
     let budget = crate::io::csv::OutputBudget {
@@ -338,7 +365,7 @@ fn progress_report(
 }
 
 /// The scenario `given`: the file it names (`from_file`) or the built-in one.
-fn scenario_of(given: &str, from_file: bool) -> Result<crate::scenario::Scenario, CliError> {
+pub(crate) fn scenario_of(given: &str, from_file: bool) -> Result<crate::scenario::Scenario, CliError> {
     use crate::scenario::{run::RunError, Scenario};
     if from_file {
         return Ok(Scenario::read(std::path::Path::new(given)).map_err(RunError::from)?);

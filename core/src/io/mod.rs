@@ -9,6 +9,7 @@ pub mod csv;
 pub mod figure;
 pub mod manifest;
 pub mod outputs;
+pub mod parameter_file;
 pub mod progress;
 pub mod summary;
 pub mod wire_table;

@@ -316,7 +316,8 @@ impl<'a> Progress<'a> {
     }
 }
 
-fn stop_flag(stops: &[crate::control::limit_switches::StopSignals; 2], stop: StopAt) -> bool {
+/// Whether `stop` has tripped in the stop modes `stops`.
+pub fn stop_flag(stops: &[crate::control::limit_switches::StopSignals; 2], stop: StopAt) -> bool {
     if stop.upper {
         stops[stop.link].at_upper_stop
     } else {

@@ -114,6 +114,14 @@ pub fn drive_parameter_index(name: &str) -> Option<usize> {
     DRIVE_PARAMETERS.iter().position(|p| p.name == name)
 }
 
+/// The admissible range `[min, max]` of the spec or drive parameter `name`, if it is one.
+pub fn parameter_range(name: &str) -> Option<[f64; 2]> {
+    let spec = crate::spec::crane().info;
+    spec.parameter_index(name)
+        .map(|i| spec.parameters[i].range)
+        .or_else(|| drive_parameter_index(name).map(|i| DRIVE_PARAMETERS[i].range))
+}
+
 /// The unit of the spec or drive parameter `name`, if it is one.
 pub fn parameter_unit(name: &str) -> Option<&'static str> {
     let spec = crate::spec::crane().info;

@@ -7,33 +7,61 @@ use super::segment::Segment;
 use super::HybridSolver;
 use super::SolverError;
 
-/// The times of the rows of [`HybridSolver::advance_sampled`]: `dt`, 2 `dt`, ... (the
-/// k-th computed as k `dt`, not summed), and the end of the advance.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The times of the rows of [`HybridSolver::advance_sampled`]: every `dt` (`dt`, 2 `dt`,
+/// ..., the k-th computed as k `dt`, not summed) and the end of the advance, or the
+/// times of a list (a recording's, [`crate::calibration`]).
+#[derive(Debug, Clone, PartialEq)]
 pub struct RowGrid {
-    dt: f64,
+    times: RowTimes,
+    /// The next row's index: k of k `dt`, or one past the list's next entry.
     k: u64,
     /// The time of the last row given \[s\].
     last: f64,
+}
+
+/// Where a [`RowGrid`]'s rows fall.
+#[derive(Debug, Clone, PartialEq)]
+enum RowTimes {
+    Every(f64),
+    At(Vec<f64>),
 }
 
 impl RowGrid {
     /// Rows every `dt` \[s\] (positive, finite) from `dt` on.
     pub fn new(dt: f64) -> Self {
         assert!(dt > 0.0 && dt.is_finite(), "a row interval is positive and finite");
-        RowGrid { dt, k: 1, last: f64::NEG_INFINITY }
+        RowGrid { times: RowTimes::Every(dt), k: 1, last: f64::NEG_INFINITY }
+    }
+
+    /// Rows at `times` \[s\] (finite, strictly increasing, from 0 on) and no others.
+    pub fn at(times: Vec<f64>) -> Self {
+        assert!(times.iter().all(|t| t.is_finite() && *t >= 0.0), "row times are finite and not negative");
+        assert!(times.windows(2).all(|w| w[0] < w[1]), "row times increase");
+        RowGrid { times: RowTimes::At(times), k: 1, last: f64::NEG_INFINITY }
+    }
+
+    /// The time of row `k` (from 1), if there is one.
+    fn time(&self, k: u64) -> Option<f64> {
+        match &self.times {
+            RowTimes::Every(dt) => Some(k as f64 * dt),
+            RowTimes::At(times) => times.get(k as usize - 1).copied(),
+        }
     }
 
     /// The next row's time before or at `t_end`, if any is left.
     fn next(&self, t_end: f64) -> Option<f64> {
-        let t = (self.k as f64 * self.dt).min(t_end);
-        (t > self.last).then_some(t)
+        let t = self.time(self.k)?;
+        let t = match self.times {
+            RowTimes::Every(_) => t.min(t_end),
+            RowTimes::At(_) => t,
+        };
+        (t > self.last && t <= t_end).then_some(t)
     }
 
     /// Marks the row at `t` as given.
     fn given(&mut self, t: f64) {
         self.last = t;
-        while self.k as f64 * self.dt <= t {
+        while self.time(self.k).is_some_and(|next| next <= t) {
             self.k += 1;
         }
     }
