@@ -225,7 +225,9 @@ struct Evaluator<'a> {
 impl<'a> Evaluator<'a> {
     fn new(setup: &'a CalibrationSetup, recording: &'a Recording) -> Result<Evaluator<'a>, CalibrationError> {
         let mut scenario = setup.scenario.clone();
-        scenario.duration = *recording.times.last().expect("a recording has rows");
+        // At least as long as the recording; no shorter than the scenario, so that the
+        // solver steps as `simulate` does (its last steps aim at the run's end).
+        scenario.duration = scenario.duration.max(*recording.times.last().expect("a recording has rows"));
         let model = scenario.model(setup.configuration.as_deref(), &setup.fixed)?;
         if setup.fit.is_empty() {
             return Err(CalibrationError::Parameter { name: String::new(), message: "name a parameter to fit".into() });
@@ -315,17 +317,27 @@ impl<'a> Evaluator<'a> {
         let mut failure = None;
         let mut grid = RowGrid::at(times.clone());
         let stop_at = self.scenario.stop_at;
+        // The state where the scenario's stop ended the run.
+        let mut at_stop: Option<Vec<f64>> = None;
         sim.advance_sampled(self.scenario.duration, &mut grid, |crane, t, x, sampled| {
-            if sampled != Sampled::Row {
+            let stopped = sampled == Sampled::Step && {
                 let modes = crane.discrete_state().modes;
-                return !stop_at.is_some_and(|s| modes.is_some_and(|m| stop_flag(&m, s)));
+                stop_at.is_some_and(|s| modes.is_some_and(|m| stop_flag(&m, s)))
+            };
+            if sampled != Sampled::Row && !stopped {
+                return true;
             }
             match record(crane, t, x) {
+                Ok(s) if stopped => {
+                    at_stop = Some(columns.iter().map(|c| c.quantity.value(&s)).collect());
+                    false
+                }
                 Ok(s) => {
                     for (c, v) in columns.iter().zip(&mut values) {
                         v.push(c.quantity.value(&s));
                     }
-                    true
+                    // The recording's last row ends the run.
+                    values[0].len() < times.len()
                 }
                 Err(e) => {
                     failure = Some(e.to_string());
@@ -337,14 +349,15 @@ impl<'a> Evaluator<'a> {
         if let Some(f) = failure {
             return Err(f);
         }
-        if values[0].is_empty() {
-            return Err("the run ended before the recording's first time".into());
+        // The scenario's stop ended the run before the recording's end: the state at
+        // the stop stands for the rest, as the recorded test ended at its stop too.
+        if let Some(last) = at_stop {
+            for (v, last) in values.iter_mut().zip(last) {
+                v.resize(times.len(), last);
+            }
         }
-        // The scenario's stop ended the run before the recording's end: its last row
-        // stands for the rest, as the recorded test ended at its stop too.
-        for v in &mut values {
-            let last = *v.last().expect("not empty");
-            v.resize(times.len(), last);
+        if values[0].len() != times.len() {
+            return Err(format!("the run gave {} of the recording's {} rows", values[0].len(), times.len()));
         }
         Ok(values)
     }

@@ -15,12 +15,13 @@
 //! A residual is the simulated value less the recorded one at the recording's time,
 //! divided by the recorded column's standard deviation (so that columns of different
 //! units weigh alike) and multiplied by the column's weight (`--weights`, default 1).
-//! The scenario gives the inputs; the run lasts as long as the recording, whatever the
-//! scenario's `duration_s`, and its rows are the solver's dense output at the
+//! The scenario gives the inputs; the run goes on to the recording's last time, even
+//! past the scenario's `duration_s` (its solver steps as `simulate`'s do, aiming at
+//! the later of the two ends, so the two give the same values), and its rows are the solver's dense output at the
 //! recording's times ([`crate::sim::solver::RowGrid::at`]), so a residual does not
 //! depend on where the solver stepped. A scenario's `stop_at` still ends the run (a lab
-//! test ends when its stop switch trips): the run's last row then stands for the
-//! recording's later times. Were the run to go on past its stop instead, the motor's
+//! test ends when its stop switch trips): the state at the stop then stands for the
+//! recording's later times (as the last row of `simulate`'s CSV is that state). Were the run to go on past its stop instead, the motor's
 //! reversal at the trip (−7 A against +6 A recorded) would put a residual on each
 //! sample between the simulated and the recorded trip, a staircase in the parameters
 //! with spurious minima between its steps.

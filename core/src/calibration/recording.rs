@@ -77,7 +77,7 @@ impl Recording {
             .from_path(path)
             .map_err(|e| bad(0, format!("cannot read it: {e}")))?;
         let headers = reader.headers().map_err(|e| bad(1, e.to_string()))?.clone();
-        let header_line = reader.position().line().max(1);
+        let header_line = headers.position().map_or(1, |p| p.line()).max(1);
         let time_factor = match headers.get(0) {
             Some("time_s") => 1.0,
             Some("time_ms") => 1e-3,
