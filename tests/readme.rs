@@ -65,7 +65,7 @@ fn every_knuckle_command_the_readme_shows_runs() {
     );
     let found = commands(&readme());
     assert!(found.len() >= 12, "{found:?}");
-    for subcommand in ["kinematics", "simulate", "scenarios", "parameters", "sweep", "studies", "fmu"] {
+    for subcommand in ["kinematics", "simulate", "scenarios", "parameters", "sweep", "studies", "fmu", "calibrate"] {
         assert!(found.iter().any(|c| c.starts_with(&format!("knuckle {subcommand}"))), "no example of {subcommand}");
     }
     for command in &found {

@@ -67,15 +67,40 @@ pub struct Recording {
     pub ignored: Vec<String>,
 }
 
+/// The recordings of `examples/calibration/`, built in by name (as the scenarios are):
+/// `--recording lab-test-1` reads the file's copy compiled into the program.
+pub const BUILT_IN: [(&str, &str); 2] = [
+    ("lab-test-1", include_str!("../../../examples/calibration/lab-test-1.csv")),
+    ("lab-test-3", include_str!("../../../examples/calibration/lab-test-3.csv")),
+];
+
 impl Recording {
+    /// The built-in recording `name` ([`BUILT_IN`]), if there is one.
+    pub fn built_in(name: &str, at_sea: bool) -> Option<Result<Recording, CalibrationError>> {
+        let (_, text) = BUILT_IN.iter().find(|(n, _)| *n == name)?;
+        let path = PathBuf::from(format!("examples/calibration/{name}.csv"));
+        Some(Recording::parse(csv::ReaderBuilder::new(), text.as_bytes(), &path, at_sea))
+    }
+
     /// Reads `path`, with the output table of a run at sea (`at_sea`) or not.
     pub fn read(path: &Path, at_sea: bool) -> Result<Recording, CalibrationError> {
+        let file = std::fs::File::open(path).map_err(|e| CalibrationError::Recording {
+            path: path.to_path_buf(),
+            line: 0,
+            message: format!("cannot read it: {e}"),
+        })?;
+        Recording::parse(csv::ReaderBuilder::new(), file, path, at_sea)
+    }
+
+    /// Parses the CSV from `input`, named `path` in errors.
+    fn parse(
+        mut builder: csv::ReaderBuilder,
+        input: impl std::io::Read,
+        path: &Path,
+        at_sea: bool,
+    ) -> Result<Recording, CalibrationError> {
         let bad = |line: u64, message: String| CalibrationError::Recording { path: path.to_path_buf(), line, message };
-        let mut reader = csv::ReaderBuilder::new()
-            .comment(Some(b'#'))
-            .trim(csv::Trim::All)
-            .from_path(path)
-            .map_err(|e| bad(0, format!("cannot read it: {e}")))?;
+        let mut reader = builder.comment(Some(b'#')).trim(csv::Trim::All).from_reader(input);
         let headers = reader.headers().map_err(|e| bad(1, e.to_string()))?.clone();
         let header_line = headers.position().map_or(1, |p| p.line()).max(1);
         let time_factor = match headers.get(0) {

@@ -13,7 +13,8 @@ use crate::io::figure::{Figure, Panel, Series, Style, PALETTE};
 pub struct CalibrateArgs {
     /// The recording: a CSV of `time_s` and any of the output table's columns (`knuckle
     /// simulate --help`), in their units or in deg, counts (500 per turn, table 5.19),
-    /// mm, mA, ... (docs/calibration.md).
+    /// mm, mA, ... (docs/calibration.md); or `lab-test-1`, `lab-test-3`, the built-in
+    /// recordings of examples/calibration/.
     #[arg(long, value_name = "CSV")]
     pub recording: std::path::PathBuf,
     /// The scenario that gives the inputs the crane saw: built in (`knuckle scenarios`)
@@ -93,7 +94,14 @@ pub fn calibrate_command(args: &CalibrateArgs) -> Result<String, CliError> {
     if args.starts == 0 || args.max_runs == 0 {
         return Err(CliError::BadArgument("--starts and --max-runs are at least 1".into()));
     }
-    let recording = Recording::read(&args.recording, scenario.sea.is_some()).map_err(calibration_error)?;
+    let at_sea = scenario.sea.is_some();
+    let given = args.recording.to_string_lossy();
+    let recording = if names_a_file(&given, |n| Recording::built_in(n, at_sea).is_some()) {
+        Recording::read(&args.recording, at_sea)
+    } else {
+        Recording::built_in(&given, at_sea).unwrap_or_else(|| Recording::read(&args.recording, at_sea))
+    }
+    .map_err(calibration_error)?;
     let setup = CalibrationSetup {
         scenario: scenario.clone(),
         configuration: args.config.clone(),
