@@ -14,15 +14,8 @@ use knuckle::scenario::Scenario;
 
 fn fit(scenario: &str, file: &str, fit: &[&str], fixed: &[(&str, f64)]) -> impl Fn() -> f64 {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/calibration").join(file);
-    let setup = CalibrationSetup {
-        scenario: Scenario::built_in(scenario).unwrap(),
-        configuration: None,
-        fixed: fixed.iter().map(|(n, v)| (n.to_string(), *v)).collect(),
-        fit: fit.iter().map(|s| s.to_string()).collect(),
-        weights: Vec::new(),
-        starts: 1,
-        max_runs: 400,
-    };
+    let mut setup = CalibrationSetup::new(Scenario::built_in(scenario).unwrap(), fit);
+    setup.fixed = fixed.iter().map(|(n, v)| (n.to_string(), *v)).collect();
     move || {
         let recording = Recording::read(&path, false).unwrap();
         calibrate(&setup, &recording).unwrap().parameters[0].value

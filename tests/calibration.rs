@@ -16,19 +16,23 @@ fn example(file: &str) -> PathBuf {
 }
 
 fn setup(scenario: &str, fit: &[&str], fixed: &[(&str, f64)]) -> CalibrationSetup {
-    CalibrationSetup {
-        scenario: Scenario::built_in(scenario).unwrap(),
-        configuration: None,
-        fixed: fixed.iter().map(|(n, v)| (n.to_string(), *v)).collect(),
-        fit: fit.iter().map(|s| s.to_string()).collect(),
-        weights: Vec::new(),
-        starts: 1,
-        max_runs: 400,
-    }
+    let mut setup = CalibrationSetup::new(Scenario::built_in(scenario).unwrap(), fit);
+    setup.fixed = fixed.iter().map(|(n, v)| (n.to_string(), *v)).collect();
+    setup
 }
 
 fn knuckle(args: &[&str]) -> std::process::Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_knuckle")).args(args).output().unwrap()
+}
+
+/// `knuckle calibrate` of lab test 1's example recording with the tied screw friction
+/// into `out`, and `extra` arguments.
+fn calibrate_lab_test_1(out: &str, extra: &[&str]) -> std::process::Output {
+    let rec = example("lab-test-1.csv");
+    let mut args = vec!["calibrate", "--recording", rec.to_str().unwrap(), "--scenario", "lab-test-1"];
+    args.extend(["--fit", "TS_mu_s=TS_mu_c", "--out", out]);
+    args.extend(extra);
+    knuckle(&args)
 }
 
 /// Table 6.2's μ = 0.0023 raised 30 %, the truth of `examples/calibration/lab-test-1.csv`.
@@ -136,18 +140,7 @@ fn a_calibrated_parameter_file_reproduces_the_residual_rms() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().to_str().unwrap();
     let rec = example("lab-test-1.csv");
-    let c = knuckle(&[
-        "calibrate",
-        "--recording",
-        rec.to_str().unwrap(),
-        "--scenario",
-        "lab-test-1",
-        "--fit",
-        "TS_mu_s=TS_mu_c",
-        "--out",
-        out,
-        "--json",
-    ]);
+    let c = calibrate_lab_test_1(out, &["--json"]);
     assert_eq!(c.status.code(), Some(0), "{}", String::from_utf8_lossy(&c.stderr));
     let json: serde_json::Value = serde_json::from_slice(&c.stdout).unwrap();
     assert_eq!(json["converged"], true);
@@ -282,20 +275,7 @@ fn bad_recordings_fits_and_parameter_files_are_refused() {
 fn a_fit_out_of_its_budget_writes_its_files_marked_unconverged() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let rec = example("lab-test-1.csv");
-    let c = knuckle(&[
-        "calibrate",
-        "--recording",
-        rec.to_str().unwrap(),
-        "--scenario",
-        "lab-test-1",
-        "--fit",
-        "TS_mu_s=TS_mu_c",
-        "--max-runs",
-        "4",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let c = calibrate_lab_test_1(out.to_str().unwrap(), &["--max-runs", "4"]);
     let stderr = String::from_utf8_lossy(&c.stderr);
     assert_eq!(c.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("did not converge"), "{stderr}");

@@ -52,6 +52,23 @@ pub struct CalibrationSetup {
     pub max_runs: usize,
 }
 
+impl CalibrationSetup {
+    /// The parameters `fit` of `scenario` with its own configuration and parameters, every
+    /// column of weight 1, one start and a budget of 400 runs (`knuckle calibrate`'s
+    /// defaults).
+    pub fn new(scenario: Scenario, fit: &[&str]) -> CalibrationSetup {
+        CalibrationSetup {
+            scenario,
+            configuration: None,
+            fixed: Vec::new(),
+            fit: fit.iter().map(|s| s.to_string()).collect(),
+            weights: Vec::new(),
+            starts: 1,
+            max_runs: 400,
+        }
+    }
+}
+
 /// A fitted parameter.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FittedParameter {
