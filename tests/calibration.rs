@@ -119,6 +119,31 @@ fn mu_s_and_mu_c_apart_from_lab_test_1_are_reported_not_identifiable() {
     assert!((0.5 * (s.value + c.value) / SCREW_TRUTH - 1.0).abs() < 0.03, "{} {}", s.value, c.value);
 }
 
+/// More starts: each is run from its own point (the first the parameters as set, the
+/// others spread over a factor of two either side), and the fit keeps the lowest sum of
+/// squares. A weight of 0 leaves a column out: the current alone still gives μ.
+#[test]
+fn starts_are_spread_and_the_best_kept_and_weights_weigh() {
+    let recording = Recording::read(&example("lab-test-1.csv"), false).unwrap();
+    let mut s = setup("lab-test-1", &["TS_mu_s=TS_mu_c"], &[]);
+    s.starts = 3;
+    let fit = calibrate(&s, &recording).unwrap();
+    assert_eq!(fit.starts.len(), 3);
+    assert_eq!(fit.starts[0].start, [0.0023]);
+    for o in &fit.starts[1..] {
+        assert!(o.start[0] >= 0.0023 / 2.0 && o.start[0] <= 0.0023 * 2.0 && o.start[0] != 0.0023, "{:?}", o.start);
+    }
+    let best = fit.starts.iter().map(|o| o.sum_of_squares).fold(f64::INFINITY, f64::min);
+    let kept = fit.starts.iter().find(|o| o.sum_of_squares == best).unwrap();
+    assert_eq!(fit.parameters[0].value, kept.end[0]);
+    s.starts = 1;
+    s.weights = vec![("theta2_rad".into(), 0.0)];
+    let current_only = calibrate(&s, &recording).unwrap();
+    let p = &current_only.parameters[0];
+    assert!((p.value / SCREW_TRUTH - 1.0).abs() < 0.03, "{}", p.value);
+    assert_ne!(p.value, fit.parameters[0].value);
+}
+
 /// Acceptance: the slewing ring's μc from lab-test-3 (table 6.3's 0.06 the truth), the
 /// fit started at 0.045, within 3 % and two standard errors.
 #[test]

@@ -392,7 +392,7 @@ impl<'a> Evaluator<'a> {
         DVector::from_vec(r)
     }
 
-    /// Start `k`: the parameters as set for 0, else the k-th Halton point of the box
+    /// Start `k`: the parameters as set for 0, else the (k + 1)-th Halton point of the box
     /// [start/2, 2 start] (clamped to the ranges; a zero start spreads over its range's
     /// first tenth).
     fn spread_start(&self, k: usize) -> Vec<f64> {
@@ -405,7 +405,8 @@ impl<'a> Evaluator<'a> {
             .zip(&self.bounds)
             .enumerate()
             .map(|(i, (&p0, &[a, b]))| {
-                let h = halton(k, PRIMES[i % PRIMES.len()]);
+                // From the second element on: the first of base 2, ½, is the start itself.
+                let h = halton(k + 1, PRIMES[i % PRIMES.len()]);
                 let inside = 1e-3 * (b - a);
                 let p = if p0.abs() > inside { p0 * 4f64.powf(h - 0.5) } else { a + 0.1 * (b - a) * h };
                 p.clamp(a + inside, b - inside)
