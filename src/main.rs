@@ -86,7 +86,7 @@ fn main() -> ExitCode {
         Err(knuckle::cli::CliError::NotConverged { report }) => {
             use std::io::Write;
             let _ = std::io::stdout().lock().write_all(report.as_bytes());
-            error_line("the fit did not converge within its budget; its files are written, marked as unconverged");
+            error_line("the fit did not converge (its report says why); its files are written, marked as unconverged");
             ExitCode::from(1)
         }
         Err(e) => {

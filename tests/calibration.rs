@@ -144,6 +144,23 @@ fn starts_are_spread_and_the_best_kept_and_weights_weigh() {
     assert_ne!(p.value, fit.parameters[0].value);
 }
 
+/// A start where the screw never breaks away (μ = 0.006: the stalled motor cannot turn
+/// it) has no gradient: the fit says it did not converge and why; spread starts reach
+/// the truth from there.
+#[test]
+fn a_start_without_a_gradient_is_not_converged_and_spread_starts_leave_it() {
+    let recording = Recording::read(&example("lab-test-1.csv"), false).unwrap();
+    let mut s = setup("lab-test-1", &["TS_mu_s=TS_mu_c"], &[("TS_mu_s", 0.006), ("TS_mu_c", 0.006)]);
+    let stuck = calibrate(&s, &recording).unwrap();
+    assert!(!stuck.converged);
+    assert!(stuck.termination.contains("do not depend on TS_mu_s=TS_mu_c"), "{}", stuck.termination);
+    assert_eq!(stuck.parameters[0].value, 0.006);
+    s.starts = 4;
+    let spread = calibrate(&s, &recording).unwrap();
+    assert!(spread.converged, "{}", spread.termination);
+    assert!((spread.parameters[0].value / SCREW_TRUTH - 1.0).abs() < 0.03, "{}", spread.parameters[0].value);
+}
+
 /// Acceptance: the slewing ring's μc from lab-test-3 (table 6.3's 0.06 the truth), the
 /// fit started at 0.045, within 3 % and two standard errors.
 #[test]

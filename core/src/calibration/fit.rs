@@ -167,9 +167,21 @@ pub fn calibrate(setup: &CalibrationSetup, recording: &Recording) -> Result<Cali
             best = Some((ssq, end, converged, why));
         }
     }
-    let (_, p, converged, termination) = best.expect("one start at least");
+    let (_, p, mut converged, mut termination) = best.expect("one start at least");
     let after = eval.simulate(&p).map_err(CalibrationError::Run)?;
     let (errors, correlation, mut warnings) = eval.uncertainty(&p, &after);
+    // A parameter without a gradient at the end (a screw that never breaks away) has
+    // stopped the fit, not converged it.
+    let flat: Vec<&str> =
+        setup.fit.iter().zip(&errors).filter(|(_, e)| e.is_infinite()).map(|(n, _)| n.as_str()).collect();
+    if !flat.is_empty() {
+        converged = false;
+        termination = format!(
+            "not converged: the recorded columns do not depend on {} where the fit ended (no gradient: start \
+             elsewhere, or spread the starts with --starts)",
+            flat.join(", ")
+        );
+    }
     for (i, name) in setup.fit.iter().enumerate() {
         let [a, b] = eval.bounds[i];
         if p[i] <= a + 1e-9 * (b - a) || p[i] >= b - 1e-9 * (b - a) {
@@ -428,10 +440,19 @@ impl<'a> Evaluator<'a> {
         let (ssq, p) = problem.best.into_inner().unwrap_or((f64::INFINITY, p0.to_vec()));
         let failure = problem.failure.into_inner();
         let converged = report.termination.was_successful();
-        let why = match (&report.termination, failure) {
+        let mut why = match (&report.termination, failure) {
             (TerminationReason::User(_), Some(f)) => f,
             (t, _) => termination_text(t),
         };
+        let stepped_back = problem.stepped_back.into_inner();
+        if converged && !stepped_back.is_empty() {
+            why.push_str(&format!(
+                "; it stepped back from {} trial point{} whose run failed, the first: {}",
+                stepped_back.len(),
+                if stepped_back.len() == 1 { "" } else { "s" },
+                stepped_back[0]
+            ));
+        }
         (p, ssq, converged, why)
     }
 
@@ -572,6 +593,8 @@ struct Problem<'e, 'a> {
     best: RefCell<Option<(f64, Vec<f64>)>>,
     /// Why an evaluation failed.
     failure: RefCell<Option<String>>,
+    /// The trial points whose runs failed, and why.
+    stepped_back: RefCell<Vec<String>>,
 }
 
 impl<'e, 'a> Problem<'e, 'a> {
@@ -584,6 +607,7 @@ impl<'e, 'a> Problem<'e, 'a> {
             cache: RefCell::new(None),
             best: RefCell::new(None),
             failure: RefCell::new(None),
+            stepped_back: RefCell::new(Vec::new()),
         }
     }
 
@@ -593,7 +617,7 @@ impl<'e, 'a> Problem<'e, 'a> {
     }
 
     /// The residuals at parameters `p`, counted against the budget; `None` (and why
-    /// kept) if the run failed or the budget is spent.
+    /// kept in `failure`) if the run failed or the budget is spent.
     fn run(&self, p: &[f64]) -> Option<DVector<f64>> {
         if self.eval.runs.get() >= self.max_runs {
             *self.failure.borrow_mut() = Some(format!("not converged: the budget of {} runs is spent", self.max_runs));
@@ -618,8 +642,9 @@ impl<'e, 'a> Problem<'e, 'a> {
                     .zip(p)
                     .map(|(n, v)| format!("{n} = {}", crate::naming::number(*v)))
                     .collect();
-                *self.failure.borrow_mut() =
-                    Some(format!("not converged: the run at {} failed: {e}", shown.join(", ")));
+                let why = format!("the run at {} failed: {e}", shown.join(", "));
+                *self.failure.borrow_mut() = Some(format!("not converged: {why}"));
+                self.stepped_back.borrow_mut().push(why);
                 None
             }
         }
@@ -638,6 +663,10 @@ impl<'e, 'a> Problem<'e, 'a> {
     }
 }
 
+/// How much worse than the last good point a trial point whose run failed is made to
+/// look, so that LM rejects the step and shrinks its trust region instead of ending.
+const FAILED_RUN_PENALTY: f64 = 1e3;
+
 impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_, '_> {
     type ResidualStorage = Owned<f64, Dyn>;
     type JacobianStorage = Owned<f64, Dyn, Dyn>;
@@ -652,7 +681,14 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_, '_> {
     }
 
     fn residuals(&self) -> Option<DVector<f64>> {
-        self.residuals_at(&self.x)
+        let budget_left = self.eval.runs.get() < self.max_runs;
+        match self.residuals_at(&self.x) {
+            Some(r) => Some(r),
+            // A trial point whose run failed (a friction beyond which the threads' forces
+            // have no solution, say): a step back, from the last good point's residuals.
+            None if budget_left => self.cache.borrow().as_ref().map(|(_, r)| r * FAILED_RUN_PENALTY),
+            None => None,
+        }
     }
 
     fn jacobian(&self) -> Option<DMatrix<f64>> {
