@@ -43,8 +43,8 @@ pub struct CalibrateArgs {
     /// either side (for a fit that is not convex).
     #[arg(long, default_value_t = 1, value_name = "N")]
     pub starts: usize,
-    /// The most runs the fit may take over all starts; beyond it the fit ends unconverged
-    /// with the best point so far.
+    /// The most runs the fit may take over all starts (the standard errors take two more
+    /// per parameter); beyond it the fit ends unconverged with the best point so far.
     #[arg(long, default_value_t = 400, value_name = "RUNS")]
     pub max_runs: usize,
     /// Directory for the outputs (created if missing).

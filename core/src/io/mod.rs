@@ -1,7 +1,8 @@
 //! What a run writes: the one table of [`outputs`] (name, unit, description, how each is
 //! computed from a sample) that drives the [`csv`] file, the [`figure`] and the
 //! [`summary`] line, and the run's [`manifest`]; the wire's nodes in their own
-//! [`wire_table`]; files are written through [`atomic`] renames.
+//! [`wire_table`]; the [`parameter_file`]s of `calibrate` and `simulate --params`; files
+//! are written through [`atomic`] renames.
 
 pub mod atomic;
 pub mod compare;
