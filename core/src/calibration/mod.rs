@@ -26,6 +26,18 @@
 //! sample between the simulated and the recorded trip, a staircase in the parameters
 //! with spurious minima between its steps.
 
+//!
+//! ```no_run
+//! use knuckle_core::calibration::{calibrate, CalibrationSetup, Recording};
+//! use knuckle_core::scenario::Scenario;
+//!
+//! let recording = Recording::read("run.csv".as_ref(), false)?;
+//! let setup = CalibrationSetup::new(Scenario::built_in("lab-test-1").unwrap(), &["TS_mu_s=TS_mu_c"]);
+//! let fit = calibrate(&setup, &recording)?;
+//! println!("{} ± {}", fit.parameters[0].value, fit.parameters[0].standard_error);
+//! # Ok::<(), knuckle_core::calibration::CalibrationError>(())
+//! ```
+
 pub mod fit;
 pub mod recording;
 pub mod synthetic;
