@@ -104,8 +104,10 @@ fn the_screw_friction_is_recovered_from_a_noisy_lab_test_1_recording() {
 /// Acceptance: μs and μc apart from the same recording are not identifiable. In eq.
 /// 4.24 as printed the sliding level is ½(μs + μc), and lab-test-1's thread breaks
 /// away within a sample of the start, so the run might as well never stick: the
-/// estimates' correlation is below −0.99 and the warning names both, while their mean,
-/// the combination the recording does fix, is the truth within 3 %.
+/// estimates' correlation is below −0.99 and the warning names both. The fit moves
+/// from the start (μs = μc = 0.0023) only along the combination the recording fixes,
+/// so each comes out at the truth within 3 % and two standard errors, as the issue's
+/// first acceptance point asks of `--fit TS_mu_s,TS_mu_c`.
 #[test]
 fn mu_s_and_mu_c_apart_from_lab_test_1_are_reported_not_identifiable() {
     let recording = Recording::read(&example("lab-test-1.csv"), false).unwrap();
@@ -115,8 +117,11 @@ fn mu_s_and_mu_c_apart_from_lab_test_1_are_reported_not_identifiable() {
     assert_eq!(fit.correlation[(1, 0)], rho);
     let warning = fit.warnings.iter().find(|w| w.contains("not identifiable")).expect("a warning");
     assert!(warning.contains("TS_mu_s") && warning.contains("TS_mu_c"), "{warning}");
-    let (s, c) = (&fit.parameters[0], &fit.parameters[1]);
-    assert!((0.5 * (s.value + c.value) / SCREW_TRUTH - 1.0).abs() < 0.03, "{} {}", s.value, c.value);
+    assert!(fit.warnings.iter().any(|w| w.contains("the least change")), "{:?}", fit.warnings);
+    for p in &fit.parameters {
+        assert!((p.value / SCREW_TRUTH - 1.0).abs() < 0.03, "{}: {}", p.name, p.value);
+        assert!((p.value - SCREW_TRUTH).abs() < 2.0 * p.standard_error, "{} ± {}", p.value, p.standard_error);
+    }
 }
 
 /// More starts: each is run from its own point (the first the parameters as set, the

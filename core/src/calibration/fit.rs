@@ -143,13 +143,31 @@ pub struct Calibration {
 /// The relative forward-difference step of the sensitivities.
 const STEP: f64 = 1e-3;
 
+/// The eigenvalue of the normalised JᵀJ, relative to its largest, below which the
+/// recording does not determine a direction: a pair's correlation beyond ±0.99.
+const UNDETERMINED: f64 = 0.005;
+
+/// What the Jacobian at the optimum says.
+struct Uncertainty {
+    errors: Vec<f64>,
+    correlation: DMatrix<f64>,
+    warnings: Vec<String>,
+    /// The directions the recording does not determine, as unit vectors of the
+    /// parameters scaled by their columns' norms (u = ‖J_j‖ p_j).
+    undetermined: Vec<DVector<f64>>,
+    /// ‖J_j‖, the scale of u.
+    norms: Vec<f64>,
+    /// The residuals' variance s².
+    s2: f64,
+}
+
 /// Fits `setup` to `recording`.
 pub fn calibrate(setup: &CalibrationSetup, recording: &Recording) -> Result<Calibration, CalibrationError> {
     let eval = Evaluator::new(setup, recording)?;
     let start: Vec<f64> = eval.start.clone();
     let before = eval.simulate(&start).map_err(CalibrationError::Run)?;
     let mut outcomes = Vec::new();
-    let mut best: Option<(f64, Vec<f64>, bool, String)> = None;
+    let mut best: Option<(f64, Vec<f64>, bool, String, Vec<f64>)> = None;
     for k in 0..setup.starts.max(1) {
         if k > 0 && eval.runs.get() >= setup.max_runs {
             break;
@@ -164,12 +182,18 @@ pub fn calibrate(setup: &CalibrationSetup, recording: &Recording) -> Result<Cali
             converged,
         });
         if best.as_ref().is_none_or(|(b, ..)| ssq < *b) {
-            best = Some((ssq, end, converged, why));
+            best = Some((ssq, end, converged, why, outcomes.last().expect("pushed").start.clone()));
         }
     }
-    let (_, p, mut converged, mut termination) = best.expect("one start at least");
-    let after = eval.simulate(&p).map_err(CalibrationError::Run)?;
-    let (errors, correlation, mut warnings) = eval.uncertainty(&p, &after);
+    let (_, mut p, mut converged, mut termination, from) = best.expect("one start at least");
+    let mut after = eval.simulate(&p).map_err(CalibrationError::Run)?;
+    let mut u = eval.uncertainty(&p, &after);
+    if let Some((q, at, note)) = eval.least_change(&from, &p, &after, &u) {
+        (p, after) = (q, at);
+        u = eval.uncertainty(&p, &after);
+        u.warnings.push(note);
+    }
+    let Uncertainty { errors, correlation, mut warnings, .. } = u;
     // A parameter without a gradient at the end (a screw that never breaks away) has
     // stopped the fit, not converged it.
     let flat: Vec<&str> =
@@ -457,8 +481,8 @@ impl<'a> Evaluator<'a> {
     }
 
     /// The standard errors and correlations at `p` (whose columns are `at`), and the
-    /// parameters the recording does not determine.
-    fn uncertainty(&self, p: &[f64], at: &[Vec<f64>]) -> (Vec<f64>, DMatrix<f64>, Vec<String>) {
+    /// parameters and directions the recording does not determine.
+    fn uncertainty(&self, p: &[f64], at: &[Vec<f64>]) -> Uncertainty {
         let n = p.len();
         let r = self.residuals(at);
         let m = r.len();
@@ -538,7 +562,52 @@ impl<'a> Evaluator<'a> {
                 ));
             }
         }
-        (errors, correlation, warnings)
+        // The directions the recording does not determine: |ρ| > 0.99 for a pair is an
+        // eigenvalue ratio (1 − |ρ|)/(1 + |ρ|) below 0.005.
+        let undetermined = (0..n)
+            .filter(|&k| eigen.eigenvalues[k] < UNDETERMINED * largest)
+            .map(|k| eigen.eigenvectors.column(k).into_owned())
+            .collect();
+        Uncertainty { errors, correlation, warnings, undetermined, norms, s2 }
+    }
+
+    /// Where the recording leaves directions undetermined, the fit from `from` to `p`
+    /// taken back to its least change in them (the minimum-norm solution of the
+    /// linearised problem, in the scaled parameters u): only the combinations the
+    /// recording fixes move. Kept, with a note, if its run costs no more than one unit
+    /// of the residuals' variance s² in the sum of squares: LM's wandering along a
+    /// valley floor roughened by the runs' tolerances and the recording's noise says
+    /// nothing about the parameters.
+    fn least_change(
+        &self,
+        from: &[f64],
+        p: &[f64],
+        at: &[Vec<f64>],
+        u: &Uncertainty,
+    ) -> Option<(Vec<f64>, Vec<Vec<f64>>, String)> {
+        if u.undetermined.is_empty() || u.norms.contains(&0.0) {
+            return None;
+        }
+        let mut du = DVector::from_iterator(p.len(), (0..p.len()).map(|j| u.norms[j] * (p[j] - from[j])));
+        for v in &u.undetermined {
+            du -= v * v.dot(&du);
+        }
+        let q: Vec<f64> =
+            (0..p.len()).map(|j| (from[j] + du[j] / u.norms[j]).clamp(self.bounds[j][0], self.bounds[j][1])).collect();
+        let simulated = self.simulate(&q).ok()?;
+        let (old, new) = (self.residuals(at).norm_squared(), self.residuals(&simulated).norm_squared());
+        if new > old + u.s2 {
+            return None;
+        }
+        let shown: Vec<String> = self.setup.fit.iter().zip(&q).map(|(n, v)| format!("{n} = {v:.5e}")).collect();
+        let note = format!(
+            "the fit moved from its start only along what the recording determines, to {} (the least change; \
+             its sum of squares {new:.5e}, where LM ended {old:.5e}, at most one residual variance {:.2e} more is \
+             allowed)",
+            shown.join(", "),
+            u.s2
+        );
+        Some((q, simulated, note))
     }
 
     /// The difference step of parameter `j` at `p`.
