@@ -166,26 +166,20 @@ pub fn calibrate(setup: &CalibrationSetup, recording: &Recording) -> Result<Cali
     let eval = Evaluator::new(setup, recording)?;
     let start: Vec<f64> = eval.start.clone();
     let before = eval.simulate(&start).map_err(CalibrationError::Run)?;
-    let mut outcomes = Vec::new();
-    let mut best: Option<(f64, Vec<f64>, bool, String, Vec<f64>)> = None;
+    let mut outcomes: Vec<StartOutcome> = Vec::new();
     for k in 0..setup.starts.max(1) {
         if k > 0 && eval.runs.get() >= setup.max_runs {
             break;
         }
         let p0 = eval.spread_start(k);
-        let (end, ssq, converged, why) = eval.minimise(&p0, setup.max_runs);
-        outcomes.push(StartOutcome {
-            start: p0,
-            end: end.clone(),
-            sum_of_squares: ssq,
-            termination: why.clone(),
-            converged,
-        });
-        if best.as_ref().is_none_or(|(b, ..)| ssq < *b) {
-            best = Some((ssq, end, converged, why, outcomes.last().expect("pushed").start.clone()));
-        }
+        let (end, sum_of_squares, converged, termination) = eval.minimise(&p0, setup.max_runs);
+        outcomes.push(StartOutcome { start: p0, end, sum_of_squares, termination, converged });
     }
-    let (_, mut p, mut converged, mut termination, from) = best.expect("one start at least");
+    // The best start: the first of the lowest sums of squares.
+    let best =
+        outcomes.iter().min_by(|a, b| a.sum_of_squares.total_cmp(&b.sum_of_squares)).expect("one start at least");
+    let (mut p, mut converged, mut termination, from) =
+        (best.end.clone(), best.converged, best.termination.clone(), best.start.clone());
     let mut after = eval.simulate(&p).map_err(CalibrationError::Run)?;
     let mut u = eval.uncertainty(&p, &after);
     if let Some((q, at, note)) = eval.least_change(&from, &p, &after, &u) {
