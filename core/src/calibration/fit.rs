@@ -29,7 +29,7 @@ use nalgebra::{DMatrix, DVector, Dyn, Owned};
 
 use super::recording::Recording;
 use super::CalibrationError;
-use crate::scenario::run::{record, stop_flag};
+use crate::scenario::run::{record, stopped};
 use crate::scenario::Scenario;
 use crate::sim::solver::{RowGrid, Sampled};
 
@@ -166,13 +166,16 @@ pub fn calibrate(setup: &CalibrationSetup, recording: &Recording) -> Result<Cali
     let eval = Evaluator::new(setup, recording)?;
     let start: Vec<f64> = eval.start.clone();
     let before = eval.simulate(&start).map_err(CalibrationError::Run)?;
+    let before_residuals = eval.residuals(&before);
     let mut outcomes: Vec<StartOutcome> = Vec::new();
     for k in 0..setup.starts.max(1) {
         if k > 0 && eval.runs.get() >= setup.max_runs {
             break;
         }
         let p0 = eval.spread_start(k);
-        let (end, sum_of_squares, converged, termination) = eval.minimise(&p0, setup.max_runs);
+        // The first start is the one the run before the fit has evaluated.
+        let known = (k == 0).then_some(&before_residuals);
+        let (end, sum_of_squares, converged, termination) = eval.minimise(&p0, known, setup.max_runs);
         outcomes.push(StartOutcome { start: p0, end, sum_of_squares, termination, converged });
     }
     // The best start: the first of the lowest sums of squares.
@@ -367,15 +370,12 @@ impl<'a> Evaluator<'a> {
         // The state where the scenario's stop ended the run.
         let mut at_stop: Option<Vec<f64>> = None;
         sim.advance_sampled(self.scenario.duration, &mut grid, |crane, t, x, sampled| {
-            let stopped = sampled == Sampled::Step && {
-                let modes = crane.discrete_state().modes;
-                stop_at.is_some_and(|s| modes.is_some_and(|m| stop_flag(&m, s)))
-            };
-            if sampled != Sampled::Row && !stopped {
+            let ends_here = sampled == Sampled::Step && stopped(crane, stop_at);
+            if sampled != Sampled::Row && !ends_here {
                 return true;
             }
             match record(crane, t, x) {
-                Ok(s) if stopped => {
+                Ok(s) if ends_here => {
                     at_stop = Some(columns.iter().map(|c| c.quantity.value(&s)).collect());
                     false
                 }
@@ -444,10 +444,14 @@ impl<'a> Evaluator<'a> {
             .collect()
     }
 
-    /// Levenberg-Marquardt from `p0`: where it ended, the sum of squares there, whether
-    /// it converged and why it ended.
-    fn minimise(&self, p0: &[f64], max_runs: usize) -> (Vec<f64>, f64, bool, String) {
+    /// Levenberg-Marquardt from `p0`, whose residuals are `known` if they have been
+    /// evaluated: where it ended, the sum of squares there, whether it converged and why
+    /// it ended.
+    fn minimise(&self, p0: &[f64], known: Option<&DVector<f64>>, max_runs: usize) -> (Vec<f64>, f64, bool, String) {
         let problem = Problem::new(self, p0, max_runs);
+        if let Some(r) = known {
+            problem.remember(p0, r);
+        }
         let (problem, report) = LevenbergMarquardt::new()
             .with_ftol(1e-8)
             .with_xtol(1e-8)
@@ -674,6 +678,12 @@ impl<'e, 'a> Problem<'e, 'a> {
         }
     }
 
+    /// Takes `r` as the residuals at the start `p0` (x = 1), without a run.
+    fn remember(&self, p0: &[f64], r: &DVector<f64>) {
+        *self.best.borrow_mut() = Some((r.norm_squared(), p0.to_vec()));
+        *self.cache.borrow_mut() = Some((self.x.clone(), r.clone()));
+    }
+
     /// The parameters at `x`, projected into their ranges.
     fn external(&self, x: &DVector<f64>) -> Vec<f64> {
         x.iter().zip(&self.scale).zip(&self.eval.bounds).map(|((&x, &s), &[a, b])| (x * s).clamp(a, b)).collect()
@@ -771,5 +781,59 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_, '_> {
             jacobian.set_column(j, &((rj - &r) * (dp_dx / h)));
         }
         Some(jacobian)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Lab test 1's recording fitted in `A1Min`, the lower actuator's shortest length,
+    /// started at 0.70 m: the initial pose puts the actuator at 709.3 mm, so a trial
+    /// point above that has no run (the scenario's pose is outside the stroke).
+    fn a1min_setup() -> (CalibrationSetup, Recording) {
+        let mut setup = CalibrationSetup::new(Scenario::built_in("lab-test-1").unwrap(), &["A1Min"]);
+        setup.fixed = vec![("A1Min".into(), 0.70)];
+        (setup, Recording::built_in("lab-test-1", false).unwrap().unwrap())
+    }
+
+    #[test]
+    fn a_trial_point_whose_run_fails_is_a_step_back_from_the_last_good_residuals() {
+        let (setup, recording) = a1min_setup();
+        let eval = Evaluator::new(&setup, &recording).unwrap();
+        assert_eq!(eval.start, [0.70]);
+        let mut problem = Problem::new(&eval, &eval.start, 100);
+        let good = problem.residuals().expect("the start runs");
+        assert!(good.norm() > 0.0);
+        // 0.72 m: outside the stroke at the initial pose.
+        problem.set_params(&DVector::from_element(1, 0.72 / 0.70));
+        let stepped = problem.residuals().expect("a step back, not the end of the fit");
+        assert_eq!(stepped, &good * FAILED_RUN_PENALTY);
+        let why = problem.stepped_back.borrow().clone();
+        assert_eq!(why.len(), 1);
+        assert!(
+            why[0].starts_with("the run at A1Min = 0.72") && why[0].contains("outside its stroke 720.0-946.0 mm"),
+            "{why:?}"
+        );
+        // With the budget spent a failure ends the fit.
+        let spent = Problem::new(&eval, &eval.start, eval.runs.get());
+        assert!(spent.residuals().is_none());
+        assert!(spent.failure.borrow().as_deref().is_some_and(|f| f.contains("budget")));
+    }
+
+    #[test]
+    fn a_start_the_run_before_the_fit_evaluated_is_not_run_again() {
+        let (setup, recording) = a1min_setup();
+        let eval = Evaluator::new(&setup, &recording).unwrap();
+        let before = eval.residuals(&eval.simulate(&eval.start).unwrap());
+        let runs = eval.runs.get();
+        let problem = Problem::new(&eval, &eval.start, 100);
+        problem.remember(&eval.start, &before);
+        assert_eq!(problem.residuals().unwrap(), before);
+        assert_eq!(eval.runs.get(), runs, "no run taken");
+        // And the same as the start's own run.
+        let fresh = Problem::new(&eval, &eval.start, 100);
+        assert_eq!(fresh.residuals().unwrap(), before);
+        assert_eq!(eval.runs.get(), runs + 1);
     }
 }

@@ -79,7 +79,7 @@ impl Recording {
     pub fn built_in(name: &str, at_sea: bool) -> Option<Result<Recording, CalibrationError>> {
         let (_, text) = BUILT_IN.iter().find(|(n, _)| *n == name)?;
         let path = PathBuf::from(format!("examples/calibration/{name}.csv"));
-        Some(Recording::parse(csv::ReaderBuilder::new(), text.as_bytes(), &path, at_sea))
+        Some(Recording::parse(text.as_bytes(), &path, at_sea))
     }
 
     /// Reads `path`, with the output table of a run at sea (`at_sea`) or not.
@@ -89,18 +89,13 @@ impl Recording {
             line: 0,
             message: format!("cannot read it: {e}"),
         })?;
-        Recording::parse(csv::ReaderBuilder::new(), file, path, at_sea)
+        Recording::parse(file, path, at_sea)
     }
 
     /// Parses the CSV from `input`, named `path` in errors.
-    fn parse(
-        mut builder: csv::ReaderBuilder,
-        input: impl std::io::Read,
-        path: &Path,
-        at_sea: bool,
-    ) -> Result<Recording, CalibrationError> {
+    fn parse(input: impl std::io::Read, path: &Path, at_sea: bool) -> Result<Recording, CalibrationError> {
         let bad = |line: u64, message: String| CalibrationError::Recording { path: path.to_path_buf(), line, message };
-        let mut reader = builder.comment(Some(b'#')).trim(csv::Trim::All).from_reader(input);
+        let mut reader = csv::ReaderBuilder::new().comment(Some(b'#')).trim(csv::Trim::All).from_reader(input);
         let headers = reader.headers().map_err(|e| bad(1, e.to_string()))?.clone();
         let header_line = headers.position().map_or(1, |p| p.line()).max(1);
         let time_factor = match headers.get(0) {

@@ -225,14 +225,10 @@ fn run_streamed_inner(
         count += usize::from(result.is_ok() && recorded.is_row());
         result.map_err(|e| failure = Some(e)).is_ok()
     };
-    let stopped = |crane: &Crane| {
-        let modes = crane.discrete_state().modes;
-        stop_at.is_some_and(|s| modes.is_some_and(|m| stop_flag(&m, s)))
-    };
     let result = match options.output_interval {
         None => sim.advance_observed(scenario.duration, |crane, t, x| {
             progress.update(t);
-            record_here(crane, t, x, Recorded::StepAndRow) && !stopped(crane)
+            record_here(crane, t, x, Recorded::StepAndRow) && !stopped(crane, stop_at)
         }),
         Some(dt) => sim.advance_sampled(scenario.duration, &mut RowGrid::new(dt), |crane, t, x, sampled| {
             if sampled == Sampled::Row {
@@ -243,7 +239,7 @@ fn run_streamed_inner(
             let modes = crane.discrete_state().modes;
             let recorded = if t == 0.0 || modes != last_modes { Recorded::StepAndRow } else { Recorded::Step };
             last_modes = modes;
-            record_here(crane, t, x, recorded) && !stopped(crane)
+            record_here(crane, t, x, recorded) && !stopped(crane, stop_at)
         }),
     }
     .map(|_| ());
@@ -316,8 +312,15 @@ impl<'a> Progress<'a> {
     }
 }
 
+/// Whether the scenario's stop switch `stop_at` (if it has one) has tripped in the
+/// crane's stop modes as they stand: the run ends there.
+pub fn stopped(crane: &Crane, stop_at: Option<StopAt>) -> bool {
+    let modes = crane.discrete_state().modes;
+    stop_at.is_some_and(|s| modes.is_some_and(|m| stop_flag(&m, s)))
+}
+
 /// Whether `stop` has tripped in the stop modes `stops`.
-pub fn stop_flag(stops: &[crate::control::limit_switches::StopSignals; 2], stop: StopAt) -> bool {
+fn stop_flag(stops: &[crate::control::limit_switches::StopSignals; 2], stop: StopAt) -> bool {
     if stop.upper {
         stops[stop.link].at_upper_stop
     } else {
