@@ -471,6 +471,76 @@ fn emit_sbatch_writes_an_array_and_a_merge_and_refuses_unquotable_paths() {
     assert!(!script.exists() && !dir.join("with space").exists());
 }
 
+/// `sweep --params FILE` sets the file's values as `--set` would, checks them as it
+/// checks `--set` (naming the file), and hands the file to a Slurm script's tasks.
+#[test]
+fn a_sweep_takes_a_parameter_file_as_its_set_and_checks_it() {
+    let tmp = tempfile::Builder::new().prefix("knuckle-sweep-params").tempdir().unwrap();
+    let dir = tmp.path().to_path_buf();
+    let file = |name: &str, text: &str| {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let sweep = |args: &[&str], out: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_knuckle"))
+            .args(["sweep", "fig-5.4", "--quiet"])
+            .args(args)
+            .arg("--out")
+            .arg(dir.join(out))
+            .output()
+            .unwrap()
+    };
+    let params = file("h.toml", "[calibration]\nconverged = true\n\n[parameters]\nh = 0.5\n");
+    let params_text = params.to_str().unwrap();
+    let (from_file, from_set, plain) =
+        (sweep(&["--params", params_text], "file"), sweep(&["--set", "h=0.5"], "set"), sweep(&[], "plain"));
+    for run in [&from_file, &from_set, &plain] {
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    }
+    // Both runs carry the same overrides, so the same name.
+    let csv = |out: &str| {
+        let found: Vec<_> = std::fs::read_dir(dir.join(out))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "csv"))
+            .collect();
+        assert_eq!(found.len(), 1, "{found:?}");
+        (found[0].file_name().unwrap().to_string_lossy().into_owned(), std::fs::read_to_string(&found[0]).unwrap())
+    };
+    let ((file_name, file_csv), (set_name, set_csv), (_, plain_csv)) = (csv("file"), csv("set"), csv("plain"));
+    assert_eq!(file_name, set_name);
+    assert_ne!(file_name, "fig-5.4.csv", "the file's values change the run's name");
+    assert_eq!(file_csv, set_csv, "the file's h reaches every point as --set h=0.5 does");
+    assert_ne!(file_csv, plain_csv, "h = 0.5 moves the actuator's foot: the forces change");
+    // A value the study varies, or a drive parameter in a static study: refused at the
+    // file, exit 2, nothing written.
+    for (name, text, why) in [
+        ("b.toml", "[parameters]\nb = 0.3\n", "b: fig-5.4 varies it"),
+        ("mu.toml", "[parameters]\nTS_mu_s = 0.003\n", "TS_mu_s: a drive parameter does not enter the static study"),
+    ] {
+        let path = file(name, text);
+        let bad = sweep(&["--params", path.to_str().unwrap()], "refused");
+        let stderr = String::from_utf8_lossy(&bad.stderr);
+        assert_eq!(bad.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains(&format!("--params {}: {why}", path.display())), "{stderr}");
+        assert!(!dir.join("refused").exists());
+    }
+    // A Slurm script's tasks read the file by its absolute path, from any directory.
+    let script = dir.join("sweep.sbatch");
+    let emitted = std::process::Command::new(env!("CARGO_BIN_EXE_knuckle"))
+        .current_dir(&dir)
+        .args(["sweep", "fig-5.4", "--shards", "2", "--params", "h.toml", "--emit-sbatch"])
+        .arg(&script)
+        .arg("--out")
+        .arg(dir.join("slurm-out"))
+        .output()
+        .unwrap();
+    assert!(emitted.status.success(), "{}", String::from_utf8_lossy(&emitted.stderr));
+    let text = std::fs::read_to_string(&script).unwrap();
+    assert!(text.contains(&format!("sweep fig-5.4 --params {params_text} --max-points")), "{text}");
+}
+
 #[test]
 fn stepping_through_the_points_finds_each_points_own_values() {
     // Two configurations, a 3 × 2 grid and two protocols of different lengths: every

@@ -123,6 +123,10 @@ pub struct RunArgs {
     /// drive parameter; `m0` sets a study's load.
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,
+    /// A parameter file (`knuckle calibrate` writes one): its `[parameters]` are set
+    /// after the scenario's or the study's and before `--set`, and checked as `--set`'s.
+    #[arg(long, value_name = "TOML")]
+    pub params: Option<std::path::PathBuf>,
     /// Directory for the outputs: CSV, figure, shard manifest (created if missing).
     #[arg(long, default_value = "out")]
     pub out: std::path::PathBuf,
@@ -130,6 +134,21 @@ pub struct RunArgs {
     /// both.
     #[arg(long, value_enum, default_value_t = crate::io::figure::Format::Svg)]
     pub format: crate::io::figure::Format,
+}
+
+/// The values of the parameter file `path` (`--params`), in its order; a warning on
+/// standard error if the calibration that wrote it did not converge.
+pub fn parameter_file_values(path: &std::path::Path) -> Result<Vec<(String, f64)>, CliError> {
+    let file = crate::io::parameter_file::read(path).map_err(|e| CliError::BadArgument(format!("--params {e}")))?;
+    if file.converged == Some(false) {
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr().lock(),
+            "warning: {}: the calibration that wrote it did not converge",
+            path.display()
+        );
+    }
+    Ok(file.values)
 }
 
 /// The adaptive solver's options of `simulate` and of scenario studies' `sweep`.

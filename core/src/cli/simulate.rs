@@ -11,10 +11,6 @@ pub struct SimulateArgs {
     /// The arm, the overrides and the output directory.
     #[command(flatten)]
     pub run: RunArgs,
-    /// A parameter file (`knuckle calibrate` writes one): its `[parameters]` are set
-    /// after the scenario's and before `--set`.
-    #[arg(long, value_name = "TOML")]
-    pub params: Option<std::path::PathBuf>,
     /// Record the CSV at this fixed interval, in seconds (events are recorded too), instead of
     /// at every solver step; overrides the scenario's `output_interval_s`.
     #[arg(long, value_name = "SECONDS")]
@@ -74,20 +70,8 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
 /// The overrides of a run of `args` with the `--set` arguments `sets`: the parameter
 /// file's (`--params`), then theirs.
 fn overrides_of(args: &SimulateArgs, sets: &[String]) -> Result<Vec<(String, f64)>, CliError> {
-    let mut overrides = match &args.params {
-        Some(path) => {
-            let file =
-                crate::io::parameter_file::read(path).map_err(|e| CliError::BadArgument(format!("--params {e}")))?;
-            if file.converged == Some(false) {
-                use std::io::Write;
-                let _ = writeln!(
-                    std::io::stderr().lock(),
-                    "warning: {}: the calibration that wrote it did not converge",
-                    path.display()
-                );
-            }
-            file.values
-        }
+    let mut overrides = match &args.run.params {
+        Some(path) => super::parameter_file_values(path)?,
         None => Vec::new(),
     };
     overrides.extend(parse_overrides(sets)?);

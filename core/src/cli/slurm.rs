@@ -29,8 +29,8 @@ fn shell_word(s: &str, what: &str) -> Result<String, CliError> {
 }
 
 /// Writes the Slurm script of `knuckle sweep --emit-sbatch`: the study `given` (a
-/// built-in name, or its file made absolute) with the same `--config`, `--set`,
-/// solver options and `--max-points`, in `--shards` array tasks into `OUT/shards/`,
+/// built-in name, or its file made absolute) with the same `--config`, `--params` (made
+/// absolute), `--set`, solver options and `--max-points`, in `--shards` array tasks into `OUT/shards/`,
 /// and a merge job (submitted by task 1, dependent on the whole array) into
 /// `OUT/NAME.csv`. Every word of a shell line is quoted ([`shell_word`]); what an
 /// `#SBATCH` line carries is checked ([`sbatch_word`]). Creates `OUT/slurm/` for the
@@ -65,6 +65,10 @@ pub(super) fn emit_sbatch(
     let mut options = Vec::new();
     if let Some(c) = &args.run.config {
         options.extend(["--config".to_string(), c.clone()]);
+    }
+    // The tasks read the parameter file where it is now, from any working directory.
+    if let Some(params) = &args.run.params {
+        options.extend(["--params".to_string(), absolute(params)?.display().to_string()]);
     }
     for s in &args.run.set {
         options.extend(["--set".to_string(), s.clone()]);

@@ -115,7 +115,14 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
             args.max_points
         )));
     }
-    let overrides = study_overrides(&mut study, &args.run.set)?;
+    // The parameter file's values, then --set's, each named by where it came from.
+    let mut given_values: Vec<(String, String, f64)> = Vec::new();
+    if let Some(path) = &args.run.params {
+        let from = format!("--params {}:", path.display());
+        given_values.extend(super::parameter_file_values(path)?.into_iter().map(|(n, v)| (from.clone(), n, v)));
+    }
+    given_values.extend(parse_overrides(&args.run.set)?.into_iter().map(|(n, v)| ("--set".to_string(), n, v)));
+    let overrides = study_overrides(&mut study, &given_values)?;
     if args.solver.any() {
         let Some(scenario) = study.scenario.as_mut() else {
             return Err(CliError::BadArgument(format!(
@@ -126,12 +133,8 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
         scenario.solver = args.solver.over(scenario.solver)?;
     }
     // The run's name is the stem of every file it writes, its shards' and their merge's.
-    let recorded = crate::io::manifest::Overrides::new(
-        args.run.config.as_deref(),
-        &parse_overrides(&args.run.set)?,
-        None,
-        &args.solver.words(),
-    );
+    let set: Vec<(String, f64)> = given_values.iter().map(|(_, n, v)| (n.clone(), *v)).collect();
+    let recorded = crate::io::manifest::Overrides::new(args.run.config.as_deref(), &set, None, &args.solver.words());
     study.name = super::run_name(args.name.as_deref(), &recorded, &study.name)?;
     // Every point admissible with the overrides and the solver's options, before
     // anything runs or is written.
@@ -164,7 +167,7 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
     targets.iter().try_for_each(|p| crate::io::atomic::check_target(p)).map_err(|e| failed(e.to_string()))?;
     let result = sweep(&study, &overrides, SweepOptions { threads: args.threads, shard, progress })
         .map_err(|e| failed(e.to_string()))?;
-    let words = sweep_words(args, &overrides);
+    let words = sweep_words(args, &set, &overrides);
     let (paths, manifest) =
         crate::study::sweep::write_outputs(&study, &result, &args.run.out, shard, (&words, &recorded), args.run.format)
             .map_err(|e| failed(e.to_string()))?;
@@ -220,15 +223,20 @@ fn remove_if_created(created: bool, dir: &std::path::Path) {
     }
 }
 
-/// The `--set` overrides of a sweep of `study`, checked: a spec parameter (or, for a
-/// scenario study, a drive parameter); `m0` sets the study's load (`load_kg`) and its
+/// The overrides of a sweep of `study`, each `(from, name, value)` with `from` where it
+/// came from (`--set`, `--params FILE:`), checked: a spec parameter (or, for a scenario
+/// study, a drive parameter); `m0` sets the study's load (`load_kg`) and its
 /// scenario's; a varied parameter is refused (the study gives its values). Nothing is
 /// ignored.
-fn study_overrides(study: &mut crate::study::Study, sets: &[String]) -> Result<Vec<(String, f64)>, CliError> {
+fn study_overrides(
+    study: &mut crate::study::Study,
+    given: &[(String, String, f64)],
+) -> Result<Vec<(String, f64)>, CliError> {
     use crate::study::StudyKind;
     let spec = crane().info;
     let mut overrides = Vec::new();
-    for (name, value) in parse_overrides(sets)? {
+    for (from, name, value) in given {
+        let (name, value) = (name.clone(), *value);
         let drive = crate::sim::parameters::drive_parameter_index(&name).is_some();
         if spec.parameter_index(&name).is_none() && !drive {
             let known = crate::sim::crane::parameter_names();
@@ -236,20 +244,20 @@ fn study_overrides(study: &mut crate::study::Study, sets: &[String]) -> Result<V
         }
         if drive && study.kind == StudyKind::Static {
             return Err(CliError::BadArgument(format!(
-                "--set {name}: a drive parameter does not enter the static study {}",
+                "{from} {name}: a drive parameter does not enter the static study {}",
                 study.name
             )));
         }
         if let Some(v) = study.vary.iter().find(|v| v.parameter == name || v.tied.contains(&name)) {
             return Err(CliError::BadArgument(format!(
-                "--set {name}: {} varies it (with [[vary]] parameter = \"{}\"); it cannot also be fixed",
+                "{from} {name}: {} varies it (with [[vary]] parameter = \"{}\"); it cannot also be fixed",
                 study.name, v.parameter
             )));
         }
         if name == "m0" {
             if value < 0.0 {
                 return Err(CliError::BadArgument(format!(
-                    "--set m0={}: the load must be ≥ 0 kg",
+                    "{from} m0={}: the load must be ≥ 0 kg",
                     crate::naming::number(value)
                 )));
             }
@@ -266,13 +274,16 @@ fn study_overrides(study: &mut crate::study::Study, sets: &[String]) -> Result<V
 
 /// The options of a sweep that change its points, as words: the shards' manifests
 /// carry them, and `sweep merge` joins only shards made with the same.
-fn sweep_words(args: &SweepArgs, overrides: &[(String, f64)]) -> Vec<String> {
+///
+/// `set` holds the parameter file's values and `--set`'s, in that order, and `overrides`
+/// what of them the study takes.
+fn sweep_words(args: &SweepArgs, set: &[(String, f64)], overrides: &[(String, f64)]) -> Vec<String> {
     let mut words = Vec::new();
     if let Some(c) = &args.run.config {
         words.extend(["--config".to_string(), c.clone()]);
     }
-    for (name, value) in parse_overrides(&args.run.set).unwrap_or_default() {
-        if name == "m0" || overrides.iter().any(|(n, _)| *n == name) {
+    for (name, value) in set {
+        if name == "m0" || overrides.iter().any(|(n, _)| n == name) {
             words.extend(["--set".to_string(), format!("{name}={value:e}")]);
         }
     }

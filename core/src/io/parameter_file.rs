@@ -1,5 +1,5 @@
 //! Parameter files: the `--set`-compatible TOML that `knuckle calibrate` writes and
-//! `knuckle simulate --params` reads. A `[parameters]` table of `NAME = value` in SI
+//! `knuckle simulate --params`, `sweep --params` and `calibrate --params` read. A `[parameters]` table of `NAME = value` in SI
 //! units (the names of `knuckle parameters`), as a scenario file's, and an optional
 //! `[calibration]` table saying where the values came from (`recording`, `scenario`,
 //! `converged`); nothing else.
