@@ -30,9 +30,9 @@ fn shell_word(s: &str, what: &str) -> Result<String, CliError> {
 
 /// Writes the Slurm script of `knuckle sweep --emit-sbatch`: the study `given` (a
 /// built-in name, or its file made absolute) with the same `--config`, `--params` (made
-/// absolute), `--set`, solver options and `--max-points`, in `--shards` array tasks into `OUT/shards/`,
-/// and a merge job (submitted by task 1, dependent on the whole array) into
-/// `OUT/NAME.csv`. Every word of a shell line is quoted ([`shell_word`]); what an
+/// absolute), `--set`, solver options and `--max-points`, in `--shards` array tasks
+/// into `OUT/shards/`, and a merge job (submitted by task 1, dependent on the whole
+/// array) into `OUT/NAME.csv`. Every word of a shell line is quoted ([`shell_word`]); what an
 /// `#SBATCH` line carries is checked ([`sbatch_word`]). Creates `OUT/slurm/` for the
 /// jobs' logs (Slurm does not create an output file's directory), and removes what it
 /// created if the script cannot be written.
