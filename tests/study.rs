@@ -516,14 +516,14 @@ fn a_sweep_takes_a_parameter_file_as_its_set_and_checks_it() {
     // A value the study varies, or a drive parameter in a static study: refused at the
     // file, exit 2, nothing written.
     for (name, text, why) in [
-        ("b.toml", "[parameters]\nb = 0.3\n", "b: fig-5.4 varies it"),
-        ("mu.toml", "[parameters]\nTS_mu_s = 0.003\n", "TS_mu_s: a drive parameter does not enter the static study"),
+        ("b.toml", "[parameters]\nh = 0.5\nb = 0.3\n", "3: b: fig-5.4 varies it"),
+        ("mu.toml", "[parameters]\nTS_mu_s = 0.003\n", "2: TS_mu_s: a drive parameter does not enter the static study"),
     ] {
         let path = file(name, text);
         let bad = sweep(&["--params", path.to_str().unwrap()], "refused");
         let stderr = String::from_utf8_lossy(&bad.stderr);
         assert_eq!(bad.status.code(), Some(2), "{stderr}");
-        assert!(stderr.contains(&format!("--params {}: {why}", path.display())), "{stderr}");
+        assert!(stderr.contains(&format!("--params {}:{why}", path.display())), "{stderr}");
         assert!(!dir.join("refused").exists());
     }
     // A Slurm script's tasks read the file by its absolute path, from any directory.

@@ -73,7 +73,7 @@ pub fn calibrate_command(args: &CalibrateArgs) -> Result<String, CliError> {
     let mut scenario = super::simulate::scenario_of(&args.scenario, from_file)?;
     scenario.solver = args.solver.over(scenario.solver)?;
     let mut fixed = match &args.params {
-        Some(path) => super::parameter_file_values(path)?,
+        Some(path) => super::read_parameter_file(path)?.values,
         None => Vec::new(),
     };
     fixed.extend(parse_overrides(&args.set)?);

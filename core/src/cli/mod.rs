@@ -136,9 +136,9 @@ pub struct RunArgs {
     pub format: crate::io::figure::Format,
 }
 
-/// The values of the parameter file `path` (`--params`), in its order; a warning on
-/// standard error if the calibration that wrote it did not converge.
-pub fn parameter_file_values(path: &std::path::Path) -> Result<Vec<(String, f64)>, CliError> {
+/// The parameter file `path` of `--params`, read and checked; a warning on standard
+/// error if the calibration that wrote it did not converge.
+pub fn read_parameter_file(path: &std::path::Path) -> Result<crate::io::parameter_file::ParameterFile, CliError> {
     let file = crate::io::parameter_file::read(path).map_err(|e| CliError::BadArgument(format!("--params {e}")))?;
     if file.converged == Some(false) {
         use std::io::Write;
@@ -148,7 +148,7 @@ pub fn parameter_file_values(path: &std::path::Path) -> Result<Vec<(String, f64)
             path.display()
         );
     }
-    Ok(file.values)
+    Ok(file)
 }
 
 /// The adaptive solver's options of `simulate` and of scenario studies' `sweep`.

@@ -71,7 +71,7 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<String, CliError> {
 /// file's (`--params`), then theirs.
 fn overrides_of(args: &SimulateArgs, sets: &[String]) -> Result<Vec<(String, f64)>, CliError> {
     let mut overrides = match &args.run.params {
-        Some(path) => super::parameter_file_values(path)?,
+        Some(path) => super::read_parameter_file(path)?.values,
         None => Vec::new(),
     };
     overrides.extend(parse_overrides(sets)?);

@@ -118,8 +118,9 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, CliError> {
     // The parameter file's values, then --set's, each named by where it came from.
     let mut given_values: Vec<(String, String, f64)> = Vec::new();
     if let Some(path) = &args.run.params {
-        let from = format!("--params {}:", path.display());
-        given_values.extend(super::parameter_file_values(path)?.into_iter().map(|(n, v)| (from.clone(), n, v)));
+        let file = super::read_parameter_file(path)?;
+        let at = |line: &usize| format!("--params {}:{line}:", path.display());
+        given_values.extend(file.values.into_iter().zip(&file.lines).map(|((n, v), line)| (at(line), n, v)));
     }
     given_values.extend(parse_overrides(&args.run.set)?.into_iter().map(|(n, v)| ("--set".to_string(), n, v)));
     let overrides = study_overrides(&mut study, &given_values)?;
@@ -224,7 +225,7 @@ fn remove_if_created(created: bool, dir: &std::path::Path) {
 }
 
 /// The overrides of a sweep of `study`, each `(from, name, value)` with `from` where it
-/// came from (`--set`, `--params FILE:`), checked: a spec parameter (or, for a scenario
+/// came from (`--set`, `--params FILE:LINE:`), checked: a spec parameter (or, for a scenario
 /// study, a drive parameter); `m0` sets the study's load (`load_kg`) and its
 /// scenario's; a varied parameter is refused (the study gives its values). Nothing is
 /// ignored.

@@ -25,6 +25,8 @@ use toml::Spanned;
 pub struct ParameterFile {
     /// The values, in the file's order.
     pub values: Vec<(String, f64)>,
+    /// Each value's line in the file, as `values`.
+    pub lines: Vec<usize>,
     /// `[calibration] converged`, if the file says.
     pub converged: Option<bool>,
 }
@@ -72,7 +74,7 @@ pub fn read(path: &Path) -> Result<ParameterFile, ParameterFileError> {
     let Some(table) = file.parameters else {
         return Err(fail(1, "no [parameters] table".into()));
     };
-    let mut values = Vec::new();
+    let (mut values, mut value_lines) = (Vec::new(), Vec::new());
     // In the file's order.
     let mut entries: Vec<_> = table.iter().collect();
     entries.sort_by_key(|(_, v)| v.span().start);
@@ -98,8 +100,9 @@ pub fn read(path: &Path) -> Result<ParameterFile, ParameterFileError> {
             ));
         }
         values.push((name.clone(), v));
+        value_lines.push(line);
     }
-    Ok(ParameterFile { values, converged: file.calibration.and_then(|c| c.converged) })
+    Ok(ParameterFile { values, lines: value_lines, converged: file.calibration.and_then(|c| c.converged) })
 }
 
 /// A parameter file's text: `values` (name, value, standard error), with `header` as
