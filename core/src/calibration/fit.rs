@@ -450,7 +450,7 @@ impl<'a> Evaluator<'a> {
     fn minimise(&self, p0: &[f64], known: Option<&DVector<f64>>, max_runs: usize) -> (Vec<f64>, f64, bool, String) {
         let problem = Problem::new(self, p0, max_runs);
         if let Some(r) = known {
-            problem.remember(p0, r);
+            problem.remember(r);
         }
         let (problem, report) = LevenbergMarquardt::new()
             .with_ftol(1e-8)
@@ -678,9 +678,9 @@ impl<'e, 'a> Problem<'e, 'a> {
         }
     }
 
-    /// Takes `r` as the residuals at the start `p0` (x = 1), without a run.
-    fn remember(&self, p0: &[f64], r: &DVector<f64>) {
-        *self.best.borrow_mut() = Some((r.norm_squared(), p0.to_vec()));
+    /// Takes `r` as the residuals at the current point (the start, x = 1), without a run.
+    fn remember(&self, r: &DVector<f64>) {
+        *self.best.borrow_mut() = Some((r.norm_squared(), self.external(&self.x)));
         *self.cache.borrow_mut() = Some((self.x.clone(), r.clone()));
     }
 
@@ -828,7 +828,7 @@ mod tests {
         let before = eval.residuals(&eval.simulate(&eval.start).unwrap());
         let runs = eval.runs.get();
         let problem = Problem::new(&eval, &eval.start, 100);
-        problem.remember(&eval.start, &before);
+        problem.remember(&before);
         assert_eq!(problem.residuals().unwrap(), before);
         assert_eq!(eval.runs.get(), runs, "no run taken");
         // And the same as the start's own run.

@@ -1,6 +1,7 @@
 //! Parameter files: the `--set`-compatible TOML that `knuckle calibrate` writes and
-//! `knuckle simulate --params`, `sweep --params` and `calibrate --params` read. A `[parameters]` table of `NAME = value` in SI
-//! units (the names of `knuckle parameters`), as a scenario file's, and an optional
+//! `knuckle simulate --params`, `sweep --params` and `calibrate --params` read. A
+//! `[parameters]` table of `NAME = value` in SI units (the names of `knuckle
+//! parameters`), as a scenario file's, and an optional
 //! `[calibration]` table saying where the values came from (`recording`, `scenario`,
 //! `converged`); nothing else.
 //!
